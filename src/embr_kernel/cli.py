@@ -1,0 +1,191 @@
+"""The ``embr`` command: the kernel's own commands plus every plugin's.
+
+Plugins add subcommands through the ``register_commands`` hook; they are
+looked up only when needed, so ``embr plugins`` and ``embr config`` work even
+when a plugin is broken. Errors print one line and exit non-zero (2 for bad
+configuration or usage); ``--debug`` shows the traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import traceback
+from pathlib import Path
+from typing import Any
+
+import attrs
+import click
+
+from . import __version__
+from .config import Config, parse_value
+from .errors import ConfigError, EmbrError
+from .kernel import Kernel
+
+
+@attrs.define
+class State:
+    """What the group's options say, and the kernel they lead to (built once)."""
+
+    config_path: Path | None = None
+    overrides: list[tuple[str, Any, str]] = attrs.Factory(list)
+    debug: bool = False
+    commands_added: bool = False
+    _kernel: Kernel | None = None
+
+    @classmethod
+    def from_params(cls, params: dict[str, Any]) -> State:
+        overrides = [(key, params[key], f"--{key}") for key in ("renderer", "character") if params.get(key)]
+        for item in params.get("settings") or ():
+            key, sep, value = item.partition("=")
+            if not sep or not key.strip():
+                raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
+            overrides.append((key.strip(), parse_value(value.strip()), "--set"))
+        return cls(params.get("config"), overrides, bool(params.get("debug")))
+
+    def config(self) -> Config:
+        return Config.load(self.config_path, overrides=self.overrides)
+
+    @property
+    def kernel(self) -> Kernel:
+        if self._kernel is None:
+            self._kernel = Kernel(self.config())
+        return self._kernel
+
+
+def _state(ctx: click.Context) -> State:
+    root = ctx.find_root()
+    if not isinstance(root.obj, State):
+        root.obj = State.from_params(root.params)
+    return root.obj
+
+
+def _add_plugin_commands(ctx: click.Context) -> None:
+    state = _state(ctx)
+    if not state.commands_added:
+        state.commands_added = True
+        state.kernel.add_commands(ctx.find_root().command)
+
+
+class EmbrGroup(click.Group):
+    """Adds the plugins' commands the first time a command is looked up."""
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        if name not in ("plugins", "config"):  # the kernel's own work without plugin commands
+            _add_plugin_commands(ctx)
+        return super().get_command(ctx, name)
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        try:
+            _add_plugin_commands(ctx)
+        except EmbrError:
+            pass  # --help still lists the kernel's commands
+        return super().list_commands(ctx)
+
+
+@click.group(cls=EmbrGroup, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, "--version", prog_name="embr",
+                      message="%(prog)s %(version)s (embr-kernel)")
+@click.option("--config", type=click.Path(dir_okay=False, exists=True, path_type=Path),
+              help="Configuration file (default: ./embr.toml when present).")
+@click.option("--renderer", metavar="NAME", help="Renderer to use (overrides embr.toml).")
+@click.option("--character", metavar="NAME", help="Character to use (overrides embr.toml).")
+@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
+              help="Override any configuration key, e.g. --set blending.morph=weighted.")
+@click.option("--debug", is_flag=True, help="Show tracebacks of errors.")
+@click.pass_context
+def cli(ctx: click.Context, **params: Any) -> None:
+    """EMBR for Python: a real-time behaviour realizer for embodied agents."""
+    _state(ctx)
+
+
+@cli.command("plugins")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.pass_context
+def plugins_command(ctx: click.Context, as_json: bool) -> None:
+    """List the plugins: what each registered, and those that failed or were skipped."""
+    _add_plugin_commands(ctx)
+    kernel = _state(ctx).kernel
+    try:
+        kernel.check_config()
+    except ConfigError as error:  # still list: the listing is how one finds out why
+        click.echo(f"embr: warning: {error}", err=True)
+    report = kernel.report()
+    if as_json:
+        click.echo(json.dumps(report, indent=2))
+        return
+    loaded = len(report["plugins"])
+    click.echo(f"{loaded} plugin{'s' if loaded != 1 else ''} loaded, {len(report['failed'])} failed, "
+               f"{len(report['skipped'])} skipped")
+    for p in report["plugins"]:
+        origin = "built-in, " if p["builtin"] else ""
+        click.echo(f"\n  {p['name']}  ({origin}{p['distribution']} {p['version']})")
+        for kind, names in p["registered"].items():
+            click.echo(f"    {kind}: {', '.join(names)}")
+        if p["commands"]:
+            click.echo(f"    commands: {', '.join(p['commands'])}")
+        click.echo(f"    hooks: {', '.join(p['hooks']) or '-'}")
+    sections = [("Failed", [f"{f['name']}  ({f['distribution']} {f['version']}) at {f['stage']}: {f['error']}"
+                            for f in report["failed"]]),
+                ("Skipped", [f"{s['name']}  ({s['distribution']}): {s['reason']}" for s in report["skipped"]]),
+                ("Not found (named in plugins.load)", report["not_found"]),
+                ("Notes", report["notes"])]
+    for title, lines in sections:
+        if lines:
+            click.echo(f"\n{title}:")
+            for line in lines:
+                click.echo(f"  {line}")
+
+
+@cli.command("config")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.pass_context
+def config_command(ctx: click.Context, as_json: bool) -> None:
+    """Show the effective configuration and where each value came from."""
+    kernel = _state(ctx).kernel
+    kernel.check_config()
+    rows = [(key, s.value, s.source) for key, s in kernel.config.items()] + kernel.option_defaults()
+    ignored = kernel.ignored_option_tables()
+    if as_json:
+        click.echo(json.dumps({"file": str(kernel.config.path) if kernel.config.path else None,
+                               "settings": {k: {"value": v, "source": s} for k, v, s in rows},
+                               "ignored_tables": ignored}, indent=2))
+        return
+    click.echo(f"# configuration file: {kernel.config.path or 'none'}")
+    width = max(len(k) + len(_toml(v)) for k, v, _ in rows) + 3
+    for key, value, source in rows:
+        click.echo(f"{key} = {_toml(value)}".ljust(width) + f" # {source}")
+    for table in ignored:
+        click.echo(f"# [{table}] is ignored: that implementation is not installed")
+
+
+def _toml(value: Any) -> str:
+    return "(all)" if value is None else json.dumps(value)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of the ``embr`` script."""
+    args = sys.argv[1:] if argv is None else argv
+    debug = "--debug" in args
+    try:
+        code = cli.main(args=args, prog_name="embr", standalone_mode=False)
+    except click.exceptions.Exit as exit_:
+        code = exit_.exit_code
+    except click.ClickException as error:
+        error.show()
+        code = error.exit_code
+    except click.Abort:
+        click.echo("Aborted.", err=True)
+        code = 1
+    except EmbrError as error:
+        if debug:
+            traceback.print_exc()
+        click.echo(f"embr: error: {error}", err=True)
+        code = error.exit_code
+    except Exception as error:  # never a bare traceback for the user
+        if debug:
+            traceback.print_exc()
+        click.echo(f"embr: internal error: {type(error).__name__}: {error} "
+                   "(run with --debug for the traceback)", err=True)
+        code = 1
+    sys.exit(code if isinstance(code, int) else 0)

@@ -1,0 +1,259 @@
+"""embr.toml: the effective configuration, and where each value came from.
+
+Sources, later ones winning: the kernel's defaults, the file (``--config`` or
+``embr.toml`` in the working directory), the environment (``EMBR_LOAD_PLUGINS``,
+``EMBR_DISABLE_PLUGINS``, ``EMBR_STRICT_PLUGINS``) and the command line
+(``--renderer``, ``--character``, ``--set KEY=VALUE``). A key the kernel does
+not know is an error naming the file, its line and the valid keys.
+
+Layout::
+
+    renderer = "moderngl"          # a name from `embr plugins`
+    character = "default"
+
+    [blending]                     # blend policy per pose channel
+    rotation = "priority"
+
+    [plugins]
+    disable = ["embr-autonomous-blinking"]
+    load = ["embr-actuator-morph"] # only these (omit to load all)
+    strict = false                 # a failing plugin stops everything
+
+    [plugins.choose.renderer]      # two distributions register "moderngl"
+    moderngl = "embr-renderer-moderngl"
+
+    [renderers.moderngl]           # options of one implementation
+    msaa = 4
+
+Implementation options are checked against what the implementation declares
+once plugins are loaded (:meth:`embr_kernel.kernel.Kernel.check_config`).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tomllib
+from collections.abc import Iterable, Iterator, Mapping
+from pathlib import Path
+from typing import Any
+
+import attrs
+
+from .errors import ConfigError, did_you_mean
+from .kinds import BY_KEY, BY_TABLE
+from .pose import Channel
+
+CONFIG_FILENAME = "embr.toml"
+
+Path_ = tuple[str, ...]
+
+
+@attrs.frozen
+class Key:
+    default: Any
+    type: type
+    help: str
+
+
+KERNEL_KEYS: dict[str, Key] = {
+    "renderer": Key("moderngl", str, "renderer that draws the characters"),
+    "character": Key("default", str, "character a script drives when none is configured"),
+    **{f"blending.{c.value}": Key("priority", str, f"blend policy for the {c.value} channel")
+       for c in Channel},
+    "plugins.load": Key(None, list, "load only these plugins (all when unset)"),
+    "plugins.disable": Key([], list, "plugins not to load"),
+    "plugins.strict": Key(False, bool, "a plugin that fails to load is an error"),
+}
+
+ENVIRONMENT = {
+    "EMBR_LOAD_PLUGINS": "plugins.load",
+    "EMBR_DISABLE_PLUGINS": "plugins.disable",
+    "EMBR_STRICT_PLUGINS": "plugins.strict",
+}
+
+_PATTERNS = ("plugins.choose.<kind>.<name>", "<table>.<name>.<option>")
+
+
+@attrs.frozen
+class Setting:
+    value: Any
+    source: str  # "default", "embr.toml:4", "EMBR_LOAD_PLUGINS", "--set"
+
+
+@attrs.frozen
+class Config:
+    settings: Mapping[Path_, Setting]
+    path: Path | None = None
+
+    @classmethod
+    def default(cls) -> Config:
+        return cls.load(use_working_directory=False, environ={})
+
+    @classmethod
+    def load(cls, path: Path | str | None = None, *, overrides: Iterable[tuple[str, Any, str]] = (),
+             environ: Mapping[str, str] | None = None, use_working_directory: bool = True) -> Config:
+        """Defaults, then the file, the environment and ``overrides``
+        (``(dotted key, value, source)``)."""
+        settings = {tuple(k.split(".")): Setting(key.default, "default") for k, key in KERNEL_KEYS.items()}
+        if path is None and use_working_directory and Path(CONFIG_FILENAME).is_file():
+            path = Path(CONFIG_FILENAME)
+        if path is not None:
+            path = Path(path)
+            settings.update(_read_file(path))
+        environ = os.environ if environ is None else environ
+        for variable, key in ENVIRONMENT.items():
+            if variable in environ:
+                settings[tuple(key.split("."))] = Setting(_from_environment(variable, environ[variable]), variable)
+        for key, value, source in overrides:
+            key_path = tuple(key.split("."))
+            _check(key_path, value, source)
+            settings[key_path] = Setting(value, source)
+        return cls(settings, path)
+
+    def __getitem__(self, key: str) -> Any:
+        return self.settings[tuple(key.split("."))].value
+
+    def source(self, key: str) -> str:
+        return self.settings[tuple(key.split("."))].source
+
+    def choices(self, kind_key: str) -> dict[str, str]:
+        """``{name: distribution}`` picked under ``[plugins.choose.<kind_key>]``."""
+        return {p[3]: s.value for p, s in self.settings.items() if p[:3] == ("plugins", "choose", kind_key)}
+
+    def options(self, table: str, name: str) -> dict[str, Setting]:
+        """The ``[<table>.<name>]`` entries, e.g. ``options("renderers", "moderngl")``."""
+        return {p[2]: s for p, s in self.settings.items() if p[:2] == (table, name)}
+
+    def option_tables(self) -> set[tuple[str, str]]:
+        return {p[:2] for p in self.settings if p[0] in BY_TABLE}
+
+    def items(self) -> Iterator[tuple[str, Setting]]:
+        for p in sorted(self.settings, key=_display_order):
+            yield ".".join(p), self.settings[p]
+
+
+def _display_order(path: Path_) -> tuple:
+    key = ".".join(path)
+    return (list(KERNEL_KEYS).index(key) if key in KERNEL_KEYS else len(KERNEL_KEYS), path)
+
+
+def _read_file(path: Path) -> dict[Path_, Setting]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ConfigError(f"{path}: cannot read the configuration: {error}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        message = str(error)
+        where = re.search(r"\(at line (\d+), column (\d+)\)", message)
+        location = f"{path}:{where[1]}:{where[2]}" if where else f"{path}"
+        message = re.sub(r"\s*\(at line \d+, column \d+\)", "", message)
+        raise ConfigError(f"{location}: invalid TOML: {message}") from None
+    settings = {}
+    for key_path, value in _leaves(data):
+        line = _line_of(text, key_path)
+        source = f"{path}:{line}" if line else str(path)
+        _check(key_path, value, source)
+        settings[key_path] = Setting(value, source)
+    return settings
+
+
+def _is_leaf(path: Path_) -> bool:
+    if path[0] in BY_TABLE:
+        return len(path) >= 3
+    if path[:2] == ("plugins", "choose"):
+        return len(path) >= 4
+    return ".".join(path) in KERNEL_KEYS
+
+
+def _is_prefix(path: Path_) -> bool:
+    if path[0] in BY_TABLE:
+        return len(path) <= 2
+    if path[:2] == ("plugins", "choose"):
+        return len(path) == 2 or (len(path) == 3 and path[2] in BY_KEY)
+    return any(key.startswith(".".join(path) + ".") for key in KERNEL_KEYS)
+
+
+def _leaves(data: Mapping[str, Any], prefix: Path_ = ()) -> Iterator[tuple[Path_, Any]]:
+    for key, value in data.items():
+        path = prefix + (key,)
+        if isinstance(value, dict) and not _is_leaf(path):
+            if not value and not _is_prefix(path):
+                yield path, value  # an empty table of an unknown name: reported by _check
+            yield from _leaves(value, path)
+        else:
+            yield path, value
+
+
+def _check(path: Path_, value: Any, source: str) -> None:
+    """Raise a ConfigError naming ``source`` unless ``path`` = ``value`` is valid."""
+    key = ".".join(path)
+    if key in KERNEL_KEYS:
+        expected = KERNEL_KEYS[key].type
+        if expected is list and isinstance(value, list) and all(isinstance(v, str) for v in value):
+            return
+        if expected is not list and isinstance(value, expected):
+            return
+        wanted = {str: "a string", bool: "true or false", list: "a list of strings"}[expected]
+        raise ConfigError(f"{source}: {key} must be {wanted}, got {value!r}")
+    if path[0] in BY_TABLE and len(path) == 3:
+        return
+    if path[:2] == ("plugins", "choose") and len(path) == 4 and path[2] in BY_KEY:
+        if isinstance(value, str):
+            return
+        raise ConfigError(f"{source}: {key} must name a distribution (a string), got {value!r}")
+    raise ConfigError(f"{source}: unknown key '{key}'{_suggestion(path)}; valid keys: "
+                      f"{', '.join(KERNEL_KEYS)}, {', '.join(_PATTERNS)} "
+                      f"(<table>: {', '.join(BY_TABLE)}; <kind>: {', '.join(BY_KEY)})")
+
+
+def _suggestion(path: Path_) -> str:
+    key = ".".join(path)
+    if path[0] in BY_TABLE:
+        return f" (options go in a table per implementation: [{path[0]}.<name>])"
+    if path[:2] == ("plugins", "choose"):
+        return f" (expected [plugins.choose.<kind>] with <kind> one of {', '.join(BY_KEY)})"
+    candidates = [*KERNEL_KEYS, *BY_TABLE]
+    return did_you_mean(key, candidates) or did_you_mean(path[0], candidates)
+
+
+def _from_environment(variable: str, text: str) -> Any:
+    if KERNEL_KEYS[ENVIRONMENT[variable]].type is list:
+        return [name.strip() for name in text.split(",") if name.strip()]
+    flag = text.strip().lower()
+    if flag in ("1", "true", "yes", "on"):
+        return True
+    if flag in ("", "0", "false", "no", "off"):
+        return False
+    raise ConfigError(f"{variable}={text!r}: expected 1 or 0")
+
+
+def parse_value(text: str) -> Any:
+    """A ``--set`` value: TOML if it parses (``4``, ``true``, ``["a"]``), else the text."""
+    try:
+        return tomllib.loads(f"value = {text}")["value"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def _line_of(text: str, path: Path_) -> int | None:
+    """Best effort: the line where ``path`` is assigned, for error messages."""
+    table: Path_ = ()
+    for number, line in enumerate(text.splitlines(), start=1):
+        stripped = line.split("#", 1)[0].strip()
+        header = re.fullmatch(r"\[\[?\s*([^\]]+?)\s*\]\]?", stripped)
+        if header:
+            table = _key_parts(header[1])
+            if table == path:
+                return number
+            continue
+        assignment = re.match(r"([^=]+?)\s*=", stripped)
+        if assignment and table + _key_parts(assignment[1]) == path[:len(table + _key_parts(assignment[1]))]:
+            return number
+    return None
+
+
+def _key_parts(dotted: str) -> Path_:
+    return tuple(part.strip().strip("\"'") for part in dotted.split("."))

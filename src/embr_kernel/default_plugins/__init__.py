@@ -1,0 +1,1 @@
+"""The kernel's built-in plugins, registered through the same hooks as any other."""

@@ -1,0 +1,61 @@
+"""The kernel's errors: one message a user can act on, and an exit code.
+
+The CLI prints ``embr: error: <message>`` and exits with ``exit_code``; it never
+shows a traceback for these (``--debug`` does).
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+
+
+class EmbrError(Exception):
+    """An error the user caused and can fix; the message says how."""
+
+    exit_code = 1
+
+
+class ConfigError(EmbrError):
+    """A configuration file or command-line option is wrong."""
+
+    exit_code = 2
+
+
+class UnknownNameError(EmbrError, LookupError):
+    """A name that no registry entry, joint, morph, … answers to."""
+
+    exit_code = 2
+
+    def __init__(self, kind: str, name: str, available: Iterable[str], hint: str = ""):
+        self.kind, self.name = kind, name
+        self.available = sorted(available)
+        super().__init__(f"unknown {kind} '{name}'{did_you_mean(name, self.available)}; "
+                         f"{listing(self.available, kind)}{hint}")
+
+
+class NameConflictError(EmbrError):
+    """Two plugins claim the same name and the configuration picks neither."""
+
+    exit_code = 2
+
+    def __init__(self, kind: str, name: str, distributions: Iterable[str]):
+        self.kind, self.name = kind, name
+        self.distributions = sorted(distributions)
+        kind_key = kind.replace(" ", "_")
+        super().__init__(
+            f"{kind} '{name}' is registered by {' and '.join(self.distributions)}; choose one in "
+            f"embr.toml: [plugins.choose.{kind_key}] {name} = \"{self.distributions[0]}\"")
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str:
+    """``" (did you mean 'x'?)"`` for the closest candidate, or ``""``."""
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def listing(names: Iterable[str], kind: str) -> str:
+    names = sorted(names)
+    if not names:
+        return f"no {kind} is installed"
+    return f"available: {', '.join(names)}"

@@ -1,0 +1,34 @@
+"""The kinds of implementation plugins register, one registry each.
+
+``members`` are what the registry checks every implementation has (the
+contracts are in the modules named); ``table`` is where embr.toml keeps each
+implementation's options (``[renderers.moderngl]``).
+"""
+
+from .registry import RegistryKind
+
+KINDS = (
+    RegistryKind("actuator", "register_actuators", ("name", "channel", "constraint_kinds", "create"),
+                 "actuators"),  # embr_kernel.actuator
+    RegistryKind("blend policy", "register_blend_policies", ("name", "blend"),
+                 "blend_policies"),  # embr_kernel.blending
+    RegistryKind("renderer", "register_renderers", ("name", "capabilities", "open"),
+                 "renderers"),  # embr_kernel.renderer
+    RegistryKind("frontend", "register_frontends", ("name", "extensions", "claims", "parse"),
+                 "frontends"),  # embr_kernel.frontend
+    RegistryKind("behaviour", "register_behaviours", ("name", "parameters", "create"),
+                 "behaviours"),  # embr_kernel.behaviour
+    RegistryKind("character", "register_characters", ("name", "aliases", "load"),
+                 "characters"),  # embr_kernel.character
+)
+
+BY_KEY = {kind.key: kind for kind in KINDS}
+BY_TABLE = {kind.table: kind for kind in KINDS}
+
+#: Distributions of this repository that provide a name, for "install it with" hints.
+KNOWN_DISTRIBUTIONS = {
+    ("actuator", "morph"): "embr-actuator-morph",
+    ("actuator", "shader"): "embr-actuator-shader",
+    ("actuator", "autonomous-parameter"): "embr-actuator-autonomous-parameter",
+    ("behaviour", "blinking"): "embr-autonomous-blinking",
+}

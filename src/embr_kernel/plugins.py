@@ -1,0 +1,133 @@
+"""Plugin loading: entry points of group ``embr``, each on its own.
+
+A plugin that fails to import, implements a hook the kernel does not know, or
+raises while registering is recorded in :attr:`LoadedPlugins.failed` (name,
+distribution, what failed) and left out; it never stops the CLI or the engine
+unless ``plugins.strict`` is set. The built-ins (:data:`DEFAULT_PLUGINS`) go
+through the same hooks, so a third party can replace any of them by name.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import traceback
+from collections.abc import Callable, Collection, Iterable
+from typing import Any
+
+import attrs
+import pluggy
+
+from . import __version__, hookspecs
+from .errors import EmbrError
+
+ENTRY_POINT_GROUP = "embr"
+KERNEL_DISTRIBUTION = "embr-kernel"
+DEFAULT_PLUGINS = ("embr_kernel.default_plugins.blend_policies",)
+
+
+@attrs.frozen
+class PluginInfo:
+    name: str
+    distribution: str
+    version: str
+    module: str
+    builtin: bool
+
+
+@attrs.frozen
+class PluginFailure:
+    plugin: PluginInfo
+    stage: str  # "import", "hooks" or the hook that raised
+    error: str
+    traceback: str = attrs.field(repr=False, default="")
+
+
+@attrs.frozen
+class SkippedPlugin:
+    name: str
+    distribution: str
+    reason: str
+
+
+@attrs.define
+class LoadedPlugins:
+    manager: pluggy.PluginManager
+    loaded: list[PluginInfo] = attrs.Factory(list)
+    failed: list[PluginFailure] = attrs.Factory(list)
+    skipped: list[SkippedPlugin] = attrs.Factory(list)
+    #: Names asked for in ``plugins.load`` that no distribution provides.
+    not_found: list[str] = attrs.Factory(list)
+    strict: bool = False
+
+    def hooks_of(self, plugin: PluginInfo) -> list[str]:
+        module = self.manager.get_plugin(plugin.name)
+        callers = (self.manager.get_hookcallers(module) or []) if module is not None else []
+        return sorted(caller.name for caller in callers)
+
+    def fail(self, plugin: PluginInfo, stage: str, error: BaseException) -> None:
+        """Record ``plugin`` as failed and unregister it."""
+        failure = PluginFailure(plugin, stage, f"{type(error).__name__}: {error}", traceback.format_exc())
+        if self.strict:
+            raise EmbrError(f"plugin {plugin.name} ({plugin.distribution}) failed at {stage}: "
+                            f"{failure.error}") from error
+        self.failed.append(failure)
+        if plugin in self.loaded:
+            self.loaded.remove(plugin)
+        module = self.manager.get_plugin(plugin.name)
+        if module is not None:
+            self.manager.unregister(module)
+
+
+def load_plugins(only: Collection[str] | None = None, disable: Collection[str] = (),
+                 strict: bool = False) -> LoadedPlugins:
+    """The built-ins, then every ``embr`` entry point allowed by ``only``
+    (``None``: all) and not in ``disable``."""
+    manager = pluggy.PluginManager("embr")
+    manager.add_hookspecs(hookspecs)
+    plugins = LoadedPlugins(manager, strict=strict)
+    for module_name in DEFAULT_PLUGINS:
+        info = PluginInfo(module_name, KERNEL_DISTRIBUTION, __version__, module_name, True)
+        _register(plugins, info, lambda name=module_name: importlib.import_module(name))
+    seen: set[str] = set()
+    for entry_point in sorted(_entry_points(), key=lambda ep: ep.name):
+        dist = entry_point.dist
+        info = PluginInfo(entry_point.name, dist.name if dist else "?", dist.version if dist else "?",
+                          entry_point.value, False)
+        if only is not None and entry_point.name not in only:
+            plugins.skipped.append(SkippedPlugin(info.name, info.distribution, "not in plugins.load"))
+        elif entry_point.name in disable:
+            plugins.skipped.append(SkippedPlugin(info.name, info.distribution, "in plugins.disable"))
+        elif entry_point.name in seen:
+            plugins.skipped.append(SkippedPlugin(info.name, info.distribution,
+                                                 "another distribution has a plugin of that name"))
+        else:
+            seen.add(entry_point.name)
+            _register(plugins, info, entry_point.load)
+    plugins.not_found = sorted(set(only or ()) - seen)
+    return plugins
+
+
+def _entry_points() -> Iterable[importlib.metadata.EntryPoint]:
+    return importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
+
+
+def _register(plugins: LoadedPlugins, info: PluginInfo, load: Callable[[], Any]) -> None:
+    try:
+        module = load()
+    except Exception as error:
+        plugins.fail(info, "import", error)
+        return
+    try:
+        plugins.manager.register(module, name=info.name)
+        unknown = [caller.name for caller in plugins.manager.get_hookcallers(module) or []
+                   if caller.spec is None]
+        if unknown:
+            known = ", ".join(sorted(n for n, c in vars(plugins.manager.hook).items() if c.spec))
+            raise pluggy.PluginValidationError(
+                module, f"implements unknown hook {', '.join(unknown)}; known hooks: {known}")
+    except Exception as error:  # includes pluggy's validation of hook signatures
+        plugins.loaded.append(info)
+        plugins.fail(info, "hooks", error)
+        return
+    plugins.loaded.append(info)

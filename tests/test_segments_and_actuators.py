@@ -1,0 +1,80 @@
+"""Segments' timing and fades, and the scalar actuator plugins driving a pose."""
+
+import math
+
+import numpy as np
+import pytest
+
+from embr_kernel import Channel, Kernel, Parameter, Pose, PoseLayout, Segment, UnknownNameError, blend_pose
+
+morph_plugin = pytest.importorskip("embr_actuator_morph", reason="embr-actuator-morph is not installed")
+
+LAYOUT = PoseLayout(["root"], morph_names=["ExpSmileOpen", "ModBlinkLeft"], shader_names=["blushing"],
+                    autonomous_names=["breathingFrequency"])
+
+
+def test_segment_progress_hold_and_fades():
+    s = Segment([], start=1.0, reach=2.0, hold=0.5, fade_in=0.2, fade_out=0.1)
+    assert s.end == 2.5
+    assert [s.progress(t) for t in (0.5, 1.0, 1.5, 2.0, 2.4)] == [0.0, 0.0, 0.5, 1.0, 1.0]
+    assert s.weight(0.9) == 0.0 and s.weight(2.6) == 0.0
+    assert math.isclose(s.weight(1.1), 0.5) and s.weight(1.5) == 1.0 and math.isclose(s.weight(2.45), 0.5)
+
+
+def test_segment_rejects_impossible_times():
+    with pytest.raises(ValueError, match="before its start"):
+        Segment([], start=2.0, reach=1.0)
+    with pytest.raises(ValueError, match="hold must be >= 0"):
+        Segment([], start=0.0, reach=1.0, hold=-0.1)
+
+
+def test_morph_segment_ramps_from_the_current_pose_and_holds():
+    kernel = Kernel()
+    actuator = kernel.actuators.get("morph").create(LAYOUT, {"ExpSmileOpen": 0.8})
+    segment = Segment([actuator], start=0.0, reach=1.0, hold=1.0)
+    pose = Pose.rest(LAYOUT)
+    pose.morph[0] = 0.2  # the smile already there when the segment starts
+    segment.begin(pose)
+    policies = kernel.blend_policy_for()
+    weights = [blend_pose(pose, segment.contributions(t, pose), policies).morph[0] for t in (0.0, 0.5, 1.0, 1.7)]
+    assert np.allclose(weights, [0.2, 0.5, 0.8, 0.8])
+
+
+def test_morph_weights_are_clamped_to_ranges():
+    actuator = morph_plugin.create(LAYOUT, {"ExpSmileOpen": 3.0, "ModBlinkLeft": -1.0})
+    assert np.allclose(actuator.targets, [1.51, 0.0])  # the original's default range
+    actuator = morph_plugin.create(LAYOUT, {"ExpSmileOpen": 3.0}, ranges={"ExpSmileOpen": (0.0, 1.0)})
+    assert np.allclose(actuator.targets, [1.0])
+
+
+def test_unknown_morph_names_the_closest():
+    with pytest.raises(UnknownNameError, match="unknown morph 'ExpSmileOpn' \\(did you mean 'ExpSmileOpen'"):
+        morph_plugin.create(LAYOUT, {"ExpSmileOpn": 1.0})
+
+
+def test_sampling_before_begin_is_an_error():
+    with pytest.raises(RuntimeError, match="before begin"):
+        morph_plugin.create(LAYOUT, {"ExpSmileOpen": 1.0}).sample(0.5, Pose.rest(LAYOUT))
+
+
+def test_shader_actuator_is_unclamped_unless_declared():
+    shader = pytest.importorskip("embr_actuator_shader", reason="embr-actuator-shader is not installed")
+    assert np.allclose(shader.create(LAYOUT, {"blushing": 2.0}).targets, [2.0])
+    assert np.allclose(shader.create(LAYOUT, {"blushing": 2.0}, {"blushing": (0.0, 1.0)}).targets, [1.0])
+
+
+def test_autonomous_parameter_actuator_clamps_to_the_declared_range():
+    plugin = pytest.importorskip("embr_actuator_autonomous_parameter",
+                                 reason="embr-actuator-autonomous-parameter is not installed")
+    declared = [Parameter("breathingFrequency", 0.35, 0.0, 3.0, unit="Hz")]
+    actuator = plugin.create(LAYOUT, {"breathingFrequency": 5.0}, declared)
+    assert actuator.channel is Channel.AUTONOMOUS and np.allclose(actuator.targets, [3.0])
+
+
+def test_actuator_types_name_the_constraint_kinds_they_realise():
+    actuators = Kernel().actuators
+    kinds = {name: actuators.get(name).constraint_kinds for name in actuators}
+    assert kinds.get("morph") == ("MORPH_TARGET",)
+    for name, expected in (("shader", ("SHADER",)), ("autonomous-parameter", ("AUTONOMOUS_BEHAVIOR",))):
+        if name in kinds:
+            assert kinds[name] == expected

@@ -170,7 +170,7 @@ def test_load_plugins_allows_only_the_named(fake_site):
 def test_empty_load_plugins_loads_built_ins_only(fake_site):
     fake_site.add("nod-plugin", BEHAVIOUR_PLUGIN)
     report = kernel(EMBR_LOAD_PLUGINS="").report()
-    assert [p["name"] for p in report["plugins"]] == ["embr_kernel.default_plugins.blend_policies"]
+    assert report["plugins"] and all(p["builtin"] for p in report["plugins"])
 
 
 def test_disable_plugins_skips_the_named(fake_site):

@@ -70,12 +70,16 @@ def test_a_built_in_yields_to_an_installed_plugin_of_the_same_name(fake_site):
     assert "blend policy 'priority': my-priority wins over embr-kernel (built-in)" in result.stdout
 
 
+def kernel_without_default_character():
+    return Kernel(Config.load(use_working_directory=False, environ={"EMBR_DISABLE_PLUGINS": "embr-character-default"}))
+
+
 def test_a_name_beats_an_alias(fake_site):
     fake_site.add("default-character", CHARACTERS.format(name="default", aliases=("Amber", "Alfonse")))
-    k = kernel()
+    k = kernel_without_default_character()
     assert k.characters.get("Amber").load() == "default"
     fake_site.add("amber-character", CHARACTERS.format(name="Amber", aliases=()))
-    k = kernel()
+    k = kernel_without_default_character()
     assert k.characters.get("Amber").load() == "Amber" and k.characters.get("Alfonse").load() == "default"
     listed = {p["name"]: p["registered"] for p in k.report()["plugins"]}
     assert listed["default-character"] == {"character": ["Alfonse (alias)", "Amber (alias)", "default"]}
@@ -130,3 +134,15 @@ def test_a_broken_plugin_does_not_stop_other_commands(fake_site):
     fake_site.add("broken", "raise RuntimeError('bad plugin')\n")
     fake_site.add("greeter", COMMANDS)
     assert run_embr("greet", "you", env=fake_site.env()).stdout == "hello you\n"
+
+
+def test_an_installed_character_named_amber_wins_over_the_default_alias(fake_site):
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    fake_site.add("amber-character", CHARACTERS.format(name="Amber", aliases=()))
+    k = kernel()
+    assert k.characters.get("Amber").load() == "Amber"
+    assert k.characters.resolve("Alfonse").distribution == "embr-character-default"
+    assert any("character 'Amber': amber-character wins over embr-character-default (alias)" in n
+               for n in k.report()["notes"])
+    listed = run_embr("character", "list", env=fake_site.env()).stdout
+    assert "Amber (taken by another character)" in listed

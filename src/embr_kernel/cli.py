@@ -53,6 +53,11 @@ class State:
         return self._kernel
 
 
+def current_kernel() -> Kernel:
+    """The kernel of the running ``embr`` command (for plugins' commands)."""
+    return _state(click.get_current_context()).kernel
+
+
 def _state(ctx: click.Context) -> State:
     root = ctx.find_root()
     if not isinstance(root.obj, State):

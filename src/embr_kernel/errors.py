@@ -59,3 +59,15 @@ def listing(names: Iterable[str], kind: str) -> str:
     if not names:
         return f"no {kind} is installed"
     return f"available: {', '.join(names)}"
+
+
+class AssetError(EmbrError):
+    """A character, configuration, BVH or glTF file is malformed. Each problem
+    is one line ``file:line: message`` (``file: message`` where no line is known)."""
+
+    def __init__(self, source: str, message: str, line: int | None = None,
+                 more: Iterable[tuple[int | None, str]] = ()):
+        self.source = source
+        self.problems = [(line, message), *more]
+        self.line = line
+        super().__init__("\n".join(f"{source}:{n}: {m}" if n else f"{source}: {m}" for n, m in self.problems))

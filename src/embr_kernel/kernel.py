@@ -80,11 +80,18 @@ class Kernel:
         """The configured renderer."""
         return self.renderers.get(self.config["renderer"])
 
+    def character(self, name: str | None = None):
+        """The character ``name`` (default: the configured one), loaded with its options."""
+        package = self.characters.get(name or self.config["character"])
+        return package.load(self.options("character", package.name))
+
     def options(self, kind_key: str, name: str) -> dict[str, Any]:
-        """An implementation's declared option defaults, overridden by embr.toml."""
+        """An implementation's declared option defaults, overridden by embr.toml
+        (``name`` may be an alias: the options are the implementation's)."""
         kind = BY_KEY[kind_key]
-        declared = dict(getattr(self.registries[kind_key].get(name), "options", {}))
-        declared.update({o: s.value for o, s in self.config.options(kind.table, name).items()})
+        implementation = self.registries[kind_key].get(name)
+        declared = dict(getattr(implementation, "options", {}))
+        declared.update({o: s.value for o, s in self.config.options(kind.table, implementation.name).items()})
         return declared
 
     # -- plugins ------------------------------------------------------------

@@ -1,0 +1,496 @@
+"""The EMBR character configuration XML: the original schema, read safely,
+plus this project's extensions in their own namespace.
+
+The original elements (``character``, ``jointGroup``/``joint``/``DOF``,
+``kinematicProperties``, ``animations``, ``shaderParameter``,
+``autonomousParameter``, ``autonomousBehavior``, ``correlationMap``) mean what
+they meant to the original engine (see docs/characters.md), with its bugs
+left out: every shader parameter is read, a joint without DOFs is locked, and
+``kinematicProperties`` assigns solvers.
+
+Extensions, namespace :data:`NAMESPACE` (prefix ``embr`` by convention), as
+children of ``<character>``::
+
+    <embr:avatar file="default.glb"/>                 skinned glTF 2.0 (relative paths: to this file)
+    <embr:alias name="rhand" joint="wrist.R" frame="x y z w"/>   EMBR joint name → avatar joint,
+                                                      frame: rotation from the joint's frame to the original's
+    <embr:morph name="ExpSmileOpen" min="0" max="1.51">           logical morph = Σ weight · mesh morph
+        <embr:mix morph="mouthSmileLeft" weight="0.8"/> …
+    </embr:morph>
+    <embr:poses directory="hands" frames="embr|rest" scale="1"/>   each BVH file a stored pose (frame 0)
+    <embr:clips directory="idle" frames="embr|rest"/>               each BVH file a clip
+        (both may hold <embr:map from="LeftWrist" to="lhand"/> to map other skeletons' joint names)
+    <embr:compound name="breathing">                   the paper's predicates over clips
+        <embr:sequential><embr:clip name="inspire"/><embr:reverse><embr:clip name="inspire"/></embr:reverse></embr:sequential>
+    </embr:compound>
+    <embr:rest pose="neutral"/>                        the stored pose the engine returns to
+    <embr:setting name="spatial_scale" value="0.8"/>
+
+and, on the original elements: ``<jointGroup embr:solver="look-at">`` and
+``<shaderParameter embr:min="0" embr:max="1" embr:region="cheeks">``.
+
+Parsing never resolves entities, loads a DTD or touches the network; a
+document that declares entities is refused.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import attrs
+from lxml import etree
+
+from ..errors import AssetError
+
+NAMESPACE = "urn:embr-python:character:1"
+_E = "{%s}" % NAMESPACE
+MAX_BYTES = 16 * 1024 * 1024
+_INTERNAL_SUBSET = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
+
+_PARSER_OPTIONS = dict(resolve_entities=False, load_dtd=False, no_network=True, dtd_validation=False,
+                       huge_tree=False, remove_comments=True, remove_pis=True)
+
+
+@attrs.frozen
+class DofSpec:
+    axis: str  # "X", "Y" or "Z"
+    lower: float  # degrees, relative to rest
+    upper: float
+    gain: float
+    line: int
+
+
+@attrs.frozen
+class GroupJointSpec:
+    name: str
+    dofs: tuple[DofSpec, ...]
+    line: int
+
+
+@attrs.frozen
+class GroupSpec:
+    name: str
+    side: str | None
+    joints: tuple[GroupJointSpec, ...]
+    solver: str | None
+    line: int
+
+
+@attrs.frozen
+class ShaderSpec:
+    name: str
+    initial: float
+    minimum: float | None
+    maximum: float | None
+    region: str | None
+    line: int
+
+
+@attrs.frozen
+class MorphKeySpec:
+    morph: str
+    time: float
+    value: float
+    line: int
+
+
+@attrs.frozen
+class MorphAnimationSpec:
+    weight: str
+    keys: tuple[MorphKeySpec, ...]
+    line: int
+
+
+@attrs.frozen
+class SkeletalAnimationSpec:
+    clip: str
+    group: str
+    use_velocity: bool
+    weight: str
+    line: int
+
+
+@attrs.frozen
+class BehaviourSpec:
+    name: str
+    trigger: str
+    frequency: str
+    morph_animations: tuple[MorphAnimationSpec, ...]
+    skeletal_animations: tuple[SkeletalAnimationSpec, ...]
+    line: int
+
+
+@attrs.frozen
+class CorrelationSpec:
+    target: tuple[str, str, float, float]  # joint, type, min, max
+    source: tuple[str, str, float, float]
+    line: int
+
+
+@attrs.frozen
+class AliasSpec:
+    name: str
+    joint: str
+    frame: tuple[float, float, float, float] | None
+    line: int
+
+
+@attrs.frozen
+class MorphSpec:
+    name: str
+    components: tuple[tuple[str, float], ...]
+    minimum: float
+    maximum: float
+    line: int
+
+
+@attrs.frozen
+class LibrarySpec:
+    kind: str  # "poses" or "clips"
+    path: Path  # a directory of BVH files, or one file
+    name: str | None  # for a single file
+    frames: str  # "embr": the source skeleton follows the original's joint frames; "rest": its rest pose matches ours
+    scale: float
+    mapping: tuple[tuple[str, str], ...]
+    line: int
+
+
+@attrs.frozen
+class CompoundSpec:
+    name: str
+    tree: tuple  # ("clip", name) | ("sequential"|"parallel", (children…)) | ("reverse", child)
+    line: int
+
+
+@attrs.frozen
+class CharacterSpec:
+    name: str
+    source: str
+    line: int
+    up: str = "Z"
+    groups: tuple[GroupSpec, ...] = ()
+    solvers: tuple[tuple[str, str, int], ...] = ()  # (element, group, line)
+    animations: tuple[tuple[str, Path, int], ...] = ()
+    shaders: tuple[ShaderSpec, ...] = ()
+    autonomous: tuple[tuple[str, float, int], ...] = ()
+    behaviours: tuple[BehaviourSpec, ...] = ()
+    correlations: tuple[CorrelationSpec, ...] = ()
+    avatar: tuple[Path, int] | None = None
+    aliases: tuple[AliasSpec, ...] = ()
+    morphs: tuple[MorphSpec, ...] = ()
+    libraries: tuple[LibrarySpec, ...] = ()
+    compounds: tuple[CompoundSpec, ...] = ()
+    rest_pose: tuple[str, int] | None = None
+    settings: tuple[tuple[str, float, int], ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+def parse_xml(data: bytes, source: str) -> etree._Element:
+    """Parse ``data`` safely: no entities, DTD or network; bounded size."""
+    if len(data) > MAX_BYTES:
+        raise AssetError(source, f"the file is larger than {MAX_BYTES // (1024 * 1024)} MiB")
+    subset = _INTERNAL_SUBSET.search(data)
+    if subset and b"<!ENTITY" in subset.group(1):
+        line = data.count(b"\n", 0, subset.start(1) + subset.group(1).index(b"<!ENTITY")) + 1
+        raise AssetError(source, "the document declares entities (<!ENTITY …>); refused: entity expansion "
+                                 "is a known attack (XXE, 'billion laughs')", line)
+    parser = etree.XMLParser(**_PARSER_OPTIONS)
+    try:
+        root = etree.fromstring(data, parser)
+    except etree.XMLSyntaxError as error:
+        line = error.lineno or (error.position[0] if error.position else None)
+        message = error.msg.split(" (", 1)[0] if error.msg else str(error)
+        raise AssetError(source, f"malformed XML: {message}", line) from None
+    return root
+
+
+def read_config(path: str | Path) -> list[CharacterSpec]:
+    """Every ``<character>`` of a configuration file."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise AssetError(str(path), f"cannot read: {error.strerror}") from None
+    return parse_config(data, str(path), path.parent)
+
+
+def parse_config(data: bytes, source: str, base: Path = Path(".")) -> list[CharacterSpec]:
+    root = parse_xml(data, source)
+    reader = _Reader(source, base)
+    if root.tag != "characters":
+        reader.error(root, f"expected the root element <characters>, got <{_name(root.tag)}>")
+    characters = [reader.character(e) for e in root if e.tag == "character"]
+    for element in root:
+        if element.tag != "character":
+            reader.unknown(element, "characters")
+    if not characters and not reader.errors:
+        reader.error(root, "no <character> element")
+    if reader.errors:
+        (line, message), *more = reader.errors
+        raise AssetError(source, message, line, more)
+    return characters
+
+
+def _name(tag: str) -> str:
+    return ("embr:" + tag[len(_E):]) if tag.startswith(_E) else tag
+
+
+class _Reader:
+    """Turns elements into specs, collecting every error with its line."""
+
+    def __init__(self, source: str, base: Path):
+        self.source, self.base = source, base
+        self.errors: list[tuple[int, str]] = []
+        self.warnings: list[str] = []
+
+    # -- reporting ----------------------------------------------------------
+    def error(self, element, message: str) -> None:
+        self.errors.append((element.sourceline, message))
+
+    def warn(self, element, message: str) -> None:
+        self.warnings.append(f"{self.source}:{element.sourceline}: warning: {message}")
+
+    def unknown(self, element, parent: str) -> None:
+        if not isinstance(element.tag, str):
+            return
+        if element.tag.startswith(_E):
+            self.error(element, f"unknown element <{_name(element.tag)}> in <{parent}>")
+        else:
+            self.warn(element, f"element <{_name(element.tag)}> in <{parent}> is not part of the schema; ignored")
+
+    def attr(self, element, name: str, default=None, required: bool = True) -> str | None:
+        value = element.get(name)
+        if value is None:
+            if required and default is None:
+                self.error(element, f"<{_name(element.tag)}> needs the attribute {_name(name)}")
+            return default
+        return value.strip()
+
+    def number(self, element, name: str, default: float | None = None) -> float | None:
+        text = self.attr(element, name, None if default is None else str(default), required=default is None)
+        if text is None:
+            return default
+        try:
+            return float(text)
+        except ValueError:
+            self.error(element, f"attribute {_name(name)} of <{_name(element.tag)}> must be a number, got '{text}'")
+            return default if default is not None else 0.0
+
+    # -- elements -----------------------------------------------------------
+    def character(self, element) -> CharacterSpec:
+        self.warnings = []
+        name = self.attr(element, "name") or "?"
+        fields: dict = {"groups": [], "solvers": [], "animations": [], "shaders": [], "autonomous": [],
+                        "behaviours": [], "correlations": [], "aliases": [], "morphs": [], "libraries": [],
+                        "compounds": [], "settings": []}
+        up = "Z"
+        avatar = rest = None
+        for child in element:
+            tag = child.tag
+            if tag == "upVector":
+                up = (child.text or "").strip() or "Z"
+                if up != "Z":
+                    self.error(child, f"upVector '{up}' is not supported; agent space is Z up")
+            elif tag == "kinematics":
+                self.kinematics(child, fields)
+            elif tag == "animations":
+                for animation in child:
+                    if animation.tag == "animation":
+                        self.animation(animation, fields)
+                    else:
+                        self.unknown(animation, "animations")
+                if (child.text or "").strip():
+                    self.warn(child, "text inside <animations> (the old schema) is ignored")
+            elif tag == "animation":
+                self.warn(child, "<animation> outside <animations>; read anyway")
+                self.animation(child, fields)
+            elif tag == "shaders":
+                for parameter in child.iter("shaderParameter"):
+                    self.shader(parameter, fields)
+            elif tag == "behaviors":
+                self.behaviours(child, fields)
+            elif tag == _E + "avatar":
+                avatar = (self.base / (self.attr(child, "file") or ""), child.sourceline)
+            elif tag == _E + "alias":
+                self.alias(child, fields)
+            elif tag == _E + "morph":
+                self.morph(child, fields)
+            elif tag in (_E + "poses", _E + "clips"):
+                self.library(child, fields)
+            elif tag == _E + "compound":
+                name_ = self.attr(child, "name") or "?"
+                parts = [c for c in child if isinstance(c.tag, str)]
+                if len(parts) != 1:
+                    self.error(child, f"<embr:compound name='{name_}'> needs exactly one child")
+                else:
+                    fields["compounds"].append(CompoundSpec(name_, self.compound(parts[0]), child.sourceline))
+            elif tag == _E + "rest":
+                rest = (self.attr(child, "pose") or "", child.sourceline)
+            elif tag == _E + "setting":
+                fields["settings"].append((self.attr(child, "name") or "?", self.number(child, "value"),
+                                           child.sourceline))
+            else:
+                self.unknown(child, "character")
+        return CharacterSpec(name, self.source, element.sourceline, up, avatar=avatar, rest_pose=rest,
+                             warnings=tuple(self.warnings), **{k: tuple(v) for k, v in fields.items()})
+
+    def kinematics(self, element, fields: dict) -> None:
+        for child in element:
+            if child.tag == "jointGroups":
+                for group in child:
+                    if group.tag == "jointGroup":
+                        fields["groups"].append(self.group(group))
+                    else:
+                        self.unknown(group, "jointGroups")
+            elif child.tag == "kinematicProperties":
+                for prop in child:
+                    if prop.tag in ("HALStructure", "CCDStructure", "iterativeIKStructure", "swivel"):
+                        fields["solvers"].append((prop.tag, self.attr(prop, "ref") or "", prop.sourceline))
+                    else:
+                        self.unknown(prop, "kinematicProperties")
+            elif child.tag == "correlationMap":
+                ends = {c.tag: c for c in child if c.tag in ("targetJoint", "sourceJoint")}
+                if len(ends) != 2:
+                    self.error(child, "<correlationMap> needs a <targetJoint> and a <sourceJoint>")
+                    continue
+                target, source = (tuple([self.attr(e, "name"), self.attr(e, "type", ""),
+                                         self.number(e, "min"), self.number(e, "max")])
+                                  for e in (ends["targetJoint"], ends["sourceJoint"]))
+                fields["correlations"].append(CorrelationSpec(target, source, child.sourceline))
+            else:
+                self.unknown(child, "kinematics")
+
+    def group(self, element) -> GroupSpec:
+        joints = []
+        for container in element:
+            if container.tag != "joints":
+                self.unknown(container, "jointGroup")
+                continue
+            for joint in container:
+                if joint.tag != "joint":
+                    self.unknown(joint, "joints")
+                    continue
+                dofs = []
+                for dof in joint.iter("DOF"):
+                    axis = self.attr(dof, "axis") or ""
+                    if axis not in ("Xaxis", "Yaxis", "Zaxis"):
+                        self.error(dof, f"DOF axis must be Xaxis, Yaxis or Zaxis, got '{axis}'")
+                        continue
+                    lower, upper = self.number(dof, "lowerLimit"), self.number(dof, "upperLimit")
+                    if lower is not None and upper is not None and lower > upper:
+                        self.error(dof, f"DOF {axis}: lowerLimit {lower} is above upperLimit {upper}")
+                    dofs.append(DofSpec(axis[0], lower, upper, self.number(dof, "gain", 1.0), dof.sourceline))
+                joints.append(GroupJointSpec(self.attr(joint, "id") or "?", tuple(dofs), joint.sourceline))
+        side = element.get("sym")
+        if side is not None and side not in ("left", "right"):
+            self.warn(element, f"sym='{side}' is neither left nor right; ignored")
+            side = None
+        return GroupSpec(self.attr(element, "id") or "?", side, tuple(joints), element.get(_E + "solver"),
+                         element.sourceline)
+
+    def animation(self, element, fields: dict) -> None:
+        motion, resource = element.find("bvhmotion"), element.find("ressource")
+        if motion is None or resource is None:
+            self.error(element, "<animation> needs <bvhmotion name=…> and <ressource filepath=…>")
+            return
+        fields["animations"].append((self.attr(motion, "name") or "?",
+                                     self.base / (self.attr(resource, "filepath") or ""), element.sourceline))
+
+    def shader(self, element, fields: dict) -> None:
+        fields["shaders"].append(ShaderSpec(
+            self.attr(element, "name") or "?", self.number(element, "initialValue", 0.0),
+            self.number(element, _E + "min", None) if element.get(_E + "min") else None,
+            self.number(element, _E + "max", None) if element.get(_E + "max") else None,
+            element.get(_E + "region"), element.sourceline))
+
+    def behaviours(self, element, fields: dict) -> None:
+        for child in element:
+            if child.tag == "autonomousParameters":
+                for parameter in child.iter("autonomousParameter"):
+                    fields["autonomous"].append((self.attr(parameter, "name") or "?",
+                                                 self.number(parameter, "initialValue"), parameter.sourceline))
+            elif child.tag == "autonomousBehavior":
+                morph, skeletal = [], []
+                for actuator in child:
+                    if actuator.tag == "actuatorMorphAnimation":
+                        keys = tuple(MorphKeySpec(self.attr(k, "name") or "?", self.number(k, "relativeKey"),
+                                                  self.number(k, "value"), k.sourceline)
+                                     for k in actuator.iter("morphKey"))
+                        if not keys:
+                            self.error(actuator, "<actuatorMorphAnimation> needs at least one <morphKey>")
+                        morph.append(MorphAnimationSpec(self.attr(actuator, "value") or "?", keys, actuator.sourceline))
+                    elif actuator.tag == "actuatorSkelAnimation":
+                        velocity = (self.attr(actuator, "useVelocity", "False") or "").lower() == "true"
+                        skeletal.append(SkeletalAnimationSpec(
+                            self.attr(actuator, "animation") or "?", self.attr(actuator, "jointGroup") or "?",
+                            velocity, self.attr(actuator, "value") or "?", actuator.sourceline))
+                    else:
+                        self.unknown(actuator, "autonomousBehavior")
+                trigger = self.attr(child, "type") or "random"
+                if trigger not in ("periodic", "random", "event"):
+                    self.warn(child, f"behaviour type '{trigger}' is read as 'random', as the original did")
+                    trigger = "random"
+                fields["behaviours"].append(BehaviourSpec(
+                    self.attr(child, "name") or "?", trigger, self.attr(child, "frequency") or "?",
+                    tuple(morph), tuple(skeletal), child.sourceline))
+            else:
+                self.unknown(child, "behaviors")
+
+    def alias(self, element, fields: dict) -> None:
+        frame = element.get("frame")
+        quat = None
+        if frame is not None:
+            try:
+                values = tuple(float(v) for v in frame.split())
+            except ValueError:
+                values = ()
+            if len(values) != 4:
+                self.error(element, f"frame must be a quaternion 'x y z w', got '{frame}'")
+            else:
+                quat = values
+        fields["aliases"].append(AliasSpec(self.attr(element, "name") or "?", self.attr(element, "joint") or "?",
+                                           quat, element.sourceline))
+
+    def morph(self, element, fields: dict) -> None:
+        components = []
+        for mix in element:
+            if mix.tag == _E + "mix":
+                components.append((self.attr(mix, "morph") or "?", self.number(mix, "weight", 1.0)))
+            else:
+                self.unknown(mix, "embr:morph")
+        fields["morphs"].append(MorphSpec(self.attr(element, "name") or "?", tuple(components),
+                                          self.number(element, "min", 0.0), self.number(element, "max", 1.51),
+                                          element.sourceline))
+
+    def library(self, element, fields: dict) -> None:
+        kind = element.tag[len(_E):]
+        directory, file = element.get("directory"), element.get("file")
+        if (directory is None) == (file is None):
+            self.error(element, f"<embr:{kind}> needs either directory= or file=")
+            return
+        frames = element.get("frames", "embr")
+        if frames not in ("embr", "rest"):
+            self.error(element, f"frames must be 'embr' or 'rest', got '{frames}'")
+        mapping = []
+        for child in element:
+            if child.tag == _E + "map":
+                mapping.append((self.attr(child, "from") or "?", self.attr(child, "to") or "?"))
+            else:
+                self.unknown(child, f"embr:{kind}")
+        fields["libraries"].append(LibrarySpec(kind, self.base / (directory or file), element.get("name"), frames,
+                                               self.number(element, "scale", 1.0), tuple(mapping),
+                                               element.sourceline))
+
+    def compound(self, element) -> tuple:
+        tag = element.tag[len(_E):] if element.tag.startswith(_E) else element.tag
+        children = [c for c in element if isinstance(c.tag, str)]
+        if tag == "clip":
+            return ("clip", self.attr(element, "name") or "?", element.sourceline)
+        if tag == "reverse" and len(children) == 1:
+            return ("reverse", self.compound(children[0]), element.sourceline)
+        if tag in ("sequential", "parallel") and children:
+            return (tag, tuple(self.compound(c) for c in children), element.sourceline)
+        self.error(element, f"<{_name(element.tag)}> is not a compound animation part (expected embr:clip, "
+                            "embr:sequential or embr:parallel with children, embr:reverse with one child)")
+        return ("clip", "?", element.sourceline)

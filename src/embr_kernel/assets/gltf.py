@@ -1,0 +1,493 @@
+"""glTF 2.0 avatars (GLB or .gltf): skin, joint hierarchy, morph targets,
+materials and base-colour textures, read into and written from agent space.
+
+glTF is Y up with the asset facing +Z (its left is +X); agent space is Z up,
+facing −Y, left +X. :data:`GLTF_TO_AGENT` is the one rotation between them
+(+90° about X), applied here and nowhere else.
+
+Per-vertex masks (e.g. the cheek region of the ``blushing`` shader) travel as
+application-specific vertex attributes ``_MASK_<NAME>`` (float, 0..1).
+"""
+
+from __future__ import annotations
+
+import base64
+import io
+from pathlib import Path
+
+import numpy as np
+import pygltflib
+
+from .. import quaternion
+from ..character import Material, Mesh, Submesh
+from ..errors import AssetError
+from ..skeleton import Skeleton
+
+GLTF_TO_AGENT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+AGENT_TO_GLTF = GLTF_TO_AGENT.T
+_G4 = np.eye(4)
+_G4[:3, :3] = GLTF_TO_AGENT
+
+_COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
+_NORMALIZED_SCALE = {np.int8: 127.0, np.uint8: 255.0, np.int16: 32767.0, np.uint16: 65535.0}
+
+
+# -- reading ------------------------------------------------------------------
+
+def read_gltf(path: str | Path) -> tuple[Skeleton, Mesh, list[str]]:
+    """The skeleton of the first skin, every mesh it deforms merged into one
+    :class:`Mesh`, and warnings about what was adapted."""
+    path = Path(path)
+    source = str(path)
+    try:
+        gltf = pygltflib.GLTF2().load(str(path))
+    except Exception as error:  # pygltflib raises many kinds for a broken file
+        raise AssetError(source, f"not a readable glTF 2.0 file: {error}") from None
+    if gltf is None:
+        raise AssetError(source, "not a readable glTF 2.0 file")
+    reader = _GltfReader(gltf, path)
+    if not gltf.skins:
+        raise AssetError(source, "the file has no skin: a character needs a skinned mesh (glTF 'skins')")
+    warnings = [f"{source}: warning: only the first of {len(gltf.skins)} skins is used"] if len(gltf.skins) > 1 else []
+    skeleton, order = reader.skeleton(gltf.skins[0])
+    mesh = reader.mesh(0, order, warnings)
+    return skeleton, mesh, warnings
+
+
+class _GltfReader:
+    def __init__(self, gltf: pygltflib.GLTF2, path: Path):
+        self.gltf, self.path, self.source = gltf, path, str(path)
+        self._blob = gltf.binary_blob() if path.suffix.lower() == ".glb" else None
+        self._buffers: dict[int, bytes] = {}
+
+    def fail(self, message: str):
+        raise AssetError(self.source, message)
+
+    # buffers and accessors
+    def buffer(self, index: int) -> bytes:
+        if index not in self._buffers:
+            buffer = self.gltf.buffers[index]
+            if buffer.uri is None:
+                if self._blob is None:
+                    self.fail(f"buffer {index} has no uri and there is no GLB binary chunk")
+                self._buffers[index] = self._blob
+            elif buffer.uri.startswith("data:"):
+                self._buffers[index] = base64.b64decode(buffer.uri.split(",", 1)[1])
+            else:
+                try:
+                    self._buffers[index] = (self.path.parent / buffer.uri).read_bytes()
+                except OSError as error:
+                    self.fail(f"buffer {index}: cannot read {buffer.uri}: {error.strerror}")
+        return self._buffers[index]
+
+    def view_bytes(self, index: int) -> tuple[bytes, int, int | None]:
+        view = self.gltf.bufferViews[index]
+        data = self.buffer(view.buffer)
+        start = view.byteOffset or 0
+        if start + view.byteLength > len(data):
+            self.fail(f"bufferView {index} runs past the end of its buffer")
+        return data, start, view.byteStride
+
+    def accessor(self, index: int) -> np.ndarray:
+        try:
+            accessor = self.gltf.accessors[index]
+        except (IndexError, TypeError):
+            self.fail(f"accessor {index} does not exist")
+        dtype = _COMPONENTS.get(accessor.componentType)
+        width = _WIDTH.get(accessor.type)
+        if dtype is None or width is None:
+            self.fail(f"accessor {index} has an unsupported component type or type")
+        count = accessor.count
+        if accessor.bufferView is None:
+            values = np.zeros((count, width), dtype=dtype)
+        else:
+            data, start, stride = self.view_bytes(accessor.bufferView)
+            start += accessor.byteOffset or 0
+            item = np.dtype(dtype).itemsize * width
+            stride = stride or item
+            needed = start + stride * (count - 1) + item if count else start
+            if needed > len(data):
+                self.fail(f"accessor {index} reads past the end of its buffer")
+            raw = np.frombuffer(data, dtype=np.uint8, count=needed - start, offset=start)
+            if stride == item:
+                values = raw.view(dtype).reshape(count, width).copy()
+            else:
+                rows = np.lib.stride_tricks.as_strided(raw, shape=(count, item), strides=(stride, 1))
+                values = rows.copy().view(dtype).reshape(count, width)
+        if accessor.sparse is not None:
+            sparse = accessor.sparse
+            idx_data, idx_start, _ = self.view_bytes(sparse.indices.bufferView)
+            idx_type = _COMPONENTS[sparse.indices.componentType]
+            indices = np.frombuffer(idx_data, dtype=idx_type, count=sparse.count,
+                                    offset=idx_start + (sparse.indices.byteOffset or 0))
+            val_data, val_start, _ = self.view_bytes(sparse.values.bufferView)
+            replacement = np.frombuffer(val_data, dtype=dtype, count=sparse.count * width,
+                                        offset=val_start + (sparse.values.byteOffset or 0)).reshape(-1, width)
+            if indices.size and indices.max() >= count:
+                self.fail(f"accessor {index}: a sparse index is out of range")
+            values = values.copy()
+            values[indices.astype(np.intp)] = replacement
+        values = values.astype(np.float64) / _NORMALIZED_SCALE[dtype] if accessor.normalized and dtype in \
+            _NORMALIZED_SCALE else values
+        return values[:, 0] if width == 1 else values
+
+    # nodes
+    def local_matrix(self, node: pygltflib.Node) -> np.ndarray:
+        if node.matrix is not None and len(node.matrix) == 16:
+            return np.array(node.matrix, dtype=float).reshape(4, 4).T  # glTF is column-major
+        m = np.eye(4)
+        if node.rotation is not None:
+            m[:3, :3] = quaternion.to_matrix(np.array(node.rotation, dtype=float))
+        if node.scale is not None:
+            m[:3, :3] = m[:3, :3] * np.array(node.scale, dtype=float)
+        if node.translation is not None:
+            m[:3, 3] = node.translation
+        return m
+
+    def node_parents(self) -> dict[int, int]:
+        parents = {}
+        for i, node in enumerate(self.gltf.nodes):
+            for child in node.children or []:
+                parents[child] = i
+        return parents
+
+    def world_matrices(self) -> list[np.ndarray]:
+        parents = self.node_parents()
+        cache: dict[int, np.ndarray] = {}
+
+        def world(i: int, depth: int = 0) -> np.ndarray:
+            if depth > len(self.gltf.nodes):
+                self.fail("the node hierarchy has a cycle")
+            if i not in cache:
+                local = self.local_matrix(self.gltf.nodes[i])
+                cache[i] = world(parents[i], depth + 1) @ local if i in parents else local
+            return cache[i]
+
+        return [world(i) for i in range(len(self.gltf.nodes))]
+
+    def skeleton(self, skin: pygltflib.Skin) -> tuple[Skeleton, np.ndarray]:
+        joints = list(skin.joints or [])
+        if not joints:
+            self.fail("the skin has no joints")
+        if any(j >= len(self.gltf.nodes) for j in joints):
+            self.fail("the skin names a joint node that does not exist")
+        parents = self.node_parents()
+        worlds = self.world_matrices()
+        joint_set = set(joints)
+
+        def joint_parent(node: int) -> int | None:
+            while node in parents:
+                node = parents[node]
+                if node in joint_set:
+                    return node
+            return None
+
+        def depth(node: int) -> int:
+            return 0 if joint_parent(node) is None else 1 + depth(joint_parent(node))
+
+        ordered = sorted(joints, key=lambda n: (depth(n), joints.index(n)))  # parents first
+        position = {node: i for i, node in enumerate(ordered)}
+        names, parent_index, rotation, translation = [], [], [], []
+        for node in ordered:
+            name = self.gltf.nodes[node].name or f"joint{node}"
+            if name in names:
+                self.fail(f"two joints are named '{name}'")
+            names.append(name)
+            parent = joint_parent(node)
+            if parent is None:
+                local = _G4 @ worlds[node]  # roots carry everything above them, into agent space
+                parent_index.append(-1)
+            else:
+                local = np.linalg.inv(worlds[parent]) @ worlds[node]
+                parent_index.append(position[parent])
+            scale = np.linalg.norm(local[:3, :3], axis=0)
+            rotation.append(quaternion.from_matrix(local[:3, :3] / np.where(scale > 1e-12, scale, 1.0)))
+            translation.append(local[:3, 3])
+        order = np.array([position[n] for n in joints])  # skin joint index → skeleton index
+        return Skeleton(names, parent_index, np.array(rotation), np.array(translation)), order
+
+    def mesh(self, skin_index: int, order: np.ndarray, warnings: list[str]) -> Mesh:
+        skin = self.gltf.skins[skin_index]
+        skinned = [n for n in self.gltf.nodes if n.skin == skin_index and n.mesh is not None]
+        if not skinned:
+            self.fail("no mesh uses the skin")
+        joint_count = len(order)
+        if skin.inverseBindMatrices is not None:
+            ibm = self.accessor(skin.inverseBindMatrices).reshape(-1, 4, 4).transpose(0, 2, 1)
+            if len(ibm) != joint_count:
+                self.fail("the skin has a different number of inverse bind matrices than joints")
+        else:
+            ibm = np.tile(np.eye(4), (joint_count, 1, 1))
+        inverse_bind = np.empty_like(ibm)
+        inverse_bind[order] = ibm @ np.linalg.inv(_G4)
+
+        parts: list[dict] = []  # one per distinct vertex set (primitives may share their attributes)
+        triangles: list[tuple[str, int, np.ndarray, int]] = []  # (name, part, indices, material)
+        morph_names: list[str] = []
+        materials: list[Material] = []
+        material_index: dict[int | None, int] = {}
+        part_of: dict[tuple, int] = {}
+        for node in skinned:
+            mesh = self.gltf.meshes[node.mesh]
+            names = list((mesh.extras or {}).get("targetNames", [])) if isinstance(mesh.extras, dict) else []
+            for p, primitive in enumerate(mesh.primitives):
+                label = (primitive.extras or {}).get("name") if isinstance(primitive.extras, dict) else None
+                label = label or f"{mesh.name or 'mesh'}.{p}"
+                if primitive.mode not in (None, 4):
+                    warnings.append(f"{self.source}: warning: primitive '{label}' is not triangles; skipped")
+                    continue
+                key = tuple(sorted((k, v) for k, v in vars(primitive.attributes).items() if v is not None))
+                if key not in part_of:
+                    part = self.primitive(primitive, label, order, warnings)
+                    part["targets"] = self.targets(primitive, names, mesh.name, morph_names)
+                    part_of[key] = len(parts)
+                    parts.append(part)
+                part_index = part_of[key]
+                indices = self.triangles(primitive, label, len(parts[part_index]["positions"]))
+                if primitive.material not in material_index:
+                    material_index[primitive.material] = len(materials)
+                    materials.append(self.material(primitive.material))
+                triangles.append((label, part_index, indices, material_index[primitive.material]))
+        if not triangles:
+            self.fail("the skinned mesh has no triangles")
+        offsets = np.cumsum([0] + [len(p["positions"]) for p in parts])
+        vertex_count = offsets[-1]
+        deltas = np.zeros((len(morph_names), vertex_count, 3), np.float32)
+        for part, start in zip(parts, offsets):
+            for name, delta in part["targets"].items():
+                deltas[morph_names.index(name), start:start + len(delta)] = delta
+        all_indices, submeshes, cursor = [], [], 0
+        for label, part_index, indices, material in triangles:
+            all_indices.append(indices + offsets[part_index])
+            submeshes.append(Submesh(label, cursor, len(indices), material))
+            cursor += len(indices)
+        mask_names = sorted({m for p in parts for m in p["masks"]})
+        masks = {m: np.concatenate([p["masks"].get(m, np.zeros(len(p["positions"]), np.float32)) for p in parts])
+                 for m in mask_names}
+        has_uv, has_color = all(p["uvs"] is not None for p in parts), any(p["colors"] is not None for p in parts)
+        return Mesh(
+            positions=np.concatenate([p["positions"] for p in parts]).astype(np.float32),
+            normals=np.concatenate([p["normals"] for p in parts]).astype(np.float32),
+            indices=np.concatenate(all_indices).astype(np.uint32),
+            joints=np.concatenate([p["joints"] for p in parts]),
+            weights=np.concatenate([p["weights"] for p in parts]).astype(np.float32),
+            inverse_bind=inverse_bind,
+            uvs=np.concatenate([p["uvs"] for p in parts]).astype(np.float32) if has_uv else None,
+            colors=np.concatenate([p["colors"] if p["colors"] is not None else
+                                   np.ones((len(p["positions"]), 4), np.float32) for p in parts])
+            if has_color else None,
+            morph_names=tuple(morph_names), morph_deltas=deltas, submeshes=tuple(submeshes),
+            materials=tuple(materials), masks=masks)
+
+    def targets(self, primitive, names: list[str], mesh_name: str | None, morph_names: list[str]) -> dict:
+        targets = {}
+        for t, target in enumerate(primitive.targets or []):
+            name = names[t] if t < len(names) else f"{mesh_name or 'mesh'}.{t}"
+            accessor = target.get("POSITION") if isinstance(target, dict) else getattr(target, "POSITION", None)
+            if accessor is not None:
+                targets[name] = self.accessor(accessor) @ GLTF_TO_AGENT.T
+                if name not in morph_names:
+                    morph_names.append(name)
+        return targets
+
+    def triangles(self, primitive, name: str, count: int) -> np.ndarray:
+        indices = self.accessor(primitive.indices).astype(np.int64) if primitive.indices is not None else \
+            np.arange(count)
+        if len(indices) % 3 or (len(indices) and (indices.max() >= count or indices.min() < 0)):
+            self.fail(f"primitive '{name}': triangle indices are out of range or not a multiple of 3")
+        return indices.reshape(-1, 3)
+
+    def primitive(self, primitive, name: str, order: np.ndarray, warnings: list[str]) -> dict:
+        attributes = primitive.attributes
+        if attributes.POSITION is None:
+            self.fail(f"mesh '{name}' has a primitive without POSITION")
+        positions = self.accessor(attributes.POSITION) @ GLTF_TO_AGENT.T
+        count = len(positions)
+        normals = self.accessor(attributes.NORMAL) @ GLTF_TO_AGENT.T if attributes.NORMAL is not None else \
+            np.zeros((count, 3))
+        joint_sets = [a for a in ("JOINTS_0", "JOINTS_1") if getattr(attributes, a, None) is not None]
+        if not joint_sets or attributes.WEIGHTS_0 is None:
+            self.fail(f"mesh '{name}' is not skinned (no JOINTS_0 / WEIGHTS_0)")
+        joints = np.concatenate([self.accessor(getattr(attributes, a)) for a in joint_sets], axis=1).astype(np.int64)
+        weights = np.concatenate([self.accessor(getattr(attributes, w)) for w in ("WEIGHTS_0", "WEIGHTS_1")
+                                  if getattr(attributes, w, None) is not None], axis=1)
+        if joints.shape != weights.shape or joints.shape[0] != count:
+            self.fail(f"mesh '{name}': JOINTS and WEIGHTS do not match")
+        if joints.size and (joints.max() >= len(order) or joints.min() < 0):
+            self.fail(f"mesh '{name}': a vertex names a joint outside the skin")
+        if joints.shape[1] > 4:
+            if np.any(np.sort(weights, axis=1)[:, :-4] > 0):
+                warnings.append(f"{self.source}: warning: mesh '{name}' has vertices with more than 4 influences; "
+                                "kept the 4 largest and renormalised")
+            top = np.argsort(-weights, axis=1)[:, :4]
+            joints = np.take_along_axis(joints, top, axis=1)
+            weights = np.take_along_axis(weights, top, axis=1)
+        total = weights.sum(axis=1, keepdims=True)
+        weights = np.divide(weights, total, out=np.tile([1.0, 0, 0, 0], (count, 1)), where=total > 0)
+        uvs = self.accessor(attributes.TEXCOORD_0) if attributes.TEXCOORD_0 is not None else None
+        colors = None
+        if attributes.COLOR_0 is not None:
+            colors = self.accessor(attributes.COLOR_0)
+            if colors.shape[1] == 3:
+                colors = np.concatenate([colors, np.ones((count, 1))], axis=1)
+        masks = {}
+        extra = attributes.__dict__ if hasattr(attributes, "__dict__") else {}
+        for key, accessor in extra.items():
+            if key.startswith("_MASK_") and accessor is not None:
+                masks[key[len("_MASK_"):].lower()] = self.accessor(accessor).astype(np.float32)
+        return {"name": name, "positions": positions, "normals": normals, "joints": order[joints], "weights": weights,
+                "uvs": uvs, "colors": colors, "masks": masks}
+
+    def material(self, index: int | None) -> Material:
+        if index is None:
+            return Material("default")
+        material = self.gltf.materials[index]
+        pbr = material.pbrMetallicRoughness
+        color = tuple(pbr.baseColorFactor) if pbr and pbr.baseColorFactor else (1.0, 1.0, 1.0, 1.0)
+        roughness = pbr.roughnessFactor if pbr and pbr.roughnessFactor is not None else 1.0
+        texture = None
+        if pbr and pbr.baseColorTexture is not None:
+            texture = self.image(self.gltf.textures[pbr.baseColorTexture.index].source)
+        return Material(material.name or f"material{index}", color, texture, roughness)
+
+    def image(self, index: int) -> np.ndarray:
+        from PIL import Image
+        image = self.gltf.images[index]
+        if image.bufferView is not None:
+            data, start, _ = self.view_bytes(image.bufferView)
+            raw = data[start:start + self.gltf.bufferViews[image.bufferView].byteLength]
+        elif image.uri and image.uri.startswith("data:"):
+            raw = base64.b64decode(image.uri.split(",", 1)[1])
+        elif image.uri:
+            raw = (self.path.parent / image.uri).read_bytes()
+        else:
+            self.fail(f"image {index} has no data")
+        try:
+            return np.asarray(Image.open(io.BytesIO(raw)).convert("RGBA"))
+        except Exception as error:
+            self.fail(f"image {index} cannot be decoded: {error}")
+
+
+# -- writing ------------------------------------------------------------------
+
+def write_glb(path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "character",
+              extras: dict | None = None) -> None:
+    """Write a skinned, morphing character (agent space) as GLB; morph targets
+    are stored as sparse accessors (only the vertices each one moves)."""
+    writer = _GltfWriter()
+    gltf = writer.gltf
+    gltf.asset = pygltflib.Asset(version="2.0", generator="embr-kernel")
+    # joints: one node each, in skeleton order; roots go into glTF space
+    for j, joint_name in enumerate(skeleton.joint_names):
+        rotation, translation = skeleton.rest_rotation[j], skeleton.rest_translation[j]
+        if skeleton.parents[j] < 0:
+            to_gltf = quaternion.from_matrix(AGENT_TO_GLTF)
+            rotation = quaternion.multiply(to_gltf, rotation)
+            translation = AGENT_TO_GLTF @ translation
+        gltf.nodes.append(pygltflib.Node(name=joint_name, rotation=[float(v) for v in rotation],
+                                         translation=[float(v) for v in translation]))
+    for j, parent in enumerate(skeleton.parents):
+        if parent >= 0:
+            gltf.nodes[parent].children.append(j)
+    ibm = np.array([m @ _G4 for m in mesh.inverse_bind])  # glTF space → joint space
+    skin = pygltflib.Skin(joints=list(range(len(skeleton))), inverseBindMatrices=writer.add(
+        ibm.transpose(0, 2, 1).reshape(-1, 16).astype(np.float32), "MAT4"),
+        skeleton=int(np.flatnonzero(skeleton.parents < 0)[0]))
+    gltf.skins.append(skin)
+
+    positions = (mesh.positions @ AGENT_TO_GLTF.T).astype(np.float32)
+    attributes = pygltflib.Attributes(
+        POSITION=writer.add(positions, "VEC3", bounds=True),
+        NORMAL=writer.add((mesh.normals @ AGENT_TO_GLTF.T).astype(np.float32), "VEC3"),
+        JOINTS_0=writer.add(mesh.joints.astype(np.uint16), "VEC4"),
+        WEIGHTS_0=writer.add(mesh.weights.astype(np.float32), "VEC4"))
+    if mesh.uvs is not None:
+        attributes.TEXCOORD_0 = writer.add(mesh.uvs.astype(np.float32), "VEC2")
+    if mesh.colors is not None:
+        attributes.COLOR_0 = writer.add(mesh.colors.astype(np.float32), "VEC4")
+    for mask_name, values in sorted(mesh.masks.items()):
+        setattr(attributes, f"_MASK_{mask_name.upper()}", writer.add(values.astype(np.float32), "SCALAR"))
+    targets = []
+    for m in range(len(mesh.morph_names)):
+        delta = (mesh.morph_deltas[m] @ AGENT_TO_GLTF.T).astype(np.float32)
+        moved = np.flatnonzero(np.any(np.abs(delta) > 1e-7, axis=1)).astype(np.uint32)
+        targets.append({"POSITION": writer.add_sparse(delta, moved)})
+    for material in mesh.materials:
+        pbr = pygltflib.PbrMetallicRoughness(baseColorFactor=[float(c) for c in material.base_color],
+                                             metallicFactor=0.0, roughnessFactor=float(material.roughness))
+        if material.texture is not None:
+            pbr.baseColorTexture = pygltflib.TextureInfo(index=writer.add_texture(material.texture))
+        gltf.materials.append(pygltflib.Material(name=material.name, pbrMetallicRoughness=pbr,
+                                                 alphaMode="BLEND" if material.base_color[3] < 1 else "OPAQUE"))
+    submeshes = mesh.submeshes or (Submesh("mesh", 0, len(mesh.indices), 0),)
+    primitives = []
+    for sub in submeshes:
+        indices = mesh.indices[sub.start:sub.start + sub.count].astype(np.uint32).reshape(-1)
+        primitives.append(pygltflib.Primitive(
+            attributes=attributes, indices=writer.add(indices, "SCALAR", target=34963),
+            material=sub.material if mesh.materials else None, targets=targets or None, extras={"name": sub.name}))
+    gltf.meshes.append(pygltflib.Mesh(name=name, primitives=primitives,
+                                      extras={"targetNames": list(mesh.morph_names)},
+                                      weights=[0.0] * len(mesh.morph_names) or None))
+    gltf.nodes.append(pygltflib.Node(name=name, mesh=0, skin=0))
+    roots = [int(r) for r in np.flatnonzero(skeleton.parents < 0)] + [len(gltf.nodes) - 1]
+    gltf.scenes.append(pygltflib.Scene(name=name, nodes=roots))
+    gltf.scene = 0
+    if extras:
+        gltf.extras = extras
+    writer.finish(path)
+
+
+class _GltfWriter:
+    def __init__(self):
+        self.gltf = pygltflib.GLTF2()
+        self.blob = bytearray()
+
+    def _view(self, data: bytes, target: int | None = None) -> int:
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        self.gltf.bufferViews.append(pygltflib.BufferView(buffer=0, byteOffset=len(self.blob),
+                                                          byteLength=len(data), target=target))
+        self.blob.extend(data)
+        return len(self.gltf.bufferViews) - 1
+
+    def add(self, array: np.ndarray, kind: str, bounds: bool = False, target: int | None = 34962) -> int:
+        component = {np.dtype(np.float32): 5126, np.dtype(np.uint16): 5123, np.dtype(np.uint32): 5125,
+                     np.dtype(np.uint8): 5121}[array.dtype]
+        view = self._view(np.ascontiguousarray(array).tobytes(), target if kind != "MAT4" else None)
+        flat = array.reshape(len(array), -1)
+        accessor = pygltflib.Accessor(bufferView=view, componentType=component, count=len(array), type=kind)
+        if bounds:
+            accessor.min, accessor.max = flat.min(axis=0).tolist(), flat.max(axis=0).tolist()
+        self.gltf.accessors.append(accessor)
+        return len(self.gltf.accessors) - 1
+
+    def add_sparse(self, values: np.ndarray, moved: np.ndarray) -> int:
+        accessor = pygltflib.Accessor(componentType=5126, count=len(values), type="VEC3",
+                                      min=values.min(axis=0).tolist() if len(values) else [0, 0, 0],
+                                      max=values.max(axis=0).tolist() if len(values) else [0, 0, 0])
+        if len(moved):
+            accessor.sparse = pygltflib.Sparse(
+                count=len(moved),
+                indices=pygltflib.AccessorSparseIndices(bufferView=self._view(moved.tobytes()), componentType=5125),
+                values=pygltflib.AccessorSparseValues(bufferView=self._view(np.ascontiguousarray(values[moved]).tobytes())))
+        self.gltf.accessors.append(accessor)
+        return len(self.gltf.accessors) - 1
+
+    def add_texture(self, image: np.ndarray) -> int:
+        from PIL import Image
+        out = io.BytesIO()
+        Image.fromarray(image).save(out, format="PNG", optimize=True)
+        self.gltf.images.append(pygltflib.Image(bufferView=self._view(out.getvalue()), mimeType="image/png"))
+        if not self.gltf.samplers:
+            self.gltf.samplers.append(pygltflib.Sampler(magFilter=9729, minFilter=9987, wrapS=10497, wrapT=10497))
+        self.gltf.textures.append(pygltflib.Texture(sampler=0, source=len(self.gltf.images) - 1))
+        return len(self.gltf.textures) - 1
+
+    def finish(self, path: str | Path) -> None:
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        self.gltf.buffers.append(pygltflib.Buffer(byteLength=len(self.blob)))
+        self.gltf.set_binary_blob(bytes(self.blob))
+        self.gltf.save_binary(str(path))

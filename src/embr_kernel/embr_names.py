@@ -1,0 +1,54 @@
+"""The names the original EMBR scripts and engine use, for checking a character.
+
+``REQUIRED`` must resolve on a character for the original scripts (and the
+engine's look-at and arm IK) to run at all; ``USED`` are further names real
+scripts use: a script naming one the character lacks is rejected, not the
+character.
+"""
+
+from __future__ import annotations
+
+REQUIRED = {
+    "joint": ("rhand", "lhand", "rhumerus", "lhumerus", "rradius", "lradius", "rclavicle", "lclavicle", "head",
+              "headEnd", "neck", "spine1", "spine4", "leye", "reye", "leyeEnd", "reyeEnd"),
+    "body group": ("rarm", "larm", "rhand", "lhand", "headNeck", "eyes", "spine", "headThorax", "headAbdomen",
+                   "head", "all"),
+}
+
+USED = {
+    "joint": tuple(f"{n}{p}.{s}" for s in ("Left", "Right") for n in range(1, 6) for p in ("Cp", "Mcp", "Prox", "Dist"))
+    + ("root", "spine2", "spine3", "headDir"),
+    "morph": ("ExpSmileClosed", "ExpSmileOpen", "ExpAnger", "ExpDisgust", "ExpFear", "ExpSad", "ModBlinkLeft",
+              "ModBlinkRight", "ModEyeSquintLeft", "ModEyeSquintRight", "ModBrowUpLeft", "ModBrowUpRight",
+              "ModBrowDownLeft", "ModBrowDownRight", "ModBrowInLeft", "ModBrowInRight", "ModLookDown", "inspire",
+              "Phonoh", "Phonbigaah", "Phonaah", "PhonW", "Phonch,J,sh", "PhonB,M,P", "Phoneh", "PhonD,S,T", "Phonee",
+              "Phonth", "Phonooh,Q", "PhonN", "Phoni", "PhonF,V", "PhonK", "PhonR"),
+    "shader parameter": ("blushing",),
+    "autonomous parameter": ("breathingFrequency", "breathingAmplitude", "blinkIntensity", "blinkProbability"),
+    "pose": ("hands_open-relaxed", "hands_open-straight", "hands_open-spread", "hands_fist", "hands_index",
+             "hands_purse", "hands_claw", "hands_ring", "hands_thumbUp", "default", "joy", "fear", "shy", "shame2"),
+    "clip": ("idle2", "idle3", "idle4", "idle6", "poseNeutral"),
+}
+
+
+def missing_names(character) -> dict[str, dict[str, list[str]]]:
+    """``{"required": {kind: [names]}, "used": {kind: [names]}}`` the character lacks."""
+    have = {
+        "joint": lambda n: _has(character.joint, n),
+        "body group": lambda n: n in character.groups,
+        "morph": lambda n: n in character.layout.morph_names,
+        "shader parameter": lambda n: n in character.layout.shader_names,
+        "autonomous parameter": lambda n: n in character.layout.autonomous_names,
+        "pose": lambda n: n in character.poses,
+        "clip": lambda n: n in character.clips,
+    }
+    return {level: {kind: [n for n in names if not have[kind](n)] for kind, names in table.items()}
+            for level, table in (("required", REQUIRED), ("used", USED))}
+
+
+def _has(lookup, name: str) -> bool:
+    try:
+        lookup(name)
+        return True
+    except LookupError:
+        return False

@@ -1,0 +1,94 @@
+"""glTF 2.0 avatars: hierarchy, weights, morphs, materials; errors; bring your own avatar."""
+
+import numpy as np
+import pygltflib
+import pytest
+
+from embr_kernel.assets.gltf import read_gltf, write_glb
+from embr_kernel.errors import AssetError
+
+from .avatars import MIXAMO, chain_skeleton, mixamo_configuration, write_avatar
+from .conftest import run_embr
+
+THREE = chain_skeleton(["root", "spine", "head"], [-1, 0, 1], [[0, 0, 0.9], [0, 0, 0.3], [0, 0, 0.4]])
+
+
+def test_a_tiny_skinned_character_round_trips(tmp_path):
+    mesh = write_avatar(tmp_path / "tiny.glb", THREE, {"smile": (2, (0.0, -0.01, 0.0)), "blink": (1, (0.0, 0.0, -0.005))})
+    skeleton, read, warnings = read_gltf(tmp_path / "tiny.glb")
+    assert skeleton.joint_names == ("root", "spine", "head") and list(skeleton.parents) == [-1, 0, 1]
+    assert np.allclose(skeleton.rest_world()[0], THREE.rest_world()[0], atol=1e-6)
+    assert np.allclose(read.positions, mesh.positions, atol=1e-6)  # converted back into agent space
+    assert np.array_equal(read.joints[:, 0], mesh.joints[:, 0]) and np.allclose(read.weights, mesh.weights)
+    assert read.morph_names == ("smile", "blink") and np.allclose(read.morph_deltas, mesh.morph_deltas, atol=1e-7)
+    assert np.allclose(read.inverse_bind, mesh.inverse_bind, atol=1e-6)
+    assert read.materials[0].base_color == pytest.approx((0.8, 0.6, 0.5, 1.0))
+    assert np.allclose(read.masks["cheeks"], mesh.masks["cheeks"]) and warnings == []
+
+
+def test_the_file_is_y_up_facing_plus_z(tmp_path):
+    write_avatar(tmp_path / "tiny.glb", THREE, {"smile": (2, (0.0, -0.01, 0.0))})
+    gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))
+    accessor = gltf.accessors[gltf.meshes[0].primitives[0].attributes.POSITION]
+    assert accessor.max[1] > 1.5 and abs(accessor.max[2]) < 0.05  # agent Z (up) is glTF Y
+    assert gltf.accessors[gltf.meshes[0].primitives[0].targets[0]["POSITION"]].sparse is not None
+
+
+def test_a_file_without_a_skin_is_refused(tmp_path):
+    gltf = pygltflib.GLTF2(scenes=[pygltflib.Scene(nodes=[0])], nodes=[pygltflib.Node(name="lonely")])
+    gltf.save(str(tmp_path / "static.gltf"))
+    with pytest.raises(AssetError, match=r"static.gltf: the file has no skin"):
+        read_gltf(tmp_path / "static.gltf")
+
+
+def test_broken_files_give_clear_errors(tmp_path):
+    (tmp_path / "junk.glb").write_bytes(b"not a gltf at all")
+    with pytest.raises(AssetError, match="junk.glb: not a readable glTF 2.0 file"):
+        read_gltf(tmp_path / "junk.glb")
+    write_avatar(tmp_path / "tiny.glb", THREE)
+    gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))
+    gltf.accessors[gltf.meshes[0].primitives[0].attributes.POSITION].count = 10 ** 6
+    gltf.save_binary(str(tmp_path / "broken.glb"))
+    with pytest.raises(AssetError, match="broken.glb: accessor .* reads past the end of its buffer"):
+        read_gltf(tmp_path / "broken.glb")
+
+
+def test_more_than_four_influences_keep_the_largest(tmp_path):
+    write_avatar(tmp_path / "tiny.glb", THREE)
+    gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))
+    blob = bytearray(gltf.binary_blob())
+    count = gltf.accessors[gltf.meshes[0].primitives[0].attributes.WEIGHTS_0].count
+    extra_j = np.tile(np.array([1, 2, 0, 1], np.uint16), (count, 1))
+    extra_w = np.tile(np.array([0.3, 0.2, 0.1, 0.05], np.float32), (count, 1))
+    for array, kind, attribute in ((extra_j, 5123, "JOINTS_1"), (extra_w, 5126, "WEIGHTS_1")):
+        gltf.bufferViews.append(pygltflib.BufferView(buffer=0, byteOffset=len(blob), byteLength=array.nbytes))
+        blob.extend(array.tobytes())
+        gltf.accessors.append(pygltflib.Accessor(bufferView=len(gltf.bufferViews) - 1, componentType=kind,
+                                                 count=count, type="VEC4"))
+        setattr(gltf.meshes[0].primitives[0].attributes, attribute, len(gltf.accessors) - 1)
+    gltf.buffers[0].byteLength = len(blob)
+    gltf.set_binary_blob(bytes(blob))
+    gltf.save_binary(str(tmp_path / "eight.glb"))
+    _, mesh, warnings = read_gltf(tmp_path / "eight.glb")
+    assert any("more than 4 influences" in w for w in warnings)
+    assert np.allclose(mesh.weights.sum(1), 1) and np.allclose(mesh.weights[0], np.array([1, 0.3, 0.2, 0.1]) / 1.6)
+
+
+def mixamo_avatar(tmp_path, skip=None):
+    names, parents, offsets = zip(*MIXAMO)
+    write_avatar(tmp_path / "mixy.glb", chain_skeleton(list(names), list(parents), list(offsets)))
+    (tmp_path / "mixy.xml").write_text(mixamo_configuration("mixy.glb", skip))
+    return tmp_path / "mixy.xml"
+
+
+def test_bring_your_own_avatar_passes_the_check(tmp_path):
+    result = run_embr("character", "check", str(mixamo_avatar(tmp_path)))
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "Mixy: every EMBR name the original scripts need resolves" in result.stdout
+    assert "missing poses (used by original scripts)" in result.stdout  # reported, not required
+
+
+def test_an_unmapped_name_is_named_by_the_check(tmp_path):
+    result = run_embr("character", "check", str(mixamo_avatar(tmp_path, skip="leyeEnd")))
+    assert result.returncode != 0
+    assert "unknown joint 'leyeEnd' in joint group 'leye'" in result.stderr

@@ -1,0 +1,59 @@
+"""The default character of EMBR for Python: a CC0 MakeHuman-based avatar that answers to the
+original scripts' ``Amber`` and ``Alfonse``.
+
+Its data (``data/default.glb``, ``data/character.xml``) is built by ``builder/build.py`` from the
+CC0 assets of the ``anny`` wheel; the hand shapes, postures and idle clips are written here.
+Options (``[characters.default]`` in embr.toml): ``poses`` and ``clips``, folders of BVH files in
+the original joint-frame convention (the Amber/Alfonse/Max skeleton) to add as stored poses /
+clips, each file under its name.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import embr_kernel as embr
+from embr_kernel.assets.loader import load_character
+from embr_kernel.character import Character
+
+from . import hands, idle, postures
+
+DATA = Path(__file__).parent / "data"
+CONFIGURATION = DATA / "character.xml"
+
+
+def _poses():
+    poses = {"neutral": lambda c: postures.neutral(c)}
+    poses.update({name: (lambda c, n=name: hands.hand_shape(c, n)) for name in hands.SHAPES})
+    poses.update({name: (lambda c, n=name: postures.posture(c, n)) for name in postures.POSTURES})
+    return poses
+
+
+def _clips():
+    clips = {name: (lambda c, n=name: idle.idle_clip(c, n)) for name in idle.KEYS}
+    clips["inspire"] = idle.inspire_clip
+    return clips
+
+
+@functools.lru_cache(maxsize=8)
+def _load(poses: tuple[str, ...], clips: tuple[str, ...]) -> Character:
+    libraries = [("poses", Path(p)) for p in poses] + [("clips", Path(p)) for p in clips]
+    return load_character(CONFIGURATION, extra_poses=_poses(), extra_clips=_clips(), libraries=libraries)
+
+
+class DefaultCharacter:
+    name = "default"
+    aliases = ("Amber", "Alfonse")
+    options = {"poses": [], "clips": []}
+
+    def load(self, options: Mapping[str, Any] | None = None) -> Character:
+        options = {**self.options, **(options or {})}
+        return _load(tuple(options["poses"]), tuple(options["clips"]))
+
+
+@embr.hookimpl
+def register_characters(register):
+    register(DefaultCharacter())

@@ -92,3 +92,13 @@ def test_an_unmapped_name_is_named_by_the_check(tmp_path):
     result = run_embr("character", "check", str(mixamo_avatar(tmp_path, skip="leyeEnd")))
     assert result.returncode != 0
     assert "unknown joint 'leyeEnd' in joint group 'leye'" in result.stderr
+
+
+def test_text_gltf_with_an_external_buffer(tmp_path):
+    write_avatar(tmp_path / "tiny.glb", THREE, {"smile": (2, (0.0, -0.01, 0.0))})
+    gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))
+    gltf.convert_buffers(pygltflib.BufferFormat.BINFILE)
+    gltf.save(str(tmp_path / "tiny.gltf"))
+    assert (tmp_path / "tiny.gltf").read_text().lstrip().startswith("{")
+    skeleton, mesh, _ = read_gltf(tmp_path / "tiny.gltf")
+    assert skeleton.joint_names == ("root", "spine", "head") and mesh.morph_names == ("smile",)

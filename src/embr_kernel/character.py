@@ -255,12 +255,16 @@ class Character:
 
     def apply(self, pose: Pose, stored: StoredPose, joints: Sequence[int] | None = None) -> None:
         """Write ``stored``'s rotations into ``pose`` (only ``joints`` if given)."""
+        self.apply_to(pose.rotation, stored, joints)
+
+    def apply_to(self, rotation: np.ndarray, stored: StoredPose, joints: Sequence[int] | None = None) -> None:
+        """Write ``stored``'s rotations into a (J, 4) array of local rotations."""
         indices = self.skeleton.indices(stored.joint_names)
-        rotation = stored.rotation
+        values = stored.rotation
         if joints is not None:
             keep = np.isin(indices, joints)
-            indices, rotation = indices[keep], rotation[keep]
-        pose.rotation[indices] = rotation
+            indices, values = indices[keep], values[keep]
+        rotation[indices] = values
 
     # -- morphs ---------------------------------------------------------------
     def morph_matrix(self) -> np.ndarray:

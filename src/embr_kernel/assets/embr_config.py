@@ -18,7 +18,7 @@ children of ``<character>``::
         <embr:mix morph="mouthSmileLeft" weight="0.8"/> …
     </embr:morph>
     <embr:poses directory="hands" frames="embr|rest" scale="1"/>   each BVH file a stored pose (frame 0)
-    <embr:clips directory="idle" frames="embr|rest"/>               each BVH file a clip
+    <embr:clips directory="mocap" frames="rest" reference="tpose" up="Y" scale="0.01"/>   each BVH file a clip
         (both may hold <embr:map from="LeftWrist" to="lhand"/> to map other skeletons' joint names)
     <embr:compound name="breathing">                   the paper's predicates over clips
         <embr:sequential><embr:clip name="inspire"/><embr:reverse><embr:clip name="inspire"/></embr:reverse></embr:sequential>
@@ -154,6 +154,8 @@ class LibrarySpec:
     scale: float
     mapping: tuple[tuple[str, str], ...]
     line: int
+    up: str = "Z"  # the source's up axis: "Z" (EMBR, Blender) or "Y" (most mocap)
+    reference: str | None = None  # frames="rest": the character's stored pose matching the source's rest pose
 
 
 @attrs.frozen
@@ -478,9 +480,12 @@ class _Reader:
                 mapping.append((self.attr(child, "from") or "?", self.attr(child, "to") or "?"))
             else:
                 self.unknown(child, f"embr:{kind}")
+        up = element.get("up", "Z")
+        if up not in ("Y", "Z"):
+            self.error(element, f"up must be 'Y' or 'Z', got '{up}'")
         fields["libraries"].append(LibrarySpec(kind, self.base / (directory or file), element.get("name"), frames,
                                                self.number(element, "scale", 1.0), tuple(mapping),
-                                               element.sourceline))
+                                               element.sourceline, up, element.get("reference")))
 
     def compound(self, element) -> tuple:
         tag = element.tag[len(_E):] if element.tag.startswith(_E) else element.tag

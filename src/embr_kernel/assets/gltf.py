@@ -385,6 +385,7 @@ def write_glb(path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "cha
             to_gltf = quaternion.from_matrix(AGENT_TO_GLTF)
             rotation = quaternion.multiply(to_gltf, rotation)
             translation = AGENT_TO_GLTF @ translation
+        rotation = np.clip(quaternion.normalize(rotation), -1.0, 1.0)
         gltf.nodes.append(pygltflib.Node(name=joint_name, rotation=[float(v) for v in rotation],
                                          translation=[float(v) for v in translation]))
     for j, parent in enumerate(skeleton.parents):
@@ -400,7 +401,7 @@ def write_glb(path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "cha
     attributes = pygltflib.Attributes(
         POSITION=writer.add(positions, "VEC3", bounds=True),
         NORMAL=writer.add((mesh.normals @ AGENT_TO_GLTF.T).astype(np.float32), "VEC3"),
-        JOINTS_0=writer.add(mesh.joints.astype(np.uint16), "VEC4"),
+        JOINTS_0=writer.add(np.where(mesh.weights > 0, mesh.joints, 0).astype(np.uint16), "VEC4"),
         WEIGHTS_0=writer.add(mesh.weights.astype(np.float32), "VEC4"))
     if mesh.uvs is not None:
         attributes.TEXCOORD_0 = writer.add(mesh.uvs.astype(np.float32), "VEC2")
@@ -464,7 +465,7 @@ class _GltfWriter:
         return len(self.gltf.accessors) - 1
 
     def add_sparse(self, values: np.ndarray, moved: np.ndarray) -> int:
-        accessor = pygltflib.Accessor(componentType=5126, count=len(values), type="VEC3",
+        accessor = pygltflib.Accessor(componentType=5126, count=len(values), type="VEC3", byteOffset=None,
                                       min=values.min(axis=0).tolist() if len(values) else [0, 0, 0],
                                       max=values.max(axis=0).tolist() if len(values) else [0, 0, 0])
         if len(moved):

@@ -311,19 +311,24 @@ class _Builder:
         return tuple(result)
 
     # -- libraries ------------------------------------------------------------
-    def bvh_loader(self, path: Path, name: str, kind: str, line: int, frames: str = "embr", up: str = "Z",
-                   scale: float = 1.0, mapping: Iterable[tuple[str, str]] = ()):
+    def bvh_loader(self, path: Path, name: str, kind: str, line: int, library: LibrarySpec | None = None):
         source = self.spec.source
-        mapping = dict(mapping)
+        frames, up, scale = (library.frames, library.up, library.scale) if library else ("embr", "Z", 1.0)
+        mapping = dict(library.mapping) if library else {}
+        reference_name = library.reference if library else None
 
         def load(character: Character):
             if not path.is_file():
                 raise AssetError(source, f"{kind} '{name}': {path} does not exist", line)
             bvh = read_bvh(path, scale)
             # the rest pose itself is retargeted over the bind pose, every other entry over the rest pose
-            reference = character.bind_pose().rotation if name == character.rest_pose_name else None
+            base = character.bind_pose().rotation if name == character.rest_pose_name else None
+            reference = None
+            if reference_name is not None:
+                reference = character.rest_pose().rotation
+                character.apply_to(reference, character.pose(reference_name))
             convert = pose_from_bvh if kind == "pose" else clip_from_bvh
-            return convert(bvh, character, name, mapping, frames, up, reference=reference)
+            return convert(bvh, character, name, mapping, frames, up, base=base, reference=reference)
         return load
 
     def library(self, library: LibrarySpec, target: Library, later) -> None:
@@ -333,12 +338,10 @@ class _Builder:
             if not files:
                 self.warnings.append(f"{self.spec.source}:{library.line}: warning: no .bvh files in {library.path}")
             for file in files:
-                target.add(file.stem, later(self.bvh_loader(file, file.stem, kind, library.line, library.frames,
-                                                            "Z", library.scale, library.mapping)))
+                target.add(file.stem, later(self.bvh_loader(file, file.stem, kind, library.line, library)))
         elif library.path.is_file():
             name = library.name or library.path.stem
-            target.add(name, later(self.bvh_loader(library.path, name, kind, library.line, library.frames, "Z",
-                                                   library.scale, library.mapping)))
+            target.add(name, later(self.bvh_loader(library.path, name, kind, library.line, library)))
         else:
             where = f"line {library.line}" if library.line else "configured"
             self.problem(library.line, f"{library.kind} {library.path} ({where}) is neither a folder nor a file")

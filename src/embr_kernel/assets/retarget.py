@@ -54,16 +54,18 @@ def joint_mapping(source: Skeleton, character: Character, explicit: Mapping[str,
 
 
 def retarget(source: Skeleton, rotation: np.ndarray, character: Character, mapping: Mapping[int, int],
-             frames: str = "embr", up: str = "Z", reference: np.ndarray | None = None) -> np.ndarray:
+             frames: str = "embr", up: str = "Z", base: np.ndarray | None = None,
+             reference: np.ndarray | None = None) -> np.ndarray:
     """Character local rotations (F, J, 4) for source local rotations
-    (F, Js, 4); unmapped character joints keep ``reference`` (default: the
-    character's rest pose)."""
+    (F, Js, 4). Unmapped character joints keep ``base`` (default: the
+    character's rest pose); with ``frames="rest"``, ``reference`` is the
+    character's pose matching the source's rest pose (default: ``base``)."""
     source_world = source.world(rotation)[1]
     if up == "Y":
         source_world = quaternion.multiply(_Y_UP, source_world)
-    if reference is None:
-        reference = character.rest_pose().rotation
-    reference_world = character.skeleton.world(reference)[1]
+    if base is None:
+        base = character.rest_pose().rotation
+    reference_world = character.skeleton.world(base if reference is None else reference)[1]
     if frames == "embr":
         offset = {t: quaternion.conjugate(character.embr_frame(t)) for t in mapping.values()}
     elif frames == "rest":
@@ -86,29 +88,31 @@ def retarget(source: Skeleton, rotation: np.ndarray, character: Character, mappi
             local[:, j] = world[:, j] if parent < 0 else quaternion.multiply(
                 quaternion.conjugate(world[:, parent]), world[:, j])
         else:
-            local[:, j] = reference[j]
+            local[:, j] = base[j]
             world[:, j] = local[:, j] if parent < 0 else quaternion.multiply(world[:, parent], local[:, j])
     return quaternion.normalize(local)
 
 
 def pose_from_bvh(bvh: Bvh, character: Character, name: str, explicit: Mapping[str, str] = (),
-                  frames: str = "embr", up: str = "Z", frame: int = 0,
+                  frames: str = "embr", up: str = "Z", frame: int = 0, base: np.ndarray | None = None,
                   reference: np.ndarray | None = None) -> StoredPose:
     """One frame of ``bvh`` as a stored pose of the character's mapped joints."""
     source = bvh.skeleton()
     mapping = joint_mapping(source, character, explicit)
-    local = retarget(source, bvh.local_rotation()[frame:frame + 1], character, mapping, frames, up, reference)[0]
+    local = retarget(source, bvh.local_rotation()[frame:frame + 1], character, mapping, frames, up, base,
+                     reference)[0]
     targets = sorted(mapping.values())
     return StoredPose(name, [character.skeleton.joint_names[t] for t in targets], local[targets], bvh.source)
 
 
 def clip_from_bvh(bvh: Bvh, character: Character, name: str, explicit: Mapping[str, str] = (),
-                  frames: str = "embr", up: str = "Z", reference: np.ndarray | None = None) -> Clip:
+                  frames: str = "embr", up: str = "Z", base: np.ndarray | None = None,
+                  reference: np.ndarray | None = None) -> Clip:
     """All frames of ``bvh`` as a clip of the character's mapped joints, with
     the root's displacement (relative to the first frame) in agent space."""
     source = bvh.skeleton()
     mapping = joint_mapping(source, character, explicit)
-    local = retarget(source, bvh.local_rotation(), character, mapping, frames, up, reference)
+    local = retarget(source, bvh.local_rotation(), character, mapping, frames, up, base, reference)
     targets = sorted(mapping.values())
     translation = np.broadcast_to(character.skeleton.rest_translation[targets],
                                   (bvh.frame_count, len(targets), 3)).copy()

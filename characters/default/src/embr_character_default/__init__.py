@@ -26,7 +26,7 @@ CONFIGURATION = DATA / "character.xml"
 
 
 def _poses():
-    poses = {"neutral": lambda c: postures.neutral(c)}
+    poses = {"neutral": postures.neutral, "tpose": postures.tpose}
     poses.update({name: (lambda c, n=name: hands.hand_shape(c, n)) for name in hands.SHAPES})
     poses.update({name: (lambda c, n=name: postures.posture(c, n)) for name in postures.POSTURES})
     return poses

@@ -22,6 +22,10 @@ NEUTRAL = {
     **both_sides(hands.table(hands.SHAPES["hands_open-relaxed"])),
 }
 
+#: Arms held out horizontally, palms down, from the A-pose: the rest pose of most motion capture
+#: (a reference for retargeting with frames="rest").
+TPOSE = both_sides({"lclavicle": (-8, 0, 0), "lhumerus": (56, 0, 0), "lradius": (0, 0, 43), "lhand": (0, 0, 0)})
+
 POSTURES = {
     "default": {},
     "joy": {"spine3": (-4, 0, 0), "spine4": (-4, 0, 0), "neck": (-4, 0, 0), "head": (-8, 0, 0),
@@ -49,6 +53,10 @@ def neutral_rotations(character: Character) -> np.ndarray:
 
 def neutral(character: Character, name: str = "neutral"):
     return stored_pose(character, name, NEUTRAL)
+
+
+def tpose(character: Character, name: str = "tpose"):
+    return stored_pose(character, name, TPOSE)
 
 
 def posture(character: Character, name: str):

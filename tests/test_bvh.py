@@ -38,7 +38,7 @@ def test_channels_compose_in_their_listed_order():
     assert np.allclose(np.abs(np.sum(rotation[0, 0] * expected_root.as_quat())), 1)
     assert np.allclose(np.abs(np.sum(rotation[0, 1] * expected_chest.as_quat())), 1)
     translation = bvh.local_translation()
-    assert np.allclose(translation[:, 0], [[0.01, 0.02, 0.03], [0.04, 0.05, 0.06]])  # scaled to metres
+    assert np.allclose(translation[:, 0], [[0.01, 0.02, 0.03], [0.04, 0.05, 0.06]])  # channels, in metres
     assert np.allclose(translation[:, 1], [0, 0.1, 0])
     assert np.allclose(bvh.end_sites[1], [0, 0.05, 0])
     clip = bvh.clip()

@@ -118,10 +118,10 @@ def test_implementation_options_are_checked_against_declarations(tmp_path, fake_
 
 
 def test_options_of_uninstalled_implementations_are_ignored(tmp_path):
-    write(tmp_path, '[renderers.pyvista]\nwindow_size = [640, 480]\n')
+    write(tmp_path, '[renderers.ogre]\nwindow_size = [640, 480]\n')
     result = run_embr("config", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
-    assert "[renderers.pyvista] is ignored" in result.stdout
+    assert "[renderers.ogre] is ignored" in result.stdout
 
 
 def test_options_need_a_table_per_implementation(tmp_path):

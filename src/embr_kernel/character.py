@@ -101,6 +101,8 @@ class ShaderParameter:
     maximum: float = 1.0
     #: Name of the per-vertex mask (``Mesh.masks``) the effect is confined to, or None for the whole skin.
     region: str | None = None
+    #: The character's own effect: GLSL operating on ``colour``, ``value`` and ``mask`` (see embr_kernel.shading).
+    glsl: str | None = None
 
 
 @attrs.frozen
@@ -252,6 +254,15 @@ class Character:
         if self.rest_pose_name is not None:
             self.apply(pose, self.pose(self.rest_pose_name))
         return pose
+
+    def reference_rotation(self, name: str) -> np.ndarray:
+        """Local rotations of a reference pose for retargeting: ``bind`` (the
+        avatar's bind pose), or a stored pose applied over the rest pose."""
+        if name == "bind":
+            return self.skeleton.rest_rotation.copy()
+        rotation = self.rest_pose().rotation
+        self.apply_to(rotation, self.pose(name))
+        return rotation
 
     def apply(self, pose: Pose, stored: StoredPose, joints: Sequence[int] | None = None) -> None:
         """Write ``stored``'s rotations into ``pose`` (only ``joints`` if given)."""

@@ -58,7 +58,10 @@ class Key:
 
 KERNEL_KEYS: dict[str, Key] = {
     "renderer": Key("moderngl", str, "renderer that draws the characters"),
-    "character": Key("default", str, "character a script drives when none is configured"),
+    "character": Key("Amber", str, "character (instance name) a script drives when none is configured"),
+    "camera": Key("upper", str, "camera: upper, full, face, or x,y,z@tx,ty,tz"),
+    "size": Key("640x480", str, "frame size, WIDTHxHEIGHT"),
+    "fps": Key(30.0, float, "frames per second of renders and bakes"),
     **{f"blending.{c.value}": Key("priority", str, f"blend policy for the {c.value} channel")
        for c in Channel},
     "plugins.load": Key(None, list, "load only these plugins (all when unset)"),
@@ -196,7 +199,9 @@ def _check(path: Path_, value: Any, source: str) -> None:
             return
         if expected is not list and isinstance(value, expected):
             return
-        wanted = {str: "a string", bool: "true or false", list: "a list of strings"}[expected]
+        if expected is float and isinstance(value, int) and not isinstance(value, bool):
+            return
+        wanted = {str: "a string", bool: "true or false", list: "a list of strings", float: "a number"}[expected]
         raise ConfigError(f"{source}: {key} must be {wanted}, got {value!r}")
     if path[0] in BY_TABLE and len(path) == 3:
         return

@@ -31,4 +31,9 @@ KNOWN_DISTRIBUTIONS = {
     ("actuator", "shader"): "embr-actuator-shader",
     ("actuator", "autonomous-parameter"): "embr-actuator-autonomous-parameter",
     ("behaviour", "blinking"): "embr-autonomous-blinking",
+    ("renderer", "moderngl"): "embr-renderer-moderngl",
+    ("renderer", "pyvista"): "embr-renderer-pyvista",
+    ("character", "default"): "embr-character-default",
+    ("character", "Amber"): "embr-character-default",
+    ("character", "Alfonse"): "embr-character-default",
 }

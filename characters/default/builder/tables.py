@@ -54,6 +54,10 @@ for _side, _embr, _mh in (("l", "Left", "L"), ("r", "Right", "R")):
 
 
 def _kind(embr: str) -> str:
+    if embr == "root":
+        return "root"
+    if embr.startswith("hip."):
+        return "hip"
     if embr in ("headDir", "headEnd") or "eye" in embr:
         return "forward"
     if embr.startswith(("hip.", "femur.", "tibia.", "foot.")):
@@ -72,7 +76,8 @@ def embr_frame(embr: str, ours: str, skeleton, bones: dict, index: dict) -> np.n
     (R_embr = R_ours · C). The convention, read from the original Amber rig: +Y along the bone
     toward the child; the spine, neck and head have +Z forward and +X to the character's left; the
     head ends and eyes look along +Y with +Z up; along the arms and fingers +Z is the back of the hand
-    (so the default NORMAL, −Z, is the palm normal), up along the clavicles; the legs have +Z outward."""
+    (so the default NORMAL, −Z, is the palm normal), up along the clavicles and hip bones; the legs have +Z
+    outward; the root has +Y up, +X forward and +Z to the character's right."""
     world = skeleton.rest_world()[1][index[ours]]
     bone = bones[ours]
     y = bone["tail"] - bone["head"]
@@ -81,7 +86,9 @@ def embr_frame(embr: str, ours: str, skeleton, bones: dict, index: dict) -> np.n
     kind = _kind(embr)
     if kind == "spine":
         hint = np.array([0.0, -1.0, 0.0])
-    elif kind in ("forward", "clavicle"):
+    elif kind == "root":  # the original's root: +Y up, +X forward, +Z to the right
+        y, hint = np.array([0.0, 0.0, 1.0]), np.array([-1.0, 0.0, 0.0])
+    elif kind in ("forward", "clavicle", "hip"):
         hint = np.array([0.0, 0.0, 1.0])
     elif kind == "leg":
         hint = np.array([side, 0.0, 0.0])

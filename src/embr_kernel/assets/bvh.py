@@ -2,8 +2,10 @@
 
 Rotation channels compose in the order they are listed (``Zrotation
 Xrotation Yrotation`` is R = Rz·Rx·Ry, intrinsic), as BVH and the original
-engine read them. A joint's translation is its OFFSET plus its position
-channels. Lengths are scaled by ``scale`` on reading (e.g. 0.01 for
+engine read them. A joint's translation is its OFFSET, or, where it has
+position channels, those channels (they give the whole local translation:
+files whose joints all carry six channels, like the older Amber rig's,
+repeat the OFFSET there). Lengths are scaled by ``scale`` on reading (e.g. 0.01 for
 centimetres); the original Amber files are in metres.
 """
 
@@ -60,13 +62,13 @@ class Bvh:
         return rotation
 
     def local_translation(self) -> np.ndarray:
-        """(F, J, 3) local translations: OFFSET + position channels."""
+        """(F, J, 3) local translations: the position channels where a joint has them, else its OFFSET."""
         translation = np.tile(self.offsets, (self.frame_count, 1, 1))
         column = 0
         for joint, channels in enumerate(self.channels):
             for k, c in enumerate(channels):
                 if c in _POSITIONS:
-                    translation[:, joint, _POSITIONS[c]] += self.motion[:, column + k]
+                    translation[:, joint, _POSITIONS[c]] = self.motion[:, column + k]
             column += len(channels)
         return translation
 

@@ -27,7 +27,7 @@ children of ``<character>``::
     <embr:setting name="spatial_scale" value="0.8"/>
 
 and, on the original elements: ``<jointGroup embr:solver="look-at">`` and
-``<shaderParameter embr:min="0" embr:max="1" embr:region="cheeks">``.
+``<shaderParameter embr:min="0" embr:max="1" embr:region="cheeks" embr:glsl="effect.glsl">``.
 
 Parsing never resolves entities, loads a DTD or touches the network; a
 document that declares entities is refused.
@@ -85,6 +85,7 @@ class ShaderSpec:
     maximum: float | None
     region: str | None
     line: int
+    glsl: Path | None = None
 
 
 @attrs.frozen
@@ -404,7 +405,8 @@ class _Reader:
             self.attr(element, "name") or "?", self.number(element, "initialValue", 0.0),
             self.number(element, _E + "min", None) if element.get(_E + "min") else None,
             self.number(element, _E + "max", None) if element.get(_E + "max") else None,
-            element.get(_E + "region"), element.sourceline))
+            element.get(_E + "region"), element.sourceline,
+            self.base / element.get(_E + "glsl") if element.get(_E + "glsl") else None))
 
     def behaviours(self, element, fields: dict) -> None:
         for child in element:

@@ -282,9 +282,17 @@ class _Builder:
             if shader.region is not None and mesh is not None and shader.region not in masks:
                 self.problem(shader.line, f"shader parameter '{shader.name}': region '{shader.region}' is not a "
                                           f"mask of the avatar{did_you_mean(shader.region, masks)}")
+            glsl = None
+            if shader.glsl is not None:
+                try:
+                    glsl = shader.glsl.read_text()
+                except OSError as error:
+                    self.problem(shader.line, f"shader parameter '{shader.name}': cannot read {shader.glsl}: "
+                                              f"{error.strerror}")
             result.append(ShaderParameter(shader.name, shader.initial,
                                           -math.inf if shader.minimum is None else shader.minimum,
-                                          math.inf if shader.maximum is None else shader.maximum, shader.region))
+                                          math.inf if shader.maximum is None else shader.maximum, shader.region,
+                                          glsl))
         return tuple(result)
 
     def behaviours(self, morph_names: set[str], parameters: Mapping[str, float]) -> tuple[BehaviourDefinition, ...]:
@@ -323,10 +331,7 @@ class _Builder:
             bvh = read_bvh(path, scale)
             # the rest pose itself is retargeted over the bind pose, every other entry over the rest pose
             base = character.bind_pose().rotation if name == character.rest_pose_name else None
-            reference = None
-            if reference_name is not None:
-                reference = character.rest_pose().rotation
-                character.apply_to(reference, character.pose(reference_name))
+            reference = character.reference_rotation(reference_name) if reference_name is not None else None
             convert = pose_from_bvh if kind == "pose" else clip_from_bvh
             return convert(bvh, character, name, mapping, frames, up, base=base, reference=reference)
         return load

@@ -6,7 +6,7 @@
     <upVector>Z</upVector>
     <embr:avatar file="default.glb"/>
     <embr:rest pose="neutral"/>
-    <embr:alias name="root" joint="root" frame="0.000000 -0.000000 -0.000000 1.000000"/>
+    <embr:alias name="root" joint="root" frame="-0.486303 -0.513332 0.486303 0.513332"/>
     <embr:alias name="spine1" joint="spine05" frame="0.000000 -0.000000 0.000000 1.000000"/>
     <embr:alias name="spine2" joint="spine04" frame="0.000000 -0.000000 0.000000 1.000000"/>
     <embr:alias name="spine3" joint="spine02" frame="0.000000 0.000000 0.000000 1.000000"/>
@@ -21,11 +21,11 @@
     <embr:alias name="rhead_eye" joint="special05.R" frame="0.000000 -0.999232 -0.000000 0.039184"/>
     <embr:alias name="reye" joint="eye.R" frame="-0.000000 0.002571 0.000000 0.999997"/>
     <embr:alias name="reyeEnd" joint="eyeEnd.R" frame="0.000000 0.000000 0.000000 -1.000000"/>
-    <embr:alias name="hip.Left" joint="pelvis.L" frame="0.000000 -0.850497 -0.000000 0.525979"/>
+    <embr:alias name="hip.Left" joint="pelvis.L" frame="0.000000 -0.988191 0.000000 0.153225"/>
     <embr:alias name="femur.Left" joint="upperleg01.L" frame="-0.000000 0.694873 0.000000 0.719132"/>
     <embr:alias name="tibia.Left" joint="lowerleg01.L" frame="-0.000000 0.707747 0.000000 0.706466"/>
     <embr:alias name="foot.Left" joint="foot.L" frame="0.000000 0.676825 -0.000000 0.736144"/>
-    <embr:alias name="hip.Right" joint="pelvis.R" frame="-0.000000 0.850497 0.000000 0.525979"/>
+    <embr:alias name="hip.Right" joint="pelvis.R" frame="0.000000 0.988191 -0.000000 0.153225"/>
     <embr:alias name="femur.Right" joint="upperleg01.R" frame="-0.000000 -0.694873 -0.000000 0.719132"/>
     <embr:alias name="tibia.Right" joint="lowerleg01.R" frame="-0.000000 -0.707747 -0.000000 0.706466"/>
     <embr:alias name="foot.Right" joint="foot.R" frame="0.000000 -0.676825 0.000000 0.736144"/>

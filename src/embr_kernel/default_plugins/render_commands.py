@@ -1,0 +1,246 @@
+"""``embr snapshot``, ``embr render``, ``embr view`` and ``embr track``: drawing characters and tracks
+with the configured renderer."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from embr_kernel.camera import Camera
+from embr_kernel.cli import current_kernel
+from embr_kernel.errors import ConfigError, EmbrError
+from embr_kernel.hookspecs import hookimpl
+from embr_kernel.pose import Channel
+from embr_kernel.renderer import SceneCharacter
+from embr_kernel.track import PoseTrack, Scene
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+        if width < 16 or height < 16 or width > 8192 or height > 8192:
+            raise ValueError
+    except ValueError:
+        raise ConfigError(f"size '{text}': expected WIDTHxHEIGHT, e.g. 640x480 (16 to 8192)") from None
+    return width, height
+
+
+def parse_assignments(items, what: str) -> dict[str, float]:
+    values = {}
+    for item in items:
+        name, sep, value = item.rpartition("=")
+        try:
+            values[name] = float(value)
+        except ValueError:
+            name = ""
+        if not sep or not name:
+            raise ConfigError(f"--{what} expects NAME=VALUE, got '{item}'")
+    return values
+
+
+def _session(renderer: str | None, characters, size, window=False):
+    kernel = current_kernel()
+    name = renderer or kernel.config["renderer"]
+    implementation = kernel.renderers.get(name)
+    return implementation.open(characters, size, kernel.options("renderer", name), window=window)
+
+
+def _scene_characters(scene: Scene):
+    kernel = current_kernel()
+    characters = []
+    for track in scene.tracks:
+        character = kernel.character(track.character_type)
+        problems = track.check(character)
+        if problems:
+            raise EmbrError(f"track of '{track.character}': " + "; ".join(problems))
+        characters.append(SceneCharacter(track.character, character, scene.placement(track.character)))
+    return characters
+
+
+def _camera(text: str | None, characters) -> Camera:
+    return Camera.parse(text or current_kernel().config["camera"], [(c.character, c.placement) for c in characters])
+
+
+def _options(function):
+    for option in reversed([
+        click.option("--renderer", metavar="NAME", help="Renderer (default: embr.toml's renderer)."),
+        click.option("--size", metavar="WxH", help="Frame size (default: embr.toml's size, 640x480)."),
+        click.option("--camera", metavar="PRESET|x,y,z@tx,ty,tz", help="upper, full, face, or position@target."),
+    ]):
+        function = option(function)
+    return function
+
+
+@hookimpl
+def register_commands(cli):
+    @cli.command("snapshot")
+    @click.option("--character", metavar="NAME", help="Character (default: embr.toml's character).")
+    @click.option("--pose", "poses", multiple=True, metavar="NAME", help="Stored pose(s) to apply, in order.")
+    @click.option("--morph", "morphs", multiple=True, metavar="NAME=W", help="A morph weight.")
+    @click.option("--shader", "shaders", multiple=True, metavar="NAME=V", help="A shader parameter, e.g. blushing=1.")
+    @_options
+    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="The PNG to write.")
+    def snapshot(character, poses, morphs, shaders, renderer, size, camera, output):
+        """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
+        from PIL import Image
+        kernel = current_kernel()
+        loaded = kernel.character(character)
+        pose = loaded.rest_pose()
+        for name in poses:
+            loaded.apply(pose, loaded.pose(name))
+        for channel, values in ((Channel.MORPH, parse_assignments(morphs, "morph")),
+                                (Channel.SHADER, parse_assignments(shaders, "shader"))):
+            if values:
+                pose[channel][loaded.layout.indices(channel, values)] = list(values.values())
+        scene = [SceneCharacter(character or kernel.config["character"], loaded)]
+        frame_size = parse_size(size or kernel.config["size"])
+        session = _session(renderer, scene, frame_size)
+        try:
+            image = session.draw([pose], _camera(camera, scene))
+        finally:
+            session.close()
+        output.parent.mkdir(parents=True, exist_ok=True)
+        Image.fromarray(image).save(output)
+        click.echo(f"wrote {output} ({frame_size[0]}x{frame_size[1]})")
+
+    @cli.command("render")
+    @click.argument("track", type=click.Path(exists=True, path_type=Path))
+    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+                  help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.")
+    @click.option("--fps", type=float, help="Frames per second (default: the track's).")
+    @_options
+    def render(track, output, fps, renderer, size, camera):
+        """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
+        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+        from embr_kernel.player import render_offline, scene_source
+        from embr_kernel.video import FrameWriter
+        kernel = current_kernel()
+        scene = Scene.load(track)
+        characters = _scene_characters(scene)
+        frame_size = parse_size(size or kernel.config["size"])
+        rate = fps or scene.fps
+        session = _session(renderer, characters, frame_size)
+        try:
+            source = scene_source(scene, [c.character.layout for c in characters])
+            with FrameWriter(output, frame_size, rate) as writer, Progress(
+                    TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"),
+                    TimeRemainingColumn(), transient=True) as progress:
+                task = progress.add_task("render", total=max(1, int(round(scene.duration * rate)) + 1))
+                stats = render_offline(session, source, _camera(camera, characters), scene.duration, rate, writer,
+                                       lambda done, total: progress.update(task, completed=done))
+        finally:
+            session.close()
+        click.echo(f"wrote {output}: {stats.frames} frames, {stats.frames / rate:.2f} s at {rate:g} fps "
+                   f"(rendered at {stats.fps:.1f} fps)")
+
+    @cli.command("view")
+    @click.argument("track", type=click.Path(exists=True, path_type=Path))
+    @click.option("--seconds", type=float, help="Close after this long (default: when the window closes).")
+    @_options
+    def view(track, seconds, renderer, size, camera):
+        """Play a pose track in a window (space pauses, 1/2/3 camera presets, drag orbits, q closes)."""
+        from embr_kernel.player import play_live, scene_source
+        kernel = current_kernel()
+        scene = Scene.load(track)
+        characters = _scene_characters(scene)
+        session = _session(renderer, characters, parse_size(size or kernel.config["size"]), window=True)
+        placed = [(c.character, c.placement) for c in characters]
+        try:
+            stats = play_live(session, scene_source(scene, [c.character.layout for c in characters]),
+                              _camera(camera, characters), scene.duration, lambda p: Camera.preset(p, placed),
+                              max_seconds=seconds)
+        finally:
+            session.close()
+        click.echo(f"shown {stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.1f} fps)")
+
+    @cli.group("track")
+    def track_group():
+        """Pose tracks: make them from BVH files or stored poses, describe them."""
+
+    @track_group.command("from-bvh")
+    @click.argument("bvh", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="The .npz to write.")
+    @click.option("--character", metavar="NAME", help="Character to retarget onto (default: embr.toml's).")
+    @click.option("--frames", type=click.Choice(["embr", "rest"]), default="embr", show_default=True,
+                  help="embr: the BVH follows the original's joint frames; rest: its rest pose matches --reference.")
+    @click.option("--reference", metavar="POSE", help="With --frames rest: the character's pose matching the "
+                                                       "BVH's rest pose: a stored pose (tpose) or bind.")
+    @click.option("--up", type=click.Choice(["Z", "Y"]), default="Z", show_default=True, help="The BVH's up axis.")
+    @click.option("--scale", type=float, default=1.0, show_default=True, help="BVH units → metres.")
+    @click.option("--map", "maps", multiple=True, metavar="BVH=EMBR", help="Map a BVH joint onto an EMBR name.")
+    @click.option("--fps", type=float, help="Resample to this rate (default: the BVH's).")
+    def from_bvh(bvh, output, character, frames, reference, up, scale, maps, fps):
+        """A pose track of a BVH clip retargeted onto a character."""
+        from embr_kernel.assets.bvh import read_bvh
+        from embr_kernel.assets.retarget import clip_from_bvh
+        kernel = current_kernel()
+        loaded = kernel.character(character)
+        mapping = dict(item.split("=", 1) for item in maps if "=" in item)
+        if len(mapping) != len(maps):
+            raise ConfigError("--map expects BVH=EMBR")
+        base = loaded.reference_rotation(reference) if reference else None
+        read = read_bvh(bvh, scale)
+        clip = clip_from_bvh(read, loaded, bvh.stem, mapping, frames, up, reference=base)
+        track = PoseTrack.from_clip(loaded, clip, fps or 1.0 / read.frame_time, character or kernel.config["character"])
+        track.save(output)
+        click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s, {len(clip.joint_names)} joints "
+                   f"from {bvh.name}")
+
+    @track_group.command("from-pose")
+    @click.argument("poses", nargs=-1)
+    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True)
+    @click.option("--character", metavar="NAME")
+    @click.option("--seconds", type=float, default=1.0, show_default=True, help="Seconds per pose.")
+    @click.option("--fps", type=float, default=30.0, show_default=True)
+    def from_pose(poses, output, character, seconds, fps):
+        """A track that moves through stored poses (each blended in over SECONDS) from the rest pose."""
+        import numpy as np
+
+        from embr_kernel import quaternion
+        kernel = current_kernel()
+        loaded = kernel.character(character)
+        keys = [loaded.rest_pose().rotation]
+        for name in poses:
+            rotation = keys[-1].copy()
+            loaded.apply_to(rotation, loaded.pose(name))
+            keys.append(rotation)
+        frames = []
+        steps = max(1, int(round(seconds * fps)))
+        for a, b in zip(keys, keys[1:] or keys):
+            for i in range(steps):
+                pose = loaded.rest_pose()
+                pose.rotation = quaternion.slerp(a, b, 0.5 - 0.5 * np.cos(np.pi * i / steps))
+                frames.append(pose)
+        final = loaded.rest_pose()
+        final.rotation = keys[-1]
+        frames.append(final)
+        track = PoseTrack.from_poses(loaded, np.arange(len(frames)) / fps, frames, character or kernel.config["character"])
+        track.save(output)
+        click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s")
+
+    @track_group.command("info")
+    @click.argument("track", type=click.Path(exists=True, path_type=Path))
+    @click.option("--json", "as_json", is_flag=True)
+    def info(track, as_json):
+        """Describe a track or scene: characters, frames, duration, and whether it matches its character."""
+        scene = Scene.load(track)
+        kernel = current_kernel()
+        rows = []
+        for t in scene.tracks:
+            try:
+                problems = t.check(kernel.character(t.character_type))
+            except EmbrError as error:
+                problems = [str(error)]
+            rows.append({"character": t.character, "type": t.character_type, "frames": t.frames,
+                         "seconds": round(t.duration, 3), "fps": round(t.fps, 3), "joints": len(t.joint_names),
+                         "morphs": len(t.morph_names), "problems": problems})
+        if as_json:
+            click.echo(json.dumps(rows, indent=2))
+            return
+        for row in rows:
+            click.echo(f"{row['character']} ({row['type']}): {row['frames']} frames, {row['seconds']} s at "
+                       f"{row['fps']} fps, {row['joints']} joints, {row['morphs']} morphs"
+                       + "".join(f"\n  problem: {p}" for p in row["problems"]))

@@ -1,0 +1,112 @@
+"""embr snapshot / render / view / track from the command line; renderers switched by configuration."""
+
+import os
+import shutil
+import subprocess
+import time
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from .conftest import embr_env, run_embr
+
+pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+pytest.importorskip("embr_renderer_moderngl", reason="embr-renderer-moderngl is not installed")
+
+
+def test_snapshot_writes_a_picture(tmp_path):
+    result = run_embr("snapshot", "--size", "160x120", "--pose", "hands_fist", "--morph", "ExpSmileOpen=0.5",
+                      "--shader", "blushing=1", "-o", str(tmp_path / "rest.png"))
+    assert result.returncode == 0, result.stderr
+    image = np.asarray(Image.open(tmp_path / "rest.png"))
+    assert image.shape == (120, 160, 3) and image.std() > 10
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--morph", "ExpSmileOpn=1"], "unknown morph 'ExpSmileOpn' (did you mean 'ExpSmileOpen'?)"),
+    (["--pose", "hands_fst"], "unknown pose 'hands_fst' (did you mean 'hands_fist'?)"),
+    (["--size", "big"], "size 'big': expected WIDTHxHEIGHT"),
+    (["--camera", "sideways"], "camera 'sideways': expected one of upper, full, face or x,y,z@tx,ty,tz"),
+    (["--renderer", "ogre"], "unknown renderer 'ogre'"),
+])
+def test_snapshot_errors_are_one_line(tmp_path, args, message):
+    result = run_embr("snapshot", *args, "-o", str(tmp_path / "x.png"))
+    assert result.returncode != 0 and message in result.stderr and "Traceback" not in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+
+
+def track(tmp_path, shared):
+    result = run_embr("track", "from-bvh", str(shared / "corpus/embr/bvh/shrug.bvh"), "--fps", "10",
+                      "-o", str(tmp_path / "shrug.npz"))
+    assert result.returncode == 0, result.stderr
+    result = run_embr("track", "from-pose", "joy", "fear", "--seconds", "0.5", "--fps", "12",
+                      "-o", str(tmp_path / "moods.npz"))
+    assert result.returncode == 0, result.stderr
+    return tmp_path / "moods.npz"
+
+
+def test_render_writes_a_playable_mp4_with_the_right_frames(tmp_path, shared):
+    moods = track(tmp_path, shared)
+    result = run_embr("render", str(moods), "-o", str(tmp_path / "moods.mp4"), "--size", "160x120")
+    assert result.returncode == 0, result.stderr
+    assert "13 frames" in result.stdout and "at 12 fps" in result.stdout
+    import imageio_ffmpeg
+    frames = imageio_ffmpeg.read_frames(str(tmp_path / "moods.mp4"))
+    meta = next(frames)
+    assert meta["fps"] == 12 and meta["size"] == (160, 120) and sum(1 for _ in frames) == 13
+    result = run_embr("render", str(tmp_path / "shrug.npz"), "-o", str(tmp_path / "frames/"), "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    assert len(list((tmp_path / "frames").glob("frame_*.png"))) >= 1
+
+
+def test_render_a_gif_with_pyvista_chosen_in_embr_toml(tmp_path, shared):
+    pytest.importorskip("embr_renderer_pyvista", reason="embr-renderer-pyvista is not installed")
+    moods = track(tmp_path, shared)
+    (tmp_path / "embr.toml").write_text('renderer = "pyvista"\nsize = "96x72"\n')
+    result = run_embr("render", str(moods), "-o", str(tmp_path / "moods.gif"), cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    gif = Image.open(tmp_path / "moods.gif")
+    assert gif.n_frames == 13 and gif.size == (96, 72)
+
+
+def test_without_pyvista_moderngl_still_works_and_pyvista_is_a_clear_error(tmp_path):
+    env = embr_env(EMBR_DISABLE_PLUGINS="embr-renderer-pyvista")
+    assert run_embr("snapshot", "--size", "64x48", "-o", str(tmp_path / "a.png"), env=env).returncode == 0
+    result = run_embr("snapshot", "--renderer", "pyvista", "-o", str(tmp_path / "b.png"), env=env)
+    assert result.returncode == 2
+    assert result.stderr.strip() == ("embr: error: unknown renderer 'pyvista'; available: moderngl; install it with: "
+                                     "pip install embr-renderer-pyvista")
+
+
+def test_a_track_of_another_character_is_refused(tmp_path, shared):
+    moods = track(tmp_path, shared)
+    data = dict(np.load(moods))
+    data["joint_names"] = data["joint_names"][::-1]
+    np.savez(tmp_path / "bad.npz", **data)
+    result = run_embr("render", str(tmp_path / "bad.npz"), "-o", str(tmp_path / "bad.mp4"))
+    assert result.returncode == 1 and "joints differ from character 'default': same names, other order" in result.stderr
+
+
+def test_view_without_a_display_says_so(tmp_path, shared):
+    moods = track(tmp_path, shared)
+    env = {k: v for k, v in embr_env().items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    result = run_embr("view", str(moods), env=env)
+    assert result.returncode == 1 and "no display" in result.stderr and "Traceback" not in result.stderr
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install xvfb)")
+def test_view_opens_a_window_under_xvfb(tmp_path, shared):
+    moods = track(tmp_path, shared)
+    display = ":87"
+    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24", "-nolisten", "tcp"],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(1.0)
+        result = run_embr("view", str(moods), "--seconds", "1.5", "--size", "320x240",
+                          env=embr_env(DISPLAY=display))
+        assert result.returncode == 0, result.stderr
+        assert result.stdout.startswith("shown ") and int(result.stdout.split()[1]) >= 3
+    finally:
+        server.terminate()
+        server.wait(timeout=10)

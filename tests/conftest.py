@@ -13,7 +13,7 @@ import pytest
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def shared() -> Path:
     """``../shared`` beside the checkout, or skip."""
     if not SHARED.is_dir():

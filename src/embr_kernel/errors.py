@@ -71,3 +71,13 @@ class AssetError(EmbrError):
         self.problems = [(line, message), *more]
         self.line = line
         super().__init__("\n".join(f"{source}:{n}: {m}" if n else f"{source}: {m}" for n, m in self.problems))
+
+
+class ScriptError(EmbrError):
+    """A script (EMBRScript, BML, …) has errors: it yields no description at all.
+    ``diagnostics`` holds every error and warning found, each located."""
+
+    def __init__(self, diagnostics):
+        self.diagnostics = list(diagnostics)
+        errors = [d for d in self.diagnostics if d.severity == "error"]
+        super().__init__("\n".join(str(d) for d in errors) or "the script has errors")

@@ -1,0 +1,58 @@
+"""EMBRScript, the original EMBR animation language, as a front-end: text → motion description.
+
+``parse(text, source)`` reads a whole script (every error collected, located; nothing returned
+if any), :class:`IncrementalParser` reads one arriving in chunks, ``format_script`` writes the
+canonical form (``parse(format_script(d)) == d``). Commands: ``embr fmt FILE`` (and ``embr check``,
+from the kernel, reads scripts through this front-end).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import click
+
+import embr_kernel as embr
+
+from .formatter import format_script
+from .parser import Accepted, IncrementalParser, Rejected, parse
+
+__all__ = ["Accepted", "EmbrScript", "IncrementalParser", "Rejected", "format_script", "parse"]
+
+_CLAIM = re.compile(r"^\s*(BEGIN\s+(K_POSE_SEQUENCE|NUCLEUS)\b|TIME_RESET\b)", re.MULTILINE)
+
+
+class EmbrScript:
+    name = "embrscript"
+    extensions = (".embr",)
+
+    def claims(self, text: str) -> bool:
+        return _CLAIM.search(text[:200_000]) is not None
+
+    def parse(self, text: str, source: str):
+        return parse(text, source)
+
+    def format(self, script) -> str:
+        return format_script(script)
+
+
+@embr.hookimpl
+def register_frontends(register):
+    register(EmbrScript())
+
+
+@embr.hookimpl
+def register_commands(cli):
+    @cli.command("fmt")
+    @click.argument("path", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    @click.option("-o", "--output", type=click.Path(path_type=Path), help="Write here instead of printing.")
+    def fmt(path, output):
+        """Print an EMBRScript file in canonical form (errors: nothing printed, exit 1)."""
+        from embr_kernel.default_plugins.script_commands import read_text
+        text, _ = read_text(path)
+        canonical = format_script(parse(text, str(path)))
+        if output:
+            output.write_text(canonical)
+        else:
+            click.echo(canonical, nl=False)

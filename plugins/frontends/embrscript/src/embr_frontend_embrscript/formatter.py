@@ -1,0 +1,116 @@
+"""Motion description → canonical EMBRScript: ``parse(format(d)) == d``.
+
+Canonical means: two spaces of indentation per level, parameters in a fixed order, defaults left
+out (a zero OFFSET, HOLD or FADE, INFLUENCE 1, the default NORMAL), numbers in their shortest exact
+form, one item per line.
+"""
+
+from __future__ import annotations
+
+from embr_kernel import description as d
+
+_AXIS_NAMES = {v: k for k, v in d.AXES.items()}
+
+
+def number(value: float) -> str:
+    if value == int(value) and abs(value) < 1e15:
+        return str(int(value))
+    text = repr(float(value))
+    return text.replace("e-0", "e-").replace("e+0", "e+")
+
+
+def vector(v) -> str:
+    return ";".join(number(x) for x in v)
+
+
+def _time(t: d.TimePoint) -> str:
+    return ("+" if t.relative else "") + number(t.value)
+
+
+def _start(s: d.Start) -> str:
+    return {"asap": "asap", "relative": "+" + number(s.value), "absolute": number(s.value)}[s.kind]
+
+
+def _feedback(c, lines, pad):
+    if c.feedback_id is not None:
+        lines.append(f"{pad}FEEDBACK_ID:{c.feedback_id}")
+
+
+def _constraint(c, lines, pad):
+    inner = pad + "  "
+    if isinstance(c, d.PositionConstraint):
+        lines += [f"{pad}BEGIN POSITION_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}", f"{inner}JOINT:{c.joint}",
+                  f"{inner}TARGET:{vector(c.target)}"]
+        if any(c.offset):
+            lines.append(f"{inner}OFFSET:{vector(c.offset)}")
+    elif isinstance(c, d.OrientationConstraint):
+        lines += [f"{pad}BEGIN ORIENTATION_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}", f"{inner}JOINT:{c.joint}",
+                  f"{inner}DIRECTION:{vector(c.direction)}"]
+        if c.normal != d.DEFAULT_NORMAL:
+            lines.append(f"{inner}NORMAL:{_AXIS_NAMES.get(c.normal, vector(c.normal))}")
+    elif isinstance(c, d.SwivelConstraint):
+        lines += [f"{pad}BEGIN SWIVEL_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}",
+                  f"{inner}SWIVEL_ANGLE:{number(c.angle)}"]
+    elif isinstance(c, d.LookAtConstraint):
+        lines += [f"{pad}BEGIN LOOK_AT_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}",
+                  f"{inner}TARGET:{vector(c.target)}"]
+    elif isinstance(c, d.PoseTarget):
+        lines += [f"{pad}BEGIN POSE_TARGET", f"{inner}BODY_GROUP:{c.body_group}", f"{inner}POSE_KEY:{c.pose}"]
+        if c.influence != 1.0:
+            lines.append(f"{inner}INFLUENCE:{number(c.influence)}")
+    else:
+        element, key, value_key, name = {
+            d.MorphTarget: ("MORPH_TARGET", "MORPH_KEY", "MORPH_VALUE", "morph"),
+            d.ShaderTarget: ("SHADER", "SHADER_KEY", "SHADER_VALUE", "parameter"),
+            d.AutonomousTarget: ("AUTONOMOUS_BEHAVIOR", "BEHAVIOR_KEY", "BEHAVIOR_VALUE", "parameter"),
+        }[type(c)]
+        lines += [f"{pad}BEGIN {element}", f"{inner}{key}:{getattr(c, name)}", f"{inner}{value_key}:{number(c.value)}"]
+    _feedback(c, lines, inner)
+    lines.append(f"{pad}END")
+
+
+def _sequence(s: d.Sequence, lines):
+    lines += ["BEGIN K_POSE_SEQUENCE", f"  CHARACTER:{s.character}", f"  START:{_start(s.start)}"]
+    if s.fade_in:
+        lines.append(f"  FADE_IN:{number(s.fade_in)}")
+    if s.fade_out:
+        lines.append(f"  FADE_OUT:{number(s.fade_out)}")
+    if s.time_warp is not None:
+        lines.append(f"  TIME_WARP:{s.time_warp.profile};{number(s.time_warp.value)}")
+    if s.interpolation is not None:
+        lines.append(f"  INTERPOLATION:{s.interpolation}")
+    for element in s.elements:
+        if isinstance(element, d.KeyPose):
+            lines += ["  BEGIN K_POSE", f"    TIME_POINT:{_time(element.time_point)}"]
+            if element.hold:
+                lines.append(f"    HOLD:{number(element.hold)}")
+            if element.nucleus is not None:
+                lines.append(f"    NUCLEUS:{element.nucleus}")
+            for constraint in element.constraints:
+                _constraint(constraint, lines, "    ")
+        else:
+            lines += ["  BEGIN ANIMATION", f"    TIME_POINT:{_time(element.time_point)}"]
+            if element.hold:
+                lines.append(f"    HOLD:{number(element.hold)}")
+            lines += [f"    ANIMATION_CLIP:{element.clip}", f"    BODY_GROUP:{element.body_group}"]
+        lines.append("  END")
+    lines.append("END")
+
+
+def format_script(script: d.Script) -> str:
+    lines: list[str] = []
+    for item in script.items:
+        if isinstance(item, d.TimeReset):
+            lines.append("TIME_RESET")
+        elif isinstance(item, d.FeedbackMessage):
+            lines.append(f"FEEDBACK_MESSAGE:{item.text}")
+        elif isinstance(item, d.Nucleus):
+            lines += ["BEGIN NUCLEUS", f"  NUCLEUS_ID:{item.id}"]
+            for key, value in (("SPATIAL_EXT", item.spatial), ("TEMPORAL_EXT", item.temporal),
+                               ("POWER", item.power), ("FLUIDITY", item.fluidity)):
+                if value:
+                    lines.append(f"  {key}:{number(value)}")
+            lines.append("END")
+        else:
+            _sequence(item, lines)
+    return "\n".join(lines) + ("\n" if lines else "")

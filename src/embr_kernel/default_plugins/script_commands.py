@@ -1,0 +1,117 @@
+"""``embr check``: read scripts with the front-end that claims them, report every error and warning."""
+
+from __future__ import annotations
+
+import collections
+import json
+from pathlib import Path
+
+import click
+
+from embr_kernel import description as d
+from embr_kernel.cli import current_kernel
+from embr_kernel.errors import EmbrError, ScriptError
+from embr_kernel.hookspecs import hookimpl
+from embr_kernel.resolve import check_names
+
+
+def frontend_for(kernel, path: Path, text: str, name: str | None):
+    """The front-end named, or the one claiming the file by extension, then by content."""
+    if name:
+        return kernel.frontends.get(name)
+    frontends = [kernel.frontends.get(n) for n in kernel.frontends.names()
+                 if not kernel.frontends.resolve(n).alias]
+    by_extension = [f for f in frontends if path.suffix.lower() in f.extensions]
+    by_content = [f for f in frontends if f.claims(text)]
+    candidates = by_content or by_extension
+    if len(candidates) == 1:
+        return candidates[0]
+    if not candidates:
+        hint = "; install embr-frontend-embrscript" if not frontends else ""
+        raise EmbrError(f"{path}: no front-end reads this file (installed: "
+                        f"{', '.join(f.name for f in frontends) or 'none'}){hint}")
+    raise EmbrError(f"{path}: more than one front-end claims this file ({', '.join(f.name for f in candidates)}); "
+                    "pick one with --frontend")
+
+
+def script_files(paths) -> list[Path]:
+    files = []
+    for path in paths:
+        if path.is_dir():
+            files += sorted(p for p in path.rglob("*") if p.suffix.lower() in (".embr", ".bml") and p.is_file())
+        else:
+            files.append(path)
+    return files
+
+
+def read_text(path: Path) -> tuple[str, list[d.Diagnostic]]:
+    data = path.read_bytes()
+    try:
+        return data.decode("utf-8"), []
+    except UnicodeDecodeError as error:
+        line = data[:error.start].count(b"\n") + 1
+        return data.decode("utf-8", errors="replace"), [d.Diagnostic(
+            "warning", d.Location(str(path), line), f"invalid UTF-8 (byte {error.start}); read with replacements")]
+
+
+def summarise(script: d.Script, counts: collections.Counter) -> None:
+    counts["sequences"] += len(script.sequences)
+    for sequence in script.sequences:
+        for element in sequence.elements:
+            counts["key poses" if isinstance(element, d.KeyPose) else "animations"] += 1
+    for _, _, constraint in script.constraints():
+        counts[type(constraint).__name__] += 1
+
+
+@hookimpl
+def register_commands(cli):
+    @cli.command("check")
+    @click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+    @click.option("--character", metavar="NAME", help="Also check every name against this character.")
+    @click.option("--frontend", metavar="NAME", help="Read the files as this language (default: by content).")
+    @click.option("--strict", is_flag=True, help="Warnings count as errors.")
+    @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+    def check(paths, character, frontend, strict, as_json):
+        """Read scripts (FILE or DIR: every .embr file below it) and report errors and warnings;
+        exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
+        kernel = current_kernel()
+        loaded = kernel.character(character) if character else None
+        counts: collections.Counter = collections.Counter()
+        report = []
+        for path in script_files(paths):
+            text, diagnostics = read_text(path)
+            language = frontend_for(kernel, path, text, frontend)
+            try:
+                script = language.parse(text, str(path))
+                diagnostics += list(script.warnings)
+                summarise(script, counts)
+                if loaded is not None:
+                    def character_for(name, loaded=loaded):
+                        return loaded
+                    diagnostics += check_names(script, character_for,
+                                               [p.name for b in kernel.behaviours.names()
+                                                for p in kernel.behaviours.get(b).parameters])
+            except ScriptError as error:
+                diagnostics += error.diagnostics
+            counts["files"] += 1
+            report.append((path, language.name, diagnostics))
+        errors = sum(1 for _, _, ds in report for x in ds if x.severity == "error")
+        warnings = sum(1 for _, _, ds in report for x in ds if x.severity == "warning")
+        failed = errors > 0 or (strict and warnings > 0)
+        if as_json:
+            click.echo(json.dumps({
+                "files": [{"path": str(p), "frontend": f, "diagnostics": [
+                    {"severity": x.severity, "line": x.location.line, "column": x.location.column,
+                     "message": x.message} for x in ds]} for p, f, ds in report],
+                "summary": dict(counts), "errors": errors, "warnings": warnings, "ok": not failed}, indent=2))
+        else:
+            for _, _, diagnostics in report:
+                for x in diagnostics:
+                    click.echo(str(x), err=x.severity == "error")
+            kinds = ", ".join(f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences",
+                                                                                     "key poses", "animations"))
+            click.echo(f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
+                       f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
+                       f"{errors} errors, {warnings} warnings")
+        if failed:
+            raise SystemExit(1)

@@ -1,0 +1,237 @@
+"""The motion description: what front-ends produce and the motion factory consumes.
+
+Language-neutral and immutable. Times stay in the script's milliseconds and
+angles in its degrees (the factory converts them); positions and directions
+are in agent space, metres. Every node keeps where it came from
+(:class:`Location`), which equality ignores, so a description parsed from
+text compares equal to the same description built in code or re-parsed from
+the formatter's output.
+"""
+
+from __future__ import annotations
+
+from typing import Union
+
+import attrs
+
+Vector = tuple[float, float, float]
+
+#: The default local axis of an orientation constraint (the original's −Z).
+DEFAULT_NORMAL: Vector = (0.0, 0.0, -1.0)
+AXES: dict[str, Vector] = {"Xaxis": (1.0, 0.0, 0.0), "Yaxis": (0.0, 1.0, 0.0), "Zaxis": (0.0, 0.0, 1.0)}
+
+
+@attrs.frozen
+class Location:
+    source: str
+    line: int
+    column: int = 1
+
+    def __str__(self) -> str:
+        return f"{self.source}:{self.line}:{self.column}"
+
+
+def _located():
+    return attrs.field(default=None, eq=False, repr=False, kw_only=True)
+
+
+@attrs.frozen
+class Diagnostic:
+    """An error or warning about a script, with its location and the line it is on."""
+
+    severity: str  # "error" or "warning"
+    location: Location
+    message: str
+    text: str = ""  # the source line
+
+    def __str__(self) -> str:
+        head = f"{self.location}: {self.severity}: {self.message}"
+        if not self.text:
+            return head
+        line = self.text.rstrip("\r\n").expandtabs(1)
+        return f"{head}\n    {line}\n    {' ' * (self.location.column - 1)}^"
+
+
+# -- times ------------------------------------------------------------------------------------
+
+@attrs.frozen
+class Start:
+    """When a sequence starts: ``asap`` (now), ``+N`` ms from now, or ``N`` ms after the last TIME_RESET."""
+
+    kind: str  # "asap", "relative", "absolute"
+    value: float = 0.0
+
+
+@attrs.frozen
+class TimePoint:
+    """When a key pose is reached: ``+N`` ms after its sequence's START, or ``N`` ms after TIME_RESET."""
+
+    value: float
+    relative: bool = False
+
+
+@attrs.frozen
+class TimeWarp:
+    """A time-warp profile applied to normalised time: ``EXP;σ`` or ``TAN;σ``."""
+
+    profile: str
+    value: float = 1.0
+
+
+# -- constraints ------------------------------------------------------------------------------
+
+@attrs.frozen
+class PositionConstraint:
+    body_group: str
+    joint: str
+    target: Vector
+    offset: Vector = (0.0, 0.0, 0.0)  # in the joint's local frame
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class OrientationConstraint:
+    """Make the joint's local axis ``normal`` point along ``direction`` (agent space)."""
+
+    body_group: str
+    joint: str
+    direction: Vector
+    normal: Vector = DEFAULT_NORMAL
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class SwivelConstraint:
+    body_group: str
+    angle: float  # degrees; 0: the elbow hangs down
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class LookAtConstraint:
+    body_group: str
+    target: Vector
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class PoseTarget:
+    body_group: str
+    pose: str
+    influence: float = 1.0
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class MorphTarget:
+    morph: str
+    value: float
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class ShaderTarget:
+    parameter: str
+    value: float
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class AutonomousTarget:
+    """Ramp an autonomous-behaviour parameter (``AUTONOMOUS_BEHAVIOR``)."""
+
+    parameter: str
+    value: float
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+Constraint = Union[PositionConstraint, OrientationConstraint, SwivelConstraint, LookAtConstraint, PoseTarget,
+                   MorphTarget, ShaderTarget, AutonomousTarget]
+
+
+# -- structure ----------------------------------------------------------------------------------
+
+@attrs.frozen
+class KeyPose:
+    time_point: TimePoint
+    constraints: tuple[Constraint, ...] = ()
+    hold: float = 0.0
+    nucleus: int | None = None
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class Animation:
+    """Play a stored clip on a body group, time-scaled to end at ``time_point``."""
+
+    time_point: TimePoint
+    clip: str
+    body_group: str
+    hold: float = 0.0
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class Sequence:
+    character: str
+    start: Start = Start("absolute", 0.0)
+    elements: tuple[Union[KeyPose, Animation], ...] = ()
+    fade_in: float = 0.0
+    fade_out: float = 0.0
+    time_warp: TimeWarp | None = None
+    interpolation: str | None = None  # "linear", "slerp", "squad"; None: the original's choice
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class Nucleus:
+    """Motion-quality parameters bound to key poses with ``NUCLEUS:id`` (nominally −1..1)."""
+
+    id: int
+    spatial: float = 0.0
+    temporal: float = 0.0
+    power: float = 0.0
+    fluidity: float = 0.0
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class TimeReset:
+    location: Location | None = _located()
+
+
+@attrs.frozen
+class FeedbackMessage:
+    text: str
+    location: Location | None = _located()
+
+
+Item = Union[TimeReset, Nucleus, Sequence, FeedbackMessage]
+
+
+@attrs.frozen
+class Script:
+    items: tuple[Item, ...] = ()
+    source: str = attrs.field(default="<script>", eq=False)
+    #: Warnings found while reading it (a script with errors yields no Script at all).
+    warnings: tuple[Diagnostic, ...] = attrs.field(default=(), eq=False, repr=False)
+
+    @property
+    def sequences(self) -> list[Sequence]:
+        return [i for i in self.items if isinstance(i, Sequence)]
+
+    def constraints(self):
+        """Every constraint, with its sequence and key pose."""
+        for sequence in self.sequences:
+            for element in sequence.elements:
+                if isinstance(element, KeyPose):
+                    for constraint in element.constraints:
+                        yield sequence, element, constraint

@@ -55,6 +55,18 @@ def rotation_z(degrees):
     return Rotation.from_euler("z", degrees, degrees=True).as_quat()
 
 
+def test_matrix_round_trip_is_exact_for_half_turns_too():
+    rng = np.random.default_rng(3)
+    axes = rng.normal(size=(500, 3))
+    half_turns = np.concatenate([axes / np.linalg.norm(axes, axis=1, keepdims=True), np.zeros((500, 1))], 1)
+    for q in (Rotation.random(2000, random_state=4).as_quat(), half_turns):
+        matrices = Rotation.from_quat(q).as_matrix()
+        assert np.allclose(quaternion.to_matrix(q), matrices)
+        back = quaternion.from_matrix(matrices)
+        assert np.allclose(np.abs(np.sum(back * q, axis=-1)), 1.0)  # the same rotation, sign aside
+        assert np.all(back[:, 3] >= 0)
+
+
 def test_priority_override_layers_by_priority_then_order():
     base = np.tile([0, 0, 0, 1.0], (3, 1))
     low = Contribution(Channel.ROTATION, [1, 2], [rotation_z(10), rotation_z(10)], priority=0, order=5)

@@ -33,7 +33,7 @@ from .pose import Channel, Pose, PoseLayout
 from .skeleton import Skeleton
 
 AXES = ("X", "Y", "Z")
-SOLVERS = ("analytic-arm", "iterative", "ccd", "look-at")
+SOLVERS = ("analytic-arm", "analytic-leg", "iterative", "ccd", "look-at")
 #: The original engine's morph weight range.
 DEFAULT_MORPH_RANGE = (0.0, 1.51)
 

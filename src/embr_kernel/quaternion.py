@@ -85,34 +85,61 @@ def between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return normalize(np.concatenate([axis, w], axis=-1))
 
 
+def _matrix_to_outer() -> tuple[np.ndarray, np.ndarray]:
+    """The affine map from a rotation matrix (9) to 4 q qᵀ (16), the inverse of the one below:
+    its diagonal holds 4 q_k², its rows 4 q_k · q."""
+    rows = {(0, 0): "+00-11-22", (1, 1): "-00+11-22", (2, 2): "-00-11+22", (3, 3): "+00+11+22",
+            (0, 1): "+01+10", (0, 2): "+02+20", (1, 2): "+12+21",
+            (0, 3): "+21-12", (1, 3): "+02-20", (2, 3): "+10-01"}
+    mapping, constant = np.zeros((9, 16)), np.zeros(16)
+    for (i, j), terms in rows.items():
+        for at in range(0, len(terms), 3):
+            sign, row, column = terms[at], int(terms[at + 1]), int(terms[at + 2])
+            for a, b in {(i, j), (j, i)}:
+                mapping[3 * row + column, 4 * a + b] += 1.0 if sign == "+" else -1.0
+        if i == j:
+            constant[4 * i + i] = 1.0
+    return mapping, constant
+
+
+_MATRIX_TO_OUTER, _OUTER_CONSTANT = _matrix_to_outer()
+_FOUR = np.arange(4)
+
+
 def from_matrix(m: np.ndarray) -> np.ndarray:
-    """Unit quaternions from rotation matrices (..., 3, 3): each component's
-    magnitude from the diagonal, its sign from the off-diagonal (branchless)."""
+    """Unit quaternions (w ≥ 0) from rotation matrices (..., 3, 3), by Shepperd's method: 4 q qᵀ
+    is linear in the matrix, and its row of the largest component is q scaled, exact even for
+    half-turns (w = 0), where reading signs off the small entries would be noise."""
     m = np.asarray(m, dtype=float)
-    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
-    q = np.empty(m.shape[:-2] + (4,))
-    q[..., 0] = np.copysign(np.sqrt(np.maximum(0.0, 1.0 + m00 - m11 - m22)), m[..., 2, 1] - m[..., 1, 2])
-    q[..., 1] = np.copysign(np.sqrt(np.maximum(0.0, 1.0 - m00 + m11 - m22)), m[..., 0, 2] - m[..., 2, 0])
-    q[..., 2] = np.copysign(np.sqrt(np.maximum(0.0, 1.0 - m00 - m11 + m22)), m[..., 1, 0] - m[..., 0, 1])
-    q[..., 3] = np.sqrt(np.maximum(0.0, 1.0 + m00 + m11 + m22))
-    return normalize(q)
+    outer = m.reshape(m.shape[:-2] + (9,)) @ _MATRIX_TO_OUTER + _OUTER_CONSTANT  # (..., 16)
+    row = 4 * np.argmax(outer[..., ::5], axis=-1)[..., None] + _FOUR  # the diagonal is every fifth
+    q = np.take_along_axis(outer, row, axis=-1)
+    q *= np.where(q[..., 3:] < 0, -1.0, 1.0) / np.sqrt(np.sum(q * q, axis=-1, keepdims=True))
+    return q
+
+
+def _outer_to_matrix() -> np.ndarray:
+    """The linear map from a quaternion's outer product q qᵀ (16) to its rotation matrix minus
+    the identity (9): every entry of the matrix is ±2 q_i q_j summed, so one matmul makes them all."""
+    terms = {(0, 0): [(-1, 1, 1), (-1, 2, 2)], (1, 1): [(-1, 0, 0), (-1, 2, 2)], (2, 2): [(-1, 0, 0), (-1, 1, 1)],
+             (0, 1): [(1, 0, 1), (-1, 2, 3)], (1, 0): [(1, 0, 1), (1, 2, 3)], (0, 2): [(1, 0, 2), (1, 1, 3)],
+             (2, 0): [(1, 0, 2), (-1, 1, 3)], (1, 2): [(1, 1, 2), (-1, 0, 3)], (2, 1): [(1, 1, 2), (1, 0, 3)]}
+    mapping = np.zeros((16, 9))
+    for (row, column), products in terms.items():
+        for sign, i, j in products:
+            mapping[4 * i + j, 3 * row + column] += 2.0 * sign
+    return mapping
+
+
+_OUTER_TO_MATRIX = _outer_to_matrix()
+_IDENTITY = np.eye(3).ravel()
 
 
 def to_matrix(q: np.ndarray) -> np.ndarray:
     """Rotation matrices (..., 3, 3) of unit quaternions (..., 4)."""
     q = np.asarray(q, dtype=float)
-    o = 2.0 * q[..., :, None] * q[..., None, :]  # o[i, j] = 2 q_i q_j
-    m = np.empty(q.shape[:-1] + (3, 3))
-    m[..., 0, 0] = 1.0 - o[..., 1, 1] - o[..., 2, 2]
-    m[..., 1, 1] = 1.0 - o[..., 0, 0] - o[..., 2, 2]
-    m[..., 2, 2] = 1.0 - o[..., 0, 0] - o[..., 1, 1]
-    m[..., 0, 1] = o[..., 0, 1] - o[..., 2, 3]
-    m[..., 1, 0] = o[..., 0, 1] + o[..., 2, 3]
-    m[..., 0, 2] = o[..., 0, 2] + o[..., 1, 3]
-    m[..., 2, 0] = o[..., 0, 2] - o[..., 1, 3]
-    m[..., 1, 2] = o[..., 1, 2] - o[..., 0, 3]
-    m[..., 2, 1] = o[..., 1, 2] + o[..., 0, 3]
-    return m
+    outer = (q[..., :, None] * q[..., None, :]).reshape(q.shape[:-1] + (16,))
+    return (outer @ _OUTER_TO_MATRIX + _IDENTITY).reshape(q.shape[:-1] + (3, 3))
 
 
 def from_euler(order: str, angles: np.ndarray, degrees: bool = True) -> np.ndarray:

@@ -230,7 +230,7 @@ MORPHS = {
 _ARM = {
     "clavicle": {"X": (-10, 30, 0.05), "Y": (-5, 5, 0.02), "Z": (-15, 15, 0.05)},
     "humerus": {"X": (-30, 170, 0.05), "Y": (-90, 90, 0.05), "Z": (-170, 50, 0.05)},
-    "radius": {"Y": (-80, 80, 0.1), "Z": (-150, 0, 0.08)},
+    "radius": {"Y": (-80, 80, 0.1), "Z": (-150, 8, 0.08)},
     "hand": {"X": (-70, 70, 1.0), "Y": (-30, 30, 1.0), "Z": (-30, 30, 1.0)},
 }
 # Spine and head: +X bends forward (nods down), Y turns, Z tilts sideways.
@@ -239,6 +239,15 @@ _HEAD = {"X": (-35, 45, 0.02), "Y": (-70, 70, 0.04), "Z": (-35, 35, 0.04)}
 _NECK = {"X": (-20, 25, 0.004), "Y": (-40, 40, 0.004), "Z": (-25, 25, 0.004)}
 _EYE = {"X": (-25, 25, 0.01), "Z": (-35, 35, 0.01)}
 _FINGERS = [f"{n}{j}" for n in range(1, 6) for j in ("Cp", "Mcp", "Prox", "Dist")]
+# Left leg (the right mirrors Y and Z): +X is forward, +Z outward; +Z swings the leg back (the knee
+# bends with +Z), +X lifts it sideways, Y twists.
+_LEG = {
+    "femur": {"X": (-25, 45, 0.05), "Y": (-40, 40, 0.05), "Z": (-120, 30, 0.05)},
+    "tibia": {"Y": (-10, 10, 0.05), "Z": (-2, 150, 0.05)},
+    "foot": {"X": (-20, 20, 0.5), "Y": (-15, 15, 0.5), "Z": (-45, 30, 0.5)},
+}
+# Groups whose solver is not the original's default for their kind (embr:solver on the group).
+SOLVER_OF_GROUP = {"lleg": "analytic-leg", "rleg": "analytic-leg"}
 
 
 def _groups() -> list[tuple[str, str | None, list[tuple[str, dict]]]]:
@@ -261,10 +270,18 @@ def _groups() -> list[tuple[str, str | None, list[tuple[str, dict]]]]:
     ]
     for side, name in (("right", "rarm"), ("left", "larm")):
         s = name[0]
-        mirror = (lambda d: d) if side == "left" else (lambda d: {a: (-hi, -lo, g) if a in "YZ" else (lo, hi, g)
-                                                                for a, (lo, hi, g) in d.items()})
-        groups.append((name, side, [(f"{s}{part}", mirror(limits)) for part, limits in _ARM.items()]))
+        groups.append((name, side, [(f"{s}{part}", _mirrored(limits, side)) for part, limits in _ARM.items()]))
+    for side in ("left", "right"):
+        groups.append((f"{side[0]}leg", side, [(f"{part}.{side.title()}", _mirrored(limits, side))
+                                               for part, limits in _LEG.items()]))
     return groups
+
+
+def _mirrored(limits: dict, side: str) -> dict:
+    """A left side's limits for ``side``: the right mirrors the Y and Z rotations."""
+    if side == "left":
+        return limits
+    return {a: (-hi, -lo, g) if a in "YZ" else (lo, hi, g) for a, (lo, hi, g) in limits.items()}
 
 
 def configuration(frames: dict[str, np.ndarray], mesh_morphs: set[str]) -> str:
@@ -283,7 +300,8 @@ def configuration(frames: dict[str, np.ndarray], mesh_morphs: set[str]) -> str:
     lines += ["    <kinematics>", "      <jointGroups>"]
     for name, side, joints in _groups():
         sym = f' sym="{side}"' if side else ""
-        lines.append(f'        <jointGroup id="{name}"{sym}>')
+        solver = f' embr:solver="{SOLVER_OF_GROUP[name]}"' if name in SOLVER_OF_GROUP else ""
+        lines.append(f'        <jointGroup id="{name}"{sym}{solver}>')
         lines.append("          <joints>")
         for joint, limits in joints:
             if not limits:

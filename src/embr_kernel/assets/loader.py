@@ -39,7 +39,7 @@ def legacy_name(name: str) -> str | None:
 
 
 _SOLVER_OF = {"HALStructure": "analytic-arm", "CCDStructure": "ccd", "iterativeIKStructure": "iterative"}
-_SOLVER_RANK = {"analytic-arm": 0, "look-at": 1, "ccd": 2, "iterative": 3}
+_SOLVER_RANK = {"analytic-arm": 0, "analytic-leg": 1, "look-at": 2, "ccd": 3, "iterative": 4}
 
 
 def load_character(path: str | Path, name: str | None = None, skeleton: Skeleton | None = None,

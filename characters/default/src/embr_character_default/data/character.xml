@@ -7,76 +7,76 @@
     <embr:avatar file="default.glb"/>
     <embr:rest pose="neutral"/>
     <embr:alias name="root" joint="root" frame="-0.486303 -0.513332 0.486303 0.513332"/>
-    <embr:alias name="spine1" joint="spine05" frame="0.000000 -0.000000 0.000000 1.000000"/>
-    <embr:alias name="spine2" joint="spine04" frame="0.000000 -0.000000 0.000000 1.000000"/>
-    <embr:alias name="spine3" joint="spine02" frame="0.000000 0.000000 0.000000 1.000000"/>
-    <embr:alias name="spine4" joint="spine01" frame="0.000000 -0.000000 -0.000000 1.000000"/>
-    <embr:alias name="neck" joint="neck01" frame="0.000000 -0.000000 0.000000 1.000000"/>
+    <embr:alias name="spine1" joint="spine05" frame="-0.000000 0.000000 0.000000 1.000000"/>
+    <embr:alias name="spine2" joint="spine04" frame="0.000000 0.000000 0.000000 1.000000"/>
+    <embr:alias name="spine3" joint="spine02" frame="-0.000000 0.000000 0.000000 1.000000"/>
+    <embr:alias name="spine4" joint="spine01" frame="0.000000 0.000000 0.000000 1.000000"/>
+    <embr:alias name="neck" joint="neck01" frame="0.000000 0.000000 0.000000 1.000000"/>
     <embr:alias name="head" joint="head" frame="-0.000000 0.000000 0.000000 1.000000"/>
-    <embr:alias name="headDir" joint="headDir" frame="0.000000 -0.000000 0.000000 1.000000"/>
-    <embr:alias name="headEnd" joint="headEnd" frame="0.000000 0.000000 0.000000 1.000000"/>
-    <embr:alias name="lhead_eye" joint="special05.L" frame="0.000000 0.999232 -0.000000 0.039184"/>
+    <embr:alias name="headDir" joint="headDir" frame="-0.000000 0.000000 0.000000 1.000000"/>
+    <embr:alias name="headEnd" joint="headEnd" frame="-0.000000 0.000000 0.000000 1.000000"/>
+    <embr:alias name="lhead_eye" joint="special05.L" frame="-0.000000 0.999232 -0.000000 0.039184"/>
     <embr:alias name="leye" joint="eye.L" frame="-0.000000 -0.002571 -0.000000 0.999997"/>
     <embr:alias name="leyeEnd" joint="eyeEnd.L" frame="0.000000 0.000000 0.000000 -1.000000"/>
-    <embr:alias name="rhead_eye" joint="special05.R" frame="0.000000 -0.999232 -0.000000 0.039184"/>
+    <embr:alias name="rhead_eye" joint="special05.R" frame="-0.000000 -0.999232 0.000000 0.039184"/>
     <embr:alias name="reye" joint="eye.R" frame="-0.000000 0.002571 0.000000 0.999997"/>
-    <embr:alias name="reyeEnd" joint="eyeEnd.R" frame="0.000000 0.000000 0.000000 -1.000000"/>
-    <embr:alias name="hip.Left" joint="pelvis.L" frame="0.000000 -0.988191 0.000000 0.153225"/>
-    <embr:alias name="femur.Left" joint="upperleg01.L" frame="-0.000000 0.694873 0.000000 0.719132"/>
-    <embr:alias name="tibia.Left" joint="lowerleg01.L" frame="-0.000000 0.707747 0.000000 0.706466"/>
-    <embr:alias name="foot.Left" joint="foot.L" frame="0.000000 0.676825 -0.000000 0.736144"/>
-    <embr:alias name="hip.Right" joint="pelvis.R" frame="0.000000 0.988191 -0.000000 0.153225"/>
-    <embr:alias name="femur.Right" joint="upperleg01.R" frame="-0.000000 -0.694873 -0.000000 0.719132"/>
-    <embr:alias name="tibia.Right" joint="lowerleg01.R" frame="-0.000000 -0.707747 -0.000000 0.706466"/>
-    <embr:alias name="foot.Right" joint="foot.R" frame="0.000000 -0.676825 0.000000 0.736144"/>
-    <embr:alias name="lclavicle" joint="clavicle.L" frame="0.000000 -0.675068 0.000000 0.737755"/>
-    <embr:alias name="lhumerus" joint="upperarm01.L" frame="0.000000 -0.685424 0.000000 0.728144"/>
-    <embr:alias name="lradius" joint="lowerarm01.L" frame="0.000000 -0.693629 0.000000 0.720333"/>
-    <embr:alias name="lhand" joint="wrist.L" frame="0.000000 -0.701129 0.000000 0.713034"/>
+    <embr:alias name="reyeEnd" joint="eyeEnd.R" frame="-0.000000 0.000000 0.000000 1.000000"/>
+    <embr:alias name="hip.Left" joint="pelvis.L" frame="0.000000 -0.988191 -0.000000 0.153225"/>
+    <embr:alias name="femur.Left" joint="upperleg01.L" frame="-0.000000 0.694873 -0.000000 0.719132"/>
+    <embr:alias name="tibia.Left" joint="lowerleg01.L" frame="0.000000 0.707747 0.000000 0.706466"/>
+    <embr:alias name="foot.Left" joint="foot.L" frame="-0.000000 0.676825 -0.000000 0.736144"/>
+    <embr:alias name="hip.Right" joint="pelvis.R" frame="0.000000 0.988191 0.000000 0.153225"/>
+    <embr:alias name="femur.Right" joint="upperleg01.R" frame="-0.000000 -0.694873 0.000000 0.719132"/>
+    <embr:alias name="tibia.Right" joint="lowerleg01.R" frame="0.000000 -0.707747 -0.000000 0.706466"/>
+    <embr:alias name="foot.Right" joint="foot.R" frame="-0.000000 -0.676825 0.000000 0.736144"/>
+    <embr:alias name="lclavicle" joint="clavicle.L" frame="-0.000000 -0.675068 0.000000 0.737755"/>
+    <embr:alias name="lhumerus" joint="upperarm01.L" frame="-0.000000 -0.685424 0.000000 0.728144"/>
+    <embr:alias name="lradius" joint="lowerarm01.L" frame="-0.000000 -0.693629 0.000000 0.720333"/>
+    <embr:alias name="lhand" joint="wrist.L" frame="-0.000000 -0.701129 0.000000 0.713034"/>
     <embr:alias name="1Cp.Left" joint="finger1-1.L" frame="-0.000000 -0.943980 -0.000000 -0.330004"/>
     <embr:alias name="1Mcp.Left" joint="finger1-2.L" frame="-0.000000 -0.954045 -0.000000 -0.299663"/>
     <embr:alias name="1Prox.Left" joint="finger1-3.L" frame="-0.000000 -0.956404 -0.000000 -0.292048"/>
     <embr:alias name="1Dist.Left" joint="thumbEnd.L" frame="0.000000 -0.958688 0.000000 0.284458"/>
-    <embr:alias name="2Cp.Left" joint="metacarpal1.L" frame="0.000000 0.993967 -0.000000 0.109679"/>
-    <embr:alias name="2Mcp.Left" joint="finger2-1.L" frame="0.000000 0.992769 -0.000000 0.120044"/>
-    <embr:alias name="2Prox.Left" joint="finger2-2.L" frame="0.000000 0.991307 -0.000000 0.131570"/>
-    <embr:alias name="2Dist.Left" joint="finger2-3.L" frame="0.000000 0.991433 -0.000000 0.130617"/>
+    <embr:alias name="2Cp.Left" joint="metacarpal1.L" frame="0.000000 0.993967 0.000000 0.109679"/>
+    <embr:alias name="2Mcp.Left" joint="finger2-1.L" frame="-0.000000 0.992769 -0.000000 0.120044"/>
+    <embr:alias name="2Prox.Left" joint="finger2-2.L" frame="-0.000000 0.991307 0.000000 0.131570"/>
+    <embr:alias name="2Dist.Left" joint="finger2-3.L" frame="-0.000000 0.991433 -0.000000 0.130617"/>
     <embr:alias name="3Cp.Left" joint="metacarpal2.L" frame="0.000000 0.998066 0.000000 0.062171"/>
-    <embr:alias name="3Mcp.Left" joint="finger3-1.L" frame="0.000000 0.996879 -0.000000 0.078939"/>
-    <embr:alias name="3Prox.Left" joint="finger3-2.L" frame="0.000000 0.997684 -0.000000 0.068014"/>
-    <embr:alias name="3Dist.Left" joint="finger3-3.L" frame="0.000000 0.997035 -0.000000 0.076945"/>
+    <embr:alias name="3Mcp.Left" joint="finger3-1.L" frame="0.000000 0.996879 0.000000 0.078939"/>
+    <embr:alias name="3Prox.Left" joint="finger3-2.L" frame="0.000000 0.997684 0.000000 0.068014"/>
+    <embr:alias name="3Dist.Left" joint="finger3-3.L" frame="0.000000 0.997035 0.000000 0.076945"/>
     <embr:alias name="4Cp.Left" joint="metacarpal3.L" frame="0.000000 0.997720 0.000000 0.067496"/>
-    <embr:alias name="4Mcp.Left" joint="finger4-1.L" frame="0.000000 0.997307 -0.000000 0.073346"/>
-    <embr:alias name="4Prox.Left" joint="finger4-2.L" frame="0.000000 0.998155 -0.000000 0.060710"/>
-    <embr:alias name="4Dist.Left" joint="finger4-3.L" frame="-0.000000 0.996929 -0.000000 0.078311"/>
-    <embr:alias name="5Cp.Left" joint="metacarpal4.L" frame="0.000000 0.999960 -0.000000 -0.008975"/>
-    <embr:alias name="5Mcp.Left" joint="finger5-1.L" frame="0.000000 0.999999 -0.000000 -0.001509"/>
-    <embr:alias name="5Prox.Left" joint="finger5-2.L" frame="0.000000 0.999904 -0.000000 -0.013885"/>
-    <embr:alias name="5Dist.Left" joint="finger5-3.L" frame="0.000000 0.999976 -0.000000 -0.006937"/>
-    <embr:alias name="rclavicle" joint="clavicle.R" frame="0.000000 0.675068 -0.000000 0.737755"/>
-    <embr:alias name="rhumerus" joint="upperarm01.R" frame="0.000000 0.685424 -0.000000 0.728144"/>
-    <embr:alias name="rradius" joint="lowerarm01.R" frame="0.000000 0.693629 -0.000000 0.720333"/>
-    <embr:alias name="rhand" joint="wrist.R" frame="0.000000 0.701129 -0.000000 0.713034"/>
+    <embr:alias name="4Mcp.Left" joint="finger4-1.L" frame="-0.000000 0.997307 -0.000000 0.073346"/>
+    <embr:alias name="4Prox.Left" joint="finger4-2.L" frame="-0.000000 0.998155 -0.000000 0.060710"/>
+    <embr:alias name="4Dist.Left" joint="finger4-3.L" frame="-0.000000 0.996929 0.000000 0.078311"/>
+    <embr:alias name="5Cp.Left" joint="metacarpal4.L" frame="0.000000 0.999960 0.000000 -0.008975"/>
+    <embr:alias name="5Mcp.Left" joint="finger5-1.L" frame="0.000000 0.999999 0.000000 -0.001509"/>
+    <embr:alias name="5Prox.Left" joint="finger5-2.L" frame="-0.000000 0.999904 0.000000 -0.013885"/>
+    <embr:alias name="5Dist.Left" joint="finger5-3.L" frame="0.000000 0.999976 0.000000 -0.006937"/>
+    <embr:alias name="rclavicle" joint="clavicle.R" frame="-0.000000 0.675068 -0.000000 0.737755"/>
+    <embr:alias name="rhumerus" joint="upperarm01.R" frame="-0.000000 0.685424 -0.000000 0.728144"/>
+    <embr:alias name="rradius" joint="lowerarm01.R" frame="-0.000000 0.693629 -0.000000 0.720333"/>
+    <embr:alias name="rhand" joint="wrist.R" frame="-0.000000 0.701129 -0.000000 0.713034"/>
     <embr:alias name="1Cp.Right" joint="finger1-1.R" frame="-0.000000 0.943980 0.000000 -0.330004"/>
     <embr:alias name="1Mcp.Right" joint="finger1-2.R" frame="-0.000000 0.954045 0.000000 -0.299663"/>
     <embr:alias name="1Prox.Right" joint="finger1-3.R" frame="-0.000000 0.956404 0.000000 -0.292048"/>
     <embr:alias name="1Dist.Right" joint="thumbEnd.R" frame="0.000000 0.958688 -0.000000 0.284458"/>
-    <embr:alias name="2Cp.Right" joint="metacarpal1.R" frame="0.000000 -0.993967 0.000000 0.109679"/>
-    <embr:alias name="2Mcp.Right" joint="finger2-1.R" frame="0.000000 -0.992769 0.000000 0.120044"/>
-    <embr:alias name="2Prox.Right" joint="finger2-2.R" frame="0.000000 -0.991307 0.000000 0.131570"/>
-    <embr:alias name="2Dist.Right" joint="finger2-3.R" frame="0.000000 -0.991433 0.000000 0.130617"/>
+    <embr:alias name="2Cp.Right" joint="metacarpal1.R" frame="0.000000 -0.993967 -0.000000 0.109679"/>
+    <embr:alias name="2Mcp.Right" joint="finger2-1.R" frame="-0.000000 -0.992769 0.000000 0.120044"/>
+    <embr:alias name="2Prox.Right" joint="finger2-2.R" frame="-0.000000 -0.991307 -0.000000 0.131570"/>
+    <embr:alias name="2Dist.Right" joint="finger2-3.R" frame="-0.000000 -0.991433 0.000000 0.130617"/>
     <embr:alias name="3Cp.Right" joint="metacarpal2.R" frame="0.000000 -0.998066 -0.000000 0.062171"/>
-    <embr:alias name="3Mcp.Right" joint="finger3-1.R" frame="0.000000 -0.996879 0.000000 0.078939"/>
-    <embr:alias name="3Prox.Right" joint="finger3-2.R" frame="0.000000 -0.997684 0.000000 0.068014"/>
-    <embr:alias name="3Dist.Right" joint="finger3-3.R" frame="0.000000 -0.997035 0.000000 0.076945"/>
+    <embr:alias name="3Mcp.Right" joint="finger3-1.R" frame="0.000000 -0.996879 -0.000000 0.078939"/>
+    <embr:alias name="3Prox.Right" joint="finger3-2.R" frame="0.000000 -0.997684 -0.000000 0.068014"/>
+    <embr:alias name="3Dist.Right" joint="finger3-3.R" frame="0.000000 -0.997035 -0.000000 0.076945"/>
     <embr:alias name="4Cp.Right" joint="metacarpal3.R" frame="0.000000 -0.997720 -0.000000 0.067496"/>
-    <embr:alias name="4Mcp.Right" joint="finger4-1.R" frame="0.000000 -0.997307 0.000000 0.073346"/>
-    <embr:alias name="4Prox.Right" joint="finger4-2.R" frame="0.000000 -0.998155 0.000000 0.060710"/>
-    <embr:alias name="4Dist.Right" joint="finger4-3.R" frame="-0.000000 -0.996929 0.000000 0.078311"/>
-    <embr:alias name="5Cp.Right" joint="metacarpal4.R" frame="0.000000 -0.999960 0.000000 -0.008975"/>
+    <embr:alias name="4Mcp.Right" joint="finger4-1.R" frame="-0.000000 -0.997307 0.000000 0.073346"/>
+    <embr:alias name="4Prox.Right" joint="finger4-2.R" frame="-0.000000 -0.998155 0.000000 0.060710"/>
+    <embr:alias name="4Dist.Right" joint="finger4-3.R" frame="-0.000000 -0.996929 -0.000000 0.078311"/>
+    <embr:alias name="5Cp.Right" joint="metacarpal4.R" frame="0.000000 -0.999960 -0.000000 -0.008975"/>
     <embr:alias name="5Mcp.Right" joint="finger5-1.R" frame="0.000000 -0.999999 -0.000000 -0.001509"/>
-    <embr:alias name="5Prox.Right" joint="finger5-2.R" frame="0.000000 -0.999904 0.000000 -0.013885"/>
-    <embr:alias name="5Dist.Right" joint="finger5-3.R" frame="0.000000 -0.999976 0.000000 -0.006937"/>
+    <embr:alias name="5Prox.Right" joint="finger5-2.R" frame="-0.000000 -0.999904 -0.000000 -0.013885"/>
+    <embr:alias name="5Dist.Right" joint="finger5-3.R" frame="0.000000 -0.999976 -0.000000 -0.006937"/>
     <kinematics>
       <jointGroups>
         <jointGroup id="leye" sym="left">
@@ -318,7 +318,7 @@
             <joint id="rradius">
               <DOFS>
                 <DOF axis="Yaxis" lowerLimit="-80" upperLimit="80" gain="0.1"/>
-                <DOF axis="Zaxis" lowerLimit="0" upperLimit="150" gain="0.08"/>
+                <DOF axis="Zaxis" lowerLimit="-8" upperLimit="150" gain="0.08"/>
               </DOFS>
             </joint>
             <joint id="rhand">
@@ -349,7 +349,7 @@
             <joint id="lradius">
               <DOFS>
                 <DOF axis="Yaxis" lowerLimit="-80" upperLimit="80" gain="0.1"/>
-                <DOF axis="Zaxis" lowerLimit="-150" upperLimit="0" gain="0.08"/>
+                <DOF axis="Zaxis" lowerLimit="-150" upperLimit="8" gain="0.08"/>
               </DOFS>
             </joint>
             <joint id="lhand">
@@ -357,6 +357,54 @@
                 <DOF axis="Xaxis" lowerLimit="-70" upperLimit="70" gain="1.0"/>
                 <DOF axis="Yaxis" lowerLimit="-30" upperLimit="30" gain="1.0"/>
                 <DOF axis="Zaxis" lowerLimit="-30" upperLimit="30" gain="1.0"/>
+              </DOFS>
+            </joint>
+          </joints>
+        </jointGroup>
+        <jointGroup id="lleg" sym="left" embr:solver="analytic-leg">
+          <joints>
+            <joint id="femur.Left">
+              <DOFS>
+                <DOF axis="Xaxis" lowerLimit="-25" upperLimit="45" gain="0.05"/>
+                <DOF axis="Yaxis" lowerLimit="-40" upperLimit="40" gain="0.05"/>
+                <DOF axis="Zaxis" lowerLimit="-120" upperLimit="30" gain="0.05"/>
+              </DOFS>
+            </joint>
+            <joint id="tibia.Left">
+              <DOFS>
+                <DOF axis="Yaxis" lowerLimit="-10" upperLimit="10" gain="0.05"/>
+                <DOF axis="Zaxis" lowerLimit="-2" upperLimit="150" gain="0.05"/>
+              </DOFS>
+            </joint>
+            <joint id="foot.Left">
+              <DOFS>
+                <DOF axis="Xaxis" lowerLimit="-20" upperLimit="20" gain="0.5"/>
+                <DOF axis="Yaxis" lowerLimit="-15" upperLimit="15" gain="0.5"/>
+                <DOF axis="Zaxis" lowerLimit="-45" upperLimit="30" gain="0.5"/>
+              </DOFS>
+            </joint>
+          </joints>
+        </jointGroup>
+        <jointGroup id="rleg" sym="right" embr:solver="analytic-leg">
+          <joints>
+            <joint id="femur.Right">
+              <DOFS>
+                <DOF axis="Xaxis" lowerLimit="-25" upperLimit="45" gain="0.05"/>
+                <DOF axis="Yaxis" lowerLimit="-40" upperLimit="40" gain="0.05"/>
+                <DOF axis="Zaxis" lowerLimit="-30" upperLimit="120" gain="0.05"/>
+              </DOFS>
+            </joint>
+            <joint id="tibia.Right">
+              <DOFS>
+                <DOF axis="Yaxis" lowerLimit="-10" upperLimit="10" gain="0.05"/>
+                <DOF axis="Zaxis" lowerLimit="-150" upperLimit="2" gain="0.05"/>
+              </DOFS>
+            </joint>
+            <joint id="foot.Right">
+              <DOFS>
+                <DOF axis="Xaxis" lowerLimit="-20" upperLimit="20" gain="0.5"/>
+                <DOF axis="Yaxis" lowerLimit="-15" upperLimit="15" gain="0.5"/>
+                <DOF axis="Zaxis" lowerLimit="-30" upperLimit="45" gain="0.5"/>
               </DOFS>
             </joint>
           </joints>

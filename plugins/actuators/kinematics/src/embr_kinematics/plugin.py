@@ -1,0 +1,111 @@
+"""``embr ik``: solve targets on a character's rest pose, report what was reached, optionally draw
+it (for trying things out, and for checking a character's configuration)."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from embr_kernel.cli import current_kernel
+from embr_kernel.errors import ConfigError
+from embr_kernel.hookspecs import hookimpl
+
+
+def _vector(text: str) -> np.ndarray:
+    try:
+        values = [float(v) for v in text.split(";" if ";" in text else ",")]
+        if len(values) != 3 or not np.all(np.isfinite(values)):
+            raise ValueError
+    except ValueError:
+        raise ConfigError(f"expected x;y;z (metres, agent space), got '{text}'") from None
+    return np.array(values)
+
+
+def _constraint(text: str) -> tuple[str, np.ndarray]:
+    group, equals, target = text.partition("=")
+    if not equals or not group:
+        raise ConfigError(f"expected GROUP=x;y;z (e.g. rarm=-0.3;-0.4;0.4), got '{text}'")
+    return group, _vector(target)
+
+
+def solve_on(character, rotation: np.ndarray, group: str, goal: np.ndarray, swivel=None, orientation=None,
+             point: bool = False):
+    """Solve one target for ``group`` on local rotations (1, J, 4); returns (rotation, report)."""
+    from embr_kernel.description import AXES, DEFAULT_NORMAL
+
+    from . import ArmSolver, LookAtSolver, PositionTask, solver_for
+    if group not in character.chains and group != "eyes":
+        raise ConfigError(f"'{group}' is not a kinematic chain of character '{character.name}' "
+                          f"(chains: {', '.join(sorted(character.chains))})")
+    solver = solver_for(character, group)
+    if isinstance(solver, ArmSolver):
+        orientations = []
+        if point:  # point at the target: the hand out along shoulder → target, fingers (its +Y) along it
+            at = character.skeleton.world(rotation[0])[0]
+            shoulder, elbow, wrist = (at[solver.model.path[p]] for p in (solver.shoulder, solver.elbow, solver.wrist))
+            toward = goal - shoulder
+            distance = np.linalg.norm(toward)
+            if distance < 1e-6:
+                raise ConfigError(f"{group}: a target at the shoulder gives no direction to point in")
+            reach = 0.97 * (np.linalg.norm(elbow - shoulder) + np.linalg.norm(wrist - elbow))
+            orientations = [(np.array([0.0, 1.0, 0.0]), toward[None])]
+            goal = shoulder + toward * min(1.0, reach / distance)
+        elif orientation is not None:
+            normal, direction = orientation
+            orientations = [(np.array(AXES.get(normal, DEFAULT_NORMAL)), direction[None])]
+        result = solver.solve(rotation, goal[None], swivel=None if swivel is None else np.array([swivel]),
+                              orientations=orientations)
+        report = (f"position error {result.position_error[0] * 1000:.2f} mm, swivel {result.swivel[0]:.1f}°"
+                  + (f", orientation error {np.degrees(result.orientation_error[0]):.2f}°" if orientations else ""))
+        return result.rotation, report
+    if isinstance(solver, LookAtSolver) or group.startswith("head"):
+        result = (solver if isinstance(solver, LookAtSolver) else LookAtSolver(character, group)).solve(
+            rotation, goal[None])
+        return result.rotation, f"looks {np.degrees(result.error[0]):.2f}° off the target"
+    result = solver.solve(rotation, [PositionTask(character.chains[group].end_effector, goal[None])])
+    return result.rotation, f"error {result.error[0] * 1000:.2f} mm after {result.iterations} iterations"
+
+
+@hookimpl
+def register_commands(cli):
+    @cli.command("ik")
+    @click.argument("constraints", nargs=-1, required=True, metavar="GROUP=x;y;z...")
+    @click.option("--character", metavar="NAME")
+    @click.option("--swivel", type=float, help="Swivel angle for the arms, degrees (0: elbows down).")
+    @click.option("--point", is_flag=True, help="Arms: point at the target (hand out toward it, fingers along).")
+    @click.option("--normal", default=None, help="With --direction: the wrist's local axis, Xaxis|Yaxis|Zaxis.")
+    @click.option("--direction", default=None, metavar="x;y;z", help="Where --normal should point.")
+    @click.option("--hands", default=None, metavar="POSE", help="A stored hand pose to show (e.g. hands_index).")
+    @click.option("-o", "--output", type=click.Path(), help="Also draw the solved pose to this PNG.")
+    @click.option("--camera", metavar="PRESET|x,y,z@tx,ty,tz", help="For -o: upper, full, face, or position@target.")
+    def ik(constraints, character, swivel, point, normal, direction, hands, output, camera):
+        """Solve targets (agent space, metres) one after another on the rest pose: an arm's wrist
+        (rarm, larm), a chain's end (spine), where a head group or the eyes look (headNeck, eyes).
+
+        Example: embr ik rarm=-0.3;-0.45;0.45 larm=0.35;-0.4;0.3 --point -o pointing.png"""
+        kernel = current_kernel()
+        loaded = kernel.character(character)
+        pose = loaded.rest_pose()
+        if hands:
+            loaded.apply(pose, loaded.pose(hands))
+        rotation = pose.rotation[None]
+        orientation = (normal, _vector(direction)) if direction else None
+        for group, goal in [_constraint(c) for c in constraints]:
+            rotation, report = solve_on(loaded, rotation, group, goal, swivel, orientation, point)
+            click.echo(f"{group}: {report}")
+        if output:
+            from PIL import Image
+
+            from embr_kernel.camera import Camera
+            from embr_kernel.default_plugins.render_commands import parse_size
+            from embr_kernel.renderer import SceneCharacter
+            pose.rotation = rotation[0]
+            scene = [SceneCharacter(loaded.name, loaded)]
+            name = kernel.config["renderer"]
+            session = kernel.renderers.get(name).open(scene, parse_size(kernel.config["size"]), kernel.options("renderer", name))
+            try:
+                view = Camera.parse(camera or kernel.config["camera"], [(loaded, scene[0].placement)])
+                Image.fromarray(session.draw([pose], view)).save(output)
+            finally:
+                session.close()
+            click.echo(f"wrote {output}")

@@ -157,13 +157,14 @@ def test_dubious_but_original_constructs_are_warned_about():
     script = parse(SEQUENCE.format(body=body), "s.embr")
     messages = warnings_of(SEQUENCE.format(body=body))
     assert any(m.startswith("10:12: NORMAL given as a vector without DIRECTION") for m in messages)
-    assert "11:5: TIME_WARP inside ORIENTATION_CONSTRAINT has no effect (it belongs in K_POSE_SEQUENCE)" in messages
+    assert not any("TIME_WARP" in m for m in messages)  # a constraint's warp shapes the motion into its key pose
     assert "15:12: TARGET on SWIVEL_CONSTRAINT read as SWIVEL_ANGLE (degrees), as the scripts meant" in messages
     assert "21:5: TARGET given twice in POSITION_CONSTRAINT; the last one counts" in messages
     assert "21:12: TARGET: 2 components read as 0.2;0.1;0.1, as the original did" in messages
     orientation, swivel, position = script.sequences[0].elements[0].constraints
     assert orientation.direction == (-1.0, 0.0, 0.0) and orientation.normal == d.DEFAULT_NORMAL
     assert swivel.angle == 30.0 and position.target == (0.2, 0.1, 0.1)
+    assert orientation.time_warp == d.TimeWarp("EXP", 3.0) and position.time_warp is None
 
 
 def test_the_description_keeps_times_and_locations():

@@ -30,7 +30,7 @@ def test_segment_rejects_impossible_times():
 
 def test_morph_segment_ramps_from_the_current_pose_and_holds():
     kernel = Kernel()
-    actuator = kernel.actuators.get("morph").create(LAYOUT, {"ExpSmileOpen": 0.8})
+    actuator = morph_plugin.ramp(LAYOUT, {"ExpSmileOpen": 0.8})
     segment = Segment([actuator], start=0.0, reach=1.0, hold=1.0)
     pose = Pose.rest(LAYOUT)
     pose.morph[0] = 0.2  # the smile already there when the segment starts
@@ -41,33 +41,33 @@ def test_morph_segment_ramps_from_the_current_pose_and_holds():
 
 
 def test_morph_weights_are_clamped_to_ranges():
-    actuator = morph_plugin.create(LAYOUT, {"ExpSmileOpen": 3.0, "ModBlinkLeft": -1.0})
+    actuator = morph_plugin.ramp(LAYOUT, {"ExpSmileOpen": 3.0, "ModBlinkLeft": -1.0})
     assert np.allclose(actuator.targets, [1.51, 0.0])  # the original's default range
-    actuator = morph_plugin.create(LAYOUT, {"ExpSmileOpen": 3.0}, ranges={"ExpSmileOpen": (0.0, 1.0)})
+    actuator = morph_plugin.ramp(LAYOUT, {"ExpSmileOpen": 3.0}, ranges={"ExpSmileOpen": (0.0, 1.0)})
     assert np.allclose(actuator.targets, [1.0])
 
 
 def test_unknown_morph_names_the_closest():
     with pytest.raises(UnknownNameError, match="unknown morph 'ExpSmileOpn' \\(did you mean 'ExpSmileOpen'"):
-        morph_plugin.create(LAYOUT, {"ExpSmileOpn": 1.0})
+        morph_plugin.ramp(LAYOUT, {"ExpSmileOpn": 1.0})
 
 
 def test_sampling_before_begin_is_an_error():
     with pytest.raises(RuntimeError, match="before begin"):
-        morph_plugin.create(LAYOUT, {"ExpSmileOpen": 1.0}).sample(0.5, Pose.rest(LAYOUT))
+        morph_plugin.ramp(LAYOUT, {"ExpSmileOpen": 1.0}).sample(0.5, Pose.rest(LAYOUT))
 
 
 def test_shader_actuator_is_unclamped_unless_declared():
     shader = pytest.importorskip("embr_actuator_shader", reason="embr-actuator-shader is not installed")
-    assert np.allclose(shader.create(LAYOUT, {"blushing": 2.0}).targets, [2.0])
-    assert np.allclose(shader.create(LAYOUT, {"blushing": 2.0}, {"blushing": (0.0, 1.0)}).targets, [1.0])
+    assert np.allclose(shader.ramp(LAYOUT, {"blushing": 2.0}).targets, [2.0])
+    assert np.allclose(shader.ramp(LAYOUT, {"blushing": 2.0}, {"blushing": (0.0, 1.0)}).targets, [1.0])
 
 
 def test_autonomous_parameter_actuator_clamps_to_the_declared_range():
     plugin = pytest.importorskip("embr_actuator_autonomous_parameter",
                                  reason="embr-actuator-autonomous-parameter is not installed")
     declared = [Parameter("breathingFrequency", 0.35, 0.0, 3.0, unit="Hz")]
-    actuator = plugin.create(LAYOUT, {"breathingFrequency": 5.0}, declared)
+    actuator = plugin.ramp(LAYOUT, {"breathingFrequency": 5.0}, declared)
     assert actuator.channel is Channel.AUTONOMOUS and np.allclose(actuator.targets, [3.0])
 
 

@@ -1,16 +1,23 @@
 """Actuators: what a segment drives, one channel of the pose each.
 
-An actuator plugin registers an :class:`ActuatorType` per constraint kind it
-realises (EMBRScript's ``MORPH_TARGET``, ``POSITION_CONSTRAINT``, …); the
-motion factory asks it to ``create`` an :class:`Actuator` for each constraint
-and puts it in a :class:`~embr_kernel.segment.Segment`. Per frame the segment
-calls ``sample(u, pose)`` with its progress ``u`` in [0, 1].
+An actuator plugin registers an :class:`ActuatorType` for the constraint kinds
+it realises (EMBRScript's ``MORPH_TARGET``, ``POSITION_CONSTRAINT``, …). The
+motion factory gathers a segment's keys (for a body group over a sequence, or
+one key pose's morph targets) into an :class:`ActuatorRequest` and asks the
+type to ``create`` the actuators for it, one per pose channel driven; it puts
+them in a :class:`~embr_kernel.segment.Segment`. Per frame the segment calls
+``sample(u, pose)`` with its (time-warped) progress ``u`` in [0, 1].
+
+A *kinematic* actuator (``kinematic = True``: IK constraints) is sampled after
+every other contribution of the frame has been blended, on that pose, in
+order of ``depth`` (the chain's distance from the root: a spine before the
+arms on it), so its solution holds against what the rest of the body does.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import attrs
@@ -25,6 +32,10 @@ class Actuator(Protocol):
 
     channel: Channel
     indices: np.ndarray
+    #: IK: sampled last, on the pose everything else made this frame (see the module's docs).
+    kinematic: bool
+    #: For kinematic actuators: solve order (smaller first).
+    depth: int = 0
 
     def begin(self, pose: Pose) -> None:
         """Called once when the segment activates, with the pose current then."""
@@ -37,6 +48,38 @@ class Actuator(Protocol):
 
 
 @attrs.frozen
+class KeyTarget:
+    """One key of a segment: its ``constraints`` (the description's) are met at
+    normalised time ``at`` and held until ``until`` (both in [0, 1]); ``warp``
+    reshapes the normalised time of the motion into it (a time-warp profile,
+    :class:`embr_kernel.engine.TimeWarp`, or None)."""
+
+    at: float
+    constraints: tuple = attrs.field(converter=tuple)
+    until: float | None = None
+    warp: Callable[[float], float] | None = None
+
+    @property
+    def held_until(self) -> float:
+        return self.at if self.until is None else self.until
+
+
+@attrs.frozen
+class ActuatorRequest:
+    """What the motion factory asks an :class:`ActuatorType` to realise."""
+
+    character: Any  # embr_kernel.character.Character
+    keys: tuple[KeyTarget, ...] = attrs.field(converter=tuple)
+    body_group: str | None = None
+    #: The sequence's INTERPOLATION (``linear``, ``slerp``, ``squad``) or None: the original's choice.
+    interpolation: str | None = None
+    #: Tension, continuity, bias of key-pose splines, each in [-1, 1].
+    tcb: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    #: Extra inputs by name (e.g. ``clip``: the ANIMATION's clip name).
+    details: Mapping[str, Any] = attrs.field(factory=dict)
+
+
+@attrs.frozen
 class ActuatorType:
     """A kind of actuator a plugin provides, registered by name."""
 
@@ -44,8 +87,9 @@ class ActuatorType:
     channel: Channel
     #: The description's constraint kinds this actuator realises.
     constraint_kinds: tuple[str, ...]
-    #: Builds an :class:`Actuator`; its arguments are this type's own contract.
-    create: Callable[..., Actuator]
+    #: ``create(request: ActuatorRequest) -> Sequence[Actuator]``. It raises
+    #: :class:`~embr_kernel.errors.EmbrError` for what it cannot realise.
+    create: Callable[[ActuatorRequest], Sequence[Actuator]]
     description: str = ""
     options: Mapping[str, Any] = attrs.field(factory=dict)
 
@@ -58,19 +102,23 @@ class ScalarRamp:
     channel: Channel
     indices: np.ndarray
     targets: np.ndarray
+    warp: Callable[[float], float] | None = None
     _start: np.ndarray | None = attrs.field(default=None, init=False)
 
     @classmethod
     def towards(cls, channel: Channel, layout: PoseLayout, targets: Mapping[str, float],
                 ranges: Mapping[str, tuple[float, float]] | None = None,
-                default_range: tuple[float, float] = (-math.inf, math.inf)) -> ScalarRamp:
-        """A ramp to named ``targets``, each clamped to its range.
+                default_range: tuple[float, float] = (-math.inf, math.inf),
+                warp: Callable[[float], float] | None = None) -> ScalarRamp:
+        """A ramp to named ``targets``, each clamped to its range (``-inf``/``inf`` ends: open).
 
         Unknown names raise :class:`~embr_kernel.errors.UnknownNameError`."""
         ranges = ranges or {}
         low, high = np.array([ranges.get(name, default_range) for name in targets], dtype=float).reshape(-1, 2).T
         values = np.clip(np.array(list(targets.values()), dtype=float), low, high)
-        return cls(channel, layout.indices(channel, targets), values)
+        return cls(channel, layout.indices(channel, targets), values, warp)
+
+    kinematic = False
 
     def begin(self, pose: Pose) -> None:
         self._start = pose[self.channel][self.indices].copy()
@@ -78,4 +126,12 @@ class ScalarRamp:
     def sample(self, u: float, pose: Pose) -> np.ndarray:
         if self._start is None:
             raise RuntimeError("ScalarRamp.sample() before begin()")
+        if self.warp is not None:
+            u = float(self.warp(u))
         return self._start + (self.targets - self._start) * u
+
+
+def scalar_targets(request: ActuatorRequest, kind: type, name_field: str) -> dict[str, float]:
+    """``{name: value}`` of the request's constraints of ``kind`` (its last key's; later ones win)."""
+    return {getattr(c, name_field): float(c.value) for key in request.keys for c in key.constraints
+            if isinstance(c, kind)}

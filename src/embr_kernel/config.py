@@ -25,6 +25,12 @@ Layout::
     [renderers.moderngl]           # options of one implementation
     msaa = 4
 
+    [scene.Amber]                  # character instances (default: Amber, the default character)
+    character = "default"
+    aliases = ["Alfonse"]
+    position = [0.0, 0.0, 0.0]
+    heading = 0.0
+
 Implementation options are checked against what the implementation declares
 once plugins are loaded (:meth:`embr_kernel.kernel.Kernel.check_config`).
 """
@@ -75,7 +81,16 @@ ENVIRONMENT = {
     "EMBR_STRICT_PLUGINS": "plugins.strict",
 }
 
-_PATTERNS = ("plugins.choose.<kind>.<name>", "<table>.<name>.<option>")
+_PATTERNS = ("plugins.choose.<kind>.<name>", "<table>.<name>.<option>", "scene.<instance>.<option>")
+
+#: ``[scene.<instance>]`` options: (check, what is expected).
+SCENE_OPTIONS = {
+    "character": (lambda v: isinstance(v, str), "a character name"),
+    "aliases": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v), "a list of names"),
+    "position": (lambda v: isinstance(v, list) and len(v) == 3 and all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) for x in v), "[x, y, z] in metres"),
+    "heading": (lambda v: isinstance(v, (int, float)) and not isinstance(v, bool), "degrees (a number)"),
+}
 
 
 @attrs.frozen
@@ -128,6 +143,14 @@ class Config:
         """The ``[<table>.<name>]`` entries, e.g. ``options("renderers", "moderngl")``."""
         return {p[2]: s for p, s in self.settings.items() if p[:2] == (table, name)}
 
+    def scene(self) -> dict[str, dict[str, Any]]:
+        """``{instance: {option: value}}`` from the ``[scene.<instance>]`` tables, in file order."""
+        scene: dict[str, dict[str, Any]] = {}
+        for p, setting in self.settings.items():
+            if p[0] == "scene":
+                scene.setdefault(p[1], {})[p[2]] = setting.value
+        return scene
+
     def option_tables(self) -> set[tuple[str, str]]:
         return {p[:2] for p in self.settings if p[0] in BY_TABLE}
 
@@ -164,6 +187,8 @@ def _read_file(path: Path) -> dict[Path_, Setting]:
 
 
 def _is_leaf(path: Path_) -> bool:
+    if path[0] == "scene":
+        return len(path) >= 3
     if path[0] in BY_TABLE:
         return len(path) >= 3
     if path[:2] == ("plugins", "choose"):
@@ -172,6 +197,8 @@ def _is_leaf(path: Path_) -> bool:
 
 
 def _is_prefix(path: Path_) -> bool:
+    if path[0] == "scene":
+        return len(path) <= 2
     if path[0] in BY_TABLE:
         return len(path) <= 2
     if path[:2] == ("plugins", "choose"):
@@ -205,6 +232,14 @@ def _check(path: Path_, value: Any, source: str) -> None:
         raise ConfigError(f"{source}: {key} must be {wanted}, got {value!r}")
     if path[0] in BY_TABLE and len(path) == 3:
         return
+    if path[0] == "scene" and len(path) == 3:
+        if path[2] not in SCENE_OPTIONS:
+            raise ConfigError(f"{source}: unknown scene option '{path[2]}'{did_you_mean(path[2], SCENE_OPTIONS)}; "
+                              f"[scene.<instance>] takes {', '.join(SCENE_OPTIONS)}")
+        check, expected = SCENE_OPTIONS[path[2]]
+        if not check(value):
+            raise ConfigError(f"{source}: {key} must be {expected}, got {value!r}")
+        return
     if path[:2] == ("plugins", "choose") and len(path) == 4 and path[2] in BY_KEY:
         if isinstance(value, str):
             return
@@ -216,6 +251,8 @@ def _check(path: Path_, value: Any, source: str) -> None:
 
 def _suggestion(path: Path_) -> str:
     key = ".".join(path)
+    if path[0] == "scene":
+        return " (instances go in a table each: [scene.<instance>] with " + ", ".join(SCENE_OPTIONS) + ")"
     if path[0] in BY_TABLE:
         return f" (options go in a table per implementation: [{path[0]}.<name>])"
     if path[:2] == ("plugins", "choose"):

@@ -35,6 +35,11 @@ def _located():
     return attrs.field(default=None, eq=False, repr=False, kw_only=True)
 
 
+def _warp():
+    """A constraint's own TIME_WARP: the warp of the motion into its key pose."""
+    return attrs.field(default=None, kw_only=True)
+
+
 @attrs.frozen
 class Diagnostic:
     """An error or warning about a script, with its location and the line it is on."""
@@ -87,6 +92,7 @@ class PositionConstraint:
     target: Vector
     offset: Vector = (0.0, 0.0, 0.0)  # in the joint's local frame
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -99,6 +105,7 @@ class OrientationConstraint:
     direction: Vector
     normal: Vector = DEFAULT_NORMAL
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -107,6 +114,7 @@ class SwivelConstraint:
     body_group: str
     angle: float  # degrees; 0: the elbow hangs down
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -115,6 +123,7 @@ class LookAtConstraint:
     body_group: str
     target: Vector
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -124,6 +133,7 @@ class PoseTarget:
     pose: str
     influence: float = 1.0
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -132,6 +142,7 @@ class MorphTarget:
     morph: str
     value: float
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -140,6 +151,7 @@ class ShaderTarget:
     parameter: str
     value: float
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -150,6 +162,7 @@ class AutonomousTarget:
     parameter: str
     value: float
     feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
     location: Location | None = _located()
 
 
@@ -235,3 +248,17 @@ class Script:
                 if isinstance(element, KeyPose):
                     for constraint in element.constraints:
                         yield sequence, element, constraint
+
+
+#: The EMBRScript keyword of each constraint kind (what actuator types declare they realise).
+KINDS: dict[type, str] = {
+    PositionConstraint: "POSITION_CONSTRAINT", OrientationConstraint: "ORIENTATION_CONSTRAINT",
+    SwivelConstraint: "SWIVEL_CONSTRAINT", LookAtConstraint: "LOOK_AT_CONSTRAINT", PoseTarget: "POSE_TARGET",
+    MorphTarget: "MORPH_TARGET", ShaderTarget: "SHADER", AutonomousTarget: "AUTONOMOUS_BEHAVIOR",
+    Animation: "ANIMATION",
+}
+
+
+def kind_of(element) -> str:
+    """The constraint kind of a constraint (or ``ANIMATION`` for an animation element)."""
+    return KINDS[type(element)]

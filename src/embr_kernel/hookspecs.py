@@ -57,3 +57,9 @@ def register_characters(register):
 def register_commands(cli):
     """Add ``embr`` subcommands: ``cli`` is a :class:`click.Group`; call
     ``cli.command()`` or ``cli.add_command``. Called once when the CLI starts."""
+
+
+@hookspec
+def register_feedback_listeners(register):
+    """Register :class:`embr_kernel.engine.feedback.FeedbackListener` objects: told of every
+    feedback event of every engine (sequence and key pose reached, scripts rejected, …)."""

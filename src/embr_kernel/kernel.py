@@ -72,6 +72,10 @@ class Kernel:
     def characters(self) -> Registry[CharacterPackage]:
         return self.registries["character"]
 
+    @property
+    def feedback_listeners(self) -> Registry:
+        return self.registries["feedback_listener"]
+
     def blend_policy_for(self) -> dict[Channel, BlendPolicy]:
         """The configured blend policy of every pose channel."""
         return {c: self.blend_policies.get(self.config[f"blending.{c.value}"]) for c in Channel}

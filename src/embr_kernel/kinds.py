@@ -20,6 +20,8 @@ KINDS = (
                  "behaviours"),  # embr_kernel.behaviour
     RegistryKind("character", "register_characters", ("name", "aliases", "load"),
                  "characters"),  # embr_kernel.character
+    RegistryKind("feedback listener", "register_feedback_listeners", ("name", "receive"),
+                 "feedback_listeners"),  # embr_kernel.engine.feedback
 )
 
 BY_KEY = {kind.key: kind for kind in KINDS}
@@ -30,10 +32,19 @@ KNOWN_DISTRIBUTIONS = {
     ("actuator", "morph"): "embr-actuator-morph",
     ("actuator", "shader"): "embr-actuator-shader",
     ("actuator", "autonomous-parameter"): "embr-actuator-autonomous-parameter",
+    ("actuator", "skeletal"): "embr-actuator-skeletal",
+    ("actuator", "clip"): "embr-actuator-clip",
     ("behaviour", "blinking"): "embr-autonomous-blinking",
     ("renderer", "moderngl"): "embr-renderer-moderngl",
     ("renderer", "pyvista"): "embr-renderer-pyvista",
     ("character", "default"): "embr-character-default",
     ("character", "Amber"): "embr-character-default",
     ("character", "Alfonse"): "embr-character-default",
+}
+
+#: Which of this repository's actuators realises each constraint kind (for "install it with" hints).
+ACTUATOR_OF_KIND = {
+    "POSITION_CONSTRAINT": "skeletal", "ORIENTATION_CONSTRAINT": "skeletal", "SWIVEL_CONSTRAINT": "skeletal",
+    "LOOK_AT_CONSTRAINT": "skeletal", "POSE_TARGET": "skeletal", "ANIMATION": "clip", "MORPH_TARGET": "morph",
+    "SHADER": "shader", "AUTONOMOUS_BEHAVIOR": "autonomous-parameter",
 }

@@ -24,7 +24,8 @@ from .errors import EmbrError
 ENTRY_POINT_GROUP = "embr"
 KERNEL_DISTRIBUTION = "embr-kernel"
 DEFAULT_PLUGINS = ("embr_kernel.default_plugins.blend_policies", "embr_kernel.default_plugins.character_commands",
-                   "embr_kernel.default_plugins.render_commands", "embr_kernel.default_plugins.script_commands")
+                   "embr_kernel.default_plugins.render_commands", "embr_kernel.default_plugins.script_commands",
+                   "embr_kernel.default_plugins.engine_commands")
 
 
 @attrs.frozen

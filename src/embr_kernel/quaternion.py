@@ -26,14 +26,17 @@ def align(reference: np.ndarray, q: np.ndarray) -> np.ndarray:
     return np.where(dot < 0.0, -q, q)
 
 
-def slerp(a: np.ndarray, b: np.ndarray, t: float | np.ndarray) -> np.ndarray:
-    """Spherical linear interpolation from ``a`` (t = 0) to ``b`` (t = 1),
-    along the shorter arc. ``t`` is a scalar or broadcasts against ``a[..., :1]``."""
+def slerp(a: np.ndarray, b: np.ndarray, t: float | np.ndarray, shortest: bool = True) -> np.ndarray:
+    """Spherical linear interpolation from ``a`` (t = 0) to ``b`` (t = 1), along the
+    shorter arc (``shortest=False``: along the arc between the 4-vectors as given, which
+    squad's inner interpolations need to stay continuous). ``t`` is a scalar or
+    broadcasts against ``a[..., :1]``."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     t = np.asarray(t, dtype=float)
     if t.ndim:
         t = t[..., None]
-    b = align(a, b)
+    if shortest:
+        b = align(a, b)
     cos = np.clip(np.sum(a * b, axis=-1, keepdims=True), -1.0, 1.0)
     angle = np.arccos(cos)
     sin = np.sin(angle)
@@ -62,6 +65,23 @@ def conjugate(q: np.ndarray) -> np.ndarray:
     q = np.array(q, dtype=float)
     q[..., :3] *= -1.0
     return q
+
+
+def log(q: np.ndarray) -> np.ndarray:
+    """The logarithms (..., 3) of unit quaternions: axis × half the angle."""
+    q = np.asarray(q, dtype=float)
+    v = q[..., :3]
+    s = np.linalg.norm(v, axis=-1, keepdims=True)
+    half = np.arctan2(s, q[..., 3:])
+    return v * np.where(s > 1e-12, half / np.where(s > 1e-12, s, 1.0), 1.0)
+
+
+def exp(v: np.ndarray) -> np.ndarray:
+    """Unit quaternions (..., 4) from logarithms (..., 3): the inverse of :func:`log`."""
+    v = np.asarray(v, dtype=float)
+    half = np.linalg.norm(v, axis=-1, keepdims=True)
+    scale = np.where(half > 1e-12, np.sin(half) / np.where(half > 1e-12, half, 1.0), 1.0)
+    return np.concatenate([v * scale, np.cos(half)], axis=-1)
 
 
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -63,7 +63,8 @@ def _camera(text: str | None, characters) -> Camera:
     return Camera.parse(text or current_kernel().config["camera"], [(c.character, c.placement) for c in characters])
 
 
-def _options(function):
+def render_options(function):
+    """The --renderer, --size and --camera options of every command that draws."""
     for option in reversed([
         click.option("--renderer", metavar="NAME", help="Renderer (default: embr.toml's renderer)."),
         click.option("--size", metavar="WxH", help="Frame size (default: embr.toml's size, 640x480)."),
@@ -73,6 +74,31 @@ def _options(function):
     return function
 
 
+def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None, camera=None) -> None:
+    """Render every frame of ``scene`` to ``output`` (MP4, GIF, PNG or a folder), with a progress bar."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from embr_kernel.player import render_offline, scene_source
+    from embr_kernel.video import FrameWriter
+    kernel = current_kernel()
+    characters = _scene_characters(scene)
+    frame_size = parse_size(size or kernel.config["size"])
+    rate = fps or scene.fps
+    session = _session(renderer, characters, frame_size)
+    try:
+        source = scene_source(scene, [c.character.layout for c in characters])
+        with FrameWriter(output, frame_size, rate) as writer, Progress(
+                TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"),
+                TimeRemainingColumn(), transient=True) as progress:
+            task = progress.add_task("render", total=max(1, int(round(scene.duration * rate)) + 1))
+            stats = render_offline(session, source, _camera(camera, characters), scene.duration, rate, writer,
+                                   lambda done, total: progress.update(task, completed=done))
+    finally:
+        session.close()
+    click.echo(f"wrote {output}: {stats.frames} frames, {stats.frames / rate:.2f} s at {rate:g} fps "
+               f"(rendered at {stats.fps:.1f} fps)")
+
+
 @hookimpl
 def register_commands(cli):
     @cli.command("snapshot")
@@ -80,7 +106,7 @@ def register_commands(cli):
     @click.option("--pose", "poses", multiple=True, metavar="NAME", help="Stored pose(s) to apply, in order.")
     @click.option("--morph", "morphs", multiple=True, metavar="NAME=W", help="A morph weight.")
     @click.option("--shader", "shaders", multiple=True, metavar="NAME=V", help="A shader parameter, e.g. blushing=1.")
-    @_options
+    @render_options
     @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="The PNG to write.")
     def snapshot(character, poses, morphs, shaders, renderer, size, camera, output):
         """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
@@ -110,36 +136,15 @@ def register_commands(cli):
     @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
                   help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.")
     @click.option("--fps", type=float, help="Frames per second (default: the track's).")
-    @_options
+    @render_options
     def render(track, output, fps, renderer, size, camera):
         """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
-        from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-        from embr_kernel.player import render_offline, scene_source
-        from embr_kernel.video import FrameWriter
-        kernel = current_kernel()
-        scene = Scene.load(track)
-        characters = _scene_characters(scene)
-        frame_size = parse_size(size or kernel.config["size"])
-        rate = fps or scene.fps
-        session = _session(renderer, characters, frame_size)
-        try:
-            source = scene_source(scene, [c.character.layout for c in characters])
-            with FrameWriter(output, frame_size, rate) as writer, Progress(
-                    TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"),
-                    TimeRemainingColumn(), transient=True) as progress:
-                task = progress.add_task("render", total=max(1, int(round(scene.duration * rate)) + 1))
-                stats = render_offline(session, source, _camera(camera, characters), scene.duration, rate, writer,
-                                       lambda done, total: progress.update(task, completed=done))
-        finally:
-            session.close()
-        click.echo(f"wrote {output}: {stats.frames} frames, {stats.frames / rate:.2f} s at {rate:g} fps "
-                   f"(rendered at {stats.fps:.1f} fps)")
+        render_scene(Scene.load(track), output, fps, renderer, size, camera)
 
     @cli.command("view")
     @click.argument("track", type=click.Path(exists=True, path_type=Path))
     @click.option("--seconds", type=float, help="Close after this long (default: when the window closes).")
-    @_options
+    @render_options
     def view(track, seconds, renderer, size, camera):
         """Play a pose track in a window (space pauses, 1/2/3 camera presets, drag orbits, q closes)."""
         from embr_kernel.player import play_live, scene_source

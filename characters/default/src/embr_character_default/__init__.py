@@ -57,3 +57,38 @@ class DefaultCharacter:
 @embr.hookimpl
 def register_characters(register):
     register(DefaultCharacter())
+
+
+DEMO = Path(__file__).parent / "scripts" / "demo.embr"
+
+
+@embr.hookimpl
+def register_commands(cli):
+    import click
+
+    @cli.command("demo")
+    @click.option("-o", "--output", type=click.Path(path_type=Path), default=Path("demo.mp4"), show_default=True,
+                  help="The video to write (.mp4, .gif, or a folder of PNGs).")
+    @click.option("--live", is_flag=True, help="Show it in a window instead.")
+    @click.option("--script", is_flag=True, help="Print the demo script (EMBRScript) and stop.")
+    def demo(output, live, script):
+        """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
+        rendered to demo.mp4 with its feedback log beside it."""
+        from embr_kernel.default_plugins.engine_commands import (bake_file, feedback_path, run_live,
+                                                                 start_engine)
+        from embr_kernel.default_plugins.render_commands import render_scene
+        if script:
+            click.echo(DEMO.read_text(), nl=False)
+            return
+        if live:
+            engine = start_engine("default")
+            engine.submit(DEMO.read_text(), str(DEMO))
+            run_live(engine)
+            return
+        _, scene, log = bake_file(DEMO, character="default")
+        render_scene(scene, output)
+        log.write(feedback_path(output))
+        keys = [e for e in log.events if e.kind == "key"]
+        click.echo(f"{len(keys)} key poses reached, each within "
+                   f"{max(e.actual - e.scheduled for e in keys) * 1000:.0f} ms of its time; "
+                   f"feedback in {feedback_path(output)}")

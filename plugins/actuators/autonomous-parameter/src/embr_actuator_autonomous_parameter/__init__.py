@@ -8,14 +8,24 @@ from collections.abc import Mapping, Sequence
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter, PoseLayout, ScalarRamp
+from embr_kernel.actuator import ActuatorRequest, scalar_targets
+from embr_kernel.description import AutonomousTarget
 
 
-def create(layout: PoseLayout, targets: Mapping[str, float],
-           parameters: Sequence[Parameter] = ()) -> ScalarRamp:
+def ramp(layout: PoseLayout, targets: Mapping[str, float], parameters: Sequence[Parameter] = ()) -> ScalarRamp:
     """A ramp of the named parameters from their current values to ``targets``;
     ``parameters`` are the declarations of the character's behaviours."""
     ranges = {p.name: (p.minimum, p.maximum) for p in parameters}
     return ScalarRamp.towards(Channel.AUTONOMOUS, layout, targets, ranges)
+
+
+def create(request: ActuatorRequest) -> list[ScalarRamp]:
+    """The ramp of a key pose's AUTONOMOUS_BEHAVIOR targets; ``request.details["parameters"]``:
+    the running behaviours' parameter declarations (their ranges clamp the values)."""
+    targets = scalar_targets(request, AutonomousTarget, "parameter")
+    made = ramp(request.character.layout, targets, request.details.get("parameters", ()))
+    made.warp = request.keys[-1].warp
+    return [made]
 
 
 AUTONOMOUS_PARAMETER = embr.ActuatorType(

@@ -76,6 +76,8 @@ class ArmSolver:
         self.k = {name: self.model.index(j) - self.model.offset
                   for name, j in zip(("shoulder", "elbow", "wrist"), listed[-3:])}
         self.side = -1.0 if chain.swivel and self._is_right(group, character) else 1.0
+        #: The skeleton joints a solve changes (shoulder to wrist; the clavicle keeps the current pose's).
+        self.driven = self.model.path[self.shoulder:]
         spine = (character.joint("spine1"), character.joint("spine4"))
         self._up_path = _UpPath(character, spine)
         on_path = [np.flatnonzero(self.model.path == j) for j in spine]

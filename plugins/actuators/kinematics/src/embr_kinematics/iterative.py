@@ -69,6 +69,7 @@ class ChainSolver:
         self.weights = gains / gains.max() if len(gains) else gains
         self.dof_path = m.offset + self.dof_joint  # each DOF's pivot on the path
         self.dof_lower, self.dof_upper = m.lower[m.free], m.upper[m.free]
+        self.driven = m.path[m.offset:]  # the skeleton joints a solve changes
 
     def solve(self, rotation: np.ndarray, tasks: Sequence[PositionTask | AxisTask],
               warm: np.ndarray | None = None, translation: np.ndarray | None = None) -> ChainSolution:

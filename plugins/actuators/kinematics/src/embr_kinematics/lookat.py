@@ -42,6 +42,7 @@ class LookAtSolver:
             names = [g for g in ("leye", "reye") if g in character.chains] if chain is None else [group]
             self.eye_models = [ChainModel(character, character.chains[g]) for g in names]
             self.model = None
+            self.driven = np.concatenate([m.path[m.offset:] for m in self.eye_models]) if names else np.zeros(0, int)
         else:
             self.model = ChainModel(character, chain)
             m = self.model
@@ -49,6 +50,7 @@ class LookAtSolver:
             gains = np.array([m.gain[k][m.free[k]].mean() for k in self.movers])
             remaining = np.cumsum(gains[::-1])[::-1]
             self.fractions = gains / remaining  # the last is 1: it takes what is left
+            self.driven = m.path[m.offset:]
 
     def solve(self, rotation: np.ndarray, target: np.ndarray, translation: np.ndarray | None = None) -> LookAtSolution:
         rotation = np.array(rotation, dtype=float)

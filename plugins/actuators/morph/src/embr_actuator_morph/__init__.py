@@ -8,14 +8,25 @@ from collections.abc import Mapping
 
 import embr_kernel as embr
 from embr_kernel import Channel, PoseLayout, ScalarRamp
+from embr_kernel.actuator import ActuatorRequest, scalar_targets
+from embr_kernel.description import MorphTarget
 
 DEFAULT_RANGE = (0.0, 1.51)
 
 
-def create(layout: PoseLayout, targets: Mapping[str, float],
-           ranges: Mapping[str, tuple[float, float]] | None = None) -> ScalarRamp:
+def ramp(layout: PoseLayout, targets: Mapping[str, float],
+         ranges: Mapping[str, tuple[float, float]] | None = None) -> ScalarRamp:
     """A ramp of the named morph weights from their current values to ``targets``."""
     return ScalarRamp.towards(Channel.MORPH, layout, targets, ranges, DEFAULT_RANGE)
+
+
+def create(request: ActuatorRequest) -> list[ScalarRamp]:
+    """The ramp of a key pose's MORPH_TARGETs, in the character's morph ranges."""
+    character = request.character
+    ranges = {m.name: (m.minimum, m.maximum) for m in character.morphs}
+    made = ramp(character.layout, scalar_targets(request, MorphTarget, "morph"), ranges)
+    made.warp = request.keys[-1].warp
+    return [made]
 
 
 MORPH = embr.ActuatorType(

@@ -9,12 +9,23 @@ from collections.abc import Mapping
 
 import embr_kernel as embr
 from embr_kernel import Channel, PoseLayout, ScalarRamp
+from embr_kernel.actuator import ActuatorRequest, scalar_targets
+from embr_kernel.description import ShaderTarget
 
 
-def create(layout: PoseLayout, targets: Mapping[str, float],
-           ranges: Mapping[str, tuple[float, float]] | None = None) -> ScalarRamp:
+def ramp(layout: PoseLayout, targets: Mapping[str, float],
+         ranges: Mapping[str, tuple[float, float]] | None = None) -> ScalarRamp:
     """A ramp of the named shader parameters from their current values to ``targets``."""
     return ScalarRamp.towards(Channel.SHADER, layout, targets, ranges)
+
+
+def create(request: ActuatorRequest) -> list[ScalarRamp]:
+    """The ramp of a key pose's SHADER targets, in the ranges the character declares."""
+    character = request.character
+    ranges = {s.name: (s.minimum, s.maximum) for s in character.shaders}
+    made = ramp(character.layout, scalar_targets(request, ShaderTarget, "parameter"), ranges)
+    made.warp = request.keys[-1].warp
+    return [made]
 
 
 SHADER = embr.ActuatorType(

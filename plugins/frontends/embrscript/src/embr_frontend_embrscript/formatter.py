@@ -32,6 +32,8 @@ def _start(s: d.Start) -> str:
 
 
 def _feedback(c, lines, pad):
+    if c.time_warp is not None:
+        lines.append(f"{pad}TIME_WARP:{c.time_warp.profile};{number(c.time_warp.value)}")
     if c.feedback_id is not None:
         lines.append(f"{pad}FEEDBACK_ID:{c.feedback_id}")
 

@@ -345,13 +345,9 @@ class IncrementalParser:
 
     def ignore(self, element: _Open, used: Iterable[str]) -> None:
         """Warn about parameters this element's kind does not use (the original ignored them)."""
-        for key in element.params.keys() - set(used):
+        for key in element.params.keys() - set(used) - {"TIME_WARP"}:  # a constraint's warp is read by it
             _, location, raw, _ = element.params[key]
-            if key == "TIME_WARP":
-                self._warning(location, raw, f"TIME_WARP inside {element.name} has no effect (it belongs in "
-                                             "K_POSE_SEQUENCE)")
-            else:
-                self._warning(location, raw, f"{key} has no effect in {element.name}; ignored")
+            self._warning(location, raw, f"{key} has no effect in {element.name}; ignored")
 
 
 def _vector_text(v) -> str:
@@ -383,22 +379,7 @@ def _sequence(p: IncrementalParser, e: _Open):
                 e.failed = True
             else:
                 start = d.Start("relative" if relative else "absolute", value)
-    warp = None
-    if "TIME_WARP" in e.params:
-        text, location, raw = p._value(e, "TIME_WARP")
-        profile, _, number = text.partition(";")
-        try:
-            value = float(number) if number else 1.0
-        except ValueError:
-            value = math.nan
-        if not math.isfinite(value) or (profile in WARP_PROFILES and value <= 0):
-            p._error(location, raw, f"TIME_WARP: expected EXP;σ or TAN;σ with σ > 0, got '{text}'")
-            e.failed = True
-        else:
-            if profile not in WARP_PROFILES:
-                p._warning(location, raw, f"TIME_WARP profile '{profile}' is neither EXP nor TAN: no warp, as the "
-                                          "original")
-            warp = d.TimeWarp(profile, value)
+    warp = _time_warp(p, e)
     interpolation = None
     if "INTERPOLATION" in e.params:
         text, location, raw = p._value(e, "INTERPOLATION")
@@ -414,6 +395,25 @@ def _sequence(p: IncrementalParser, e: _Open):
         return None
     return d.Sequence(character, start, tuple(e.children), fade_in, fade_out, warp, interpolation,
                       location=e.location)
+
+
+def _time_warp(p: IncrementalParser, e: _Open) -> d.TimeWarp | None:
+    """An element's TIME_WARP (a sequence's, or a constraint's for the motion into its key pose)."""
+    if "TIME_WARP" not in e.params:
+        return None
+    text, location, raw = p._value(e, "TIME_WARP")
+    profile, _, number = text.partition(";")
+    try:
+        value = float(number) if number else 1.0
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value) or (profile in WARP_PROFILES and value <= 0):
+        p._error(location, raw, f"TIME_WARP: expected EXP;σ or TAN;σ with σ > 0, got '{text}'")
+        e.failed = True
+        return None
+    if profile not in WARP_PROFILES:
+        p._warning(location, raw, f"TIME_WARP profile '{profile}' is neither EXP nor TAN: no warp, as the original")
+    return d.TimeWarp(profile, value)
 
 
 def _key_pose(p: IncrementalParser, e: _Open):
@@ -460,7 +460,9 @@ def _position(p, e):
     group, joint, target = p.name(e, "BODY_GROUP"), p.name(e, "JOINT"), p.vector(e, "TARGET")
     offset = p.vector(e, "OFFSET", required=False) or (0.0, 0.0, 0.0)
     p.ignore(e, CONSTRAINTS[e.name])
-    return None if e.failed else d.PositionConstraint(group, joint, target, offset, _feedback(p, e), location=e.location)
+    warp = _time_warp(p, e)
+    return None if e.failed else d.PositionConstraint(group, joint, target, offset, _feedback(p, e), time_warp=warp,
+                                                      location=e.location)
 
 
 def _orientation(p, e):
@@ -488,8 +490,9 @@ def _orientation(p, e):
         p._error(location, raw, "the direction is the zero vector")
         e.failed = True
     p.ignore(e, CONSTRAINTS[e.name])
+    warp = _time_warp(p, e)
     return None if e.failed else d.OrientationConstraint(group, joint, direction, normal, _feedback(p, e),
-                                                         location=e.location)
+                                                         time_warp=warp, location=e.location)
 
 
 def _swivel(p, e):
@@ -505,20 +508,26 @@ def _swivel(p, e):
         p._error(e.location, e.text, "SWIVEL_CONSTRAINT needs SWIVEL_ANGLE")
         e.failed = True
     p.ignore(e, [*used, "JOINT"])
-    return None if e.failed else d.SwivelConstraint(group, angle, _feedback(p, e), location=e.location)
+    warp = _time_warp(p, e)
+    return None if e.failed else d.SwivelConstraint(group, angle, _feedback(p, e), time_warp=warp,
+                                                    location=e.location)
 
 
 def _look_at(p, e):
     group, target = p.name(e, "BODY_GROUP"), p.vector(e, "TARGET")
     p.ignore(e, [*CONSTRAINTS[e.name], "JOINT"])
-    return None if e.failed else d.LookAtConstraint(group, target, _feedback(p, e), location=e.location)
+    warp = _time_warp(p, e)
+    return None if e.failed else d.LookAtConstraint(group, target, _feedback(p, e), time_warp=warp,
+                                                    location=e.location)
 
 
 def _pose_target(p, e):
     group, pose = p.name(e, "BODY_GROUP"), p.name(e, "POSE_KEY")
     influence = p.number(e, "INFLUENCE", 1.0)
     p.ignore(e, CONSTRAINTS[e.name])
-    return None if e.failed else d.PoseTarget(group, pose, influence, _feedback(p, e), location=e.location)
+    warp = _time_warp(p, e)
+    return None if e.failed else d.PoseTarget(group, pose, influence, _feedback(p, e), time_warp=warp,
+                                              location=e.location)
 
 
 def _scalar(kind, key, value_key):
@@ -529,7 +538,8 @@ def _scalar(kind, key, value_key):
             p._error(e.location, e.text, f"{e.name} needs {value_key}")
             e.failed = True
         p.ignore(e, [*CONSTRAINTS[e.name], "BODY_GROUP"])
-        return None if e.failed else kind(name, value, _feedback(p, e), location=e.location)
+        warp = _time_warp(p, e)
+        return None if e.failed else kind(name, value, _feedback(p, e), time_warp=warp, location=e.location)
     return build
 
 

@@ -1,0 +1,234 @@
+"""The skeletal actuator: a body group's key poses over a sequence, interpolated in quaternion space.
+
+Each key is made of the group's constraints in one key pose: ``POSITION_CONSTRAINT`` (a joint plus
+an ``OFFSET`` reaching a target), ``ORIENTATION_CONSTRAINT`` (a local axis along a direction),
+``SWIVEL_CONSTRAINT`` (the elbow's angle about the shoulder–wrist axis), ``LOOK_AT_CONSTRAINT`` (a
+head group, with the eyes, or the eyes alone) and ``POSE_TARGET`` (a stored pose, weighed against
+the rest pose by ``INFLUENCE``). The key poses are solved together, batched, with the solver the
+character's configuration assigns to the group (``embr_kinematics.solver_for``), on the pose the
+rest of the body has when the segment starts — and solved again whenever the joints above the
+group have moved since (spine bent by another gesture, idle sway), so a hand stays on its target.
+The keys are then interpolated from the group's pose at activation: TCB squad, slerp or linear
+(:class:`embr_kernel.engine.RotationKeys`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+import embr_kernel as embr
+from embr_kernel import Channel, Pose, quaternion
+from embr_kernel import description as d
+from embr_kernel.actuator import ActuatorRequest, KeyTarget
+from embr_kernel.engine import RotationKeys
+from embr_kernel.errors import EmbrError
+from embr_kinematics import ArmSolver, AxisTask, ChainSolver, LookAtSolver, PositionTask, solver_for
+
+MOVED = 1e-7  # how much the joints above a group may change before its keys are solved again
+
+
+class KeyPoses:
+    """The actuator: rotations of the joints a group's key poses move."""
+
+    channel = Channel.ROTATION
+
+    def __init__(self, request: ActuatorRequest):
+        character = self.character = request.character
+        self.group = request.body_group
+        self.key_targets = request.keys
+        self.method, self.tcb = request.interpolation, request.tcb
+        skeleton = character.skeleton
+        group_joints = set(character.group(self.group).joints)
+        self.poses = []  # per key: (joint indices, rotations) of its POSE_TARGETs
+        self.solvers: dict[str, object] = {}
+        driven: set[int] = set()
+        rest = character.rest_pose().rotation
+        for key in request.keys:
+            targets = []
+            for c in key.constraints:
+                if isinstance(c, d.PoseTarget):
+                    stored = character.pose(c.pose)
+                    pairs = [(j, r) for j, r in zip(skeleton.indices(stored.joint_names), stored.rotation)
+                             if j in group_joints]
+                    if pairs:
+                        joints = np.array([j for j, _ in pairs])
+                        rotations = quaternion.slerp(rest[joints], np.array([r for _, r in pairs]), c.influence)
+                        targets.append((joints, rotations))
+                        driven.update(joints.tolist())
+                elif isinstance(c, d.LookAtConstraint):
+                    self._solver("look-at", lambda: LookAtSolver(character, self.group))
+                    if self.group != "eyes" and any(g in character.chains for g in ("leye", "reye")):
+                        self._solver("eyes", lambda: LookAtSolver(character, "eyes"))
+                else:
+                    self._solver("ik", lambda: solver_for(character, self.group))
+                    if isinstance(self.solvers["ik"], LookAtSolver):
+                        raise EmbrError(f"body group '{self.group}' only aims: give it a LOOK_AT_CONSTRAINT")
+                    self._check_joint(c)
+            self.poses.append(targets)
+        for solver in self.solvers.values():
+            driven.update(np.asarray(solver.driven).tolist())
+        if not driven:
+            raise EmbrError(f"body group '{self.group}': its key poses move no joint of this character")
+        self.indices = np.array(sorted(driven))  # the skeleton lists parents first
+        self.kinematic = bool(self.solvers)
+        root = int(np.flatnonzero(skeleton.parents < 0)[0])
+        paths = [skeleton.chain(root, int(j)) for j in self.indices]
+        self.watched = np.array(sorted({a for path in paths for a in path[:-1]} - driven), dtype=int)
+        self.depth = min(len(path) for path in paths)
+        self._seen: np.ndarray | None = None
+        self._start: np.ndarray | None = None
+        self.keys: RotationKeys | None = None
+
+    def _check_joint(self, constraint) -> None:
+        """A constrained joint must lie on the group's chain (it is what the chain moves)."""
+        name = getattr(constraint, "joint", None)
+        solver = self.solvers["ik"]
+        if name is None or not hasattr(solver, "model"):
+            return
+        joint = self.character.joint(name)
+        if joint not in solver.model.path:
+            raise EmbrError(f"joint '{name}' is not on body group '{self.group}' (its chain: "
+                            f"{', '.join(self.character.skeleton.joint_names[j] for j in solver.model.joints)})")
+
+    def _solver(self, name: str, make) -> None:
+        if name not in self.solvers:
+            try:
+                self.solvers[name] = make()
+            except (KeyError, ValueError) as error:
+                message = error.args[0] if error.args else str(error)
+                raise EmbrError(f"body group '{self.group}': {message}") from None
+
+    # -- the actuator contract ----------------------------------------------------------------------
+    def begin(self, pose: Pose) -> None:
+        self._start = pose.rotation[self.indices].copy()
+        self._solve(pose)
+
+    def sample(self, u: float, pose: Pose) -> np.ndarray:
+        if self.keys is None:
+            raise RuntimeError("KeyPoses.sample() before begin()")
+        if self.kinematic and self._moved(pose):
+            self._solve(pose)
+        return self.keys.sample(u)
+
+    # -- solving ------------------------------------------------------------------------------------
+    def _state(self, pose: Pose) -> np.ndarray:
+        return np.concatenate([pose.rotation[self.watched].ravel(), pose.translation[:1].ravel()])
+
+    def _moved(self, pose: Pose) -> bool:
+        return self._seen is None or float(np.max(np.abs(self._state(pose) - self._seen))) > MOVED
+
+    def _solve(self, pose: Pose) -> None:
+        """Every key's rotations on ``pose`` (batched per kind of constraint set), then the spline."""
+        count = len(self.key_targets)
+        rotation = np.repeat(pose.rotation[None], count, axis=0)
+        translation = np.repeat(pose.translation[None], count, axis=0)
+        for k, targets in enumerate(self.poses):
+            for joints, values in targets:
+                rotation[k, joints] = values
+        if "ik" in self.solvers:
+            self._solve_ik(rotation, translation)
+        if "look-at" in self.solvers:
+            self._look(self.solvers["look-at"], rotation, translation)
+        if "eyes" in self.solvers:
+            self._look(self.solvers["eyes"], rotation, translation)
+        times, values, warps = [0.0], [self._start], []
+        for key, solved in zip(self.key_targets, rotation[:, self.indices]):
+            times.append(key.at)
+            values.append(solved)
+            warps.append(key.warp)
+            if key.held_until > key.at:
+                times.append(key.held_until)
+                values.append(solved)
+                warps.append(None)
+        self.keys = RotationKeys(times, np.stack(values), self.method, self.tcb, warps)
+        self._seen = self._state(pose)
+
+    def _look(self, solver: LookAtSolver, rotation, translation) -> None:
+        rows = [k for k, key in enumerate(self.key_targets) if _first(key, d.LookAtConstraint)]
+        if rows:
+            target = np.array([_first(self.key_targets[k], d.LookAtConstraint).target for k in rows])
+            rotation[rows] = solver.solve(rotation[rows], target, translation[rows]).rotation
+
+    def _solve_ik(self, rotation, translation) -> None:
+        solver = self.solvers["ik"]
+        batches: dict[tuple, list[int]] = {}
+        for k, key in enumerate(self.key_targets):
+            signature = _signature(key)
+            if signature is not None:
+                batches.setdefault(signature, []).append(k)
+        for signature, rows in batches.items():
+            keys = [self.key_targets[k] for k in rows]
+            if isinstance(solver, ArmSolver):
+                rotation[rows] = self._arm(solver, keys, rotation[rows], translation[rows], signature)
+            else:
+                rotation[rows] = self._chain(solver, keys, rotation[rows], translation[rows])
+
+    def _arm(self, solver: ArmSolver, keys, rotation, translation, signature) -> np.ndarray:
+        character = self.character
+        positions = [_first(k, d.PositionConstraint) for k in keys]
+        joint = character.joint(positions[0].joint) if positions[0] else None
+        if positions[0]:
+            target = np.array([p.target for p in positions])
+            offset = np.array([p.offset for p in positions])
+        else:  # orientation or swivel only: the wrist stays where it is
+            world = character.skeleton.world(rotation, translation)[0]
+            target, offset = world[:, solver.model.path[solver.wrist]], None
+        swivels = [_first(k, d.SwivelConstraint) for k in keys]
+        swivel = np.array([s.angle for s in swivels]) if swivels[0] else None
+        orientations = []
+        for i in range(signature[2]):
+            chosen = [[c for c in k.constraints if isinstance(c, d.OrientationConstraint)][i] for k in keys]
+            orientations.append((np.array(chosen[0].normal), np.array([c.direction for c in chosen])))
+        return solver.solve(rotation, target, joint=joint, offset=offset, swivel=swivel,
+                            orientations=orientations, translation=translation).rotation
+
+    def _chain(self, solver: ChainSolver, keys, rotation, translation) -> np.ndarray:
+        character = self.character
+        listed = [_ik(k) for k in keys]  # the same kinds, joints and normals in each (the signature)
+        tasks = []
+        for i, c in enumerate(listed[0]):
+            values = [constraints[i] for constraints in listed]
+            if isinstance(c, d.PositionConstraint):
+                tasks.append(PositionTask(character.joint(c.joint), np.array([v.target for v in values]),
+                                          np.array([v.offset for v in values])))
+            elif isinstance(c, d.OrientationConstraint):
+                tasks.append(AxisTask(character.joint(c.joint), np.array(c.normal),
+                                      np.array([v.direction for v in values])))
+        return solver.solve(rotation, tasks, translation=translation).rotation if tasks else rotation
+
+
+def _first(key: KeyTarget, kind):
+    return next((c for c in key.constraints if isinstance(c, kind)), None)
+
+
+def _ik(key: KeyTarget) -> list:
+    return [c for c in key.constraints if isinstance(c, (d.PositionConstraint, d.OrientationConstraint,
+                                                          d.SwivelConstraint))]
+
+
+def _signature(key: KeyTarget) -> tuple | None:
+    """What a batch of keys must share: the constrained joints, normals and which kinds appear."""
+    ik = _ik(key)
+    if not ik:
+        return None
+    position = _first(key, d.PositionConstraint)
+    orientations = [c for c in ik if isinstance(c, d.OrientationConstraint)]
+    return (position.joint if position else None, _first(key, d.SwivelConstraint) is not None, len(orientations),
+            tuple((type(c).__name__, getattr(c, "joint", None), getattr(c, "normal", None)) for c in ik))
+
+
+def create(request: ActuatorRequest) -> list[KeyPoses]:
+    return [KeyPoses(request)]
+
+
+SKELETAL = embr.ActuatorType(
+    name="skeletal", channel=Channel.ROTATION,
+    constraint_kinds=("POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT",
+                      "POSE_TARGET"),
+    create=create,
+    description="a body group's key poses (IK, look-at, stored poses) solved on the current pose, interpolated")
+
+
+@embr.hookimpl
+def register_actuators(register):
+    register(SKELETAL)

@@ -1,0 +1,132 @@
+"""``embr bake`` and ``embr run``: a script in, the character performing it out (a pose track, a
+video, or live in a window), with the feedback log beside it."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import click
+
+from embr_kernel.cli import current_kernel
+from embr_kernel.errors import ConfigError
+from embr_kernel.hookspecs import hookimpl
+
+
+def start_engine(character: str | None = None, seed: int = 0):
+    """An engine on the configured scene; ``character`` replaces the character type of its
+    (single) default instance, so that scripts for Amber drive it."""
+    from embr_kernel.engine import Engine, InstanceSpec
+    from embr_kernel.engine.scene import scene_from_config
+    kernel = current_kernel()
+    scene = scene_from_config(kernel)
+    if character:
+        if len(scene) != 1:
+            raise ConfigError("--character picks the character of a one-instance scene; this scene has "
+                              f"{', '.join(s.name for s in scene)} (set each in [scene.<name>])")
+        package = kernel.characters.get(character)
+        names = {package.name, *getattr(package, "aliases", ())} | set(scene[0].aliases)
+        scene = [InstanceSpec(scene[0].name, character, tuple(sorted(names - {scene[0].name})), scene[0].placement)]
+    return Engine(kernel, scene, seed)
+
+
+def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0):
+    """(engine, Scene, EventLog) of a script baked from time 0."""
+    from embr_kernel.default_plugins.script_commands import read_text
+    from embr_kernel.engine import EventLog
+    from embr_kernel.track import Scene
+    text, _ = read_text(path)
+    engine = start_engine(character, seed)
+    log = EventLog()
+    engine.subscribe(log)
+    engine.submit(text, str(path))
+    tracks = engine.bake(duration, fps)
+    scene = Scene(tuple(tracks.values()), {n: i.spec.placement for n, i in engine.instances.items()})
+    return engine, scene, log
+
+
+def feedback_path(output: Path) -> Path:
+    return output / "feedback.jsonl" if output.suffix == "" else output.with_suffix(".feedback.jsonl")
+
+
+def _summary(log) -> str:
+    keys = [e for e in log.events if e.kind == "key"]
+    late = max((e.actual - e.scheduled for e in keys), default=0.0)
+    return f"{len(keys)} key poses reached, at most {late * 1000:.1f} ms after their time"
+
+
+def _bake_options(function):
+    for option in reversed([
+        click.option("--fps", type=float, help="Frames per second (default: embr.toml's fps)."),
+        click.option("--duration", type=float, metavar="S",
+                     help="Seconds to bake (default: until every sequence ends, plus 0.5 s)."),
+        click.option("--character", metavar="NAME", help="The character that plays the scene's instance."),
+        click.option("--seed", type=int, default=0, show_default=True, help="Seed of the autonomous behaviours."),
+    ]):
+        function = option(function)
+    return function
+
+
+def run_live(engine, seconds=None, renderer=None, size=None, camera=None) -> None:
+    """Show the engine's instances in a window, in real time, until it closes."""
+    from embr_kernel.camera import Camera
+    from embr_kernel.default_plugins.render_commands import _camera, _session, parse_size
+    from embr_kernel.player import play_live
+    from embr_kernel.renderer import SceneCharacter
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ConfigError("no display to open a window on: give -o out.mp4 to render a video "
+                          "(or run under a virtual display such as Xvfb)")
+    kernel = current_kernel()
+    characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
+    session = _session(renderer, characters, parse_size(size or kernel.config["size"]), window=True)
+    placed = [(c.character, c.placement) for c in characters]
+    duration = engine.busy_until() + 0.5
+    try:
+        stats = play_live(session, lambda t: list(engine.advance(max(t, engine.time)).values()),
+                          _camera(camera, characters), duration, lambda p: Camera.preset(p, placed), loop=False,
+                          max_seconds=seconds)
+    finally:
+        session.close()
+    click.echo(f"shown {stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.1f} fps)")
+
+
+@hookimpl
+def register_commands(cli):
+    from embr_kernel.default_plugins.render_commands import render_options, render_scene
+
+    @cli.command("bake")
+    @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+                  help="track.npz (a folder for a scene of several characters).")
+    @_bake_options
+    def bake(script, output, fps, duration, character, seed):
+        """Perform a script offline into a pose track, with its feedback as JSON lines beside it."""
+        _, scene, log = bake_file(script, fps, duration, character, seed)
+        if len(scene.tracks) == 1 and output.suffix:
+            scene.tracks[0].save(output)
+        else:
+            scene.save(output)
+        log.write(feedback_path(output))
+        track = scene.tracks[0]
+        click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
+                   f"{_summary(log)}; feedback in {feedback_path(output)}")
+
+    @cli.command("run")
+    @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    @click.option("-o", "--output", type=click.Path(path_type=Path),
+                  help="out.mp4, .gif, .png or a folder of PNGs; without it, live in a window.")
+    @click.option("--seconds", type=float, help="Live: close the window after this long.")
+    @_bake_options
+    @render_options
+    def run(script, output, seconds, fps, duration, character, seed, renderer, size, camera):
+        """Perform a script: render it to a video (with a progress bar), or show it live."""
+        if output is None:
+            from embr_kernel.default_plugins.script_commands import read_text
+            engine = start_engine(character, seed)
+            engine.submit(read_text(script)[0], str(script))
+            run_live(engine, seconds, renderer, size, camera)
+            return
+        _, scene, log = bake_file(script, fps, duration, character, seed)
+        render_scene(scene, output, None, renderer, size, camera)
+        log.write(feedback_path(output))
+        click.echo(f"{_summary(log)}; feedback in {feedback_path(output)}")

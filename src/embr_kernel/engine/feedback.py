@@ -1,0 +1,86 @@
+"""Feedback: what the engine tells the world about a script's progress.
+
+Every :class:`Event` carries the time it was scheduled for and the engine time it was delivered
+at (the frame that reached it: ``actual − scheduled`` is at most one frame). Kinds:
+
+``sequence-start`` / ``sequence-end``
+    a sequence began, or its last key's hold (and fade-out) ended;
+``key``
+    a key pose was reached, on every constraint kind, with the ``FEEDBACK_ID``\\ s it carries;
+``message``
+    a script's ``FEEDBACK_MESSAGE`` was read;
+``cancelled``
+    a ``TIME_RESET`` removed a sequence before its end;
+``rejected`` / ``warning``
+    a script was refused (nothing of it runs) or read with warnings; ``message`` says why.
+
+Subscribers are Python callables (:meth:`embr_kernel.engine.Engine.subscribe`) and plugins'
+:class:`FeedbackListener`\\ s (hook ``register_feedback_listeners``); a bake writes the events next
+to its track as JSON lines.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import attrs
+
+KINDS = ("sequence-start", "sequence-end", "key", "message", "cancelled", "rejected", "warning")
+
+
+@attrs.frozen
+class Event:
+    kind: str
+    scheduled: float  # engine seconds
+    actual: float
+    character: str | None = None  # the instance
+    sequence: int | None = None  # the engine's number for the sequence (in order of arrival)
+    key: int | None = None  # the key pose's index in its sequence
+    feedback_ids: tuple[str, ...] = ()
+    message: str = ""
+    location: str = ""  # file:line
+    hold: float = 0.0  # a key pose's HOLD, seconds
+
+    def to_json(self) -> str:
+        data = {k: v for k, v in attrs.asdict(self).items() if v not in (None, "", ()) and not (k == "hold" and not v)}
+        data["scheduled"], data["actual"] = round(self.scheduled, 6), round(self.actual, 6)
+        return json.dumps(data, sort_keys=True)
+
+
+@runtime_checkable
+class FeedbackListener(Protocol):
+    name: str
+
+    def receive(self, event: Event) -> None:
+        """Called once per event, in order; must not raise (a raising listener is reported)."""
+        ...
+
+
+class EventLog:
+    """Events collected in order, writable as JSON lines."""
+
+    def __init__(self) -> None:
+        self.events: list[Event] = []
+
+    def __call__(self, event: Event) -> None:
+        self.events.append(event)
+
+    def write(self, path: str | Path) -> None:
+        Path(path).write_text("".join(e.to_json() + "\n" for e in self.events), encoding="utf-8")
+
+
+def read_events(path: str | Path) -> list[Event]:
+    """Events from a JSON-lines file written by :meth:`EventLog.write`."""
+    events = []
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if line.strip():
+            data = json.loads(line)
+            data["feedback_ids"] = tuple(data.get("feedback_ids", ()))
+            events.append(Event(**data))
+    return events
+
+
+Subscriber = Callable[[Event], None]

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from embr_kernel import Channel, Kernel, quaternion
+from embr_kernel import Kernel, quaternion
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.retarget import pose_from_bvh
 from embr_kernel.embr_names import missing_names

@@ -4,7 +4,7 @@ import numpy as np
 import pygltflib
 import pytest
 
-from embr_kernel.assets.gltf import read_gltf, write_glb
+from embr_kernel.assets.gltf import read_gltf
 from embr_kernel.errors import AssetError
 
 from .avatars import MIXAMO, chain_skeleton, mixamo_configuration, write_avatar

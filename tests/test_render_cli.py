@@ -1,6 +1,5 @@
 """embr snapshot / render / view / track from the command line; renderers switched by configuration."""
 
-import os
 import shutil
 import subprocess
 import time

@@ -1,7 +1,6 @@
 """Retargeting: a Y-up, T-pose mocap skeleton onto the default character; library options."""
 
 import importlib.util
-import io
 import zipfile
 from pathlib import Path
 

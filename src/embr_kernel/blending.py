@@ -74,7 +74,10 @@ class BlendPolicy(Protocol):
         ...
 
 
-def _mix(current: np.ndarray, target: np.ndarray, weight: float, channel: Channel) -> np.ndarray:
+def mix(current: np.ndarray, target: np.ndarray, weight: float, channel: Channel) -> np.ndarray:
+    """``current`` moved ``weight`` of the way to ``target`` (slerp for rotations)."""
+    if weight >= 1.0:
+        return target
     if channel is Channel.ROTATION:
         return quaternion.slerp(current, target, weight)
     return current + (target - current) * weight
@@ -88,7 +91,7 @@ class PriorityOverride:
     def blend(self, base, contributions, channel):
         result = np.array(base, dtype=float)
         for c in sorted(contributions, key=lambda c: (c.priority, c.order)):
-            result[c.indices] = _mix(result[c.indices], c.values, c.weight, channel)
+            result[c.indices] = mix(result[c.indices], c.values, c.weight, channel)
         return result
 
 

@@ -31,13 +31,15 @@ class Channel(enum.Enum):
     @property
     def width(self) -> int:
         """Components per entry: 4 for quaternions, 3 for translations, else 1."""
-        return {Channel.ROTATION: 4, Channel.TRANSLATION: 3}.get(self, 1)
+        return _WIDTH[self.value]
 
     @property
     def names_field(self) -> str:
         """The :class:`PoseLayout` field that names this channel's entries."""
         return _NAMES_FIELD[self]
 
+
+_WIDTH = {"rotation": 4, "translation": 3, "morph": 1, "shader": 1, "autonomous": 1}
 
 _NAMES_FIELD = {
     Channel.ROTATION: "joint_names",
@@ -130,7 +132,12 @@ class Pose:
         setattr(self, channel.value, array)
 
     def copy(self) -> Pose:
-        return Pose(self.layout, *(self[c].copy() for c in Channel))
+        """An independent copy (its shapes are already known to be right: not checked again)."""
+        pose = object.__new__(Pose)
+        pose.layout = self.layout
+        pose.rotation, pose.translation = self.rotation.copy(), self.translation.copy()
+        pose.morph, pose.shader, pose.autonomous = self.morph.copy(), self.shader.copy(), self.autonomous.copy()
+        return pose
 
     def named(self, channel: Channel) -> dict[str, float]:
         """A scalar channel as ``{name: value}`` (for display and JSON)."""

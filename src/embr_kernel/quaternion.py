@@ -7,7 +7,6 @@ joints in Python.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 
 def normalize(q: np.ndarray) -> np.ndarray:
@@ -166,5 +165,7 @@ def from_euler(order: str, angles: np.ndarray, degrees: bool = True) -> np.ndarr
     """Quaternions from Euler angles (..., len(order)); ``order`` as scipy: upper
     case = intrinsic (BVH's channel order, e.g. ``"ZXY"``), lower case = extrinsic."""
     angles = np.asarray(angles, dtype=float)
+    from scipy.spatial.transform import Rotation  # imported here: it costs a third of a second
+
     return Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=degrees).as_quat().reshape(
         angles.shape[:-1] + (4,))

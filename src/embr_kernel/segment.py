@@ -10,7 +10,6 @@ targets at ``reach``, holds them for ``hold`` seconds and ends at
 from __future__ import annotations
 
 import attrs
-import numpy as np
 
 from .actuator import Actuator
 from .blending import Contribution
@@ -59,7 +58,7 @@ class Segment:
             w = min(w, (t - self.start) / self.fade_in)
         if self.fade_out > 0.0:
             w = min(w, (self.end - t) / self.fade_out)
-        return float(np.clip(w, 0.0, 1.0))
+        return min(max(w, 0.0), 1.0)
 
     def begin(self, pose: Pose) -> None:
         """Capture the pose current when the segment activates."""

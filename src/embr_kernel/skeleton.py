@@ -15,7 +15,7 @@ from collections.abc import Iterable, Sequence
 import attrs
 import numpy as np
 
-from . import quaternion
+from . import kernels, quaternion
 from .errors import UnknownNameError
 
 
@@ -98,7 +98,11 @@ class Skeleton:
         return transform[..., :count, :, :]
 
     def world(self, rotation: np.ndarray, translation: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """World (agent-space) positions (..., J, 3) and rotations (..., J, 4)."""
+        """World (agent-space) positions (..., J, 3) and rotations (..., J, 4, w ≥ 0)."""
+        if kernels.BACKEND == "numba":  # a compiled loop over joints: a few µs per pose
+            position, world = kernels.forward_kinematics(
+                self.parents, rotation, self.rest_translation if translation is None else translation)
+            return position, np.where(world[..., 3:] < 0, -world, world)
         world = self.world_matrices(rotation, translation)
         return world[..., :3, 3].copy(), quaternion.from_matrix(world[..., :3, :3])
 

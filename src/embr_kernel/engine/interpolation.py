@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import quaternion
+from .. import kernels, quaternion
 
 METHODS = ("linear", "slerp", "squad")
 
@@ -66,13 +66,9 @@ class RotationKeys:
         tau = (u - times[i]) / (times[i + 1] - times[i])
         if self.warps[i] is not None:
             tau = float(self.warps[i](tau))
-        if self.method == "linear":
-            return quaternion.normalize((1.0 - tau) * q[i] + tau * q[i + 1])
-        along = quaternion.slerp(q[i], q[i + 1], tau)
-        if self.method == "slerp":
-            return along
-        bent = quaternion.slerp(self.outgoing[i], self.incoming[i + 1], tau, shortest=False)
-        return quaternion.slerp(along, bent, 2.0 * tau * (1.0 - tau), shortest=False)
+        if self.method == "squad":
+            return kernels.between_keys(q[i], q[i + 1], self.outgoing[i], self.incoming[i + 1], tau, "squad")
+        return kernels.between_keys(q[i], q[i + 1], None, None, tau, self.method)
 
 
 def _controls(times: np.ndarray, q: np.ndarray, tension: float, continuity: float, bias: float):

@@ -19,9 +19,10 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import attrs
+import numpy as np
 
 from ..behaviour import Behaviour
-from ..blending import BlendPolicy, Contribution, blend_pose
+from ..blending import BlendPolicy, Contribution, blend_pose, mix
 from ..pose import Channel, Pose
 from ..segment import Segment
 
@@ -32,6 +33,7 @@ class Running:
     sequence: int
     order: int
     begun: bool = False
+    superseded_at: float | None = None  # a later segment of its sequence covers it fully from then on
 
     @property
     def kinematic(self) -> bool:
@@ -69,6 +71,8 @@ class Scheduler:
             if not running.begun and running.segment.start <= t:
                 running.segment.begin(self.shown)
                 running.begun = True
+                self._supersede(running)
+        self.segments = [r for r in self.segments if r.superseded_at is None or t < r.superseded_at]
         ended = [r for r in self.segments if r.begun and t > r.segment.end]
         if ended:
             self._settle(ended)
@@ -87,13 +91,27 @@ class Scheduler:
         pose = blend_pose(self.held, contributions, self.policies)
         if kinematic:
             solved: list[Contribution] = []
+            working = pose.copy()  # what each solve sees: the body as the solves before it left it
             for running in sorted(kinematic, key=lambda r: (r.depth, r.order)):
-                made = running.segment.contributions(t, pose, running.order)
+                made = running.segment.contributions(t, working, running.order)
                 solved += made
-                pose = blend_pose(pose, made, self.policies)
+                for c in made:
+                    working[c.channel][c.indices] = mix(working[c.channel][c.indices], c.values, c.weight,
+                                                         c.channel)
             pose = blend_pose(self.held, contributions + solved, self.policies)
         self.shown = pose
         return pose
+
+    def _supersede(self, new: Running) -> None:
+        """Earlier segments of the same sequence whose every entry ``new`` drives (a later key
+        pose's ramp of the same morphs) stop once ``new`` is fully in: they would only be hidden."""
+        covered = {(a.channel, int(i)) for a in new.segment.actuators for i in np.asarray(a.indices)}
+        for old in self.segments:
+            if old is new or not old.begun or old.sequence != new.sequence or \
+                    old.segment.priority != new.segment.priority or old.superseded_at is not None:
+                continue
+            if all((a.channel, int(i)) in covered for a in old.segment.actuators for i in np.asarray(a.indices)):
+                old.superseded_at = new.segment.start + new.segment.fade_in
 
     def _parameters(self, ramps: list[Contribution]) -> dict[str, float]:
         """Autonomous parameter values this frame: the held ones under the running ramps."""

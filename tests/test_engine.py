@@ -275,3 +275,44 @@ def test_scripts_may_arrive_while_frames_are_made():
     assert engine.pose().named(Channel.MORPH)["ExpSmileOpen"] == pytest.approx(0.6)
     with pytest.raises(ValueError, match="time runs forward"):
         engine.advance(0.1)
+
+
+def test_an_animation_plays_its_clip_time_scaled_to_its_time_point():
+    text = ("BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN ANIMATION\n    TIME_POINT:+2000\n"
+            "    ANIMATION_CLIP:idle2\n    BODY_GROUP:all\n  END\nEND\n")
+    engine, tracks, _ = bake(text, seconds=2.5)
+    track = tracks["Amber"]
+    character = engine.instance("Amber").character
+    clip = character.clip("idle2")
+    joints = [character.skeleton.index(n) for n in clip.joint_names if n in character.skeleton.joint_names]
+    assert largest_step(track) < 5.0
+    end_rotation, _, _ = clip.sample(clip.duration)
+    columns = [i for i, n in enumerate(clip.joint_names) if n in character.skeleton.joint_names]
+    final = track.local_rotation[track.frame_at(2.0), joints]
+    assert np.allclose(np.abs(np.sum(final * end_rotation[columns], axis=-1)), 1.0, atol=1e-6)
+    quarter_rotation, _, _ = clip.sample(clip.duration / 4)  # time-scaled: 2 s of script play the whole clip
+    quarter = track.local_rotation[track.frame_at(0.5), joints]
+    assert np.allclose(np.abs(np.sum(quarter * quarter_rotation[columns], axis=-1)), 1.0, atol=1e-6)
+
+
+@pytest.mark.parametrize("method", ["linear", "slerp", "squad"])
+def test_every_interpolation_method_meets_the_keys_on_time(method):
+    keys = "".join(key(f"+{t}", 0, position("rarm", "rhand", target)) for t, target in
+                   ((500, "-0.2;-0.3;0.3"), (1000, "-0.3;-0.2;0.5"), (1500, "-0.2;-0.3;0.22")))
+    engine, tracks, _ = bake(sequence(keys, extra=f"  INTERPOLATION:{method}\n"), seconds=1.6)
+    for t, target in ((0.5, (-0.2, -0.3, 0.3)), (1.0, (-0.3, -0.2, 0.5)), (1.5, (-0.2, -0.3, 0.22))):
+        assert np.linalg.norm(hand(engine, tracks["Amber"], t) - target) < 0.01, (method, t)
+
+
+def test_a_scene_of_two_instances_comes_from_embr_toml(tmp_path):
+    config = tmp_path / "embr.toml"
+    config.write_text('[scene.Amber]\ncharacter = "default"\n\n[scene.Max]\ncharacter = "default"\n'
+                      'position = [1.2, 0.0, 0.0]\nheading = -20\n')
+    engine = Engine(Kernel(Config.load(config, environ={})))
+    assert sorted(engine.instances) == ["Amber", "Max"]
+    assert engine.instance("Max").spec.placement.position == (1.2, 0.0, 0.0)
+    assert engine.instance("Alfonse").name == "Amber"  # the package's other names go to the first
+    with pytest.raises(Exception, match="unknown scene option 'colour'"):
+        bad = tmp_path / "bad.toml"
+        bad.write_text('[scene.Amber]\ncolour = "red"\n')
+        Config.load(bad, environ={})

@@ -93,7 +93,7 @@ class Engine:
             return self.instances[self._names[name]]
         except KeyError:
             raise UnknownNameError("character", name, self._names,
-                                   "in this scene (configure instances with [scene.<name>] in embr.toml)") from None
+                                   " in this scene (configure instances with [scene.<name>] in embr.toml)") from None
 
     def submit(self, text: str, source: str = "<script>", frontend: str | None = None) -> d.Script:
         """Read ``text`` and schedule it from now. Raises :class:`ScriptError` (every error,

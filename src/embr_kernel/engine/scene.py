@@ -2,8 +2,9 @@
 placed in the world under an instance name that scripts address with ``CHARACTER:``.
 
 The scene comes from ``[scene.<instance>]`` tables in embr.toml; without any, it is one instance
-of the configured ``character`` (by default ``Amber``, the default character), answering also to
-the other names of its character package (``Alfonse``, ``default``).
+of the configured ``character`` (by default ``Amber``, the default character). Unless its table
+says ``aliases``, the first instance of a character package also answers to the package's other
+names (``Alfonse``, ``default``).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def scene_from_config(kernel) -> list[InstanceSpec]:
     tables = kernel.config.scene()
     if not tables:
         tables = {kernel.config["character"]: {}}
-    specs = []
+    specs, given = [], set(tables)
     for name, options in tables.items():
         character = options.get("character", name)
         try:
@@ -40,8 +41,9 @@ def scene_from_config(kernel) -> list[InstanceSpec]:
             raise ConfigError(f"scene instance '{name}': {error}") from None
         package_names = [package.name, *getattr(package, "aliases", ())]
         aliases = options.get("aliases")
-        if aliases is None:  # the character package's other names, unless another instance has them
-            aliases = [n for n in package_names if n != name and n not in tables]
+        if aliases is None:  # the character package's other names, to its first instance
+            aliases = [n for n in package_names if n not in given]
+        given.update(aliases)
         specs.append(InstanceSpec(name, character, tuple(aliases),
                                   Placement(tuple(float(v) for v in options.get("position", (0, 0, 0))),
                                             float(options.get("heading", 0.0)))))

@@ -247,7 +247,8 @@ def test_the_same_script_and_seed_bake_the_same_track_bit_for_bit():
     other = bake(text, seconds=6.0, seed=4)[1]["Amber"]
     assert np.array_equal(first.local_rotation, second.local_rotation)
     assert np.array_equal(first.morph_weights, second.morph_weights)  # blinking included
-    assert not np.array_equal(first.morph_weights, other.morph_weights)
+    if "blinking" in Kernel().behaviours:  # the seed is what the random behaviours draw from
+        assert not np.array_equal(first.morph_weights, other.morph_weights)
 
 
 def test_two_instances_each_have_their_own_scheduler():

@@ -120,6 +120,16 @@ class ScalarRamp:
 
     kinematic = False
 
+    @classmethod
+    def for_request(cls, request: ActuatorRequest, channel: Channel, kind: type, name_field: str,
+                    ranges: Mapping[str, tuple[float, float]] | None = None,
+                    default_range: tuple[float, float] = (-math.inf, math.inf)) -> ScalarRamp:
+        """The ramp of a key pose's targets of constraint class ``kind`` (named by its field
+        ``name_field``, valued by ``value``; later ones win), with the key's time warp."""
+        targets = {getattr(c, name_field): float(c.value) for key in request.keys for c in key.constraints
+                   if isinstance(c, kind)}
+        return cls.towards(channel, request.character.layout, targets, ranges, default_range, request.keys[-1].warp)
+
     def begin(self, pose: Pose) -> None:
         self._start = pose[self.channel][self.indices].copy()
 
@@ -129,9 +139,3 @@ class ScalarRamp:
         if self.warp is not None:
             u = float(self.warp(u))
         return self._start + (self.targets - self._start) * u
-
-
-def scalar_targets(request: ActuatorRequest, kind: type, name_field: str) -> dict[str, float]:
-    """``{name: value}`` of the request's constraints of ``kind`` (its last key's; later ones win)."""
-    return {getattr(c, name_field): float(c.value) for key in request.keys for c in key.constraints
-            if isinstance(c, kind)}

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter, PoseLayout, ScalarRamp
-from embr_kernel.actuator import ActuatorRequest, scalar_targets
+from embr_kernel.actuator import ActuatorRequest
 from embr_kernel.description import AutonomousTarget
 
 
@@ -22,10 +22,8 @@ def ramp(layout: PoseLayout, targets: Mapping[str, float], parameters: Sequence[
 def create(request: ActuatorRequest) -> list[ScalarRamp]:
     """The ramp of a key pose's AUTONOMOUS_BEHAVIOR targets; ``request.details["parameters"]``:
     the running behaviours' parameter declarations (their ranges clamp the values)."""
-    targets = scalar_targets(request, AutonomousTarget, "parameter")
-    made = ramp(request.character.layout, targets, request.details.get("parameters", ()))
-    made.warp = request.keys[-1].warp
-    return [made]
+    ranges = {p.name: (p.minimum, p.maximum) for p in request.details.get("parameters", ())}
+    return [ScalarRamp.for_request(request, Channel.AUTONOMOUS, AutonomousTarget, "parameter", ranges)]
 
 
 AUTONOMOUS_PARAMETER = embr.ActuatorType(

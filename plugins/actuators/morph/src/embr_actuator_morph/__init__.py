@@ -8,7 +8,7 @@ from collections.abc import Mapping
 
 import embr_kernel as embr
 from embr_kernel import Channel, PoseLayout, ScalarRamp
-from embr_kernel.actuator import ActuatorRequest, scalar_targets
+from embr_kernel.actuator import ActuatorRequest
 from embr_kernel.description import MorphTarget
 
 DEFAULT_RANGE = (0.0, 1.51)
@@ -22,11 +22,8 @@ def ramp(layout: PoseLayout, targets: Mapping[str, float],
 
 def create(request: ActuatorRequest) -> list[ScalarRamp]:
     """The ramp of a key pose's MORPH_TARGETs, in the character's morph ranges."""
-    character = request.character
-    ranges = {m.name: (m.minimum, m.maximum) for m in character.morphs}
-    made = ramp(character.layout, scalar_targets(request, MorphTarget, "morph"), ranges)
-    made.warp = request.keys[-1].warp
-    return [made]
+    ranges = {m.name: (m.minimum, m.maximum) for m in request.character.morphs}
+    return [ScalarRamp.for_request(request, Channel.MORPH, MorphTarget, "morph", ranges, DEFAULT_RANGE)]
 
 
 MORPH = embr.ActuatorType(

@@ -9,7 +9,7 @@ from collections.abc import Mapping
 
 import embr_kernel as embr
 from embr_kernel import Channel, PoseLayout, ScalarRamp
-from embr_kernel.actuator import ActuatorRequest, scalar_targets
+from embr_kernel.actuator import ActuatorRequest
 from embr_kernel.description import ShaderTarget
 
 
@@ -21,11 +21,8 @@ def ramp(layout: PoseLayout, targets: Mapping[str, float],
 
 def create(request: ActuatorRequest) -> list[ScalarRamp]:
     """The ramp of a key pose's SHADER targets, in the ranges the character declares."""
-    character = request.character
-    ranges = {s.name: (s.minimum, s.maximum) for s in character.shaders}
-    made = ramp(character.layout, scalar_targets(request, ShaderTarget, "parameter"), ranges)
-    made.warp = request.keys[-1].warp
-    return [made]
+    ranges = {s.name: (s.minimum, s.maximum) for s in request.character.shaders}
+    return [ScalarRamp.for_request(request, Channel.SHADER, ShaderTarget, "parameter", ranges)]
 
 
 SHADER = embr.ActuatorType(

@@ -34,14 +34,13 @@ class Running:
     order: int
     begun: bool = False
     superseded_at: float | None = None  # a later segment of its sequence covers it fully from then on
+    kinematic: bool = attrs.field(init=False)
+    depth: int = attrs.field(init=False)
 
-    @property
-    def kinematic(self) -> bool:
-        return any(getattr(a, "kinematic", False) for a in self.segment.actuators)
-
-    @property
-    def depth(self) -> int:
-        return min((getattr(a, "depth", 0) for a in self.segment.actuators), default=0)
+    def __attrs_post_init__(self) -> None:
+        actuators = self.segment.actuators
+        self.kinematic = any(getattr(a, "kinematic", False) for a in actuators)
+        self.depth = min((getattr(a, "depth", 0) for a in actuators), default=0)
 
 
 class Scheduler:
@@ -72,7 +71,8 @@ class Scheduler:
                 running.segment.begin(self.shown)
                 running.begun = True
                 self._supersede(running)
-        self.segments = [r for r in self.segments if r.superseded_at is None or t < r.superseded_at]
+        if any(r.superseded_at is not None and t >= r.superseded_at for r in self.segments):
+            self.segments = [r for r in self.segments if r.superseded_at is None or t < r.superseded_at]
         ended = [r for r in self.segments if r.begun and t > r.segment.end]
         if ended:
             self._settle(ended)

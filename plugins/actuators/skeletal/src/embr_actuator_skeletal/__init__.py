@@ -111,11 +111,15 @@ class KeyPoses:
         return self.keys.sample(u)
 
     # -- solving ------------------------------------------------------------------------------------
-    def _state(self, pose: Pose) -> np.ndarray:
-        return np.concatenate([pose.rotation[self.watched].ravel(), pose.translation[:1].ravel()])
+    def _state(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        return pose.rotation[self.watched], pose.translation[0].copy()
 
     def _moved(self, pose: Pose) -> bool:
-        return self._seen is None or float(np.max(np.abs(self._state(pose) - self._seen))) > MOVED
+        if self._seen is None:
+            return True
+        rotation, root = self._seen
+        return bool(np.abs(pose.rotation[self.watched] - rotation).max(initial=0.0) > MOVED or
+                    np.abs(pose.translation[0] - root).max() > MOVED)
 
     def _solve(self, pose: Pose) -> None:
         """Every key's rotations on ``pose`` (batched per kind of constraint set), then the spline."""

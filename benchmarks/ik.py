@@ -57,7 +57,7 @@ def arm_accuracy(character, group: str, count: int, rng) -> dict:
     world, position = m.world(m.path_locals(poses))
     hand = m.embr_world(world, solver.wrist)
     target = position[:, solver.wrist]
-    up = solver._up_path.up(poses)
+    up = solver.up(poses)
     swivel = solver.swivel_of(position, up)
     directions = [(Y_AXIS, hand[:, :, 1]), (Z_AXIS, hand[:, :, 2])]
     current = np.broadcast_to(character.rest_pose().rotation, poses.shape)

@@ -24,3 +24,23 @@ class Frontend(Protocol):
         """The motion description of ``text``; ``source`` names it in errors
         (``file:line:col``). Raises the project's own error for bad input."""
         ...
+
+
+def choose_frontend(frontends, source: str, text: str, name: str | None = None,
+                    default: str | None = None) -> Frontend:
+    """The front-end named, else the one claiming ``text``, else the one whose extensions
+    ``source`` has, else ``default`` if installed; an error when none or several qualify."""
+    from .errors import EmbrError
+    if name:
+        return frontends.get(name)
+    installed = frontends.implementations()
+    by_content = [f for f in installed.values() if f.claims(text)]
+    by_extension = [f for f in installed.values() if any(source.lower().endswith(e) for e in f.extensions)]
+    candidates = by_content or by_extension or ([installed[default]] if default in installed else [])
+    if len(candidates) == 1:
+        return candidates[0]
+    if not candidates:
+        hint = "; install embr-frontend-embrscript" if not installed else ""
+        raise EmbrError(f"{source}: no front-end reads this (installed: {', '.join(installed) or 'none'}){hint}")
+    raise EmbrError(f"{source}: more than one front-end claims it ({', '.join(f.name for f in candidates)}); "
+                    "pick one with --frontend")

@@ -107,6 +107,15 @@ class Registry(Generic[T]):
     def names(self) -> list[str]:
         return sorted(self._entries)
 
+    def implementations(self) -> dict[str, T]:
+        """``{name: implementation}`` under each implementation's own name (aliases left out)."""
+        chosen = {}
+        for name in self.names():
+            entry = self.resolve(name)
+            if not entry.alias:
+                chosen[name] = entry.value
+        return chosen
+
     def __contains__(self, name: object) -> bool:
         return name in self._entries
 

@@ -67,32 +67,35 @@ def _bake_options(function):
     return function
 
 
-def run_live(engine, seconds=None, renderer=None, size=None, camera=None) -> None:
-    """Show the engine's instances in a window, in real time, until it closes."""
-    from embr_kernel.camera import Camera
-    from embr_kernel.default_plugins.render_commands import _camera, _session, parse_size
-    from embr_kernel.player import play_live
+def perform_live(path: Path, character=None, seed: int = 0, seconds=None, renderer=None, size=None,
+                 camera=None) -> None:
+    """Perform a script in a window, in real time, until it closes."""
+    from embr_kernel.default_plugins.render_commands import show_live
+    from embr_kernel.default_plugins.script_commands import read_text
     from embr_kernel.renderer import SceneCharacter
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("no display to open a window on: give -o out.mp4 to render a video "
                           "(or run under a virtual display such as Xvfb)")
-    kernel = current_kernel()
+    engine = start_engine(character, seed)
+    engine.submit(read_text(path)[0], str(path))
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
-    session = _session(renderer, characters, parse_size(size or kernel.config["size"]), window=True)
-    placed = [(c.character, c.placement) for c in characters]
-    duration = engine.busy_until() + 0.5
-    try:
-        stats = play_live(session, lambda t: list(engine.advance(max(t, engine.time)).values()),
-                          _camera(camera, characters), duration, lambda p: Camera.preset(p, placed), loop=False,
-                          max_seconds=seconds)
-    finally:
-        session.close()
-    click.echo(f"shown {stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.1f} fps)")
+    show_live(characters, lambda t: list(engine.advance(max(t, engine.time)).values()), engine.busy_until() + 0.5,
+              loop=False, seconds=seconds, renderer=renderer, size=size, camera=camera)
+
+
+def perform_to_file(path: Path, output: Path, fps=None, duration=None, character=None, seed: int = 0,
+                    renderer=None, size=None, camera=None) -> None:
+    """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it."""
+    from embr_kernel.default_plugins.render_commands import render_scene
+    _, scene, log = bake_file(path, fps, duration, character, seed)
+    render_scene(scene, output, None, renderer, size, camera)
+    log.write(feedback_path(output))
+    click.echo(f"{_summary(log)}; feedback in {feedback_path(output)}")
 
 
 @hookimpl
 def register_commands(cli):
-    from embr_kernel.default_plugins.render_commands import render_options, render_scene
+    from embr_kernel.default_plugins.render_commands import render_options
 
     @cli.command("bake")
     @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
@@ -121,12 +124,6 @@ def register_commands(cli):
     def run(script, output, seconds, fps, duration, character, seed, renderer, size, camera):
         """Perform a script: render it to a video (with a progress bar), or show it live."""
         if output is None:
-            from embr_kernel.default_plugins.script_commands import read_text
-            engine = start_engine(character, seed)
-            engine.submit(read_text(script)[0], str(script))
-            run_live(engine, seconds, renderer, size, camera)
-            return
-        _, scene, log = bake_file(script, fps, duration, character, seed)
-        render_scene(scene, output, None, renderer, size, camera)
-        log.write(feedback_path(output))
-        click.echo(f"{_summary(log)}; feedback in {feedback_path(output)}")
+            perform_live(script, character, seed, seconds, renderer, size, camera)
+        else:
+            perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera)

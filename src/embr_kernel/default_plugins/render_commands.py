@@ -40,7 +40,7 @@ def parse_assignments(items, what: str) -> dict[str, float]:
     return values
 
 
-def _session(renderer: str | None, characters, size, window=False):
+def open_session(renderer: str | None, characters, size, window=False):
     kernel = current_kernel()
     name = renderer or kernel.config["renderer"]
     implementation = kernel.renderers.get(name)
@@ -59,7 +59,7 @@ def _scene_characters(scene: Scene):
     return characters
 
 
-def _camera(text: str | None, characters) -> Camera:
+def camera_for(text: str | None, characters) -> Camera:
     return Camera.parse(text or current_kernel().config["camera"], [(c.character, c.placement) for c in characters])
 
 
@@ -84,19 +84,47 @@ def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None,
     characters = _scene_characters(scene)
     frame_size = parse_size(size or kernel.config["size"])
     rate = fps or scene.fps
-    session = _session(renderer, characters, frame_size)
+    session = open_session(renderer, characters, frame_size)
     try:
         source = scene_source(scene, [c.character.layout for c in characters])
         with FrameWriter(output, frame_size, rate) as writer, Progress(
                 TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"),
                 TimeRemainingColumn(), transient=True) as progress:
             task = progress.add_task("render", total=max(1, int(round(scene.duration * rate)) + 1))
-            stats = render_offline(session, source, _camera(camera, characters), scene.duration, rate, writer,
+            stats = render_offline(session, source, camera_for(camera, characters), scene.duration, rate, writer,
                                    lambda done, total: progress.update(task, completed=done))
     finally:
         session.close()
     click.echo(f"wrote {output}: {stats.frames} frames, {stats.frames / rate:.2f} s at {rate:g} fps "
                f"(rendered at {stats.fps:.1f} fps)")
+
+
+def draw_still(character: SceneCharacter, pose, output: Path, renderer=None, size=None, camera=None) -> None:
+    """Draw one pose of one character to a PNG."""
+    from PIL import Image
+    frame_size = parse_size(size or current_kernel().config["size"])
+    session = open_session(renderer, [character], frame_size)
+    try:
+        image = session.draw([pose], camera_for(camera, [character]))
+    finally:
+        session.close()
+    Path(output).parent.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(image).save(output)
+    click.echo(f"wrote {output} ({frame_size[0]}x{frame_size[1]})")
+
+
+def show_live(characters, source, duration: float, loop: bool = True, seconds=None, renderer=None, size=None,
+              camera=None) -> None:
+    """Play ``source`` (t → poses of ``characters``) in a window until it closes (or ``seconds``)."""
+    from embr_kernel.player import play_live
+    session = open_session(renderer, characters, parse_size(size or current_kernel().config["size"]), window=True)
+    placed = [(c.character, c.placement) for c in characters]
+    try:
+        stats = play_live(session, source, camera_for(camera, characters), duration,
+                          lambda p: Camera.preset(p, placed), loop=loop, max_seconds=seconds)
+    finally:
+        session.close()
+    click.echo(f"shown {stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.1f} fps)")
 
 
 @hookimpl
@@ -110,7 +138,6 @@ def register_commands(cli):
     @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="The PNG to write.")
     def snapshot(character, poses, morphs, shaders, renderer, size, camera, output):
         """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
-        from PIL import Image
         kernel = current_kernel()
         loaded = kernel.character(character)
         pose = loaded.rest_pose()
@@ -120,16 +147,8 @@ def register_commands(cli):
                                 (Channel.SHADER, parse_assignments(shaders, "shader"))):
             if values:
                 pose[channel][loaded.layout.indices(channel, values)] = list(values.values())
-        scene = [SceneCharacter(character or kernel.config["character"], loaded)]
-        frame_size = parse_size(size or kernel.config["size"])
-        session = _session(renderer, scene, frame_size)
-        try:
-            image = session.draw([pose], _camera(camera, scene))
-        finally:
-            session.close()
-        output.parent.mkdir(parents=True, exist_ok=True)
-        Image.fromarray(image).save(output)
-        click.echo(f"wrote {output} ({frame_size[0]}x{frame_size[1]})")
+        draw_still(SceneCharacter(character or kernel.config["character"], loaded), pose, output, renderer, size,
+                   camera)
 
     @cli.command("render")
     @click.argument("track", type=click.Path(exists=True, path_type=Path))
@@ -147,19 +166,11 @@ def register_commands(cli):
     @render_options
     def view(track, seconds, renderer, size, camera):
         """Play a pose track in a window (space pauses, 1/2/3 camera presets, drag orbits, q closes)."""
-        from embr_kernel.player import play_live, scene_source
-        kernel = current_kernel()
+        from embr_kernel.player import scene_source
         scene = Scene.load(track)
         characters = _scene_characters(scene)
-        session = _session(renderer, characters, parse_size(size or kernel.config["size"]), window=True)
-        placed = [(c.character, c.placement) for c in characters]
-        try:
-            stats = play_live(session, scene_source(scene, [c.character.layout for c in characters]),
-                              _camera(camera, characters), scene.duration, lambda p: Camera.preset(p, placed),
-                              max_seconds=seconds)
-        finally:
-            session.close()
-        click.echo(f"shown {stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.1f} fps)")
+        show_live(characters, scene_source(scene, [c.character.layout for c in characters]), scene.duration,
+                  seconds=seconds, renderer=renderer, size=size, camera=camera)
 
     @cli.group("track")
     def track_group():

@@ -10,28 +10,15 @@ import click
 
 from embr_kernel import description as d
 from embr_kernel.cli import current_kernel
-from embr_kernel.errors import EmbrError, ScriptError
+from embr_kernel.errors import ScriptError
+from embr_kernel.frontend import choose_frontend
 from embr_kernel.hookspecs import hookimpl
 from embr_kernel.resolve import check_names
 
 
 def frontend_for(kernel, path: Path, text: str, name: str | None):
-    """The front-end named, or the one claiming the file by extension, then by content."""
-    if name:
-        return kernel.frontends.get(name)
-    frontends = [kernel.frontends.get(n) for n in kernel.frontends.names()
-                 if not kernel.frontends.resolve(n).alias]
-    by_extension = [f for f in frontends if path.suffix.lower() in f.extensions]
-    by_content = [f for f in frontends if f.claims(text)]
-    candidates = by_content or by_extension
-    if len(candidates) == 1:
-        return candidates[0]
-    if not candidates:
-        hint = "; install embr-frontend-embrscript" if not frontends else ""
-        raise EmbrError(f"{path}: no front-end reads this file (installed: "
-                        f"{', '.join(f.name for f in frontends) or 'none'}){hint}")
-    raise EmbrError(f"{path}: more than one front-end claims this file ({', '.join(f.name for f in candidates)}); "
-                    "pick one with --frontend")
+    """The front-end named, or the one claiming the file by content, then by extension."""
+    return choose_frontend(kernel.frontends, str(path), text, name)
 
 
 def script_files(paths) -> list[Path]:
@@ -89,8 +76,8 @@ def register_commands(cli):
                     def character_for(name, loaded=loaded):
                         return loaded
                     diagnostics += check_names(script, character_for,
-                                               [p.name for b in kernel.behaviours.names()
-                                                for p in kernel.behaviours.get(b).parameters])
+                                               [p.name for b in kernel.behaviours.implementations().values()
+                                                for p in b.parameters])
             except ScriptError as error:
                 diagnostics += error.diagnostics
             counts["files"] += 1

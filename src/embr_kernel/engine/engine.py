@@ -18,6 +18,7 @@ another thread while frames are being made.
 from __future__ import annotations
 
 import threading
+import warnings
 import zlib
 from collections.abc import Iterable, Sequence
 
@@ -26,6 +27,7 @@ import numpy as np
 
 from .. import description as d
 from ..errors import EmbrError, ScriptError, UnknownNameError
+from ..frontend import choose_frontend
 from ..kernel import Kernel
 from ..pose import Pose
 from ..segment import Segment
@@ -66,6 +68,7 @@ class Engine:
         self._pending: list[tuple[float, int, Event]] = []  # (scheduled, sequence or -1, event)
         self._sequences = 0
         self._lock = threading.RLock()
+        self._listeners = list(self.kernel.feedback_listeners.implementations().items())
         policies = self.kernel.blend_policy_for()
         for spec in scene if scene is not None else scene_from_config(self.kernel):
             character = self.kernel.character(spec.character)
@@ -76,13 +79,10 @@ class Engine:
 
     def _behaviours(self, instance: str, character) -> list:
         running = []
-        for name in self.kernel.behaviours.names():
-            entry = self.kernel.behaviours.resolve(name)
-            if entry.alias:
-                continue
+        for name, behaviour in self.kernel.behaviours.implementations().items():
             rng = np.random.default_rng([self.seed, zlib.crc32(instance.encode()), zlib.crc32(name.encode())])
             try:
-                running.append(entry.value.create(character.layout, rng))
+                running.append(behaviour.create(character.layout, rng))
             except UnknownNameError:
                 continue  # the character lacks what the behaviour moves (e.g. eyelid morphs)
         return running
@@ -110,16 +110,12 @@ class Engine:
     def submit_description(self, script: d.Script) -> d.Script:
         """Schedule a motion description (from any front-end) from now; as :meth:`submit`."""
         with self._lock:
-            behaviours = [self.kernel.behaviours.get(n) for n in self.kernel.behaviours.names()
-                          if not self.kernel.behaviours.resolve(n).alias]
-
             def character_for(name: str):
                 instance = self.instance(name)
                 return instance.name, instance.character
 
-            actuators = {n: self.kernel.actuators.get(n) for n in self.kernel.actuators.names()
-                         if not self.kernel.actuators.resolve(n).alias}
-            planned = plan(script, self.time, self.offset, character_for, actuators,
+            behaviours = self.kernel.behaviours.implementations().values()
+            planned = plan(script, self.time, self.offset, character_for, self.kernel.actuators.implementations(),
                            [p for b in behaviours for p in b.parameters])
             if planned.errors:
                 self._reject(list(planned.errors) + list(script.warnings) + list(planned.warnings))
@@ -132,17 +128,7 @@ class Engine:
             return script
 
     def _frontend(self, text: str, source: str, name: str | None):
-        frontends = self.kernel.frontends
-        if name:
-            return frontends.get(name)
-        names = [n for n in frontends.names() if not frontends.resolve(n).alias]
-        claiming = [n for n in names if frontends.get(n).claims(text)]
-        by_extension = [n for n in names if any(source.lower().endswith(e) for e in frontends.get(n).extensions)]
-        chosen = claiming or by_extension or (["embrscript"] if "embrscript" in names else [])
-        if not chosen:
-            raise EmbrError(f"{source}: no installed front-end reads this script "
-                            f"(installed: {', '.join(names) or 'none'}; install embr-frontend-embrscript)")
-        return frontends.get(chosen[0])
+        return choose_frontend(self.kernel.frontends, source, text, name, default="embrscript")
 
     def _reject(self, diagnostics: Iterable[d.Diagnostic]) -> None:
         errors = [x for x in diagnostics if x.severity == "error"]
@@ -156,7 +142,7 @@ class Engine:
             self.offset = operation[1]
             self.nuclei.clear()
             for instance in self.instances.values():
-                for number in instance.scheduler.cancel(self.time):
+                for number in instance.scheduler.cancel():
                     self._emit(Event("cancelled", self.time, self.time, instance.name, number))
             ended = {n for _, n, e in self._pending if e.kind == "sequence-end"}
             self._pending = [p for p in self._pending if p[1] not in ended]
@@ -241,12 +227,8 @@ class Engine:
     def _emit(self, event: Event) -> None:
         for subscriber in list(self._subscribers):
             subscriber(event)
-        listeners = self.kernel.feedback_listeners
-        for name in listeners.names():
-            if listeners.resolve(name).alias:
-                continue
+        for name, listener in self._listeners:
             try:
-                listeners.get(name).receive(event)
+                listener.receive(event)
             except Exception as error:  # a plugin's listener: reported, never fatal
-                import warnings
                 warnings.warn(f"feedback listener '{name}' failed: {error!r}", stacklevel=2)

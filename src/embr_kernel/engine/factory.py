@@ -171,28 +171,28 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, now: fl
         segments.append(PlannedSegment(instance, made, begin, max(reach, begin), end, *fades, priority, group))
 
     # one segment per (rotation actuator, body group) over the whole sequence
-    tracks: dict[tuple[str, str], list] = {}
+    tracks: dict[tuple[str, str], tuple[ActuatorType, list]] = {}  # (actuator name, group) → its key poses
     for element, begin, stop, hold in spans:
         if isinstance(element, d.Animation):
             request = ActuatorRequest(character, (KeyTarget(1.0, (element,), warp=warp),), element.body_group,
                                       details={"clip": element.clip})
             build(by_kind["ANIMATION"], request, begin, stop, False, element.body_group, element.location)
             continue
-        scalar: dict[str, list] = {}
+        scalar: dict[str, tuple[ActuatorType, list]] = {}
         for c in element.constraints:
             actuator = by_kind[d.kind_of(c)]
             if actuator.channel is Channel.ROTATION:
-                track = tracks.setdefault((actuator.name, c.body_group), [])
+                _, track = tracks.setdefault((actuator.name, c.body_group), (actuator, []))
                 if not track or track[-1][0] is not element:
                     track.append((element, begin, stop, hold, []))
                 track[-1][4].append(c)
             else:
-                scalar.setdefault(actuator.name, []).append(c)
-        for name, constraints in scalar.items():
+                scalar.setdefault(actuator.name, (actuator, []))[1].append(c)
+        for actuator, constraints in scalar.values():
             request = ActuatorRequest(character, (KeyTarget(1.0, tuple(constraints), warp=_warp(constraints, warp)),),
                                       details={"parameters": parameters})
-            build(actuators_named(by_kind, name), request, begin, stop, False, "all", constraints[0].location)
-    for (name, group), track in tracks.items():
+            build(actuator, request, begin, stop, False, "all", constraints[0].location)
+    for (_, group), (actuator, track) in tracks.items():
         first = track[0][1]
         reach = track[-1][2]
         span = max(reach - first, 1e-9)
@@ -209,7 +209,7 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, now: fl
             previous = keys[-1].held_until
         kinematic = any(d.kind_of(c) in IK_KINDS for k in keys for c in k.constraints)
         request = ActuatorRequest(character, tuple(keys), group, sequence.interpolation)
-        build(actuators_named(by_kind, name), request, first, reach, kinematic, group, track[0][4][0].location)
+        build(actuator, request, first, reach, kinematic, group, track[0][4][0].location)
     keys = tuple(PlannedKey(stop, hold, tuple(c.feedback_id for c in element.constraints if c.feedback_id),
                             str(element.location or source))
                  for element, _, stop, hold in spans if isinstance(element, d.KeyPose))
@@ -221,6 +221,3 @@ def _warp(constraints, sequence_warp: TimeWarp | None) -> TimeWarp | None:
     own = next((c.time_warp for c in constraints if c.time_warp is not None), None)
     return TimeWarp.of(own) if own is not None else sequence_warp
 
-
-def actuators_named(by_kind: Mapping[str, ActuatorType], name: str) -> ActuatorType:
-    return next(a for a in by_kind.values() if a.name == name)

@@ -57,7 +57,7 @@ class Scheduler:
     def busy_until(self) -> float:
         return max((r.segment.end for r in self.segments), default=0.0)
 
-    def cancel(self, t: float) -> list[int]:
+    def cancel(self) -> list[int]:
         """Remove every segment (a TIME_RESET), leaving the body where it is now; returns the
         sequences that had not ended."""
         self.held = self.shown.copy()

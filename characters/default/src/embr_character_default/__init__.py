@@ -74,21 +74,10 @@ def register_commands(cli):
     def demo(output, live, script):
         """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
         rendered to demo.mp4 with its feedback log beside it."""
-        from embr_kernel.default_plugins.engine_commands import (bake_file, feedback_path, run_live,
-                                                                 start_engine)
-        from embr_kernel.default_plugins.render_commands import render_scene
+        from embr_kernel.default_plugins.engine_commands import perform_live, perform_to_file
         if script:
             click.echo(DEMO.read_text(), nl=False)
-            return
-        if live:
-            engine = start_engine("default")
-            engine.submit(DEMO.read_text(), str(DEMO))
-            run_live(engine)
-            return
-        _, scene, log = bake_file(DEMO, character="default")
-        render_scene(scene, output)
-        log.write(feedback_path(output))
-        keys = [e for e in log.events if e.kind == "key"]
-        click.echo(f"{len(keys)} key poses reached, each within "
-                   f"{max(e.actual - e.scheduled for e in keys) * 1000:.0f} ms of its time; "
-                   f"feedback in {feedback_path(output)}")
+        elif live:
+            perform_live(DEMO, character="default")
+        else:
+            perform_to_file(DEMO, output, character="default")

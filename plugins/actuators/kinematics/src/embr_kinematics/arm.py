@@ -78,8 +78,7 @@ class ArmSolver:
         self.side = -1.0 if chain.swivel and self._is_right(group, character) else 1.0
         #: The skeleton joints a solve changes (shoulder to wrist; the clavicle keeps the current pose's).
         self.driven = self.model.path[self.shoulder:]
-        spine = (character.joint("spine1"), character.joint("spine4"))
-        self._up_path = _UpPath(character, spine)
+        spine = self._spine = (character.joint("spine1"), character.joint("spine4"))
         on_path = [np.flatnonzero(self.model.path == j) for j in spine]
         self._up_on_path = tuple(int(i[0]) for i in on_path) if all(len(i) for i in on_path) else None
 
@@ -144,12 +143,17 @@ class ArmSolver:
         """World rotations and positions along the path; only the shoulder and below change."""
         return self.model.world(locals_, translation, prefix=fixed, start=self.shoulder)
 
+    def up(self, rotation: np.ndarray, translation: np.ndarray | None = None) -> np.ndarray:
+        """The spine's up direction (spine1 → spine4) in poses (B, J, 4): what swivel 0 hangs from."""
+        position = self.character.skeleton.world(rotation, translation)[0]
+        return normalised(position[:, self._spine[1]] - position[:, self._spine[0]])
+
     def _up(self, rotation, fixed, translation):
-        """The spine's up direction: from the path where both spine joints lie on it."""
+        """:meth:`up`, read off the arm's own path where both spine joints lie on it."""
         if self._up_on_path is not None:
             low, high = self._up_on_path
             return normalised(fixed[1][:, high] - fixed[1][:, low])
-        return self._up_path.up(rotation, translation)
+        return self.up(rotation, translation)
 
     def _place(self, locals_, wrist_target, swivel, up, translation, fixed, pole=None):
         m = self.model
@@ -288,31 +292,6 @@ class ArmSolver:
         radial = normalised(upper - np.sum(upper * axis, -1, keepdims=True) * axis)
         x, y = self._swivel_frame(axis, up)
         return np.degrees(np.arctan2(np.sum(-radial * y, -1), np.sum(-radial * x, -1))) * self.side
-
-
-class _UpPath:
-    """The spine's up direction (spine1 → spine4) in the current pose, batched."""
-
-    def __init__(self, character: Character, joints: tuple[int, int]):
-        skeleton = character.skeleton
-        root = int(np.flatnonzero(skeleton.parents < 0)[0])
-        self.path = np.array(skeleton.chain(root, joints[1]))
-        self.low = int(np.flatnonzero(self.path == joints[0])[0])
-        self.translation = character.rest_pose().translation[self.path]
-
-    def up(self, rotation: np.ndarray, translation: np.ndarray | None = None) -> np.ndarray:
-        local = quaternion.to_matrix(rotation[:, self.path])
-        t = np.broadcast_to(self.translation, (len(rotation), *self.translation.shape)) if translation is None \
-            else np.asarray(translation, float)[:, self.path]
-        world = local[:, 0]
-        position = t[:, 0].copy()
-        low = position
-        for p in range(1, len(self.path)):
-            position = position + np.einsum("bij,bj->bi", world, t[:, p])
-            world = world @ local[:, p]
-            if p == self.low:
-                low = position
-        return normalised(position - low)
 
 
 class LegSolver(ArmSolver):

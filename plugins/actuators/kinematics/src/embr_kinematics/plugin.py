@@ -94,18 +94,7 @@ def register_commands(cli):
             rotation, report = solve_on(loaded, rotation, group, goal, swivel, orientation, point)
             click.echo(f"{group}: {report}")
         if output:
-            from PIL import Image
-
-            from embr_kernel.camera import Camera
-            from embr_kernel.default_plugins.render_commands import parse_size
+            from embr_kernel.default_plugins.render_commands import draw_still
             from embr_kernel.renderer import SceneCharacter
             pose.rotation = rotation[0]
-            scene = [SceneCharacter(loaded.name, loaded)]
-            name = kernel.config["renderer"]
-            session = kernel.renderers.get(name).open(scene, parse_size(kernel.config["size"]), kernel.options("renderer", name))
-            try:
-                view = Camera.parse(camera or kernel.config["camera"], [(loaded, scene[0].placement)])
-                Image.fromarray(session.draw([pose], view)).save(output)
-            finally:
-                session.close()
-            click.echo(f"wrote {output}")
+            draw_still(SceneCharacter(loaded.name, loaded), pose, output, camera=camera)

@@ -243,6 +243,11 @@ class IncrementalParser:
     def _error(self, location: d.Location, raw: str, message: str) -> None:
         self._diagnostics.append(d.Diagnostic("error", location, message, raw))
 
+    def _fail(self, element: _Open, location: d.Location, raw: str, message: str) -> None:
+        """An error that makes ``element`` yield nothing."""
+        self._error(location, raw, message)
+        element.failed = True
+
     def _warning(self, location: d.Location, raw: str, message: str) -> None:
         self._diagnostics.append(d.Diagnostic("warning", location, message, raw))
 
@@ -271,12 +276,10 @@ class IncrementalParser:
         except ValueError:
             number = math.nan
         if not math.isfinite(number):
-            self._error(location, raw, f"{key}: expected a number, got '{text}'")
-            element.failed = True
+            self._fail(element, location, raw, f"{key}: expected a number, got '{text}'")
             return default
         if minimum is not None and number < minimum:
-            self._error(location, raw, f"{key} must be >= {minimum:g}, got {text}")
-            element.failed = True
+            self._fail(element, location, raw, f"{key} must be >= {minimum:g}, got {text}")
             return default
         return number
 
@@ -287,28 +290,28 @@ class IncrementalParser:
         try:
             return int(text)
         except ValueError:
-            self._error(location, raw, f"{key}: expected a whole number, got '{text}'")
-            element.failed = True
+            self._fail(element, location, raw, f"{key}: expected a whole number, got '{text}'")
             return default
 
+    def _missing(self, element: _Open, key: str, required: bool) -> bool:
+        """Whether ``key`` is absent (an error if it is ``required``)."""
+        if key in element.params:
+            return False
+        if required:
+            self._fail(element, element.location, element.text, f"{element.name} needs {key}")
+        return True
+
     def name(self, element: _Open, key: str, required: bool = True):
-        if key not in element.params:
-            if required:
-                self._error(element.location, element.text, f"{element.name} needs {key}")
-                element.failed = True
+        if self._missing(element, key, required):
             return None
         text, location, raw = self._value(element, key)
         if not text:
-            self._error(location, raw, f"{key}: expected a name, got nothing")
-            element.failed = True
+            self._fail(element, location, raw, f"{key}: expected a name, got nothing")
             return None
         return text
 
     def vector(self, element: _Open, key: str, required: bool = True):
-        if key not in element.params:
-            if required:
-                self._error(element.location, element.text, f"{element.name} needs {key}")
-                element.failed = True
+        if self._missing(element, key, required):
             return None
         text, location, raw = self._value(element, key)
         parts = text.split(";")
@@ -317,8 +320,7 @@ class IncrementalParser:
         except ValueError:
             values = []
         if not values or len(values) > 3 or not all(math.isfinite(v) for v in values):
-            self._error(location, raw, f"{key}: expected x;y;z, got '{text}'")
-            element.failed = True
+            self._fail(element, location, raw, f"{key}: expected x;y;z, got '{text}'")
             return None
         if len(values) < 3:
             read = tuple(values + [values[-1]] * (3 - len(values)))
@@ -339,8 +341,7 @@ class IncrementalParser:
         except ValueError:
             number = math.nan
         if not math.isfinite(number) or number < 0:
-            self._error(location, raw, f"{key}: expected +N or N (milliseconds, >= 0), got '{text}'")
-            element.failed = True
+            self._fail(element, location, raw, f"{key}: expected +N or N (milliseconds, >= 0), got '{text}'")
         return d.TimePoint(number if math.isfinite(number) else 0.0, relative)
 
     def ignore(self, element: _Open, used: Iterable[str]) -> None:
@@ -375,8 +376,7 @@ def _sequence(p: IncrementalParser, e: _Open):
             except ValueError:
                 value = math.nan
             if not math.isfinite(value) or value < 0:
-                p._error(location, raw, f"START: expected asap, +N or N (milliseconds, >= 0), got '{text}'")
-                e.failed = True
+                p._fail(e, location, raw, f"START: expected asap, +N or N (milliseconds, >= 0), got '{text}'")
             else:
                 start = d.Start("relative" if relative else "absolute", value)
     warp = _time_warp(p, e)
@@ -384,8 +384,7 @@ def _sequence(p: IncrementalParser, e: _Open):
     if "INTERPOLATION" in e.params:
         text, location, raw = p._value(e, "INTERPOLATION")
         if text not in INTERPOLATIONS:
-            p._error(location, raw, f"INTERPOLATION: expected {', '.join(INTERPOLATIONS)}, got '{text}'")
-            e.failed = True
+            p._fail(e, location, raw, f"INTERPOLATION: expected {', '.join(INTERPOLATIONS)}, got '{text}'")
         interpolation = text
     fade_in = p.number(e, "FADE_IN", 0.0, minimum=0)
     fade_out = p.number(e, "FADE_OUT", 0.0, minimum=0)
@@ -408,8 +407,7 @@ def _time_warp(p: IncrementalParser, e: _Open) -> d.TimeWarp | None:
     except ValueError:
         value = math.nan
     if not math.isfinite(value) or (profile in WARP_PROFILES and value <= 0):
-        p._error(location, raw, f"TIME_WARP: expected EXP;σ or TAN;σ with σ > 0, got '{text}'")
-        e.failed = True
+        p._fail(e, location, raw, f"TIME_WARP: expected EXP;σ or TAN;σ with σ > 0, got '{text}'")
         return None
     if profile not in WARP_PROFILES:
         p._warning(location, raw, f"TIME_WARP profile '{profile}' is neither EXP nor TAN: no warp, as the original")
@@ -438,8 +436,7 @@ def _animation(p: IncrementalParser, e: _Open):
 def _nucleus(p: IncrementalParser, e: _Open):
     identifier = p.integer(e, "NUCLEUS_ID")
     if identifier is None and "NUCLEUS_ID" not in e.params:
-        p._error(e.location, e.text, "NUCLEUS needs NUCLEUS_ID")
-        e.failed = True
+        p._fail(e, e.location, e.text, "NUCLEUS needs NUCLEUS_ID")
     values = {}
     for key, field in (("SPATIAL_EXT", "spatial"), ("TEMPORAL_EXT", "temporal"), ("POWER", "power"),
                        ("FLUIDITY", "fluidity")):
@@ -483,12 +480,10 @@ def _orientation(p, e):
                 p._warning(location, raw, "NORMAL given as a vector: read as the joint's local axis")
                 normal = vector
     if direction is None and not e.failed:
-        p._error(e.location, e.text, "ORIENTATION_CONSTRAINT needs DIRECTION (or NORMAL as a vector)")
-        e.failed = True
+        p._fail(e, e.location, e.text, "ORIENTATION_CONSTRAINT needs DIRECTION (or NORMAL as a vector)")
     if direction is not None and not any(direction):
         _, location, raw = p._value(e, "DIRECTION" if "DIRECTION" in e.params else "NORMAL")
-        p._error(location, raw, "the direction is the zero vector")
-        e.failed = True
+        p._fail(e, location, raw, "the direction is the zero vector")
     p.ignore(e, CONSTRAINTS[e.name])
     warp = _time_warp(p, e)
     return None if e.failed else d.OrientationConstraint(group, joint, direction, normal, _feedback(p, e),
@@ -505,8 +500,7 @@ def _swivel(p, e):
         p._warning(location, raw, "TARGET on SWIVEL_CONSTRAINT read as SWIVEL_ANGLE (degrees), as the scripts meant")
         used.append("TARGET")
     if angle is None and not e.failed:
-        p._error(e.location, e.text, "SWIVEL_CONSTRAINT needs SWIVEL_ANGLE")
-        e.failed = True
+        p._fail(e, e.location, e.text, "SWIVEL_CONSTRAINT needs SWIVEL_ANGLE")
     p.ignore(e, [*used, "JOINT"])
     warp = _time_warp(p, e)
     return None if e.failed else d.SwivelConstraint(group, angle, _feedback(p, e), time_warp=warp,
@@ -535,8 +529,7 @@ def _scalar(kind, key, value_key):
         name = p.name(e, key)
         value = p.number(e, value_key)
         if value is None and not e.failed:
-            p._error(e.location, e.text, f"{e.name} needs {value_key}")
-            e.failed = True
+            p._fail(e, e.location, e.text, f"{e.name} needs {value_key}")
         p.ignore(e, [*CONSTRAINTS[e.name], "BODY_GROUP"])
         warp = _time_warp(p, e)
         return None if e.failed else kind(name, value, _feedback(p, e), time_warp=warp, location=e.location)

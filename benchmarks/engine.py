@@ -1,7 +1,8 @@
 """The engine's cost per character-frame, and its sampling/blending/FK core against the anchors.
 
 Full pipeline: the default character with 1, 4 and 16 concurrent sequences that keep moving
-(arm IK key poses every 0.4 s, look-at, hand shapes, face morphs), blinking running; per frame
+(arm IK key poses every 0.4 s, look-at, hand shapes, face morphs), blinking running (and once more
+with every behaviour: breathing, saccades, gaze reflexes, idle motion); per frame
 ``Engine.advance`` (scheduling, interpolation, IK, blending, morphs) plus forward kinematics of the
 pose. Target: ≤ 250 µs per character-frame at 4 sequences.
 
@@ -20,7 +21,7 @@ import time
 
 import numpy as np
 
-from embr_kernel import kernels
+from embr_kernel import Config, Kernel, kernels
 from embr_kernel.engine import Engine
 
 ANCHORS = {(163, 2): {"ozz-animation (C++)": 3.4, "three.js": 45.9, "numpy (anchor)": 174.5},
@@ -83,8 +84,12 @@ def workload(sequences: int, seconds: float) -> str:
     return "".join(text)
 
 
-def pipeline(sequences: int, frames: int) -> float:
-    engine = Engine()
+def pipeline(sequences: int, frames: int, behaviours: bool = False) -> float:
+    """µs per character-frame; ``behaviours``: with every autonomous behaviour plugin running (else
+    the scripted motion alone, as measured before there were any but blinking)."""
+    plugins = [] if behaviours else [f"embr-autonomous-{n}" for n in ("breathing", "saccades", "gaze", "idle")]
+    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={},
+                                       overrides=[("plugins.disable", plugins, "benchmark")])))
     engine.submit(workload(sequences, frames / 60 + 2), "bench.embr")
     skeleton = engine.instance("Amber").character.skeleton
     skeleton.world(skeleton.rest_rotation)  # compiled kernels: compiled (or loaded) before timing
@@ -143,8 +148,10 @@ def main() -> None:
     print("full pipeline on the default character (169 joints), per character-frame:")
     for sequences in (1, 4, 16):
         us = min(pipeline(sequences, args.frames) for _ in range(2))  # the better of two runs: noise only adds
-        note = "  (target ≤ 250)" if sequences == 4 else ""
-        print(f"  {sequences:2d} concurrent sequences: {us:7.1f} µs{note}")
+        alive = min(pipeline(sequences, args.frames, behaviours=True) for _ in range(2))
+        note = "  (target ≤ 250 without behaviours)" if sequences == 4 else ""
+        print(f"  {sequences:2d} concurrent sequences: {us:7.1f} µs blinking only, {alive:7.1f} µs with every "
+              f"behaviour{note}")
     print(f"sampling + blending + FK core, the anchors' workload ({kernels.BACKEND}):")
     for joints, layers in ((163, 2), (163, 8), (71, 2)):
         us = core(joints, layers, args.frames)

@@ -26,7 +26,8 @@ import timeit
 import numpy as np
 import pluggy
 
-from embr_kernel import Config, Kernel, PoseLayout, hookspecs
+from embr_kernel import Config, Kernel, Pose, PoseLayout, hookspecs
+from embr_kernel.behaviour import BehaviourFrame
 from embr_kernel.hookspecs import hookimpl
 
 FRAME_US = 1e6 / 60
@@ -51,16 +52,25 @@ def hook_call_us(implementations: int) -> float:
     return per_call_us(lambda: hook(register=noop), 20_000)
 
 
+class LayoutOnly:
+    """A stand-in character: blinking needs only the pose layout."""
+
+    def __init__(self, layout: PoseLayout):
+        self.layout = layout
+
+
 def main() -> None:
     rows = [(f"pluggy hook call, {n} implementation{'s' if n > 1 else ''}", hook_call_us(n)) for n in (1, 5, 20)]
     kernel = Kernel(Config.load(use_working_directory=False))
     if "blinking" in kernel.behaviours:
         blinking = kernel.behaviours.get("blinking")
-        running = blinking.create(PoseLayout(["root"], morph_names=["ModBlinkLeft", "ModBlinkRight"]),
-                                  np.random.default_rng(0))
+        character = LayoutOnly(PoseLayout(["root"], morph_names=["ModBlinkLeft", "ModBlinkRight"]))
+        running = blinking.create(character, np.random.default_rng(0), {})
         params = {p.name: p.default for p in blinking.parameters}
+        pose = Pose.rest(character.layout)
         clock = itertools.count(0.0, 1 / 60)
-        rows.append(("direct call: blinking.update (per frame)", per_call_us(lambda: running.update(next(clock), params), 20_000)))
+        rows.append(("direct call: blinking.update (per frame)", per_call_us(
+            lambda: running.update(BehaviourFrame(next(clock), 1 / 60, params, pose, pose, character)), 20_000)))
     rows.append(("registry lookup by name", per_call_us(lambda: kernel.blend_policies.get("priority"), 100_000)))
     starts = []
     for _ in range(5):

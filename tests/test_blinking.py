@@ -5,7 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from embr_kernel import AUTONOMOUS_PRIORITY, Channel, Kernel, PoseLayout, UnknownNameError, parameter_defaults
+from embr_kernel import Channel, Kernel, Pose, PoseLayout, UnknownNameError, parameter_defaults
+from embr_kernel.behaviour import BehaviourFrame
+
+from .behaviours import LayoutOnly, run_alone
 
 blinking = pytest.importorskip("embr_autonomous_blinking", reason="embr-autonomous-blinking is not installed")
 
@@ -14,13 +17,10 @@ FPS = 60
 
 
 def bake(seconds=60.0, seed=7, **parameters):
-    behaviour = Kernel().behaviours.get("blinking")
-    running = behaviour.create(LAYOUT, np.random.default_rng(seed))
-    values = parameter_defaults(behaviour) | parameters
-    frames = [running.update(i / FPS, values)[0] for i in range(int(seconds * FPS))]
-    assert all(c.channel is Channel.MORPH and list(c.indices) == [0, 1] for c in frames)
-    assert all(c.priority == AUTONOMOUS_PRIORITY for c in frames)
-    return np.array([c.values[0] for c in frames])
+    frames = run_alone(Kernel().behaviours.get("blinking"), LayoutOnly(LAYOUT), seconds, FPS, seed, **parameters)
+    layers = [layer for frame in frames for layer in frame]
+    assert all(layer.channel is Channel.MORPH and list(layer.indices) == [0, 1] and layer.yields for layer in layers)
+    return np.array([frame[0].values[0] if frame else 0.0 for frame in frames])
 
 
 def blink_count(closure):
@@ -61,17 +61,18 @@ def test_same_seed_same_blinks_different_seed_different_blinks():
 
 
 def test_a_clock_reset_restarts_the_schedule():
-    running = blinking.Blinking().create(LAYOUT, np.random.default_rng(0))
+    running = blinking.Blinking().create(LayoutOnly(LAYOUT), np.random.default_rng(0), {})
     params = parameter_defaults(blinking.Blinking())
+    pose = Pose.rest(LAYOUT)
     for i in range(600):
-        running.update(i / FPS, params)
-    running.update(0.0, params)
+        running.update(BehaviourFrame(i / FPS, 1 / FPS, params, pose, pose, LayoutOnly(LAYOUT)))
+    running.update(BehaviourFrame(0.0, 0.0, params, pose, pose, LayoutOnly(LAYOUT)))
     assert running.next_start <= 4.0
 
 
 def test_a_character_without_eyelid_morphs_is_told_what_is_missing():
     with pytest.raises(UnknownNameError, match="unknown morph 'ModBlinkLeft'"):
-        blinking.Blinking().create(PoseLayout(["root"]), np.random.default_rng(0))
+        blinking.Blinking().create(LayoutOnly(PoseLayout(["root"])), np.random.default_rng(0), {})
 
 
 def test_lid_closure_shape():

@@ -5,8 +5,9 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+import pytest
 
-from embr_kernel import Channel, Config, Kernel, PoseLayout, hookspecs
+from embr_kernel import Config, Kernel, hookspecs
 from embr_kernel.kinds import KINDS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,21 +35,24 @@ def code_block(starting_with, language):
     return next(b for b in blocks if b.startswith(starting_with))
 
 
-def test_readme_plugin_example_runs_as_a_third_party_plugin(fake_site):
+def test_readme_plugin_example_runs_as_a_third_party_plugin(fake_site, tmp_path):
     source = code_block("# embr_brow_flash.py", "python")
     project = tomllib.loads(code_block("# pyproject.toml", "toml"))
     (name, module), = project["project"]["entry-points"]["embr"].items()
     assert module == "embr_brow_flash" and len(source.strip().splitlines()) <= 30
     fake_site.add(name, source, distribution=project["project"]["name"], version=project["project"]["version"])
-    kernel = Kernel(Config.load(use_working_directory=False, environ={"EMBR_LOAD_PLUGINS": name}))
+    config = tmp_path / "embr.toml"
+    config.write_text(code_block("[behaviours.brow-flash]", "toml"))
+    kernel = Kernel(Config.load(config, environ={}))
     listed = {p["name"]: p for p in kernel.report()["plugins"]}
     assert listed[name]["registered"] == {"behaviour": ["brow-flash"]}
-    behaviour = kernel.behaviours.get("brow-flash")
-    layout = PoseLayout(["root"], morph_names=["ModBrowUpLeft", "ModBrowUpRight"])
-    running = behaviour.create(layout, np.random.default_rng(0))
-    (contribution,) = running.update(0.2, {"browFlashPeriod": 6.0})
-    assert contribution.channel is Channel.MORPH and np.allclose(contribution.values, 1.0)
-    assert np.allclose(running.update(3.0, {"browFlashPeriod": 6.0})[0].values, 0.0)
+    kernel.check_config()
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel.engine import Engine
+    track = Engine(kernel).bake(7.0, 60)["Amber"]
+    brow = track.morph_weights[:, track.morph_names.index("ModBrowUpLeft")]
+    assert brow.max() == pytest.approx(0.6, abs=0.01)  # the configured height: it moved the character
+    assert np.sum((brow[1:] > 0) & (brow[:-1] == 0)) >= 1  # flashes, not a constant
 
 
 def test_readme_lists_every_repository_plugin():

@@ -35,8 +35,19 @@ def morph(name: str, value: float, feedback: str = "") -> str:
     return f"    BEGIN MORPH_TARGET\n      MORPH_KEY:{name}\n      MORPH_VALUE:{value}\n{fid}    END\n"
 
 
+#: The behaviours that move the body: off where a test measures scripted motion exactly.
+MOVING = ("breathing", "idle", "saccades", "gaze")
+
+
+def still_engine(seed: int = 0, scene=None) -> Engine:
+    """An engine whose characters only blink: scripted motion, unmoved by breathing or sway."""
+    config = Config.load(use_working_directory=False, environ={},
+                         overrides=[(f"behaviours.{name}.enabled", False, "test") for name in MOVING])
+    return Engine(Kernel(config), scene, seed)
+
+
 def bake(*scripts: str, seconds: float | None = None, seed: int = 0, engine: Engine | None = None):
-    engine = engine or Engine(seed=seed)
+    engine = engine or still_engine(seed)
     log = EventLog()
     engine.subscribe(log)
     for text in scripts:
@@ -141,7 +152,7 @@ def largest_step(track) -> float:
 def test_asap_overrides_its_groups_leaves_the_others_and_hands_back_smoothly():
     base = sequence(key("+500", 3000, position("rarm", "rhand", "-0.2;-0.3;0.3"),
                         position("larm", "lhand", "0.2;-0.3;0.3")))
-    engine = Engine()
+    engine = still_engine()
     engine.submit(base, "base.embr")
     first = engine.bake(1.0, FPS)["Amber"]
     interrupt = sequence(key("+400", 400, position("rarm", "rhand", "-0.35;-0.1;0.55")), start="asap",
@@ -195,7 +206,7 @@ def test_a_rejected_script_changes_nothing_in_a_running_engine():
 def test_errors_name_the_closest_name_and_every_problem_at_once():
     text = sequence(key("+300", 0, morph("ExpSmileOpn", 1.0), position("rarms", "rhand", "0;0;0")))
     with pytest.raises(ScriptError) as caught:
-        Engine().submit(text, "two.embr")
+        still_engine().submit(text, "two.embr")
     errors = [d for d in caught.value.diagnostics if d.severity == "error"]
     assert len(errors) == 2
     assert any("ExpSmileOpen" in d.message for d in errors) and any("rarm" in d.message for d in errors)
@@ -224,7 +235,7 @@ def test_feedback_reports_every_key_pose_within_a_frame_on_every_constraint_kind
 
 
 def test_time_reset_cancels_running_sequences_and_restarts_the_clock():
-    engine = Engine()
+    engine = still_engine()
     log = EventLog()
     engine.subscribe(log)
     engine.submit(sequence(key("5000", 0, position("rarm", "rhand", "-0.2;-0.3;0.35"))), "long.embr")
@@ -254,7 +265,7 @@ def test_the_same_script_and_seed_bake_the_same_track_bit_for_bit():
 def test_two_instances_each_have_their_own_scheduler():
     scene = [InstanceSpec("Amber", "default", ("Alfonse",)), InstanceSpec("Bea", "default", (),
                                                                          Placement((1.0, 0.0, 0.0), 30.0))]
-    engine = Engine(scene=scene)
+    engine = still_engine(scene=scene)
     engine.submit(sequence(key("+500", 0, morph("ExpSmileOpen", 1.0)), character="Bea") +
                   sequence(key("+500", 0, position("larm", "lhand", "0.2;-0.3;0.35")), character="Alfonse"), "two")
     tracks = engine.bake(1.0, FPS)
@@ -267,7 +278,7 @@ def test_two_instances_each_have_their_own_scheduler():
 
 
 def test_scripts_may_arrive_while_frames_are_made():
-    engine = Engine()
+    engine = still_engine()
     engine.advance(0.0)
     engine.step(0.5)
     engine.submit(sequence(key("+300", 0, morph("ExpSmileOpen", 0.6)), start="asap"), "late.embr")

@@ -52,3 +52,31 @@ def test_the_core_frame_agrees_with_its_numpy_form():
         expected_position, expected_world = frame._numpy(t)
         assert np.allclose(position, expected_position)
         assert np.allclose(np.abs(np.sum(world * expected_world, axis=-1)), 1.0)
+
+
+def test_small_array_quaternion_loops_match_the_vectorised_forms(monkeypatch):
+    rng = np.random.default_rng(4)
+    a, b = (quaternion.normalize(rng.normal(size=(9, 4))) for _ in range(2))
+    v, t = rng.normal(size=(9, 3)), rng.uniform(0, 1, 9)
+    fast = quaternion.multiply(a, b), quaternion.rotate(a, v), quaternion.slerp(a, b, t), quaternion.slerp(a, b, 0.3)
+    monkeypatch.setattr(kernels, "BACKEND", "numpy")  # the vectorised numpy forms
+    slow = quaternion.multiply(a, b), quaternion.rotate(a, v), quaternion.slerp(a, b, t), quaternion.slerp(a, b, 0.3)
+    for x, y in zip(fast, slow):
+        assert np.allclose(x, y)
+
+
+def test_layer_offsets_are_post_multiplied_in_order_with_weights(monkeypatch):
+    rng = np.random.default_rng(5)
+    rotation = quaternion.normalize(rng.normal(size=(6, 4)))
+    offsets = quaternion.normalize(rng.normal(size=(4, 4)))
+    indices, weights = np.array([1, 3, 1, 5]), np.array([1.0, 0.5, 0.25, 0.0])
+    expected = rotation.copy()
+    for j, q, w in zip(indices, offsets, weights):
+        expected[j] = quaternion.multiply(expected[j], quaternion.slerp([0, 0, 0, 1.0], q, w))
+    compiled = rotation.copy()
+    kernels.post_multiply(compiled, indices, offsets, weights)
+    monkeypatch.setattr(kernels, "_compiled", {"_offset_loop": None})
+    plain = rotation.copy()
+    kernels.post_multiply(plain, indices, offsets, weights)
+    for result in (compiled, plain):  # the same rotations (q and −q are one)
+        assert np.allclose(np.abs(np.sum(result * expected, axis=-1)), 1.0)

@@ -1,25 +1,47 @@
-"""Autonomous behaviours: breathing, blinking, … that run by themselves.
+"""Autonomous behaviours: breathing, blinking, saccades, idle motion … that run by themselves.
 
-A behaviour plugin registers a :class:`BehaviourType`: a name, the parameters
-it declares (scripts ramp them with ``AUTONOMOUS_BEHAVIOR`` / ``BEHAVIOR_KEY``;
-these declarations are what such names are checked against) and ``create``,
-which gives a running :class:`Behaviour` for one character with its own seeded
-random generator. Each frame the engine calls ``update`` and blends what it
-returns underneath the scripted motion (priority
-:data:`~embr_kernel.blending.AUTONOMOUS_PRIORITY`).
+A behaviour plugin registers a :class:`BehaviourType`: a name, the parameters it declares
+(scripts ramp them with ``AUTONOMOUS_BEHAVIOR`` / ``BEHAVIOR_KEY``; these declarations are what
+such names are checked against), optional ``options`` (its ``[behaviours.<name>]`` table in
+embr.toml) and ``create``, which gives a running :class:`Behaviour` for one character with its own
+seeded random generator.
+
+Each frame the scheduler hands every running behaviour a :class:`BehaviourFrame` (time, parameter
+values, the scripted pose, named events) and lays the :class:`Layer` objects it returns **on
+top**: rotations are post-multiplied onto the joints' local rotations, translations and scalars
+added. So breathing goes on under a gesture, and saccades combine with a look-at. A layer that
+``yields`` gives way to scripted motion on its entries (scaled by one minus the weight a script
+drives them with): a script driving the eyelids wins over blinking while it runs, and blinking
+resumes after. Every layer is scaled by the character's ``idleIntensity`` (0 gives a perfectly
+still character) and by the behaviour's enable weight (it fades over :data:`ENABLE_FADE` seconds
+when switched on or off).
+
+Behaviours run in one of two **stages**, named by the running behaviour's ``stage`` attribute:
+
+``"body"`` (the default)
+    before inverse kinematics: the IK solves see the body as breathing and sway move it, so a hand
+    on its target or a look-at stays there;
+``"gaze"``
+    last, on the finished pose (look-ats solved, the body layered): for the eyes, which must see
+    what a look-at or the head does (saccades, the vestibulo-ocular reflex).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import attrs
 import numpy as np
 
-from .blending import Contribution
-from .pose import PoseLayout
+from . import kernels, quaternion
+from .conventions import FORWARD
+from .errors import UnknownNameError
+from .pose import Channel, Pose
+
+#: Seconds a behaviour takes to fade in or out when it is enabled or disabled at run time.
+ENABLE_FADE = 0.3
 
 
 @attrs.frozen
@@ -42,13 +64,69 @@ class Parameter:
         return min(max(value, self.minimum), self.maximum)
 
 
+#: The kernel's own parameter, which scales every behaviour of a character ("stillness" at 0).
+IDLE_INTENSITY = Parameter("idleIntensity", 1.0, 0.0, 1.0,
+                           description="scales every autonomous behaviour; 0 is a perfectly still character")
+
+
+def _indices(value) -> np.ndarray:
+    return np.asarray(value, dtype=np.intp).reshape(-1)
+
+
+@attrs.frozen(eq=False)
+class Layer:
+    """What a behaviour adds to entries ``indices`` of ``channel``: local rotation offsets (K, 4)
+    post-multiplied onto the joints' rotations, translations (K, 3) or scalars (K,) added.
+    ``weight`` in [0, 1] scales it (rotations from the identity); a layer that ``yields`` is also
+    scaled by one minus the weight with which scripted motion drives its entries."""
+
+    channel: Channel
+    indices: np.ndarray = attrs.field(converter=_indices)
+    values: np.ndarray = attrs.field(converter=lambda v: np.asarray(v, dtype=float))
+    weight: float = 1.0
+    yields: bool = False
+
+    def __attrs_post_init__(self) -> None:
+        width = self.channel.width
+        expected = (len(self.indices),) + ((width,) if width > 1 else ())
+        if self.values.shape != expected:
+            raise ValueError(f"{self.channel.value} layer has values of shape {self.values.shape}, "
+                             f"expected {expected}")
+
+
+@attrs.define(eq=False)
+class BehaviourFrame:
+    """What a behaviour sees of one frame of its character."""
+
+    time: float  # engine seconds, never decreasing
+    dt: float  # since the previous frame (0 on the first)
+    parameters: Mapping[str, float]  # every autonomous parameter's value now (scripts ramp them)
+    pose: Pose  # the scripted pose of this frame, before any behaviour's layer
+    previous: Pose  # the scripted pose of the previous frame (the same on the first)
+    character: Any  # embr_kernel.character.Character
+    events: tuple[str, ...] = ()  # named events since the previous frame (engine.trigger, feedback)
+    driven: Mapping[Channel, np.ndarray] = attrs.field(factory=dict)  # scripted weight per entry
+    _world: tuple[np.ndarray, np.ndarray] | None = None
+
+    def world(self) -> tuple[np.ndarray, np.ndarray]:
+        """Agent-space joint positions (J, 3) and rotations (J, 4) of :attr:`pose`, computed once
+        per frame however many behaviours ask."""
+        if self._world is None:
+            self._world = self.character.skeleton.world(self.pose.rotation, self.pose.translation)
+        return self._world
+
+    def driven_weight(self, channel: Channel, indices) -> np.ndarray:
+        """How strongly scripted motion drives these entries this frame (0: not at all, 1: fully)."""
+        weights = self.driven.get(channel)
+        return np.zeros(len(_indices(indices))) if weights is None else weights[_indices(indices)]
+
+
 @runtime_checkable
 class Behaviour(Protocol):
-    """One behaviour running on one character."""
+    """One behaviour running on one character (optionally with ``stage = "gaze"``)."""
 
-    def update(self, time: float, parameters: Mapping[str, float]) -> Sequence[Contribution]:
-        """What the behaviour contributes at ``time`` (seconds, non-decreasing
-        between calls except after a reset), given the current parameter values."""
+    def update(self, frame: BehaviourFrame) -> Sequence[Layer]:
+        """What the behaviour adds to this frame."""
         ...
 
 
@@ -56,11 +134,75 @@ class Behaviour(Protocol):
 class BehaviourType(Protocol):
     name: str
     parameters: Sequence[Parameter]
+    # optional: options (Mapping: the [behaviours.<name>] defaults)
 
-    def create(self, layout: PoseLayout, rng: np.random.Generator) -> Behaviour:
-        """A running behaviour for a character whose poses have ``layout``."""
+    def create(self, character, rng: np.random.Generator, options: Mapping[str, Any]) -> Behaviour:
+        """A running behaviour for ``character`` (:class:`~embr_kernel.character.Character`), with
+        its ``[behaviours.<name>]`` options; raise :class:`~embr_kernel.errors.UnknownNameError`
+        if the character lacks what it moves (the behaviour is then left out for that character)."""
         ...
 
 
 def parameter_defaults(behaviour: BehaviourType) -> dict[str, float]:
     return {p.name: p.default for p in behaviour.parameters}
+
+
+def world_offsets(world_rotation: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    """Local rotation offsets (K, 4) that turn joints whose world rotations are ``world_rotation``
+    (K, 4) by the agent-space rotations ``offset`` (K, 4) or (4,): for a layer whose motion is
+    easiest said in the character's space (a chest lifting, eyes moving up)."""
+    inverse = quaternion.conjugate(world_rotation)
+    return quaternion.normalize(quaternion.multiply(quaternion.multiply(inverse, offset), world_rotation))
+
+
+def rest_axes(character, joints, axis) -> np.ndarray:
+    """The agent-space ``axis`` (3,) in the local frame of each joint (K, 3) at the rest pose: a
+    rotation about it, post-multiplied, turns the joint about that axis of the standing body."""
+    rest = character.rest_pose()
+    _, world = character.skeleton.world(rest.rotation, rest.translation)
+    inverse = quaternion.conjugate(world[np.asarray(joints, dtype=int)])
+    return quaternion.rotate(inverse, np.broadcast_to(np.asarray(axis, dtype=float), (len(inverse), 3)))
+
+
+def eyes(character, groups=("leye", "reye")) -> tuple[np.ndarray, np.ndarray]:
+    """The eye joints (the first joint of each eye group the character has) and each one's local
+    gaze axis (K, 3): what it looks along, taken as agent forward at the rest pose."""
+    present = [g for g in groups if g in character.groups]
+    if not present:
+        raise UnknownNameError("body group", groups[0], character.groups, " (no eye groups)")
+    joints = np.array([character.group(g).joints[0] for g in present])
+    return joints, rest_axes(character, joints, FORWARD)
+
+
+def axis_angle(axis, angle) -> np.ndarray:
+    """Quaternions (…, 4) for rotations by ``angle`` radians (…) about unit ``axis`` (…, 3)."""
+    angle = np.asarray(angle, dtype=float)[..., None]
+    return np.concatenate([np.asarray(axis, dtype=float) * np.sin(angle / 2), np.cos(angle / 2)], axis=-1)
+
+
+def apply_layers(pose: Pose, layers: Sequence[tuple[Layer, float]], driven: Mapping[Channel, np.ndarray],
+                 ranges: Mapping[Channel, tuple[np.ndarray, np.ndarray]],
+                 solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
+    """``pose`` with each ``(layer, scale)`` laid on top (the scale: idle intensity × enable weight);
+    scalar channels are kept within ``ranges`` (the character's morph and shader ranges). Entries
+    in ``solved`` (weights of IK solutions that already saw the layers) take them only in part."""
+    result = pose.copy()
+    turns: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for layer, scale in layers:
+        weight = np.full(len(layer.indices), scale * layer.weight)
+        if layer.yields and layer.channel in driven:
+            weight *= 1.0 - driven[layer.channel][layer.indices]
+        if solved and layer.channel in solved:
+            weight *= 1.0 - solved[layer.channel][layer.indices]
+        if layer.channel is Channel.ROTATION:
+            turns.append((layer.indices, layer.values, weight))
+        elif layer.channel is Channel.TRANSLATION:
+            result.translation[layer.indices] += layer.values * weight[:, None]
+        else:
+            result[layer.channel][layer.indices] += layer.values * weight
+    if turns:
+        indices, values, weights = (np.concatenate(parts) for parts in zip(*turns))
+        kernels.post_multiply(result.rotation, indices, values, weights)
+    for channel, (low, high) in ranges.items():
+        np.clip(result[channel], low, high, out=result[channel])
+    return result

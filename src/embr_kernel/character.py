@@ -131,6 +131,8 @@ class BehaviourDefinition:
     frequency: str  # the autonomous parameter: Hz (periodic), max gap in ms (random), event name (event)
     morph_animations: tuple[MorphKeyAnimation, ...] = ()
     skeletal_animations: tuple[SkeletalAnimation, ...] = ()
+    duration: float | None = None  # seconds one run of an event behaviour lasts (None: its clips', or 1 s)
+    line: int = 0
 
 
 @attrs.frozen

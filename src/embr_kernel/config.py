@@ -30,6 +30,10 @@ Layout::
     aliases = ["Alfonse"]
     position = [0.0, 0.0, 0.0]
     heading = 0.0
+    disabled_behaviours = ["saccades"]   # autonomous behaviours this instance does without
+
+    [behaviours.idle]              # every behaviour also takes enabled = false
+    enabled = false
 
 Implementation options are checked against what the implementation declares
 once plugins are loaded (:meth:`embr_kernel.kernel.Kernel.check_config`).
@@ -90,6 +94,8 @@ SCENE_OPTIONS = {
     "position": (lambda v: isinstance(v, list) and len(v) == 3 and all(
         isinstance(x, (int, float)) and not isinstance(x, bool) for x in v), "[x, y, z] in metres"),
     "heading": (lambda v: isinstance(v, (int, float)) and not isinstance(v, bool), "degrees (a number)"),
+    "disabled_behaviours": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
+                            "a list of behaviour names"),
 }
 
 

@@ -94,7 +94,7 @@ class Kernel:
         (``name`` may be an alias: the options are the implementation's)."""
         kind = BY_KEY[kind_key]
         implementation = self.registries[kind_key].get(name)
-        declared = dict(getattr(implementation, "options", {}))
+        declared = _declared_options(kind_key, implementation)
         declared.update({o: s.value for o, s in self.config.options(kind.table, implementation.name).items()})
         return declared
 
@@ -149,7 +149,7 @@ class Kernel:
         for table, name in sorted(self.config.option_tables()):
             kind = BY_TABLE[table]
             if name in self.registries[kind.key]:
-                declared = getattr(self.registries[kind.key].get(name), "options", {})
+                declared = _declared_options(kind.key, self.registries[kind.key].get(name))
                 for option, setting in self.config.options(table, name).items():
                     _check_option(kind.kind, name, option, setting, declared)
 
@@ -167,7 +167,7 @@ class Kernel:
                     continue
                 configured = self.config.options(registry.kind.table, name)
                 rows += [(f"{registry.kind.table}.{name}.{option}", default, f"default of {entry.distribution}")
-                         for option, default in getattr(entry.value, "options", {}).items()
+                         for option, default in _declared_options(registry.kind.key, entry.value).items()
                          if option not in configured]
         return rows
 
@@ -226,3 +226,11 @@ def _check_option(kind: str, name: str, option: str, setting: Setting, declared:
     if default is not None and not ok:
         raise ConfigError(f"{setting.source}: option '{option}' of {kind} '{name}' must be "
                           f"{expected.__name__}, got {value!r}")
+
+
+def _declared_options(kind_key: str, implementation) -> dict[str, Any]:
+    """The options an implementation declares; every behaviour also has ``enabled``."""
+    declared = dict(getattr(implementation, "options", {}))
+    if kind_key == "behaviour":
+        declared = {"enabled": True, **declared}
+    return declared

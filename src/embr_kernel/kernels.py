@@ -222,3 +222,82 @@ def between_keys(q0, q1, a, b, tau: float, method: str) -> np.ndarray:
         return along
     bent = quaternion.slerp(a, b, tau, shortest=False)
     return quaternion.slerp(along, bent, 2.0 * tau * (1.0 - tau), shortest=False)
+
+
+# -- behaviours' rotation layers -----------------------------------------------------------------------
+
+def _offset_loop(rotation, indices, offsets, weights):
+    for k in range(indices.shape[0]):
+        j = indices[k]
+        x, y, z, w = offsets[k, 0], offsets[k, 1], offsets[k, 2], offsets[k, 3]
+        if weights[k] < 1.0:
+            x, y, z, w = _slerp1(0.0, 0.0, 0.0, 1.0, x, y, z, w, weights[k], True)
+        rotation[j, 0], rotation[j, 1], rotation[j, 2], rotation[j, 3] = _qmul(
+            rotation[j, 0], rotation[j, 1], rotation[j, 2], rotation[j, 3], x, y, z, w)
+
+
+def post_multiply(rotation: np.ndarray, indices: np.ndarray, offsets: np.ndarray, weights: np.ndarray) -> None:
+    """In place: ``rotation[indices[k]] ← rotation[indices[k]] · slerp(1, offsets[k], weights[k])``
+    (entries listed twice are turned twice, in order)."""
+    compiled = _kernel("_offset_loop")
+    if compiled is not None:
+        compiled(rotation, np.ascontiguousarray(indices, dtype=np.intp), np.ascontiguousarray(offsets, dtype=float),
+                 np.ascontiguousarray(weights, dtype=float))
+        return
+    from . import quaternion
+    identity = np.broadcast_to([0.0, 0.0, 0.0, 1.0], offsets.shape)
+    scaled = offsets if np.all(weights >= 1.0) else quaternion.slerp(identity, offsets, np.minimum(weights, 1.0))
+    if len(np.unique(indices)) == len(indices):
+        rotation[indices] = quaternion.multiply(rotation[indices], scaled)
+    else:  # an entry listed twice: in order
+        for k, j in enumerate(indices):
+            rotation[j] = quaternion.multiply(rotation[j], scaled[k])
+
+
+# -- quaternion products of small arrays (numpy's per-call overhead dominates below ~100 rows) ---------
+
+def _multiply_loop(a, b, out):
+    for k in range(a.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = _qmul(a[k, 0], a[k, 1], a[k, 2], a[k, 3],
+                                                           b[k, 0], b[k, 1], b[k, 2], b[k, 3])
+
+
+def _rotate_loop(q, v, out):
+    for k in range(q.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = _qrot(q[k, 0], q[k, 1], q[k, 2], q[k, 3], v[k, 0], v[k, 1], v[k, 2])
+
+
+def rows_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """Row-wise Hamilton products of two (N, 4) float arrays, compiled; None without numba."""
+    compiled = _kernel("_multiply_loop")
+    if compiled is None:
+        return None
+    out = np.empty(a.shape)
+    compiled(np.ascontiguousarray(a), np.ascontiguousarray(b), out)
+    return out
+
+
+def rows_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
+    """Vectors (N, 3) rotated by unit quaternions (N, 4), compiled; None without numba."""
+    compiled = _kernel("_rotate_loop")
+    if compiled is None:
+        return None
+    out = np.empty(v.shape)
+    compiled(np.ascontiguousarray(q), np.ascontiguousarray(v), out)
+    return out
+
+
+def _slerp_loop(a, b, t, shortest, out):
+    for k in range(a.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = _slerp1(a[k, 0], a[k, 1], a[k, 2], a[k, 3], b[k, 0], b[k, 1],
+                                                             b[k, 2], b[k, 3], t[k], shortest)
+
+
+def rows_slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray, shortest: bool) -> np.ndarray | None:
+    """Row-wise slerp of (N, 4) arrays by fractions ``t`` (N,), compiled; None without numba."""
+    compiled = _kernel("_slerp_loop")
+    if compiled is None:
+        return None
+    out = np.empty(a.shape)
+    compiled(np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(t, dtype=float), shortest, out)
+    return out

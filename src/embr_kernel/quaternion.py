@@ -1,12 +1,18 @@
 """Vectorised quaternion helpers (x, y, z, w; see :mod:`embr_kernel.conventions`).
 
 Every function works on arrays of shape ``(..., 4)`` at once; none loops over
-joints in Python.
+joints in Python. Products and rotations of a few rows (what behaviours and IK
+make per frame) go through compiled loops when numba is installed: for small
+arrays numpy's per-call overhead is most of the cost.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from . import kernels
+
+_COMPILED_ROWS = 256  # up to this many rows, the compiled loops beat numpy's vectorised form
 
 
 def normalize(q: np.ndarray) -> np.ndarray:
@@ -32,6 +38,9 @@ def slerp(a: np.ndarray, b: np.ndarray, t: float | np.ndarray, shortest: bool = 
     broadcasts against ``a[..., :1]``."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     t = np.asarray(t, dtype=float)
+    if a.ndim == 2 and a.shape == b.shape and len(a) <= _COMPILED_ROWS and kernels.BACKEND == "numba" and \
+            t.shape in ((), (len(a),)):
+        return kernels.rows_slerp(a, b, np.broadcast_to(t, (len(a),)), shortest)
     if t.ndim:
         t = t[..., None]
     if shortest:
@@ -49,14 +58,16 @@ def slerp(a: np.ndarray, b: np.ndarray, t: float | np.ndarray, shortest: bool = 
 def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a · b`` (apply ``b`` first, then ``a``)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ], axis=-1)
+    if a.ndim == 2 and a.shape == b.shape and len(a) <= _COMPILED_ROWS and kernels.BACKEND == "numba":
+        return kernels.rows_multiply(a, b)
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
+    out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
+    out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
+    out[..., 3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
 
 
 def conjugate(q: np.ndarray) -> np.ndarray:
@@ -83,12 +94,23 @@ def exp(v: np.ndarray) -> np.ndarray:
     return np.concatenate([v * scale, np.cos(half)], axis=-1)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross for (..., 3) arrays, without its axis bookkeeping (a hot path for small arrays)."""
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Vectors ``v`` (..., 3) rotated by unit quaternions ``q`` (..., 4)."""
     q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+    if q.ndim == 2 and v.shape == (len(q), 3) and len(q) <= _COMPILED_ROWS and kernels.BACKEND == "numba":
+        return kernels.rows_rotate(q, v)
     axis, w = q[..., :3], q[..., 3:]
-    t = 2.0 * np.cross(axis, v)
-    return v + w * t + np.cross(axis, t)
+    t = 2.0 * _cross(axis, v)
+    return v + w * t + _cross(axis, t)
 
 
 def between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -96,7 +118,7 @@ def between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     u = np.asarray(u, dtype=float) / np.linalg.norm(u, axis=-1, keepdims=True)
     v = np.asarray(v, dtype=float) / np.linalg.norm(v, axis=-1, keepdims=True)
     w = 1.0 + np.sum(u * v, axis=-1, keepdims=True)
-    axis = np.cross(u, v)
+    axis = _cross(u, v)
     opposite = w[..., 0] < 1e-9
     if np.any(opposite):  # 180°: any axis perpendicular to u
         helper = np.where(np.abs(u[..., :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])

@@ -161,19 +161,24 @@ class PoseTrack:
         return int(np.clip(np.searchsorted(self.time, t + 1e-9, side="right") - 1, 0, self.frames - 1))
 
     def pose(self, frame: int, layout: PoseLayout | None = None) -> Pose:
+        """Frame ``frame`` as a pose of ``layout`` (default: the track's own names); autonomous
+        parameters the layout names but the track lacks are 0, those it does not name are left out."""
         layout = layout or PoseLayout(self.joint_names, self.morph_names, self.shader_names, self.autonomous_names)
+        autonomous = self.autonomous_values[frame].copy()
+        if tuple(layout.autonomous_names) != tuple(self.autonomous_names):
+            ours = dict(zip(self.autonomous_names, autonomous.tolist()))
+            autonomous = np.array([ours.get(n, 0.0) for n in layout.autonomous_names])
         return Pose(layout, self.local_rotation[frame].copy(), self.local_translation[frame].copy(),
-                    self.morph_weights[frame].copy(), self.shader_values[frame].copy(),
-                    self.autonomous_values[frame].copy())
+                    self.morph_weights[frame].copy(), self.shader_values[frame].copy(), autonomous)
 
     def check(self, character: Character) -> list[str]:
-        """What does not match ``character``: joint, morph, shader and autonomous names."""
+        """What does not match ``character`` for drawing it: joint, morph and shader names (the
+        autonomous parameters are the running behaviours', whichever the engine had)."""
         layout = character.layout
         problems = []
         for label, ours, theirs in (("joints", self.joint_names, layout.joint_names),
                                     ("morphs", self.morph_names, layout.morph_names),
-                                    ("shader parameters", self.shader_names, layout.shader_names),
-                                    ("autonomous parameters", self.autonomous_names, layout.autonomous_names)):
+                                    ("shader parameters", self.shader_names, layout.shader_names)):
             if tuple(ours) != tuple(theirs):
                 missing = sorted(set(theirs) - set(ours))
                 extra = sorted(set(ours) - set(theirs))

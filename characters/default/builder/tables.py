@@ -337,9 +337,19 @@ def configuration(frames: dict[str, np.ndarray], mesh_morphs: set[str]) -> str:
               "      </shaderParameters>", "    </shaders>",
               "    <behaviors>", "      <autonomousParameters>"]
     for name, value in (("breathingFrequency", 0.35), ("breathingAmplitude", 0.1), ("blinkIntensity", 1.0),
-                        ("blinkProbability", 4000.0), ("idleIntensity", 1.0)):
+                        ("blinkProbability", 4000.0), ("idleIntensity", 1.0), ("startleIntensity", 1.0)):
         lines.append(f'        <autonomousParameter name="{name}" initialValue="{value}"/>')
-    lines += ["      </autonomousParameters>", "    </behaviors>",
+    lines += ["      </autonomousParameters>",
+              "      <!-- event-based: a startle when the event 'startle' fires (Engine.trigger, a FEEDBACK_ID) -->",
+              '      <autonomousBehavior name="startle" type="event" frequency="startle" embr:duration="1200">',
+              '        <actuatorMorphAnimation value="startleIntensity">',
+              *(f'          <morphKey name="{morph}" relativeKey="{at}" value="{value}"/>'
+                for morph, keys in (("ExpSurprise", ((0.0, 0.0), (0.1, 1.0), (0.45, 0.7), (1.0, 0.0))),
+                                    ("inspire", ((0.0, 0.0), (0.15, 0.8), (1.0, 0.0))))
+                for at, value in keys),
+              "        </actuatorMorphAnimation>",
+              "      </autonomousBehavior>",
+              "    </behaviors>",
               '    <embr:compound name="breathing">',
               '      <embr:sequential><embr:clip name="inspire"/><embr:reverse><embr:clip name="inspire"/>'
               "</embr:reverse></embr:sequential>",

@@ -120,6 +120,7 @@ class BehaviourSpec:
     morph_animations: tuple[MorphAnimationSpec, ...]
     skeletal_animations: tuple[SkeletalAnimationSpec, ...]
     line: int
+    duration: float | None = None  # embr:duration, ms: how long one run of an event behaviour lasts
 
 
 @attrs.frozen
@@ -435,9 +436,12 @@ class _Reader:
                 if trigger not in ("periodic", "random", "event"):
                     self.warn(child, f"behaviour type '{trigger}' is read as 'random', as the original did")
                     trigger = "random"
+                duration = self.number(child, _E + "duration", None) if child.get(_E + "duration") else None
+                if duration is not None and duration <= 0:
+                    self.error(child, f"embr:duration must be a positive number of milliseconds, not {duration:g}")
                 fields["behaviours"].append(BehaviourSpec(
                     self.attr(child, "name") or "?", trigger, self.attr(child, "frequency") or "?",
-                    tuple(morph), tuple(skeletal), child.sourceline))
+                    tuple(morph), tuple(skeletal), child.sourceline, duration))
             else:
                 self.unknown(child, "behaviors")
 

@@ -315,7 +315,8 @@ class _Builder:
                                                                             for k in animation_spec.keys)))
             skeletal = tuple(SkeletalAnimation(s.clip, s.group, s.weight, s.use_velocity)
                              for s in b.skeletal_animations)
-            result.append(BehaviourDefinition(b.name, b.trigger, b.frequency, tuple(morph), skeletal))
+            result.append(BehaviourDefinition(b.name, b.trigger, b.frequency, tuple(morph), skeletal,
+                                              None if b.duration is None else b.duration / 1000.0, b.line))
         return tuple(result)
 
     # -- libraries ------------------------------------------------------------

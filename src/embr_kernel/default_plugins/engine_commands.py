@@ -114,6 +114,30 @@ def register_commands(cli):
         click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
                    f"{_summary(log)}; feedback in {feedback_path(output)}")
 
+    @cli.command("behaviours")
+    @click.option("--character", metavar="NAME", help="The character whose behaviours to list.")
+    def behaviours(character):
+        """List the autonomous behaviours each instance runs, with the parameters scripts may ramp."""
+        engine = start_engine(character)
+        types = engine.kernel.behaviours
+        for name, instance in engine.instances.items():
+            values = dict(zip(instance.character.layout.autonomous_names, instance.scheduler.held.autonomous))
+            click.echo(f"{name} ({instance.spec.character}):")
+            for behaviour, enabled in engine.behaviours(name).items():
+                own = {b.name: b for b in instance.character.behaviours}.get(behaviour)
+                if own is not None:
+                    weights = sorted({a.weight for a in (*own.morph_animations, *own.skeletal_animations)})
+                    origin = (f"the character's configuration, {own.trigger} ({own.frequency}); "
+                              + ", ".join(f"{w} = {values[w]:g}" for w in weights if w in values))
+                else:
+                    origin = f"plugin {types.resolve(behaviour).distribution}"
+                click.echo(f"  {behaviour}{'' if enabled else ' (disabled)'}: {origin}")
+                for p in types.get(behaviour).parameters if own is None else ():
+                    unit = f" {p.unit}" if p.unit else ""
+                    click.echo(f"    {p.name} = {values[p.name]:g}{unit}  [{p.minimum:g}, {p.maximum:g}]"
+                               f"{'  ' + p.description if p.description else ''}")
+            click.echo(f"  idleIntensity = {values['idleIntensity']:g}  [0, 1]  scales every behaviour")
+
     @cli.command("run")
     @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
     @click.option("-o", "--output", type=click.Path(path_type=Path),

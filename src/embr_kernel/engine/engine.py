@@ -20,24 +20,29 @@ from __future__ import annotations
 import threading
 import warnings
 import zlib
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 import attrs
 import numpy as np
 
 from .. import description as d
-from ..errors import EmbrError, ScriptError, UnknownNameError
+from ..behaviour import IDLE_INTENSITY, parameter_defaults
+from ..character import Character
+from ..errors import ConfigError, EmbrError, ScriptError, UnknownNameError, did_you_mean
 from ..frontend import choose_frontend
 from ..kernel import Kernel
 from ..pose import Pose
 from ..segment import Segment
 from ..track import PoseTrack
+from .configured import configured_behaviours
 from .factory import plan
 from .feedback import Event, EventLog, Subscriber
 from .scene import InstanceSpec, scene_from_config
 from .scheduler import Scheduler
 
 SETTLE = 0.5  # seconds a bake runs past the last sequence's end
+#: Feedback kinds that are also named events for the instance's behaviours (with a key's FEEDBACK_IDs).
+BEHAVIOUR_EVENTS = ("sequence-start", "sequence-end", "key", "cancelled")
 
 
 class Instance:
@@ -56,7 +61,11 @@ class Instance:
 
 
 class Engine:
-    def __init__(self, kernel: Kernel | None = None, scene: Sequence[InstanceSpec] | None = None, seed: int = 0):
+    def __init__(self, kernel: Kernel | None = None, scene: Sequence[InstanceSpec] | None = None, seed: int = 0,
+                 characters: Mapping[str, Character] | None = None):
+        """``scene``: the instances (default: embr.toml's); ``characters``: character objects the
+        application loaded itself (e.g. ``load_character("ben.xml", skeleton=…)``), by the name an
+        instance's ``character`` gives, used instead of the installed character packages."""
         self.kernel = kernel or Kernel()
         self.seed = seed
         self.time = 0.0
@@ -70,22 +79,99 @@ class Engine:
         self._lock = threading.RLock()
         self._listeners = list(self.kernel.feedback_listeners.implementations().items())
         policies = self.kernel.blend_policy_for()
-        for spec in scene if scene is not None else scene_from_config(self.kernel):
-            character = self.kernel.character(spec.character)
-            scheduler = Scheduler(character.rest_pose(), self._behaviours(spec.name, character), policies)
+        scene = scene if scene is not None else scene_from_config(self.kernel)
+        for spec in scene:
+            given = (characters or {}).get(spec.character)
+            character = given if given is not None else self.kernel.character(spec.character)
+            behaviours, character, notes = self._behaviours(spec.name, character)
+            scheduler = Scheduler(character.rest_pose(), behaviours, policies, character,
+                                  self._disabled(spec.name, behaviours))
             self.instances[spec.name] = Instance(spec, character, scheduler)
             for name in spec.names:
                 self._names[name] = spec.name
+            self._pending += [(0.0, -1, Event("warning", 0.0, 0.0, spec.name, message=note)) for note in notes]
 
-    def _behaviours(self, instance: str, character) -> list:
-        running = []
-        for name, behaviour in self.kernel.behaviours.implementations().items():
-            rng = np.random.default_rng([self.seed, zlib.crc32(instance.encode()), zlib.crc32(name.encode())])
+    def _behaviours(self, instance: str, character: Character) -> tuple[dict, Character, list[str]]:
+        """The instance's running behaviours by name, its character with every behaviour parameter
+        in its pose layout (the character's own initial values win), and what could not be run."""
+        def rng_for(name: str) -> np.random.Generator:
+            return np.random.default_rng([self.seed, zlib.crc32(instance.encode()), zlib.crc32(name.encode())])
+
+        types = self.kernel.behaviours.implementations()
+        defaults = {IDLE_INTENSITY.name: IDLE_INTENSITY.default}
+        for behaviour in types.values():
+            defaults.update(parameter_defaults(behaviour))
+        character = attrs.evolve(character, autonomous_defaults={**defaults, **character.autonomous_defaults})
+        running: dict = {}
+        notes: list[str] = []
+        for name, behaviour in types.items():
+            options = self.kernel.options("behaviour", name)
             try:
-                running.append(behaviour.create(character.layout, rng))
+                running[name] = behaviour.create(character, rng_for(name), options)
             except UnknownNameError:
                 continue  # the character lacks what the behaviour moves (e.g. eyelid morphs)
-        return running
+            except Exception as error:  # a plugin's bug: reported, never fatal
+                notes.append(f"behaviour '{name}' could not start on {instance}: {error!r}")
+        for name, configured in configured_behaviours(character, rng_for).items():
+            running[name] = configured  # the character's own definition replaces a plugin's of that name
+            notes += configured.notes
+        return running, character, notes
+
+    def _disabled(self, instance: str, behaviours: Mapping) -> list[str]:
+        scene = self.kernel.config.scene().get(instance, {})
+        off = set(scene.get("disabled_behaviours", ()))
+        unknown = sorted(off - set(behaviours) - set(self.kernel.behaviours.names()))
+        if unknown:
+            raise ConfigError(f"[scene.{instance}] disabled_behaviours: unknown behaviour "
+                              f"'{unknown[0]}'{did_you_mean(unknown[0], behaviours)}")
+        for name in behaviours:
+            if name in self.kernel.behaviours and not self.kernel.options("behaviour", name)["enabled"]:
+                off.add(name)
+        return sorted(off)
+
+    # -- autonomous behaviours ------------------------------------------------------------------------
+    def behaviours(self, instance: str | None = None) -> dict[str, bool]:
+        """The behaviours of an instance (the first by default): name → enabled."""
+        scheduler = self._instance_or_first(instance).scheduler
+        return {name: b.enabled for name, b in scheduler.behaviours.items()}
+
+    def enable_behaviour(self, name: str, enabled: bool = True, instance: str | None = None) -> None:
+        """Switch a behaviour on or off on one instance (default: every instance that runs it); it
+        fades in or out over ``embr_kernel.behaviour.ENABLE_FADE`` seconds."""
+        with self._lock:
+            targets = [self.instance(instance)] if instance else list(self.instances.values())
+            found = [i for i in targets if name in i.scheduler.behaviours]
+            if not found:
+                known = {n for i in targets for n in i.scheduler.behaviours}
+                raise UnknownNameError("behaviour", name, known, " on " + (instance or "any instance"))
+            for target in found:
+                target.scheduler.behaviours[name].enabled = bool(enabled)
+
+    def set_parameter(self, name: str, value: float, instance: str | None = None) -> None:
+        """Set an autonomous parameter (``idleIntensity``, ``breathingFrequency``, …) now, on one
+        instance (default: all), as if a script had ramped it there; values are clamped to the
+        declared range."""
+        declared = {p.name: p for b in self.kernel.behaviours.implementations().values() for p in b.parameters}
+        declared[IDLE_INTENSITY.name] = IDLE_INTENSITY
+        with self._lock:
+            for target in [self.instance(instance)] if instance else self.instances.values():
+                names = target.character.layout.autonomous_names
+                if name not in names:
+                    raise UnknownNameError("autonomous parameter", name, names, f" on {target.name}")
+                clamped = declared[name].clamp(float(value)) if name in declared else float(value)
+                index = names.index(name)
+                for pose in (target.scheduler.held, target.scheduler.scripted):
+                    pose.autonomous[index] = clamped
+
+    def trigger(self, event: str, instance: str | None = None) -> None:
+        """Fire a named event for the behaviours of one instance (default: all); event-based
+        behaviours start on the next frame."""
+        with self._lock:
+            for target in [self.instance(instance)] if instance else self.instances.values():
+                target.scheduler.events.append(event)
+
+    def _instance_or_first(self, name: str | None) -> Instance:
+        return self.instance(name) if name else next(iter(self.instances.values()))
 
     # -- scripts --------------------------------------------------------------------------------------
     def instance(self, name: str) -> Instance:
@@ -116,7 +202,7 @@ class Engine:
 
             behaviours = self.kernel.behaviours.implementations().values()
             planned = plan(script, self.time, self.offset, character_for, self.kernel.actuators.implementations(),
-                           [p for b in behaviours for p in b.parameters])
+                           [IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)])
             if planned.errors:
                 self._reject(list(planned.errors) + list(script.warnings) + list(planned.warnings))
                 raise ScriptError(list(planned.errors) + list(planned.warnings))
@@ -178,6 +264,9 @@ class Engine:
                 raise ValueError(f"time runs forward: {t} s is before the engine's {self.time} s")
             self.time = t
             poses = {name: instance.scheduler.frame(t) for name, instance in self.instances.items()}
+            for name, instance in self.instances.items():
+                while instance.scheduler.failures:
+                    self._emit(Event("warning", t, t, name, message=instance.scheduler.failures.pop(0)))
             while self._pending and self._pending[0][0] <= t + 1e-9:
                 _, _, event = self._pending.pop(0)
                 self._emit(attrs.evolve(event, actual=t))
@@ -188,7 +277,7 @@ class Engine:
 
     def pose(self, name: str | None = None) -> Pose:
         """The current pose of an instance (the first one by default)."""
-        return (self.instance(name) if name else next(iter(self.instances.values()))).pose
+        return self._instance_or_first(name).pose
 
     def busy_until(self) -> float:
         """When the last scheduled sequence ends (the current time if none)."""
@@ -225,6 +314,9 @@ class Engine:
         return lambda: self._subscribers.remove(subscriber) if subscriber in self._subscribers else None
 
     def _emit(self, event: Event) -> None:
+        if event.character in self.instances:  # behaviours hear feedback as named events
+            names = [event.kind, *event.feedback_ids] if event.kind in BEHAVIOUR_EVENTS else []
+            self.instances[event.character].scheduler.events.extend(names)
         for subscriber in list(self._subscribers):
             subscriber(event)
         for name, listener in self._listeners:

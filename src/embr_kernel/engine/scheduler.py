@@ -6,12 +6,16 @@ Each frame at time t:
    wherever the body is); segments past their end leave their final values in the **held pose**
    (as the original's poses persisted) unless they faded out, which returns them to what is
    underneath;
-2. the autonomous behaviours and the non-kinematic segments contribute; each channel's blend
-   policy folds them onto the held pose;
+2. the non-kinematic segments contribute; each channel's blend policy folds them onto the held pose;
 3. kinematic segments (IK) are sampled on that pose, spine before arms (``depth``), each on the
    pose the previous ones made, so a hand target holds against what the rest of the body does;
 4. everything is blended once more in priority order: kinematic segments over the others on
-   their joints, ``asap`` sequences over both.
+   their joints, ``asap`` sequences over both: the **scripted pose**;
+5. the autonomous behaviours see the scripted pose and lay their layers on top
+   (:mod:`embr_kernel.behaviour`): the pose shown.
+
+Segments begin on, and leave their values in, the scripted pose: a behaviour's layer (a breath,
+a blink) is never baked into the held pose.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from collections.abc import Mapping, Sequence
 import attrs
 import numpy as np
 
-from ..behaviour import Behaviour
+from ..behaviour import ENABLE_FADE, IDLE_INTENSITY, Behaviour, BehaviourFrame, apply_layers
 from ..blending import BlendPolicy, Contribution, blend_pose, mix
 from ..pose import Channel, Pose
 from ..segment import Segment
@@ -43,13 +47,38 @@ class Running:
         self.depth = min((getattr(a, "depth", 0) for a in actuators), default=0)
 
 
+@attrs.define(eq=False)
+class RunningBehaviour:
+    name: str
+    behaviour: Behaviour
+    enabled: bool = True
+    weight: float = 1.0  # fades to 0 or 1 over ENABLE_FADE seconds when switched
+
+
 class Scheduler:
-    def __init__(self, rest: Pose, behaviours: Sequence[Behaviour], policies: Mapping[Channel, BlendPolicy]):
+    def __init__(self, rest: Pose, behaviours: Mapping[str, Behaviour], policies: Mapping[Channel, BlendPolicy],
+                 character=None, disabled: Sequence[str] = ()):
         self.held = rest.copy()  # the underlying pose: rest plus what ended segments left
+        self.scripted = rest.copy()  # the last frame's pose before behaviours
         self.shown = rest.copy()  # the last frame's pose
-        self.behaviours = list(behaviours)
+        self.character = character
+        self.behaviours = {name: RunningBehaviour(name, b, name not in disabled, float(name not in disabled))
+                           for name, b in behaviours.items()}
         self.policies = policies
         self.segments: list[Running] = []
+        self.events: list[str] = []  # named events for the behaviours' next frame
+        self.failures: list[str] = []  # behaviours that raised (the engine reports them)
+        self.time: float | None = None
+        self._previous: dict[str, Pose | None] = {"body": None, "gaze": None}  # what each stage saw last
+        self._driven: dict[Channel, np.ndarray] = {}
+        self._events: tuple[str, ...] = ()
+        self.dt, self.parameters, self.idle = 0.0, {}, 1.0
+        self.ranges = {}
+        if character is not None:
+            self.ranges[Channel.MORPH] = (np.array([m.minimum for m in character.morphs]),
+                                          np.array([m.maximum for m in character.morphs]))
+            self.ranges[Channel.SHADER] = (np.array([p.minimum for p in character.shaders]),
+                                           np.array([p.maximum for p in character.shaders]))
 
     def add(self, segment: Segment, sequence: int, order: int) -> None:
         self.segments.append(Running(segment, sequence, order))
@@ -60,7 +89,7 @@ class Scheduler:
     def cancel(self) -> list[int]:
         """Remove every segment (a TIME_RESET), leaving the body where it is now; returns the
         sequences that had not ended."""
-        self.held = self.shown.copy()
+        self.held = self.scripted.copy()
         cancelled = sorted({r.sequence for r in self.segments})
         self.segments.clear()
         return cancelled
@@ -68,7 +97,7 @@ class Scheduler:
     def frame(self, t: float) -> Pose:
         for running in self.segments:
             if not running.begun and running.segment.start <= t:
-                running.segment.begin(self.shown)
+                running.segment.begin(self.scripted)
                 running.begun = True
                 self._supersede(running)
         if any(r.superseded_at is not None and t >= r.superseded_at for r in self.segments):
@@ -84,14 +113,12 @@ class Scheduler:
             if running.kinematic:
                 kinematic.append(running)
             else:
-                contributions += running.segment.contributions(t, self.shown, running.order)
-        parameters = self._parameters([c for c in contributions if c.channel is Channel.AUTONOMOUS])
-        for behaviour in self.behaviours:
-            contributions += behaviour.update(t, parameters)
+                contributions += running.segment.contributions(t, self.scripted, running.order)
         pose = blend_pose(self.held, contributions, self.policies)
+        body = self._body_layers(t, pose, contributions) if self.behaviours else []
         if kinematic:
             solved: list[Contribution] = []
-            working = pose.copy()  # what each solve sees: the body as the solves before it left it
+            working = self._lay(pose, body)  # what each solve sees: the body as the solves before it left it
             for running in sorted(kinematic, key=lambda r: (r.depth, r.order)):
                 made = running.segment.contributions(t, working, running.order)
                 solved += made
@@ -99,8 +126,60 @@ class Scheduler:
                     working[c.channel][c.indices] = mix(working[c.channel][c.indices], c.values, c.weight,
                                                          c.channel)
             pose = blend_pose(self.held, contributions + solved, self.policies)
-        self.shown = pose
-        return pose
+            self.scripted = pose
+            # the solves saw the layered body: where they drive a joint, its layer is already in
+            layered = self._lay(pose, body, _driven(pose, solved))
+            contributions = contributions + solved
+        else:
+            self.scripted = pose
+            layered = self._lay(pose, body)
+        self.shown = self._gaze_layers(t, layered, contributions) if self.behaviours else layered
+        return self.shown
+
+    def _lay(self, pose: Pose, layers: list, solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
+        if not layers:
+            return pose
+        return apply_layers(pose, layers, self._driven, self.ranges, solved)
+
+    def _body_layers(self, t: float, pose: Pose, contributions: list[Contribution]) -> list:
+        """The layers of the behaviours that move the body, on the blended scripted ``pose``."""
+        self.dt = 0.0 if self.time is None else max(t - self.time, 0.0)
+        self.time = t
+        self.parameters = dict(zip(pose.layout.autonomous_names, pose.autonomous.tolist()))
+        self.idle = IDLE_INTENSITY.clamp(self.parameters.get(IDLE_INTENSITY.name, IDLE_INTENSITY.default))
+        self._driven = _driven(pose, contributions)
+        self._events, self.events = tuple(self.events), []
+        step = self.dt / ENABLE_FADE
+        for running in self.behaviours.values():
+            running.weight = min(running.weight + step, 1.0) if running.enabled else max(running.weight - step, 0.0)
+        previous, self._previous["body"] = self._previous["body"] or pose, pose
+        return self._stage("body", pose, previous)
+
+    def _gaze_layers(self, t: float, pose: Pose, contributions: list[Contribution]) -> Pose:
+        """The gaze behaviours' layers, on the finished pose (look-ats solved, the body layered)."""
+        previous, self._previous["gaze"] = self._previous["gaze"] or pose, pose
+        self._driven = _driven(pose, contributions)
+        layers = self._stage("gaze", pose, previous)
+        return self._lay(pose, layers)
+
+    def _stage(self, stage: str, pose: Pose, previous: Pose) -> list:
+        running = [r for r in self.behaviours.values() if getattr(r.behaviour, "stage", "body") == stage]
+        if not running:
+            return []
+        frame = BehaviourFrame(self.time, self.dt, self.parameters, pose, previous, self.character, self._events,
+                               self._driven)
+        layers = []
+        for r in running:
+            try:
+                made = r.behaviour.update(frame)  # also while faded out: its clock goes on
+            except Exception as error:  # a plugin's bug: that behaviour stops, the character goes on
+                self.failures.append(f"behaviour '{r.name}' failed and was stopped: {error!r}")
+                del self.behaviours[r.name]
+                continue
+            scale = self.idle * r.weight
+            if scale > 0.0:
+                layers += [(layer, scale) for layer in made]
+        return layers
 
     def _supersede(self, new: Running) -> None:
         """Earlier segments of the same sequence whose every entry ``new`` drives (a later key
@@ -113,13 +192,6 @@ class Scheduler:
             if all((a.channel, int(i)) in covered for a in old.segment.actuators for i in np.asarray(a.indices)):
                 old.superseded_at = new.segment.start + new.segment.fade_in
 
-    def _parameters(self, ramps: list[Contribution]) -> dict[str, float]:
-        """Autonomous parameter values this frame: the held ones under the running ramps."""
-        values = self.held.autonomous
-        if ramps:
-            values = self.policies[Channel.AUTONOMOUS].blend(values, ramps, Channel.AUTONOMOUS)
-        return dict(zip(self.held.layout.autonomous_names, values.tolist()))
-
     def _settle(self, ended: list[Running]) -> None:
         """What ended segments leave behind: their final values, unless they faded out."""
         final: list[Contribution] = []
@@ -127,7 +199,20 @@ class Scheduler:
             segment = running.segment
             if segment.fade_out > 0.0:
                 continue
-            for c in segment.contributions(segment.end, self.shown, running.order):
+            for c in segment.contributions(segment.end, self.scripted, running.order):
                 final.append(attrs.evolve(c, weight=1.0))
         if final:
             self.held = blend_pose(self.held, final, self.policies)
+
+
+def _driven(pose: Pose, contributions: list[Contribution]) -> dict[Channel, np.ndarray]:
+    """Per channel entry, the weight with which scripted segments drive it this frame
+    (1 − Π(1 − wᵢ) over the contributions to it)."""
+    free: dict[Channel, np.ndarray] = {}
+    for c in contributions:
+        if c.weight <= 0.0:
+            continue
+        if c.channel not in free:
+            free[c.channel] = np.ones(pose.layout.size(c.channel))
+        free[c.channel][c.indices] *= 1.0 - c.weight
+    return {channel: 1.0 - f for channel, f in free.items()}

@@ -637,7 +637,20 @@
         <autonomousParameter name="blinkIntensity" initialValue="1.0"/>
         <autonomousParameter name="blinkProbability" initialValue="4000.0"/>
         <autonomousParameter name="idleIntensity" initialValue="1.0"/>
+        <autonomousParameter name="startleIntensity" initialValue="1.0"/>
       </autonomousParameters>
+      <!-- event-based: a startle when the event 'startle' fires (Engine.trigger, a FEEDBACK_ID) -->
+      <autonomousBehavior name="startle" type="event" frequency="startle" embr:duration="1200">
+        <actuatorMorphAnimation value="startleIntensity">
+          <morphKey name="ExpSurprise" relativeKey="0.0" value="0.0"/>
+          <morphKey name="ExpSurprise" relativeKey="0.1" value="1.0"/>
+          <morphKey name="ExpSurprise" relativeKey="0.45" value="0.7"/>
+          <morphKey name="ExpSurprise" relativeKey="1.0" value="0.0"/>
+          <morphKey name="inspire" relativeKey="0.0" value="0.0"/>
+          <morphKey name="inspire" relativeKey="0.15" value="0.8"/>
+          <morphKey name="inspire" relativeKey="1.0" value="0.0"/>
+        </actuatorMorphAnimation>
+      </autonomousBehavior>
     </behaviors>
     <embr:compound name="breathing">
       <embr:sequential><embr:clip name="inspire"/><embr:reverse><embr:clip name="inspire"/></embr:reverse></embr:sequential>

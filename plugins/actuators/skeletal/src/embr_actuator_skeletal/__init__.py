@@ -7,7 +7,8 @@ head group, with the eyes, or the eyes alone) and ``POSE_TARGET`` (a stored pose
 the rest pose by ``INFLUENCE``). The key poses are solved together, batched, with the solver the
 character's configuration assigns to the group (``embr_kinematics.solver_for``), on the pose the
 rest of the body has when the segment starts — and solved again whenever the joints above the
-group have moved since (spine bent by another gesture, idle sway), so a hand stays on its target.
+group have moved since by more than :data:`MOVED` (spine bent by another gesture, breathing, idle
+sway), so a hand stays on its target (within about 3 mm under the default idle motion).
 The keys are then interpolated from the group's pose at activation: TCB squad, slerp or linear
 (:class:`embr_kernel.engine.RotationKeys`).
 """
@@ -24,7 +25,7 @@ from embr_kernel.engine import RotationKeys
 from embr_kernel.errors import EmbrError
 from embr_kinematics import ArmSolver, AxisTask, ChainSolver, LookAtSolver, PositionTask, solver_for
 
-MOVED = 1e-7  # how much the joints above a group may change before its keys are solved again
+MOVED = 1e-3  # how far (quaternion components, metres) the joints above may move before a re-solve: 0.1°, 1 mm
 
 
 class KeyPoses:

@@ -3,7 +3,8 @@
 As the original engine: a blink lasts 200 ms and the gap before the next is
 uniform in [0, ``blinkProbability``] ms; ``blinkIntensity`` scales how far the
 lids close. The lids close in 80 ms and reopen in 120 ms (opening is the
-slower phase of a human blink), with smooth starts and stops.
+slower phase of a human blink), with smooth starts and stops. The lids' layer yields: a
+script driving ``ModBlinkLeft``/``Right`` wins while it runs, and blinking resumes after.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ import attrs
 import numpy as np
 
 import embr_kernel as embr
-from embr_kernel import AUTONOMOUS_PRIORITY, Channel, Contribution, Parameter, PoseLayout
+from embr_kernel import Channel, Parameter
+from embr_kernel.behaviour import BehaviourFrame, Layer
 
 MORPHS = ("ModBlinkLeft", "ModBlinkRight")
 CLOSING, OPENING = 0.08, 0.12  # seconds
@@ -38,15 +40,17 @@ class Blink:
     next_start: float | None = None
     last_time: float = -np.inf
 
-    def update(self, time: float, parameters: Mapping[str, float]) -> list[Contribution]:
+    def update(self, frame: BehaviourFrame) -> list[Layer]:
+        time, parameters = frame.time, frame.parameters
         if self.next_start is None or time < self.last_time:  # first frame, or the clock was reset
             self.next_start = time + self._gap(parameters)
         self.last_time = time
         while time >= self.next_start + DURATION:
             self.next_start += DURATION + self._gap(parameters)
         closure = lid_closure(time - self.next_start) * parameters["blinkIntensity"]
-        return [Contribution(Channel.MORPH, self.indices, np.full(len(self.indices), closure),
-                             priority=AUTONOMOUS_PRIORITY)]
+        if closure <= 0.0:
+            return []
+        return [Layer(Channel.MORPH, self.indices, np.full(len(self.indices), closure), yields=True)]
 
     def _gap(self, parameters: Mapping[str, float]) -> float:
         return self.rng.uniform(0.0, parameters["blinkProbability"] / 1000.0)
@@ -61,8 +65,8 @@ class Blinking:
         Parameter("blinkIntensity", 1.0, 0.0, 1.0, description="how far the lids close"),
     )
 
-    def create(self, layout: PoseLayout, rng: np.random.Generator) -> Blink:
-        return Blink(layout.indices(Channel.MORPH, MORPHS), rng)
+    def create(self, character, rng: np.random.Generator, options: Mapping) -> Blink:
+        return Blink(character.layout.indices(Channel.MORPH, MORPHS), rng)
 
 
 @embr.hookimpl

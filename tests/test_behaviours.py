@@ -113,6 +113,7 @@ def blink_count(closure):
 
 
 def test_a_minute_of_an_empty_script_blinks_as_often_as_the_timing_model_says(minute):
+    pytest.importorskip("embr_autonomous_blinking", reason="embr-autonomous-blinking is not installed")
     # 0.2 s blinks with gaps uniform in [0, 4] s: a renewal process of mean 2.2 s, variance 16/12.
     _, track = minute
     mean, variance = 2.2, 16 / 12
@@ -122,6 +123,7 @@ def test_a_minute_of_an_empty_script_blinks_as_often_as_the_timing_model_says(mi
 
 
 def test_a_script_driving_the_eyelids_wins_over_blinking_and_blinking_resumes():
+    pytest.importorskip("embr_autonomous_blinking", reason="embr-autonomous-blinking is not installed")
     engine = engine_with(seed=2)
     engine.set_parameter("blinkProbability", 300.0)  # blink often
     script = sequence("  BEGIN K_POSE\n    TIME_POINT:+1000\n    HOLD:3000\n    BEGIN MORPH_TARGET\n"
@@ -156,8 +158,10 @@ def test_the_same_seed_bakes_the_same_and_another_seed_differs():
 
 def test_behaviours_switch_on_and_off_by_config_and_at_run_time():
     engine = engine_with("idle")
-    assert engine.behaviours() == {"blinking": True, "breathing": True, "gaze": True, "idle": False,
-                                   "saccades": True, "startle": True}
+    expected = {"blinking": True, "breathing": True, "gaze": True, "idle": False, "saccades": True, "startle": True}
+    if "blinking" not in Kernel().behaviours:  # uninstalled: the rest still run
+        del expected["blinking"]
+    assert engine.behaviours() == expected
     engine.enable_behaviour("breathing", False)
     track = engine.bake(2.0, FPS)["Amber"]
     inspire = morph(track, "inspire")

@@ -58,6 +58,8 @@ class KeyTarget:
     constraints: tuple = attrs.field(converter=tuple)
     until: float | None = None
     warp: Callable[[float], float] | None = None
+    #: Tension, continuity, bias of the key-pose spline at this key (an expressive nucleus), or None.
+    tcb: tuple[float, float, float] | None = None
 
     @property
     def held_until(self) -> float:

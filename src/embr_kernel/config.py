@@ -31,6 +31,7 @@ Layout::
     position = [0.0, 0.0, 0.0]
     heading = 0.0
     disabled_behaviours = ["saccades"]   # autonomous behaviours this instance does without
+    personality = [0.2, 0.0, 0.3, 0.0]  # default expressivity, added to every nucleus
 
     [behaviours.idle]              # every behaviour also takes enabled = false
     enabled = false
@@ -96,6 +97,9 @@ SCENE_OPTIONS = {
     "heading": (lambda v: isinstance(v, (int, float)) and not isinstance(v, bool), "degrees (a number)"),
     "disabled_behaviours": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
                             "a list of behaviour names"),
+    "personality": (lambda v: isinstance(v, list) and len(v) == 4 and all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) and -1 <= x <= 1 for x in v),
+        "[spatial, temporal, power, fluidity], each in -1..1"),
 }
 
 

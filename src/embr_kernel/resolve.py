@@ -65,3 +65,24 @@ def check_names(script: d.Script, character_for: Callable[[str], Character],
                 elif isinstance(c, d.AutonomousTarget) and c.parameter not in autonomous:
                     problems.append(_unknown("autonomous parameter", c.parameter, autonomous, where))
     return problems
+
+
+def check_nuclei(script: d.Script, defined: Iterable[int] = ()) -> list[d.Diagnostic]:
+    """Errors for key poses naming a nucleus that is not defined before them (in the script, or in
+    ``defined``: the engine's, from earlier scripts), since the last TIME_RESET."""
+    known, problems = set(defined), []
+    for item in script.items:
+        if isinstance(item, d.TimeReset):
+            known.clear()
+        elif isinstance(item, d.Nucleus):
+            known.add(item.id)
+        elif isinstance(item, d.Sequence):
+            for element in item.elements:
+                nucleus = getattr(element, "nucleus", None)
+                if nucleus is not None and nucleus not in known:
+                    where = sorted(known)
+                    problems.append(d.Diagnostic(
+                        "error", element.location or d.Location(script.source, 0),
+                        f"NUCLEUS:{nucleus} is not defined; define it first with BEGIN NUCLEUS NUCLEUS_ID:{nucleus} "
+                        f"… END (since the last TIME_RESET)" + (f"; defined: {', '.join(map(str, where))}" if where else "")))
+    return problems

@@ -9,7 +9,7 @@ from pathlib import Path
 import click
 
 from embr_kernel.cli import current_kernel
-from embr_kernel.errors import ConfigError
+from embr_kernel.errors import ConfigError, ScriptError
 from embr_kernel.hookspecs import hookimpl
 
 
@@ -114,6 +114,32 @@ def register_commands(cli):
         click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
                    f"{_summary(log)}; feedback in {feedback_path(output)}")
 
+    @cli.command("expressivity")
+    @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    @click.option("--character", metavar="NAME", help="The character that plays the scene's instance.")
+    def expressivity(script, character):
+        """Show what each NUCLEUS does to the key poses bound to it: times, holds and hand targets
+        before and after (keys the transformation adds are marked)."""
+        engine = start_engine(character)
+        text = script.read_text(encoding="utf-8", errors="replace")
+        language = engine._frontend(text, str(script), None)
+        planned = engine.plan(language.parse(text, str(script)))
+        if planned.errors:
+            raise ScriptError(list(planned.errors))
+        if not planned.expressivity:
+            click.echo("no key pose is bound to a nucleus with non-zero values")
+        nuclei = {op[1].id: op[1] for op in planned.operations if op[0] == "nucleus"} | engine.nuclei
+        for nucleus in sorted({c.nucleus for c in planned.expressivity}):
+            n = nuclei[nucleus]
+            click.echo(f"NUCLEUS {nucleus}: spatial {n.spatial:g}, temporal {n.temporal:g}, power {n.power:g}, "
+                       f"fluidity {n.fluidity:g}")
+            for change in (c for c in planned.expressivity if c.nucleus == nucleus):
+                after = _describe(change.after)
+                if change.before is None:
+                    click.echo(f"  {change.instance} key {change.index}: added ({change.added}) {after}")
+                else:
+                    click.echo(f"  {change.instance} key {change.index}: {_describe(change.before)}  →  {after}")
+
     @cli.command("behaviours")
     @click.option("--character", metavar="NAME", help="The character whose behaviours to list.")
     def behaviours(character):
@@ -151,3 +177,10 @@ def register_commands(cli):
             perform_live(script, character, seed, seconds, renderer, size, camera)
         else:
             perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera)
+
+
+def _describe(state: tuple) -> str:
+    """A key's (time point, hold, targets) for ``embr expressivity``: milliseconds and metres."""
+    stop, hold, targets = state
+    where = ", ".join(f"{group} ({'; '.join(f'{x:+.3f}' for x in point)})" for group, point in targets)
+    return f"at {stop * 1000:.0f} ms, hold {hold * 1000:.0f} ms" + (f", {where}" if where else "")

@@ -13,7 +13,7 @@ from embr_kernel.cli import current_kernel
 from embr_kernel.errors import ScriptError
 from embr_kernel.frontend import choose_frontend
 from embr_kernel.hookspecs import hookimpl
-from embr_kernel.resolve import check_names
+from embr_kernel.resolve import check_names, check_nuclei
 
 
 def frontend_for(kernel, path: Path, text: str, name: str | None):
@@ -70,7 +70,7 @@ def register_commands(cli):
             language = frontend_for(kernel, path, text, frontend)
             try:
                 script = language.parse(text, str(path))
-                diagnostics += list(script.warnings)
+                diagnostics += list(script.warnings) + check_nuclei(script)
                 summarise(script, counts)
                 if loaded is not None:
                     def character_for(name, loaded=loaded):

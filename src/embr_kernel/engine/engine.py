@@ -35,6 +35,7 @@ from ..pose import Pose
 from ..segment import Segment
 from ..track import PoseTrack
 from .configured import configured_behaviours
+from .expressivity import personality_of
 from .factory import plan
 from .feedback import Event, EventLog, Subscriber
 from .scene import InstanceSpec, scene_from_config
@@ -170,6 +171,14 @@ class Engine:
             for target in [self.instance(instance)] if instance else self.instances.values():
                 target.scheduler.events.append(event)
 
+    def _personality(self, instance: str) -> tuple[float, float, float, float]:
+        """An instance's default expressivity: ``personality`` of its [scene.<name>] table, else its
+        character's ``personality_*`` settings."""
+        given = self.kernel.config.scene().get(instance, {}).get("personality")
+        if given is not None:
+            return tuple(float(v) for v in given)
+        return personality_of(self.instances[instance].character)
+
     def _instance_or_first(self, name: str | None) -> Instance:
         return self.instance(name) if name else next(iter(self.instances.values()))
 
@@ -196,13 +205,7 @@ class Engine:
     def submit_description(self, script: d.Script) -> d.Script:
         """Schedule a motion description (from any front-end) from now; as :meth:`submit`."""
         with self._lock:
-            def character_for(name: str):
-                instance = self.instance(name)
-                return instance.name, instance.character
-
-            behaviours = self.kernel.behaviours.implementations().values()
-            planned = plan(script, self.time, self.offset, character_for, self.kernel.actuators.implementations(),
-                           [IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)])
+            planned = self.plan(script)
             if planned.errors:
                 self._reject(list(planned.errors) + list(script.warnings) + list(planned.warnings))
                 raise ScriptError(list(planned.errors) + list(planned.warnings))
@@ -212,6 +215,19 @@ class Engine:
             for operation in planned.operations:
                 self._apply(operation)
             return script
+
+    def plan(self, script: d.Script):
+        """What :meth:`submit_description` would schedule now (an ``engine.factory.Plan``: the
+        operations, errors, warnings and what each nucleus changed), without scheduling it."""
+        def character_for(name: str):
+            instance = self.instance(name)
+            return instance.name, instance.character
+
+        with self._lock:
+            behaviours = self.kernel.behaviours.implementations().values()
+            return plan(script, self.time, self.offset, character_for, self.kernel.actuators.implementations(),
+                        [IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)], self.nuclei,
+                        lambda name: self.instances[name].scheduler.scripted, self._personality)
 
     def _frontend(self, text: str, source: str, name: str | None):
         return choose_frontend(self.kernel.frontends, source, text, name, default="embrscript")

@@ -18,7 +18,9 @@ elements play over the same span without advancing it. Then:
 * time warps shape the motion into each key (a constraint's own ``TIME_WARP``, else its
   sequence's), so keys are still reached at their time points;
 * priorities: an ``asap`` sequence overrides what runs (+10), a segment with a kinematic
-  constraint overrides the others on its joints (+1, the paper's rule); ties go to the later one.
+  constraint overrides the others on its joints (+1, the paper's rule); ties go to the later one;
+* key poses bound to a nucleus are transformed first (:mod:`.expressivity`: spatial and temporal
+  extent, power, fluidity), across all the script's sequences that name it.
 
 Planning changes nothing: :func:`plan` resolves every name and builds every actuator first, and
 returns the errors of all of them; the engine applies a plan only when it has none.
@@ -30,16 +32,17 @@ from collections.abc import Callable, Iterable, Mapping
 
 import attrs
 
+import numpy as np
+
 from .. import description as d
 from ..actuator import Actuator, ActuatorRequest, ActuatorType, KeyTarget
 from ..character import Character
 from ..errors import EmbrError
 from ..kinds import ACTUATOR_OF_KIND, KNOWN_DISTRIBUTIONS
-from ..pose import Channel
-from ..resolve import check_names
+from ..pose import Channel, Pose
+from ..resolve import check_names, check_nuclei
+from . import expressivity
 from .timewarp import TimeWarp
-
-MINIMUM_SPAN = 0.04  # seconds: what the original gives a key pose that would take no time
 ASAP_PRIORITY, KINEMATIC_PRIORITY = 10, 1
 IK_KINDS = frozenset({"POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT"})
 
@@ -83,16 +86,23 @@ class Plan:
     operations: tuple[tuple, ...]
     errors: tuple[d.Diagnostic, ...]
     warnings: tuple[d.Diagnostic, ...]
+    #: What each nucleus did to its key poses (:class:`.expressivity.Change`), for ``embr expressivity``.
+    expressivity: tuple = ()
 
 
 def plan(script: d.Script, now: float, offset: float, character_for: Callable[[str], tuple[str, Character]],
-         actuators: Mapping[str, ActuatorType], parameters: Iterable = ()) -> Plan:
+         actuators: Mapping[str, ActuatorType], parameters: Iterable = (),
+         nuclei: Mapping[int, d.Nucleus] | None = None, pose_of: Callable[[str], Pose] | None = None,
+         personality: Callable[[str], tuple] | None = None) -> Plan:
     """Plan ``script`` arriving at engine time ``now`` with the script clock's zero at ``offset``
     (the last TIME_RESET). ``character_for(name)`` gives (instance name, character) or raises
     LookupError; ``actuators``: the installed actuator types by name; ``parameters``: the running
-    behaviours' :class:`~embr_kernel.behaviour.Parameter` declarations."""
+    behaviours' :class:`~embr_kernel.behaviour.Parameter` declarations; ``nuclei``: those defined by
+    earlier scripts; ``pose_of(instance)``: its pose now (where a power wind-up starts from; default
+    the rest pose); ``personality(instance)``: its default expressivity (added to every nucleus)."""
     parameters = tuple(parameters)
     errors = check_names(script, lambda name: character_for(name)[1], [p.name for p in parameters])
+    errors += check_nuclei(script, nuclei or {})
     by_kind: dict[str, ActuatorType] = {}
     for actuator in actuators.values():
         for kind in actuator.constraint_kinds:
@@ -100,22 +110,79 @@ def plan(script: d.Script, now: float, offset: float, character_for: Callable[[s
     errors += _missing_actuators(script, by_kind)
     warnings: list[d.Diagnostic] = []
     operations: list[tuple] = []
-    if not errors:
-        for item in script.items:
-            if isinstance(item, d.TimeReset):
-                offset = now
-                operations.append(("reset", now))
-            elif isinstance(item, d.Nucleus):
-                operations.append(("nucleus", item))
-            elif isinstance(item, d.FeedbackMessage):
-                operations.append(("message", item.text, str(item.location or script.source)))
-            elif isinstance(item, d.Sequence):
-                instance, character = character_for(item.character)
-                planned = _sequence(item, instance, character, now, offset, by_kind, parameters, errors, warnings,
-                                    script.source)
-                if planned is not None:
-                    operations.append(("sequence", planned))
-    return Plan(tuple(operations), tuple(errors), tuple(warnings))
+    if errors:
+        return Plan((), tuple(errors), tuple(warnings))
+    defined = dict(nuclei or {})
+    timed: list[tuple[d.Sequence, str, Character, float, dict]] = []  # sequences, with the nuclei they see
+    for item in script.items:
+        if isinstance(item, d.TimeReset):
+            offset = now
+            defined.clear()
+            operations.append(("reset", now))
+        elif isinstance(item, d.Nucleus):
+            defined[item.id] = item  # a redefinition replaces the old one, for what follows
+            operations.append(("nucleus", item))
+        elif isinstance(item, d.FeedbackMessage):
+            operations.append(("message", item.text, str(item.location or script.source)))
+        elif isinstance(item, d.Sequence):
+            instance, character = character_for(item.character)
+            start, keys = expressivity.timeline(item, now, offset)
+            timed.append((item, instance, character, start, dict(defined)))
+            operations.append(("sequence", len(timed) - 1, keys))
+    keys_of, changes = _expressive([op[2] for op in operations if op[0] == "sequence"], timed, pose_of, personality)
+    result = []
+    for operation in operations:
+        if operation[0] != "sequence":
+            result.append(operation)
+            continue
+        sequence, instance, character, start, _ = timed[operation[1]]
+        planned = _sequence(sequence, instance, character, start, keys_of[operation[1]], by_kind, parameters,
+                            errors, warnings, script.source)
+        if planned is not None:
+            result.append(("sequence", planned))
+    return Plan(tuple(result), tuple(errors), tuple(warnings), tuple(changes))
+
+
+def _expressive(timelines, timed, pose_of, personality) -> tuple[list[list[expressivity.TimedKey]], list]:
+    """The timelines with each nucleus applied (sequences grouped by the definition they see), and
+    what changed."""
+    if not any(k.element.nucleus is not None for keys in timelines for k in keys if isinstance(k.element, d.KeyPose)):
+        return timelines, []
+    bound = []
+    for keys, (sequence, instance, character, _, _) in zip(timelines, timed):
+        bound.append(expressivity.Bound(instance, keys, _position_finder(instance, character, pose_of),
+                                        character.settings.get("spatial_scale", 0.8),
+                                        tuple(character.settings.get(f"gesture_centre_{a}", v)
+                                              for a, v in zip("xyz", expressivity.GESTURE_CENTRE)),
+                                        personality(instance) if personality else
+                                        expressivity.personality_of(character)))
+    result, changes = list(timelines), []
+    for nuclei in _distinct([t[4] for t in timed]):  # sequences that see the same definitions go together
+        chosen = [i for i, t in enumerate(timed) if t[4] == nuclei]
+        transformed, changed = expressivity.apply([bound[i] for i in chosen], nuclei)
+        changes += changed
+        for i, keys in zip(chosen, transformed):
+            result[i] = keys
+    return result, changes
+
+
+def _distinct(mappings: list[dict]) -> list[dict]:
+    seen: list[dict] = []
+    for m in mappings:
+        if m not in seen:
+            seen.append(m)
+    return seen
+
+
+def _position_finder(instance: str, character: Character, pose_of):
+    cache: list = []
+
+    def position_of(group: str, joint: str) -> np.ndarray:
+        if not cache:
+            pose = pose_of(instance) if pose_of else character.rest_pose()
+            cache.append(character.skeleton.world(pose.rotation, pose.translation)[0])
+        return cache[0][character.joint(joint)]
+    return position_of
 
 
 def _missing_actuators(script: d.Script, by_kind: Mapping[str, ActuatorType]) -> list[d.Diagnostic]:
@@ -134,27 +201,13 @@ def _missing_actuators(script: d.Script, by_kind: Mapping[str, ActuatorType]) ->
     return problems
 
 
-def _sequence(sequence: d.Sequence, instance: str, character: Character, now: float, offset: float,
-              by_kind: Mapping[str, ActuatorType], parameters, errors: list, warnings: list,
-              source: str) -> PlannedSequence | None:
-    start = {"asap": now, "relative": now + sequence.start.value / 1000.0}.get(
-        sequence.start.kind, offset + sequence.start.value / 1000.0)
-    spans = []  # per element: (element, begin, time point, hold)
-    last = start
-    for element in sequence.elements:
-        tp = element.time_point
-        stop = (start if tp.relative else offset) + tp.value / 1000.0
-        begin = last
-        if stop == begin:
-            stop += MINIMUM_SPAN
-        elif begin > stop:
-            begin = stop - MINIMUM_SPAN
-        spans.append((element, begin, stop, element.hold / 1000.0))
-        if isinstance(element, d.KeyPose):
-            last = stop + element.hold / 1000.0
+def _sequence(sequence: d.Sequence, instance: str, character: Character, start: float,
+              timeline: list[expressivity.TimedKey], by_kind: Mapping[str, ActuatorType], parameters,
+              errors: list, warnings: list, source: str) -> PlannedSequence | None:
+    spans = [(k.element, k.begin, k.stop, k.hold, k) for k in timeline]
     if not spans:
         return None
-    end = max(stop + hold for _, _, stop, hold in spans)
+    end = max(stop + hold for _, _, stop, hold, _ in spans)
     asap = sequence.start.kind == "asap"
     warp = TimeWarp.of(sequence.time_warp)
     fades = (sequence.fade_in / 1000.0, sequence.fade_out / 1000.0)
@@ -172,7 +225,7 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, now: fl
 
     # one segment per (rotation actuator, body group) over the whole sequence
     tracks: dict[tuple[str, str], tuple[ActuatorType, list]] = {}  # (actuator name, group) → its key poses
-    for element, begin, stop, hold in spans:
+    for element, begin, stop, hold, timed_key in spans:
         if isinstance(element, d.Animation):
             request = ActuatorRequest(character, (KeyTarget(1.0, (element,), warp=warp),), element.body_group,
                                       details={"clip": element.clip})
@@ -184,7 +237,7 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, now: fl
             if actuator.channel is Channel.ROTATION:
                 _, track = tracks.setdefault((actuator.name, c.body_group), (actuator, []))
                 if not track or track[-1][0] is not element:
-                    track.append((element, begin, stop, hold, []))
+                    track.append((element, begin, stop, hold, [], timed_key.tcb))
                 track[-1][4].append(c)
             else:
                 scalar.setdefault(actuator.name, (actuator, []))[1].append(c)
@@ -197,7 +250,7 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, now: fl
         reach = track[-1][2]
         span = max(reach - first, 1e-9)
         keys, previous = [], 0.0
-        for element, _, stop, hold, constraints in track:
+        for element, _, stop, hold, constraints, tcb in track:
             at = (stop - first) / span
             if keys and at <= previous + 1e-9:
                 warnings.append(d.Diagnostic("warning", element.location or d.Location(source, 0),
@@ -205,14 +258,14 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, now: fl
                                              f"'{group}'; it is left out of that group's motion"))
                 continue
             until = min((stop + hold - first) / span, 1.0)
-            keys.append(KeyTarget(at, tuple(constraints), until if until > at else None, _warp(constraints, warp)))
+            keys.append(KeyTarget(at, tuple(constraints), until if until > at else None, _warp(constraints, warp), tcb))
             previous = keys[-1].held_until
         kinematic = any(d.kind_of(c) in IK_KINDS for k in keys for c in k.constraints)
         request = ActuatorRequest(character, tuple(keys), group, sequence.interpolation)
         build(actuator, request, first, reach, kinematic, group, track[0][4][0].location)
     keys = tuple(PlannedKey(stop, hold, tuple(c.feedback_id for c in element.constraints if c.feedback_id),
                             str(element.location or source))
-                 for element, _, stop, hold in spans if isinstance(element, d.KeyPose))
+                 for element, _, stop, hold, k in spans if isinstance(element, d.KeyPose) and k.added is None)
     return PlannedSequence(instance, start, end, tuple(segments), keys, str(sequence.location or source))
 
 

@@ -38,8 +38,9 @@ METHODS = ("linear", "slerp", "squad")
 
 class RotationKeys:
     def __init__(self, times, rotations, method: str | None = None,
-                 tcb: tuple[float, float, float] = (0.0, 0.0, 0.0), warps=None):
-        """``warps``: per interval (K − 1), a time warp of its normalised time τ, or None."""
+                 tcb: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0), warps=None):
+        """``tcb``: tension, continuity and bias for every key, or (K, 3), one triple per key;
+        ``warps``: per interval (K − 1), a time warp of its normalised time τ, or None."""
         times = np.asarray(times, dtype=float)
         q = np.array(rotations, dtype=float)
         if q.ndim != 3 or q.shape[-1] != 4 or len(times) != len(q) or len(q) == 0:
@@ -54,7 +55,8 @@ class RotationKeys:
         self.warps = list(warps) if warps is not None else [None] * (len(q) - 1)
         self.method = method or ("slerp" if len(q) <= 2 else "squad")
         if self.method == "squad" and len(q) > 1:
-            self.outgoing, self.incoming = _controls(times, q, *tcb)
+            tcb = np.broadcast_to(np.asarray(tcb, dtype=float), (len(q), 3))  # one for all keys, or one each
+            self.outgoing, self.incoming = _controls(times, q, *(tcb[:, i, None, None] for i in range(3)))
 
     def sample(self, u: float) -> np.ndarray:
         times, q = self.times, self.keys

@@ -136,16 +136,18 @@ class KeyPoses:
             self._look(self.solvers["look-at"], rotation, translation)
         if "eyes" in self.solvers:
             self._look(self.solvers["eyes"], rotation, translation)
-        times, values, warps = [0.0], [self._start], []
+        times, values, warps, tcb = [0.0], [self._start], [], [self.tcb]
         for key, solved in zip(self.key_targets, rotation[:, self.indices]):
             times.append(key.at)
             values.append(solved)
             warps.append(key.warp)
+            tcb.append(key.tcb or self.tcb)  # a nucleus's spline parameters at its keys
             if key.held_until > key.at:
                 times.append(key.held_until)
                 values.append(solved)
                 warps.append(None)
-        self.keys = RotationKeys(times, np.stack(values), self.method, self.tcb, warps)
+                tcb.append(tcb[-1])
+        self.keys = RotationKeys(times, np.stack(values), self.method, np.array(tcb), warps)
         self._seen = self._state(pose)
 
     def _look(self, solver: LookAtSolver, rotation, translation) -> None:

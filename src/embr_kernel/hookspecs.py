@@ -63,3 +63,9 @@ def register_commands(cli):
 def register_feedback_listeners(register):
     """Register :class:`embr_kernel.engine.feedback.FeedbackListener` objects: told of every
     feedback event of every engine (sequence and key pose reached, scripts rejected, …)."""
+
+
+@hookspec
+def register_speech_planners(register):
+    """Register :class:`embr_kernel.speech.SpeechPlanner` objects: text → word, mark and viseme
+    timing (and audio) before a speech is scheduled; without one, ``speech.estimate`` is used."""

@@ -76,6 +76,10 @@ class Kernel:
     def feedback_listeners(self) -> Registry:
         return self.registries["feedback_listener"]
 
+    @property
+    def speech_planners(self) -> Registry:
+        return self.registries["speech_planner"]
+
     def blend_policy_for(self) -> dict[Channel, BlendPolicy]:
         """The configured blend policy of every pose channel."""
         return {c: self.blend_policies.get(self.config[f"blending.{c.value}"]) for c in Channel}

@@ -22,6 +22,8 @@ KINDS = (
                  "characters"),  # embr_kernel.character
     RegistryKind("feedback listener", "register_feedback_listeners", ("name", "receive"),
                  "feedback_listeners"),  # embr_kernel.engine.feedback
+    RegistryKind("speech planner", "register_speech_planners", ("name", "plan"),
+                 "speech_planners"),  # embr_kernel.speech
 )
 
 BY_KEY = {kind.key: kind for kind in KINDS}

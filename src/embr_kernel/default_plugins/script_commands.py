@@ -21,11 +21,13 @@ def frontend_for(kernel, path: Path, text: str, name: str | None):
     return choose_frontend(kernel.frontends, str(path), text, name)
 
 
-def script_files(paths) -> list[Path]:
+def script_files(paths, suffixes=(".embr", ".bml")) -> list[Path]:
+    """The files named, and below each directory those with one of ``suffixes`` (the installed
+    front-ends' extensions)."""
     files = []
     for path in paths:
         if path.is_dir():
-            files += sorted(p for p in path.rglob("*") if p.suffix.lower() in (".embr", ".bml") and p.is_file())
+            files += sorted(p for p in path.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
         else:
             files.append(path)
     return files
@@ -59,13 +61,15 @@ def register_commands(cli):
     @click.option("--strict", is_flag=True, help="Warnings count as errors.")
     @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
     def check(paths, character, frontend, strict, as_json):
-        """Read scripts (FILE or DIR: every .embr file below it) and report errors and warnings;
+        """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
+        report errors and warnings;
         exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
         kernel = current_kernel()
         loaded = kernel.character(character) if character else None
         counts: collections.Counter = collections.Counter()
         report = []
-        for path in script_files(paths):
+        suffixes = {e for f in kernel.frontends.implementations().values() for e in f.extensions} or {".embr"}
+        for path in script_files(paths, tuple(suffixes)):
             text, diagnostics = read_text(path)
             language = frontend_for(kernel, path, text, frontend)
             try:

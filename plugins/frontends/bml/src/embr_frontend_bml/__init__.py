@@ -1,0 +1,136 @@
+"""BML 1.0 as a front-end: a block's behaviours, solved in time and compiled to EMBRScript.
+
+``parse(text, source)`` reads every ``<bml>`` block (:mod:`.parser`), solves its timing
+(:mod:`.timing` on :mod:`.solver`), and compiles it (:mod:`.compile`) to the motion description the
+engine's factory plans like any script; diagnostics are located (``file:line:col``). Commands:
+``embr bml solve FILE`` (the times, and the constraints that shaped them), ``embr bml compile FILE``
+(the canonical EMBRScript), ``embr bml lexicon list|show``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import attrs
+import click
+
+import embr_kernel as embr
+from embr_kernel import description as d
+from embr_kernel.errors import ScriptError
+
+from .compile import compile_block
+from .lexicon import Lexicon, default_lexicon
+from .model import BML, Block
+from .parser import read
+from .solver import binding
+from .timing import BlockFailed, Schedule, schedule
+
+__all__ = ["Bml", "Block", "Lexicon", "Schedule", "compile_block", "parse", "read", "schedule", "solve_text"]
+
+_CLAIM = re.compile(r"<bml\b[^>]*xmlns(:\w+)?\s*=\s*[\"']" + re.escape(BML))
+
+
+def solve_text(text: str, source: str, lexicon: Lexicon | None = None) -> tuple[list[Schedule], list[d.Diagnostic]]:
+    """Every block of ``text`` solved; raises :class:`ScriptError` if the XML is broken or a
+    block's required parts cannot be met."""
+    lexicon = lexicon or default_lexicon()
+    blocks, diagnostics = read(text, source)
+    schedules = []
+    for block in blocks:
+        try:
+            solved = schedule(block, lexicon)
+        except BlockFailed as failure:
+            raise ScriptError(diagnostics + list(failure.diagnostics)) from None
+        diagnostics += solved.diagnostics
+        schedules.append(solved)
+    return schedules, diagnostics
+
+
+def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None) -> d.Script:
+    """The motion description of every block in ``text``; its diagnostics are the script's warnings
+    (a behaviour that breaks the standard is reported as an error and left out; the rest runs)."""
+    lexicon = lexicon or default_lexicon()
+    schedules, diagnostics = solve_text(text, source, lexicon)
+    items: list = []
+    for solved in schedules:
+        script, problems = compile_block(solved, lexicon)
+        items += script.items
+        diagnostics += problems
+    return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(diagnostics))
+
+
+class Bml:
+    name = "bml"
+    extensions = (".bml", ".xml")
+
+    def claims(self, text: str) -> bool:
+        return _CLAIM.search(text[:200_000]) is not None
+
+    def parse(self, text: str, source: str) -> d.Script:
+        return parse(text, source)
+
+
+@embr.hookimpl
+def register_frontends(register):
+    register(Bml())
+
+
+@embr.hookimpl
+def register_commands(cli):
+    @cli.group("bml")
+    def bml():
+        """BML 1.0: solve a block's timing, compile it to EMBRScript, look up the lexicon."""
+
+    @bml.command("solve")
+    @click.argument("path", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+    def solve(path, as_json):
+        """The solved time of every sync (seconds from the block's start), the constraints that hold
+        with equality, and each behaviour's stretch against its nominal timing."""
+        schedules, diagnostics = solve_text(path.read_text(encoding="utf-8", errors="replace"), str(path))
+        for x in diagnostics:
+            click.echo(str(x), err=True)
+        report = [{"block": s.block.id,
+                   "syncs": {f"{b}:{sync}": round(t, 4) for (b, sync), t in s.times.items()},
+                   "dropped": dict(s.dropped),
+                   "binding": list(dict.fromkeys(c.why for c in binding(s.differences, {
+                       f"{b}:{sync}": t for (b, sync), t in s.times.items()} | {"@block": 0.0}) if c.owner is not None))}
+                  for s in schedules]
+        if as_json:
+            click.echo(json.dumps(report, indent=2))
+            return
+        for block in report:
+            click.echo(f"block {block['block']}:")
+            for name, t in block["syncs"].items():
+                click.echo(f"  {name:<32} {t:8.3f} s")
+            for c in block["binding"]:
+                click.echo(f"  binding: {c}")
+            for name, why in block["dropped"].items():
+                click.echo(f"  dropped: {name}: {why}")
+
+    @bml.command("compile")
+    @click.argument("path", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    def compile_(path):
+        """Print the canonical EMBRScript a BML file compiles to."""
+        from embr_frontend_embrscript import format_script
+        script = parse(path.read_text(encoding="utf-8", errors="replace"), str(path))
+        for x in script.warnings:
+            click.echo(str(x), err=True)
+        click.echo(format_script(script), nl=False)
+
+    @bml.group("lexicon")
+    def lexicon_group():
+        """The gesture, head and face lexicon."""
+
+    @lexicon_group.command("list")
+    def lexicon_list():
+        """Every entry, with its aliases."""
+        lexicon = default_lexicon()
+        for kind, table in (("gesture", lexicon.gestures), ("head", lexicon.heads), ("face", lexicon.faces)):
+            for name in sorted(table):
+                aliases = sorted(a for (k, a), n in lexicon.names.items() if k == kind and n == name and a != name.lower())
+                click.echo(f"{kind:8} {name}" + (f"  ({', '.join(aliases)})" if aliases else ""))
+        click.echo(f"au       {', '.join(sorted(lexicon.units, key=int))}")
+        click.echo(f"files: {', '.join(str(f) for f in lexicon.files)}")

@@ -1,0 +1,236 @@
+"""Compilation (the paper's Fig. 1 path): a solved block → the motion description (EMBRScript).
+
+Each realized behaviour becomes one ``K_POSE_SEQUENCE`` starting at its solved start (``START:+ms``,
+from when the block is submitted) whose key poses sit at its solved syncs; every sync that has a key
+pose carries ``FEEDBACK_ID:block:behaviour:sync`` so that its feedback comes from the engine when
+the key pose is actually reached. Syncs that fall together share a key pose (one constraint per
+feedback id). What each behaviour becomes:
+
+- ``gesture``: the lexicon entry's key poses for the hand(s) ``mode`` asks for; ``strokeStart``
+  holds the ready pose, ``strokeEnd`` and ``relax`` the stroke's (or the entry's strokeEnd pose), and
+  ``end`` returns the arms and hands to the character's rest pose;
+- ``head``: look-at key poses of ``headNeck``, their offsets from straight ahead scaled by ``amount``,
+  ``repetition`` strokes in a row;
+- ``gaze``: a look-at of the group ``influence`` names (EYES → eyes, NECK/HEAD → headNeck, SHOULDER →
+  headThorax, WAIST/WHOLE → headAbdomen), turned by ``offsetAngle`` toward ``offsetDirection``, back to
+  straight ahead at ``end``; ``gazeShift`` stays;
+- ``faceLexeme`` / ``faceFacs``: the lexicon's morph weights × ``amount``, reached at ``attackPeak``,
+  held to ``relax``, gone by ``end`` (``faceShift`` stays);
+- ``speech``: viseme morph keys from the speech plan, and a channel-holding key at each sync mark.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import attrs
+
+from embr_kernel import description as d
+
+from .lexicon import Lexicon
+from .model import Behaviour
+from .timing import Schedule
+
+DEFAULT_CHARACTER = "Amber"
+#: Built-in gaze and pointing targets (agent space, metres): ``camera`` is straight ahead at eye height.
+TARGETS = {"camera": (0.0, -2.5, 0.7), "user": (0.0, -1.5, 0.7), "ahead": (0.0, -2.0, 0.73)}
+INFLUENCE = {"EYES": "eyes", "NECK": "headNeck", "HEAD": "headNeck", "SHOULDER": "headThorax",
+             "WAIST": "headAbdomen", "WHOLE": "headAbdomen"}
+DIRECTIONS = {"RIGHT": (-1, 0), "LEFT": (1, 0), "UP": (0, 1), "DOWN": (0, -1), "UPRIGHT": (-1, 1),
+              "UPLEFT": (1, 1), "DOWNLEFT": (1, -1), "DOWNRIGHT": (-1, -1)}
+REST_POSE = "neutral"
+
+
+def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tuple] | None = None,
+                  character: str | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
+    """The description of a solved block, and what could not be realized (warnings)."""
+    block = schedule.block
+    targets = {**TARGETS, **(targets or {})}
+    name = character or block.character or DEFAULT_CHARACTER
+    sequences, diagnostics = [], []
+    for b in schedule.realized:
+        times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
+        try:
+            keys = _keys(b, times, lexicon, targets, schedule)
+        except LookupError as error:
+            diagnostics.append(d.Diagnostic("warning", b.location or block.location, str(error)))
+            continue
+        if keys is None:
+            diagnostics.append(d.Diagnostic("warning", b.location or block.location,
+                                            f"[BEHAVIOR_TYPE_NOT_SUPPORTED] <{b.kind}> is timed but not realized yet"))
+            continue
+        sequence = _sequence(block.id, b, name, times["start"], keys)
+        if sequence is not None:
+            sequences.append(sequence)
+    return d.Script(tuple(sequences), source=block.source), diagnostics
+
+
+def _sequence(block_id: str, b: Behaviour, character: str, start: float, keys) -> d.Sequence | None:
+    """``keys``: (time, sync or None, constraints) in time order → key poses, coincident ones merged."""
+    merged: list[list] = []
+    for time, sync, constraints in sorted(keys, key=lambda k: k[0]):
+        feedback = f"{block_id}:{b.id}:{sync}" if sync else None
+        if merged and abs(time - merged[-1][0]) < 1e-4:
+            entry = merged[-1]
+            entry[1] += [c for c in constraints if not _same_kind(c, entry[1])]
+        else:
+            entry = [time, list(constraints), []]
+            merged.append(entry)
+        if feedback:
+            entry[2].append(feedback)
+    elements = []
+    for time, constraints, feedback in merged:
+        if not constraints:
+            continue
+        tagged = [attrs.evolve(constraints[0], feedback_id=feedback[0])] + list(constraints[1:]) if feedback else \
+            list(constraints)
+        tagged += [attrs.evolve(constraints[0], feedback_id=f) for f in feedback[1:]]
+        at = max(round((time - start) * 1000.0, 3), 1.0)
+        if elements and at <= elements[-1].time_point.value:
+            at = elements[-1].time_point.value + 1.0
+        elements.append(d.KeyPose(d.TimePoint(at, relative=True), tuple(tagged)))
+    if not elements:
+        return None
+    return d.Sequence(character, d.Start("relative", round(start * 1000.0, 3)), tuple(elements))
+
+
+def _same_kind(c, others) -> bool:
+    return any(type(o) is type(c) and getattr(o, "body_group", None) == getattr(c, "body_group", None) and
+               getattr(o, "morph", None) == getattr(c, "morph", None) for o in others)
+
+
+def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule):
+    kind = b.kind
+    if kind == "gesture":
+        return _gesture(b, times, lexicon)
+    if kind == "head":
+        return _head(b, times, lexicon)
+    if kind in ("gaze", "gazeShift"):
+        return _gaze(b, times, targets)
+    if kind in ("faceLexeme", "faceFacs", "faceShift"):
+        return _face(b, times, lexicon)
+    if kind == "speech":
+        return _speech(b, times, schedule.speech[b.id])
+    return None
+
+
+def _gesture(b: Behaviour, times, lexicon: Lexicon):
+    entry = lexicon.find("gesture", b.attributes["lexeme"])
+    poses = {k.sync: k.constraints for k in entry.for_hands(b.attributes.get("mode"))}
+    ready = poses.get("ready") or poses.get("stroke")
+    stroke = poses.get("stroke") or ready
+    after = poses.get("strokeEnd") or stroke
+    groups = sorted({c.body_group for c in stroke if isinstance(c, d.PositionConstraint)})
+    hands = {"rarm": "rhand", "larm": "lhand"}
+    rest = tuple(d.PoseTarget(g, REST_POSE) for g in groups) + \
+        tuple(d.PoseTarget(hands[g], REST_POSE) for g in groups if g in hands)
+    plan = {"ready": ready, "strokeStart": ready, "stroke": stroke, "strokeEnd": after, "relax": after, "end": rest}
+    return [(times[s], s, plan[s]) for s in plan if s in times]
+
+
+def _head(b: Behaviour, times, lexicon: Lexicon):
+    """The entry's look-at keys, scaled by ``amount``, its stroke repeated ``repetition`` times
+    between the solved stroke and strokeEnd."""
+    entry = lexicon.find("head", b.attributes["lexeme"])
+    neutral = getattr(lexicon, "neutral", (0.0, -2.0, 0.73))
+    amount = float(b.attributes.get("amount", 1.0) or 1.0)
+
+    def look(target):
+        return (d.LookAtConstraint("headNeck", tuple(n + (t - n) * amount for n, t in zip(neutral, target))),)
+
+    keys = [(times[s], s, look(neutral)) for s in ("ready", "strokeStart") if s in times]
+    repetition = max(int(float(b.attributes.get("repetition", 1) or 1)), 1)
+    nominal = entry.syncs
+    first = nominal["stroke"]
+    span = max(nominal["strokeEnd"] - first, 1e-3)  # one cycle's keys lie in [stroke, strokeEnd]
+    cycle = (times["strokeEnd"] - times["stroke"]) / repetition
+    for r in range(repetition):
+        for n, (sync, target) in enumerate(entry.keys):
+            fraction = min(max((nominal.get(sync, first) - first) / span, 0.0), 1.0)
+            at = times["stroke"] + (r + fraction) * cycle
+            label = sync if (r == 0 and sync == "stroke") or (r == repetition - 1 and sync != "stroke") else None
+            keys.append((at, label if label in times else None, look(target)))
+    for sync in ("strokeEnd", "relax", "end"):
+        if sync in times and not any(k[1] == sync for k in keys):
+            keys.append((times[sync], sync, look(neutral)))
+    return keys
+
+
+def _gaze(b: Behaviour, times, targets):
+    name = b.attributes.get("target", "")
+    if name not in targets:
+        raise LookupError(f"[NO_SUCH_TARGET] gaze '{b.id}': no target '{name}' (known: {', '.join(sorted(targets))})")
+    x, y, z = targets[name]
+    angle = math.radians(float(b.attributes.get("offsetAngle", 0.0) or 0.0))
+    dx, dz = DIRECTIONS.get((b.attributes.get("offsetDirection") or "RIGHT").upper(), (0, 0))
+    distance = math.hypot(x, y) or 1.0
+    target = (x + dx * distance * math.tan(angle), y, z + dz * distance * math.tan(angle))
+    group = INFLUENCE.get((b.attributes.get("influence") or "HEAD").upper(), "headNeck")
+    looking = (d.LookAtConstraint(group, target),)
+    ahead = (d.LookAtConstraint(group, TARGETS["ahead"]),)
+    if b.kind == "gazeShift":
+        return [(times["end"], "end", looking)]
+    return [(times["ready"], "ready", looking), (times["relax"], "relax", looking), (times["end"], "end", ahead)]
+
+
+def _face(b: Behaviour, times, lexicon: Lexicon):
+    amount = float(b.attributes.get("amount", 1.0) or 1.0)
+    if b.kind == "faceFacs":
+        unit = lexicon.units.get(str(b.attributes.get("au", "")).strip())
+        if unit is None:
+            raise LookupError(f"[CANNOT_CREATE_BEHAVIOR] faceFacs '{b.id}': no action unit "
+                              f"'{b.attributes.get('au')}' (known: {', '.join(sorted(lexicon.units, key=int))})")
+        morphs = dict(unit.morphs)
+        side = (b.attributes.get("side") or "BOTH").upper()
+        if side != "BOTH":
+            keep = "Left" if side == "LEFT" else "Right"
+            morphs = {m: w for m, w in morphs.items() if keep in m or ("Left" not in m and "Right" not in m)}
+    else:
+        morphs = dict(lexicon.find("face", b.attributes.get("lexeme", "")).morphs)
+    on = tuple(d.MorphTarget(m, min(w * amount, 1.51)) for m, w in morphs.items())
+    off = tuple(d.MorphTarget(m, 0.0) for m in morphs)
+    if not on:
+        return []
+    if b.kind == "faceShift":
+        return [(times["end"], "end", on)]
+    return [(times["attackPeak"], "attackPeak", on), (times["relax"], "relax", on), (times["end"], "end", off)]
+
+
+def _speech(b: Behaviour, times, plan):
+    start = times["start"]
+    keys, previous = [], None
+    visemes = list(plan.visemes)
+    for n, viseme in enumerate(visemes):  # open on each viseme, nearly closed between two
+        constraints = [d.MorphTarget(viseme.morph, viseme.weight)]
+        if previous and previous != viseme.morph:
+            constraints.append(d.MorphTarget(previous, 0.0))
+        keys.append((start + viseme.time, None, tuple(constraints)))
+        if n + 1 < len(visemes):
+            keys.append((start + (viseme.time + visemes[n + 1].time) / 2, None, (d.MorphTarget(viseme.morph, 0.1),)))
+        previous = viseme.morph
+    if previous:
+        keys.append((start + plan.duration, "end", (d.MorphTarget(previous, 0.0),)))
+    visemes = list(keys)  # the viseme keys alone
+    for sync in b.syncs:  # a channel-holding key at each mark: the viseme curve's own value there
+        if sync == "end" or sync not in times:
+            continue
+        before = [k for k in visemes if k[0] <= times[sync]]
+        morph = before[-1][2][0].morph if before else (plan.visemes[0].morph if plan.visemes else "Phonaah")
+        keys.append((times[sync], sync, (d.MorphTarget(morph, _curve(visemes, times[sync], morph)),)))
+    if "end" in times and not any(k[1] == "end" for k in keys):
+        keys.append((times["end"], "end", (d.MorphTarget("Phonaah", 0.0),)))
+    return keys
+
+
+def _curve(keys, t: float, morph: str) -> float:
+    """The value the morph ramps have for ``morph`` at ``t`` (linear between its keys, 0 before)."""
+    points = [(time, c.value) for time, _, constraints in keys for c in constraints
+              if isinstance(c, d.MorphTarget) and c.morph == morph]
+    points.sort()
+    value, last_t = 0.0, None
+    for time, v in points:
+        if time >= t:
+            return value if last_t is None else value + (v - value) * (t - last_t) / max(time - last_t, 1e-9)
+        value, last_t = v, time
+    return value

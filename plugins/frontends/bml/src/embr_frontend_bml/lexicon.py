@@ -1,0 +1,152 @@
+"""The lexicon: what a BML lexeme looks like on EMBR's key poses.
+
+Data files (``lexicon/*.toml`` in this package; more from the ``[frontends.bml] lexicons`` option,
+later files overriding earlier entries): gestures as key poses in EMBRScript constraint syntax tagged
+with the sync they are reached at, with nominal sync times; head movements as look-at targets; face
+lexemes, emotions and FACS action units as morph weights. Lookup is case-insensitive, by name or
+alias; an unknown lexeme names the closest.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import attrs
+
+from embr_kernel import description as d
+from embr_kernel.errors import EmbrError, did_you_mean
+
+HERE = Path(__file__).parent / "lexicon"
+
+
+@attrs.frozen
+class GestureKey:
+    sync: str
+    constraints: tuple  # description constraints (right hand unless mirrored)
+
+
+@attrs.frozen
+class Gesture:
+    name: str
+    hands: str  # "RH", "LH" or "2H": what it is made for
+    syncs: Mapping[str, float]  # nominal times from start
+    keys: tuple[GestureKey, ...]
+    description: str = ""
+    expressivity: Mapping[str, float] = attrs.field(factory=dict)
+    source: str = ""
+
+    def for_hands(self, mode: str | None) -> tuple[GestureKey, ...]:
+        """The key poses for ``mode`` (BML's LEFT_HAND, RIGHT_HAND, BOTH_HANDS; default: the entry's)."""
+        mode = (mode or {"LH": "LEFT_HAND", "2H": "BOTH_HANDS"}.get(self.hands, "RIGHT_HAND")).upper()
+        if mode == "LEFT_HAND":
+            return tuple(GestureKey(k.sync, tuple(mirror(c) for c in k.constraints)) for k in self.keys)
+        if mode == "BOTH_HANDS":
+            return tuple(GestureKey(k.sync, k.constraints + tuple(mirror(c) for c in k.constraints)) for k in self.keys)
+        return self.keys
+
+
+@attrs.frozen
+class HeadMovement:
+    name: str
+    syncs: Mapping[str, float]
+    keys: tuple[tuple[str, tuple[float, float, float]], ...]  # (sync, look-at target)
+    period: float
+    description: str = ""
+
+
+@attrs.frozen
+class Face:
+    name: str
+    morphs: Mapping[str, float]
+
+
+_SIDES = {"rarm": "larm", "larm": "rarm", "rhand": "lhand", "lhand": "rhand"}
+
+
+def mirror(c):
+    """A constraint for the other side: x negated, right ↔ left groups and joints."""
+    changes = {}
+    if hasattr(c, "body_group"):
+        changes["body_group"] = _SIDES.get(c.body_group, c.body_group)
+    if hasattr(c, "joint") and c.joint is not None:
+        changes["joint"] = _SIDES.get(c.joint, c.joint)
+    for field in ("target", "direction"):
+        if hasattr(c, field):
+            x, y, z = getattr(c, field)
+            changes[field] = (-x, y, z)
+    if isinstance(c, d.OrientationConstraint):
+        x, y, z = c.normal
+        changes["normal"] = (-x, y, z)
+    if isinstance(c, d.SwivelConstraint):
+        changes["angle"] = -c.angle
+    return attrs.evolve(c, **changes)
+
+
+class Lexicon:
+    def __init__(self, files: Iterable[Path] = ()):
+        self.gestures: dict[str, Gesture] = {}
+        self.heads: dict[str, HeadMovement] = {}
+        self.faces: dict[str, Face] = {}
+        self.units: dict[str, Face] = {}
+        self.names: dict[tuple[str, str], str] = {}  # (kind, lower-case name or alias) → name
+        self.files = [*sorted(HERE.glob("*.toml")), *[Path(f) for f in files]]
+        for path in self.files:
+            self._load(path)
+
+    def _load(self, path: Path) -> None:
+        try:
+            data = tomllib.loads(path.read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as error:
+            raise EmbrError(f"{path}: cannot read the lexicon: {error}") from None
+        for name, entry in data.get("gesture", {}).items():
+            keys = tuple(GestureKey(k["sync"], _constraints(k["embr"], f"{path}: gesture {name}"))
+                         for k in entry.get("key", ()))
+            self._add("gesture", name, entry.get("aliases", ()), Gesture(
+                name, entry.get("hands", "RH"), dict(entry["syncs"]), keys, entry.get("description", ""),
+                dict(entry.get("expressivity", {})), str(path)), self.gestures)
+        for name, entry in data.get("head", {}).items():
+            self._add("head", name, entry.get("aliases", ()), HeadMovement(
+                name, dict(entry["syncs"]), tuple((k["sync"], tuple(k["target"])) for k in entry["keys"]),
+                float(entry.get("period", 0.4)), entry.get("description", "")), self.heads)
+        for name, entry in data.get("face", {}).items():
+            self._add("face", name, entry.get("aliases", ()), Face(name, dict(entry.get("morphs", {}))), self.faces)
+        for unit, morphs in data.get("au", {}).items():
+            self.units[str(unit)] = Face(f"AU{unit}", dict(morphs))
+        if "neutral" in data:
+            self.neutral = tuple(data["neutral"])
+
+    def _add(self, kind: str, name: str, aliases, entry, table: dict) -> None:
+        table[name] = entry
+        for key in (name, *aliases):
+            self.names[(kind, key.lower())] = name
+
+    def find(self, kind: str, name: str):
+        """The entry of ``kind`` ("gesture", "head", "face") named or aliased ``name``."""
+        table = {"gesture": self.gestures, "head": self.heads, "face": self.faces}[kind]
+        real = self.names.get((kind, name.lower()))
+        if real is None:
+            known = [n for k, n in self.names if k == kind]
+            raise LookupError(f"unknown {kind} lexeme '{name}'{did_you_mean(name.lower(), known)}")
+        return table[real]
+
+
+def _constraints(text: str, where: str) -> tuple:
+    from embr_frontend_embrscript import parse
+    wrapped = "BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:0\nBEGIN K_POSE\nTIME_POINT:+100\n" + text + "END\nEND\n"
+    try:
+        script = parse(wrapped, where)
+    except Exception as error:  # a broken data file is the lexicon author's error, with its place
+        raise EmbrError(f"{where}: {error}") from None
+    return script.sequences[0].elements[0].constraints
+
+
+_DEFAULT: Lexicon | None = None
+
+
+def default_lexicon() -> Lexicon:
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = Lexicon()
+    return _DEFAULT

@@ -1,0 +1,334 @@
+"""Reading BML 1.0 safely into the :mod:`.model`, with located diagnostics.
+
+The XML is parsed with lxml without entity resolution, DTD loading or network access; a DOCTYPE
+that declares entities is refused, and so are files over :data:`MAX_BYTES` or nested deeper than
+libxml2's limit. Diagnostics have EMBRScript's form ``file:line:col: error|warning: [TYPE] message``
+with the source line; an *error* breaks the standard, a *warning* is valid BML not fully realizable.
+An undeclared namespace prefix is a located warning (the item is kept); XML that is not
+well-formed is ``PARSING_FAILURE`` and nothing runs.
+"""
+
+from __future__ import annotations
+
+import re
+
+from lxml import etree
+
+from embr_kernel import description as d
+from embr_kernel.errors import ScriptError, did_you_mean
+
+from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, SYNCS, Behaviour, Block, Constraint, \
+    Ref, SpeechSync
+
+MAX_BYTES = 8 * 1024 * 1024
+_CORE = (BML, CORE_EXTENSIONS)
+_ENTITY = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
+_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
+_OFFSET = re.compile(r"^(?P<ref>.*?)\s*(?P<offset>[+-]\s*(\d+(\.\d*)?|\.\d+))$")
+_NAME = re.compile(r"^[A-Za-z_][\w.\-]*$")
+
+ENUMERATIONS = {
+    ("gesture", "mode"): ("LEFT_HAND", "RIGHT_HAND", "BOTH_HANDS"),
+    ("pointing", "mode"): ("LEFT_HAND", "RIGHT_HAND", "BOTH_HANDS"),
+    ("gaze", "influence"): ("EYES", "NECK", "HEAD", "SHOULDER", "WAIST", "WHOLE"),
+    ("gazeShift", "influence"): ("EYES", "NECK", "HEAD", "SHOULDER", "WAIST", "WHOLE"),
+    ("gaze", "offsetDirection"): ("RIGHT", "LEFT", "UP", "DOWN", "UPRIGHT", "UPLEFT", "DOWNLEFT", "DOWNRIGHT",
+                                  "POLAR"),
+    ("gazeShift", "offsetDirection"): ("RIGHT", "LEFT", "UP", "DOWN", "UPRIGHT", "UPLEFT", "DOWNLEFT", "DOWNRIGHT",
+                                       "POLAR"),
+    ("faceFacs", "side"): ("LEFT", "RIGHT", "BOTH"),
+    ("stance", "type"): ("STANDING", "SITTING", "CROUCHING", "LYING"),
+    ("bml", "composition"): ("MERGE", "APPEND", "REPLACE"),
+}
+REQUIRED = {"gesture": ("lexeme",), "head": ("lexeme",), "faceLexeme": ("lexeme",), "faceFacs": ("au",),
+            "gaze": ("target",), "gazeShift": ("target",), "pointing": ("target",), "headDirectionShift": (),
+            "locomotion": ("target",)}
+
+
+class Reader:
+    """One file's reading: its lines (for columns and excerpts) and its diagnostics."""
+
+    def __init__(self, text: str, source: str):
+        self.source, self.lines = source, text.splitlines()
+        self.diagnostics: list[d.Diagnostic] = []
+
+    def line(self, number: int) -> str:
+        return self.lines[number - 1] if 0 < number <= len(self.lines) else ""
+
+    def report(self, severity: str, kind: str, message: str, line: int, column: int = 1) -> None:
+        self.diagnostics.append(d.Diagnostic(severity, d.Location(self.source, line, column),
+                                             f"[{kind}] {message}", self.line(line).strip()))
+
+    def column(self, element, attribute: str) -> tuple[int, int]:
+        """(column, line) of ``attribute=`` in the element's start tag (the tag's own if not found)."""
+        name = attribute.split("}")[-1]
+        for offset in range(0, 6):
+            text = self.line(element.sourceline + offset)
+            found = re.search(rf"(?<![\w:.-]){re.escape(name)}\s*=", text) or \
+                re.search(rf"[\w.-]+:{re.escape(name)}\s*=", text)
+            if found:
+                return found.start() + 1, element.sourceline + offset
+        return 1, element.sourceline
+
+    def at(self, element, attribute: str | None = None) -> d.Location:
+        if attribute is None:
+            text = self.line(element.sourceline)
+            return d.Location(self.source, element.sourceline, max(text.find("<") + 1, 1))
+        column, line = self.column(element, attribute)
+        return d.Location(self.source, line, column)
+
+
+def read(text: str, source: str) -> tuple[list[Block], list[d.Diagnostic]]:
+    """Every ``<bml>`` block of ``text`` (one, or several under any root) and the diagnostics.
+    Raises :class:`ScriptError` when the XML is not well-formed (``PARSING_FAILURE``)."""
+    reader = Reader(text, source)
+    root = _parse_xml(text, reader)
+    blocks = [root] if _local(root.tag) == "bml" else [e for e in root.iter() if _local(e.tag) == "bml"]
+    if not blocks:
+        reader.report("error", "PARSING_FAILURE", f"no <bml> block (the root is <{_local(root.tag)}>)",
+                      root.sourceline)
+        raise ScriptError(reader.diagnostics)
+    foreign = [b for b in blocks if _namespace(b.tag) != BML]
+    if foreign:
+        reader.report("error", "PARSING_FAILURE", f"this <bml> is not BML 1.0 (its namespace is "
+                      f"'{_namespace(foreign[0].tag) or 'none'}', not {BML}); the pre-1.0 dialects (SmartBody, "
+                      "Greta, EMBOTS) are not read yet", foreign[0].sourceline)
+        raise ScriptError(reader.diagnostics)
+    result = [_block(element, reader) for element in blocks]
+    return result, reader.diagnostics
+
+
+def _parse_xml(text: str, reader: Reader):
+    if text.lstrip()[:1] in ("{", "["):
+        reader.report("error", "PARSING_FAILURE", "this is JSON BML (as Performs writes it); it is not read yet", 1)
+        raise ScriptError(reader.diagnostics)
+    data = text.encode("utf-8")
+    if len(data) > MAX_BYTES:
+        reader.report("error", "PARSING_FAILURE", f"the file is larger than {MAX_BYTES // (1024 * 1024)} MiB", 1)
+        raise ScriptError(reader.diagnostics)
+    subset = _ENTITY.search(data)
+    if subset and b"<!ENTITY" in subset.group(1):
+        line = data.count(b"\n", 0, subset.start(1) + subset.group(1).index(b"<!ENTITY")) + 1
+        reader.report("error", "PARSING_FAILURE", "the document declares entities (<!ENTITY …>): refused "
+                                                 "(entity expansion is a known attack: XXE, 'billion laughs')", line)
+        raise ScriptError(reader.diagnostics)
+    options = dict(resolve_entities=False, load_dtd=False, no_network=True, dtd_validation=False, huge_tree=False,
+                   remove_comments=True, remove_pis=True)
+    strict = etree.XMLParser(**options)
+    try:
+        return etree.fromstring(data, strict)
+    except etree.XMLSyntaxError as error:
+        problems = [p for p in strict.error_log if p.level_name in ("ERROR", "FATAL")]  # this parse's own
+        if not problems or any(p.domain_name != "NAMESPACE" for p in problems):
+            line, column = error.position if error.position else (1, 1)
+            reader.report("error", "PARSING_FAILURE", f"not well-formed XML: {error.msg}", line or 1, column or 1)
+            raise ScriptError(reader.diagnostics) from None
+    parser = etree.XMLParser(recover=True, **options)  # only undeclared prefixes: read on, and say where
+    root = etree.fromstring(data, parser)
+    for problem in parser.error_log:
+        if problem.domain_name == "NAMESPACE":
+            found = re.search(r"prefix (\S+) for (\S+) on", problem.message)
+            what = f"'{found.group(1)}:{found.group(2)}'" if found else problem.message
+            reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                          f"undeclared namespace prefix in {what}: kept, not realized", problem.line, problem.column)
+    return root
+
+
+def _local(tag) -> str:
+    return tag.split("}")[-1] if isinstance(tag, str) else ""
+
+
+def _namespace(tag) -> str:
+    return tag[1:].split("}")[0] if isinstance(tag, str) and tag.startswith("{") else ""
+
+
+def _block(element, reader: Reader) -> Block:
+    block_id = element.get("id")
+    if not block_id:
+        reader.report("error", "PARSING_FAILURE", "<bml> needs an id", element.sourceline)
+        block_id = "?"
+    composition = (element.get("composition") or "MERGE").upper()
+    _enumerated(reader, element, "bml", "composition", composition)
+    extensions = {}
+    for name, value in element.attrib.items():
+        if _namespace(name) in (BMLA, BMLT, PROJECT) or ":" in name:
+            extensions[name] = value
+            if _namespace(name) != PROJECT:
+                column, line = reader.column(element, name)
+                reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                              f"<bml> attribute '{_pretty(name, element)}' is kept but not realized (yet)", line, column)
+    behaviours, constraints = [], []
+    seen: dict[str, int] = {}
+
+    def visit(parent, required: bool) -> None:
+        for child in parent:
+            if not isinstance(child.tag, str):
+                continue
+            tag, namespace = _local(child.tag), _namespace(child.tag)
+            if namespace in _CORE and tag == "required":
+                visit(child, True)
+            elif namespace in _CORE and tag == "constraint":
+                constraints.extend(_constraints(child, reader, required))
+            elif namespace in _CORE and tag in SYNCS:
+                behaviour = _behaviour(child, tag, reader, required)
+                if behaviour.id in seen:
+                    reader.report("error", "PARSING_FAILURE", f"behaviour id '{behaviour.id}' is used twice "
+                                  f"(first on line {seen[behaviour.id]})", child.sourceline)
+                else:
+                    seen[behaviour.id] = child.sourceline
+                behaviours.append(behaviour)
+            elif namespace in _CORE:
+                suggestion = did_you_mean(tag, list(SYNCS) + ["constraint", "required"])
+                reader.report("error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}",
+                              child.sourceline)
+            else:
+                known = namespace in KNOWN_NAMESPACES
+                reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
+                              f"<{_pretty(child.tag, child)}> ({'a known extension' if known else 'namespace ' + (namespace or 'none')})"
+                              " is kept but not realized", child.sourceline)
+                behaviours.append(Behaviour(f"{{{namespace}}}{tag}", child.get("id") or f"_custom{len(behaviours)}",
+                                            dict(child.attrib), {}, required=required, location=reader.at(child)))
+
+    visit(element, False)
+    return Block(block_id, element.get("characterId"), composition, tuple(behaviours), tuple(constraints),
+                 reader.source, reader.at(element), extensions)
+
+
+def _pretty(name: str, element=None) -> str:
+    """``prefix:local`` as the file writes it (its own prefix for the namespace, else a usual one)."""
+    namespace = _namespace(name)
+    if not namespace:
+        return name
+    written = {uri: prefix for prefix, uri in (element.nsmap if element is not None else {}).items() if prefix}
+    prefix = written.get(namespace) or {BMLA: "bmla", BMLT: "bmlt", CORE_EXTENSIONS: "ext", PROJECT: "embr"}.get(
+        namespace, namespace)
+    return f"{prefix}:{_local(name)}"
+
+
+def _enumerated(reader: Reader, element, kind: str, attribute: str, value: str | None) -> None:
+    allowed = ENUMERATIONS.get((kind, attribute))
+    if allowed and value is not None and value.upper() not in allowed:
+        column, line = reader.column(element, attribute)
+        reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\" is not one of {', '.join(allowed)}"
+                      f"{did_you_mean(value.upper(), allowed)}", line, column)
+
+
+def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
+    behaviour_id = element.get("id")
+    if not behaviour_id:
+        reader.report("error", "PARSING_FAILURE", f"<{kind}> needs an id", element.sourceline)
+        behaviour_id = f"_{kind}{element.sourceline}"
+    syncs = SYNCS[kind]
+    attributes, refs = {}, {}
+    for name, value in element.attrib.items():
+        namespace = _namespace(name)
+        if namespace and namespace not in _CORE:
+            column, line = reader.column(element, name)
+            if namespace != PROJECT:
+                reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                              f"attribute '{_pretty(name, element)}' of <{kind}> is kept but not realized", line, column)
+            attributes[name] = value
+            continue
+        name = _local(name)
+        if ":" in name:  # an undeclared prefix, already reported
+            attributes[name] = value
+        elif name in syncs or (kind == "speech" and name in ("start", "end")):
+            ref = parse_ref(value, reader, element, name)
+            if ref is not None:
+                refs[name] = ref
+        elif name != "id":
+            attributes[name] = value
+            _enumerated(reader, element, kind, name, value)
+    for needed in REQUIRED.get(kind, ()):
+        if needed not in attributes:
+            reader.report("error", "PARSING_FAILURE", f"<{kind} id=\"{behaviour_id}\"> needs the attribute {needed}",
+                          element.sourceline)
+    text, speech_syncs = "", ()
+    if kind == "speech":
+        text, speech_syncs = _speech_text(element, reader)
+    children = tuple((_local(c.tag), dict(c.attrib)) for c in element if isinstance(c.tag, str)
+                     and _local(c.tag) != "text")
+    for tag, attrs_ in children:
+        if tag == "stance" and "type" in attrs_:
+            child = next(c for c in element if isinstance(c.tag, str) and _local(c.tag) == "stance")
+            _enumerated(reader, child, "stance", "type", attrs_["type"])
+    return Behaviour(kind, behaviour_id, attributes, refs, text, speech_syncs, children, required, reader.at(element))
+
+
+def _speech_text(element, reader: Reader) -> tuple[str, tuple[SpeechSync, ...]]:
+    text_element = next((c for c in element if isinstance(c.tag, str) and _local(c.tag) == "text"), None)
+    if text_element is None:
+        reader.report("error", "PARSING_FAILURE", "<speech> needs a <text>", element.sourceline)
+        return "", ()
+    parts, syncs, seen = [text_element.text or ""], [], set()
+    for child in text_element:
+        if isinstance(child.tag, str) and _local(child.tag) == "sync":
+            sync_id = child.get("id")
+            if not sync_id:
+                reader.report("error", "PARSING_FAILURE", "<sync> needs an id", child.sourceline)
+            elif sync_id in seen or sync_id in ("start", "end"):
+                reader.report("error", "PARSING_FAILURE", f"speech sync id '{sync_id}' is used twice", child.sourceline)
+            else:
+                seen.add(sync_id)
+                syncs.append(SpeechSync(sync_id, len(_plain("".join(parts))), reader.at(child)))
+        elif isinstance(child.tag, str):
+            reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
+                          f"<{_pretty(child.tag)}> inside a speech's text is read as its text", child.sourceline)
+            parts.append(child.xpath("string()"))
+        parts.append(child.tail or "")
+    return _plain("".join(parts)), tuple(syncs)
+
+
+def _plain(text: str) -> str:
+    return re.sub(r"\s+", " ", text).lstrip()
+
+
+def _constraints(element, reader: Reader, required: bool) -> list[Constraint]:
+    result = []
+    for child in element:
+        if not isinstance(child.tag, str):
+            continue
+        kind = _local(child.tag)
+        if kind not in ("synchronize", "before", "after"):
+            reader.report("error", "PARSING_FAILURE", f"<{kind}> in a <constraint>: expected synchronize, before or "
+                          f"after{did_you_mean(kind, ('synchronize', 'before', 'after'))}", child.sourceline)
+            continue
+        ref = parse_ref(child.get("ref"), reader, child, "ref") if child.get("ref") is not None else None
+        if kind != "synchronize" and ref is None:
+            reader.report("error", "PARSING_FAILURE", f"<{kind}> needs a ref", child.sourceline)
+            continue
+        syncs = []
+        for sync in child:
+            if isinstance(sync.tag, str) and _local(sync.tag) == "sync":
+                parsed = parse_ref(sync.get("ref"), reader, sync, "ref")
+                if parsed is not None:
+                    syncs.append(parsed)
+        result.append(Constraint(kind, ref, tuple(syncs), required, element.get("id"), reader.at(child)))
+    return result
+
+
+def parse_ref(value: str | None, reader: Reader, element, attribute: str) -> Ref | None:
+    """``[block:]behaviour:sync[:n][±offset]`` or a number of seconds; None (and an error) if bad."""
+    location = reader.at(element, attribute)
+    if value is None:
+        reader.report("error", "PARSING_FAILURE", f"<{_local(element.tag)}> needs {attribute}", location.line,
+                      location.column)
+        return None
+    text = value.strip()
+    if _NUMBER.match(text):
+        return Ref(None, None, float(text), text=text, location=location)
+    offset, body = 0.0, text
+    found = _OFFSET.match(text)
+    if found and ":" in found.group("ref"):
+        body, offset = found.group("ref"), float(found.group("offset").replace(" ", ""))
+    parts = [p.strip() for p in body.split(":")]
+    occurrence, block = 1, None
+    if len(parts) >= 3 and parts[-1].isdigit():
+        occurrence, parts = int(parts[-1]), parts[:-1]
+    if len(parts) == 3:
+        block, parts = parts[0], parts[1:]
+    if len(parts) != 2 or not all(_NAME.match(p) for p in parts) or (block is not None and not _NAME.match(block)):
+        reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\": expected a time in seconds or "
+                      "[block:]behaviour:sync[:n][+-offset]", location.line, location.column)
+        return None
+    return Ref(parts[0], parts[1], offset, block, occurrence, text, location)

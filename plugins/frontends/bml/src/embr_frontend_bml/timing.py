@@ -1,0 +1,265 @@
+"""A block's timing: its behaviours' sync points as a system of difference constraints, solved.
+
+Each behaviour brings its syncs in the standard's order with nominal phase durations (from the
+lexicon, the speech plan, or the defaults here) and phase weights (stroke stiff, preparation and
+retraction soft, holds cheap); a motion phase lasts at least half its nominal time (holds may vanish);
+a speech's marks are rigid. Each sync attribute (``start="h2:start-2"``)
+and each ``<constraint>`` adds differences: ``synchronize`` (=), ``before`` (≤), ``after`` (≥), the
+standard's reading (a fixture's comment that says otherwise loses: the test says why). No sync is
+before the block's start.
+
+When the system is infeasible, the constraint of a non-required behaviour on the conflict that was
+written last is given up — its behaviour is dropped (``IMPOSSIBLE_TO_SCHEDULE``), with every
+behaviour that refers to it — and the block is solved again; a conflict among ``<required>`` parts
+fails the block, naming each constraint on the cycle with its place.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+
+import attrs
+
+from embr_kernel import description as d
+from embr_kernel.speech import SpeechPlan, SpeechRequest, estimate
+
+from .lexicon import Lexicon
+from .model import Block, Behaviour, Ref
+from .solver import ORIGIN, Difference, Infeasible, Phase, equal, solve
+
+STIFF, SOFT, CHEAP = 10.0, 1.0, 0.1
+#: Nominal sync times (seconds from start) of behaviours the lexicon does not time.
+DEFAULT_SYNCS = {
+    "gaze": {"ready": 0.3, "relax": 1.3, "end": 1.6},
+    "gazeShift": {"end": 0.4},
+    "faceLexeme": {"attackPeak": 0.25, "relax": 1.0, "end": 1.3},
+    "faceFacs": {"attackPeak": 0.25, "relax": 1.0, "end": 1.3},
+    "faceShift": {"end": 0.3},
+    "posture": {"ready": 1.0, "relax": 2.0, "end": 3.0},
+    "postureShift": {"end": 1.5},
+    "locomotion": {"ready": 0.5, "relax": 2.5, "end": 3.0},
+    "wait": {"end": 0.0},
+    "pointing": {"ready": 0.35, "strokeStart": 0.4, "stroke": 0.6, "strokeEnd": 0.9, "relax": 1.0, "end": 1.4},
+    "headDirectionShift": {"ready": 0.2, "strokeStart": 0.2, "stroke": 0.4, "strokeEnd": 0.4, "relax": 0.4,
+                           "end": 0.5},
+}
+GESTURE_WEIGHTS = {("start", "ready"): SOFT, ("ready", "strokeStart"): CHEAP, ("strokeStart", "stroke"): STIFF,
+                   ("stroke", "strokeEnd"): STIFF, ("strokeEnd", "relax"): CHEAP, ("relax", "end"): SOFT}
+HOLDS = {("ready", "relax"), ("attackPeak", "relax"), ("start", "end")}
+CHEAP_PHASES = {("ready", "strokeStart"), ("strokeEnd", "relax")}
+SHORTEST = 0.5  # a motion phase lasts at least this fraction of its nominal time (hard)
+
+
+@attrs.frozen
+class Schedule:
+    block: Block
+    times: Mapping[tuple[str, str], float]  # (behaviour, sync) → seconds from the block's start
+    realized: tuple[Behaviour, ...]
+    dropped: Mapping[str, str]  # behaviour id → why
+    speech: Mapping[str, SpeechPlan]
+    differences: tuple[Difference, ...]
+    diagnostics: tuple[d.Diagnostic, ...]
+
+    def time(self, behaviour: str, sync: str) -> float:
+        return self.times[(behaviour, sync)]
+
+
+class BlockFailed(Exception):
+    def __init__(self, diagnostics):
+        super().__init__("; ".join(x.message for x in diagnostics))
+        self.diagnostics = diagnostics
+
+
+def var(behaviour: str, sync: str) -> str:
+    return f"{behaviour}:{sync}"
+
+
+def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPlan]) -> dict[str, float] | str:
+    """The behaviour's nominal sync times, or why it cannot be made (an unknown lexeme)."""
+    kind = behaviour.kind
+    if kind == "speech":
+        plan = plans[behaviour.id]
+        return {"start": 0.0, **dict(plan.marks), "end": plan.duration}
+    try:
+        if kind == "gesture":
+            syncs = dict(lexicon.find("gesture", behaviour.attributes.get("lexeme", "")).syncs)
+        elif kind == "head":
+            entry = lexicon.find("head", behaviour.attributes.get("lexeme", ""))
+            syncs = dict(entry.syncs)
+            extra = (int(float(behaviour.attributes.get("repetition", 1) or 1)) - 1) * entry.period
+            syncs = {s: t + (extra if s in ("strokeEnd", "relax", "end") else 0.0) for s, t in syncs.items()}
+        elif kind == "faceLexeme":
+            lexicon.find("face", behaviour.attributes.get("lexeme", ""))
+            syncs = dict(DEFAULT_SYNCS[kind])
+        else:
+            syncs = dict(DEFAULT_SYNCS.get(kind, {"end": 1.0}))
+    except LookupError as error:
+        return str(error)
+    return {"start": 0.0, **syncs}
+
+
+def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
+             other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None) -> Schedule:
+    """Solve ``block``'s timing. Raises :class:`BlockFailed` if its required parts cannot be met."""
+    diagnostics: list[d.Diagnostic] = []
+    plans = {b.id: planner(SpeechRequest(b.text, tuple((s.id, s.offset) for s in b.speech_syncs)))
+             for b in block.behaviours if b.kind == "speech"}
+    syncs: dict[str, dict[str, float]] = {}
+    dropped: dict[str, str] = {}
+    for b in block.behaviours:
+        if b.kind.startswith("{"):
+            dropped[b.id] = "a custom behaviour"
+            continue
+        made = nominal(b, lexicon, plans)
+        if isinstance(made, str):
+            _report(diagnostics, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")
+            dropped[b.id] = made
+        else:
+            syncs[b.id] = made
+
+    def problem(b: Behaviour, ref: Ref, message: str) -> None:
+        where = ref.location or b.location
+        diagnostics.append(d.Diagnostic("error", where or d.Location(block.source, 0),
+                                        f"[IMPOSSIBLE_TO_SCHEDULE] {message}"))
+
+    while True:  # drop what cannot be scheduled, then solve what is left
+        active = [b for b in block.behaviours if b.id in syncs and b.id not in dropped]
+        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {})
+        if any(b.required and b.id in dropped for b in block.behaviours):
+            failed = [b for b in block.behaviours if b.required and b.id in dropped]
+            _report(diagnostics, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
+                    f"required behaviour '{failed[0].id}' cannot be realized ({dropped[failed[0].id]}): the block fails")
+            raise BlockFailed(diagnostics)
+        if len(active) != len([b for b in block.behaviours if b.id in syncs and b.id not in dropped]):
+            continue
+        variables = [ORIGIN] + [var(b.id, s) for b in active for s in syncs[b.id]]
+        try:
+            times = solve(variables, differences, phases, [var(b.id, "start") for b in active])
+        except Infeasible as conflict:
+            culprits = [c for c in conflict.cycle if c.owner is not None and not c.required]
+            if not culprits:
+                for c in conflict.cycle:
+                    diagnostics.append(d.Diagnostic("error", _location(c, block), f"[IMPOSSIBLE_TO_SCHEDULE] "
+                                                    f"required constraints conflict: {c.why}"))
+                raise BlockFailed(diagnostics) from None
+            last = max(culprits, key=lambda c: _order(c, block))
+            owner = block.behaviour(last.owner)
+            why = "; ".join(c.why for c in conflict.cycle if c.owner is not None)
+            if owner is None:  # a <constraint> element: give up that constraint alone
+                diagnostics.append(d.Diagnostic("warning", _location(last, block),
+                                                f"[IMPOSSIBLE_TO_SCHEDULE] constraint dropped: {why}"))
+                dropped[last.owner] = why
+                continue
+            _report(diagnostics, owner, "warning", "IMPOSSIBLE_TO_SCHEDULE",
+                    f"'{owner.id}' is dropped: its timing conflicts with the block's ({why})")
+            dropped[owner.id] = why
+            continue
+        break
+    result = {(b.id, s): times[var(b.id, s)] for b in active for s in syncs[b.id]}
+    return Schedule(block, result, tuple(active), dropped, plans, tuple(differences), tuple(diagnostics))
+
+
+def _system(block: Block, active, syncs, problem, dropped, other_blocks):
+    differences: list[Difference] = []
+    phases: list[Phase] = []
+    known = {b.id: b for b in active}
+    for b in active:
+        names = list(syncs[b.id])
+        order = [s for s in b.syncs if s in syncs[b.id]]
+        for s in names:  # no sync before the block's start
+            differences.append(Difference(var(b.id, s), ORIGIN, 0.0, f"{b.id}:{s} ≥ 0"))
+        for first, second in zip(order, order[1:]):
+            differences.append(Difference(var(b.id, second), var(b.id, first), 0.0,
+                                          f"{b.id}: {first} ≤ {second}", owner=None))
+            span = syncs[b.id][second] - syncs[b.id][first]
+            if b.kind == "speech":  # rigid
+                differences += equal(var(b.id, first), var(b.id, second), span, why=f"{b.id}: speech timing")
+            else:
+                hold = (first, second) in HOLDS or (first, second) in CHEAP_PHASES or b.kind in ("wait",)
+                weight = GESTURE_WEIGHTS.get((first, second), CHEAP if hold else SOFT)
+                phases.append(Phase(var(b.id, first), var(b.id, second), span, weight))
+                if not hold and span > 0:  # a motion takes at least half its nominal time
+                    differences.append(Difference(var(b.id, second), var(b.id, first), -SHORTEST * span,
+                                                  f"{b.id}: {first} → {second} ≥ {SHORTEST * span:.3g} s"))
+        for sync, ref in b.refs.items():
+            target = _resolve(ref, b, known, syncs, dropped, problem, block, other_blocks)
+            if target is None:
+                if b.id not in dropped:
+                    dropped[b.id] = f"{sync}=\"{ref}\" cannot be resolved"
+                continue
+            anchor, offset = target
+            differences += equal(anchor, var(b.id, sync), offset, why=f"{b.id}:{sync} = {ref}",
+                                 location=str(ref.location or b.location), owner=b.id, required=b.required)
+    for number, constraint in enumerate(block.constraints):
+        key = f"@constraint{number}"
+        if key in dropped:
+            continue
+        points = []
+        for ref in ([constraint.ref] if constraint.ref else []) + list(constraint.syncs):
+            target = _resolve_sync(ref, known, syncs, dropped, other_blocks)
+            if target is None:
+                points = None
+                break
+            points.append(target)
+        if not points or len(points) < 2:
+            continue
+        info = dict(location=str(constraint.location), owner=key, required=constraint.required)
+        (anchor, offset0), rest = points[0], points[1:]
+        for (point, offset), ref in zip(rest, constraint.syncs if constraint.ref else constraint.syncs[1:]):
+            why = f"{constraint.kind}: {ref} vs {constraint.ref or constraint.syncs[0]}"
+            if constraint.kind == "synchronize":  # point + offset = anchor + offset0
+                differences += equal(anchor, point, offset0 - offset, why=why, **info)
+            elif constraint.kind == "before":  # point + offset ≤ anchor + offset0
+                differences.append(Difference(anchor, point, offset0 - offset, why, **info))
+            else:  # after: point + offset ≥ anchor + offset0
+                differences.append(Difference(point, anchor, offset - offset0, why, **info))
+    return differences, phases
+
+
+def _resolve_sync(ref: Ref, known, syncs, dropped, other_blocks):
+    if ref.absolute:
+        return ORIGIN, ref.offset
+    if ref.block is not None:
+        times = other_blocks.get(ref.block, {})
+        t = times.get((ref.behaviour, ref.sync))
+        return (ORIGIN, t + ref.offset) if t is not None else None
+    if ref.behaviour not in known or ref.sync not in syncs.get(ref.behaviour, {}):
+        return None
+    return var(ref.behaviour, ref.sync), ref.offset
+
+
+def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Block, other_blocks):
+    found = _resolve_sync(ref, known, syncs, dropped, other_blocks)
+    if found is not None:
+        return found
+    if ref.block is not None and ref.block not in other_blocks:
+        problem(b, ref, f"'{ref}': no block '{ref.block}' is known (running or finished)")
+    elif ref.behaviour in dropped:
+        problem(b, ref, f"'{ref}' refers to '{ref.behaviour}', which is dropped: so is '{b.id}'")
+    elif block.behaviour(ref.behaviour) is None:
+        problem(b, ref, f"'{ref}': no behaviour '{ref.behaviour}' in block '{block.id}'")
+    else:
+        target = block.behaviour(ref.behaviour)
+        problem(b, ref, f"'{ref}': {target.kind} '{target.id}' has no sync '{ref.sync}' "
+                        f"(its syncs: {', '.join(target.syncs)})")
+    return None
+
+
+def _report(diagnostics, b: Behaviour, severity: str, kind: str, message: str) -> None:
+    diagnostics.append(d.Diagnostic(severity, b.location or d.Location("<bml>", 0), f"[{kind}] {message}"))
+
+
+def _location(c: Difference, block: Block):
+    if c.location:
+        source, _, rest = c.location.rpartition(":")
+        source, _, line = source.rpartition(":")
+        try:
+            return d.Location(source, int(line), int(rest))
+        except ValueError:
+            pass
+    return block.location or d.Location(block.source, 0)
+
+
+def _order(c: Difference, block: Block) -> tuple:
+    location = _location(c, block)
+    return (location.line, location.column)

@@ -1,0 +1,279 @@
+"""The BML 1.0 front-end: located diagnostics, the solver against the corpus fixtures' oracles,
+compilation to EMBRScript, and baking on the default character."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from embr_kernel import description as d
+from embr_kernel.errors import ScriptError
+
+from .conftest import run_embr
+
+bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
+from embr_frontend_bml.solver import ORIGIN, Difference, Infeasible, Phase, equal, negative_cycle, solve  # noqa: E402
+
+FIXTURES = "corpus/bml/saiba-OpenBMLParser/bmltest"
+
+
+def solved(shared, name):
+    path = shared / FIXTURES / name
+    schedules, diagnostics = bml.solve_text(path.read_text(), str(path))
+    (schedule,) = schedules
+    return schedule, diagnostics
+
+
+def t(schedule, ref):
+    behaviour, sync = ref.split(":")
+    return schedule.time(behaviour, sync)
+
+
+# -- diagnostics ------------------------------------------------------------------------------------
+
+def test_not_well_formed_xml_is_a_parsing_failure_and_nothing_runs(shared):
+    path = shared / FIXTURES / "testinvalidxml.xml"
+    with pytest.raises(ScriptError) as error:
+        bml.parse(path.read_text(), str(path))
+    (diagnostic,) = error.value.diagnostics
+    assert (diagnostic.location.line, diagnostic.location.column) == (26, 10)
+    assert diagnostic.message.startswith("[PARSING_FAILURE]") and diagnostic.severity == "error"
+
+
+def test_an_undeclared_prefix_is_a_located_warning_and_the_nod_still_runs(shared):
+    schedule, diagnostics = solved(shared, "testnod_unknownattributes.xml")
+    (warning,) = diagnostics
+    assert warning.severity == "warning" and (warning.location.line, warning.location.column) == (12, 62)
+    assert "unknownns:unknownattr" in warning.message
+    assert t(schedule, "nod1:start") == 0.0
+
+
+def test_an_unknown_sync_drops_the_behaviour_and_the_speech_plays(shared):
+    schedule, diagnostics = solved(shared, "testspeech_unknownsync.xml")
+    (error,) = diagnostics
+    assert error.severity == "error" and error.location.line == 15 and "speech1:unknown" in error.message
+    assert [b.id for b in schedule.realized] == ["speech1"] and "nod1" in schedule.dropped
+
+
+def test_an_unknown_behaviour_is_named(shared):
+    _, diagnostics = solved(shared, "testspeech_unknownbehavior.xml")
+    (error,) = diagnostics
+    assert error.location.line == 10 and "unknownbeh" in error.message
+
+
+def test_refused_inputs_fail_in_bounded_time(tmp_path):
+    entities = ('<?xml version="1.0"?><!DOCTYPE bml [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;">]>'
+                '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b">&b;</bml>')
+    external = ('<?xml version="1.0"?><!DOCTYPE bml [<!ENTITY x SYSTEM "file:///etc/passwd">]>'
+                '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b">&x;</bml>')
+    deep = '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b">' + "<a>" * 10_000 + "</a>" * 10_000 + "</bml>"
+    huge = '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b">' + " " * (100 * 1024 * 1024) + "</bml>"
+    for text in (entities, external, deep, huge):
+        with pytest.raises(ScriptError, match="PARSING_FAILURE"):
+            bml.parse(text, "attack.xml")
+
+
+# -- the fixtures' oracles -------------------------------------------------------------------------
+
+def test_required_chain_of_offsets(shared):
+    schedule, _ = solved(shared, "testrequiredbeh.xml")
+    assert [t(schedule, f"h{i}:start") for i in range(1, 5)] == pytest.approx([4, 6, 8, 10])
+
+
+def test_two_speeches_timed_by_their_sync_marks(shared):
+    schedule, _ = solved(shared, "testspeech_synctimed2x_required.xml")
+    assert t(schedule, "speech1:s1") == pytest.approx(10) and t(schedule, "speech2:s1") == pytest.approx(20)
+    assert t(schedule, "speech1:start") < 10 and t(schedule, "speech2:start") < 20
+
+
+def test_speech_relative_offsets(shared):
+    schedule, _ = solved(shared, "testspeechrel_offsets.xml")
+    assert t(schedule, "speech1:start") == pytest.approx(4) and t(schedule, "nod2:start") == pytest.approx(2)
+    assert t(schedule, "speech2:start") == pytest.approx(t(schedule, "speech1:end") + 5)
+    assert t(schedule, "nod2:end") == pytest.approx(t(schedule, "speech2:end") + 3)
+
+
+def test_offset_chain_after_a_speech_mark(shared):
+    schedule, _ = solved(shared, "testoffsetchainneg.xml")
+    assert t(schedule, "speech1:start") == 0.0
+    assert t(schedule, "h1:start") == pytest.approx(t(schedule, "speech1:s1")) and t(schedule, "h1:start") > 0
+    for a, b in (("h2:start", "h1:end"), ("h3:start", "h2:end"), ("h4:start", "h3:end")):
+        assert t(schedule, a) == pytest.approx(t(schedule, b))
+
+
+def test_time_shift_speech_after_the_nod(shared):
+    schedule, _ = solved(shared, "testtimeshift.xml")
+    assert t(schedule, "nod1:start") == 0.0 and t(schedule, "speech1:start") == pytest.approx(t(schedule, "nod1:end"))
+
+
+def test_wait_between_two_speeches(shared):
+    schedule, _ = solved(shared, "waitdoublesync.xml")
+    assert t(schedule, "w1:start") == pytest.approx(0) and t(schedule, "speech1:start") == pytest.approx(0)
+    assert t(schedule, "w1:end") == pytest.approx(t(schedule, "speech1:end")) == pytest.approx(
+        t(schedule, "speech2:start"))
+
+
+def test_posture_shift_times(shared):
+    schedule, _ = solved(shared, "testpostureshift.xml")
+    assert (t(schedule, "shift1:start"), t(schedule, "shift1:end")) == pytest.approx((0, 3))
+
+
+def test_before_and_after_read_as_the_standard_says(shared):
+    # <before ref="R"><sync ref="S"/></before>: S happens before R (the fixture's comment says the
+    # reverse; the standard wins: "the syncs … occur before the ref").
+    schedule, _ = solved(shared, "before.xml")
+    assert t(schedule, "beat1:stroke") + 2 <= t(schedule, "speech1:sync4") + 1e-9
+    assert t(schedule, "nod1:stroke") <= t(schedule, "speech1:sync4") + 1e-9
+    schedule, _ = solved(shared, "after.xml")
+    assert t(schedule, "beat1:stroke") + 2 >= t(schedule, "speech1:sync4") - 1e-9
+    assert t(schedule, "nod1:stroke") >= t(schedule, "speech1:sync4") - 1e-9
+    schedule, _ = solved(shared, "afterunify_offset.xml")
+    assert t(schedule, "beat1:end") >= t(schedule, "speech1:sync4") + 5 - 1e-9
+    assert t(schedule, "nod1:end") + 1 >= t(schedule, "speech1:sync4") + 5 - 1e-9
+
+
+# -- the solver ------------------------------------------------------------------------------------
+
+def test_the_solver_finds_the_negative_cycle_and_names_its_constraints():
+    variables = [ORIGIN, "a", "b", "c"]
+    system = [*equal("a", "b", 1.0, why="b = a + 1", location="x.xml:3:1"),
+              Difference("c", "a", -2.0, "a ≤ c − 2", "x.xml:4:1"),
+              Difference("b", "c", 0.0, "c ≤ b", "x.xml:5:1")]
+    cycle = negative_cycle(variables, system)
+    assert {c.why for c in cycle} == {"b = a + 1", "a ≤ c − 2", "c ≤ b"}
+    with pytest.raises(Infeasible, match="x.xml:4:1: a ≤ c − 2"):
+        solve(variables, system, [])
+
+
+def test_the_solver_meets_every_constraint_and_prefers_nominal_phases_on_random_systems():
+    from scipy.optimize import linprog
+    rng = np.random.default_rng(0)
+    for size in (10, 200, 2000):
+        variables = [ORIGIN] + [f"v{i}" for i in range(size)]
+        order = rng.permutation(size)
+        system, phases = [], []
+        for position, (i, j) in enumerate(zip(order, order[1:])):  # a chain with nominal gaps, some pinned
+            a, b = f"v{i}", f"v{j}"
+            phases.append(Phase(a, b, float(rng.uniform(0.1, 1.0)), 1.0))
+            system.append(Difference(b, a, 0.0, f"{a} ≤ {b}"))
+            if rng.random() < 0.05:  # pinned in chain order, so the system stays feasible
+                system += equal(ORIGIN, b, 0.4 * (position + 1), why=f"{b} pinned")
+        times = solve(variables, system, phases)
+        for c in system:
+            assert times[c.later] - times[c.earlier] <= c.bound + 1e-6
+        if size == 10:  # against a plain LP of the same problem
+            index = {v: k for k, v in enumerate(variables)}
+            n, p = len(variables), len(phases)
+            a_ub = np.zeros((len(system), n + 2 * p))
+            for r, c in enumerate(system):
+                a_ub[r, index[c.later]] += 1
+                a_ub[r, index[c.earlier]] -= 1
+            a_eq = np.zeros((p, n + 2 * p))
+            for r, ph in enumerate(phases):
+                a_eq[r, [index[ph.end], index[ph.begin], n + 2 * r, n + 2 * r + 1]] = [1, -1, -1, 1]
+            cost = np.r_[np.zeros(n), np.ones(2 * p)]
+            plain = linprog(cost, a_ub, [c.bound for c in system], a_eq, [ph.nominal for ph in phases],
+                            [(0, 0)] + [(0, None)] * (n - 1 + 2 * p))
+            ours = sum(abs(times[ph.end] - times[ph.begin] - ph.nominal) for ph in phases)
+            assert ours == pytest.approx(plain.fun, abs=1e-6)
+
+
+def test_a_conflict_outside_required_drops_only_the_culprit():
+    text = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b1">\n'
+            '  <head id="h1" lexeme="NOD" start="2"/>\n'
+            '  <head id="h2" lexeme="NOD" start="h1:end" end="h1:start"/>\n'
+            '  <gesture id="g1" lexeme="BEAT" stroke="h1:stroke"/>\n</bml>')
+    schedules, diagnostics = bml.solve_text(text, "conflict.xml")
+    (schedule,) = schedules
+    assert sorted(b.id for b in schedule.realized) == ["g1", "h1"] and "h2" in schedule.dropped
+    assert any("IMPOSSIBLE_TO_SCHEDULE" in x.message and x.location.line == 3 for x in diagnostics)
+    required = text.replace('  <head id="h2"', '  <required><head id="h2"').replace(
+        'end="h1:start"/>', 'end="h1:start"/></required>')
+    with pytest.raises(ScriptError, match="required"):
+        bml.solve_text(required, "conflict.xml")
+
+
+# -- compilation and baking ------------------------------------------------------------------------
+
+def corpus_bml_files(shared):
+    return sorted(p for p in (shared / "corpus/bml").rglob("*.xml") if "pre-1.0" not in p.parts)
+
+
+def test_the_compiled_embrscript_checks_and_parses_back_to_the_same_description(shared):
+    from embr_frontend_embrscript import format_script, parse
+    for path in corpus_bml_files(shared):
+        if path.name == "testinvalidxml.xml":
+            continue
+        script = bml.parse(path.read_text(), str(path))
+        text = format_script(script)
+        again = parse(text, "compiled.embr")
+        assert again.items == script.items, path.name
+
+
+def test_a_block_bakes_and_its_syncs_are_reached_within_a_frame_of_the_solver(shared):
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel.engine import Engine, EventLog
+    path = shared / FIXTURES / "testrequiredbeh.xml"
+    schedule, _ = solved(shared, "testrequiredbeh.xml")
+    engine = Engine()
+    log = EventLog()
+    engine.subscribe(log)
+    engine.submit(path.read_text(), str(path))
+    track = engine.bake(None, 60)["Amber"]
+    reached = {fid: e.actual for e in log.events if e.kind == "key" for fid in e.feedback_ids}
+    for h in ("h1", "h2", "h3", "h4"):
+        assert abs(reached[f"bml1:{h}:stroke"] - t(schedule, f"{h}:stroke")) <= 1 / 60 + 1e-9
+    head = track.local_rotation[:, track.joint_names.index("head")]
+    stroke = track.frame_at(t(schedule, "h2:stroke"))
+    pitch = np.degrees(2 * np.arccos(np.clip(np.abs(head @ head[0]), 0, 1)))
+    assert pitch[stroke] == pytest.approx(pitch[stroke - 10:stroke + 10].max(), abs=1.0)  # the nod's extreme
+
+
+def test_embr_check_reads_the_bml_corpus_without_a_traceback(shared):
+    result = run_embr("check", str(shared / "corpus/bml"))
+    assert "Traceback" not in result.stderr and "internal error" not in result.stderr
+    assert "testinvalidxml.xml:26:10: error: [PARSING_FAILURE]" in result.stderr
+
+
+def test_embr_bml_solve_and_compile(shared):
+    path = shared / FIXTURES / "testrequiredbeh.xml"
+    solved_ = run_embr("bml", "solve", str(path), "--json")
+    assert solved_.returncode == 0, solved_.stderr
+    import json
+    (block,) = json.loads(solved_.stdout)
+    assert block["syncs"]["h1:start"] == 4.0 and "h1:start = h2:start-2" in block["binding"]
+    compiled = run_embr("bml", "compile", str(path))
+    assert compiled.returncode == 0 and "FEEDBACK_ID:bml1:h1:stroke" in compiled.stdout
+
+
+def test_the_lexicon_has_the_gestures_heads_faces_and_units_it_promises():
+    lexicon = bml.Lexicon()
+    assert len(lexicon.gestures) >= 25 and "BEAT" in lexicon.gestures
+    assert {"NOD", "SHAKE", "TILT_LEFT", "TILT_RIGHT", "TOSS"} <= set(lexicon.heads)
+    core = {"OBLIQUE_BROWS", "RAISE_BROWS", "RAISE_LEFT_BROW", "RAISE_RIGHT_BROW", "LOWER_BROWS", "LOWER_LEFT_BROW",
+            "LOWER_RIGHT_BROW", "LOWER_MOUTH_CORNERS", "LOWER_LEFT_MOUTH_CORNER", "LOWER_RIGHT_MOUTH_CORNER",
+            "RAISE_MOUTH_CORNERS", "RAISE_RIGHT_MOUTH_CORNER", "RAISE_LEFT_MOUTH_CORNER", "OPEN_MOUTH", "OPEN_LIPS",
+            "WIDEN_EYES", "CLOSE_EYES"}
+    assert core <= set(lexicon.faces)
+    assert {str(u) for u in (1, 2, 4, 5, 6, 7, 9, 10, 12, 14, 15, 17, 20, 23, 24, 25, 26, 27, 28, 43, 45, 46)} <= \
+        set(lexicon.units)
+    assert lexicon.find("gesture", "greta_beat4").name == "BEAT" and lexicon.find("gesture", "conduit").name == "CONDUIT"
+    with pytest.raises(LookupError, match="did you mean"):
+        lexicon.find("gesture", "BEET")
+    left = lexicon.find("gesture", "DEICTIC_YOU").for_hands("LEFT_HAND")
+    right = lexicon.find("gesture", "DEICTIC_YOU").for_hands("RIGHT_HAND")
+    (l_target,) = [c.target for c in left[-1].constraints if isinstance(c, d.PositionConstraint)]
+    (r_target,) = [c.target for c in right[-1].constraints if isinstance(c, d.PositionConstraint)]
+    assert l_target == (-r_target[0], r_target[1], r_target[2])
+
+
+def test_the_readme_bml_example_runs_and_the_stroke_meets_the_word():
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from .test_docs import code_block
+    namespace: dict = {}
+    exec(compile(code_block("# bml_hello.py", "python"), "bml_hello.py", "exec"), namespace)
+    reached = {fid: e for e in namespace["log"].events if e.kind == "key" for fid in e.feedback_ids}
+    you = reached["bml1:s1:you"].actual
+    assert abs(reached["bml1:g1:stroke"].actual - you) <= 1 / 30 + 1e-9
+    assert abs(reached["bml1:h1:stroke"].actual - you) <= 1 / 30 + 1e-9
+    assert namespace["track"].frames > 30

@@ -277,3 +277,28 @@ def test_the_readme_bml_example_runs_and_the_stroke_meets_the_word():
     assert abs(reached["bml1:g1:stroke"].actual - you) <= 1 / 30 + 1e-9
     assert abs(reached["bml1:h1:stroke"].actual - you) <= 1 / 30 + 1e-9
     assert namespace["track"].frames > 30
+
+
+def test_bake_feedback_validates_and_comes_in_the_standards_order(shared, tmp_path):
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from importlib import resources
+    from lxml import etree
+    schema = etree.XMLSchema(etree.parse(str(resources.files("embr_frontend_bml") / "feedback.xsd")))
+    for name in ("testrequiredbeh.xml", "testspeech_unknownsync.xml", "before.xml"):
+        output = tmp_path / (name + ".npz")
+        result = run_embr("bake", str(shared / FIXTURES / name), "-o", str(output), "--fps", "60")
+        assert result.returncode == 0, result.stderr
+        root = etree.parse(str(output.with_suffix(".bmlfeedback.xml"))).getroot()
+        messages = list(root)
+        for message in messages:
+            assert schema.validate(message), (name, schema.error_log)
+        kinds = [etree.QName(m).localname for m in messages if etree.QName(m).localname != "warningFeedback"]
+        assert kinds[0] == "predictionFeedback" and kinds[1] == "blockProgress" and kinds[-1] == "blockProgress"
+        syncs = [m for m in messages if etree.QName(m).localname == "syncPointProgress"]
+        times = [float(m.get("globalTime")) for m in syncs]
+        assert times == sorted(times) and len({m.get("id") for m in syncs}) == len(syncs)  # each once
+        if name == "testrequiredbeh.xml":
+            stroke = next(m for m in syncs if m.get("id") == "bml1:h2:stroke")
+            assert abs(float(stroke.get("time")) - 6.3) <= 1 / 60 + 1e-9
+        if name == "testspeech_unknownsync.xml":
+            assert any(m.get("type") == "IMPOSSIBLE_TO_SCHEDULE" for m in messages)

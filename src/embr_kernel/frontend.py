@@ -25,6 +25,9 @@ class Frontend(Protocol):
         (``file:line:col``). Raises the project's own error for bad input."""
         ...
 
+    # Optional: ``feedback(script, events) -> (suffix, text) | None``, the language's own feedback
+    # of a run (``embr bake`` writes it beside the track: BML's ``.bmlfeedback.xml``).
+
 
 def choose_frontend(frontends, source: str, text: str, name: str | None = None,
                     default: str | None = None) -> Frontend:

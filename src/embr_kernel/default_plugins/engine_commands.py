@@ -31,7 +31,8 @@ def start_engine(character: str | None = None, seed: int = 0):
 
 
 def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0):
-    """(engine, Scene, EventLog) of a script baked from time 0."""
+    """(engine, Scene, EventLog, extra) of a script baked from time 0; ``extra`` is the front-end's
+    own feedback for the run, ``(suffix, text)`` (BML's ``.bmlfeedback.xml``), or None."""
     from embr_kernel.default_plugins.script_commands import read_text
     from embr_kernel.engine import EventLog
     from embr_kernel.track import Scene
@@ -39,10 +40,24 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     engine = start_engine(character, seed)
     log = EventLog()
     engine.subscribe(log)
-    engine.submit(text, str(path))
+    language = engine._frontend(text, str(path), None)
+    script = engine.submit(text, str(path), language.name)
     tracks = engine.bake(duration, fps)
     scene = Scene(tuple(tracks.values()), {n: i.spec.placement for n, i in engine.instances.items()})
-    return engine, scene, log
+    extra = language.feedback(script, log.events) if hasattr(language, "feedback") else None
+    return engine, scene, log, extra
+
+
+def write_feedback(log, extra, output: Path) -> str:
+    """The feedback files beside ``output``: the events as JSON lines, and the front-end's own."""
+    log.write(feedback_path(output))
+    written = str(feedback_path(output))
+    if extra is not None:
+        suffix, text = extra
+        path = output / f"feedback{suffix}" if output.suffix == "" else output.with_suffix(suffix)
+        path.write_text(text, encoding="utf-8")
+        written += f" and {path}"
+    return written
 
 
 def feedback_path(output: Path) -> Path:
@@ -87,10 +102,9 @@ def perform_to_file(path: Path, output: Path, fps=None, duration=None, character
                     renderer=None, size=None, camera=None) -> None:
     """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it."""
     from embr_kernel.default_plugins.render_commands import render_scene
-    _, scene, log = bake_file(path, fps, duration, character, seed)
+    _, scene, log, extra = bake_file(path, fps, duration, character, seed)
     render_scene(scene, output, None, renderer, size, camera)
-    log.write(feedback_path(output))
-    click.echo(f"{_summary(log)}; feedback in {feedback_path(output)}")
+    click.echo(f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}")
 
 
 @hookimpl
@@ -104,15 +118,14 @@ def register_commands(cli):
     @_bake_options
     def bake(script, output, fps, duration, character, seed):
         """Perform a script offline into a pose track, with its feedback as JSON lines beside it."""
-        _, scene, log = bake_file(script, fps, duration, character, seed)
+        _, scene, log, extra = bake_file(script, fps, duration, character, seed)
         if len(scene.tracks) == 1 and output.suffix:
             scene.tracks[0].save(output)
         else:
             scene.save(output)
-        log.write(feedback_path(output))
         track = scene.tracks[0]
         click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
-                   f"{_summary(log)}; feedback in {feedback_path(output)}")
+                   f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}")
 
     @cli.command("expressivity")
     @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))

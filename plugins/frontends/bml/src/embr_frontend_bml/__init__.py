@@ -71,6 +71,11 @@ class Bml:
     def parse(self, text: str, source: str) -> d.Script:
         return parse(text, source)
 
+    def feedback(self, script: d.Script, events) -> tuple[str, str]:
+        """The run's BML feedback messages, as ``OUT.bmlfeedback.xml``."""
+        from .feedback import document
+        return ".bmlfeedback.xml", document(events, script.warnings, script)
+
 
 @embr.hookimpl
 def register_frontends(register):

@@ -1,5 +1,6 @@
 """embr snapshot / render / view / track from the command line; renderers switched by configuration."""
 
+import os
 import shutil
 import subprocess
 import time
@@ -97,7 +98,7 @@ def test_view_without_a_display_says_so(tmp_path, shared):
 @pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install xvfb)")
 def test_view_opens_a_window_under_xvfb(tmp_path, shared):
     moods = track(tmp_path, shared)
-    display = ":87"
+    display = f":{100 + os.getpid() % 800}"  # per process: two suites at once must not share one
     server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24", "-nolisten", "tcp"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:

@@ -302,3 +302,35 @@ def test_bake_feedback_validates_and_comes_in_the_standards_order(shared, tmp_pa
             assert abs(float(stroke.get("time")) - 6.3) <= 1 / 60 + 1e-9
         if name == "testspeech_unknownsync.xml":
             assert any(m.get("type") == "IMPOSSIBLE_TO_SCHEDULE" for m in messages)
+
+
+def test_a_synced_gesture_keeps_its_stroke_time_under_expressivity():
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel.engine import Engine, EventLog
+
+    def stroke_time(qualities: str):
+        text = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:embr="urn:embr-python:bml:1" id="b">'
+                '<speech id="s1"><text>Now, everybody, please take a good look at <sync id="this"/>this one here.</text></speech>'
+                f'<gesture id="g1" lexeme="DEICTIC_YOU" stroke="s1:this" {qualities}/></bml>')
+        engine, log = Engine(), EventLog()
+        engine.subscribe(log)
+        script = engine.submit(text, "synced.xml")
+        engine.bake(None, 60)
+        reached = {fid: e.actual for e in log.events if e.kind == "key" for fid in e.feedback_ids}
+        return reached["b:g1:stroke"], reached["b:s1:this"], script
+
+    plain, mark, _ = stroke_time("")
+    assert abs(plain - mark) <= 1 / 60 + 1e-9
+    for qualities in ('embr:pwr="1"', 'embr:tmp="1"', 'embr:tmp="-1"', 'embr:pwr="1" embr:spc="0.5"'):
+        stroke, mark, script = stroke_time(qualities)
+        assert abs(stroke - mark) <= 1 / 60 + 1e-9, qualities
+        assert any(isinstance(item, d.Nucleus) for item in script.items)
+
+
+def test_greta_descriptions_reach_the_nucleus():
+    text = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b"><gesture id="g1" lexeme="BEAT" start="1">'
+            '<description priority="1" type="gretabml"><SPC.value>0.4</SPC.value><TMP.value>-0.7</TMP.value>'
+            '<FLD.value>0</FLD.value><PWR.value>-0.5</PWR.value></description></gesture></bml>')
+    script = bml.parse(text, "greta.xml")
+    (nucleus,) = [item for item in script.items if isinstance(item, d.Nucleus)]
+    assert (nucleus.spatial, nucleus.temporal, nucleus.power, nucleus.fluidity) == (0.4, -0.7, -0.5, 0.0)

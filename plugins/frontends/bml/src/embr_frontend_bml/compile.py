@@ -61,9 +61,69 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
                                             f"[BEHAVIOR_TYPE_NOT_SUPPORTED] <{b.kind}> is timed but not realized yet"))
             continue
         sequence = _sequence(block.id, b, name, times["start"], keys)
-        if sequence is not None:
-            sequences.append(sequence)
+        if sequence is None:
+            continue
+        quality = expressivity_of(b, lexicon)
+        if quality is not None and b.kind == "gesture":
+            nucleus = d.Nucleus(NUCLEUS_BASE + len(sequences), *quality)
+            sequence, note = _expressive(sequence, nucleus, f"{block.id}:{b.id}:stroke")
+            sequences.append(nucleus)
+            if note:
+                diagnostics.append(d.Diagnostic("warning", b.location or block.location, note))
+        sequences.append(sequence)
     return d.Script(tuple(sequences), source=block.source), diagnostics
+
+
+NUCLEUS_BASE = 9000  # nucleus ids of compiled behaviours (a block's own scripts use small ones)
+QUALITIES = (("spc", "SPC.value"), ("tmp", "TMP.value"), ("pwr", "PWR.value"), ("fld", "FLD.value"))
+
+
+def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float, float] | None:
+    """(spatial, temporal, power, fluidity) of a behaviour: the project's attributes (``embr:spc``
+    …) over a Greta ``<description type="gretabml">`` over the lexicon entry's defaults; None if all 0."""
+    from .model import PROJECT
+    greta = next((attrs_ for tag, attrs_ in b.children if tag == "description" and
+                  attrs_.get("type") == "gretabml"), {})
+    defaults = {}
+    if b.kind == "gesture":
+        try:
+            defaults = lexicon.find("gesture", b.attributes.get("lexeme", "")).expressivity
+        except LookupError:
+            pass
+    values = []
+    for (short, element), name in zip(QUALITIES, ("spatial", "temporal", "power", "fluidity")):
+        given = b.attributes.get(f"{{{PROJECT}}}{short}", greta.get(element))
+        try:
+            values.append(float(given) if given not in (None, "") else float(defaults.get(name, 0.0)))
+        except ValueError:
+            values.append(0.0)
+    return tuple(values) if any(values) else None
+
+
+def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.Sequence, str | None]:
+    """The gesture's stroke key bound to ``nucleus``, the sequence started earlier by what the
+    nucleus adds before the stroke, so the stroke stays at its solved (synchronised) time."""
+    from embr_kernel.engine import expressivity
+    index = next((i for i, k in enumerate(sequence.elements) if any(
+        c.feedback_id == stroke_id for c in getattr(k, "constraints", ()))), None)
+    if index is None:
+        return sequence, None
+    elements = list(sequence.elements)
+    elements[index] = attrs.evolve(elements[index], nucleus=nucleus.id)
+    bound = attrs.evolve(sequence, elements=tuple(elements))
+    _, before = expressivity.timeline(bound, 0.0, 0.0)
+    (after,), _ = expressivity.apply([expressivity.Bound("", before, lambda group, joint: (0.0, 0.0, 0.0))],
+                                     {nucleus.id: nucleus})
+    old = before[index].stop
+    new = next(k.stop for k in after if k.added is None and k.element.nucleus == nucleus.id)
+    shift = (new - old) * 1000.0
+    start = sequence.start.value - shift
+    note = None
+    if start < 0:
+        note = (f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {-start:.0f} ms before the "
+                "block starts: its stroke is late by that much")
+        start = 0.0
+    return attrs.evolve(bound, start=d.Start("relative", round(start, 3))), note
 
 
 def _sequence(block_id: str, b: Behaviour, character: str, start: float, keys) -> d.Sequence | None:

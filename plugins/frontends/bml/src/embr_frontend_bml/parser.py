@@ -246,8 +246,9 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
     text, speech_syncs = "", ()
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
-    children = tuple((_local(c.tag), dict(c.attrib)) for c in element if isinstance(c.tag, str)
-                     and _local(c.tag) != "text")
+    children = tuple((_local(c.tag), {**dict(c.attrib), **{_local(g.tag): (g.text or "").strip() for g in c
+                                                             if isinstance(g.tag, str)}})
+                     for c in element if isinstance(c.tag, str) and _local(c.tag) != "text")
     for tag, attrs_ in children:
         if tag == "stance" and "type" in attrs_:
             child = next(c for c in element if isinstance(c.tag, str) and _local(c.tag) == "stance")

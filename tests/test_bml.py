@@ -1,7 +1,6 @@
 """The BML 1.0 front-end: located diagnostics, the solver against the corpus fixtures' oracles,
 compilation to EMBRScript, and baking on the default character."""
 
-import itertools
 
 import numpy as np
 import pytest
@@ -334,3 +333,78 @@ def test_greta_descriptions_reach_the_nucleus():
     script = bml.parse(text, "greta.xml")
     (nucleus,) = [item for item in script.items if isinstance(item, d.Nucleus)]
     assert (nucleus.spatial, nucleus.temporal, nucleus.power, nucleus.fluidity) == (0.4, -0.7, -0.5, 0.0)
+
+
+# -- composition on a running engine ---------------------------------------------------------------
+
+def block(block_id: str, composition: str = "MERGE", lexeme: str = "BEAT") -> str:
+    return (f'<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="{block_id}" composition="{composition}">'
+            f'<gesture id="g" lexeme="{lexeme}"/><head id="h" lexeme="NOD" start="g:stroke"/></bml>')
+
+
+def realizer():
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel import Config, Kernel
+    from embr_kernel.engine import Engine
+    off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze")]
+    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
+    messages: list[str] = []
+    bml_realizer = bml.BMLRealizer(engine)
+    bml_realizer.on_feedback(messages.append)
+    return engine, bml_realizer, messages
+
+
+def progress(messages, what):
+    from lxml import etree
+    for text in messages:
+        element = etree.fromstring(text)
+        if etree.QName(element).localname == "blockProgress" and element.get("id") == what:
+            return float(element.get("globalTime")), element.get("{http://www.asap-project.org/bmla}status")
+    return None
+
+
+def test_append_starts_when_the_previous_block_ends():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(block("b1"), "b1.xml")
+    realizer_.submit(block("b2", "APPEND", "CONDUIT"), "b2.xml")
+    engine.bake(None, 60)
+    end, status = progress(messages, "b1:end")
+    start, _ = progress(messages, "b2:start")
+    assert status == "DONE" and abs(start - end) <= 1 / 60 + 1e-9
+    assert progress(messages, "b2:end")[1] == "DONE"
+
+
+def test_an_interrupted_block_fades_out_gracefully_and_ends_interrupted():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(block("b1", lexeme="WAVE"), "b1.xml")
+    frames = [engine.advance(i / 60)["Amber"].rotation.copy() for i in range(40)]
+    realizer_.interrupt("b1")
+    frames += [engine.advance(i / 60)["Amber"].rotation.copy() for i in range(40, 120)]
+    assert progress(messages, "b1:end")[1] == "INTERRUPTED"
+    q = np.array(frames)
+    step = np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0, 1))).max(axis=1)
+    assert step[40:].max() < 8  # no jump: it fades out over 0.3 s
+    rest = engine.instance("Amber").character.rest_pose().rotation
+    assert np.abs(np.abs(np.sum(q[-1] * rest, axis=-1)) - 1).max() < 1e-6  # back to rest
+    from lxml import etree
+    late = [m for m in messages if "syncPointProgress" in m and float(etree.fromstring(m).get("globalTime")) > 40 / 60]
+    assert not late  # nothing is reported after the interruption
+
+
+def test_replace_interrupts_the_running_block():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(block("b1", lexeme="WAVE"), "b1.xml")
+    for i in range(30):
+        engine.advance(i / 60)
+    realizer_.submit(block("b2", "REPLACE"), "b2.xml")
+    engine.bake(None, 60)
+    assert progress(messages, "b1:end")[1] == "INTERRUPTED" and progress(messages, "b2:end")[1] == "DONE"
+
+
+def test_a_refused_block_changes_nothing():
+    engine, realizer_, messages = realizer()
+    bad = block("b1").replace('start="g:stroke"', 'start="g:stroke" end="g:start"').replace(
+        '<head', '<required><head').replace('</bml>', '</required></bml>')
+    with pytest.raises(ScriptError):
+        realizer_.submit(bad, "bad.xml")
+    assert engine.sequences() == 0 and not messages

@@ -148,6 +148,25 @@ class Engine:
             for target in found:
                 target.scheduler.behaviours[name].enabled = bool(enabled)
 
+    def sequences(self) -> int:
+        """How many sequences have been scheduled so far (the next one gets this number)."""
+        return self._sequences
+
+    def stop(self, sequences, fade: float = 0.3) -> list[int]:
+        """Interrupt the given sequences now: what runs fades out over ``fade`` seconds back to what
+        is underneath, what has not begun is dropped, their key poses not yet reached report
+        nothing, and each gets an ``interrupted`` event now. Returns the ones that had not ended."""
+        with self._lock:
+            wanted = set(sequences)
+            live = sorted({n for _, n, e in self._pending if n in wanted})
+            owner = {n: e.character for _, n, e in self._pending if n in wanted}
+            for instance in self.instances.values():
+                instance.scheduler.stop(wanted, self.time, fade)
+            self._pending = [p for p in self._pending if p[1] not in wanted]
+            for number in live:
+                self._emit(Event("interrupted", self.time, self.time, owner.get(number), number))
+            return live
+
     def set_parameter(self, name: str, value: float, instance: str | None = None) -> None:
         """Set an autonomous parameter (``idleIntensity``, ``breathingFrequency``, …) now, on one
         instance (default: all), as if a script had ramped it there; values are clamped to the

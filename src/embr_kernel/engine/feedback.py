@@ -28,7 +28,7 @@ from typing import Protocol, runtime_checkable
 
 import attrs
 
-KINDS = ("sequence-start", "sequence-end", "key", "message", "cancelled", "rejected", "warning")
+KINDS = ("sequence-start", "sequence-end", "key", "message", "cancelled", "interrupted", "rejected", "warning")
 
 
 @attrs.frozen

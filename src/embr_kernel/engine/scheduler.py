@@ -38,6 +38,7 @@ class Running:
     order: int
     begun: bool = False
     superseded_at: float | None = None  # a later segment of its sequence covers it fully from then on
+    stopping: tuple[float, float] | None = None  # (from, fade): an interrupted sequence fading out
     kinematic: bool = attrs.field(init=False)
     depth: int = attrs.field(init=False)
 
@@ -94,7 +95,18 @@ class Scheduler:
         self.segments.clear()
         return cancelled
 
+    def stop(self, sequences, t: float, fade: float) -> None:
+        """Interrupt ``sequences`` gracefully: from ``t`` their segments fade out over ``fade``
+        seconds back to what is underneath, then go; segments not yet begun are dropped."""
+        wanted = set(sequences)
+        self.segments = [r for r in self.segments if r.sequence not in wanted or r.begun]
+        for running in self.segments:
+            if running.sequence in wanted and running.stopping is None:
+                running.stopping = (t, max(fade, 1e-6))
+
     def frame(self, t: float) -> Pose:
+        if any(r.stopping and t >= r.stopping[0] + r.stopping[1] for r in self.segments):
+            self.segments = [r for r in self.segments if not (r.stopping and t >= r.stopping[0] + r.stopping[1])]
         for running in self.segments:
             if not running.begun and running.segment.start <= t:
                 running.segment.begin(self.scripted)
@@ -102,7 +114,8 @@ class Scheduler:
                 self._supersede(running)
         if any(r.superseded_at is not None and t >= r.superseded_at for r in self.segments):
             self.segments = [r for r in self.segments if r.superseded_at is None or t < r.superseded_at]
-        ended = [r for r in self.segments if r.begun and t > r.segment.end]
+        ended = [r for r in self.segments if r.begun and t > r.segment.end and r.stopping is None]
+        self.segments = [r for r in self.segments if not (r.stopping and t > r.segment.end)]  # faded: gone
         if ended:
             self._settle(ended)
             self.segments = [r for r in self.segments if r not in ended]
@@ -113,14 +126,14 @@ class Scheduler:
             if running.kinematic:
                 kinematic.append(running)
             else:
-                contributions += running.segment.contributions(t, self.scripted, running.order)
+                contributions += _faded(running, t, running.segment.contributions(t, self.scripted, running.order))
         pose = blend_pose(self.held, contributions, self.policies)
         body = self._body_layers(t, pose, contributions) if self.behaviours else []
         if kinematic:
             solved: list[Contribution] = []
             working = self._lay(pose, body)  # what each solve sees: the body as the solves before it left it
             for running in sorted(kinematic, key=lambda r: (r.depth, r.order)):
-                made = running.segment.contributions(t, working, running.order)
+                made = _faded(running, t, running.segment.contributions(t, working, running.order))
                 solved += made
                 for c in made:
                     working[c.channel][c.indices] = mix(working[c.channel][c.indices], c.values, c.weight,
@@ -216,3 +229,12 @@ def _driven(pose: Pose, contributions: list[Contribution]) -> dict[Channel, np.n
             free[c.channel] = np.ones(pose.layout.size(c.channel))
         free[c.channel][c.indices] *= 1.0 - c.weight
     return {channel: 1.0 - f for channel, f in free.items()}
+
+
+def _faded(running: Running, t: float, made: list[Contribution]) -> list[Contribution]:
+    """An interrupted segment's contributions, fading out from when it was stopped."""
+    if running.stopping is None:
+        return made
+    since, fade = running.stopping
+    factor = min(max(1.0 - (t - since) / fade, 0.0), 1.0)
+    return [attrs.evolve(c, weight=c.weight * factor) for c in made if c.weight * factor > 0.0]

@@ -24,10 +24,11 @@ from .compile import compile_block
 from .lexicon import Lexicon, default_lexicon
 from .model import BML, Block
 from .parser import read
+from .realizer import BMLRealizer
 from .solver import binding
 from .timing import BlockFailed, Schedule, schedule
 
-__all__ = ["Bml", "Block", "Lexicon", "Schedule", "compile_block", "parse", "read", "schedule", "solve_text"]
+__all__ = ["BMLRealizer", "Bml", "Block", "Lexicon", "Schedule", "compile_block", "parse", "read", "schedule", "solve_text"]
 
 _CLAIM = re.compile(r"<bml\b[^>]*xmlns(:\w+)?\s*=\s*[\"']" + re.escape(BML))
 

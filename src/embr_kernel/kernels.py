@@ -267,24 +267,24 @@ def _rotate_loop(q, v, out):
         out[k, 0], out[k, 1], out[k, 2] = _qrot(q[k, 0], q[k, 1], q[k, 2], q[k, 3], v[k, 0], v[k, 1], v[k, 2])
 
 
-def rows_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
-    """Row-wise Hamilton products of two (N, 4) float arrays, compiled; None without numba."""
-    compiled = _kernel("_multiply_loop")
+def _rows(loop: str, shape, *arrays) -> np.ndarray | None:
+    """``loop`` run over the rows of ``arrays`` into a new array of ``shape``; None without numba."""
+    compiled = _kernel(loop)
     if compiled is None:
         return None
-    out = np.empty(a.shape)
-    compiled(np.ascontiguousarray(a), np.ascontiguousarray(b), out)
+    out = np.empty(shape)
+    compiled(*(np.ascontiguousarray(x) if isinstance(x, np.ndarray) else x for x in arrays), out)
     return out
+
+
+def rows_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray | None:
+    """Row-wise Hamilton products of two (N, 4) float arrays, compiled; None without numba."""
+    return _rows("_multiply_loop", a.shape, a, b)
 
 
 def rows_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
     """Vectors (N, 3) rotated by unit quaternions (N, 4), compiled; None without numba."""
-    compiled = _kernel("_rotate_loop")
-    if compiled is None:
-        return None
-    out = np.empty(v.shape)
-    compiled(np.ascontiguousarray(q), np.ascontiguousarray(v), out)
-    return out
+    return _rows("_rotate_loop", v.shape, q, v)
 
 
 def _slerp_loop(a, b, t, shortest, out):
@@ -295,9 +295,4 @@ def _slerp_loop(a, b, t, shortest, out):
 
 def rows_slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray, shortest: bool) -> np.ndarray | None:
     """Row-wise slerp of (N, 4) arrays by fractions ``t`` (N,), compiled; None without numba."""
-    compiled = _kernel("_slerp_loop")
-    if compiled is None:
-        return None
-    out = np.empty(a.shape)
-    compiled(np.ascontiguousarray(a), np.ascontiguousarray(b), np.ascontiguousarray(t, dtype=float), shortest, out)
-    return out
+    return _rows("_slerp_loop", a.shape, a, b, np.asarray(t, dtype=float), shortest)

@@ -241,26 +241,25 @@ def _power(keys: list[TimedKey], nucleus: int, p: float, position_of) -> list[Ti
 
 
 def _fluidity(keys: list[TimedKey], nucleus: int, p: float) -> list[TimedKey]:
-    if p == 0.0:
-        return keys
-    out = list(keys)
-    for n, k in enumerate(keys):
-        if _nucleus_of(k) == nucleus or _belongs(keys, n, nucleus):
-            hold = max(k.hold - 0.3 * p, 0.0) if p > 0 else k.hold - 0.3 * p
-            out[n] = attrs.evolve(k, hold=hold, tcb=_with_tcb(k.tcb, None, max(-p, 0.0), None))
-    return _retime(out)
+    def change(k: TimedKey) -> TimedKey:
+        hold = max(k.hold - 0.3 * p, 0.0) if p > 0 else k.hold - 0.3 * p
+        return attrs.evolve(k, hold=hold, tcb=_with_tcb(k.tcb, None, max(-p, 0.0), None))
+    return _each(keys, nucleus, p, change)
 
 
 def _temporal(keys: list[TimedKey], nucleus: int, p: float) -> list[TimedKey]:
+    def change(k: TimedKey) -> TimedKey:
+        duration = max(k.duration + 1.5 * p * math.log1p(k.duration), min(SHORTEST, k.duration))
+        return attrs.evolve(k, duration=duration, hold=max(k.hold + 1.5 * p * math.log1p(k.hold), 0.0))
+    return _each(keys, nucleus, p, change)
+
+
+def _each(keys: list[TimedKey], nucleus: int, p: float, change) -> list[TimedKey]:
+    """``change`` applied to every key of the nucleus (and the ones power added to it), laid out again."""
     if p == 0.0:
         return keys
-    out = list(keys)
-    for n, k in enumerate(keys):
-        if _nucleus_of(k) == nucleus or _belongs(keys, n, nucleus):
-            duration = max(k.duration + 1.5 * p * math.log1p(k.duration), min(SHORTEST, k.duration))
-            hold = max(k.hold + 1.5 * p * math.log1p(k.hold), 0.0)
-            out[n] = attrs.evolve(k, duration=duration, hold=hold)
-    return _retime(out)
+    return _retime([change(k) if _nucleus_of(k) == nucleus or _belongs(keys, n, nucleus) else k
+                    for n, k in enumerate(keys)])
 
 
 # -- timelines ---------------------------------------------------------------------------------------------

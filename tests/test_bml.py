@@ -408,3 +408,21 @@ def test_a_refused_block_changes_nothing():
     with pytest.raises(ScriptError):
         realizer_.submit(bad, "bad.xml")
     assert engine.sequences() == 0 and not messages
+
+
+def test_pointing_reaches_toward_the_target_with_the_index_finger():
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel.engine import Engine, EventLog
+    text = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b">'
+            '<pointing id="p1" target="camera" mode="RIGHT_HAND"/></bml>')
+    engine, log = Engine(), EventLog()
+    engine.subscribe(log)
+    engine.submit(text, "point.xml")
+    track = engine.bake(None, 60)["Amber"]
+    at = next(e.actual for e in log.events if e.kind == "key" and "b:p1:stroke" in e.feedback_ids)
+    character = engine.instance("Amber").character
+    hand = track.world_position[track.frame_at(at), character.joint("rhand")]
+    shoulder = np.array([-0.17, 0.04, 0.5])
+    wanted = shoulder + (np.array([0.0, -2.5, 0.7]) - shoulder) / np.linalg.norm(
+        np.array([0.0, -2.5, 0.7]) - shoulder) * 0.45
+    assert np.linalg.norm(hand - wanted) < 0.02

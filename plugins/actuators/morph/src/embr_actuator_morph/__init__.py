@@ -4,6 +4,7 @@ Weights are clamped to each morph's range from the character, else to the
 original engine's [0, 1.51].
 """
 
+import functools
 from collections.abc import Mapping
 
 import embr_kernel as embr
@@ -20,10 +21,16 @@ def ramp(layout: PoseLayout, targets: Mapping[str, float],
     return ScalarRamp.towards(Channel.MORPH, layout, targets, ranges, DEFAULT_RANGE)
 
 
+@functools.lru_cache(maxsize=32)
+def _ranges(character) -> dict[str, tuple[float, float]]:
+    """Each morph's range (a character is immutable: computed once, not per key pose)."""
+    return {m.name: (m.minimum, m.maximum) for m in character.morphs}
+
+
 def create(request: ActuatorRequest) -> list[ScalarRamp]:
     """The ramp of a key pose's MORPH_TARGETs, in the character's morph ranges."""
-    ranges = {m.name: (m.minimum, m.maximum) for m in request.character.morphs}
-    return [ScalarRamp.for_request(request, Channel.MORPH, MorphTarget, "morph", ranges, DEFAULT_RANGE)]
+    return [ScalarRamp.for_request(request, Channel.MORPH, MorphTarget, "morph", _ranges(request.character),
+                                   DEFAULT_RANGE)]
 
 
 MORPH = embr.ActuatorType(

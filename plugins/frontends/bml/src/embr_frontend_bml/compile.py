@@ -168,6 +168,8 @@ def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule):
         return _head(b, times, lexicon)
     if kind in ("gaze", "gazeShift"):
         return _gaze(b, times, targets)
+    if kind == "pointing":
+        return _pointing(b, times, targets)
     if kind in ("faceLexeme", "faceFacs", "faceShift"):
         return _face(b, times, lexicon)
     if kind == "speech":
@@ -232,6 +234,38 @@ def _gaze(b: Behaviour, times, targets):
     if b.kind == "gazeShift":
         return [(times["end"], "end", looking)]
     return [(times["ready"], "ready", looking), (times["relax"], "relax", looking), (times["end"], "end", ahead)]
+
+
+SHOULDER = (-0.17, 0.04, 0.5)  # the default character's right shoulder (agent space)
+REACH = 0.45  # metres from the shoulder: a comfortably stretched arm
+
+
+def _pointing(b: Behaviour, times, targets):
+    """The index finger toward the target: the hand on the line from the shoulder to it, at a
+    comfortable reach; the eyes look at it from the stroke to relax."""
+    name = b.attributes.get("target", "")
+    if name not in targets:
+        raise LookupError(f"[NO_SUCH_TARGET] pointing '{b.id}': no target '{name}' "
+                          f"(known: {', '.join(sorted(targets))})")
+    target = targets[name]
+    mode = (b.attributes.get("mode") or "RIGHT_HAND").upper()
+    sides = [("rarm", "rhand", 1.0)] if mode == "RIGHT_HAND" else [("larm", "lhand", -1.0)] if \
+        mode == "LEFT_HAND" else [("rarm", "rhand", 1.0), ("larm", "lhand", -1.0)]
+    stroke, ready, rest = [], [], []
+    for arm, hand, side in sides:
+        shoulder = (SHOULDER[0] * side, SHOULDER[1], SHOULDER[2])
+        direction = [t - s for t, s in zip(target, shoulder)]
+        length = math.sqrt(sum(x * x for x in direction)) or 1.0
+        point = tuple(s + x / length * REACH for s, x in zip(shoulder, direction))
+        halfway = tuple(s + x / length * REACH * 0.6 for s, x in zip(shoulder, direction))
+        stroke += [d.PositionConstraint(arm, hand, point), d.PoseTarget(hand, "hands_index")]
+        ready += [d.PositionConstraint(arm, hand, halfway), d.PoseTarget(hand, "hands_index")]
+        rest += [d.PoseTarget(arm, REST_POSE), d.PoseTarget(hand, REST_POSE)]
+    eyes = (d.LookAtConstraint("eyes", tuple(target)),)
+    plan = {"ready": tuple(ready), "strokeStart": tuple(ready), "stroke": tuple(stroke) + eyes,
+            "strokeEnd": tuple(stroke), "relax": tuple(stroke) + (d.LookAtConstraint("eyes", TARGETS["ahead"]),),
+            "end": tuple(rest)}
+    return [(times[s], s, plan[s]) for s in plan if s in times]
 
 
 def _face(b: Behaviour, times, lexicon: Lexicon):

@@ -60,31 +60,35 @@ class Infeasible(Exception):
 
 
 def negative_cycle(variables: Sequence[str], differences: Iterable[Difference]) -> list[Difference] | None:
-    """The constraints on a negative cycle of the system, or None if it is feasible (Bellman–Ford)."""
+    """The constraints on a negative cycle of the system, or None if it is feasible (Bellman–Ford,
+    every edge relaxed at once per round)."""
     index = {v: i for i, v in enumerate(variables)}
-    edges = [(index[c.earlier], index[c.later], c.bound, c) for c in differences]
+    constraints = list(differences)
     n = len(variables)
+    if not constraints:
+        return None
+    source = np.array([index[c.earlier] for c in constraints])
+    target = np.array([index[c.later] for c in constraints])
+    weight = np.array([c.bound for c in constraints], dtype=float)
     distance = np.zeros(n)  # a virtual source joined to every variable by 0
-    parent: list[Difference | None] = [None] * n
-    changed = -1
+    parent = np.full(n, -1)
     for _ in range(n + 1):
-        changed = -1
-        for i, j, bound, c in edges:
-            if distance[i] + bound < distance[j] - 1e-9:
-                distance[j] = distance[i] + bound
-                parent[j] = c
-                changed = j
-        if changed < 0:
+        candidate = distance[source] + weight
+        better = np.flatnonzero(candidate < distance[target] - 1e-9)
+        if not len(better):
             return None
-    node = changed
+        order = better[np.argsort(-candidate[better], kind="stable")]  # the best one written last
+        parent[target[order]] = order
+        np.minimum.at(distance, target[better], candidate[better])
+    node = int(target[better[0]])
     for _ in range(n):  # step back onto the cycle itself
-        node = index[parent[node].earlier]
+        node = int(source[parent[node]])
     cycle, seen = [], set()
     while node not in seen:
         seen.add(node)
-        c = parent[node]
-        cycle.append(c)
-        node = index[c.earlier]
+        edge = int(parent[node])
+        cycle.append(constraints[edge])
+        node = int(source[edge])
     return list(reversed(cycle))
 
 

@@ -1,0 +1,81 @@
+"""BML's cost from ``submit`` to the first posed frame (parse, speech plan, solve, compile, plan),
+and the timing solver alone on chains of 10 to 2,000 syncs.
+
+Targets (the BML issue): one nod ≤ 16.7 ms, AsapExamples' ``bml1.xml`` (20 speech syncs, 19
+behaviours) ≤ 50 ms with the text estimate, and a block of 200 behaviours. Medians of several runs
+on the default character (behaviours running), in milliseconds.
+
+Run: ``python benchmarks/bml.py``
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from embr_frontend_bml.solver import ORIGIN, Difference, Phase, equal, solve
+from embr_kernel.engine import Engine
+
+CORPUS = Path(__file__).resolve().parents[2] / "shared/corpus/bml/AsapExamples/bmlscripts/bml1.xml"
+NOD = '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b"><head id="h1" lexeme="NOD"/></bml>'
+
+
+def many(count: int) -> str:
+    lexemes = ["BEAT", "CONDUIT", "NOD", "RAISE_BROWS"]
+    parts = []
+    for i in range(count):
+        kind = ("gesture", "gesture", "head", "faceLexeme")[i % 4]
+        ref = f' start="x{i - 1}:end"' if i else ""
+        parts.append(f'<{kind} id="x{i}" lexeme="{lexemes[i % 4]}"{ref}/>')
+    return '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="big">' + "".join(parts) + "</bml>"
+
+
+def submit_to_frame_ms(text: str, repeats: int = 5) -> float:
+    runs = []
+    for _ in range(repeats):
+        engine = Engine()
+        engine.advance(0.0)
+        start = time.perf_counter()
+        engine.submit(text, "bench.xml")
+        engine.step(1 / 60)
+        runs.append((time.perf_counter() - start) * 1000)
+    return statistics.median(runs)
+
+
+def solver_ms(syncs: int) -> float:
+    rng = np.random.default_rng(syncs)
+    variables = [ORIGIN] + [f"v{i}" for i in range(syncs)]
+    system, phases = [], []
+    for i in range(1, syncs):
+        a, b = f"v{i - 1}", f"v{i}"
+        system.append(Difference(b, a, 0.0, "order"))
+        phases.append(Phase(a, b, float(rng.uniform(0.1, 0.6)), 1.0))
+        if i % 7 == 0:
+            system += equal(ORIGIN, b, 0.4 * i, why="pinned")
+    runs = []
+    for _ in range(3):
+        start = time.perf_counter()
+        solve(variables, system, phases)
+        runs.append((time.perf_counter() - start) * 1000)
+    return statistics.median(runs)
+
+
+def main() -> None:
+    submit_to_frame_ms(NOD, 1)  # warm: imports, compiled kernels, the lexicon
+    rows = [("one nod", submit_to_frame_ms(NOD), 16.7)]
+    if CORPUS.is_file():
+        rows.append(("AsapExamples bml1.xml (19 behaviours)", submit_to_frame_ms(CORPUS.read_text()), 50.0))
+    rows.append(("200 behaviours in a chain", submit_to_frame_ms(many(200), 3), None))
+    print(f"{'submit → first posed frame':<40} {'ms':>9} {'target':>8}")
+    for label, ms, target in rows:
+        print(f"{label:<40} {ms:9.1f} {('≤ %g' % target) if target else '':>8}")
+    print(f"{'solver alone (chain, every 7th pinned)':<40}")
+    for syncs in (10, 100, 500, 2000):
+        print(f"  {syncs:5d} syncs {solver_ms(syncs):27.1f}")
+
+
+if __name__ == "__main__":
+    main()

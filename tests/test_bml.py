@@ -426,3 +426,29 @@ def test_pointing_reaches_toward_the_target_with_the_index_finger():
     wanted = shoulder + (np.array([0.0, -2.5, 0.7]) - shoulder) / np.linalg.norm(
         np.array([0.0, -2.5, 0.7]) - shoulder) * 0.45
     assert np.linalg.norm(hand - wanted) < 0.02
+
+
+def test_asap_examples_interrupt_and_append_after_in_block_progress(shared):
+    engine, realizer_, messages = realizer()
+    folder = shared / "corpus/bml/AsapExamples/bmlscripts"
+    realizer_.submit((folder / "bml1.xml").read_text(), "bml1.xml")
+    for i in range(1, 181):
+        engine.advance(i / 60)
+    realizer_.submit((folder / "bml2.xml").read_text(), "bml2.xml")  # at 3 s: interrupts bml1
+    realizer_.submit((folder / "bml4.xml").read_text(), "bml4.xml")
+    diagnostics = realizer_.submit((folder / "bml5.xml").read_text(), "bml5.xml")
+    engine.bake(None, 60)
+    assert progress(messages, "bml1:end") == (3.0, "INTERRUPTED")
+    wink_end, status = progress(messages, "bml4:end")
+    assert status == "DONE"
+    start, _ = progress(messages, "bml5:start")
+    assert start == pytest.approx(wink_end, abs=1 / 60 + 1e-9)  # after bml1 (interrupted), bml2, bml4
+    assert any("no block 'bml3'" in x.message and x.severity == "warning" for x in diagnostics)
+    assert progress(messages, "bml5:end")[1] == "DONE"
+
+
+def test_the_readme_support_matrix_is_embr_bml_support():
+    from pathlib import Path
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    result = run_embr("bml", "support", "--markdown")
+    assert result.returncode == 0 and result.stdout in readme

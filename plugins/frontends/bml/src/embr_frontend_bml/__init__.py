@@ -23,7 +23,7 @@ from embr_kernel.errors import ScriptError
 from .compile import compile_block
 from .lexicon import Lexicon, default_lexicon
 from .model import BML, Block
-from .parser import read
+from .parser import COMPOSING, read
 from .realizer import BMLRealizer
 from .solver import binding
 from .timing import BlockFailed, Schedule, schedule
@@ -59,6 +59,11 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None) -> d
         script, problems = compile_block(solved, lexicon)
         items += script.items
         diagnostics += problems
+        for name in COMPOSING:
+            if name in solved.block.extensions:
+                diagnostics.append(d.Diagnostic("warning", solved.block.location or d.Location(source, 1), (
+                    f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] bmla:{name.split('}')[1]} schedules a block among others: "
+                    "it needs embr_frontend_bml.BMLRealizer; read alone, the block starts now")))
     return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(diagnostics))
 
 
@@ -125,6 +130,17 @@ def register_commands(cli):
         for x in script.warnings:
             click.echo(str(x), err=True)
         click.echo(format_script(script), nl=False)
+
+    @bml.command("support")
+    @click.option("--markdown", "as_markdown", is_flag=True, help="As a Markdown table (the README's).")
+    def support(as_markdown):
+        """What of BML 1.0 is parsed and realized."""
+        from .support import ROWS, markdown
+        if as_markdown:
+            click.echo(markdown(), nl=False)
+            return
+        for feature, parsed, realized, notes in ROWS:
+            click.echo(f"{feature.replace('`', ''):<62} parsed: {parsed:<4} realized: {realized:<4} {notes}")
 
     @bml.group("lexicon")
     def lexicon_group():

@@ -174,6 +174,8 @@ def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule):
         return _face(b, times, lexicon)
     if kind == "speech":
         return _speech(b, times, schedule.speech[b.id])
+    if kind == "wait":
+        return []  # a wait is its timing: nothing moves
     return None
 
 

@@ -21,6 +21,8 @@ from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, 
     Ref, SpeechSync
 
 MAX_BYTES = 8 * 1024 * 1024
+#: BMLA's scheduling attributes of <bml>: realized by :class:`~.realizer.BMLRealizer`.
+COMPOSING = tuple(f"{{{BMLA}}}{name}" for name in ("interrupt", "appendAfter", "chunkAfter", "onStart"))
 _CORE = (BML, CORE_EXTENSIONS)
 _ENTITY = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
 _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
@@ -153,7 +155,7 @@ def _block(element, reader: Reader) -> Block:
     for name, value in element.attrib.items():
         if _namespace(name) in (BMLA, BMLT, PROJECT) or ":" in name:
             extensions[name] = value
-            if _namespace(name) != PROJECT:
+            if _namespace(name) != PROJECT and name not in COMPOSING:
                 column, line = reader.column(element, name)
                 reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
                               f"<bml> attribute '{_pretty(name, element)}' is kept but not realized (yet)", line, column)

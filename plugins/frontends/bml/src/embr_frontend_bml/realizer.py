@@ -9,7 +9,10 @@
 
 Per character, a block's ``composition`` says when it starts: ``MERGE`` (the default) now, beside
 what runs; ``APPEND`` when the character's current and pending blocks are predicted to end;
-``REPLACE`` now, after interrupting the character's running and pending blocks. Feedback:
+``REPLACE`` now, after interrupting the character's running and pending blocks. BMLA's attributes:
+``bmla:interrupt="b1 b2"`` interrupts those blocks first; ``bmla:appendAfter`` (and ``chunkAfter``,
+read the same way) starts when those are predicted to end, ``bmla:onStart`` when they start; an
+unknown block id is a warning and counts as finished. Feedback:
 ``predictionFeedback`` when a block is accepted, ``blockProgress :start`` when its first sequence
 starts, a ``syncPointProgress`` per sync when a frame reaches it, ``blockProgress :end`` (``bmla:status``
 ``DONE``, or ``INTERRUPTED`` at once when interrupted).
@@ -28,6 +31,7 @@ from embr_kernel import description as d
 from .compile import compile_block
 from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
+from .model import BMLA
 from .parser import read
 from .timing import BlockFailed, schedule
 
@@ -70,8 +74,7 @@ class BMLRealizer:
             diagnostics += solved[-1].diagnostics
         for result in solved:
             script, problems = compile_block(result, self.lexicon)
-            diagnostics += problems
-            self._start(result, script)
+            diagnostics += problems + self._start(result, script)
         for x in diagnostics:
             found = _TYPE.match(x.message)
             warning = _element("warningFeedback", id=str(x.location), type=found.group(1) if found else "WARNING")
@@ -84,6 +87,22 @@ class BMLRealizer:
         character = engine.instance(block.character).name if block.character else next(iter(engine.instances))
         now = engine.time
         offset = 0.0
+        notes = []
+        for target in _ids(block.extensions.get(f"{{{BMLA}}}interrupt")):
+            if target in self.blocks:
+                self.interrupt(target)
+        after = _ids(block.extensions.get(f"{{{BMLA}}}appendAfter")) + _ids(block.extensions.get(f"{{{BMLA}}}chunkAfter"))
+        starting = _ids(block.extensions.get(f"{{{BMLA}}}onStart"))
+        for target in after + starting:
+            if target not in self.blocks:
+                notes.append(d.Diagnostic("warning", block.location or d.Location(block.source, 1),
+                                          f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] no block '{target}' is known: "
+                                          "counted as finished"))
+        waits = [self.blocks[t].end for t in after if t in self.blocks and
+                 self.blocks[t].status in ("PENDING", "IN_EXEC")]
+        waits += [self.blocks[t].start for t in starting if t in self.blocks and self.blocks[t].status == "PENDING"]
+        if waits:
+            offset = max(max(waits) - now, 0.0)
         if block.composition == "REPLACE":
             for state in list(self.blocks.values()):
                 if state.character == character and state.status in ("PENDING", "IN_EXEC"):
@@ -91,7 +110,7 @@ class BMLRealizer:
         elif block.composition == "APPEND":
             previous = [s.end for s in self.blocks.values() if s.character == character and
                         s.status in ("PENDING", "IN_EXEC")]
-            offset = max(previous + [now]) - now
+            offset = max(previous + [now + offset]) - now
         items = tuple(attrs.evolve(item, character=character, start=d.Start(
             "relative", item.start.value + offset * 1000.0)) if isinstance(item, d.Sequence) else item
             for item in script.items)
@@ -110,6 +129,7 @@ class BMLRealizer:
         self._send(prediction)
         if not numbers:
             self._finish(state, "DONE", now)
+        return notes
 
     def interrupt(self, block_id: str) -> None:
         """Stop a block gracefully: its motion fades out, its pending syncs report nothing."""
@@ -147,3 +167,7 @@ class BMLRealizer:
         text = etree.tostring(element, encoding="unicode")
         for listener in list(self._listeners):
             listener(text)
+
+
+def _ids(value: str | None) -> list[str]:
+    return [v for v in (value or "").replace(",", " ").split() if v]

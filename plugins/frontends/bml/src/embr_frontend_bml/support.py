@@ -1,0 +1,48 @@
+"""What of BML 1.0 this front-end reads and realizes: the support matrix (``embr bml support``).
+
+One row per element, attribute group, sync, constraint, mode, extension and feedback message:
+whether it is parsed (read, checked, located), realized (it moves the character or reaches the
+caller), and how. The README's matrix is this table (a test keeps them equal).
+"""
+
+from __future__ import annotations
+
+ROWS = (
+    # (feature, parsed, realized, notes)
+    ("`<bml>` id, characterId, composition", "yes", "yes", "composition MERGE / APPEND / REPLACE through `BMLRealizer`"),
+    ("`<speech>` with `<text>` and `<sync id>`", "yes", "yes", "timed by a speech planner or the text estimate; visemes; rigid"),
+    ("`<gesture>` lexeme, mode", "yes", "yes", "25 lexicon gestures, either hand or both; `repetition` read, not repeated"),
+    ("`<pointing>` target, mode", "yes", "yes", "index toward a built-in target (`camera`, `user`, `ahead`), eyes on it"),
+    ("`<head>` lexeme, repetition, amount", "yes", "yes", "NOD, SHAKE, TILT_LEFT/RIGHT, TOSS as look-at keys"),
+    ("`<headDirectionShift>`", "yes", "no", "timed only"),
+    ("`<gaze>` target, influence, offsetAngle, offsetDirection", "yes", "yes", "look-at of eyes / headNeck / headThorax / headAbdomen"),
+    ("`<gazeShift>`", "yes", "yes", "the look-at stays"),
+    ("`<faceLexeme>` lexeme, amount", "yes", "yes", "17 core lexemes, 8 emotions, wink: morph weights"),
+    ("`<faceFacs>` au, side, amount (core or coreextensions)", "yes", "yes", "22 action units on the mesh's morphs"),
+    ("`<faceShift>`", "yes", "yes", "the face stays"),
+    ("`<posture>`, `<postureShift>` with `<stance>`", "yes", "no", "timed only"),
+    ("`<locomotion>`", "yes", "no", "timed only"),
+    ("`<wait>`", "yes", "yes", "timing only (its syncs have no feedback yet)"),
+    ("sync references `beh:sync±offset`, numbers", "yes", "yes", "difference constraints"),
+    ("sync references `block:beh:sync`, `sync:n`", "yes", "no", "reported / taken as the first occurrence"),
+    ("`<constraint>` synchronize, before, after", "yes", "yes", "as the standard reads them"),
+    ("`<required>`", "yes", "yes", "never relaxed: an infeasible required part fails the block"),
+    ("solver", "yes", "yes", "Bellman–Ford feasibility naming the cycle, HiGHS optimum, culprits dropped"),
+    ("expressivity per behaviour (embr:spc/tmp/pwr/fld, gretabml)", "yes", "yes", "a nucleus on the stroke, stroke kept on time"),
+    ("`bmla:interrupt`, `appendAfter`, `chunkAfter`, `onStart`", "yes", "yes", "through `BMLRealizer`"),
+    ("`bmla:preplan` / `<bmla:activate>`", "kept", "no", "reported"),
+    ("`<bmla:parametervaluechange>`, `<bmla:trajectory>`", "kept", "no", "reported"),
+    ("`bmlt:blinkemitter`, `breathingemitter`, `bmlt:dynamic`", "kept", "no", "reported"),
+    ("other namespaces' elements and attributes", "kept", "no", "CUSTOM_BEHAVIOUR / CUSTOM_ATTRIBUTE_NOT_SUPPORTED, located"),
+    ("`<blockProgress>`", "-", "yes", "start and end (DONE, INTERRUPTED), bmla:status, bmla:posixTime"),
+    ("`<syncPointProgress>`", "-", "yes", "every sync, at the actual engine times"),
+    ("`<predictionFeedback>`", "-", "yes", "the block's predicted start and end"),
+    ("`<warningFeedback>`", "-", "yes", "one per diagnostic, with its type"),
+    ("pre-1.0 dialects, JSON BML", "no", "no", "reported as not read yet"),
+)
+
+
+def markdown() -> str:
+    lines = ["| feature | parsed | realized | notes |", "|---|---|---|---|"]
+    lines += [f"| {f} | {p} | {r} | {n} |" for f, p, r, n in ROWS]
+    return "\n".join(lines) + "\n"

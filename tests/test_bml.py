@@ -452,3 +452,58 @@ def test_the_readme_support_matrix_is_embr_bml_support():
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     result = run_embr("bml", "support", "--markdown")
     assert result.returncode == 0 and result.stdout in readme
+
+
+def test_mutated_corpus_bml_raises_only_project_diagnostics(shared):
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+    texts = [p.read_text() for p in corpus_bml_files(shared)]
+
+    @settings(max_examples=150, deadline=2000, suppress_health_check=[HealthCheck.too_slow])
+    @given(st.integers(0, len(texts) - 1), st.lists(st.tuples(st.integers(0, 10_000), st.integers(0, 3),
+                                                              st.sampled_from(list('<>/=": -+0123abcdsyncstart'))),
+                                                    max_size=6))
+    def mutate(which, edits):
+        text = texts[which]
+        for position, action, char in edits:
+            position %= max(len(text), 1)
+            if action == 0:
+                text = text[:position] + text[position + 1:]
+            elif action == 1:
+                text = text[:position] + char + text[position:]
+            else:
+                text = text[:position] + char + text[position + 1:]
+        try:
+            bml.parse(text, "mutated.xml")
+        except ScriptError:
+            pass
+
+    mutate()
+
+
+def test_every_corpus_file_but_the_broken_one_yields_a_block(shared):
+    files = sorted(p for p in (shared / "corpus/bml").rglob("*") if p.suffix in (".xml", ".bml"))
+    assert len(files) > 40
+    for path in files:
+        if path.name == "testinvalidxml.xml":
+            continue
+        schedules, _ = bml.solve_text(path.read_text(errors="replace"), str(path))
+        assert schedules, path
+
+
+def test_older_encodings_upgrade_with_a_located_warning_per_construct(shared):
+    from embr_frontend_bml.upgrade import upgrade
+    path = shared / "corpus/bml/pre-1.0/embots/bml/multi-gesture-1.bml"
+    text, notes = upgrade(path.read_text(), str(path))
+    messages = [(x.location.line, x.message) for x in notes]
+    assert any(line == 20 and "stroke_start → strokeStart" in m for line, m in messages)
+    assert any("agent=\"Amber\"" in m for _, m in messages) and any("<face> → <faceLexeme" in m for _, m in messages)
+    smartbody = shared / "corpus/bml/pre-1.0/smartbody/sbm-demo-joke/bml/line4.xml"
+    _, notes = upgrade(smartbody.read_text(), str(smartbody))
+    assert any("sbm:animation" in x.message for x in notes) and any("<mark> → <sync" in x.message for x in notes)
+    greta = shared / "corpus/bml/pre-1.0/greta/Common/Data/BML/BML-1-Welcome_490.xml"
+    _, notes = upgrade(greta.read_text(errors="replace"), str(greta))
+    assert any("<tm> → <sync" in x.message for x in notes) and any("composition" in x.message for x in notes)
+    performs = shared / "corpus/bml/json-bml/performs/NGT/Glosses/WG-1.bml"
+    schedules, diagnostics = bml.solve_text(performs.read_text(), str(performs))
+    assert any("sign-language attribute 'handshape'" in x.message for x in diagnostics)

@@ -31,6 +31,7 @@ from .timing import BlockFailed, Schedule, schedule
 __all__ = ["BMLRealizer", "Bml", "Block", "Lexicon", "Schedule", "compile_block", "parse", "read", "schedule", "solve_text"]
 
 _CLAIM = re.compile(r"<bml\b[^>]*xmlns(:\w+)?\s*=\s*[\"']" + re.escape(BML))
+_OLDER = re.compile(r"^\s*(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<(act|fml-apml|bml)\b", re.S)
 
 
 def solve_text(text: str, source: str, lexicon: Lexicon | None = None) -> tuple[list[Schedule], list[d.Diagnostic]]:
@@ -72,7 +73,10 @@ class Bml:
     extensions = (".bml", ".xml")
 
     def claims(self, text: str) -> bool:
-        return _CLAIM.search(text[:200_000]) is not None
+        """BML 1.0 by its namespace, or an older encoding by its root (``<act>``, ``<fml-apml>``, a
+        namespace-free ``<bml>``)."""
+        head = text[:200_000]
+        return _CLAIM.search(head) is not None or _OLDER.match(head) is not None
 
     def parse(self, text: str, source: str) -> d.Script:
         return parse(text, source)
@@ -130,6 +134,22 @@ def register_commands(cli):
         for x in script.warnings:
             click.echo(str(x), err=True)
         click.echo(format_script(script), nl=False)
+
+    @bml.command("upgrade")
+    @click.argument("path", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    def upgrade_(path):
+        """Print a pre-1.0 (EMBOTS, SmartBody, Greta) or JSON BML file as BML 1.0, with a located
+        warning per construct upgraded or left out."""
+        from .upgrade import needed, upgrade
+        text = path.read_text(encoding="utf-8", errors="replace")
+        if not needed(text):
+            click.echo(f"{path}: already BML 1.0", err=True)
+            click.echo(text, nl=False)
+            return
+        upgraded, notes = upgrade(text, str(path))
+        for x in notes:
+            click.echo(str(x), err=True)
+        click.echo(upgraded)
 
     @bml.command("support")
     @click.option("--markdown", "as_markdown", is_flag=True, help="As a Markdown table (the README's).")

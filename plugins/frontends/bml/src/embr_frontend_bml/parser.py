@@ -17,6 +17,7 @@ from lxml import etree
 from embr_kernel import description as d
 from embr_kernel.errors import ScriptError, did_you_mean
 
+from . import upgrade
 from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, SYNCS, Behaviour, Block, Constraint, \
     Ref, SpeechSync
 
@@ -27,7 +28,7 @@ _CORE = (BML, CORE_EXTENSIONS)
 _ENTITY = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
 _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
 _OFFSET = re.compile(r"^(?P<ref>.*?)\s*(?P<offset>[+-]\s*(\d+(\.\d*)?|\.\d+))$")
-_NAME = re.compile(r"^[A-Za-z_][\w.\-]*$")
+_NAME = re.compile(r"^[\w.\-]+$")  # ids; older encodings use numbers too
 
 ENUMERATIONS = {
     ("gesture", "mode"): ("LEFT_HAND", "RIGHT_HAND", "BOTH_HANDS"),
@@ -57,6 +58,9 @@ class Reader:
     def line(self, number: int) -> str:
         return self.lines[number - 1] if 0 < number <= len(self.lines) else ""
 
+    def line_of(self, element) -> int:
+        return int(element.get(f"{{{PROJECT}}}line", element.sourceline))
+
     def report(self, severity: str, kind: str, message: str, line: int, column: int = 1) -> None:
         self.diagnostics.append(d.Diagnostic(severity, d.Location(self.source, line, column),
                                              f"[{kind}] {message}", self.line(line).strip()))
@@ -73,6 +77,9 @@ class Reader:
         return 1, element.sourceline
 
     def at(self, element, attribute: str | None = None) -> d.Location:
+        original = element.get(f"{{{PROJECT}}}line")  # an upgraded element: where it was written
+        if original is not None:
+            return d.Location(self.source, int(original), 1)
         if attribute is None:
             text = self.line(element.sourceline)
             return d.Location(self.source, element.sourceline, max(text.find("<") + 1, 1))
@@ -84,6 +91,13 @@ def read(text: str, source: str) -> tuple[list[Block], list[d.Diagnostic]]:
     """Every ``<bml>`` block of ``text`` (one, or several under any root) and the diagnostics.
     Raises :class:`ScriptError` when the XML is not well-formed (``PARSING_FAILURE``)."""
     reader = Reader(text, source)
+    if upgrade.needed(text):
+        try:
+            text, notes = upgrade.upgrade(text, source)
+        except ValueError as error:  # what the older encoding holds cannot be written as BML 1.0
+            reader.report("error", "PARSING_FAILURE", f"cannot upgrade this older BML: {error}", 1)
+            raise ScriptError(reader.diagnostics) from None
+        reader.diagnostics += notes
     root = _parse_xml(text, reader)
     blocks = [root] if _local(root.tag) == "bml" else [e for e in root.iter() if _local(e.tag) == "bml"]
     if not blocks:
@@ -101,9 +115,6 @@ def read(text: str, source: str) -> tuple[list[Block], list[d.Diagnostic]]:
 
 
 def _parse_xml(text: str, reader: Reader):
-    if text.lstrip()[:1] in ("{", "["):
-        reader.report("error", "PARSING_FAILURE", "this is JSON BML (as Performs writes it); it is not read yet", 1)
-        raise ScriptError(reader.diagnostics)
     data = text.encode("utf-8")
     if len(data) > MAX_BYTES:
         reader.report("error", "PARSING_FAILURE", f"the file is larger than {MAX_BYTES // (1024 * 1024)} MiB", 1)
@@ -147,7 +158,7 @@ def _namespace(tag) -> str:
 def _block(element, reader: Reader) -> Block:
     block_id = element.get("id")
     if not block_id:
-        reader.report("error", "PARSING_FAILURE", "<bml> needs an id", element.sourceline)
+        reader.report("error", "PARSING_FAILURE", "<bml> needs an id", reader.line_of(element))
         block_id = "?"
     composition = (element.get("composition") or "MERGE").upper()
     _enumerated(reader, element, "bml", "composition", composition)
@@ -175,19 +186,19 @@ def _block(element, reader: Reader) -> Block:
                 behaviour = _behaviour(child, tag, reader, required)
                 if behaviour.id in seen:
                     reader.report("error", "PARSING_FAILURE", f"behaviour id '{behaviour.id}' is used twice "
-                                  f"(first on line {seen[behaviour.id]})", child.sourceline)
+                                  f"(first on line {seen[behaviour.id]})", reader.line_of(child))
                 else:
-                    seen[behaviour.id] = child.sourceline
+                    seen[behaviour.id] = reader.line_of(child)
                 behaviours.append(behaviour)
             elif namespace in _CORE:
                 suggestion = did_you_mean(tag, list(SYNCS) + ["constraint", "required"])
                 reader.report("error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}",
-                              child.sourceline)
+                              reader.line_of(child))
             else:
                 known = namespace in KNOWN_NAMESPACES
                 reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
                               f"<{_pretty(child.tag, child)}> ({'a known extension' if known else 'namespace ' + (namespace or 'none')})"
-                              " is kept but not realized", child.sourceline)
+                              " is kept but not realized", reader.line_of(child))
                 behaviours.append(Behaviour(f"{{{namespace}}}{tag}", child.get("id") or f"_custom{len(behaviours)}",
                                             dict(child.attrib), {}, required=required, location=reader.at(child)))
 
@@ -218,8 +229,8 @@ def _enumerated(reader: Reader, element, kind: str, attribute: str, value: str |
 def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
     behaviour_id = element.get("id")
     if not behaviour_id:
-        reader.report("error", "PARSING_FAILURE", f"<{kind}> needs an id", element.sourceline)
-        behaviour_id = f"_{kind}{element.sourceline}"
+        reader.report("error", "PARSING_FAILURE", f"<{kind}> needs an id", reader.line_of(element))
+        behaviour_id = f"_{kind}{reader.line_of(element)}"
     syncs = SYNCS[kind]
     attributes, refs = {}, {}
     for name, value in element.attrib.items():
@@ -244,7 +255,7 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
     for needed in REQUIRED.get(kind, ()):
         if needed not in attributes:
             reader.report("error", "PARSING_FAILURE", f"<{kind} id=\"{behaviour_id}\"> needs the attribute {needed}",
-                          element.sourceline)
+                          reader.line_of(element))
     text, speech_syncs = "", ()
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
@@ -261,22 +272,22 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
 def _speech_text(element, reader: Reader) -> tuple[str, tuple[SpeechSync, ...]]:
     text_element = next((c for c in element if isinstance(c.tag, str) and _local(c.tag) == "text"), None)
     if text_element is None:
-        reader.report("error", "PARSING_FAILURE", "<speech> needs a <text>", element.sourceline)
+        reader.report("error", "PARSING_FAILURE", "<speech> needs a <text>", reader.line_of(element))
         return "", ()
     parts, syncs, seen = [text_element.text or ""], [], set()
     for child in text_element:
         if isinstance(child.tag, str) and _local(child.tag) == "sync":
             sync_id = child.get("id")
             if not sync_id:
-                reader.report("error", "PARSING_FAILURE", "<sync> needs an id", child.sourceline)
+                reader.report("error", "PARSING_FAILURE", "<sync> needs an id", reader.line_of(child))
             elif sync_id in seen or sync_id in ("start", "end"):
-                reader.report("error", "PARSING_FAILURE", f"speech sync id '{sync_id}' is used twice", child.sourceline)
+                reader.report("error", "PARSING_FAILURE", f"speech sync id '{sync_id}' is used twice", reader.line_of(child))
             else:
                 seen.add(sync_id)
                 syncs.append(SpeechSync(sync_id, len(_plain("".join(parts))), reader.at(child)))
         elif isinstance(child.tag, str):
             reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
-                          f"<{_pretty(child.tag)}> inside a speech's text is read as its text", child.sourceline)
+                          f"<{_pretty(child.tag)}> inside a speech's text is read as its text", reader.line_of(child))
             parts.append(child.xpath("string()"))
         parts.append(child.tail or "")
     return _plain("".join(parts)), tuple(syncs)
@@ -294,11 +305,11 @@ def _constraints(element, reader: Reader, required: bool) -> list[Constraint]:
         kind = _local(child.tag)
         if kind not in ("synchronize", "before", "after"):
             reader.report("error", "PARSING_FAILURE", f"<{kind}> in a <constraint>: expected synchronize, before or "
-                          f"after{did_you_mean(kind, ('synchronize', 'before', 'after'))}", child.sourceline)
+                          f"after{did_you_mean(kind, ('synchronize', 'before', 'after'))}", reader.line_of(child))
             continue
         ref = parse_ref(child.get("ref"), reader, child, "ref") if child.get("ref") is not None else None
         if kind != "synchronize" and ref is None:
-            reader.report("error", "PARSING_FAILURE", f"<{kind}> needs a ref", child.sourceline)
+            reader.report("error", "PARSING_FAILURE", f"<{kind}> needs a ref", reader.line_of(child))
             continue
         syncs = []
         for sync in child:

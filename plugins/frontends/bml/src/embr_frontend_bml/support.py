@@ -38,7 +38,9 @@ ROWS = (
     ("`<syncPointProgress>`", "-", "yes", "every sync, at the actual engine times"),
     ("`<predictionFeedback>`", "-", "yes", "the block's predicted start and end"),
     ("`<warningFeedback>`", "-", "yes", "one per diagnostic, with its type"),
-    ("pre-1.0 dialects, JSON BML", "no", "no", "reported as not read yet"),
+    ("pre-1.0: EMBOTS, SmartBody (`<act>`, SSML marks), Greta (`<tm>`, gretabml, fml-apml)", "upgraded", "yes",
+     "a located warning per construct; `embr bml upgrade`; sbm:, FML and the like reported"),
+    ("JSON BML (Performs)", "upgraded", "in part", "one block; sign-language attributes reported"),
 )
 
 

@@ -1,0 +1,271 @@
+"""Older encodings of BML, upgraded to BML 1.0 with a located warning per construct.
+
+* **EMBOTS** (EMBR's own front-end, pre-1.0): ``stroke_start``/``stroke_end`` → ``strokeStart``/
+  ``strokeEnd``; ``type="lexicalized"`` dropped; ``<face type="happy">`` → ``<faceLexeme>``; a gesture
+  lexeme NOD/SHAKE/TILT → ``<head>``; per-behaviour ``agent`` → the project's ``embr:character``
+  (kept, not realized yet); ``wait`` reported.
+* **SmartBody** (``<act><bml>``): ``<head type="nod" repeats>`` → ``lexeme``/``repetition``; an SSML
+  speech's ``<mark name>`` → ``<sync id>`` (``<break>`` reported); ``sbm:`` elements reported: no BML 1.0
+  equivalent.
+* **Greta** (``mindmakers.org/projects/BML``, ``fml-apml``): ``<tm id>`` marks → ``<sync id>``;
+  ``composition`` ``blend|append|replace`` → MERGE/APPEND/REPLACE; ``<face><lexeme>`` →
+  ``<faceLexeme>``; ``character`` → ``characterId``; ``gretabml`` descriptions kept (their
+  expressivity is read); ``pitchaccent``, ``boundary`` and FML reported.
+* **JSON BML** (Performs): a list of behaviour objects → one block; sign-language attributes
+  (``handshape``, ``palmor`` …) reported: no BML 1.0 equivalent.
+
+Every upgrade is a warning at the construct's line; the result is read by the BML 1.0 parser.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+
+from lxml import etree
+
+from embr_kernel import description as d
+from embr_kernel.errors import ScriptError
+
+from .model import BML, PROJECT
+
+GRETA = "http://www.mindmakers.org/projects/BML"
+SIGN_ATTRIBUTES = {"handshape", "locationBodyArm", "distance", "srcContact", "extfidir", "secondExtfidir",
+                   "palmor", "secondPalmor", "dstContact", "motion", "hand", "mainHand", "thumbshape",
+                   "locationBodyHand", "side", "secondHandshape", "shift", "direction", "curve", "nose"}
+RENAMED = {"stroke_start": "strokeStart", "stroke_end": "strokeEnd", "repeats": "repetition"}
+HEAD_LEXEMES = {"NOD", "SHAKE", "TILT", "TOSS"}
+LINE = f"{{{PROJECT}}}line"  # on an upgraded element: its line in the original file
+
+
+class Upgrade:
+    def __init__(self, source: str, lines: list[str]):
+        self.source, self.lines = source, lines
+        self.diagnostics: list[d.Diagnostic] = []
+
+    def note(self, line: int, message: str, kind: str = "UPGRADED") -> None:
+        text = self.lines[line - 1].strip() if 0 < line <= len(self.lines) else ""
+        self.diagnostics.append(d.Diagnostic("warning", d.Location(self.source, line), f"[{kind}] {message}", text))
+
+
+def needed(text: str) -> bool:
+    """Whether ``text`` is BML in an older encoding (not BML 1.0)."""
+    head = text.lstrip()[:4000]
+    return head[:1] in ("[", "{") or (("<bml" in head or "<act" in head or "<fml-apml" in head) and BML not in head)
+
+
+def upgrade(text: str, source: str) -> tuple[str, list[d.Diagnostic]]:
+    """BML 1.0 text for an older encoding, and a warning per construct upgraded or left out."""
+    lines = text.splitlines()
+    up = Upgrade(source, lines)
+    if text.lstrip()[:1] in ("[", "{"):
+        return _from_json(text, up), up.diagnostics
+    root = _parse(text, up)
+    blocks = [root] if _local(root.tag) == "bml" else [e for e in root.iter() if _local(e.tag) == "bml"]
+    if not blocks:
+        return text, up.diagnostics
+    for element in root.iter():
+        if isinstance(element.tag, str) and _local(element.tag) in ("fml",) and len(element):
+            up.note(element.sourceline, "FML has no BML 1.0 equivalent: left out", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+    dialect = "SmartBody" if _local(root.tag) == "act" else "Greta" if (
+        _local(root.tag) == "fml-apml" or _namespace(blocks[0].tag) == GRETA) else "EMBOTS"
+    up.note(blocks[0].sourceline, f"pre-1.0 BML ({dialect}): upgraded to BML 1.0")
+    out = []
+    for number, block in enumerate(blocks):
+        out.append(_block(block, number, up))
+    return "\n".join(out), up.diagnostics
+
+
+def _parse(text: str, up: Upgrade):
+    data = text.encode("utf-8")
+    data = re.sub(rb"^<\?xml[^>]*\?>", b"", data.lstrip())  # the declared encoding is already decoded
+    parser = etree.XMLParser(recover=True, resolve_entities=False, load_dtd=False, no_network=True,
+                             remove_comments=True, remove_pis=True)
+    root = etree.fromstring(data, parser)
+    if root is None:
+        raise ScriptError([d.Diagnostic("error", d.Location(up.source, 1), "[PARSING_FAILURE] not XML")])
+    for problem in parser.error_log:
+        if problem.domain_name == "NAMESPACE":
+            found = re.search(r"prefix (\S+) for (\S+) on", problem.message)
+            what = f"{found.group(1)}:{found.group(2)}" if found else "an element"
+            up.note(problem.line, f"undeclared prefix in '{what}': no BML 1.0 equivalent, left out",
+                    "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+    return root
+
+
+def _local(tag) -> str:
+    return tag.split("}")[-1] if isinstance(tag, str) else ""
+
+
+def _namespace(tag) -> str:
+    return tag[1:].split("}")[0] if isinstance(tag, str) and tag.startswith("{") else ""
+
+
+def _block(block, number: int, up: Upgrade) -> str:
+    new = etree.Element(f"{{{BML}}}bml", nsmap={None: BML, "embr": PROJECT})
+    new.set("id", block.get("id") or f"bml{number + 1}")
+    new.set(LINE, str(block.sourceline))
+    if not block.get("id"):
+        up.note(block.sourceline, f"<bml> without an id: '{new.get('id')}'")
+    composition = (block.get("composition") or "").lower()
+    if composition:
+        new.set("composition", {"blend": "MERGE", "merge": "MERGE", "append": "APPEND",
+                                "replace": "REPLACE"}.get(composition, "MERGE"))
+        up.note(block.sourceline, f"composition=\"{block.get('composition')}\" read as {new.get('composition')}")
+    for old, name in (("character", "characterId"), ("agent", "characterId"), ("characterId", "characterId")):
+        if block.get(old):
+            new.set(name, block.get(old))
+            up.note(block.sourceline, f"{old}=\"{block.get(old)}\" read as characterId")
+    for child in block:
+        if not isinstance(child.tag, str):
+            continue
+        made = _behaviour(child, up)
+        if made is not None:
+            new.append(made)
+    return etree.tostring(new, encoding="unicode")
+
+
+CORE = {"speech", "gesture", "pointing", "head", "headDirectionShift", "gaze", "gazeShift", "faceLexeme",
+        "faceFacs", "faceShift", "posture", "postureShift", "locomotion", "wait", "face", "constraint", "required"}
+HANDS = {"_LH": "LEFT_HAND", "_RH": "RIGHT_HAND", "_2H": "BOTH_HANDS"}
+
+
+def _behaviour(element, up: Upgrade):
+    tag, line = _local(element.tag), element.sourceline
+    if tag not in CORE:
+        up.note(line, f"<{tag}> has no BML 1.0 equivalent: left out", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+        return None
+    if ":" in (element.prefix or "") or (element.prefix and element.prefix != "embr") or ":" in element.tag.split("}")[-1]:
+        up.note(line, f"<{element.prefix}:{tag}> has no BML 1.0 equivalent: left out", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+        return None
+    attributes = {}
+    for name, value in element.attrib.items():
+        local = _local(name)
+        if ":" in local or (_namespace(name) and _namespace(name) not in (GRETA, BML)):
+            up.note(line, f"attribute '{local}' of another namespace: left out", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+            continue
+        if local in ("type",) and value == "lexicalized":
+            continue
+        if local in RENAMED:
+            up.note(line, f"{local} → {RENAMED[local]}")
+            local = RENAMED[local]
+        if local in ("agent", "character"):
+            attributes[f"{{{PROJECT}}}character"] = value
+            up.note(line, f"per-behaviour {local}=\"{value}\": kept as embr:character (not realized yet)",
+                    "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+            continue
+        if local == "wait":
+            up.note(line, f"wait=\"{value}\" has no BML 1.0 equivalent: left out", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+            continue
+        for old_sync, new_sync in (("stroke_start", "strokeStart"), ("stroke_end", "strokeEnd")):
+            value = re.sub(rf":{old_sync}\b", f":{new_sync}", value)
+        attributes[local] = value
+    if tag == "face" and attributes.get("type", "").lower() == "facs":
+        attributes.pop("type")
+        tag = "faceFacs"
+        up.note(line, "<face type=\"facs\"> → <faceFacs>")
+    if tag == "gesture" and attributes.get("lexeme", "")[-3:].upper() in HANDS and "mode" not in attributes:
+        attributes["mode"] = HANDS[attributes["lexeme"][-3:].upper()]
+        attributes["lexeme"] = attributes["lexeme"][:-3]
+        up.note(line, f"lexeme suffix → mode=\"{attributes['mode']}\"")
+    if tag == "face":
+        lexeme = attributes.pop("type", None) or next((c.get("lexeme") for c in element if _local(c.tag) == "lexeme"),
+                                                     None)
+        tag = "faceLexeme"
+        attributes["lexeme"] = lexeme or "neutral"
+        up.note(line, f"<face> → <faceLexeme lexeme=\"{attributes['lexeme']}\">")
+    if tag == "head" and "lexeme" not in attributes and "type" in attributes:
+        attributes["lexeme"] = attributes.pop("type").upper()
+        up.note(line, f"<head type> → lexeme=\"{attributes['lexeme']}\"")
+    if tag == "gesture" and attributes.get("lexeme", "").upper() in HEAD_LEXEMES:
+        tag = "head"
+        up.note(line, f"gesture lexeme {attributes['lexeme']} → <head>")
+    if tag not in ("constraint", "required") and "id" not in attributes:
+        attributes["id"] = f"{tag}{line}"
+    new = etree.Element(f"{{{BML}}}{tag}")
+    new.set(LINE, str(line))
+    for name, value in attributes.items():
+        if name in ("text", "language", "voice", "type") and tag == "speech":
+            continue
+        new.set(name, value)
+    if tag == "speech":
+        new.append(_speech_text(element, up))
+    else:
+        for child in element:
+            if isinstance(child.tag, str) and _local(child.tag) == "description":
+                new.append(_copy(child))
+    return new
+
+
+def _speech_text(element, up: Upgrade):
+    """The speech's words and marks as a BML 1.0 ``<text>``: EMBOTS' own ``<text>``, SSML's
+    ``<mark name>``, Greta's ``<tm id>``."""
+    source = next((c for c in element if isinstance(c.tag, str) and _local(c.tag) == "text"), element)
+    text = etree.Element(f"{{{BML}}}text")
+    text.text = source.text or ""
+    last = None
+    for child in source:
+        if not isinstance(child.tag, str):
+            continue
+        tag = _local(child.tag)
+        if tag in ("sync", "mark", "tm"):
+            mark = etree.SubElement(text, f"{{{BML}}}sync")
+            mark.set("id", child.get("id") or child.get("name") or f"m{child.sourceline}")
+            mark.set(LINE, str(child.sourceline))
+            if tag != "sync":
+                up.note(child.sourceline, f"<{tag}> → <sync id=\"{mark.get('id')}\">")
+            mark.tail = child.tail or ""
+            last = mark
+        else:
+            if tag not in ("description",):
+                up.note(child.sourceline, f"<{tag}> in a speech has no BML 1.0 equivalent: left out",
+                        "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+            if last is not None:
+                last.tail = (last.tail or "") + (child.tail or "")
+            else:
+                text.text = (text.text or "") + (child.tail or "")
+    return text
+
+
+def _copy(element):
+    new = etree.Element(f"{{{BML}}}{_local(element.tag)}", {k: v for k, v in element.attrib.items()})
+    new.text = element.text
+    for child in element:
+        if isinstance(child.tag, str):
+            new.append(_copy(child))
+            new[-1].tail = child.tail
+    return new
+
+
+def _from_json(text: str, up: Upgrade) -> str:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as error:
+        raise ScriptError([d.Diagnostic("error", d.Location(up.source, error.lineno, error.colno),
+                                        f"[PARSING_FAILURE] JSON BML: {error.msg}")]) from None
+    items = data if isinstance(data, list) else data.get("behaviours", data.get("bml", [data]))
+    block = etree.Element(f"{{{BML}}}bml", nsmap={None: BML})
+    block.set("id", "json1")
+    up.note(1, "JSON BML (Performs): read as one BML 1.0 block")
+    for number, item in enumerate(items if isinstance(items, list) else []):
+        if not isinstance(item, dict) or "type" not in item:
+            up.note(1, f"item {number}: a behaviour object needs a type")
+            continue
+        if not re.fullmatch(r"[A-Za-z_][\w.-]*", str(item["type"])):
+            up.note(1, f"item {number}: type '{item['type']}' is not a behaviour name")
+            continue
+        element = etree.SubElement(block, f"{{{BML}}}{item['type']}")
+        element.set("id", str(item.get("id", f"j{number}")))
+        for name, value in item.items():
+            if name in ("type", "id") or not re.fullmatch(r"[A-Za-z_][\w.-]*", str(name)):
+                continue
+            if name in SIGN_ATTRIBUTES:
+                up.note(1, f"item {number}: sign-language attribute '{name}' has no BML 1.0 equivalent",
+                        "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+                continue
+            element.set(name, str(value))
+        if item["type"] == "gesture" and "lexeme" not in item:
+            element.set("lexeme", "BEAT")
+            up.note(1, f"item {number}: a gesture without a lexeme (a sign) is shown as a BEAT",
+                    "CANNOT_CREATE_BEHAVIOR")
+    return etree.tostring(block, encoding="unicode")

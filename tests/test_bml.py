@@ -507,3 +507,51 @@ def test_older_encodings_upgrade_with_a_located_warning_per_construct(shared):
     performs = shared / "corpus/bml/json-bml/performs/NGT/Glosses/WG-1.bml"
     schedules, diagnostics = bml.solve_text(performs.read_text(), str(performs))
     assert any("sign-language attribute 'handshape'" in x.message for x in diagnostics)
+
+
+def test_bml1_syncs_meet_their_speech_marks_with_the_estimator_and_a_fixed_mark_planner(shared):
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel.engine import Engine, EventLog
+    from embr_kernel.speech import SpeechPlan, SpeechRequest, estimate
+    path = shared / "corpus/bml/AsapExamples/bmlscripts/bml1.xml"
+    text = path.read_text()
+
+    def fixed(request: SpeechRequest) -> SpeechPlan:  # a mark every 0.7 s, whatever the words
+        return SpeechPlan(0.7 * (len(request.marks) + 1), tuple((m, 0.7 * (k + 1)) for k, (m, _) in
+                                                                 enumerate(request.marks)))
+
+    for planner in (estimate, fixed):
+        engine, log = Engine(), EventLog()
+        engine.subscribe(log)
+        realizer_ = bml.BMLRealizer(engine, planner=planner)
+        realizer_.submit(text, str(path))
+        engine.bake(None, 60)
+        reached = {fid: e.actual for e in log.events if e.kind == "key" for fid in e.feedback_ids}
+        (block,) = bml.read(text, str(path))[0]
+        plan = planner(SpeechRequest(block.behaviour("s1").text,
+                                     tuple((s.id, s.offset) for s in block.behaviour("s1").speech_syncs)))
+        marks = dict(plan.marks) | {"start": 0.0, "end": plan.duration}
+        start = reached["bml1:s1:start"]
+        checked = 0
+        for b in block.behaviours:
+            for sync, ref in b.refs.items():
+                if ref.behaviour == "s1" and f"bml1:{b.id}:{sync}" in reached:
+                    expected = start + marks[ref.sync] + ref.offset
+                    assert abs(reached[f"bml1:{b.id}:{sync}"] - expected) <= 1 / 60 + 1e-6, (planner, b.id, sync)
+                    checked += 1
+        assert checked >= 15, checked
+
+
+def test_embr_bake_of_several_blocks_shows_interrupt_and_append_after(shared, tmp_path):
+    folder = shared / "corpus/bml/AsapExamples/bmlscripts"
+    output = tmp_path / "asap.npz"
+    result = run_embr("bake", str(folder / "bml1.xml"), f"{folder / 'bml2.xml'}@3", str(folder / "bml4.xml"),
+                      str(folder / "bml5.xml"), "-o", str(output), "--fps", "60")
+    assert result.returncode == 0, result.stderr
+    from lxml import etree
+    progress_ = {m.get("id"): (float(m.get("globalTime")), m.get("{http://www.asap-project.org/bmla}status"))
+                 for m in etree.parse(str(output.with_suffix(".bmlfeedback.xml"))).getroot()
+                 if etree.QName(m).localname == "blockProgress"}
+    assert progress_["bml1:end"][1] == "INTERRUPTED" and abs(progress_["bml1:end"][0] - 3.0) <= 1 / 60 + 1e-4
+    assert progress_["bml5:start"][0] == pytest.approx(progress_["bml4:end"][0], abs=1 / 60 + 1e-4)
+    assert progress_["bml2:start"] and progress_["bml5:end"][1] == "DONE"

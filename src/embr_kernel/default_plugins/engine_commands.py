@@ -30,22 +30,75 @@ def start_engine(character: str | None = None, seed: int = 0):
     return Engine(kernel, scene, seed)
 
 
-def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0):
-    """(engine, Scene, EventLog, extra) of a script baked from time 0; ``extra`` is the front-end's
-    own feedback for the run, ``(suffix, text)`` (BML's ``.bmlfeedback.xml``), or None."""
-    from embr_kernel.default_plugins.script_commands import read_text
+def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0, later=()):
+    """(engine, Scene, EventLog, extra) of a script baked from time 0 — and of the ``later``
+    scripts, ``(path, seconds)``, each submitted when the clock reaches its time. A front-end that
+    offers ``session(engine)`` (BML: composition among blocks) gets the scripts through it.
+    ``extra`` is the front-end's own feedback for the run, ``(suffix, text)``, or None."""
     from embr_kernel.engine import EventLog
-    from embr_kernel.track import Scene
-    text, _ = read_text(path)
+    from embr_kernel.engine.engine import SETTLE
+    from embr_kernel.track import PoseTrack, Scene
     engine = start_engine(character, seed)
     log = EventLog()
     engine.subscribe(log)
-    language = engine._frontend(text, str(path), None)
-    script = engine.submit(text, str(path), language.name)
-    tracks = engine.bake(duration, fps)
-    scene = Scene(tuple(tracks.values()), {n: i.spec.placement for n, i in engine.instances.items()})
-    extra = language.feedback(script, log.events) if hasattr(language, "feedback") else None
+    fps = float(fps or engine.kernel.config["fps"])
+    if fps <= 0:
+        raise ConfigError(f"fps must be positive, got {fps}")
+    queue = sorted([(0.0, Path(path)), *((float(t), Path(p)) for p, t in later)], key=lambda item: item[0])
+    sessions, first = {}, None
+
+    def submit(source: Path):
+        nonlocal first
+        from embr_kernel.default_plugins.script_commands import read_text
+        text, _ = read_text(source)
+        language = engine._frontend(text, str(source), None)
+        if language.name not in sessions:
+            sessions[language.name] = language.session(engine) if hasattr(language, "session") else None
+        session = sessions[language.name]
+        script = session.submit(text, str(source)) if session else engine.submit(text, str(source), language.name)
+        if first is None:
+            first = (language, session, script)
+
+    frames: dict[str, list] = {name: [] for name in engine.instances}
+    times, frame, end = [], 0, duration
+    while True:
+        t = frame / fps
+        if queue and queue[0][0] <= t + 1e-9 and t > 0:
+            engine.advance(t)  # the clock at the script's time: it starts from this frame
+        while queue and queue[0][0] <= t + 1e-9:
+            submit(queue.pop(0)[1])
+            if not queue and duration is None:  # the last script is in: run until it is done
+                end = engine.busy_until() + SETTLE
+        if end is not None and t > end + 1e-9 and not queue:
+            break
+        for name, pose in engine.advance(t).items():
+            frames[name].append(pose)
+        times.append(t)
+        frame += 1
+    tracks = [PoseTrack.from_poses(engine.instances[n].character, times, poses, n) for n, poses in frames.items()]
+    scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in engine.instances.items()})
+    language, session, script = first
+    if session is not None and hasattr(session, "feedback"):
+        extra = session.feedback()
+    else:
+        extra = language.feedback(script, log.events) if hasattr(language, "feedback") else None
     return engine, scene, log, extra
+
+
+def parse_later(values) -> list[tuple[Path, float]]:
+    """``FILE@seconds`` (or ``FILE``: when the previous one was submitted) → (path, seconds)."""
+    result, last = [], 0.0
+    for value in values:
+        name, at, when = str(value).rpartition("@") if "@" in str(value) else (str(value), "", "")
+        try:
+            last = float(when) if at else last
+        except ValueError:
+            raise ConfigError(f"{value}: expected FILE or FILE@SECONDS") from None
+        path = Path(name)
+        if not path.is_file():
+            raise ConfigError(f"{path}: no such script")
+        result.append((path, last))
+    return result
 
 
 def write_feedback(log, extra, output: Path) -> str:
@@ -113,12 +166,14 @@ def register_commands(cli):
 
     @cli.command("bake")
     @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+    @click.argument("later", nargs=-1, metavar="[MORE[@SECONDS]]...")
     @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
                   help="track.npz (a folder for a scene of several characters).")
     @_bake_options
-    def bake(script, output, fps, duration, character, seed):
-        """Perform a script offline into a pose track, with its feedback as JSON lines beside it."""
-        _, scene, log, extra = bake_file(script, fps, duration, character, seed)
+    def bake(script, later, output, fps, duration, character, seed):
+        """Perform a script offline into a pose track, with its feedback as JSON lines beside it;
+        more scripts may follow, each submitted at its time (``b.xml@3``: at 3 s)."""
+        _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later))
         if len(scene.tracks) == 1 and output.suffix:
             scene.tracks[0].save(output)
         else:

@@ -85,7 +85,7 @@ class Scheduler:
         self.segments.append(Running(segment, sequence, order))
 
     def busy_until(self) -> float:
-        return max((r.segment.end for r in self.segments), default=0.0)
+        return max((r.stopping[0] + r.stopping[1] if r.stopping else r.segment.end for r in self.segments), default=0.0)
 
     def cancel(self) -> list[int]:
         """Remove every segment (a TIME_RESET), leaving the body where it is now; returns the

@@ -34,15 +34,18 @@ _CLAIM = re.compile(r"<bml\b[^>]*xmlns(:\w+)?\s*=\s*[\"']" + re.escape(BML))
 _OLDER = re.compile(r"^\s*(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<(act|fml-apml|bml)\b", re.S)
 
 
-def solve_text(text: str, source: str, lexicon: Lexicon | None = None) -> tuple[list[Schedule], list[d.Diagnostic]]:
+def solve_text(text: str, source: str, lexicon: Lexicon | None = None,
+               planner=None) -> tuple[list[Schedule], list[d.Diagnostic]]:
     """Every block of ``text`` solved; raises :class:`ScriptError` if the XML is broken or a
-    block's required parts cannot be met."""
+    block's required parts cannot be met. ``planner``: a speech planner's ``plan`` (default: the
+    text estimate, ``embr_kernel.speech.estimate``)."""
+    from embr_kernel.speech import estimate
     lexicon = lexicon or default_lexicon()
     blocks, diagnostics = read(text, source)
     schedules = []
     for block in blocks:
         try:
-            solved = schedule(block, lexicon)
+            solved = schedule(block, lexicon, planner or estimate)
         except BlockFailed as failure:
             raise ScriptError(diagnostics + list(failure.diagnostics)) from None
         diagnostics += solved.diagnostics
@@ -50,11 +53,11 @@ def solve_text(text: str, source: str, lexicon: Lexicon | None = None) -> tuple[
     return schedules, diagnostics
 
 
-def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None) -> d.Script:
+def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, planner=None) -> d.Script:
     """The motion description of every block in ``text``; its diagnostics are the script's warnings
     (a behaviour that breaks the standard is reported as an error and left out; the rest runs)."""
     lexicon = lexicon or default_lexicon()
-    schedules, diagnostics = solve_text(text, source, lexicon)
+    schedules, diagnostics = solve_text(text, source, lexicon, planner)
     items: list = []
     for solved in schedules:
         script, problems = compile_block(solved, lexicon)
@@ -80,6 +83,10 @@ class Bml:
 
     def parse(self, text: str, source: str) -> d.Script:
         return parse(text, source)
+
+    def session(self, engine) -> BMLRealizer:
+        """Blocks submitted together (a bake of several files): composition among them."""
+        return BMLRealizer(engine)
 
     def feedback(self, script: d.Script, events) -> tuple[str, str]:
         """The run's BML feedback messages, as ``OUT.bmlfeedback.xml``."""

@@ -48,9 +48,15 @@ class BlockState:
 
 
 class BMLRealizer:
-    def __init__(self, engine, lexicon: Lexicon | None = None, fade: float = 0.3):
+    def __init__(self, engine, lexicon: Lexicon | None = None, fade: float = 0.3, planner=None):
+        """``planner``: a speech planner's ``plan`` (default: the first the engine's kernel has
+        registered, else the text estimate)."""
+        from embr_kernel.speech import estimate
         self.engine, self.lexicon, self.fade = engine, lexicon or default_lexicon(), fade
+        installed = list(engine.kernel.speech_planners.implementations().values())
+        self.planner = planner or (installed[0].plan if installed else estimate)
         self.blocks: dict[str, BlockState] = {}
+        self.sent: list[str] = []  # every message, in order (``feedback()``)
         self._listeners: list[Callable[[str], None]] = []
         self._by_sequence: dict[int, BlockState] = {}
         engine.subscribe(self._event)
@@ -68,7 +74,7 @@ class BMLRealizer:
         solved = []
         for block in blocks:
             try:
-                solved.append(schedule(block, self.lexicon))
+                solved.append(schedule(block, self.lexicon, self.planner))
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
             diagnostics += solved[-1].diagnostics
@@ -127,7 +133,10 @@ class BMLRealizer:
         prediction = _element("predictionFeedback", characterId=character)
         prediction.append(_element("bml", id=block.id, globalStart=state.start, globalEnd=state.end))
         self._send(prediction)
-        if not numbers:
+        if not numbers:  # nothing to move (a block that only interrupts): it starts and ends at once
+            state.status = "IN_EXEC"
+            self._send(_element("blockProgress", id=f"{state.id}:start", globalTime=now, characterId=character,
+                                bmla_status="IN_EXEC", bmla_posixTime=int(clock.time() * 1000)))
             self._finish(state, "DONE", now)
         return notes
 
@@ -163,8 +172,15 @@ class BMLRealizer:
             if state.ended >= set(state.sequences):
                 self._finish(state, "DONE", event.actual)
 
+    def feedback(self) -> tuple[str, str]:
+        """Every message sent so far as one document (``OUT.bmlfeedback.xml`` of a bake)."""
+        body = "\n".join(f"  {m}" for m in self.sent)
+        return ".bmlfeedback.xml", (f'<?xml version="1.0" encoding="UTF-8"?>\n<feedback xmlns="urn:embr-python:bml:1">'
+                                    f"\n{body}\n</feedback>\n")
+
     def _send(self, element) -> None:
         text = etree.tostring(element, encoding="unicode")
+        self.sent.append(text)
         for listener in list(self._listeners):
             listener(text)
 

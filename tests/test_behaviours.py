@@ -19,6 +19,7 @@ pytest.importorskip("embr_autonomous_gaze", reason="embr-autonomous-gaze is not 
 pytest.importorskip("embr_autonomous_idle", reason="embr-autonomous-idle is not installed")
 
 FPS = 60.0
+MOVING_PLUGINS = ("breathing", "idle", "saccades", "gaze", "blinking")
 
 
 def engine_with(*off: str, seed: int = 0, **kwargs) -> Engine:
@@ -369,3 +370,32 @@ def test_a_behaviour_that_raises_is_stopped_and_reported_never_fatal(fake_site):
     assert track.frames == 91 and "broken" not in engine.behaviours()
     (warning,) = [e for e in log.events if e.kind == "warning"]
     assert "behaviour 'broken' failed and was stopped: ZeroDivisionError('oops')" in warning.message
+
+
+def test_a_configured_behaviour_plays_a_compound_clip_on_its_group():
+    """The paper's compound animations (here sequential(idle2, reverse(idle2))) run through a
+    configuration-defined periodic behaviour, as offsets on the group's joints, scaled by α."""
+    import attrs
+    from embr_kernel import animation
+    from embr_kernel.character import BehaviourDefinition, SkeletalAnimation
+    character = Kernel().character()
+    clip = character.clips["idle2"]
+    clips = animation.Library({name: (lambda n=name: character.clips[n]) for name in character.clips})
+    clips.add("sway", animation.sequential([clip, animation.reverse(clip)], "sway"))  # the shared one stays as it is
+    definition = BehaviourDefinition("sway", "periodic", "swayFrequency",
+                                     skeletal_animations=(SkeletalAnimation("sway", "spine", "swayWeight"),))
+    custom = attrs.evolve(character, behaviours=(definition,), clips=clips,
+                          autonomous_defaults={**character.autonomous_defaults, "swayFrequency": 0.25,
+                                               "swayWeight": 1.0})
+    engine = engine_with(*MOVING_PLUGINS, scene=[InstanceSpec("Amber", "custom")], characters={"custom": custom})
+    track = engine.bake(8.0, FPS)["Amber"]
+    spine = [custom.joint(n) for n in ("spine05", "spine02")]
+    turn = track.local_rotation[:, spine]
+    angle = np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(turn * turn[0], axis=-1)), 0, 1)))
+    assert angle.max() > 0.5  # the clip moves the spine …
+    assert np.abs(track.local_rotation[-1, spine] - track.local_rotation[0, spine]).max() < 0.02  # … and back, a cycle
+    legs = custom.joint("upperleg01.L")
+    assert np.allclose(track.local_rotation[:, legs], track.local_rotation[0, legs])  # only the group's joints
+    engine.set_parameter("swayWeight", 0.0)
+    still = engine.bake(1.0, FPS)["Amber"]
+    assert np.allclose(still.local_rotation[:, spine], character.rest_pose().rotation[spine], atol=1e-9)

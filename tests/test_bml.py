@@ -555,3 +555,25 @@ def test_embr_bake_of_several_blocks_shows_interrupt_and_append_after(shared, tm
     assert progress_["bml1:end"][1] == "INTERRUPTED" and abs(progress_["bml1:end"][0] - 3.0) <= 1 / 60 + 1e-4
     assert progress_["bml5:start"][0] == pytest.approx(progress_["bml4:end"][0], abs=1 / 60 + 1e-4)
     assert progress_["bml2:start"] and progress_["bml5:end"][1] == "DONE"
+
+
+def test_lexicon_commands_and_overrides_from_embr_toml(tmp_path, shared):
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    checked = run_embr("bml", "lexicon", "check")
+    assert checked.returncode == 0 and "0 problems" in checked.stdout
+    shown = run_embr("bml", "lexicon", "show", "greta_beat4")
+    assert shown.returncode == 0 and shown.stdout.startswith("gesture BEAT") and "POSE_KEY:hands_open-relaxed" in shown.stdout
+    mine = tmp_path / "mine.toml"
+    mine.write_text('[face.GRIN]\naliases = ["big_smile"]\nmorphs = { ExpSmileOpen = 1.0 }\n')
+    config = tmp_path / "embr.toml"
+    config.write_text(f'[frontends.bml]\nlexicons = ["{mine}"]\n')
+    listed = run_embr("--config", str(config), "bml", "lexicon", "list")
+    assert "GRIN  (big_smile)" in listed.stdout and str(mine) in listed.stdout
+    block = tmp_path / "grin.xml"
+    block.write_text('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b">'
+                     '<faceLexeme id="f" lexeme="big_smile" amount="0.5"/></bml>')
+    baked = run_embr("--config", str(config), "bake", str(block), "-o", str(tmp_path / "grin.npz"))
+    assert baked.returncode == 0, baked.stderr
+    from embr_kernel.track import PoseTrack
+    track = PoseTrack.load(tmp_path / "grin.npz")
+    assert track.morph_weights[:, track.morph_names.index("ExpSmileOpen")].max() == pytest.approx(0.5, abs=0.01)

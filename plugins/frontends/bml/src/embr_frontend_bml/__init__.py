@@ -71,9 +71,16 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, plan
     return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(diagnostics))
 
 
+def configured_lexicon(kernel) -> Lexicon:
+    """The built-in lexicon with the files of ``[frontends.bml] lexicons`` (later entries win)."""
+    files = kernel.options("frontend", "bml").get("lexicons", [])
+    return Lexicon([Path(f) for f in files]) if files else default_lexicon()
+
+
 class Bml:
     name = "bml"
     extensions = (".bml", ".xml")
+    options = {"lexicons": []}  # [frontends.bml] lexicons = ["mine.toml"]: more entries, later ones winning
 
     def claims(self, text: str) -> bool:
         """BML 1.0 by its namespace, or an older encoding by its root (``<act>``, ``<fml-apml>``, a
@@ -85,8 +92,9 @@ class Bml:
         return parse(text, source)
 
     def session(self, engine) -> BMLRealizer:
-        """Blocks submitted together (a bake of several files): composition among them."""
-        return BMLRealizer(engine)
+        """Blocks submitted together (a bake of several files): composition among them, with the
+        configured lexicon."""
+        return BMLRealizer(engine, configured_lexicon(engine.kernel))
 
     def feedback(self, script: d.Script, events) -> tuple[str, str]:
         """The run's BML feedback messages, as ``OUT.bmlfeedback.xml``."""
@@ -176,10 +184,72 @@ def register_commands(cli):
     @lexicon_group.command("list")
     def lexicon_list():
         """Every entry, with its aliases."""
-        lexicon = default_lexicon()
+        from embr_kernel.cli import current_kernel
+        lexicon = configured_lexicon(current_kernel())
         for kind, table in (("gesture", lexicon.gestures), ("head", lexicon.heads), ("face", lexicon.faces)):
             for name in sorted(table):
                 aliases = sorted(a for (k, a), n in lexicon.names.items() if k == kind and n == name and a != name.lower())
                 click.echo(f"{kind:8} {name}" + (f"  ({', '.join(aliases)})" if aliases else ""))
         click.echo(f"au       {', '.join(sorted(lexicon.units, key=int))}")
         click.echo(f"files: {', '.join(str(f) for f in lexicon.files)}")
+
+    @lexicon_group.command("show")
+    @click.argument("name")
+    def lexicon_show(name):
+        """One entry (gesture, head or face lexeme) as the lexicon holds it."""
+        from embr_frontend_embrscript import format_script
+        from embr_kernel.cli import current_kernel
+        from embr_kernel.errors import EmbrError
+        lexicon = configured_lexicon(current_kernel())
+        for kind in ("gesture", "head", "face"):
+            try:
+                entry = lexicon.find(kind, name)
+            except LookupError:
+                continue
+            click.echo(f"{kind} {entry.name}")
+            if kind == "gesture":
+                click.echo(f"  hands {entry.hands}; syncs {dict(entry.syncs)}; {entry.description}")
+                for key in entry.keys:
+                    pose = d.Script((d.Sequence("Amber", elements=(d.KeyPose(d.TimePoint(100, True),
+                                                                             key.constraints),)),))
+                    click.echo(f"  at {key.sync}:")
+                    lines = format_script(pose).splitlines()
+                    first = next(i for i, line in enumerate(lines) if "TIME_POINT" in line) + 1
+                    click.echo("\n".join("    " + line.strip() if line.strip().startswith(("BEGIN", "END")) else
+                                         "      " + line.strip() for line in lines[first:-2]))
+            elif kind == "head":
+                click.echo(f"  syncs {dict(entry.syncs)}; keys {list(entry.keys)}; period {entry.period} s")
+            else:
+                click.echo(f"  morphs {dict(entry.morphs)}")
+            return
+        raise EmbrError(f"no lexicon entry '{name}'")
+
+    @lexicon_group.command("check")
+    @click.option("--character", metavar="NAME", help="The character to check against (default: the configured one).")
+    def lexicon_check(character):
+        """Every entry's body groups, joints, poses and morphs against a character."""
+        from embr_kernel.cli import current_kernel
+        from embr_kernel.resolve import check_names
+        kernel = current_kernel()
+        loaded = kernel.character(character)
+        lexicon = configured_lexicon(kernel)
+        problems = 0
+        for name, entry in sorted(lexicon.gestures.items()):
+            for mode in ("RIGHT_HAND", "LEFT_HAND"):
+                keys = entry.for_hands(mode)
+                script = d.Script((d.Sequence("Amber", elements=tuple(
+                    d.KeyPose(d.TimePoint(100 * (n + 1), True), k.constraints) for n, k in enumerate(keys))),))
+                for x in check_names(script, lambda _: loaded):
+                    click.echo(f"gesture {name} ({mode}): {x.message}", err=True)
+                    problems += 1
+        morphs = set(loaded.layout.morph_names)
+        for table, label in ((lexicon.faces, "face"), (lexicon.units, "au")):
+            for name, face in sorted(table.items()):
+                for morph in face.morphs:
+                    if morph not in morphs:
+                        click.echo(f"{label} {name}: no morph '{morph}' on {loaded.name}", err=True)
+                        problems += 1
+        click.echo(f"{len(lexicon.gestures)} gestures, {len(lexicon.heads)} head movements, {len(lexicon.faces)} "
+                   f"faces, {len(lexicon.units)} action units checked on {loaded.name}: {problems} problems")
+        if problems:
+            raise SystemExit(1)

@@ -170,6 +170,8 @@ class Scheduler:
 
     def _gaze_layers(self, t: float, pose: Pose, contributions: list[Contribution]) -> Pose:
         """The gaze behaviours' layers, on the finished pose (look-ats solved, the body layered)."""
+        if not any(getattr(r.behaviour, "stage", "body") == "gaze" for r in self.behaviours.values()):
+            return pose
         previous, self._previous["gaze"] = self._previous["gaze"] or pose, pose
         self._driven = _driven(pose, contributions)
         layers = self._stage("gaze", pose, previous)
@@ -218,17 +220,34 @@ class Scheduler:
             self.held = blend_pose(self.held, final, self.policies)
 
 
-def _driven(pose: Pose, contributions: list[Contribution]) -> dict[Channel, np.ndarray]:
+class _Driven(Mapping):
     """Per channel entry, the weight with which scripted segments drive it this frame
-    (1 − Π(1 − wᵢ) over the contributions to it)."""
-    free: dict[Channel, np.ndarray] = {}
-    for c in contributions:
-        if c.weight <= 0.0:
-            continue
-        if c.channel not in free:
-            free[c.channel] = np.ones(pose.layout.size(c.channel))
-        free[c.channel][c.indices] *= 1.0 - c.weight
-    return {channel: 1.0 - f for channel, f in free.items()}
+    (1 − Π(1 − wᵢ) over the contributions to it); each channel computed only when asked."""
+
+    def __init__(self, pose: Pose, contributions: list[Contribution]):
+        self.pose, self.contributions, self.channels = pose, contributions, {}
+        self.present = {c.channel for c in contributions if c.weight > 0.0}
+
+    def __getitem__(self, channel: Channel) -> np.ndarray:
+        if channel not in self.present:
+            raise KeyError(channel)
+        if channel not in self.channels:
+            free = np.ones(self.pose.layout.size(channel))
+            for c in self.contributions:
+                if c.channel is channel and c.weight > 0.0:
+                    free[c.indices] *= 1.0 - c.weight
+            self.channels[channel] = 1.0 - free
+        return self.channels[channel]
+
+    def __iter__(self):
+        return iter(self.present)
+
+    def __len__(self) -> int:
+        return len(self.present)
+
+
+def _driven(pose: Pose, contributions: list[Contribution]) -> Mapping[Channel, np.ndarray]:
+    return _Driven(pose, contributions)
 
 
 def _faded(running: Running, t: float, made: list[Contribution]) -> list[Contribution]:

@@ -87,11 +87,7 @@ class Layer:
     yields: bool = False
 
     def __attrs_post_init__(self) -> None:
-        width = self.channel.width
-        expected = (len(self.indices),) + ((width,) if width > 1 else ())
-        if self.values.shape != expected:
-            raise ValueError(f"{self.channel.value} layer has values of shape {self.values.shape}, "
-                             f"expected {expected}")
+        self.channel.check_values(self.indices, self.values, "layer")
 
 
 @attrs.define(eq=False)

@@ -52,11 +52,7 @@ class Contribution:
     order: int = 0
 
     def __attrs_post_init__(self) -> None:
-        width = self.channel.width
-        expected = (len(self.indices),) + ((width,) if width > 1 else ())
-        if self.values.shape != expected:
-            raise ValueError(f"{self.channel.value} contribution has values of shape "
-                             f"{self.values.shape}, expected {expected}")
+        self.channel.check_values(self.indices, self.values, "contribution")
         if not 0.0 <= self.weight <= 1.0:
             raise ValueError(f"contribution weight {self.weight} is outside [0, 1]")
 

@@ -33,6 +33,12 @@ class Channel(enum.Enum):
         """Components per entry: 4 for quaternions, 3 for translations, else 1."""
         return _WIDTH[self.value]
 
+    def check_values(self, indices, values, what: str) -> None:
+        """Raise ValueError unless ``values`` fit ``indices`` entries of this channel."""
+        expected = (len(indices),) + ((self.width,) if self.width > 1 else ())
+        if values.shape != expected:
+            raise ValueError(f"{self.value} {what} has values of shape {values.shape}, expected {expected}")
+
     @property
     def names_field(self) -> str:
         """The :class:`PoseLayout` field that names this channel's entries."""

@@ -577,3 +577,28 @@ def test_lexicon_commands_and_overrides_from_embr_toml(tmp_path, shared):
     from embr_kernel.track import PoseTrack
     track = PoseTrack.load(tmp_path / "grin.npz")
     assert track.morph_weights[:, track.morph_names.index("ExpSmileOpen")].max() == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_repeated_gesture_strokes_again_and_stroke_n_refers_to_the_nth():
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel import Config, Kernel
+    from embr_kernel.engine import Engine
+    text = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b">'
+            '<gesture id="g1" lexeme="BEAT" repetition="3" start="1"/>'
+            '<head id="h1" lexeme="NOD" stroke="g1:stroke:2"/></bml>')
+    (schedule,), _ = bml.solve_text(text, "rep.xml")
+    every = 2 * (0.6 - 0.4)
+    assert t(schedule, "h1:stroke") == pytest.approx(t(schedule, "g1:stroke") + every)
+    off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze")]
+    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
+    engine.submit(text, "rep.xml")
+    track = engine.bake(None, 60)["Amber"]
+    wrist = track.world_position[:, engine.instance("Amber").character.joint("rhand")]
+    stroke_pose = wrist[track.frame_at(t(schedule, "g1:stroke"))]
+    for k in range(3):
+        assert np.linalg.norm(wrist[track.frame_at(t(schedule, "g1:stroke") + k * every)] - stroke_pose) < 0.01, k
+    between = wrist[track.frame_at(t(schedule, "g1:stroke") + 0.5 * every)]
+    assert np.linalg.norm(between - stroke_pose) > 0.03  # back up between the strokes
+    with pytest.raises(ScriptError):  # a 4th stroke does not exist: an error, and nothing else is in it
+        bml.parse(text.replace("g1:stroke:2", "g1:stroke:4").replace('<head id="h1"', '<required><head id="h1"').replace(
+            "</bml>", "</required></bml>"), "rep.xml")

@@ -30,7 +30,7 @@ from embr_kernel import description as d
 
 from .lexicon import Lexicon
 from .model import Behaviour
-from .timing import Schedule
+from .timing import Schedule, period, repetition
 
 DEFAULT_CHARACTER = "Amber"
 #: Built-in gaze and pointing targets (agent space, metres): ``camera`` is straight ahead at eye height.
@@ -190,7 +190,12 @@ def _gesture(b: Behaviour, times, lexicon: Lexicon):
     rest = tuple(d.PoseTarget(g, REST_POSE) for g in groups) + \
         tuple(d.PoseTarget(hands[g], REST_POSE) for g in groups if g in hands)
     plan = {"ready": ready, "strokeStart": ready, "stroke": stroke, "strokeEnd": after, "relax": after, "end": rest}
-    return [(times[s], s, plan[s]) for s in plan if s in times]
+    keys = [(times[s], s, plan[s]) for s in plan if s in times]
+    every = period(b, lexicon)
+    for k in range(2, repetition(b) + 1):  # the stroke again: back to its start, then through it
+        keys.append((times["stroke"] + (k - 1.5) * every, None, ready))
+        keys.append((times["stroke"] + (k - 1) * every, None, stroke))
+    return keys
 
 
 def _head(b: Behaviour, times, lexicon: Lexicon):

@@ -11,7 +11,7 @@ ROWS = (
     # (feature, parsed, realized, notes)
     ("`<bml>` id, characterId, composition", "yes", "yes", "composition MERGE / APPEND / REPLACE through `BMLRealizer`"),
     ("`<speech>` with `<text>` and `<sync id>`", "yes", "yes", "timed by a speech planner or the text estimate; visemes; rigid"),
-    ("`<gesture>` lexeme, mode", "yes", "yes", "25 lexicon gestures, either hand or both; `repetition` read, not repeated"),
+    ("`<gesture>` lexeme, mode, repetition", "yes", "yes", "25 lexicon gestures, either hand or both; repeated strokes"),
     ("`<pointing>` target, mode", "yes", "yes", "index toward a built-in target (`camera`, `user`, `ahead`), eyes on it"),
     ("`<head>` lexeme, repetition, amount", "yes", "yes", "NOD, SHAKE, TILT_LEFT/RIGHT, TOSS as look-at keys"),
     ("`<headDirectionShift>`", "yes", "no", "timed only"),
@@ -24,7 +24,8 @@ ROWS = (
     ("`<locomotion>`", "yes", "no", "timed only"),
     ("`<wait>`", "yes", "yes", "timing only (its syncs have no feedback yet)"),
     ("sync references `beh:sync±offset`, numbers", "yes", "yes", "difference constraints"),
-    ("sync references `block:beh:sync`, `sync:n`", "yes", "no", "reported / taken as the first occurrence"),
+    ("sync references `beh:stroke:n`", "yes", "yes", "the n-th stroke of a repeated gesture or head movement"),
+    ("sync references `block:beh:sync`", "yes", "no", "reported"),
     ("`<constraint>` synchronize, before, after", "yes", "yes", "as the standard reads them"),
     ("`<required>`", "yes", "yes", "never relaxed: an infeasible required part fails the block"),
     ("solver", "yes", "yes", "Bellman–Ford feasibility naming the cycle, HiGHS optimum, culprits dropped"),

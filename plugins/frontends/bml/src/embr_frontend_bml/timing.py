@@ -74,6 +74,27 @@ def var(behaviour: str, sync: str) -> str:
     return f"{behaviour}:{sync}"
 
 
+def repetition(behaviour: Behaviour) -> int:
+    try:
+        return max(int(float(behaviour.attributes.get("repetition", 1) or 1)), 1)
+    except ValueError:
+        return 1
+
+
+def period(behaviour: Behaviour, lexicon: Lexicon) -> float:
+    """Seconds from one stroke to the next when a gesture or head movement repeats: a head
+    movement's own period, a gesture's stroke there and back."""
+    try:
+        if behaviour.kind == "head":
+            return lexicon.find("head", behaviour.attributes.get("lexeme", "")).period
+        if behaviour.kind == "gesture":
+            syncs = lexicon.find("gesture", behaviour.attributes.get("lexeme", "")).syncs
+            return max(2.0 * (syncs["stroke"] - syncs["strokeStart"]), 0.2)
+    except LookupError:
+        pass
+    return 0.0
+
+
 def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPlan]) -> dict[str, float] | str:
     """The behaviour's nominal sync times, or why it cannot be made (an unknown lexeme)."""
     kind = behaviour.kind
@@ -81,12 +102,9 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
         plan = plans[behaviour.id]
         return {"start": 0.0, **dict(plan.marks), "end": plan.duration}
     try:
-        if kind == "gesture":
-            syncs = dict(lexicon.find("gesture", behaviour.attributes.get("lexeme", "")).syncs)
-        elif kind == "head":
-            entry = lexicon.find("head", behaviour.attributes.get("lexeme", ""))
-            syncs = dict(entry.syncs)
-            extra = (int(float(behaviour.attributes.get("repetition", 1) or 1)) - 1) * entry.period
+        if kind in ("gesture", "head"):  # repeated strokes lengthen what follows the first
+            syncs = dict(lexicon.find(kind, behaviour.attributes.get("lexeme", "")).syncs)
+            extra = (repetition(behaviour) - 1) * period(behaviour, lexicon)
             syncs = {s: t + (extra if s in ("strokeEnd", "relax", "end") else 0.0) for s, t in syncs.items()}
         elif kind == "faceLexeme":
             lexicon.find("face", behaviour.attributes.get("lexeme", ""))
@@ -106,6 +124,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
              for b in block.behaviours if b.kind == "speech"}
     syncs: dict[str, dict[str, float]] = {}
     dropped: dict[str, str] = {}
+    periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n
     for b in block.behaviours:
         if b.kind.startswith("{"):
             dropped[b.id] = "a custom behaviour"
@@ -124,7 +143,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
 
     while True:  # drop what cannot be scheduled, then solve what is left
         active = [b for b in block.behaviours if b.id in syncs and b.id not in dropped]
-        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {})
+        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {}, periods)
         if any(b.required and b.id in dropped for b in block.behaviours):
             failed = [b for b in block.behaviours if b.required and b.id in dropped]
             _report(diagnostics, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
@@ -159,7 +178,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     return Schedule(block, result, tuple(active), dropped, plans, tuple(differences), tuple(diagnostics))
 
 
-def _system(block: Block, active, syncs, problem, dropped, other_blocks):
+def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods):
     differences: list[Difference] = []
     phases: list[Phase] = []
     known = {b.id: b for b in active}
@@ -182,7 +201,7 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks):
                     differences.append(Difference(var(b.id, second), var(b.id, first), -SHORTEST * span,
                                                   f"{b.id}: {first} → {second} ≥ {SHORTEST * span:.3g} s"))
         for sync, ref in b.refs.items():
-            target = _resolve(ref, b, known, syncs, dropped, problem, block, other_blocks)
+            target = _resolve(ref, b, known, syncs, dropped, problem, block, other_blocks, periods)
             if target is None:
                 if b.id not in dropped:
                     dropped[b.id] = f"{sync}=\"{ref}\" cannot be resolved"
@@ -196,7 +215,7 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks):
             continue
         points = []
         for ref in ([constraint.ref] if constraint.ref else []) + list(constraint.syncs):
-            target = _resolve_sync(ref, known, syncs, dropped, other_blocks)
+            target = _resolve_sync(ref, known, syncs, dropped, other_blocks, periods)
             if target is None:
                 points = None
                 break
@@ -216,9 +235,14 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks):
     return differences, phases
 
 
-def _resolve_sync(ref: Ref, known, syncs, dropped, other_blocks):
+def _resolve_sync(ref: Ref, known, syncs, dropped, other_blocks, periods=None):
     if ref.absolute:
         return ORIGIN, ref.offset
+    if ref.occurrence > 1:  # the n-th stroke of a repeated movement: a period after the n−1-th
+        every, count = (periods or {}).get(ref.behaviour, (0.0, 1))
+        if ref.sync != "stroke" or ref.occurrence > count or ref.behaviour not in known:
+            return None
+        return var(ref.behaviour, "stroke"), ref.offset + (ref.occurrence - 1) * every
     if ref.block is not None:
         times = other_blocks.get(ref.block, {})
         t = times.get((ref.behaviour, ref.sync))
@@ -228,10 +252,15 @@ def _resolve_sync(ref: Ref, known, syncs, dropped, other_blocks):
     return var(ref.behaviour, ref.sync), ref.offset
 
 
-def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Block, other_blocks):
-    found = _resolve_sync(ref, known, syncs, dropped, other_blocks)
+def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Block, other_blocks, periods):
+    found = _resolve_sync(ref, known, syncs, dropped, other_blocks, periods)
     if found is not None:
         return found
+    if ref.occurrence > 1 and ref.behaviour in known:
+        count = periods.get(ref.behaviour, (0.0, 1))[1]
+        problem(b, ref, f"'{ref}': '{ref.behaviour}' makes {count} stroke{'s' if count != 1 else ''} "
+                        f"(repetition), not {ref.occurrence}")
+        return None
     if ref.block is not None and ref.block not in other_blocks:
         problem(b, ref, f"'{ref}': no block '{ref.block}' is known (running or finished)")
     elif ref.behaviour in dropped:

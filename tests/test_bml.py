@@ -602,3 +602,13 @@ def test_a_repeated_gesture_strokes_again_and_stroke_n_refers_to_the_nth():
     with pytest.raises(ScriptError):  # a 4th stroke does not exist: an error, and nothing else is in it
         bml.parse(text.replace("g1:stroke:2", "g1:stroke:4").replace('<head id="h1"', '<required><head id="h1"').replace(
             "</bml>", "</required></bml>"), "rep.xml")
+
+
+def test_greta_repetition_and_unrealizable_qualities():
+    text = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b"><gesture id="g1" lexeme="BEAT" start="1">'
+            '<description priority="1" type="gretabml"><REP.value>2</REP.value><OPN.value>0.5</OPN.value>'
+            '</description></gesture></bml>')
+    (schedule,), _ = bml.solve_text(text, "greta.xml")
+    assert t(schedule, "g1:strokeEnd") - t(schedule, "g1:stroke") >= 2 * 0.4 - 1e-6  # two extra strokes
+    script = bml.parse(text, "greta.xml")
+    assert any("OPN.value (openness)" in x.message for x in script.warnings)

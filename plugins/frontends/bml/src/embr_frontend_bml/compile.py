@@ -63,6 +63,12 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
         sequence = _sequence(block.id, b, name, times["start"], keys)
         if sequence is None:
             continue
+        greta = next((a for tag, a in b.children if tag == "description" and a.get("type") == "gretabml"), {})
+        for quality_name, meaning in (("OPN.value", "openness"), ("TEN.value", "tension")):
+            if _number(greta.get(quality_name)) != 0.0:
+                diagnostics.append(d.Diagnostic("warning", b.location or block.location,
+                                                f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {quality_name} ({meaning}) has no "
+                                                "EMBR realization: left out"))
         quality = expressivity_of(b, lexicon)
         if quality is not None and b.kind == "gesture":
             nucleus = d.Nucleus(NUCLEUS_BASE + len(sequences), *quality)
@@ -72,6 +78,13 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
                 diagnostics.append(d.Diagnostic("warning", b.location or block.location, note))
         sequences.append(sequence)
     return d.Script(tuple(sequences), source=block.source), diagnostics
+
+
+def _number(text) -> float:
+    try:
+        return float(text or 0)
+    except ValueError:
+        return 0.0
 
 
 NUCLEUS_BASE = 9000  # nucleus ids of compiled behaviours (a block's own scripts use small ones)

@@ -75,8 +75,12 @@ def var(behaviour: str, sync: str) -> str:
 
 
 def repetition(behaviour: Behaviour) -> int:
+    """How many strokes: ``repetition``, else 1 plus a Greta description's ``REP.value`` extra ones."""
+    greta = next((a for tag, a in behaviour.children if tag == "description" and a.get("type") == "gretabml"), {})
     try:
-        return max(int(float(behaviour.attributes.get("repetition", 1) or 1)), 1)
+        if "repetition" in behaviour.attributes:
+            return max(int(float(behaviour.attributes["repetition"] or 1)), 1)
+        return 1 + max(int(round(float(greta.get("REP.value", 0) or 0))), 0)
     except ValueError:
         return 1
 

@@ -61,7 +61,7 @@ class TimedKey:
     the previous key pose's hold ends (0 but for the original's clamping). ``tcb`` is the spline's
     tension, continuity and bias at it (None: the sequence's). ``added`` names keys the
     transformation made (``preparation``, ``settle``), which report no feedback; ``original`` is a
-    script key's (time point, hold, targets) before any change."""
+    script key's (time point, hold, element) before any change."""
 
     element: d.KeyPose | d.Animation
     begin: float
@@ -95,7 +95,7 @@ def timeline(sequence: d.Sequence, now: float, offset: float) -> tuple[float, li
         elif begin > stop:
             begin = stop - MINIMUM_SPAN
         key = TimedKey(element, begin, stop - begin, element.hold / 1000.0, begin - last)
-        key.original = (key.stop, key.hold, _targets(key))
+        key.original = (key.stop, key.hold, element)  # targets are read only if a nucleus changes it
         keys.append(key)
         if isinstance(element, d.KeyPose):
             last = stop + element.hold / 1000.0
@@ -171,8 +171,10 @@ def apply(bound: list[Bound], nuclei: Mapping[int, d.Nucleus]) -> tuple[list[lis
         for i in members:
             for n, key in enumerate(result[i]):
                 if _nucleus_of(key) == nucleus_id or _belongs(result[i], n, nucleus_id):
-                    changes.append(Change(nucleus_id, bound[i].instance, n, key.added, key.original,
-                                          (key.stop, key.hold, _targets(key))))
+                    before = None if key.original is None else \
+                        (key.original[0], key.original[1], _targets(key.original[2]))
+                    changes.append(Change(nucleus_id, bound[i].instance, n, key.added, before,
+                                          (key.stop, key.hold, _targets(key.element))))
     return result, changes
 
 
@@ -294,8 +296,10 @@ def _positions(key: TimedKey) -> list[d.PositionConstraint]:
     return [c for c in getattr(key.element, "constraints", ()) if isinstance(c, d.PositionConstraint)]
 
 
-def _targets(key: TimedKey) -> tuple:
-    return tuple((c.body_group, tuple(round(float(x), 4) for x in c.target)) for c in _positions(key))
+def _targets(element) -> tuple:
+    """(group, target) of an element's POSITION_CONSTRAINTs, for ``embr expressivity``."""
+    return tuple((c.body_group, tuple(round(float(x), 4) for x in c.target))
+                 for c in getattr(element, "constraints", ()) if isinstance(c, d.PositionConstraint))
 
 
 def _moved(key: TimedKey, target_of) -> TimedKey:

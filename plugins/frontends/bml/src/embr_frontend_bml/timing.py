@@ -219,7 +219,7 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
             continue
         points = []
         for ref in ([constraint.ref] if constraint.ref else []) + list(constraint.syncs):
-            target = _resolve_sync(ref, known, syncs, dropped, other_blocks, periods)
+            target = _resolve_sync(ref, known, syncs, other_blocks, periods)
             if target is None:
                 points = None
                 break
@@ -239,7 +239,7 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
     return differences, phases
 
 
-def _resolve_sync(ref: Ref, known, syncs, dropped, other_blocks, periods=None):
+def _resolve_sync(ref: Ref, known, syncs, other_blocks, periods=None):
     if ref.absolute:
         return ORIGIN, ref.offset
     if ref.occurrence > 1:  # the n-th stroke of a repeated movement: a period after the n−1-th
@@ -257,7 +257,7 @@ def _resolve_sync(ref: Ref, known, syncs, dropped, other_blocks, periods=None):
 
 
 def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Block, other_blocks, periods):
-    found = _resolve_sync(ref, known, syncs, dropped, other_blocks, periods)
+    found = _resolve_sync(ref, known, syncs, other_blocks, periods)
     if found is not None:
         return found
     if ref.occurrence > 1 and ref.behaviour in known:

@@ -33,13 +33,17 @@ def many(count: int) -> str:
     return '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="big">' + "".join(parts) + "</bml>"
 
 
-def submit_to_frame_ms(text: str, repeats: int = 5) -> float:
+def submit_to_frame_ms(text: str, repeats: int = 5, realizer: bool = False) -> float:
+    """Median ms from submitting ``text`` (to the engine, or to a ``BMLRealizer`` on it: scene
+    targets, arm-length fit, markers) to the first posed frame."""
+    from embr_frontend_bml import BMLRealizer
     runs = []
     for _ in range(repeats):
         engine = Engine()
         engine.advance(0.0)
+        live = BMLRealizer(engine) if realizer else None
         start = time.perf_counter()
-        engine.submit(text, "bench.xml")
+        (live or engine).submit(text, "bench.xml")
         engine.step(1 / 60)
         runs.append((time.perf_counter() - start) * 1000)
     return statistics.median(runs)
@@ -68,6 +72,7 @@ def main() -> None:
     rows = [("one nod", submit_to_frame_ms(NOD), 16.7)]
     if CORPUS.is_file():
         rows.append(("AsapExamples bml1.xml (19 behaviours)", submit_to_frame_ms(CORPUS.read_text()), 50.0))
+        rows.append(("  the same through BMLRealizer", submit_to_frame_ms(CORPUS.read_text(), realizer=True), 50.0))
     rows.append(("200 behaviours in a chain", submit_to_frame_ms(many(200), 3), None))
     print(f"{'submit → first posed frame':<40} {'ms':>9} {'target':>8}")
     for label, ms, target in rows:

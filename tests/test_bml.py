@@ -387,8 +387,18 @@ def test_an_interrupted_block_fades_out_gracefully_and_ends_interrupted():
     rest = engine.instance("Amber").character.rest_pose().rotation
     assert np.abs(np.abs(np.sum(q[-1] * rest, axis=-1)) - 1).max() < 1e-6  # back to rest
     from lxml import etree
-    late = [m for m in messages if "syncPointProgress" in m and float(etree.fromstring(m).get("globalTime")) > 40 / 60]
-    assert not late  # nothing is reported after the interruption
+    now = 39 / 60
+    late = [etree.fromstring(m) for m in messages if "syncPointProgress" in m and
+            float(etree.fromstring(m).get("globalTime")) > now]
+    begun = {e.get("id").rsplit(":", 1)[0] for e in map(etree.fromstring, messages) if "syncPointProgress" in
+             e.tag and float(e.get("globalTime")) <= now}
+    # what had begun reports its remaining relax now and its end once the fade is over, each once
+    assert sorted(e.get("id") for e in late) == sorted(f"{b}:{s}" for b in begun for s in ("relax", "end"))
+    for e in late:
+        wanted = now + (0.3 if e.get("id").endswith(":end") else 0.0)
+        assert wanted - 1e-4 <= float(e.get("globalTime")) <= wanted + 1 / 60 + 1e-4  # 4 decimals
+    end, _ = progress(messages, "b1:end")
+    assert end == pytest.approx(max(float(e.get("globalTime")) for e in late))
 
 
 def test_replace_interrupts_the_running_block():
@@ -422,7 +432,7 @@ def test_pointing_reaches_toward_the_target_with_the_index_finger():
     at = next(e.actual for e in log.events if e.kind == "key" and "b:p1:stroke" in e.feedback_ids)
     character = engine.instance("Amber").character
     hand = track.world_position[track.frame_at(at), character.joint("rhand")]
-    shoulder = np.array([-0.17, 0.04, 0.5])
+    shoulder = np.array([-0.168, 0.044, 0.491])  # the default character's right humerus
     wanted = shoulder + (np.array([0.0, -2.5, 0.7]) - shoulder) / np.linalg.norm(
         np.array([0.0, -2.5, 0.7]) - shoulder) * 0.45
     assert np.linalg.norm(hand - wanted) < 0.02
@@ -438,7 +448,8 @@ def test_asap_examples_interrupt_and_append_after_in_block_progress(shared):
     realizer_.submit((folder / "bml4.xml").read_text(), "bml4.xml")
     diagnostics = realizer_.submit((folder / "bml5.xml").read_text(), "bml5.xml")
     engine.bake(None, 60)
-    assert progress(messages, "bml1:end") == (3.0, "INTERRUPTED")
+    end, status = progress(messages, "bml1:end")  # after its begun behaviours' 0.3 s fade-out
+    assert status == "INTERRUPTED" and end == pytest.approx(3.3, abs=1 / 60 + 1e-4)
     wink_end, status = progress(messages, "bml4:end")
     assert status == "DONE"
     start, _ = progress(messages, "bml5:start")
@@ -552,7 +563,7 @@ def test_embr_bake_of_several_blocks_shows_interrupt_and_append_after(shared, tm
     progress_ = {m.get("id"): (float(m.get("globalTime")), m.get("{http://www.asap-project.org/bmla}status"))
                  for m in etree.parse(str(output.with_suffix(".bmlfeedback.xml"))).getroot()
                  if etree.QName(m).localname == "blockProgress"}
-    assert progress_["bml1:end"][1] == "INTERRUPTED" and abs(progress_["bml1:end"][0] - 3.0) <= 1 / 60 + 1e-4
+    assert progress_["bml1:end"][1] == "INTERRUPTED" and abs(progress_["bml1:end"][0] - 3.3) <= 1 / 60 + 1e-4  # faded
     assert progress_["bml5:start"][0] == pytest.approx(progress_["bml4:end"][0], abs=1 / 60 + 1e-4)
     assert progress_["bml2:start"] and progress_["bml5:end"][1] == "DONE"
 

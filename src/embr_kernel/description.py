@@ -236,6 +236,9 @@ class Script:
     source: str = attrs.field(default="<script>", eq=False)
     #: Warnings found while reading it (a script with errors yields no Script at all).
     warnings: tuple[Diagnostic, ...] = attrs.field(default=(), eq=False, repr=False)
+    #: What the source held, counted by the front-end's own types (BML: blocks and behaviours by
+    #: element), for ``embr check``'s summary; empty where the description says it all.
+    counts: tuple[tuple[str, int], ...] = attrs.field(default=(), eq=False, repr=False)
 
     @property
     def sequences(self) -> list[Sequence]:

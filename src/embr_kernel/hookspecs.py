@@ -69,3 +69,10 @@ def register_feedback_listeners(register):
 def register_speech_planners(register):
     """Register :class:`embr_kernel.speech.SpeechPlanner` objects: text → word, mark and viseme
     timing (and audio) before a speech is scheduled; without one, ``speech.estimate`` is used."""
+
+
+@hookspec
+def register_frontend_extensions(register):
+    """Register extensions of a front-end's language: objects whose ``frontend`` names it; what
+    else they carry is that front-end's contract (BML: handlers of namespaced elements, lexicon
+    files — ``embr_frontend_bml.extensions``)."""

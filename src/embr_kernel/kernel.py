@@ -80,6 +80,14 @@ class Kernel:
     def speech_planners(self) -> Registry:
         return self.registries["speech_planner"]
 
+    @property
+    def frontend_extensions(self) -> Registry:
+        return self.registries["frontend_extension"]
+
+    def extensions_of(self, frontend: str) -> list:
+        """The registered extensions of one front-end's language."""
+        return [e for e in self.frontend_extensions.implementations().values() if e.frontend == frontend]
+
     def blend_policy_for(self) -> dict[Channel, BlendPolicy]:
         """The configured blend policy of every pose channel."""
         return {c: self.blend_policies.get(self.config[f"blending.{c.value}"]) for c in Channel}

@@ -24,6 +24,8 @@ KINDS = (
                  "feedback_listeners"),  # embr_kernel.engine.feedback
     RegistryKind("speech planner", "register_speech_planners", ("name", "plan"),
                  "speech_planners"),  # embr_kernel.speech
+    RegistryKind("frontend extension", "register_frontend_extensions", ("name", "frontend"),
+                 "frontend_extensions"),  # the front-end's own contract (BML: embr_frontend_bml.extensions)
 )
 
 BY_KEY = {kind.key: kind for kind in KINDS}

@@ -135,9 +135,24 @@ def _bake_options(function):
     return function
 
 
+def feedback_writer(target: str | None):
+    """``--feedback``: a function writing one message (a line, flushed) to stdout (``-``) or a
+    file; None without the option."""
+    if target is None:
+        return None
+    stream = click.get_text_stream("stdout") if target == "-" else open(target, "w", encoding="utf-8")
+
+    def write(text: str) -> None:
+        stream.write(text.rstrip("\n") + "\n")
+        stream.flush()
+    return write
+
+
 def perform_live(path: Path, character=None, seed: int = 0, seconds=None, renderer=None, size=None,
-                 camera=None) -> None:
-    """Perform a script in a window, in real time, until it closes."""
+                 camera=None, feedback=None) -> None:
+    """Perform a script in a window, in real time, until it closes; ``feedback``: a writer that
+    gets each feedback message as it happens (the front-end's own, such as BML's XML, else the
+    engine's events as JSON lines)."""
     from embr_kernel.default_plugins.render_commands import show_live
     from embr_kernel.default_plugins.script_commands import read_text
     from embr_kernel.renderer import SceneCharacter
@@ -145,19 +160,39 @@ def perform_live(path: Path, character=None, seed: int = 0, seconds=None, render
         raise ConfigError("no display to open a window on: give -o out.mp4 to render a video "
                           "(or run under a virtual display such as Xvfb)")
     engine = start_engine(character, seed)
-    engine.submit(read_text(path)[0], str(path))
+    text = read_text(path)[0]
+    language = engine._frontend(text, str(path), None)
+    session = language.session(engine) if hasattr(language, "session") else None
+    if feedback is not None:
+        if session is not None and hasattr(session, "on_feedback"):
+            session.on_feedback(feedback)
+        else:
+            engine.subscribe(lambda event: feedback(event.to_json()))
+    if session is not None:
+        session.submit(text, str(path))
+    else:
+        engine.submit(text, str(path), language.name)
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
     show_live(characters, lambda t: list(engine.advance(max(t, engine.time)).values()), engine.busy_until() + 0.5,
               loop=False, seconds=seconds, renderer=renderer, size=size, camera=camera)
 
 
 def perform_to_file(path: Path, output: Path, fps=None, duration=None, character=None, seed: int = 0,
-                    renderer=None, size=None, camera=None) -> None:
-    """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it."""
+                    renderer=None, size=None, camera=None, feedback=None) -> None:
+    """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it;
+    ``feedback``: a writer that also gets every feedback message (as :func:`perform_live`)."""
     from embr_kernel.default_plugins.render_commands import render_scene
     _, scene, log, extra = bake_file(path, fps, duration, character, seed)
     render_scene(scene, output, None, renderer, size, camera)
-    click.echo(f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}")
+    if feedback is not None:
+        if extra is not None and extra[0] == ".bmlfeedback.xml":
+            from lxml import etree
+            for message in etree.fromstring(extra[1].encode("utf-8")):
+                feedback(etree.tostring(message, encoding="unicode").strip())
+        else:
+            for event in log.events:
+                feedback(event.to_json())
+    click.echo(f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}", err=feedback is not None)
 
 
 @hookimpl
@@ -237,14 +272,17 @@ def register_commands(cli):
     @click.option("-o", "--output", type=click.Path(path_type=Path),
                   help="out.mp4, .gif, .png or a folder of PNGs; without it, live in a window.")
     @click.option("--seconds", type=float, help="Live: close the window after this long.")
+    @click.option("--feedback", metavar="PATH|-", help="Also write every feedback message there ('-': standard "
+                  "output), as it happens when live: the front-end's own (BML's XML) or the events as JSON lines.")
     @_bake_options
     @render_options
-    def run(script, output, seconds, fps, duration, character, seed, renderer, size, camera):
+    def run(script, output, seconds, feedback, fps, duration, character, seed, renderer, size, camera):
         """Perform a script: render it to a video (with a progress bar), or show it live."""
+        writer = feedback_writer(feedback)
         if output is None:
-            perform_live(script, character, seed, seconds, renderer, size, camera)
+            perform_live(script, character, seed, seconds, renderer, size, camera, writer)
         else:
-            perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera)
+            perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera, writer)
 
 
 def _describe(state: tuple) -> str:

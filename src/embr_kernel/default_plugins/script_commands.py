@@ -43,7 +43,10 @@ def read_text(path: Path) -> tuple[str, list[d.Diagnostic]]:
             "warning", d.Location(str(path), line), f"invalid UTF-8 (byte {error.start}); read with replacements")]
 
 
-def summarise(script: d.Script, counts: collections.Counter) -> None:
+def summarise(script: d.Script, counts: collections.Counter, by_type: collections.Counter) -> None:
+    """Add the script's sequences, key poses and constraints to ``counts``, and what its front-end
+    counted in the source (BML: behaviours by element) to ``by_type``."""
+    by_type.update(dict(script.counts))
     counts["sequences"] += len(script.sequences)
     for sequence in script.sequences:
         for element in sequence.elements:
@@ -67,6 +70,8 @@ def register_commands(cli):
         kernel = current_kernel()
         loaded = kernel.character(character) if character else None
         counts: collections.Counter = collections.Counter()
+        by_type: collections.Counter = collections.Counter()  # the front-ends' own (BML elements)
+        languages: collections.Counter = collections.Counter()
         report = []
         suffixes = {e for f in kernel.frontends.implementations().values() for e in f.extensions} or {".embr"}
         for path in script_files(paths, tuple(suffixes)):
@@ -75,7 +80,7 @@ def register_commands(cli):
             try:
                 script = language.parse(text, str(path))
                 diagnostics += list(script.warnings) + check_nuclei(script)
-                summarise(script, counts)
+                summarise(script, counts, by_type)
                 if loaded is not None:
                     def character_for(name, loaded=loaded):
                         return loaded
@@ -85,6 +90,7 @@ def register_commands(cli):
             except ScriptError as error:
                 diagnostics += error.diagnostics
             counts["files"] += 1
+            languages[language.name] += 1
             report.append((path, language.name, diagnostics))
         errors = sum(1 for _, _, ds in report for x in ds if x.severity == "error")
         warnings = sum(1 for _, _, ds in report for x in ds if x.severity == "warning")
@@ -94,7 +100,7 @@ def register_commands(cli):
                 "files": [{"path": str(p), "frontend": f, "diagnostics": [
                     {"severity": x.severity, "line": x.location.line, "column": x.location.column,
                      "message": x.message} for x in ds]} for p, f, ds in report],
-                "summary": dict(counts), "errors": errors, "warnings": warnings, "ok": not failed}, indent=2))
+                "summary": dict(counts), "frontends": dict(languages), "by_type": dict(by_type), "errors": errors, "warnings": warnings, "ok": not failed}, indent=2))
         else:
             for _, _, diagnostics in report:
                 for x in diagnostics:
@@ -104,5 +110,9 @@ def register_commands(cli):
             click.echo(f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
                        f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
                        f"{errors} errors, {warnings} warnings")
+            if len(languages) > 1 or by_type:
+                click.echo("by front-end: " + ", ".join(f"{n} {name}" for name, n in sorted(languages.items())))
+            if by_type:
+                click.echo("source elements: " + ", ".join(f"{n} {k}" for k, n in sorted(by_type.items())))
         if failed:
             raise SystemExit(1)

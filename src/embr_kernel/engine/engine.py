@@ -75,8 +75,9 @@ class Engine:
         self.instances: dict[str, Instance] = {}
         self._names: dict[str, str] = {}
         self._subscribers: list[Subscriber] = []
-        self._pending: list[tuple[float, int, Event]] = []  # (scheduled, sequence or -1, event)
+        self._pending: list[tuple[float, int, Event]] = []  # (scheduled, sequence, or < 0: warnings and marks, event)
         self._sequences = 0
+        self._marks = 0
         self._lock = threading.RLock()
         self._listeners = list(self.kernel.feedback_listeners.implementations().items())
         policies = self.kernel.blend_policy_for()
@@ -166,6 +167,26 @@ class Engine:
             for number in live:
                 self._emit(Event("interrupted", self.time, self.time, owner.get(number), number))
             return live
+
+    def mark(self, at: float, feedback_ids: tuple[str, ...], instance: str | None = None,
+             location: str = "") -> int:
+        """A marker: a ``mark`` event with ``feedback_ids`` on the first frame at or after engine time
+        ``at`` (as a key pose's, with no motion: what a front-end reports that nothing moves for,
+        such as a BML wait). Returns a handle for :meth:`unmark`."""
+        with self._lock:
+            self._marks += 1
+            handle = -(1 << 40) + self._marks  # below -1 (the start-up warnings), in the order set
+            name = self._instance_or_first(instance).name
+            self._pending.append((float(at), handle, Event("mark", float(at), float(at), name, None, None,
+                                                            tuple(feedback_ids), location=location)))
+            self._pending.sort(key=lambda p: (p[0], p[1]))
+            return handle
+
+    def unmark(self, handles) -> None:
+        """Drop markers not yet reached."""
+        with self._lock:
+            dropped = set(handles)
+            self._pending = [p for p in self._pending if p[1] not in dropped]
 
     def set_parameter(self, name: str, value: float, instance: str | None = None) -> None:
         """Set an autonomous parameter (``idleIntensity``, ``breathingFrequency``, …) now, on one
@@ -315,8 +336,9 @@ class Engine:
         return self._instance_or_first(name).pose
 
     def busy_until(self) -> float:
-        """When the last scheduled sequence ends (the current time if none)."""
-        return max([self.time] + [i.scheduler.busy_until() for i in self.instances.values()])
+        """When the last scheduled sequence ends or the last marker is due (the current time if none)."""
+        return max([self.time] + [i.scheduler.busy_until() for i in self.instances.values()] +
+                   [t for t, _, e in self._pending if e.kind == "mark"])
 
     def bake(self, duration: float | None = None, fps: float | None = None,
              log: EventLog | None = None) -> dict[str, PoseTrack]:

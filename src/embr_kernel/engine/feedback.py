@@ -7,6 +7,8 @@ at (the frame that reached it: ``actual − scheduled`` is at most one frame). K
     a sequence began, or its last key's hold (and fade-out) ended;
 ``key``
     a key pose was reached, on every constraint kind, with the ``FEEDBACK_ID``\\ s it carries;
+``mark``
+    a marker set with :meth:`~embr_kernel.engine.Engine.mark` was reached (feedback ids, no motion);
 ``message``
     a script's ``FEEDBACK_MESSAGE`` was read;
 ``cancelled``
@@ -28,7 +30,7 @@ from typing import Protocol, runtime_checkable
 
 import attrs
 
-KINDS = ("sequence-start", "sequence-end", "key", "message", "cancelled", "interrupted", "rejected", "warning")
+KINDS = ("sequence-start", "sequence-end", "key", "mark", "message", "cancelled", "interrupted", "rejected", "warning")
 
 
 @attrs.frozen

@@ -3,7 +3,8 @@
 Each frame at time t:
 
 1. segments whose start has come are begun on the pose shown last (so motion starts from
-   wherever the body is); segments past their end leave their final values in the **held pose**
+   wherever the body is; one that started between two frames on the pose at its start, so the key
+   pose before it is met); segments past their end leave their final values in the **held pose**
    (as the original's poses persisted) unless they faded out, which returns them to what is
    underneath;
 2. the non-kinematic segments contribute; each channel's blend policy folds them onto the held pose;
@@ -70,6 +71,7 @@ class Scheduler:
         self.events: list[str] = []  # named events for the behaviours' next frame
         self.failures: list[str] = []  # behaviours that raised (the engine reports them)
         self.time: float | None = None
+        self._last: float | None = None  # the last frame's time
         self._previous: dict[str, Pose | None] = {"body": None, "gaze": None}  # what each stage saw last
         self._driven: dict[Channel, np.ndarray] = {}
         self._events: tuple[str, ...] = ()
@@ -107,11 +109,7 @@ class Scheduler:
     def frame(self, t: float) -> Pose:
         if any(r.stopping and t >= r.stopping[0] + r.stopping[1] for r in self.segments):
             self.segments = [r for r in self.segments if not (r.stopping and t >= r.stopping[0] + r.stopping[1])]
-        for running in self.segments:
-            if not running.begun and running.segment.start <= t:
-                running.segment.begin(self.scripted)
-                running.begun = True
-                self._supersede(running)
+        self._begin_due(t)
         if any(r.superseded_at is not None and t >= r.superseded_at for r in self.segments):
             self.segments = [r for r in self.segments if r.superseded_at is None or t < r.superseded_at]
         ended = [r for r in self.segments if r.begun and t > r.segment.end and r.stopping is None]
@@ -148,6 +146,28 @@ class Scheduler:
             layered = self._lay(pose, body)
         self.shown = self._gaze_layers(t, layered, contributions) if self.behaviours else layered
         return self.shown
+
+    def _begin_due(self, t: float) -> None:
+        """Begin the segments whose start has come. One that started after the last frame begins
+        on the pose at its start — the non-kinematic segments sampled there over the last scripted
+        pose — so the key pose before it is met exactly, not the frame before it."""
+        due = [r for r in self.segments if not r.begun and r.segment.start <= t]
+        for start in sorted({r.segment.start for r in due}):
+            base = self.scripted
+            if self._last is not None and start > self._last + 1e-9:
+                contributions = []
+                for running in self.segments:
+                    if running.begun and not running.kinematic:
+                        contributions += _faded(running, start, running.segment.contributions(
+                            start, self.scripted, running.order))
+                if contributions:
+                    base = blend_pose(self.scripted, contributions, self.policies)
+            for running in due:
+                if running.segment.start == start:
+                    running.segment.begin(base)
+                    running.begun = True
+                    self._supersede(running)
+        self._last = t
 
     def _lay(self, pose: Pose, layers: list, solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
         if not layers:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections import Counter
 from pathlib import Path
 
 import attrs
@@ -21,8 +22,9 @@ from embr_kernel import description as d
 from embr_kernel.errors import ScriptError
 
 from .compile import compile_block
+from .extensions import BUILT_IN, handlers, lexicon_files
 from .lexicon import Lexicon, default_lexicon
-from .model import BML, Block
+from .model import BML, BMLA, BMLT, PROJECT, Block
 from .parser import COMPOSING, read
 from .realizer import BMLRealizer
 from .solver import binding
@@ -63,24 +65,51 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, plan
         script, problems = compile_block(solved, lexicon)
         items += script.items
         diagnostics += problems
+        for b in solved.realized:
+            handler = handlers().get(b.kind)
+            if getattr(handler, "act", None) is not None and not _keys_of(handler, b, solved):
+                diagnostics.append(d.Diagnostic("warning", b.location or d.Location(source, 1), (
+                    f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] '{b.id}' acts on running blocks: it needs "
+                    "embr_frontend_bml.BMLRealizer; read alone, it does nothing")))
         for name in COMPOSING:
             if name in solved.block.extensions:
                 diagnostics.append(d.Diagnostic("warning", solved.block.location or d.Location(source, 1), (
                     f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] bmla:{name.split('}')[1]} schedules a block among others: "
                     "it needs embr_frontend_bml.BMLRealizer; read alone, the block starts now")))
-    return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(diagnostics))
+    counts = Counter({"bml blocks": len(schedules)})
+    for solved in schedules:
+        counts.update(f"<{_shown(b.kind)}>" for b in solved.block.behaviours)
+    return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(diagnostics),
+                        counts=tuple(sorted(counts.items())))
+
+
+def _shown(kind: str) -> str:
+    namespace, _, tag = kind[1:].partition("}") if kind.startswith("{") else ("", "", kind)
+    return f"{ {BMLA: 'bmla', BMLT: 'bmlt', PROJECT: 'embr'}.get(namespace, namespace)}:{tag}" if namespace else tag
+
+
+def _keys_of(handler, b, solved) -> list:
+    made = getattr(handler, "keys", None)
+    try:
+        return made(b, {s: solved.time(b.id, s) for s in b.syncs if (b.id, s) in solved.times}) if made else []
+    except LookupError:
+        return []
 
 
 def configured_lexicon(kernel) -> Lexicon:
-    """The built-in lexicon with the files of ``[frontends.bml] lexicons`` (later entries win)."""
-    files = kernel.options("frontend", "bml").get("lexicons", [])
-    return Lexicon([Path(f) for f in files]) if files else default_lexicon()
+    """The built-in lexicon with the plugins' lexicon files (:mod:`.extensions`), then those of
+    ``[frontends.bml] lexicons`` (later entries win)."""
+    files = lexicon_files(kernel.extensions_of("bml")) + \
+        [Path(f) for f in kernel.options("frontend", "bml").get("lexicons", [])]
+    return Lexicon(files) if files else default_lexicon()
 
 
 class Bml:
     name = "bml"
     extensions = (".bml", ".xml")
-    options = {"lexicons": []}  # [frontends.bml] lexicons = ["mine.toml"]: more entries, later ones winning
+    #: [frontends.bml] lexicons = ["mine.toml"]: more entries, later ones winning; targets = {lamp = [x, y, z]}:
+    #: named gaze and pointing targets (world metres, :mod:`.targets`)
+    options = {"lexicons": [], "targets": {}}
 
     def claims(self, text: str) -> bool:
         """BML 1.0 by its namespace, or an older encoding by its root (``<act>``, ``<fml-apml>``, a
@@ -105,6 +134,12 @@ class Bml:
 @embr.hookimpl
 def register_frontends(register):
     register(Bml())
+
+
+@embr.hookimpl
+def register_frontend_extensions(register):
+    for extension in BUILT_IN:
+        register(extension)
 
 
 @embr.hookimpl

@@ -30,11 +30,10 @@ from embr_kernel import description as d
 
 from .lexicon import Lexicon
 from .model import Behaviour
+from .targets import BUILT_IN as TARGETS
 from .timing import Schedule, period, repetition
 
 DEFAULT_CHARACTER = "Amber"
-#: Built-in gaze and pointing targets (agent space, metres): ``camera`` is straight ahead at eye height.
-TARGETS = {"camera": (0.0, -2.5, 0.7), "user": (0.0, -1.5, 0.7), "ahead": (0.0, -2.0, 0.73)}
 INFLUENCE = {"EYES": "eyes", "NECK": "headNeck", "HEAD": "headNeck", "SHOULDER": "headThorax",
              "WAIST": "headAbdomen", "WHOLE": "headAbdomen"}
 DIRECTIONS = {"RIGHT": (-1, 0), "LEFT": (1, 0), "UP": (0, 1), "DOWN": (0, -1), "UPRIGHT": (-1, 1),
@@ -43,16 +42,21 @@ REST_POSE = "neutral"
 
 
 def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tuple] | None = None,
-                  character: str | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
-    """The description of a solved block, and what could not be realized (warnings)."""
+                  character: str | None = None, elements: Mapping[str, object] | None = None,
+                  body: Body | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
+    """The description of a solved block, and what could not be realized (warnings). ``targets``:
+    the gaze and pointing targets by name (default: the built-in ones, :mod:`.targets`); ``elements``: the extension handlers;
+    ``body``: the character's shoulders and arm length (default: the default character's)."""
+    from .extensions import handlers
+    elements = handlers() if elements is None else elements
     block = schedule.block
-    targets = {**TARGETS, **(targets or {})}
+    targets = targets if targets is not None else TARGETS
     name = character or block.character or DEFAULT_CHARACTER
     sequences, diagnostics = [], []
     for b in schedule.realized:
         times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
         try:
-            keys = _keys(b, times, lexicon, targets, schedule)
+            keys = _keys(b, times, lexicon, targets, schedule, elements, body or Body())
         except LookupError as error:
             diagnostics.append(d.Diagnostic("warning", b.location or block.location, str(error)))
             continue
@@ -173,16 +177,19 @@ def _same_kind(c, others) -> bool:
                getattr(o, "morph", None) == getattr(c, "morph", None) for o in others)
 
 
-def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule):
+def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, elements, body: Body):
     kind = b.kind
+    if kind.startswith("{"):  # an extension element: its handler's key poses, if any
+        made = getattr(elements.get(kind), "keys", None)
+        return made(b, times) if made else []
     if kind == "gesture":
-        return _gesture(b, times, lexicon)
+        return _gesture(b, times, lexicon, body)
     if kind == "head":
         return _head(b, times, lexicon)
     if kind in ("gaze", "gazeShift"):
         return _gaze(b, times, targets)
     if kind == "pointing":
-        return _pointing(b, times, targets)
+        return _pointing(b, times, targets, body)
     if kind in ("faceLexeme", "faceFacs", "faceShift"):
         return _face(b, times, lexicon)
     if kind == "speech":
@@ -192,9 +199,9 @@ def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule):
     return None
 
 
-def _gesture(b: Behaviour, times, lexicon: Lexicon):
+def _gesture(b: Behaviour, times, lexicon: Lexicon, body: Body):
     entry = lexicon.find("gesture", b.attributes["lexeme"])
-    poses = {k.sync: k.constraints for k in entry.for_hands(b.attributes.get("mode"))}
+    poses = {k.sync: body.fit(k.constraints) for k in entry.for_hands(b.attributes.get("mode"))}
     ready = poses.get("ready") or poses.get("stroke")
     stroke = poses.get("stroke") or ready
     after = poses.get("strokeEnd") or stroke
@@ -256,11 +263,54 @@ def _gaze(b: Behaviour, times, targets):
     return [(times["ready"], "ready", looking), (times["relax"], "relax", looking), (times["end"], "end", ahead)]
 
 
-SHOULDER = (-0.17, 0.04, 0.5)  # the default character's right shoulder (agent space)
-REACH = 0.45  # metres from the shoulder: a comfortably stretched arm
+REACH = 0.45  # metres from the default character's shoulder: a comfortably stretched arm
 
 
-def _pointing(b: Behaviour, times, targets):
+@attrs.frozen
+class Body:
+    """A character's right shoulder (agent space; the left one mirrored) and arm length (shoulder
+    to elbow to wrist, metres). The lexicon's hand targets are written for the default character
+    (these defaults); another's are scaled about its shoulder by the ratio of arm lengths."""
+
+    shoulder: tuple[float, float, float] = (-0.168, 0.044, 0.491)
+    arm: float = 0.481
+
+    @classmethod
+    def of(cls, character) -> Body:
+        """Measured on ``character``'s rest pose (the defaults if it lacks the standard joints)."""
+        try:
+            pose = character.rest_pose()
+            world = character.skeleton.world(pose.rotation, pose.translation)[0]
+            shoulder, elbow, wrist = (world[character.joint(n)] for n in ("rhumerus", "rradius", "rhand"))
+        except LookupError:
+            return cls()
+        arm = float(math.dist(shoulder, elbow) + math.dist(elbow, wrist))
+        return cls(tuple(float(x) for x in shoulder), arm) if arm > 1e-3 else cls()
+
+    @property
+    def ratio(self) -> float:
+        return self.arm / Body().arm
+
+    def shoulder_of(self, side: float) -> tuple[float, float, float]:
+        """The right shoulder (``side`` 1) or the left (−1)."""
+        return (self.shoulder[0] * side, self.shoulder[1], self.shoulder[2])
+
+    def fit(self, constraints) -> tuple:
+        """The lexicon's hand targets moved to this body: about the shoulder, by the arm ratio."""
+        if self == Body():
+            return tuple(constraints)
+        reference = Body()
+        fitted = []
+        for c in constraints:
+            if isinstance(c, d.PositionConstraint) and c.body_group in ("rarm", "larm"):
+                side = 1.0 if c.body_group == "rarm" else -1.0
+                old, new = reference.shoulder_of(side), self.shoulder_of(side)
+                c = attrs.evolve(c, target=tuple(n + (t - o) * self.ratio for t, o, n in zip(c.target, old, new)))
+            fitted.append(c)
+        return tuple(fitted)
+
+
+def _pointing(b: Behaviour, times, targets, body: Body):
     """The index finger toward the target: the hand on the line from the shoulder to it, at a
     comfortable reach; the eyes look at it from the stroke to relax."""
     name = b.attributes.get("target", "")
@@ -273,11 +323,12 @@ def _pointing(b: Behaviour, times, targets):
         mode == "LEFT_HAND" else [("rarm", "rhand", 1.0), ("larm", "lhand", -1.0)]
     stroke, ready, rest = [], [], []
     for arm, hand, side in sides:
-        shoulder = (SHOULDER[0] * side, SHOULDER[1], SHOULDER[2])
+        shoulder = body.shoulder_of(side)
+        reach = REACH * body.ratio
         direction = [t - s for t, s in zip(target, shoulder)]
         length = math.sqrt(sum(x * x for x in direction)) or 1.0
-        point = tuple(s + x / length * REACH for s, x in zip(shoulder, direction))
-        halfway = tuple(s + x / length * REACH * 0.6 for s, x in zip(shoulder, direction))
+        point = tuple(s + x / length * reach for s, x in zip(shoulder, direction))
+        halfway = tuple(s + x / length * reach * 0.6 for s, x in zip(shoulder, direction))
         stroke += [d.PositionConstraint(arm, hand, point), d.PoseTarget(hand, "hands_index")]
         ready += [d.PositionConstraint(arm, hand, halfway), d.PoseTarget(hand, "hands_index")]
         rest += [d.PoseTarget(arm, REST_POSE), d.PoseTarget(hand, REST_POSE)]
@@ -289,6 +340,16 @@ def _pointing(b: Behaviour, times, targets):
 
 
 def _face(b: Behaviour, times, lexicon: Lexicon):
+    on, off = _face_morphs(b, lexicon)
+    if not on:
+        return []
+    if b.kind == "faceShift":
+        return [(times["end"], "end", on)]
+    return [(times["attackPeak"], "attackPeak", on), (times["relax"], "relax", on), (times["end"], "end", off)]
+
+
+def _face_morphs(b: Behaviour, lexicon: Lexicon) -> tuple[tuple, tuple]:
+    """The face behaviour's morph targets × ``amount``, and the same at 0."""
     amount = float(b.attributes.get("amount", 1.0) or 1.0)
     if b.kind == "faceFacs":
         unit = lexicon.units.get(str(b.attributes.get("au", "")).strip())
@@ -303,12 +364,20 @@ def _face(b: Behaviour, times, lexicon: Lexicon):
     else:
         morphs = dict(lexicon.find("face", b.attributes.get("lexeme", "")).morphs)
     on = tuple(d.MorphTarget(m, min(w * amount, 1.51)) for m, w in morphs.items())
-    off = tuple(d.MorphTarget(m, 0.0) for m in morphs)
-    if not on:
-        return []
-    if b.kind == "faceShift":
-        return [(times["end"], "end", on)]
-    return [(times["attackPeak"], "attackPeak", on), (times["relax"], "relax", on), (times["end"], "end", off)]
+    return on, tuple(d.MorphTarget(m, 0.0) for m in morphs)
+
+
+def face_change(b: Behaviour, syncs: Mapping[str, float], reach: float, lexicon: Lexicon) -> list[tuple]:
+    """A running face behaviour going to its (new) ``amount`` in ``reach`` seconds from now, held
+    until its ``relax`` and gone by its ``end`` (``syncs``: seconds from now, negative if passed):
+    ``[(seconds, constraints), …]``."""
+    on, off = _face_morphs(b, lexicon)
+    keys = [(reach, on)] if on else []
+    if keys and b.kind != "faceShift":
+        for sync, pose in (("relax", on), ("end", off)):
+            if syncs.get(sync, -1.0) > keys[-1][0]:
+                keys.append((syncs[sync], pose))
+    return keys
 
 
 def _speech(b: Behaviour, times, plan):

@@ -75,11 +75,12 @@ class Behaviour:
     children: tuple = ()  # (tag, attributes) of child elements (posture parts, stance, description)
     required: bool = False
     location: d.Location | None = attrs.field(default=None, eq=False)
+    own_syncs: tuple[str, ...] = ()  # an extension element's, as its handler declares them
 
     @property
     def syncs(self) -> tuple[str, ...]:
         """The behaviour's sync points in order (a speech's own sync ids between start and end)."""
-        base = SYNCS.get(self.kind, SPAN_SYNCS)
+        base = self.own_syncs or SYNCS.get(self.kind, SPAN_SYNCS)
         if self.kind == "speech":
             return ("start", *(s.id for s in self.speech_syncs), "end")
         return base

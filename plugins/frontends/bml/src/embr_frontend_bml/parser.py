@@ -11,6 +11,7 @@ well-formed is ``PARSING_FAILURE`` and nothing runs.
 from __future__ import annotations
 
 import re
+from collections.abc import Mapping
 
 from lxml import etree
 
@@ -23,7 +24,7 @@ from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, 
 
 MAX_BYTES = 8 * 1024 * 1024
 #: BMLA's scheduling attributes of <bml>: realized by :class:`~.realizer.BMLRealizer`.
-COMPOSING = tuple(f"{{{BMLA}}}{name}" for name in ("interrupt", "appendAfter", "chunkAfter", "onStart"))
+COMPOSING = tuple(f"{{{BMLA}}}{name}" for name in ("interrupt", "appendAfter", "chunkAfter", "onStart", "preplan"))
 _CORE = (BML, CORE_EXTENSIONS)
 _ENTITY = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
 _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
@@ -87,10 +88,14 @@ class Reader:
         return d.Location(self.source, line, column)
 
 
-def read(text: str, source: str) -> tuple[list[Block], list[d.Diagnostic]]:
+def read(text: str, source: str, elements: Mapping[str, object] | None = None) -> tuple[list[Block], list[d.Diagnostic]]:
     """Every ``<bml>`` block of ``text`` (one, or several under any root) and the diagnostics.
+    ``elements``: the extension handlers, ``{"{namespace}tag": handler}`` (default: the built-in
+    ones, :mod:`.extensions`): such elements are read as behaviours with sync references.
     Raises :class:`ScriptError` when the XML is not well-formed (``PARSING_FAILURE``)."""
+    from .extensions import handlers
     reader = Reader(text, source)
+    reader.elements = handlers() if elements is None else elements
     if upgrade.needed(text):
         try:
             text, notes = upgrade.upgrade(text, source)
@@ -194,6 +199,10 @@ def _block(element, reader: Reader) -> Block:
                 suggestion = did_you_mean(tag, list(SYNCS) + ["constraint", "required"])
                 reader.report("error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}",
                               reader.line_of(child))
+            elif child.tag in reader.elements:
+                behaviour = _behaviour(child, child.tag, reader, required)
+                seen.setdefault(behaviour.id, reader.line_of(child))
+                behaviours.append(behaviour)
             else:
                 known = namespace in KNOWN_NAMESPACES
                 reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
@@ -227,19 +236,21 @@ def _enumerated(reader: Reader, element, kind: str, attribute: str, value: str |
 
 
 def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
+    handler = reader.elements.get(kind)
+    shown = _pretty(kind, element) if kind.startswith("{") else kind
     behaviour_id = element.get("id")
     if not behaviour_id:
-        reader.report("error", "PARSING_FAILURE", f"<{kind}> needs an id", reader.line_of(element))
-        behaviour_id = f"_{kind}{reader.line_of(element)}"
-    syncs = SYNCS[kind]
+        reader.report("error", "PARSING_FAILURE", f"<{shown}> needs an id", reader.line_of(element))
+        behaviour_id = f"_{_local(kind)}{reader.line_of(element)}"
+    syncs = getattr(handler, "syncs", ("start", "end")) if handler is not None else SYNCS[kind]
     attributes, refs = {}, {}
     for name, value in element.attrib.items():
         namespace = _namespace(name)
         if namespace and namespace not in _CORE:
             column, line = reader.column(element, name)
-            if namespace != PROJECT:
+            if namespace != PROJECT and not (kind == "gaze" and name == f"{{{BMLT}}}dynamic"):
                 reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
-                              f"attribute '{_pretty(name, element)}' of <{kind}> is kept but not realized", line, column)
+                              f"attribute '{_pretty(name, element)}' of <{shown}> is kept but not realized", line, column)
             attributes[name] = value
             continue
         name = _local(name)
@@ -266,7 +277,8 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
         if tag == "stance" and "type" in attrs_:
             child = next(c for c in element if isinstance(c.tag, str) and _local(c.tag) == "stance")
             _enumerated(reader, child, "stance", "type", attrs_["type"])
-    return Behaviour(kind, behaviour_id, attributes, refs, text, speech_syncs, children, required, reader.at(element))
+    return Behaviour(kind, behaviour_id, attributes, refs, text, speech_syncs, children, required, reader.at(element),
+                     tuple(syncs) if handler is not None else ())
 
 
 def _speech_text(element, reader: Reader) -> tuple[str, tuple[SpeechSync, ...]]:

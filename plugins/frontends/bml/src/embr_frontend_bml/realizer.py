@@ -12,10 +12,16 @@ what runs; ``APPEND`` when the character's current and pending blocks are predic
 ``REPLACE`` now, after interrupting the character's running and pending blocks. BMLA's attributes:
 ``bmla:interrupt="b1 b2"`` interrupts those blocks first; ``bmla:appendAfter`` (and ``chunkAfter``,
 read the same way) starts when those are predicted to end, ``bmla:onStart`` when they start; an
-unknown block id is a warning and counts as finished. Feedback:
-``predictionFeedback`` when a block is accepted, ``blockProgress :start`` when its first sequence
-starts, a ``syncPointProgress`` per sync when a frame reaches it, ``blockProgress :end`` (``bmla:status``
-``DONE``, or ``INTERRUPTED`` at once when interrupted).
+unknown block id is a warning and counts as finished. ``bmla:preplan="true"``: solved and checked
+now, started by ``activate(id)`` or a ``<bmla:activate target>``. ``block:behaviour:sync``
+references to other blocks use their actual times once reached, else their predicted ones.
+
+Feedback: ``predictionFeedback`` (the block and each behaviour's predicted syncs, engine time) when
+a block is accepted or activated, ``blockProgress :start`` when it starts, a ``syncPointProgress``
+per sync once, when a frame reaches it (syncs that move nothing — a wait's, an extension's — are
+engine markers, :meth:`~embr_kernel.engine.Engine.mark`), ``blockProgress :end`` with ``bmla:status``
+``DONE``, or ``INTERRUPTED``: an interrupted behaviour that had begun reports its remaining
+``relax`` now and its ``end`` when its fade-out is over, then its block ends.
 """
 
 from __future__ import annotations
@@ -28,11 +34,12 @@ from lxml import etree
 
 from embr_kernel import description as d
 
-from .compile import compile_block
+from .compile import Body, compile_block, face_change
 from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
-from .model import BMLA
+from .model import BML, BMLA
 from .parser import read
+from .targets import SceneTargets
 from .timing import BlockFailed, schedule
 
 
@@ -40,113 +47,270 @@ from .timing import BlockFailed, schedule
 class BlockState:
     id: str
     character: str
-    sequences: tuple[int, ...]
-    start: float  # engine time: its time 0
+    start: float  # engine time: the block's time 0
     end: float  # predicted
-    status: str = "PENDING"  # PENDING, IN_EXEC, DONE, INTERRUPTED
-    ended: set = attrs.field(factory=set)
+    syncs: dict  # feedback id → predicted engine time
+    sequences: tuple[int, ...] = ()
+    status: str = "PENDING"  # PENDING, IN_EXEC, SUBSIDING (interrupted, fading out), DONE, INTERRUPTED
+    ended: set = attrs.field(factory=set)  # sequences that ended
+    reported: set = attrs.field(factory=set)  # feedback ids sent
+    marks: list = attrs.field(factory=list)  # engine marker handles
+    open: set = attrs.field(factory=set)  # marker feedback ids not reached yet
+
+    @property
+    def running(self) -> bool:
+        return self.status in ("PENDING", "IN_EXEC")
+
+
+@attrs.frozen
+class Prepared:
+    """A block solved and compiled, not started (``bmla:preplan``)."""
+
+    result: object
+    script: d.Script
+    character: str
 
 
 class BMLRealizer:
-    def __init__(self, engine, lexicon: Lexicon | None = None, fade: float = 0.3, planner=None):
+    def __init__(self, engine, lexicon: Lexicon | None = None, fade: float = 0.3, planner=None, targets=None):
         """``planner``: a speech planner's ``plan`` (default: the first the engine's kernel has
-        registered, else the text estimate)."""
+        registered, else the text estimate); ``targets``: ``{name: (x, y, z)}`` besides the scene's
+        (:mod:`.targets`); ``lexicon``: default the built-in one with the plugins' lexicon files."""
         from embr_kernel.speech import estimate
-        self.engine, self.lexicon, self.fade = engine, lexicon or default_lexicon(), fade
+
+        from .extensions import handlers, lexicon_files
+        extensions = engine.kernel.extensions_of("bml")
+        self.engine, self.fade = engine, fade
+        self.lexicon = lexicon or (Lexicon(lexicon_files(extensions)) if lexicon_files(extensions) else default_lexicon())
+        self.elements = handlers(extensions)
         installed = list(engine.kernel.speech_planners.implementations().values())
         self.planner = planner or (installed[0].plan if installed else estimate)
+        self.targets = SceneTargets(engine, targets)
         self.blocks: dict[str, BlockState] = {}
+        self.prepared: dict[str, Prepared] = {}
+        self.compiled: dict[str, d.Script] = {}  # block id → the description it was started as
         self.sent: list[str] = []  # every message, in order (``feedback()``)
         self._listeners: list[Callable[[str], None]] = []
         self._by_sequence: dict[int, BlockState] = {}
+        self._actions: dict[str, tuple] = {}  # start feedback id → (act, behaviour, block id)
+        self._results: dict[str, object] = {}  # block id → its Schedule
         engine.subscribe(self._event)
 
     def on_feedback(self, listener: Callable[[str], None]) -> None:
         """Call ``listener(xml)`` for every feedback message from now on."""
         self._listeners.append(listener)
 
+    def set_target(self, name: str, position) -> None:
+        """A named gaze and pointing target (agent space, metres), for blocks submitted from now."""
+        self.targets.set(name, position)
+
     def submit(self, text: str, source: str = "<bml>") -> list[d.Diagnostic]:
         """Read, solve, compose and schedule every block of ``text``; its diagnostics (each also
         sent as ``warningFeedback``). Raises ``ScriptError`` — and changes nothing — if a block is
         refused."""
         from embr_kernel.errors import ScriptError
-        blocks, diagnostics = read(text, source)
-        solved = []
+        blocks, diagnostics = read(text, source, self.elements)
+        ready = []
         for block in blocks:
+            character = self._character(block)
+            offset, notes = self._when(block, character)
             try:
-                solved.append(schedule(block, self.lexicon, self.planner))
+                result = schedule(block, self.lexicon, self.planner, self._other_times(self.engine.time + offset),
+                                  self.elements)
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
-            diagnostics += solved[-1].diagnostics
-        for result in solved:
-            script, problems = compile_block(result, self.lexicon)
-            diagnostics += problems + self._start(result, script)
+            script, problems = compile_block(result, self.lexicon, self.targets.table(character), character,
+                                             self.elements, Body.of(self.engine.instances[character].character))
+            diagnostics += list(result.diagnostics) + problems + notes
+            ready.append((result, script, character))
+        if len(ready) > 1 or any(_preplanned(r.block) for r, _, _ in ready):  # check each before any starts
+            for _, script, _ in ready:
+                errors = list(self.engine.plan(script).errors)
+                if errors:
+                    raise ScriptError(diagnostics + errors)
+        for result, script, character in ready:
+            if _preplanned(result.block):
+                self.prepared[result.block.id] = Prepared(result, script, character)
+                self._predict(result, character, self.engine.time, "PENDING")
+            else:
+                offset, _ = self._when(result.block, character)
+                self._launch(result, script, character, offset)
         for x in diagnostics:
-            found = _TYPE.match(x.message)
-            warning = _element("warningFeedback", id=str(x.location), type=found.group(1) if found else "WARNING")
-            warning.text = _TYPE.sub("", x.message)
-            self._send(warning)
+            self._warn(x.message, x.location)
         return diagnostics
 
-    def _start(self, result, script: d.Script) -> None:
-        block, engine = result.block, self.engine
-        character = engine.instance(block.character).name if block.character else next(iter(engine.instances))
-        now = engine.time
-        offset = 0.0
-        notes = []
-        for target in _ids(block.extensions.get(f"{{{BMLA}}}interrupt")):
-            if target in self.blocks:
-                self.interrupt(target)
+    def activate(self, block_id: str) -> None:
+        """Start a preplanned block now (it was solved and checked when it was submitted)."""
+        prepared = self.prepared.pop(block_id, None)
+        if prepared is not None:
+            self._launch(prepared.result, prepared.script, prepared.character, 0.0)
+
+    def interrupt(self, block_id: str) -> None:
+        """Stop a block gracefully: its motion fades out over ``fade`` seconds, what has not begun
+        is dropped; each behaviour that had begun reports its ``relax`` now and its ``end`` when
+        the fade is over; then the block ends ``INTERRUPTED``."""
+        self.prepared.pop(block_id, None)
+        state = self.blocks.get(block_id)
+        if state is None or not state.running:
+            return
+        engine, now = self.engine, self.engine.time
+        engine.stop(state.sequences, self.fade)
+        engine.unmark(state.marks)
+        state.open.clear()
+        begun = {fid.rsplit(":", 1)[0] for fid in state.reported}
+        remaining = [(fid, now if fid.endswith(":relax") else now + self.fade) for fid in state.syncs
+                     if fid.rsplit(":", 1)[0] in begun and fid not in state.reported and
+                     fid.rsplit(":", 1)[1] in ("relax", "end")]
+        state.end = now + self.fade if remaining else now
+        if state.status == "PENDING" or not remaining:
+            self._finish(state, "INTERRUPTED", now)
+            return
+        state.status = "SUBSIDING"
+        for fid, at in remaining:
+            state.marks.append(engine.mark(at, (fid,), state.character))
+            state.open.add(fid)
+
+    def change_amount(self, b, block_id: str) -> None:
+        """``<bmla:parametervaluechange target="block:behaviour" paramId="amount">``: the running
+        face behaviour's weights go along the trajectory (from where they are: no jump), then its
+        own retraction takes them away."""
+        from .extensions import trajectory
+        target_block, _, target = (b.attributes.get("target") or "").partition(":")
+        state = self.blocks.get(target_block)
+        try:
+            kind, value, _ = trajectory(b)
+            if (b.attributes.get("paramId") or "") != "amount":
+                raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId=\"{b.attributes.get('paramId')}\" of a "
+                                  "behaviour: only amount changes a running behaviour")
+            if state is None or not state.running or f"{target_block}:{target}:end" not in state.syncs:
+                raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': no running "
+                                  f"behaviour '{b.attributes.get('target')}'")
+            behaviour = self._behaviour_of(target_block, target)
+            if behaviour is None or behaviour.kind not in ("faceLexeme", "faceFacs", "faceShift"):
+                raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': amount changes "
+                                  "a face behaviour while it runs (not '{target}')")
+        except LookupError as problem:
+            self._warn(str(problem), b.location)
+            return
+        now = self.engine.time
+        changed = attrs.evolve(behaviour, attributes={**behaviour.attributes, "amount": str(value)})
+        syncs = {s: state.syncs[f"{target_block}:{target}:{s}"] - now for s in behaviour.syncs
+                 if f"{target_block}:{target}:{s}" in state.syncs}
+        own = self.blocks[block_id].syncs if block_id in self.blocks else {}
+        ramp_end = 1e-3 if kind == "instant" else max(own.get(f"{block_id}:{b.id}:end", now) - now, 1e-3)
+        keys = face_change(changed, syncs, ramp_end, self.lexicon)
+        if keys:
+            sequence = d.Sequence(state.character, d.Start("relative", 0.0), tuple(
+                d.KeyPose(d.TimePoint(round(max(t, 1e-3) * 1000.0, 3), True), c) for t, c in keys))
+            first = self.engine.sequences()
+            self.engine.submit_description(d.Script((sequence,), source=str(b.location)))
+            state.sequences += tuple(range(first, self.engine.sequences()))
+            for number in range(first, self.engine.sequences()):
+                self._by_sequence[number] = state
+
+    # -- internals ------------------------------------------------------------------------------------
+    def _character(self, block) -> str:
+        engine = self.engine
+        return engine.instance(block.character).name if block.character else next(iter(engine.instances))
+
+    def _when(self, block, character: str) -> tuple[float, list[d.Diagnostic]]:
+        """Seconds from now that the block starts (composition, bmla:appendAfter …), and notes."""
+        now, notes = self.engine.time, []
+        ends = {i: s.end for i, s in self.blocks.items() if s.running}
+        interrupting = set(_ids(block.extensions.get(f"{{{BMLA}}}interrupt")))
+        if block.composition == "REPLACE":
+            interrupting |= {i for i, s in self.blocks.items() if s.character == character and s.running}
+        for i in interrupting & set(ends):
+            ends[i] = now + self.fade
         after = _ids(block.extensions.get(f"{{{BMLA}}}appendAfter")) + _ids(block.extensions.get(f"{{{BMLA}}}chunkAfter"))
         starting = _ids(block.extensions.get(f"{{{BMLA}}}onStart"))
         for target in after + starting:
-            if target not in self.blocks:
+            if target not in self.blocks and target not in self.prepared:
                 notes.append(d.Diagnostic("warning", block.location or d.Location(block.source, 1),
                                           f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] no block '{target}' is known: "
                                           "counted as finished"))
-        waits = [self.blocks[t].end for t in after if t in self.blocks and
-                 self.blocks[t].status in ("PENDING", "IN_EXEC")]
+        waits = [ends[t] for t in after if t in ends]
         waits += [self.blocks[t].start for t in starting if t in self.blocks and self.blocks[t].status == "PENDING"]
-        if waits:
-            offset = max(max(waits) - now, 0.0)
+        if block.composition == "APPEND":
+            waits += [e for i, e in ends.items() if self.blocks[i].character == character]
+        return max(waits + [now]) - now, notes
+
+    def _other_times(self, origin: float) -> dict:
+        """Every known block's syncs, seconds from ``origin``: actual once reached, else predicted."""
+        result = {}
+        for state in self.blocks.values():
+            times = result.setdefault(state.id, {})
+            for fid, predicted in state.syncs.items():
+                _, behaviour, sync = fid.split(":", 2)
+                times[(behaviour, sync)] = predicted - origin
+        return result
+
+    def _launch(self, result, script: d.Script, character: str, offset: float) -> None:
+        block, engine = result.block, self.engine
+        now = engine.time
+        for target in _ids(block.extensions.get(f"{{{BMLA}}}interrupt")):
+            self.interrupt(target)
         if block.composition == "REPLACE":
             for state in list(self.blocks.values()):
-                if state.character == character and state.status in ("PENDING", "IN_EXEC"):
+                if state.character == character and state.running:
                     self.interrupt(state.id)
-        elif block.composition == "APPEND":
-            previous = [s.end for s in self.blocks.values() if s.character == character and
-                        s.status in ("PENDING", "IN_EXEC")]
-            offset = max(previous + [now + offset]) - now
+        if block.id in self.blocks and self.blocks[block.id].running:
+            self.interrupt(block.id)  # a block id sent again replaces its earlier block
         items = tuple(attrs.evolve(item, character=character, start=d.Start(
             "relative", item.start.value + offset * 1000.0)) if isinstance(item, d.Sequence) else item
             for item in script.items)
-        if block.id in self.blocks and self.blocks[block.id].status in ("PENDING", "IN_EXEC"):
-            self.interrupt(block.id)  # a block id sent again replaces its earlier block
         first = engine.sequences()
         engine.submit_description(attrs.evolve(script, items=items))
         numbers = tuple(range(first, engine.sequences()))
-        length = max(result.times.values(), default=0.0)
-        state = BlockState(block.id, character, numbers, now + offset, now + offset + length)
+        start = now + offset
+        syncs = {f"{block.id}:{b}:{s}": start + t for (b, s), t in sorted(result.times.items(), key=lambda i: i[1])}
+        state = BlockState(block.id, character, start, start + max(result.times.values(), default=0.0), syncs, numbers)
         self.blocks[block.id] = state
         for number in numbers:
             self._by_sequence[number] = state
-        prediction = _element("predictionFeedback", characterId=character)
-        prediction.append(_element("bml", id=block.id, globalStart=state.start, globalEnd=state.end))
-        self._send(prediction)
-        if not numbers:  # nothing to move (a block that only interrupts): it starts and ends at once
-            state.status = "IN_EXEC"
-            self._send(_element("blockProgress", id=f"{state.id}:start", globalTime=now, characterId=character,
-                                bmla_status="IN_EXEC", bmla_posixTime=int(clock.time() * 1000)))
+        self._predict(result, character, start, None)
+        moving = {c.feedback_id for _, _, c in script.constraints() if c.feedback_id}
+        kinds = {b.id: b.kind for b in result.realized}
+        shown = {fid.split(":")[1] for fid in moving}  # behaviours that move something
+        for fid, at in syncs.items():  # syncs no key pose carries (a wait's, a start …): markers
+            behaviour = fid.split(":")[1]
+            if fid in moving or not (behaviour in shown or kinds.get(behaviour) == "wait" or
+                                     kinds.get(behaviour, "").startswith("{")):
+                continue
+            state.marks.append(engine.mark(at, (fid,), character))
+            state.open.add(fid)
+            act = getattr(self.elements.get(kinds[behaviour]), "act", None)
+            if act is not None and fid.endswith(":start"):
+                self._actions[fid] = (act, result.block.behaviour(behaviour), block.id)
+        self._results[block.id] = result
+        self.compiled[block.id] = attrs.evolve(script, items=items)
+        if not numbers and not state.open:  # nothing to move or wait for: it starts and ends at once
+            self._begin(state)
             self._finish(state, "DONE", now)
-        return notes
 
-    def interrupt(self, block_id: str) -> None:
-        """Stop a block gracefully: its motion fades out, its pending syncs report nothing."""
-        state = self.blocks.get(block_id)
-        if state is None or state.status in ("DONE", "INTERRUPTED"):
-            return
-        self.engine.stop(state.sequences, self.fade)
-        self._finish(state, "INTERRUPTED", self.engine.time)
+    def _predict(self, result, character: str, start: float, status: str | None) -> None:
+        prediction = _element("predictionFeedback", characterId=character)
+        length = max(result.times.values(), default=0.0)
+        prediction.append(_element("bml", id=result.block.id, globalStart=start, globalEnd=start + length,
+                                   bmla_status=status))
+        for b in result.realized:
+            namespace, tag = (b.kind[1:].split("}") if b.kind.startswith("{") else (BML, b.kind))
+            element = etree.SubElement(prediction, f"{{{namespace}}}{tag}", id=b.id)
+            for sync in b.syncs:
+                if (b.id, sync) not in result.times:
+                    continue
+                at = f"{start + result.times[(b.id, sync)]:.4f}"
+                if b.kind == "speech" and sync not in ("start", "end"):
+                    etree.SubElement(element, f"{{{BML}}}sync", id=sync, globalTime=at)
+                else:
+                    element.set(sync, at)
+        self._send(prediction)
+
+    def _begin(self, state: BlockState) -> None:
+        state.status = "IN_EXEC"
+        self._send(_element("blockProgress", id=f"{state.id}:start", globalTime=state.start,
+                            characterId=state.character, bmla_status="IN_EXEC",
+                            bmla_posixTime=int(clock.time() * 1000)))
 
     def _finish(self, state: BlockState, status: str, at: float) -> None:
         state.status = status
@@ -154,23 +318,57 @@ class BMLRealizer:
                             bmla_status=status, bmla_posixTime=int(clock.time() * 1000)))
 
     def _event(self, event) -> None:
+        if event.kind == "mark":
+            for fid in event.feedback_ids:
+                state = self.blocks.get(fid.split(":", 1)[0])
+                if state is not None and fid in state.open:
+                    state.open.discard(fid)
+                    self._reached(state, fid, event.actual)
+            return
         state = self._by_sequence.get(event.sequence) if event.sequence is not None else None
-        if state is None or state.status in ("DONE", "INTERRUPTED"):
+        if state is None or not state.running:
             return
         if event.kind == "sequence-start" and state.status == "PENDING":
-            state.status = "IN_EXEC"
-            self._send(_element("blockProgress", id=f"{state.id}:start", globalTime=state.start,
-                                characterId=state.character, bmla_status="IN_EXEC",
-                                bmla_posixTime=int(clock.time() * 1000)))
+            self._begin(state)
         elif event.kind == "key":
             for fid in event.feedback_ids:
                 if fid.startswith(f"{state.id}:"):
-                    self._send(_element("syncPointProgress", id=fid, time=event.actual - state.start,
-                                        globalTime=event.actual, characterId=state.character))
+                    self._reached(state, fid, event.actual)
         elif event.kind == "sequence-end":
             state.ended.add(event.sequence)
-            if state.ended >= set(state.sequences):
-                self._finish(state, "DONE", event.actual)
+            self._settle(state, event.actual)
+
+    def _reached(self, state: BlockState, fid: str, at: float) -> None:
+        if state.status == "PENDING":
+            self._begin(state)
+        if fid not in state.reported:
+            state.reported.add(fid)
+            state.syncs[fid] = at  # from now on the actual time (cross-block references)
+            self._send(_element("syncPointProgress", id=fid, time=at - state.start, globalTime=at,
+                                characterId=state.character))
+        action = self._actions.pop(fid, None)
+        if action is not None:
+            act, behaviour, block_id = action
+            act(behaviour, self, block_id)
+        self._settle(state, at)
+
+    def _settle(self, state: BlockState, at: float) -> None:
+        if state.open:
+            return
+        if state.status == "SUBSIDING":
+            self._finish(state, "INTERRUPTED", at)
+        elif state.running and state.ended >= set(state.sequences):
+            self._finish(state, "DONE", at)
+
+    def _behaviour_of(self, block_id: str, behaviour_id: str):
+        result = self._results.get(block_id)
+        return result.block.behaviour(behaviour_id) if result is not None else None
+
+    def _warn(self, message: str, location) -> None:
+        found = _TYPE.match(message)
+        warning = _element("warningFeedback", id=str(location), type=found.group(1) if found else "WARNING")
+        warning.text = _TYPE.sub("", message)
+        self._send(warning)
 
     def feedback(self) -> tuple[str, str]:
         """Every message sent so far as one document (``OUT.bmlfeedback.xml`` of a bake)."""
@@ -183,6 +381,10 @@ class BMLRealizer:
         self.sent.append(text)
         for listener in list(self._listeners):
             listener(text)
+
+
+def _preplanned(block) -> bool:
+    return (block.extensions.get(f"{{{BMLA}}}preplan") or "").lower() == "true"
 
 
 def _ids(value: str | None) -> list[str]:

@@ -121,8 +121,14 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
 
 
 def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
-             other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None) -> Schedule:
-    """Solve ``block``'s timing. Raises :class:`BlockFailed` if its required parts cannot be met."""
+             other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None,
+             elements: Mapping[str, object] | None = None) -> Schedule:
+    """Solve ``block``'s timing. Raises :class:`BlockFailed` if its required parts cannot be met.
+    ``other_blocks``: ``{block: {(behaviour, sync): seconds from this block's start}}`` for
+    ``block:behaviour:sync`` references; ``elements``: the extension handlers (:mod:`.extensions`;
+    default the built-in ones), whose elements are timed with their declared nominal syncs."""
+    from .extensions import handlers
+    elements = handlers() if elements is None else elements
     diagnostics: list[d.Diagnostic] = []
     plans = {b.id: planner(SpeechRequest(b.text, tuple((s.id, s.offset) for s in b.speech_syncs)))
              for b in block.behaviours if b.kind == "speech"}
@@ -131,7 +137,11 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n
     for b in block.behaviours:
         if b.kind.startswith("{"):
-            dropped[b.id] = "a custom behaviour"
+            handler = elements.get(b.kind)
+            if handler is None:
+                dropped[b.id] = "a custom behaviour"
+            else:
+                syncs[b.id] = {"start": 0.0, **getattr(handler, "nominal", {"end": 0.0})}
             continue
         made = nominal(b, lexicon, plans)
         if isinstance(made, str):
@@ -198,7 +208,7 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
             if b.kind == "speech":  # rigid
                 differences += equal(var(b.id, first), var(b.id, second), span, why=f"{b.id}: speech timing")
             else:
-                hold = (first, second) in HOLDS or (first, second) in CHEAP_PHASES or b.kind in ("wait",)
+                hold = (first, second) in HOLDS or (first, second) in CHEAP_PHASES or b.kind == "wait" or b.kind.startswith("{")
                 weight = GESTURE_WEIGHTS.get((first, second), CHEAP if hold else SOFT)
                 phases.append(Phase(var(b.id, first), var(b.id, second), span, weight))
                 if not hold and span > 0:  # a motion takes at least half its nominal time

@@ -1,0 +1,275 @@
+"""BML on a running engine: markers for syncs that move nothing, preplanned blocks, the BMLA and
+BMLT extensions, references across blocks, the scene's targets, plugins' extensions."""
+
+import numpy as np
+import pytest
+from lxml import etree
+
+from embr_kernel import description as d
+
+bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
+pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+
+NS = ('xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmla="http://www.asap-project.org/bmla" '
+      'xmlns:bmlt="http://hmi.ewi.utwente.nl/bmlt"')
+FPS = 60
+
+
+def realizer(**targets):
+    from embr_kernel import Config, Kernel
+    from embr_kernel.engine import Engine
+    off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
+    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
+    messages: list = []
+    made = bml.BMLRealizer(engine, targets=targets or None)
+    made.on_feedback(lambda text: messages.append(etree.fromstring(text)))
+    return engine, made, messages
+
+
+def run(engine, until: float) -> None:
+    frame = round(engine.time * FPS)
+    while frame / FPS <= until + 1e-9:
+        engine.advance(frame / FPS)
+        frame += 1
+
+
+def run_out(engine) -> None:
+    """Frames until nothing is scheduled any more (blocks started by others included)."""
+    frame, idle = round(engine.time * FPS), 0
+    while idle < 0.2 * FPS:
+        engine.advance(frame / FPS)
+        idle = idle + 1 if engine.busy_until() <= engine.time + 1e-9 else 0
+        frame += 1
+
+
+def syncs(messages) -> dict[str, float]:
+    found = {}
+    for m in messages:
+        if etree.QName(m).localname == "syncPointProgress":
+            assert m.get("id") not in found, f"{m.get('id')} reported twice"
+            found[m.get("id")] = float(m.get("globalTime"))
+    return found
+
+
+def progress(messages, what):
+    for m in messages:
+        if etree.QName(m).localname == "blockProgress" and m.get("id") == what:
+            return float(m.get("globalTime")), m.get("{http://www.asap-project.org/bmla}status")
+    return None
+
+
+def test_a_wait_reports_its_syncs_and_holds_its_block_open():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(f'<bml {NS} id="b1"><head id="h1" lexeme="NOD"/><wait id="w1" start="0.5" end="2"/></bml>')
+    run_out(engine)
+    reached = syncs(messages)
+    assert reached["b1:w1:start"] == pytest.approx(0.5, abs=1 / FPS) and reached["b1:w1:end"] == pytest.approx(2.0)
+    assert progress(messages, "b1:end") == (pytest.approx(2.0), "DONE")  # after the wait, not the nod
+
+
+def test_a_preplanned_block_stays_still_until_activated_then_meets_its_prediction():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(f'<bml {NS} id="pre" bmla:preplan="true"><head id="h1" lexeme="NOD"/></bml>')
+    rest = engine.pose().rotation.copy()
+    run(engine, 1.0)
+    assert engine.sequences() == 0 and np.allclose(engine.pose().rotation, rest)
+    assert progress(messages, "pre:start") is None
+    realizer_.submit(f'<bml {NS} id="go"><bmla:activate id="a1" target="pre" start="0.5"/></bml>')
+    run_out(engine)
+    predictions = [m for m in messages if etree.QName(m).localname == "predictionFeedback" and
+                   m[0].get("id") == "pre"]
+    predicted = {f"pre:h1:{sync}": float(value) for sync, value in predictions[-1][1].attrib.items() if sync != "id"}
+    reached = syncs(messages)
+    assert progress(messages, "pre:start")[0] == pytest.approx(1.5, abs=1 / FPS)  # activated at go's 0.5 s
+    for fid, at in predicted.items():
+        assert abs(reached[fid] - at) <= 1 / FPS + 1e-4, fid
+    assert progress(messages, "pre:end")[1] == "DONE"
+
+
+def test_the_bmla_interrupt_behaviour_interrupts_at_its_start():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(f'<bml {NS} id="long"><gesture id="g1" lexeme="WAVE" repetition="4"/></bml>')
+    realizer_.submit(f'<bml {NS} id="stopper"><bmla:interrupt id="i1" target="long" start="0.5"/></bml>')
+    run_out(engine)
+    end, status = progress(messages, "long:end")
+    assert status == "INTERRUPTED" and end == pytest.approx(0.5 + 0.3, abs=1 / FPS + 1e-4)
+    reached = syncs(messages)
+    assert reached["long:g1:end"] == pytest.approx(end) and reached["stopper:i1:start"] == pytest.approx(0.5)
+
+
+def test_emitters_set_the_autonomous_behaviours_parameters(shared):
+    engine, realizer_, messages = realizer()
+    path = shared / "corpus/bml/AsapExamples/bmlscripts/blink_and_breathe.xml"
+    diagnostics = realizer_.submit(path.read_text(), str(path))
+    assert not [x for x in diagnostics if "NOT_SUPPORTED" in x.message]
+    run(engine, 0.2)
+    names = engine.instance("Amber").character.layout.autonomous_names
+    values = engine.pose().autonomous
+    assert values[names.index("blinkProbability")] == pytest.approx(10_000.0)
+    assert values[names.index("breathingFrequency")] == pytest.approx(0.1)
+
+
+def test_a_parameter_value_change_ramps_a_declared_parameter_without_a_jump():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(f'<bml {NS} id="b1"><bmla:parametervaluechange id="p1" paramId="breathingAmplitude" '
+                     'start="0" end="1"><bmla:trajectory type="linear" targetValue="1.1"/>'
+                     '</bmla:parametervaluechange></bml>')
+    index = engine.instance("Amber").character.layout.autonomous_names.index("breathingAmplitude")
+    values = []
+    for frame in range(0, 80):
+        engine.advance(frame / FPS)
+        values.append(engine.pose().autonomous[index])
+    assert values[0] == pytest.approx(0.1, abs=0.02) and values[-1] == pytest.approx(1.1)
+    assert np.abs(np.diff(values)).max() < 0.05  # a ramp over a second, no jump
+
+
+def test_a_parameter_value_change_changes_a_running_faces_amount():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(f'<bml {NS} id="face"><faceLexeme id="f1" lexeme="RAISE_BROWS" amount="0.4" '
+                     'start="0" attackPeak="0.3" relax="3" end="3.5"/></bml>')
+    run(engine, 0.3)  # attackPeak
+    layout = engine.instance("Amber").character.layout
+    entry = realizer_.lexicon.find("face", "RAISE_BROWS")
+    morph, weight = next(iter(entry.morphs.items()))
+    index = layout.morph_names.index(morph)
+    assert engine.pose().morph[index] == pytest.approx(0.4 * weight, abs=1e-3)
+    realizer_.submit(f'<bml {NS} id="more"><bmla:parametervaluechange id="p1" target="face:f1" paramId="amount" '
+                     'start="0" end="0.5"><bmla:trajectory type="linear" targetValue="1"/>'
+                     '</bmla:parametervaluechange></bml>')
+    weights = []
+    for frame in range(round(engine.time * FPS) + 1, round(3.8 * FPS)):
+        engine.advance(frame / FPS)
+        weights.append(engine.pose().morph[index])
+    assert max(weights) == pytest.approx(weight, abs=1e-3)  # amount 1 by 1.5 s
+    assert np.abs(np.diff(weights)).max() < 0.1 * weight  # no jump, in or out
+    assert weights[-1] == pytest.approx(0.0, abs=1e-3)  # its own retraction took it away
+    assert progress(messages, "face:end")[1] == "DONE"
+
+
+def test_a_reference_to_another_block_uses_its_times():
+    engine, realizer_, messages = realizer()
+    realizer_.submit(f'<bml {NS} id="b1"><gesture id="g1" lexeme="BEAT" start="1"/></bml>')
+    run(engine, 0.5)
+    realizer_.submit(f'<bml {NS} id="b2"><head id="h1" lexeme="NOD" stroke="b1:g1:stroke"/></bml>')
+    run_out(engine)
+    reached = syncs(messages)
+    assert abs(reached["b2:h1:stroke"] - reached["b1:g1:stroke"]) <= 1 / FPS + 1e-4
+    # a reference to a sync already passed is that block's actual time: too early for a new block
+    diagnostics = realizer_.submit(f'<bml {NS} id="b3"><head id="h1" lexeme="NOD" stroke="b1:g1:stroke"/></bml>')
+    assert any("IMPOSSIBLE_TO_SCHEDULE" in x.message for x in diagnostics)
+
+
+def test_gaze_at_registered_targets_and_at_joints_of_instances():
+    engine, realizer_, messages = realizer(lamp=(0.8, -1.5, 1.4))
+    from embr_frontend_bml.targets import SceneTargets
+    table = SceneTargets(engine, {"lamp": (0.8, -1.5, 1.4)}).table("Amber")
+    assert table["lamp"] == pytest.approx((0.8, -1.5, 1.4))
+    character = engine.instance("Amber").character
+    pose = character.rest_pose()
+    hand = character.skeleton.world(pose.rotation, pose.translation)[0][character.joint("rhand")]
+    assert table["Amber:rhand"] == pytest.approx(tuple(hand))
+    realizer_.set_target("plant", (-0.6, -1.2, 0.2))
+    realizer_.submit(f'<bml {NS} id="b1"><gaze id="g1" target="plant" influence="EYES"/>'
+                     '<pointing id="p1" target="lamp"/></bml>')
+    run(engine, engine.busy_until())
+    looks = {c.target for s in engine_scripts(realizer_) for _, _, c in s.constraints()
+             if isinstance(c, d.LookAtConstraint) and c.body_group == "eyes"}
+    assert (-0.6, -1.2, 0.2) in looks and table["lamp"] in looks  # the gaze, and the eyes of the pointing
+    diagnostics = realizer_.submit(f'<bml {NS} id="b2"><gaze id="g1" target="moon"/></bml>')
+    (unknown,) = [x for x in diagnostics if "NO_SUCH_TARGET" in x.message]
+    assert "plant" in unknown.message and "lamp" in unknown.message
+
+
+def engine_scripts(realizer_):
+    """The descriptions the realizer compiled, for what they aim at."""
+    return [compiled for compiled in realizer_.compiled.values()]
+
+
+def test_lexicon_targets_scale_with_arm_length():
+    from embr_frontend_bml.compile import Body
+    reference = Body()
+    longer = Body(reference.shoulder, reference.arm * 1.2)
+    constraint = d.PositionConstraint("rarm", "rhand", (-0.2, -0.32, 0.3))
+    (fitted,) = longer.fit((constraint,))
+    shoulder = np.array(reference.shoulder)
+    assert np.allclose(np.array(fitted.target) - shoulder, (np.array(constraint.target) - shoulder) * 1.2)
+    assert reference.fit((constraint,)) == (constraint,)
+
+
+EXTENSION_PLUGIN = '''
+    from pathlib import Path
+    import embr_kernel as embr
+    from embr_kernel import description as d
+
+    LEXICON = Path(__file__).with_name("robot_lexicon.toml")
+
+
+    class Glow:
+        name = "robot-glow"
+        frontend = "bml"
+        element = "{urn:example:robot}glow"
+        syncs = ("start", "end")
+        nominal = {"end": 0.5}
+        lexicons = (LEXICON,)
+
+        def keys(self, behaviour, times):
+            return [(times["end"], "end", (d.MorphTarget("mouthSmileLeft", float(behaviour.attributes["level"])),))]
+
+
+    @embr.hookimpl
+    def register_frontend_extensions(register):
+        register(Glow())
+'''
+
+ROBOT_LEXICON = '''
+[gesture.ROBOT_SALUTE]
+description = "a test gesture from a plugin"
+hands = "RH"
+syncs = { ready = 0.3, strokeStart = 0.35, stroke = 0.5, strokeEnd = 0.6, relax = 0.7, end = 1.0 }
+
+[[gesture.ROBOT_SALUTE.key]]
+sync = "stroke"
+embr = """
+BEGIN POSITION_CONSTRAINT
+  BODY_GROUP:rarm
+  JOINT:rhand
+  TARGET:-0.2;-0.1;0.7
+END
+"""
+'''
+
+
+def test_a_plugin_adds_an_element_handler_and_a_lexicon(fake_site):
+    fake_site.add("robot-bml", EXTENSION_PLUGIN)
+    (fake_site.root / "robot_lexicon.toml").write_text(ROBOT_LEXICON)
+    engine, realizer_, messages = realizer()
+    diagnostics = realizer_.submit(f'<bml {NS} xmlns:robot="urn:example:robot" id="b1">'
+                                   '<robot:glow id="r1" level="0.7"/><gesture id="g1" lexeme="robot_salute"/></bml>')
+    assert not [x for x in diagnostics if "NOT_SUPPORTED" in x.message or "CANNOT" in x.message], diagnostics
+    run_out(engine)
+    reached = syncs(messages)
+    assert {"b1:r1:end", "b1:g1:stroke"} <= set(reached)
+    index = engine.instance("Amber").character.layout.morph_names.index("mouthSmileLeft")
+    assert engine.pose().morph[index] == pytest.approx(0.7)
+
+
+def test_embr_check_summarises_by_front_end_and_element(shared):
+    from .conftest import run_embr
+    result = run_embr("check", "--json", str(shared / "corpus/bml/AsapExamples"))
+    import json
+    report = json.loads(result.stdout)
+    assert report["frontends"] == {"bml": len(report["files"])}
+    assert report["by_type"]["<gesture>"] > 0 and report["by_type"]["<bmlt:blinkemitter>"] == 1
+    plain = run_embr("check", str(shared / "corpus/bml/AsapExamples"))
+    assert "source elements: " in plain.stdout and "<speech>" in plain.stdout
+
+
+def test_embr_run_prints_the_bml_feedback(tmp_path):
+    from .conftest import run_embr
+    script = tmp_path / "nod.xml"
+    script.write_text(f'<bml {NS} id="b1"><head id="h1" lexeme="NOD"/><wait id="w1" start="0.5" end="1.5"/></bml>')
+    result = run_embr("run", str(script), "-o", str(tmp_path / "frames"), "--feedback", "-", "--size", "64x48")
+    assert result.returncode == 0, result.stderr
+    messages = [etree.fromstring(line) for line in result.stdout.splitlines() if line.startswith("<")]
+    ids = [m.get("id") for m in messages if etree.QName(m).localname in ("syncPointProgress", "blockProgress")]
+    assert ids[0] == "b1:start" and ids[-1] == "b1:end" and "b1:w1:end" in ids and "b1:h1:stroke" in ids

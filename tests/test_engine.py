@@ -121,6 +121,17 @@ def test_a_morph_reaches_its_value_and_the_final_key_is_evaluated():
     assert track.morph_weights[-1, index] == pytest.approx(0.8, abs=1e-3)  # no fade-out: it stays
 
 
+def test_every_key_of_a_sequence_is_met_though_the_next_one_begins_between_frames():
+    # the second key's segment begins at 0.5 s, on the pose there (the first key's value), not on
+    # the frame before it: otherwise a flat hold would sag and the first key would never be shown
+    keys = key("+500", 0, morph("ExpSmileOpen", 0.6)) + key("+1500", 0, morph("ExpSmileOpen", 0.6))
+    engine, tracks, _ = bake(sequence(keys), seconds=2.0)
+    track = tracks["Amber"]
+    index = track.morph_names.index("ExpSmileOpen")
+    held = track.morph_weights[track.frame_at(0.5):track.frame_at(1.5) + 1, index]
+    assert held == pytest.approx(0.6, abs=1e-3)
+
+
 def test_exp3_runs_ahead_of_the_unwarped_sequence_in_its_first_quarter():
     move = key("+1000", 0, position("rarm", "rhand", "-0.25;-0.3;0.4"))
     engine, plain, _ = bake(sequence(move))

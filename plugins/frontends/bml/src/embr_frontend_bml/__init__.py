@@ -61,12 +61,13 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, plan
     lexicon = lexicon or default_lexicon()
     schedules, diagnostics = solve_text(text, source, lexicon, planner)
     items: list = []
+    elements = handlers()
     for solved in schedules:
         script, problems = compile_block(solved, lexicon)
         items += script.items
         diagnostics += problems
         for b in solved.realized:
-            handler = handlers().get(b.kind)
+            handler = elements.get(b.kind)
             if getattr(handler, "act", None) is not None and not _keys_of(handler, b, solved):
                 diagnostics.append(d.Diagnostic("warning", b.location or d.Location(source, 1), (
                     f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] '{b.id}' acts on running blocks: it needs "

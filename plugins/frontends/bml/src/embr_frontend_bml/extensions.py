@@ -55,7 +55,8 @@ def lexicon_files(extensions=()) -> list[Path]:
     return [Path(p) for e in extensions for p in getattr(e, "lexicons", ())]
 
 
-def _ids(value: str | None) -> list[str]:
+def ids(value: str | None) -> list[str]:
+    """Block ids in an attribute (``"b1 b2"``, commas allowed)."""
     return [v for v in (value or "").replace(",", " ").split() if v]
 
 
@@ -93,12 +94,12 @@ def _breathing_emitter(b: Behaviour, times):
 # -- BMLA: interrupt, activate, parametervaluechange ------------------------------------------------
 
 def _interrupt(b: Behaviour, realizer, block_id: str) -> None:
-    for target in _ids(b.attributes.get("target")):
+    for target in ids(b.attributes.get("target")):
         realizer.interrupt(target)
 
 
 def _activate(b: Behaviour, realizer, block_id: str) -> None:
-    for target in _ids(b.attributes.get("target")):
+    for target in ids(b.attributes.get("target")):
         realizer.activate(target)
 
 

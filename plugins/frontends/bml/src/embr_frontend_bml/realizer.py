@@ -39,6 +39,7 @@ from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
 from .model import BML, BMLA
 from .parser import read
+from .extensions import ids as _ids
 from .targets import SceneTargets
 from .timing import BlockFailed, schedule
 
@@ -385,7 +386,3 @@ class BMLRealizer:
 
 def _preplanned(block) -> bool:
     return (block.extensions.get(f"{{{BMLA}}}preplan") or "").lower() == "true"
-
-
-def _ids(value: str | None) -> list[str]:
-    return [v for v in (value or "").replace(",", " ").split() if v]

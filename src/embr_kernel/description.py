@@ -166,8 +166,29 @@ class AutonomousTarget:
     location: Location | None = _located()
 
 
+@attrs.frozen
+class RootConstraint:
+    """Where the whole body stands (``ROOT_CONSTRAINT``): the root (pelvis) displaced by ``target``
+    from its rest place (agent space, metres: a negative z lowers it), turned by ``heading`` about
+    the vertical (degrees, positive to the left) and tilted forward by ``lean`` (degrees). ``gait``
+    None keeps the feet where they are (a stance change: the legs bend); ``WALK`` or ``RUN`` steps
+    there with planted feet."""
+
+    target: Vector
+    heading: float = 0.0
+    lean: float = 0.0
+    gait: str | None = None
+    feedback_id: str | None = None
+    time_warp: TimeWarp | None = _warp()
+    location: Location | None = _located()
+
+    body_group = "root"  # one track per character: the root and the legs under it
+
+
+GAITS = ("WALK", "RUN")
+
 Constraint = Union[PositionConstraint, OrientationConstraint, SwivelConstraint, LookAtConstraint, PoseTarget,
-                   MorphTarget, ShaderTarget, AutonomousTarget]
+                   MorphTarget, ShaderTarget, AutonomousTarget, RootConstraint]
 
 
 # -- structure ----------------------------------------------------------------------------------
@@ -258,7 +279,7 @@ KINDS: dict[type, str] = {
     PositionConstraint: "POSITION_CONSTRAINT", OrientationConstraint: "ORIENTATION_CONSTRAINT",
     SwivelConstraint: "SWIVEL_CONSTRAINT", LookAtConstraint: "LOOK_AT_CONSTRAINT", PoseTarget: "POSE_TARGET",
     MorphTarget: "MORPH_TARGET", ShaderTarget: "SHADER", AutonomousTarget: "AUTONOMOUS_BEHAVIOR",
-    Animation: "ANIMATION",
+    RootConstraint: "ROOT_CONSTRAINT", Animation: "ANIMATION",
 }
 
 

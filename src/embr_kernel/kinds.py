@@ -38,6 +38,7 @@ KNOWN_DISTRIBUTIONS = {
     ("actuator", "autonomous-parameter"): "embr-actuator-autonomous-parameter",
     ("actuator", "skeletal"): "embr-actuator-skeletal",
     ("actuator", "clip"): "embr-actuator-clip",
+    ("actuator", "root"): "embr-actuator-skeletal",
     ("behaviour", "blinking"): "embr-autonomous-blinking",
     ("behaviour", "breathing"): "embr-autonomous-breathing",
     ("behaviour", "saccades"): "embr-autonomous-saccades",
@@ -54,5 +55,5 @@ KNOWN_DISTRIBUTIONS = {
 ACTUATOR_OF_KIND = {
     "POSITION_CONSTRAINT": "skeletal", "ORIENTATION_CONSTRAINT": "skeletal", "SWIVEL_CONSTRAINT": "skeletal",
     "LOOK_AT_CONSTRAINT": "skeletal", "POSE_TARGET": "skeletal", "ANIMATION": "clip", "MORPH_TARGET": "morph",
-    "SHADER": "shader", "AUTONOMOUS_BEHAVIOR": "autonomous-parameter",
+    "SHADER": "shader", "AUTONOMOUS_BEHAVIOR": "autonomous-parameter", "ROOT_CONSTRAINT": "root",
 }

@@ -48,7 +48,7 @@ def check_names(script: d.Script, character_for: Callable[[str], Character],
                 continue
             for c in element.constraints:
                 where = c.location
-                if hasattr(c, "body_group"):
+                if hasattr(c, "body_group") and not isinstance(c, d.RootConstraint):  # the root: every body's
                     group(c.body_group, where)
                 if hasattr(c, "joint"):
                     try:

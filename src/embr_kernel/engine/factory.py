@@ -44,7 +44,8 @@ from ..resolve import check_names, check_nuclei
 from . import expressivity
 from .timewarp import TimeWarp
 ASAP_PRIORITY, KINEMATIC_PRIORITY = 10, 1
-IK_KINDS = frozenset({"POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT"})
+IK_KINDS = frozenset({"POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT",
+                      "ROOT_CONSTRAINT"})
 
 
 @attrs.frozen(eq=False)

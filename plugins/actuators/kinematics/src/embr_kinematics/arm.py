@@ -299,16 +299,18 @@ class LegSolver(ArmSolver):
     forward and the foot kept as it is in the world: a planted foot while the body above it moves."""
 
     def solve_planted(self, rotation: np.ndarray, ankle: np.ndarray, foot_world: np.ndarray,
-                      translation: np.ndarray | None = None) -> ArmSolution:
-        """Put the ankle at ``ankle`` (B, 3) with the foot's world rotation ``foot_world`` (B, 3, 3)."""
+                      translation: np.ndarray | None = None, pole: np.ndarray | None = None) -> ArmSolution:
+        """Put the ankle at ``ankle`` (B, 3) with the foot's world rotation ``foot_world`` (B, 3, 3);
+        the knee bends toward ``pole`` (B, 3; default: the root's forward)."""
         m = self.model
         rotation = np.asarray(rotation, dtype=float)
         path_translation = None if translation is None else np.asarray(translation, float)[:, m.path]
         locals_ = m.path_locals(rotation)
         fixed = m.world(locals_, path_translation)
         up = self._up(rotation, fixed, translation)
-        forward = fixed[0][:, 0] @ m.rest_local[0].T @ FORWARD  # agent forward, turned as the root is
-        locals_ = self._place(locals_, np.asarray(ankle, float), None, up, path_translation, fixed, pole=forward)
+        if pole is None:
+            pole = fixed[0][:, 0] @ m.rest_local[0].T @ FORWARD  # agent forward, turned as the root is
+        locals_ = self._place(locals_, np.asarray(ankle, float), None, up, path_translation, fixed, pole=pole)
         world, position = self._fk(locals_, path_translation, fixed)
         k = self.k["wrist"]
         local = np.swapaxes(world[:, self.wrist - 1], 1, 2) @ foot_world

@@ -25,6 +25,8 @@ from embr_kernel.engine import RotationKeys
 from embr_kernel.errors import EmbrError
 from embr_kinematics import ArmSolver, AxisTask, ChainSolver, LookAtSolver, PositionTask, solver_for
 
+from . import root
+
 MOVED = 1e-3  # how far (quaternion components, metres) the joints above may move before a re-solve: 0.1°, 1 mm
 
 
@@ -236,6 +238,13 @@ SKELETAL = embr.ActuatorType(
     description="a body group's key poses (IK, look-at, stored poses) solved on the current pose, interpolated")
 
 
+ROOT = embr.ActuatorType(
+    name="root", channel=Channel.ROTATION, constraint_kinds=("ROOT_CONSTRAINT",), create=root.create,
+    description="where the whole body stands (ROOT_CONSTRAINT): the pelvis moved, turned, leant; the legs on "
+                "planted feet, or walking there in procedural steps")
+
+
 @embr.hookimpl
 def register_actuators(register):
     register(SKELETAL)
+    register(ROOT)

@@ -215,14 +215,15 @@ def register_commands(cli):
 
     @bml.group("lexicon")
     def lexicon_group():
-        """The gesture, head and face lexicon."""
+        """The gesture, head, face and posture lexicon."""
 
     @lexicon_group.command("list")
     def lexicon_list():
         """Every entry, with its aliases."""
         from embr_kernel.cli import current_kernel
         lexicon = configured_lexicon(current_kernel())
-        for kind, table in (("gesture", lexicon.gestures), ("head", lexicon.heads), ("face", lexicon.faces)):
+        for kind, table in (("gesture", lexicon.gestures), ("head", lexicon.heads), ("face", lexicon.faces),
+                            ("stance", lexicon.stances), ("pose", lexicon.poses)):
             for name in sorted(table):
                 aliases = sorted(a for (k, a), n in lexicon.names.items() if k == kind and n == name and a != name.lower())
                 click.echo(f"{kind:8} {name}" + (f"  ({', '.join(aliases)})" if aliases else ""))
@@ -232,12 +233,19 @@ def register_commands(cli):
     @lexicon_group.command("show")
     @click.argument("name")
     def lexicon_show(name):
-        """One entry (gesture, head or face lexeme) as the lexicon holds it."""
+        """One entry (gesture, head, face, stance or pose lexeme) as the lexicon holds it."""
         from embr_frontend_embrscript import format_script
         from embr_kernel.cli import current_kernel
         from embr_kernel.errors import EmbrError
         lexicon = configured_lexicon(current_kernel())
-        for kind in ("gesture", "head", "face"):
+        def constraints(listed) -> None:
+            pose = d.Script((d.Sequence("Amber", elements=(d.KeyPose(d.TimePoint(100, True), tuple(listed)),)),))
+            lines = format_script(pose).splitlines()
+            first = next(i for i, line in enumerate(lines) if "TIME_POINT" in line) + 1
+            click.echo("\n".join("    " + line.strip() if line.strip().startswith(("BEGIN", "END")) else
+                                 "      " + line.strip() for line in lines[first:-2]))
+
+        for kind in ("gesture", "head", "face", "stance", "pose"):
             try:
                 entry = lexicon.find(kind, name)
             except LookupError:
@@ -246,13 +254,13 @@ def register_commands(cli):
             if kind == "gesture":
                 click.echo(f"  hands {entry.hands}; syncs {dict(entry.syncs)}; {entry.description}")
                 for key in entry.keys:
-                    pose = d.Script((d.Sequence("Amber", elements=(d.KeyPose(d.TimePoint(100, True),
-                                                                             key.constraints),)),))
                     click.echo(f"  at {key.sync}:")
-                    lines = format_script(pose).splitlines()
-                    first = next(i for i, line in enumerate(lines) if "TIME_POINT" in line) + 1
-                    click.echo("\n".join("    " + line.strip() if line.strip().startswith(("BEGIN", "END")) else
-                                         "      " + line.strip() for line in lines[first:-2]))
+                    constraints(key.constraints)
+            elif kind == "stance":
+                click.echo(f"  root displaced {list(entry.target)} m, leaning {entry.lean:g}°; {entry.description}")
+            elif kind == "pose":
+                click.echo(f"  written for {entry.part}; {entry.description}")
+                constraints(entry.constraints)
             elif kind == "head":
                 click.echo(f"  syncs {dict(entry.syncs)}; keys {list(entry.keys)}; period {entry.period} s")
             else:
@@ -278,6 +286,11 @@ def register_commands(cli):
                 for x in check_names(script, lambda _: loaded):
                     click.echo(f"gesture {name} ({mode}): {x.message}", err=True)
                     problems += 1
+        for name, entry in sorted(lexicon.poses.items()):
+            script = d.Script((d.Sequence("Amber", elements=(d.KeyPose(d.TimePoint(100, True), entry.constraints),)),))
+            for x in check_names(script, lambda _: loaded):
+                click.echo(f"pose {name}: {x.message}", err=True)
+                problems += 1
         morphs = set(loaded.layout.morph_names)
         for table, label in ((lexicon.faces, "face"), (lexicon.units, "au")):
             for name, face in sorted(table.items()):
@@ -286,6 +299,7 @@ def register_commands(cli):
                         click.echo(f"{label} {name}: no morph '{morph}' on {loaded.name}", err=True)
                         problems += 1
         click.echo(f"{len(lexicon.gestures)} gestures, {len(lexicon.heads)} head movements, {len(lexicon.faces)} "
-                   f"faces, {len(lexicon.units)} action units checked on {loaded.name}: {problems} problems")
+                   f"faces, {len(lexicon.units)} action units, {len(lexicon.stances)} stances, {len(lexicon.poses)} "
+                   f"pose parts checked on {loaded.name}: {problems} problems")
         if problems:
             raise SystemExit(1)

@@ -16,7 +16,10 @@ feedback id). What each behaviour becomes:
   straight ahead at ``end``; ``gazeShift`` stays;
 - ``faceLexeme`` / ``faceFacs``: the lexicon's morph weights × ``amount``, reached at ``attackPeak``,
   held to ``relax``, gone by ``end`` (``faceShift`` stays);
-- ``speech``: viseme morph keys from the speech plan, and a channel-holding key at each sync mark.
+- ``speech``: viseme morph keys from the speech plan, and a channel-holding key at each sync mark;
+- ``headDirectionShift``: headNeck turns to its target by ``stroke`` and stays there;
+- ``posture`` / ``postureShift`` / ``locomotion``: ``ROOT_CONSTRAINT`` key poses and pose parts
+  (:mod:`.locomotion`).
 """
 
 from __future__ import annotations
@@ -28,7 +31,9 @@ import attrs
 
 from embr_kernel import description as d
 
+from . import locomotion
 from .lexicon import Lexicon
+from .locomotion import Ground
 from .model import Behaviour
 from .targets import BUILT_IN as TARGETS
 from .timing import Schedule, period, repetition
@@ -53,10 +58,12 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
     targets = targets if targets is not None else TARGETS
     name = character or block.character or DEFAULT_CHARACTER
     sequences, diagnostics = [], []
+    body = body or Body()
+    standing, _ = locomotion.grounds(schedule, targets, lexicon, body.ground, body.leg)
     for b in schedule.realized:
         times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
         try:
-            keys = _keys(b, times, lexicon, targets, schedule, elements, body or Body())
+            keys = _keys(b, times, lexicon, targets, schedule, elements, attrs.evolve(body, ground=standing[b.id]))
         except LookupError as error:
             diagnostics.append(d.Diagnostic("warning", b.location or block.location, str(error)))
             continue
@@ -73,6 +80,10 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
                 diagnostics.append(d.Diagnostic("warning", b.location or block.location,
                                                 f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {quality_name} ({meaning}) has no "
                                                 "EMBR realization: left out"))
+        if b.kind == "locomotion" and (b.attributes.get("manner") or "WALK").upper() not in d.GAITS:
+            diagnostics.append(d.Diagnostic("warning", b.location or block.location, (
+                f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] locomotion '{b.id}': manner '{b.attributes['manner']}' is "
+                f"walked (realized: {', '.join(d.GAITS)})")))
         quality = expressivity_of(b, lexicon)
         if quality is not None and b.kind == "gesture":
             nucleus = d.Nucleus(NUCLEUS_BASE + len(sequences), *quality)
@@ -183,17 +194,23 @@ def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, el
         made = getattr(elements.get(kind), "keys", None)
         return made(b, times) if made else []
     if kind == "gesture":
-        return _gesture(b, times, lexicon, body)
+        return [(t, sync, body.ground.apply(c)) for t, sync, c in _gesture(b, times, lexicon, body)]
     if kind == "head":
-        return _head(b, times, lexicon)
+        return [(t, sync, body.ground.apply(c)) for t, sync, c in _head(b, times, lexicon)]
     if kind in ("gaze", "gazeShift"):
-        return _gaze(b, times, targets)
+        return _gaze(b, times, targets, body.ground)
     if kind == "pointing":
         return _pointing(b, times, targets, body)
     if kind in ("faceLexeme", "faceFacs", "faceShift"):
         return _face(b, times, lexicon)
     if kind == "speech":
         return _speech(b, times, schedule.speech[b.id])
+    if kind in ("posture", "postureShift"):
+        return locomotion.posture_keys(b, times, lexicon, body.ground, body.leg, REST_POSE)
+    if kind == "locomotion":
+        return locomotion.locomotion_keys(b, times, targets, body.ground)
+    if kind == "headDirectionShift":
+        return _head_direction(b, times, targets)
     if kind == "wait":
         return []  # a wait is its timing: nothing moves
     return None
@@ -246,7 +263,7 @@ def _head(b: Behaviour, times, lexicon: Lexicon):
     return keys
 
 
-def _gaze(b: Behaviour, times, targets):
+def _gaze(b: Behaviour, times, targets, ground: Ground):
     name = b.attributes.get("target", "")
     if name not in targets:
         raise LookupError(f"[NO_SUCH_TARGET] gaze '{b.id}': no target '{name}' (known: {', '.join(sorted(targets))})")
@@ -257,10 +274,22 @@ def _gaze(b: Behaviour, times, targets):
     target = (x + dx * distance * math.tan(angle), y, z + dz * distance * math.tan(angle))
     group = INFLUENCE.get((b.attributes.get("influence") or "HEAD").upper(), "headNeck")
     looking = (d.LookAtConstraint(group, target),)
-    ahead = (d.LookAtConstraint(group, TARGETS["ahead"]),)
+    ahead = (d.LookAtConstraint(group, ground.point(TARGETS["ahead"])),)
     if b.kind == "gazeShift":
         return [(times["end"], "end", looking)]
     return [(times["ready"], "ready", looking), (times["relax"], "relax", looking), (times["end"], "end", ahead)]
+
+
+def _head_direction(b, times, targets):
+    """The head's new resting direction: turned to the target by the stroke, and kept."""
+    name = b.attributes.get("target")
+    if not name:
+        raise LookupError(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] headDirectionShift '{b.id}' has no target: nothing to turn to")
+    if name not in targets:
+        raise LookupError(f"[NO_SUCH_TARGET] headDirectionShift '{b.id}': no target '{name}' "
+                          f"(known: {', '.join(sorted(targets))})")
+    looking = (d.LookAtConstraint("headNeck", tuple(targets[name])),)
+    return [(times[s], s, looking) for s in ("stroke", "end") if s in times]
 
 
 REACH = 0.45  # metres from the default character's shoulder: a comfortably stretched arm
@@ -268,28 +297,45 @@ REACH = 0.45  # metres from the default character's shoulder: a comfortably stre
 
 @attrs.frozen
 class Body:
-    """A character's right shoulder (agent space; the left one mirrored) and arm length (shoulder
-    to elbow to wrist, metres). The lexicon's hand targets are written for the default character
-    (these defaults); another's are scaled about its shoulder by the ratio of arm lengths."""
+    """A character's right shoulder (agent space; the left one mirrored), arm length (shoulder
+    to elbow to wrist, metres), leg length (hip to knee to ankle) and where it stands. The lexicon's
+    hand targets are written for the default character (these defaults); another's are scaled about
+    its shoulder by the ratio of arm lengths, its stances by the ratio of leg lengths."""
 
     shoulder: tuple[float, float, float] = (-0.168, 0.044, 0.491)
     arm: float = 0.481
+    leg: float = locomotion.LEG
+    ground: Ground = Ground()
 
     @classmethod
-    def of(cls, character) -> Body:
-        """Measured on ``character``'s rest pose (the defaults if it lacks the standard joints)."""
+    def of(cls, character, pose=None) -> Body:
+        """Measured on ``character``'s rest pose (the defaults if it lacks the standard joints);
+        where it stands read off ``pose`` (default: the rest pose, at home)."""
+        ground = Ground.of(character, pose) if pose is not None else Ground()
         try:
-            pose = character.rest_pose()
-            world = character.skeleton.world(pose.rotation, pose.translation)[0]
+            rest = character.rest_pose()
+            world = character.skeleton.world(rest.rotation, rest.translation)[0]
             shoulder, elbow, wrist = (world[character.joint(n)] for n in ("rhumerus", "rradius", "rhand"))
         except LookupError:
-            return cls()
+            return cls(ground=ground)
         arm = float(math.dist(shoulder, elbow) + math.dist(elbow, wrist))
-        return cls(tuple(float(x) for x in shoulder), arm) if arm > 1e-3 else cls()
+        try:
+            hip, knee, ankle = (world[character.joint(n)] for n in ("femur.Right", "tibia.Right", "foot.Right"))
+            leg = float(math.dist(hip, knee) + math.dist(knee, ankle))
+        except LookupError:
+            leg = locomotion.LEG
+        if arm <= 1e-3:
+            return cls(ground=ground)
+        return cls(tuple(float(x) for x in shoulder), arm, leg if leg > 1e-3 else locomotion.LEG, ground)
 
     @property
     def ratio(self) -> float:
         return self.arm / Body().arm
+
+    @property
+    def reference(self) -> bool:
+        """Shaped as the default character (the lexicon's hand targets need no fitting)."""
+        return (self.shoulder, self.arm) == (Body().shoulder, Body().arm)
 
     def shoulder_of(self, side: float) -> tuple[float, float, float]:
         """The right shoulder (``side`` 1) or the left (−1)."""
@@ -297,7 +343,7 @@ class Body:
 
     def fit(self, constraints) -> tuple:
         """The lexicon's hand targets moved to this body: about the shoulder, by the arm ratio."""
-        if self == Body():
+        if self.reference:
             return tuple(constraints)
         reference = Body()
         fitted = []
@@ -323,7 +369,7 @@ def _pointing(b: Behaviour, times, targets, body: Body):
         mode == "LEFT_HAND" else [("rarm", "rhand", 1.0), ("larm", "lhand", -1.0)]
     stroke, ready, rest = [], [], []
     for arm, hand, side in sides:
-        shoulder = body.shoulder_of(side)
+        shoulder = body.ground.point(body.shoulder_of(side))
         reach = REACH * body.ratio
         direction = [t - s for t, s in zip(target, shoulder)]
         length = math.sqrt(sum(x * x for x in direction)) or 1.0
@@ -334,7 +380,8 @@ def _pointing(b: Behaviour, times, targets, body: Body):
         rest += [d.PoseTarget(arm, REST_POSE), d.PoseTarget(hand, REST_POSE)]
     eyes = (d.LookAtConstraint("eyes", tuple(target)),)
     plan = {"ready": tuple(ready), "strokeStart": tuple(ready), "stroke": tuple(stroke) + eyes,
-            "strokeEnd": tuple(stroke), "relax": tuple(stroke) + (d.LookAtConstraint("eyes", TARGETS["ahead"]),),
+            "strokeEnd": tuple(stroke),
+            "relax": tuple(stroke) + (d.LookAtConstraint("eyes", body.ground.point(TARGETS["ahead"])),),
             "end": tuple(rest)}
     return [(times[s], s, plan[s]) for s in plan if s in times]
 

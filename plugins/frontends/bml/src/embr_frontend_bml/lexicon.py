@@ -3,7 +3,8 @@
 Data files (``lexicon/*.toml`` in this package; more from the ``[frontends.bml] lexicons`` option,
 later files overriding earlier entries): gestures as key poses in EMBRScript constraint syntax tagged
 with the sync they are reached at, with nominal sync times; head movements as look-at targets; face
-lexemes, emotions and FACS action units as morph weights. Lookup is case-insensitive, by name or
+lexemes, emotions and FACS action units as morph weights; stances as root displacements and pose
+parts as key poses. Lookup is case-insensitive, by name or
 alias; an unknown lexeme names the closest.
 """
 
@@ -62,6 +63,36 @@ class Face:
     morphs: Mapping[str, float]
 
 
+@attrs.frozen
+class Stance:
+    """A ``<stance type>``: the root's displacement in the character's frame and a forward lean."""
+
+    name: str
+    target: tuple[float, float, float]
+    lean: float = 0.0
+    description: str = ""
+
+
+@attrs.frozen
+class PosePart:
+    """A ``<pose lexeme>``: one key pose's constraints, written for ``part``."""
+
+    name: str
+    part: str  # RIGHT_ARM (mirrored for LEFT_ARM, doubled for ARMS), ARMS, HEAD, WHOLEBODY
+    constraints: tuple
+    description: str = ""
+
+    def for_part(self, part: str | None) -> tuple:
+        part = (part or self.part).upper()
+        if self.part != "RIGHT_ARM":
+            return self.constraints
+        if part == "LEFT_ARM":
+            return tuple(mirror(c) for c in self.constraints)
+        if part in ("ARMS", "WHOLEBODY"):
+            return self.constraints + tuple(mirror(c) for c in self.constraints)
+        return self.constraints
+
+
 _SIDES = {"rarm": "larm", "larm": "rarm", "rhand": "lhand", "lhand": "rhand"}
 
 
@@ -79,9 +110,7 @@ def mirror(c):
     if isinstance(c, d.OrientationConstraint):
         x, y, z = c.normal
         changes["normal"] = (-x, y, z)
-    if isinstance(c, d.SwivelConstraint):
-        changes["angle"] = -c.angle
-    return attrs.evolve(c, **changes)
+    return attrs.evolve(c, **changes)  # a swivel angle stays: the arm solver mirrors it for the right arm
 
 
 class Lexicon:
@@ -90,6 +119,8 @@ class Lexicon:
         self.heads: dict[str, HeadMovement] = {}
         self.faces: dict[str, Face] = {}
         self.units: dict[str, Face] = {}
+        self.stances: dict[str, Stance] = {}
+        self.poses: dict[str, PosePart] = {}
         self.names: dict[tuple[str, str], str] = {}  # (kind, lower-case name or alias) → name
         self.files = [*sorted(HERE.glob("*.toml")), *[Path(f) for f in files]]
         for path in self.files:
@@ -112,6 +143,14 @@ class Lexicon:
                 float(entry.get("period", 0.4)), entry.get("description", "")), self.heads)
         for name, entry in data.get("face", {}).items():
             self._add("face", name, entry.get("aliases", ()), Face(name, dict(entry.get("morphs", {}))), self.faces)
+        for name, entry in data.get("stance", {}).items():
+            self._add("stance", name, entry.get("aliases", ()), Stance(
+                name, tuple(float(x) for x in entry["target"]), float(entry.get("lean", 0.0)),
+                entry.get("description", "")), self.stances)
+        for name, entry in data.get("pose", {}).items():
+            self._add("pose", name, entry.get("aliases", ()), PosePart(
+                name, entry.get("part", "ARMS").upper(), _constraints(entry["embr"], f"{path}: pose {name}"),
+                entry.get("description", "")), self.poses)
         for unit, morphs in data.get("au", {}).items():
             self.units[str(unit)] = Face(f"AU{unit}", dict(morphs))
         if "neutral" in data:
@@ -123,8 +162,9 @@ class Lexicon:
             self.names[(kind, key.lower())] = name
 
     def find(self, kind: str, name: str):
-        """The entry of ``kind`` ("gesture", "head", "face") named or aliased ``name``."""
-        table = {"gesture": self.gestures, "head": self.heads, "face": self.faces}[kind]
+        """The entry of ``kind`` ("gesture", "head", "face", "stance", "pose") named or aliased ``name``."""
+        table = {"gesture": self.gestures, "head": self.heads, "face": self.faces, "stance": self.stances,
+                 "pose": self.poses}[kind]
         real = self.names.get((kind, name.lower()))
         if real is None:
             known = [n for k, n in self.names if k == kind]

@@ -35,6 +35,7 @@ from lxml import etree
 from embr_kernel import description as d
 
 from .compile import Body, compile_block, face_change
+from .locomotion import grounds
 from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
 from .model import BML, BMLA
@@ -95,6 +96,7 @@ class BMLRealizer:
         self._by_sequence: dict[int, BlockState] = {}
         self._actions: dict[str, tuple] = {}  # start feedback id → (act, behaviour, block id)
         self._results: dict[str, object] = {}  # block id → its Schedule
+        self._grounds: dict[str, tuple] = {}  # character → (block id, where that block leaves the body)
         engine.subscribe(self._event)
 
     def on_feedback(self, listener: Callable[[str], None]) -> None:
@@ -115,13 +117,21 @@ class BMLRealizer:
         for block in blocks:
             character = self._character(block)
             offset, notes = self._when(block, character)
+            instance = self.engine.instances[character]
+            body = Body.of(instance.character, instance.scheduler.scripted)
+            previous = self._grounds.get(character)
+            if previous and (previous[0] in self.prepared or getattr(self.blocks.get(previous[0]), "running", False)):
+                body = attrs.evolve(body, ground=previous[1])  # where a block still to finish leaves the body
+            targets = self.targets.table(character)
             try:
                 result = schedule(block, self.lexicon, self.planner, self._other_times(self.engine.time + offset),
-                                  self.elements)
+                                  self.elements, targets, body.ground)
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
-            script, problems = compile_block(result, self.lexicon, self.targets.table(character), character,
-                                             self.elements, Body.of(self.engine.instances[character].character))
+            script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body)
+            _, after = grounds(result, targets, self.lexicon, body.ground, body.leg)
+            if after != body.ground:
+                self._grounds[character] = (block.id, after)
             diagnostics += list(result.diagnostics) + problems + notes
             ready.append((result, script, character))
         if len(ready) > 1 or any(_preplanned(r.block) for r, _, _ in ready):  # check each before any starts

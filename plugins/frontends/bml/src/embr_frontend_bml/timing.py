@@ -99,8 +99,10 @@ def period(behaviour: Behaviour, lexicon: Lexicon) -> float:
     return 0.0
 
 
-def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPlan]) -> dict[str, float] | str:
-    """The behaviour's nominal sync times, or why it cannot be made (an unknown lexeme)."""
+def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPlan], targets=None,
+            ground=None) -> dict[str, float] | str:
+    """The behaviour's nominal sync times, or why it cannot be made (an unknown lexeme). A
+    locomotion's depend on how far it goes and turns from ``ground`` to its target in ``targets``."""
     kind = behaviour.kind
     if kind == "speech":
         plan = plans[behaviour.id]
@@ -113,6 +115,10 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
         elif kind == "faceLexeme":
             lexicon.find("face", behaviour.attributes.get("lexeme", ""))
             syncs = dict(DEFAULT_SYNCS[kind])
+        elif kind == "locomotion":
+            from .locomotion import Ground, nominal as travel
+            from .targets import BUILT_IN
+            syncs = travel(behaviour, BUILT_IN if targets is None else targets, ground or Ground())
         else:
             syncs = dict(DEFAULT_SYNCS.get(kind, {"end": 1.0}))
     except LookupError as error:
@@ -122,11 +128,12 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
 
 def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
              other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None,
-             elements: Mapping[str, object] | None = None) -> Schedule:
+             elements: Mapping[str, object] | None = None, targets=None, ground=None) -> Schedule:
     """Solve ``block``'s timing. Raises :class:`BlockFailed` if its required parts cannot be met.
     ``other_blocks``: ``{block: {(behaviour, sync): seconds from this block's start}}`` for
     ``block:behaviour:sync`` references; ``elements``: the extension handlers (:mod:`.extensions`;
-    default the built-in ones), whose elements are timed with their declared nominal syncs."""
+    default the built-in ones), whose elements are timed with their declared nominal syncs;
+    ``targets`` and ``ground`` (:class:`.locomotion.Ground`): where locomotions go from and to."""
     from .extensions import handlers
     elements = handlers() if elements is None else elements
     diagnostics: list[d.Diagnostic] = []
@@ -143,7 +150,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
             else:
                 syncs[b.id] = {"start": 0.0, **getattr(handler, "nominal", {"end": 0.0})}
             continue
-        made = nominal(b, lexicon, plans)
+        made = nominal(b, lexicon, plans, targets, ground)
         if isinstance(made, str):
             _report(diagnostics, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")
             dropped[b.id] = made

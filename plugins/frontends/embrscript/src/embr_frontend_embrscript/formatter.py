@@ -60,6 +60,11 @@ def _constraint(c, lines, pad):
         lines += [f"{pad}BEGIN POSE_TARGET", f"{inner}BODY_GROUP:{c.body_group}", f"{inner}POSE_KEY:{c.pose}"]
         if c.influence != 1.0:
             lines.append(f"{inner}INFLUENCE:{number(c.influence)}")
+    elif isinstance(c, d.RootConstraint):
+        lines += [f"{pad}BEGIN ROOT_CONSTRAINT", f"{inner}TARGET:{vector(c.target)}"]
+        lines += [f"{inner}{key}:{number(v)}" for key, v in (("HEADING", c.heading), ("LEAN", c.lean)) if v]
+        if c.gait:
+            lines.append(f"{inner}GAIT:{c.gait}")
     else:
         element, key, value_key, name = {
             d.MorphTarget: ("MORPH_TARGET", "MORPH_KEY", "MORPH_VALUE", "morph"),

@@ -29,6 +29,7 @@ CONSTRAINTS = {
     "MORPH_TARGET": ("MORPH_KEY", "MORPH_VALUE", "FEEDBACK_ID"),
     "SHADER": ("SHADER_KEY", "SHADER_VALUE", "FEEDBACK_ID"),
     "AUTONOMOUS_BEHAVIOR": ("BEHAVIOR_KEY", "BEHAVIOR_VALUE", "FEEDBACK_ID"),
+    "ROOT_CONSTRAINT": ("TARGET", "HEADING", "LEAN", "GAIT", "FEEDBACK_ID"),
 }
 #: Parameters the original read in any constraint (those a kind does not use have no effect).
 CONSTRAINT_KEYS = frozenset(k for keys in CONSTRAINTS.values() for k in keys) | {"TIME_WARP", "FEEDBACK_MESSAGE"}
@@ -524,6 +525,21 @@ def _pose_target(p, e):
                                               location=e.location)
 
 
+def _root(p, e):
+    target = p.vector(e, "TARGET")
+    heading, lean = p.number(e, "HEADING", 0.0), p.number(e, "LEAN", 0.0)
+    gait = None
+    if "GAIT" in e.params:
+        text, location, raw = p._value(e, "GAIT")
+        gait = text.upper()
+        if gait not in d.GAITS:
+            p._fail(e, location, raw, f"GAIT '{text}': expected one of {', '.join(d.GAITS)} (or none: the feet stay)")
+    p.ignore(e, CONSTRAINTS[e.name])
+    warp = _time_warp(p, e)
+    return None if e.failed else d.RootConstraint(target, heading, lean, gait, _feedback(p, e), time_warp=warp,
+                                                  location=e.location)
+
+
 def _scalar(kind, key, value_key):
     def build(p, e):
         name = p.name(e, key)
@@ -539,7 +555,7 @@ def _scalar(kind, key, value_key):
 _BUILDERS = {
     "K_POSE_SEQUENCE": _sequence, "K_POSE": _key_pose, "ANIMATION": _animation, "NUCLEUS": _nucleus,
     "POSITION_CONSTRAINT": _position, "ORIENTATION_CONSTRAINT": _orientation, "SWIVEL_CONSTRAINT": _swivel,
-    "LOOK_AT_CONSTRAINT": _look_at, "POSE_TARGET": _pose_target,
+    "LOOK_AT_CONSTRAINT": _look_at, "POSE_TARGET": _pose_target, "ROOT_CONSTRAINT": _root,
     "MORPH_TARGET": _scalar(d.MorphTarget, "MORPH_KEY", "MORPH_VALUE"),
     "SHADER": _scalar(d.ShaderTarget, "SHADER_KEY", "SHADER_VALUE"),
     "AUTONOMOUS_BEHAVIOR": _scalar(d.AutonomousTarget, "BEHAVIOR_KEY", "BEHAVIOR_VALUE"),

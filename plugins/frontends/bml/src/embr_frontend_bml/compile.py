@@ -19,7 +19,9 @@ feedback id). What each behaviour becomes:
 - ``speech``: viseme morph keys from the speech plan, and a channel-holding key at each sync mark;
 - ``headDirectionShift``: headNeck turns to its target by ``stroke`` and stays there;
 - ``posture`` / ``postureShift`` / ``locomotion``: ``ROOT_CONSTRAINT`` key poses and pose parts
-  (:mod:`.locomotion`).
+  (:mod:`.locomotion`);
+- ``<embr:script>`` and behaviours with an inline EMBRScript description: its key poses, warped
+  onto the solved syncs (:mod:`.inline`).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ import attrs
 
 from embr_kernel import description as d
 
-from . import locomotion
+from . import inline, locomotion
 from .lexicon import Lexicon
 from .locomotion import Ground
 from .model import Behaviour
@@ -190,6 +192,8 @@ def _same_kind(c, others) -> bool:
 
 def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, elements, body: Body):
     kind = b.kind
+    if inline.script_of(b) is not None:  # inline EMBRScript, as written (its targets are the script's)
+        return inline.keys(b, times, b.syncs)
     if kind.startswith("{"):  # an extension element: its handler's key poses, if any
         made = getattr(elements.get(kind), "keys", None)
         return made(b, times) if made else []

@@ -18,7 +18,7 @@ from lxml import etree
 from embr_kernel import description as d
 from embr_kernel.errors import ScriptError, did_you_mean
 
-from . import upgrade
+from . import inline, upgrade
 from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, SYNCS, Behaviour, Block, Constraint, \
     Ref, SpeechSync
 
@@ -199,6 +199,11 @@ def _block(element, reader: Reader) -> Block:
                 suggestion = did_you_mean(tag, list(SYNCS) + ["constraint", "required"])
                 reader.report("error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}",
                               reader.line_of(child))
+            elif child.tag == inline.SCRIPT:
+                behaviour = _inline_script(child, reader, required)
+                if behaviour is not None:
+                    seen.setdefault(behaviour.id, reader.line_of(child))
+                    behaviours.append(behaviour)
             elif child.tag in reader.elements:
                 behaviour = _behaviour(child, child.tag, reader, required)
                 seen.setdefault(behaviour.id, reader.line_of(child))
@@ -271,14 +276,66 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
     children = tuple((_local(c.tag), {**dict(c.attrib), **{_local(g.tag): (g.text or "").strip() for g in c
-                                                             if isinstance(g.tag, str)}})
+                                                             if isinstance(g.tag, str)},
+                                      **({"#text": _script_text(c, reader)} if _local(c.tag) == "description" else {})})
                      for c in element if isinstance(c.tag, str) and _local(c.tag) != "text")
+    children = tuple((tag, a) for tag, a in children if a.get("#text") is not False)  # a broken script: reported
     for tag, attrs_ in children:
         if tag == "stance" and "type" in attrs_:
             child = next(c for c in element if isinstance(c.tag, str) and _local(c.tag) == "stance")
             _enumerated(reader, child, "stance", "type", attrs_["type"])
     return Behaviour(kind, behaviour_id, attributes, refs, text, speech_syncs, children, required, reader.at(element),
                      tuple(syncs) if handler is not None else ())
+
+
+def _inline_errors(error, element, reader: Reader) -> None:
+    """An inline script's diagnostics at their lines in the BML file."""
+    base = reader.line_of(element)  # the script's first line is the start tag's
+    for x in getattr(error, "diagnostics", ()):
+        line = base + max(x.location.line, 1) - 1 if x.location else base
+        reader.report(x.severity, "PARSING_FAILURE", f"inline EMBRScript: {x.message}", line,
+                      x.location.column if x.location else 1)
+    if not getattr(error, "diagnostics", ()):
+        reader.report("error", "PARSING_FAILURE", f"inline EMBRScript: {error}", reader.line_of(element))
+
+
+def _script_text(element, reader: Reader):
+    """A ``<description>``'s text; an inline EMBRScript one is read now: False if it is broken."""
+    text = "".join(element.itertext())
+    if (element.get("type") or "").strip().lower() not in inline.TYPES:
+        return text
+    try:
+        inline.parsed(text)
+    except (ScriptError, LookupError) as error:
+        _inline_errors(error, element, reader)
+        return False
+    return text
+
+
+def _inline_script(element, reader: Reader, required: bool) -> Behaviour | None:
+    """``<embr:script>``: a behaviour of inline EMBRScript, its syncs its key poses' FEEDBACK_IDs
+    (None, reported, if the script is broken)."""
+    text = "".join(element.itertext())
+    try:
+        syncs = inline.syncs_of(inline.parsed(text))
+    except (ScriptError, LookupError) as error:
+        _inline_errors(error, element, reader)
+        return None
+    behaviour_id = element.get("id")
+    if not behaviour_id:
+        reader.report("error", "PARSING_FAILURE", "<embr:script> needs an id", reader.line_of(element))
+        return None
+    refs = {}
+    for name, value in element.attrib.items():
+        if name in syncs:
+            ref = parse_ref(value, reader, element, name)
+            if ref is not None:
+                refs[name] = ref
+        elif name != "id":
+            column, line = reader.column(element, name)
+            reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED", f"attribute '{_pretty(name, element)}' of "
+                          f"<embr:script> is not one of its syncs ({', '.join(syncs)}): ignored", line, column)
+    return Behaviour(inline.SCRIPT, behaviour_id, {}, refs, text, (), (), required, reader.at(element), syncs)
 
 
 def _speech_text(element, reader: Reader) -> tuple[str, tuple[SpeechSync, ...]]:

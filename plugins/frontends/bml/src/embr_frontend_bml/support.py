@@ -29,6 +29,8 @@ ROWS = (
      "the subset: a straight walk on a flat floor to a scene target or `x y`, turning in place first; "
      "WALK, RUN (others walked, warned); procedural steps, planted feet; no path planning"),
     ("`<wait>`", "yes", "yes", "timing; its syncs are engine markers: feedback at the times reached"),
+    ("`<embr:script>` (inline EMBRScript), `<description type=\"application/x-embrscript\">`", "yes", "yes",
+     "its key poses' FEEDBACK_IDs are its syncs, warped onto the solved times; a description replaces the core form"),
     ("sync references `beh:sync±offset`, numbers", "yes", "yes", "difference constraints"),
     ("sync references `beh:stroke:n`", "yes", "yes", "the n-th stroke of a repeated gesture or head movement"),
     ("sync references `block:beh:sync` (extension)", "yes", "yes",

@@ -23,6 +23,7 @@ import attrs
 from embr_kernel import description as d
 from embr_kernel.speech import SpeechPlan, SpeechRequest, estimate
 
+from . import inline
 from .lexicon import Lexicon
 from .model import Block, Behaviour, Ref
 from .solver import ORIGIN, Difference, Infeasible, Phase, equal, solve
@@ -143,6 +144,9 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     dropped: dict[str, str] = {}
     periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n
     for b in block.behaviours:
+        if inline.script_of(b) is not None:  # inline EMBRScript: its key poses' times
+            syncs[b.id] = inline.nominal(inline.script_of(b), b.syncs)
+            continue
         if b.kind.startswith("{"):
             handler = elements.get(b.kind)
             if handler is None:

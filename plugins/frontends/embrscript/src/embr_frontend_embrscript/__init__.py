@@ -28,7 +28,10 @@ class EmbrScript:
     extensions = (".embr",)
 
     def claims(self, text: str) -> bool:
-        return _CLAIM.search(text[:200_000]) is not None
+        """EMBRScript's top-level elements at a line's start — in a file that is not XML (BML may
+        hold inline EMBRScript)."""
+        head = text[:200_000]
+        return not head.lstrip("\ufeff \t\r\n").startswith("<") and _CLAIM.search(head) is not None
 
     def parse(self, text: str, source: str):
         return parse(text, source)

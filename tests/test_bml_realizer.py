@@ -146,6 +146,40 @@ def test_a_parameter_value_change_changes_a_running_faces_amount():
     assert progress(messages, "face:end")[1] == "DONE"
 
 
+def test_a_parameter_value_change_changes_a_running_head_movements_amount():
+    from embr_kernel import quaternion
+    from embr_kernel.conventions import FORWARD
+    engine, realizer_, messages = realizer()
+    character = engine.instance("Amber").character
+    head = character.joint("head")
+    rest = character.rest_pose()
+    rest_world = character.skeleton.world(rest.rotation, rest.translation)[1][head]
+
+    def sideways() -> float:  # how far the face is turned to one side
+        pose = engine.pose()
+        world = character.skeleton.world(pose.rotation, pose.translation)[1][head]
+        return float(quaternion.rotate(quaternion.multiply(world, quaternion.conjugate(rest_world)), FORWARD)[0])
+
+    realizer_.submit(f'<bml {NS} id="shake"><head id="h1" lexeme="SHAKE" repetition="4" amount="0.3" start="0" '
+                     'stroke="0.5" strokeEnd="4.5" end="5"/></bml>')
+    turns = []
+    for frame in range(0, round(2.0 * FPS)):
+        engine.advance(frame / FPS)
+        turns.append(sideways())
+    small = max(np.abs(turns))
+    realizer_.submit(f'<bml {NS} id="more"><bmla:parametervaluechange id="p1" target="shake:h1" paramId="amount" '
+                     'start="0" end="0.3"><bmla:trajectory type="linear" targetValue="1"/>'
+                     '</bmla:parametervaluechange></bml>')
+    later = []
+    for frame in range(round(engine.time * FPS) + 1, round(5.3 * FPS)):
+        engine.advance(frame / FPS)
+        later.append(sideways())
+    assert max(np.abs(later)) > 2.5 * small  # the shakes still to come are wider
+    assert np.abs(np.diff(turns[-1:] + later)).max() < 0.05  # no jump when it changes
+    assert abs(later[-1]) < 0.02  # back to straight ahead at its end
+    assert list(syncs(messages)).count("shake:h1:end") == 1 and progress(messages, "shake:end")[1] == "DONE"
+
+
 def test_a_reference_to_another_block_uses_its_times():
     engine, realizer_, messages = realizer()
     realizer_.submit(f'<bml {NS} id="b1"><gesture id="g1" lexeme="BEAT" start="1"/></bml>')
@@ -273,3 +307,36 @@ def test_embr_run_prints_the_bml_feedback(tmp_path):
     messages = [etree.fromstring(line) for line in result.stdout.splitlines() if line.startswith("<")]
     ids = [m.get("id") for m in messages if etree.QName(m).localname in ("syncPointProgress", "blockProgress")]
     assert ids[0] == "b1:start" and ids[-1] == "b1:end" and "b1:w1:end" in ids and "b1:h1:stroke" in ids
+
+
+def test_a_dynamic_gaze_follows_its_target_as_it_moves_and_a_static_one_does_not():
+    from embr_kernel import quaternion
+    from embr_kernel.conventions import FORWARD
+
+    def facing(engine) -> float:  # the head's turn to its left, degrees
+        character = engine.instance("Amber").character
+        head = character.joint("head")
+        rest = character.rest_pose()
+        rest_world = character.skeleton.world(rest.rotation, rest.translation)[1][head]
+        pose = engine.pose()
+        world = character.skeleton.world(pose.rotation, pose.translation)[1][head]
+        f = quaternion.rotate(quaternion.multiply(world, quaternion.conjugate(rest_world)), FORWARD)
+        return float(np.degrees(np.arctan2(f[0], -f[1])))
+
+    turned = {}
+    for dynamic in ("true", "false"):
+        engine, realizer_, messages = realizer(fly=(-1.0, -2.0, 0.7))
+        realizer_.submit(f'<bml {NS} id="b1"><gaze id="g1" target="fly" bmlt:dynamic="{dynamic}" start="0" ready="0.4" '
+                         'relax="3" end="3.5"/></bml>')
+        run(engine, 1.0)
+        before = facing(engine)
+        realizer_.set_target("fly", (1.0, -2.0, 0.7))  # it flies over to the left
+        run(engine, 2.5)
+        turned[dynamic] = (before, facing(engine))
+        run_out(engine)
+        reached = syncs(messages)
+        assert {f"b1:g1:{s}" for s in ("start", "ready", "relax", "end")} <= set(reached)
+        assert abs(facing(engine)) < 3.0  # straight ahead again at its end
+        assert progress(messages, "b1:end")[1] == "DONE"
+    assert turned["true"][0] < -10 and turned["true"][1] > 10  # followed it from the right to the left
+    assert turned["false"][1] == pytest.approx(turned["false"][0], abs=1.0)  # kept looking where it was

@@ -240,3 +240,69 @@ def test_head_direction_shift_turns_the_head_and_keeps_it_there():
     joint = character.joint("head")
     turned = quaternion.rotate(quaternion.multiply(world[joint], quaternion.conjugate(rest_world[joint])), FORWARD)
     assert turned[0] > 0.2  # turned toward +x (its left), where the lamp is, and still there
+
+
+def roots(script):
+    return [c for _, _, c in script.constraints() if isinstance(c, d.RootConstraint)]
+
+
+def test_a_second_walk_is_timed_from_where_the_first_arrives():
+    from embr_frontend_bml import locomotion
+    text = f'<bml {NS} id="b1"><locomotion id="w1" target="0 -3"/><locomotion id="w2" start="w1:end" target="0 0"/></bml>'
+    (solved,), _ = bml.solve_text(text, "two.xml")
+    turn = solved.time("w2", "ready") - solved.time("w2", "start")
+    walk = solved.time("w2", "relax") - solved.time("w2", "ready")
+    assert turn == pytest.approx(math.pi / locomotion.TURN_SPEED, abs=0.05)  # it turns round first
+    assert walk == pytest.approx(3.0 / locomotion.SPEED["WALK"], abs=0.05)
+
+
+def test_stances_do_not_pile_up_and_standing_up_takes_time():
+    from embr_frontend_bml import locomotion
+    text = (f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="SITTING"/></postureShift>'
+            '<postureShift id="s2" start="s1:end" end="2"><stance type="STANDING"/></postureShift></bml>')
+    assert roots(bml.parse(text))[-1].target == pytest.approx((0.0, 0.0, 0.0))
+    text = (f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="SITTING"/></postureShift>'
+            '<locomotion id="w1" start="s1:end" target="0 -2"/></bml>')
+    (solved,), _ = bml.solve_text(text, "rise.xml")
+    sitting = bml.default_lexicon().find("stance", "SITTING").target
+    assert solved.time("w1", "ready") - solved.time("w1", "start") >= abs(sitting[2]) / locomotion.RISE_SPEED - 1e-6
+    walk = [c for c in roots(bml.parse(text)) if c.gait]
+    assert walk[0].target == pytest.approx((0.0, 0.0, 0.0)) and walk[-1].target == pytest.approx((0.0, -2.0, 0.0))
+
+
+def test_a_gesture_during_a_posture_is_made_for_the_stance():
+    text = (f'<bml {NS} id="b1"><posture id="p1" start="0" ready="1" relax="4" end="5"><stance type="CROUCHING"/>'
+            '</posture><gesture id="g1" lexeme="BEAT" start="2"/></bml>')
+    hands = [c.target for _, _, c in bml.parse(text).constraints() if isinstance(c, d.PositionConstraint)]
+    beat = bml.default_lexicon().find("gesture", "BEAT")
+    home = [c for k in beat.keys for c in k.constraints if isinstance(c, d.PositionConstraint)][0].target
+    assert hands[0][2] < home[2] - 0.2  # lowered with the pelvis
+
+
+def test_blocks_after_or_instead_of_a_walk_start_where_the_body_will_be_or_is():
+    made, realized, _ = realizer()
+    realized.submit(f'<bml {NS} id="b1"><locomotion id="w1" target="0 -1.5"/></bml>')
+    frames(made, 0.6)
+    realized.submit(f'<bml {NS} id="b3" composition="REPLACE"><gesture id="g1" lexeme="BEAT"/></bml>')
+    hands = [c.target for _, _, c in realized.compiled["b3"].constraints() if isinstance(c, d.PositionConstraint)]
+    beat = bml.default_lexicon().find("gesture", "BEAT")
+    home = [c for k in beat.keys for c in k.constraints if isinstance(c, d.PositionConstraint)][0].target
+    assert hands[0][1] > home[1] - 1.0  # where the body is now (short of the walk's end), not 1.5 m on
+
+
+def test_root_motion_limits_and_posture_problems_are_reported():
+    made = engine()
+    with pytest.raises(ScriptError) as error:
+        made.submit(root_script((1000, "TARGET:1e300;0;0\nGAIT:WALK")), "far.embr")
+    assert "within 1000 m" in str(error.value)
+    script = bml.parse(f'<bml {NS} id="b1"><locomotion id="w1" target="1e6 0"/></bml>')
+    assert any("[NO_SUCH_TARGET]" in w.message and "at most 1000 m" in w.message for w in script.warnings)
+    script = bml.parse(f'<bml {NS} id="b1"><posture id="p1"><stance type="SITTING"/>'
+                       '<pose part="ARMS" lexeme="ARMS_KNOTTED"/></posture></bml>')
+    assert any("[CANNOT_CREATE_BEHAVIOR] posture 'p1'" in w.message and "ARMS_KNOTTED" in w.message
+               for w in script.warnings)
+    assert roots(script)  # the stance is still realized
+    script = bml.parse(f'<bml {NS} id="b1"><posture id="p1"><pose part="TAIL" lexeme="ARMS_CROSSED"/></posture></bml>')
+    assert any(w.severity == "error" and 'part="TAIL" is not one of ARMS' in w.message for w in script.warnings)
+    script = bml.parse(f'<bml {NS} id="b1"><posture id="p1"><stance/></posture></bml>')
+    assert any("<stance> has no type" in w.message for w in script.warnings)

@@ -26,11 +26,13 @@ from embr_kernel import Channel, Pose, quaternion
 from embr_kernel import description as d
 from embr_kernel.actuator import ActuatorRequest
 from embr_kernel.conventions import FORWARD, LEFT, UP
+from embr_kernel.errors import EmbrError
 from embr_kinematics import LegSolver
 
 STEP = {"WALK": 0.5, "RUN": 0.8}  # metres between successive placements of the two feet
 LIFT = {"WALK": 0.07, "RUN": 0.14}  # how high a swinging foot rises, metres
 TURN_STEP = math.radians(45.0)  # the most a step turns the body
+FARTHEST = 1000.0  # metres from the rest place: the farthest a root key may go (a walk's steps are planned at once)
 REACH = 0.99  # fraction of its length a leg may stretch (unless the rest pose stretches it more)
 
 
@@ -104,6 +106,10 @@ class RootPlan:
         self.keys = []
         for key in request.keys:
             c = [c for c in key.constraints if isinstance(c, d.RootConstraint)][-1]
+            if not all(math.isfinite(v) for v in (*c.target, c.heading, c.lean)) or \
+                    math.hypot(c.target[0], c.target[1]) > FARTHEST or abs(c.target[2]) > 2.0:
+                raise EmbrError(f"ROOT_CONSTRAINT TARGET {c.target}: the root stays within {FARTHEST:g} m of its rest "
+                                "place on the floor and 2 m of its height")
             place = Place(np.array(c.target, dtype=float), math.radians(c.heading), math.radians(c.lean))
             self.keys.append((key.at, key.held_until, place, c.gait, key.warp))
         self.legs = [LegSolver(character, g) for g, chain in sorted(character.chains.items())

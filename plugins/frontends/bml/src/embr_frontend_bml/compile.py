@@ -36,7 +36,7 @@ from embr_kernel import description as d
 from . import inline, locomotion
 from .lexicon import Lexicon
 from .locomotion import Ground
-from .model import Behaviour
+from .model import BMLT, Behaviour
 from .targets import BUILT_IN as TARGETS
 from .timing import Schedule, period, repetition
 
@@ -50,8 +50,9 @@ REST_POSE = "neutral"
 
 def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tuple] | None = None,
                   character: str | None = None, elements: Mapping[str, object] | None = None,
-                  body: Body | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
-    """The description of a solved block, and what could not be realized (warnings). ``targets``:
+                  body: Body | None = None, tracking: bool = False) -> tuple[d.Script, list[d.Diagnostic]]:
+    """The description of a solved block, and what could not be realized (warnings). ``tracking``:
+    a BMLRealizer follows dynamic gazes' targets (else they look where the target is now). ``targets``:
     the gaze and pointing targets by name (default: the built-in ones, :mod:`.targets`); ``elements``: the extension handlers;
     ``body``: the character's shoulders and arm length (default: the default character's)."""
     from .extensions import handlers
@@ -65,7 +66,8 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
     for b in schedule.realized:
         times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
         try:
-            keys = _keys(b, times, lexicon, targets, schedule, elements, attrs.evolve(body, ground=standing[b.id]))
+            keys = _keys(b, times, lexicon, targets, schedule, elements, attrs.evolve(body, ground=standing[b.id]),
+                         tracking)
         except LookupError as error:
             diagnostics.append(d.Diagnostic("warning", b.location or block.location, str(error)))
             continue
@@ -73,6 +75,9 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
             diagnostics.append(d.Diagnostic("warning", b.location or block.location,
                                             f"[BEHAVIOR_TYPE_NOT_SUPPORTED] <{b.kind}> is timed but not realized yet"))
             continue
+        if b.kind in ("posture", "postureShift"):
+            diagnostics += [d.Diagnostic("warning", b.location or block.location, m)
+                            for m in locomotion.posture_problems(b, lexicon)]
         sequence = _sequence(block.id, b, name, times["start"], keys)
         if sequence is None:
             continue
@@ -190,7 +195,8 @@ def _same_kind(c, others) -> bool:
                getattr(o, "morph", None) == getattr(c, "morph", None) for o in others)
 
 
-def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, elements, body: Body):
+def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, elements, body: Body,
+          tracking: bool = False):
     kind = b.kind
     if inline.script_of(b) is not None:  # inline EMBRScript, as written (its targets are the script's)
         return inline.keys(b, times, b.syncs)
@@ -202,7 +208,7 @@ def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, el
     if kind == "head":
         return [(t, sync, body.ground.apply(c)) for t, sync, c in _head(b, times, lexicon)]
     if kind in ("gaze", "gazeShift"):
-        return _gaze(b, times, targets, body.ground)
+        return _gaze(b, times, targets, body.ground, tracking)
     if kind == "pointing":
         return _pointing(b, times, targets, body)
     if kind in ("faceLexeme", "faceFacs", "faceShift"):
@@ -267,7 +273,9 @@ def _head(b: Behaviour, times, lexicon: Lexicon):
     return keys
 
 
-def _gaze(b: Behaviour, times, targets, ground: Ground):
+def gaze_point(b: Behaviour, targets) -> tuple[str, tuple[float, float, float]]:
+    """(group, point) a gaze looks with and at: its target turned by ``offsetAngle`` toward
+    ``offsetDirection``, by the group ``influence`` names."""
     name = b.attributes.get("target", "")
     if name not in targets:
         raise LookupError(f"[NO_SUCH_TARGET] gaze '{b.id}': no target '{name}' (known: {', '.join(sorted(targets))})")
@@ -276,9 +284,22 @@ def _gaze(b: Behaviour, times, targets, ground: Ground):
     dx, dz = DIRECTIONS.get((b.attributes.get("offsetDirection") or "RIGHT").upper(), (0, 0))
     distance = math.hypot(x, y) or 1.0
     target = (x + dx * distance * math.tan(angle), y, z + dz * distance * math.tan(angle))
-    group = INFLUENCE.get((b.attributes.get("influence") or "HEAD").upper(), "headNeck")
+    return INFLUENCE.get((b.attributes.get("influence") or "HEAD").upper(), "headNeck"), target
+
+
+def dynamic(b: Behaviour) -> bool:
+    """A gaze that follows its target as it moves (``bmlt:dynamic="true"``)."""
+    return b.kind == "gaze" and (b.attributes.get(f"{{{BMLT}}}dynamic") or "").strip().lower() == "true"
+
+
+def _gaze(b: Behaviour, times, targets, ground: Ground, tracking: bool = False):
+    """Look at the target from ready to relax, back ahead by end (gazeShift: stays). A dynamic
+    gaze, when ``tracking`` (a BMLRealizer follows the target), only gets there by ready."""
+    group, target = gaze_point(b, targets)
     looking = (d.LookAtConstraint(group, target),)
     ahead = (d.LookAtConstraint(group, ground.point(TARGETS["ahead"])),)
+    if tracking and dynamic(b):
+        return [(times["ready"], "ready", looking)]
     if b.kind == "gazeShift":
         return [(times["end"], "end", looking)]
     return [(times["ready"], "ready", looking), (times["relax"], "relax", looking), (times["end"], "end", ahead)]
@@ -428,6 +449,24 @@ def face_change(b: Behaviour, syncs: Mapping[str, float], reach: float, lexicon:
         for sync, pose in (("relax", on), ("end", off)):
             if syncs.get(sync, -1.0) > keys[-1][0]:
                 keys.append((syncs[sync], pose))
+    return keys
+
+
+def head_change(b: Behaviour, syncs: Mapping[str, float], reach: float, amount: float, lexicon: Lexicon,
+                ground: Ground = Ground()) -> list[tuple]:
+    """A running head movement's key poses still to come, its ``amount`` going to ``amount`` over
+    ``reach`` seconds from now (``syncs``: seconds from now, negative if passed): ``[(seconds,
+    constraints), …]``."""
+    before = sorted(_head(b, syncs, lexicon), key=lambda k: k[0])
+    after = sorted(_head(attrs.evolve(b, attributes={**b.attributes, "amount": str(amount)}), syncs, lexicon),
+                   key=lambda k: k[0])
+    keys = []
+    for (t, _, old), (_, _, new) in zip(before, after):
+        if t <= 1e-3 or (keys and t - keys[-1][0] < 1e-3):
+            continue
+        w = min(t / max(reach, 1e-3), 1.0)
+        keys.append((t, ground.apply(tuple(attrs.evolve(o, target=tuple(a + (z - a) * w for a, z in zip(
+            o.target, n.target))) for o, n in zip(old, new)))))
     return keys
 
 

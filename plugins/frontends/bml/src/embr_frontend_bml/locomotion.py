@@ -2,11 +2,14 @@
 ``ROOT_CONSTRAINT`` key poses (and pose parts' constraints).
 
 The locomotion subset: a straight-line walk on a flat floor to a scene target or an ``"x y"`` point
-(agent space, metres), turning toward it in place first; ``manner`` WALK or RUN (others are walked,
-with a warning); procedural steps with planted feet (the root actuator's). No path planning,
-obstacles or stairs. A stance (STANDING, SITTING, CROUCHING) lowers, shifts and leans the pelvis
-over planted feet; LYING is not realized. Both start from where the character stands when the
-block is compiled (:class:`Ground`), and a ``<posture>`` returns to standing there at its end.
+(agent space, metres, at most :data:`FARTHEST` away), turning toward it in place first (standing up
+first if it sits or crouches); ``manner`` WALK or RUN (others are walked, with a warning);
+procedural steps with planted feet (the root actuator's). No path planning, obstacles or stairs. A
+stance (STANDING, SITTING, CROUCHING) lowers, shifts and leans the pelvis over planted feet; LYING
+is not realized. Where the body stands (:class:`Ground`) is read off the pose when a block is
+compiled and carried through the block in time order: a locomotion moves it (from its relax), a
+``<posture>``'s stance holds from its ready to its end (then the stance before it is back), a
+``<postureShift>``'s from its end.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ from embr_kernel import description as d
 SPEED = {"WALK": 1.2, "RUN": 2.6}  # metres per second, nominal
 TURN_SPEED = math.radians(150.0)  # radians per second when turning in place
 SETTLE = 0.3  # seconds from arriving (relax) to standing still (end)
+RISE_SPEED = 0.5  # metres per second the pelvis rises when standing up before a walk
+FARTHEST = 1000.0  # metres: the longest walk
 LEG = 0.802  # the default character's leg (hip, knee, ankle), metres: what the stances are written for
 
 
@@ -28,20 +33,23 @@ PIVOT = (0.0, 0.128, 0.051)  # the default character's root at rest (agent space
 
 @attrs.frozen
 class Ground:
-    """Where and how the character stands, as ROOT_CONSTRAINT states it: the root displaced by
-    (x, y, z) from its rest place ``pivot``, turned by ``heading`` (degrees, positive to the left)
-    and leant forward by ``lean`` (degrees)."""
+    """Where and how the character stands: the spot its feet are on (the root's displacement on the
+    floor when it stands upright, x and y), its ``heading`` (degrees, positive to the left) and its
+    stance — the pelvis shifted by ``shift`` (x left, y back, in its own frame), lowered by ``z``
+    (negative) and leant forward by ``lean`` (degrees) — about its rest place ``pivot``."""
 
     x: float = 0.0
     y: float = 0.0
     heading: float = 0.0
     z: float = 0.0
     lean: float = 0.0
+    shift: tuple[float, float] = (0.0, 0.0)
     pivot: tuple[float, float, float] = PIVOT
 
     @classmethod
     def of(cls, character, pose) -> Ground:
-        """Read off ``pose`` (the root's translation and rotation against the rest pose)."""
+        """Read off ``pose``: the root's translation and rotation against the rest pose; the spot
+        from the feet (their midpoint against the rest pose's) where the character has them."""
         import numpy as np
 
         from embr_kernel import quaternion
@@ -53,19 +61,37 @@ class Ground:
                               FORWARD)
         heading = math.degrees(math.atan2(float(f[0]), float(-f[1])))
         lean = math.degrees(math.atan2(float(-f[2]), math.hypot(float(f[0]), float(f[1]))))
-        return cls(x, y, heading, z, lean, tuple(float(v) for v in rest.translation[root]))
+        ground = cls(x, y, heading, z, lean, pivot=tuple(float(v) for v in rest.translation[root]))
+        try:
+            feet = [character.joint(n) for n in ("foot.Left", "foot.Right")]
+        except LookupError:
+            return ground
+        now = character.skeleton.world(pose.rotation, pose.translation)[0][feet].mean(0)
+        home = character.skeleton.world(rest.rotation, rest.translation)[0][feet].mean(0) - rest.translation[root]
+        sx, sy, _ = cls(heading=heading).direction(tuple(home))  # the feet's midpoint, turned as it is
+        spot = (float(now[0]) - sx - float(rest.translation[root][0]), float(now[1]) - sy - float(rest.translation[root][1]))
+        if math.hypot(spot[0] - x, spot[1] - y) < 1e-4:
+            return ground
+        back = cls(heading=-heading).direction((x - spot[0], y - spot[1], 0.0))  # in its own frame
+        return attrs.evolve(ground, x=spot[0], y=spot[1], shift=(back[0], back[1]))
 
     @property
     def home(self) -> bool:
-        return (self.x, self.y, self.z, self.heading, self.lean) == (0.0, 0.0, 0.0, 0.0, 0.0)
+        return (self.x, self.y, self.z, self.heading, self.lean, self.shift) == (0.0, 0.0, 0.0, 0.0, 0.0, (0.0, 0.0))
 
     @property
     def standing(self) -> Ground:
-        """Upright at the same spot, facing the same way."""
-        return attrs.evolve(self, z=0.0, lean=0.0)
+        """Upright on the same spot, facing the same way."""
+        return attrs.evolve(self, z=0.0, lean=0.0, shift=(0.0, 0.0))
+
+    @property
+    def displacement(self) -> tuple[float, float, float]:
+        """The root's displacement from its rest place (ROOT_CONSTRAINT's TARGET)."""
+        sx, sy, _ = attrs.evolve(self, lean=0.0).direction((self.shift[0], self.shift[1], 0.0))
+        return (self.x + sx, self.y + sy, self.z)
 
     def root(self, gait: str | None = None) -> d.RootConstraint:
-        return d.RootConstraint((round(self.x, 4), round(self.y, 4), round(self.z, 4)), round(self.heading, 4),
+        return d.RootConstraint(tuple(round(v, 4) for v in self.displacement), round(self.heading, 4),
                                 round(self.lean, 4), gait)
 
     def direction(self, v) -> tuple[float, float, float]:
@@ -81,7 +107,7 @@ class Ground:
         if self.home:
             return tuple(p)
         moved = self.direction(tuple(a - b for a, b in zip(p, self.pivot)))
-        return tuple(round(c + m + o, 6) for c, m, o in zip(self.pivot, moved, (self.x, self.y, self.z)))
+        return tuple(round(c + m + o, 6) for c, m, o in zip(self.pivot, moved, self.displacement))
 
     def apply(self, constraints) -> tuple:
         """Body-relative constraints (hand targets, head look-ats) moved to where the body stands."""
@@ -97,38 +123,73 @@ class Ground:
         return tuple(moved)
 
 
+class Timeline:
+    """Where the body stands over a block: ``(seconds, Ground)`` changes, each from then on."""
+
+    def __init__(self, start: Ground):
+        self.changes: list[tuple[float, str, Ground]] = [(-math.inf, "", start)]
+
+    def at(self, t: float, excluding: str = "") -> Ground:
+        found = self.changes[0][2]
+        for when, owner, ground in self.changes:
+            if when <= t + 1e-6 and owner != excluding:
+                found = ground
+        return found
+
+    def add(self, when: float, owner: str, ground: Ground) -> None:
+        self.changes.append((when, owner, ground))
+        self.changes.sort(key=lambda c: c[0])
+
+    @property
+    def last(self) -> Ground:
+        return self.changes[-1][2]
+
+
+MOVERS = ("locomotion", "posture", "postureShift")
+
+
+def _moves(b, times, targets, lexicon, ground: Ground, leg: float) -> list[tuple[float, Ground]]:
+    """The changes behaviour ``b`` makes to where the body stands: (seconds, ground)."""
+    try:
+        if b.kind == "locomotion":
+            _, _, heading, (x, y) = route(b, targets, ground)
+            return [(times["relax"], attrs.evolve(ground.standing, x=x, y=y, heading=heading))]
+        stance = _stance_type(b)
+        if not stance or stance.upper() == "LYING":
+            return []
+        posed = stance_of(stance, lexicon, ground, leg)
+        if b.kind == "postureShift":
+            return [(times["end"], posed)]
+        return [(times["ready"], posed), (times["end"], ground)]
+    except (LookupError, KeyError):
+        return []
+
+
 def grounds(schedule, targets, lexicon, start: Ground, leg: float) -> tuple[dict[str, Ground], Ground]:
-    """Where and how the body stands as each behaviour of a solved block starts — as at ``start``,
-    or as the last locomotion (arrived: relax) or postureShift (end) before it left it — and
-    after the block."""
-    changes = []  # (when, behaviour, ground before, ground after), in time order
-    ground = start
-    for b in sorted((b for b in schedule.realized if b.kind in ("locomotion", "postureShift")),
-                    key=lambda b: schedule.time(b.id, "start")):
-        try:
-            if b.kind == "locomotion":
-                _, _, heading, (x, y) = route(b, targets, ground)
-                after, when = attrs.evolve(ground, x=x, y=y, heading=heading, z=0.0, lean=0.0), "relax"
-            else:
-                stance = next((a.get("type") for tag, a in b.children if tag == "stance"), None)
-                if not stance or stance.upper() == "LYING":
-                    continue
-                after, when = stance_of(stance, lexicon, ground, leg), "end"
-        except LookupError:
+    """Where and how the body stands as each behaviour of a solved block starts, and after it."""
+    timeline = Timeline(start)
+    starts = {b.id: schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0
+              for b in schedule.realized}
+    for b in sorted((b for b in schedule.realized if b.kind in MOVERS), key=lambda b: starts[b.id]):
+        times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
+        for when, ground in _moves(b, times, targets, lexicon, timeline.at(starts[b.id]), leg):
+            timeline.add(when, b.id, ground)
+    found = {b.id: timeline.at(starts[b.id], excluding=b.id) for b in schedule.realized}
+    return found, timeline.at(math.inf)
+
+
+def planned_grounds(behaviours, targets, lexicon, start: Ground, leg: float) -> dict[str, Ground]:
+    """Before solving: where each locomotion starts from, taking them (and postureShifts) in the
+    order written."""
+    ground, found = start, {}
+    for b in behaviours:
+        if b.kind not in MOVERS:
             continue
-        changes.append((schedule.time(b.id, when), b.id, ground, after))
-        ground = after
-    found = {}
-    for b in schedule.realized:
-        at = schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0
-        found[b.id] = start
-        for when, changer, before, after in changes:
-            if changer == b.id:
-                found[b.id] = before
-                break
-            if when <= at + 1e-6:
-                found[b.id] = after
-    return found, ground
+        found[b.id] = ground
+        if b.kind != "posture":
+            moved = _moves(b, {"relax": 0.0, "end": 0.0, "ready": 0.0}, targets, lexicon, ground, leg)
+            ground = moved[-1][1] if moved else ground
+    return found
 
 
 def destination(b, targets) -> tuple[float, float]:
@@ -138,7 +199,7 @@ def destination(b, targets) -> tuple[float, float]:
     if len(parts) in (2, 3):
         try:
             x, y = float(parts[0]), float(parts[1])
-            if math.isfinite(x) and math.isfinite(y):
+            if math.isfinite(x) and math.isfinite(y) and math.hypot(x, y) <= FARTHEST:
                 return x, y
         except ValueError:
             pass
@@ -146,7 +207,7 @@ def destination(b, targets) -> tuple[float, float]:
         x, y, _ = targets[text]
         return float(x), float(y)
     raise LookupError(f"[NO_SUCH_TARGET] locomotion '{b.id}': no target '{text}' (an \"x y\" point in metres, "
-                      f"or one of: {', '.join(sorted(targets))})")
+                      f"at most {FARTHEST:g} m away, or one of: {', '.join(sorted(targets))})")
 
 
 def gait(b) -> str:
@@ -165,12 +226,14 @@ def route(b, targets, ground: Ground) -> tuple[float, float, float, tuple[float,
 
 
 def nominal(b, targets, ground: Ground) -> dict[str, float]:
-    """Nominal syncs: the turn (start → ready), the walk (→ relax), standing still (→ end)."""
+    """Nominal syncs: standing up and the turn (start → ready), the walk (→ relax), standing still
+    (→ end)."""
     try:
         turn, distance, _, _ = route(b, targets, ground)
     except LookupError:
         turn, distance = 0.0, 2.0  # reported when compiled
-    ready = turn / TURN_SPEED
+    rise = abs(ground.z) / RISE_SPEED + (0.3 if ground.lean or any(ground.shift) else 0.0)
+    ready = rise + turn / TURN_SPEED
     relax = ready + max(distance / SPEED[gait(b)], 0.3)
     return {"ready": ready, "relax": relax, "end": relax + SETTLE}
 
@@ -186,33 +249,57 @@ def locomotion_keys(b, times, targets, ground: Ground):
             (times["end"], "end", (there.root(),))]
 
 
+def _stance_type(b) -> str | None:
+    return next((a.get("type") for tag, a in b.children if tag == "stance"), None)
+
+
 def stance_of(name: str, lexicon, ground: Ground, leg: float) -> Ground:
-    """How the body stands in stance ``name`` at the spot and heading of ``ground``."""
+    """How the body stands in stance ``name`` on the spot and heading of ``ground``."""
     entry = lexicon.find("stance", name)
-    scale = leg / LEG
-    sx, sy, sz = (v * scale for v in entry.target)
-    turn = math.radians(ground.heading)  # the stance's offset is in the character's own frame
-    x = ground.x + sx * math.cos(turn) - sy * math.sin(turn)
-    y = ground.y + sx * math.sin(turn) + sy * math.cos(turn)
-    return attrs.evolve(ground, x=x, y=y, z=sz, lean=entry.lean)
+    sx, sy, sz = (v * leg / LEG for v in entry.target)
+    return attrs.evolve(ground, z=sz, lean=entry.lean, shift=(sx, sy))
+
+
+def posture_problems(b, lexicon) -> list[str]:
+    """What of a posture cannot be realized (warnings; the rest of it is)."""
+    problems, parts = [], 0
+    stance = _stance_type(b)
+    if any(tag == "stance" for tag, _ in b.children) and not stance:
+        problems.append(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}': <stance> has no type: the stance stays")
+    elif stance and stance.upper() == "LYING":
+        problems.append(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}': the LYING stance is not realized "
+                        "(no lying-down motion): the stance stays")
+    elif stance:
+        try:
+            lexicon.find("stance", stance)
+        except LookupError as error:
+            problems.append(f"[CANNOT_CREATE_BEHAVIOR] {b.kind} '{b.id}': {error}")
+    for tag, a in b.children:
+        if tag == "pose":
+            try:
+                lexicon.find("pose", a.get("lexeme", ""))
+                parts += 1
+            except LookupError as error:
+                problems.append(f"[CANNOT_CREATE_BEHAVIOR] {b.kind} '{b.id}': {error}")
+    if not parts and not (stance and stance.upper() in lexicon.stances):
+        problems.append(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}' has no stance or pose part to realize")
+    return problems
 
 
 def posture_keys(b, times, lexicon, ground: Ground, leg: float, rest_pose: str):
     """The stance's root key and the pose parts' constraints (moved with the stance): reached at
-    ready and held to relax, then standing with arms and head at rest by end (``postureShift``:
-    reached at end and kept)."""
+    ready and held to relax, then back as before (the stance it had, arms and head at rest) by end
+    (``postureShift``: reached at end and kept). What cannot be made is left out
+    (:func:`posture_problems` reports it)."""
     held, rest = [], []
-    stance = next((a.get("type") for tag, a in b.children if tag == "stance"), None)
+    stance = _stance_type(b)
     posed = ground
-    if stance:
-        if stance.upper() == "LYING":
-            raise LookupError(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}': the LYING stance is not realized "
-                              "(no lying-down motion): the character keeps its stance")
-        posed = stance_of(stance, lexicon, ground.standing, leg)
+    if stance and stance.upper() in lexicon.stances:
+        posed = stance_of(stance, lexicon, ground, leg)
         held.append(posed.root())
         rest.append(ground.root())
     for tag, a in b.children:
-        if tag != "pose":
+        if tag != "pose" or (a.get("lexeme") or "").lower() not in {n for k, n in lexicon.names if k == "pose"}:
             continue
         entry = lexicon.find("pose", a.get("lexeme", ""))
         constraints = posed.apply(entry.for_part(a.get("part")))

@@ -42,6 +42,7 @@ ENUMERATIONS = {
                                        "POLAR"),
     ("faceFacs", "side"): ("LEFT", "RIGHT", "BOTH"),
     ("stance", "type"): ("STANDING", "SITTING", "CROUCHING", "LYING"),
+    ("pose", "part"): ("ARMS", "LEFT_ARM", "RIGHT_ARM", "LEGS", "LEFT_LEG", "RIGHT_LEG", "HEAD", "WHOLEBODY"),
     ("bml", "composition"): ("MERGE", "APPEND", "REPLACE"),
 }
 REQUIRED = {"gesture": ("lexeme",), "head": ("lexeme",), "faceLexeme": ("lexeme",), "faceFacs": ("au",),
@@ -280,10 +281,11 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
                                       **({"#text": _script_text(c, reader)} if _local(c.tag) == "description" else {})})
                      for c in element if isinstance(c.tag, str) and _local(c.tag) != "text")
     children = tuple((tag, a) for tag, a in children if a.get("#text") is not False)  # a broken script: reported
-    for tag, attrs_ in children:
-        if tag == "stance" and "type" in attrs_:
-            child = next(c for c in element if isinstance(c.tag, str) and _local(c.tag) == "stance")
-            _enumerated(reader, child, "stance", "type", attrs_["type"])
+    for child in element:
+        if isinstance(child.tag, str) and _local(child.tag) in ("stance", "pose"):
+            for attribute in ("type", "part"):
+                if child.get(attribute) is not None:
+                    _enumerated(reader, child, _local(child.tag), attribute, child.get(attribute))
     return Behaviour(kind, behaviour_id, attributes, refs, text, speech_syncs, children, required, reader.at(element),
                      tuple(syncs) if handler is not None else ())
 

@@ -34,15 +34,17 @@ from lxml import etree
 
 from embr_kernel import description as d
 
-from .compile import Body, compile_block, face_change
-from .locomotion import grounds
+from .compile import Body, compile_block, dynamic, face_change, gaze_point, head_change
+from .locomotion import Ground, grounds
 from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
 from .model import BML, BMLA
 from .parser import read
 from .extensions import ids as _ids
-from .targets import SceneTargets
+from .targets import BUILT_IN, SceneTargets
 from .timing import BlockFailed, schedule
+
+TRACK_STEP = 0.1  # seconds: how often a dynamic gaze looks where its target has gone
 
 
 @attrs.define(eq=False)
@@ -96,7 +98,9 @@ class BMLRealizer:
         self._by_sequence: dict[int, BlockState] = {}
         self._actions: dict[str, tuple] = {}  # start feedback id → (act, behaviour, block id)
         self._results: dict[str, object] = {}  # block id → its Schedule
-        self._grounds: dict[str, tuple] = {}  # character → (block id, where that block leaves the body)
+        self._tracks: dict[str, tuple] = {}  # dynamic gaze step marker (or its relax) → (state, gaze, reach)
+        #: character → (block id, when it ends, where it leaves the body): for blocks that follow it
+        self._grounds: dict[str, tuple] = {}
         engine.subscribe(self._event)
 
     def on_feedback(self, listener: Callable[[str], None]) -> None:
@@ -113,25 +117,29 @@ class BMLRealizer:
         refused."""
         from embr_kernel.errors import ScriptError
         blocks, diagnostics = read(text, source, self.elements)
-        ready = []
+        ready, grounds_now = [], dict(self._grounds)
         for block in blocks:
             character = self._character(block)
             offset, notes = self._when(block, character)
             instance = self.engine.instances[character]
             body = Body.of(instance.character, instance.scheduler.scripted)
-            previous = self._grounds.get(character)
-            if previous and (previous[0] in self.prepared or getattr(self.blocks.get(previous[0]), "running", False)):
-                body = attrs.evolve(body, ground=previous[1])  # where a block still to finish leaves the body
+            previous = grounds_now.get(character)
+            if previous and self.engine.time + offset >= previous[1] - 1e-6 and (
+                    previous[0] in self.prepared or getattr(self.blocks.get(previous[0]), "running", False) or
+                    any(r.block.id == previous[0] for r, _, _ in ready)):
+                body = attrs.evolve(body, ground=previous[2])  # after a block still to finish: where it leaves it
             targets = self.targets.table(character)
             try:
                 result = schedule(block, self.lexicon, self.planner, self._other_times(self.engine.time + offset),
                                   self.elements, targets, body.ground)
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
-            script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body)
+            script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body,
+                                             tracking=True)
             _, after = grounds(result, targets, self.lexicon, body.ground, body.leg)
             if after != body.ground:
-                self._grounds[character] = (block.id, after)
+                ends = max(result.times.values(), default=0.0)
+                grounds_now[character] = (block.id, self.engine.time + offset + ends, after)
             diagnostics += list(result.diagnostics) + problems + notes
             ready.append((result, script, character))
         if len(ready) > 1 or any(_preplanned(r.block) for r, _, _ in ready):  # check each before any starts
@@ -139,6 +147,7 @@ class BMLRealizer:
                 errors = list(self.engine.plan(script).errors)
                 if errors:
                     raise ScriptError(diagnostics + errors)
+        self._grounds = grounds_now  # nothing was refused
         for result, script, character in ready:
             if _preplanned(result.block):
                 self.prepared[result.block.id] = Prepared(result, script, character)
@@ -184,7 +193,8 @@ class BMLRealizer:
     def change_amount(self, b, block_id: str) -> None:
         """``<bmla:parametervaluechange target="block:behaviour" paramId="amount">``: the running
         face behaviour's weights go along the trajectory (from where they are: no jump), then its
-        own retraction takes them away."""
+        own retraction takes them away; a running head movement's key poses still to come are
+        scaled by the amount the trajectory has reached at each."""
         from .extensions import trajectory
         target_block, _, target = (b.attributes.get("target") or "").partition(":")
         state = self.blocks.get(target_block)
@@ -197,9 +207,9 @@ class BMLRealizer:
                 raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': no running "
                                   f"behaviour '{b.attributes.get('target')}'")
             behaviour = self._behaviour_of(target_block, target)
-            if behaviour is None or behaviour.kind not in ("faceLexeme", "faceFacs", "faceShift"):
+            if behaviour is None or behaviour.kind not in ("faceLexeme", "faceFacs", "faceShift", "head"):
                 raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': amount changes "
-                                  "a face behaviour while it runs (not '{target}')")
+                                  f"a face behaviour or a head movement while it runs (not '{target}')")
         except LookupError as problem:
             self._warn(str(problem), b.location)
             return
@@ -209,7 +219,12 @@ class BMLRealizer:
                  if f"{target_block}:{target}:{s}" in state.syncs}
         own = self.blocks[block_id].syncs if block_id in self.blocks else {}
         ramp_end = 1e-3 if kind == "instant" else max(own.get(f"{block_id}:{b.id}:end", now) - now, 1e-3)
-        keys = face_change(changed, syncs, ramp_end, self.lexicon)
+        if behaviour.kind == "head":
+            instance = self.engine.instances[state.character]
+            keys = head_change(behaviour, syncs, ramp_end, value, self.lexicon,
+                               Ground.of(instance.character, instance.scheduler.scripted))
+        else:
+            keys = face_change(changed, syncs, ramp_end, self.lexicon)
         if keys:
             sequence = d.Sequence(state.character, d.Start("relative", 0.0), tuple(
                 d.KeyPose(d.TimePoint(round(max(t, 1e-3) * 1000.0, 3), True), c) for t, c in keys))
@@ -293,6 +308,15 @@ class BMLRealizer:
             act = getattr(self.elements.get(kinds[behaviour]), "act", None)
             if act is not None and fid.endswith(":start"):
                 self._actions[fid] = (act, result.block.behaviour(behaviour), block.id)
+        for b in result.realized:  # dynamic gazes: follow the target from ready to relax, then return
+            if dynamic(b):
+                ready, relax = syncs[f"{block.id}:{b.id}:ready"], syncs[f"{block.id}:{b.id}:relax"]
+                steps = max(int((relax - ready) / TRACK_STEP), 0)
+                for k in range(steps):  # from each step's time, reached by the next
+                    fid = f"{block.id}:{b.id}:~track{k}"
+                    self._tracks[fid] = (state, b, TRACK_STEP)
+                    state.marks.append(engine.mark(ready + k * TRACK_STEP, (fid,), character))
+                self._tracks[f"{block.id}:{b.id}:relax"] = (state, b, None)
         self._results[block.id] = result
         self.compiled[block.id] = attrs.evolve(script, items=items)
         if not numbers and not state.open:  # nothing to move or wait for: it starts and ends at once
@@ -328,9 +352,37 @@ class BMLRealizer:
         self._send(_element("blockProgress", id=f"{state.id}:end", globalTime=at, characterId=state.character,
                             bmla_status=status, bmla_posixTime=int(clock.time() * 1000)))
 
+    def _follow(self, fid: str) -> None:
+        """A dynamic gaze's next step: a look-at toward where its target is now, reached in a
+        :data:`TRACK_STEP` (its relax: back ahead by its end, from wherever it looks)."""
+        state, b, reach = self._tracks.pop(fid)
+        if not state.running or state.status == "SUBSIDING":
+            return
+        now = self.engine.time
+        try:
+            group, point = gaze_point(b, self.targets.table(state.character))
+        except LookupError:
+            return  # the target is gone: it keeps looking where it last was
+        if reach is None:  # relax: return
+            instance = self.engine.instances[state.character]
+            ahead = Ground.of(instance.character, instance.scheduler.scripted).point(BUILT_IN["ahead"])
+            end = state.syncs.get(f"{state.id}:{b.id}:end", now) - now
+            key = d.KeyPose(d.TimePoint(round(max(end, 0.05) * 1000.0, 3), True), (d.LookAtConstraint(group, ahead),))
+        else:
+            key = d.KeyPose(d.TimePoint(round(max(reach, 0.02) * 1000.0, 3), True), (d.LookAtConstraint(group, point),))
+        first = self.engine.sequences()
+        self.engine.submit_description(d.Script((d.Sequence(state.character, d.Start("relative", 0.0), (key,)),),
+                                                source=str(b.location)))
+        state.sequences += tuple(range(first, self.engine.sequences()))
+        for number in range(first, self.engine.sequences()):
+            self._by_sequence[number] = state
+
     def _event(self, event) -> None:
         if event.kind == "mark":
             for fid in event.feedback_ids:
+                if fid in self._tracks and not fid.endswith(":relax"):
+                    self._follow(fid)
+                    continue
                 state = self.blocks.get(fid.split(":", 1)[0])
                 if state is not None and fid in state.open:
                     state.open.discard(fid)
@@ -352,6 +404,8 @@ class BMLRealizer:
     def _reached(self, state: BlockState, fid: str, at: float) -> None:
         if state.status == "PENDING":
             self._begin(state)
+        if fid in self._tracks:  # a dynamic gaze's relax: it returns from here
+            self._follow(fid)
         if fid not in state.reported:
             state.reported.add(fid)
             state.syncs[fid] = at  # from now on the actual time (cross-block references)

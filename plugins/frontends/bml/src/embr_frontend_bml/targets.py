@@ -5,7 +5,7 @@ Names, later ones winning: the built-ins (``camera`` straight ahead at eye heigh
 embr.toml (``lamp = [0.5, -1.0, 1.2]``: world metres); :meth:`SceneTargets.set` (the API's
 ``set_target``). ``instance:joint`` names any joint of any instance (``Alfonse:rhand``), where it
 is when the block is compiled. A target is a point: a block's look-at and pointing keys are
-fixed when it is compiled (``bmlt:dynamic`` on a gaze changes nothing for targets that do not move).
+fixed when it is compiled, except a ``bmlt:dynamic`` gaze's: a BMLRealizer follows its target.
 """
 
 from __future__ import annotations

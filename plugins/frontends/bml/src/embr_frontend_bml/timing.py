@@ -143,6 +143,10 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     syncs: dict[str, dict[str, float]] = {}
     dropped: dict[str, str] = {}
     periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n
+    from .locomotion import LEG, Ground, planned_grounds
+    from .targets import BUILT_IN
+    starting = planned_grounds(block.behaviours, BUILT_IN if targets is None else targets, lexicon,
+                               ground or Ground(), LEG)  # where each locomotion sets off from
     for b in block.behaviours:
         if inline.script_of(b) is not None:  # inline EMBRScript: its key poses' times
             syncs[b.id] = inline.nominal(inline.script_of(b), b.syncs)
@@ -154,7 +158,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
             else:
                 syncs[b.id] = {"start": 0.0, **getattr(handler, "nominal", {"end": 0.0})}
             continue
-        made = nominal(b, lexicon, plans, targets, ground)
+        made = nominal(b, lexicon, plans, targets, starting.get(b.id, ground))
         if isinstance(made, str):
             _report(diagnostics, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")
             dropped[b.id] = made

@@ -27,7 +27,7 @@ from embr_kernel import quaternion
 from embr_kernel.character import Character
 from embr_kernel.conventions import FORWARD
 
-from .model import ChainModel, axis_rotation, frame_from, normalised
+from .model import ChainModel, axis_rotation, cross, frame_from, normalised
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -54,11 +54,11 @@ def rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
 def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The shortest rotations (B, 3, 3) taking unit vectors a onto b."""
     a, b = normalised(a), normalised(b)
-    axis = np.cross(a, b)
+    axis = cross(a, b)
     s = np.linalg.norm(axis, axis=-1)
     c = np.sum(a * b, axis=-1)
     helper = np.where(np.abs(a[:, :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    axis = np.where((s > 1e-9)[:, None], axis, np.where((c < 0)[:, None], np.cross(a, helper), [1.0, 0.0, 0.0]))
+    axis = np.where((s > 1e-9)[:, None], axis, np.where((c < 0)[:, None], cross(a, helper), [1.0, 0.0, 0.0]))
     return rodrigues(normalised(axis), np.arctan2(s, c))
 
 
@@ -171,7 +171,7 @@ class ArmSolver:
         across = fore - along
         a = np.sum(upper * along, -1)
         b = np.sum(upper * across, -1)
-        c = np.sum(upper * np.cross(hinge, across), -1)
+        c = np.sum(upper * cross(hinge, across), -1)
         l1, l2 = np.linalg.norm(upper, axis=-1), np.linalg.norm(fore, axis=-1)
         distance = np.linalg.norm(reach, axis=-1)
         wanted = ((distance ** 2 - l1 ** 2 - l2 ** 2) / 2 - a)
@@ -221,7 +221,7 @@ class ArmSolver:
         forward = np.array([0.0, -1.0, 0.0])
         fallback = forward - np.sum(forward * axis, -1, keepdims=True) * axis
         x = normalised(x, normalised(fallback))
-        return x, np.cross(axis, x)
+        return x, cross(axis, x)
 
     def _oriented(self, hand, orientations):
         """The wrist's EMBR frame (B, 3, 3) turned to meet the orientation constraints."""
@@ -307,10 +307,10 @@ class LegSolver(ArmSolver):
         path_translation = None if translation is None else np.asarray(translation, float)[:, m.path]
         locals_ = m.path_locals(rotation)
         fixed = m.world(locals_, path_translation)
-        up = self._up(rotation, fixed, translation)
         if pole is None:
             pole = fixed[0][:, 0] @ m.rest_local[0].T @ FORWARD  # agent forward, turned as the root is
-        locals_ = self._place(locals_, np.asarray(ankle, float), None, up, path_translation, fixed, pole=pole)
+        # the knee bends toward the pole: no swivel, so the spine's up (a whole-body FK) is not needed
+        locals_ = self._place(locals_, np.asarray(ankle, float), None, None, path_translation, fixed, pole=pole)
         world, position = self._fk(locals_, path_translation, fixed)
         k = self.k["wrist"]
         local = np.swapaxes(world[:, self.wrist - 1], 1, 2) @ foot_world

@@ -18,7 +18,7 @@ import numpy as np
 from embr_kernel import quaternion
 from embr_kernel.character import Character
 
-from .model import ALL, ChainModel, dof_axes
+from .model import ALL, ChainModel, cross, dof_axes
 
 LEVER = 0.1  # metres: how orientation errors weigh against position errors
 
@@ -43,19 +43,6 @@ class ChainSolution:
     angles: np.ndarray  # (B, n, 3) the chain's DOF angles (warm start for the next frame)
     error: np.ndarray  # (B,) the largest task error: metres, or lever-metres for axes
     iterations: int
-
-
-_LEVI_CIVITA = np.zeros((3, 3, 3))
-_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
-_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
-_CROSS = _LEVI_CIVITA.reshape(3, 9).T
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b over the last axis as one matmul of the outer product (numpy's cross costs more in
-    set-up than in work at these sizes)."""
-    a, b = np.broadcast_arrays(a, b)
-    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (9,)) @ _CROSS
 
 
 class ChainSolver:
@@ -155,8 +142,8 @@ class ChainSolver:
         columns = []
         for (p, kind, _, _, mask), end in zip(tasks, ends):
             if kind == "position":
-                moved = _cross(axes, end[:, None] - pivots)
+                moved = cross(axes, end[:, None] - pivots)
             else:
-                moved = LEVER * _cross(axes, end[:, None])
+                moved = LEVER * cross(axes, end[:, None])
             columns.append(np.swapaxes(moved if mask is None else moved * mask, 1, 2))
         return columns[0] if len(columns) == 1 else np.concatenate(columns, axis=1)

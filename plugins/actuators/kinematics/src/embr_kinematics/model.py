@@ -69,6 +69,19 @@ def dof_angles(m: np.ndarray) -> np.ndarray:
     return np.stack([x, y, z], axis=-1)
 
 
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
+_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
+_CROSS = _LEVI_CIVITA.reshape(3, 9).T
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b over the last axis as one matmul of the outer product (numpy's cross costs more in
+    set-up than in work at these sizes)."""
+    a, b = np.broadcast_arrays(a, b)
+    return (a[..., :, None] * b[..., None, :]).reshape(a.shape[:-1] + (9,)) @ _CROSS
+
+
 def normalised(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     if fallback is None:
@@ -83,8 +96,8 @@ def frame_from(primary: np.ndarray, secondary: np.ndarray) -> np.ndarray:
     a = normalised(primary)
     b = secondary - np.sum(secondary * a, axis=-1, keepdims=True) * a
     helper = np.where(np.abs(a[..., :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    b = normalised(b, normalised(np.cross(a, helper)))
-    return np.stack([a, b, np.cross(a, b)], axis=-1)
+    b = normalised(b, normalised(cross(a, helper)))
+    return np.stack([a, b, cross(a, b)], axis=-1)
 
 
 class ChainModel:

@@ -326,6 +326,31 @@ def test_a_synced_gesture_keeps_its_stroke_time_under_expressivity():
         assert any(isinstance(item, d.Nucleus) for item in script.items)
 
 
+def test_expressivity_is_planned_with_and_every_sync_lands_on_its_solved_time():
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel.engine import Engine, EventLog
+
+    def gesture(qualities: str) -> str:
+        return ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:embr="urn:embr-python:bml:1" id="b">'
+                '<speech id="s1"><text>Please take a good look at <sync id="this"/>this one here.</text></speech>'
+                f'<gesture id="g1" lexeme="DEICTIC_YOU" stroke="s1:this" {qualities}/>'
+                f'<gesture id="g2" lexeme="BEAT" start="3" {qualities}/></bml>')
+
+    plain = bml.solve_text(gesture(""), "plain.xml")[0][0]
+    for qualities, longer in (('embr:pwr="1"', True), ('embr:tmp="-1"', False), ('embr:fld="-1"', True)):
+        (schedule,), _ = bml.solve_text(gesture(qualities), "expressive.xml")
+        span = schedule.time("g2", "end") - schedule.time("g2", "start")
+        assert (span > plain.time("g2", "end") - plain.time("g2", "start") + 0.1) is longer, qualities  # planned with
+        engine, log = Engine(), EventLog()
+        engine.subscribe(log)
+        engine.submit(gesture(qualities), "expressive.xml")
+        engine.bake(None, 60)
+        reached = {fid: e.actual for e in log.events if e.kind == "key" for fid in e.feedback_ids}
+        for (behaviour, sync), at in schedule.times.items():
+            if behaviour in ("g1", "g2") and f"b:{behaviour}:{sync}" in reached:
+                assert abs(reached[f"b:{behaviour}:{sync}"] - at) <= 1 / 60 + 1e-9, (qualities, behaviour, sync)
+
+
 def test_greta_descriptions_reach_the_nucleus():
     text = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b"><gesture id="g1" lexeme="BEAT" start="1">'
             '<description priority="1" type="gretabml"><SPC.value>0.4</SPC.value><TMP.value>-0.7</TMP.value>'

@@ -123,6 +123,22 @@ def test_a_parameter_value_change_ramps_a_declared_parameter_without_a_jump():
     assert np.abs(np.diff(values)).max() < 0.05  # a ramp over a second, no jump
 
 
+def change_amount(realizer_, target: str, end: float) -> None:
+    """A parametervaluechange of ``target``'s amount to 1 from now, linear over ``end`` seconds."""
+    realizer_.submit(f'<bml {NS} id="more"><bmla:parametervaluechange id="p1" target="{target}" paramId="amount" '
+                     f'start="0" end="{end}"><bmla:trajectory type="linear" targetValue="1"/>'
+                     '</bmla:parametervaluechange></bml>')
+
+
+def sampled(engine, until: float, read) -> list:
+    """``read()`` after each frame from the next one to ``until``."""
+    values = []
+    for frame in range(round(engine.time * FPS) + 1, round(until * FPS)):
+        engine.advance(frame / FPS)
+        values.append(read())
+    return values
+
+
 def test_a_parameter_value_change_changes_a_running_faces_amount():
     engine, realizer_, messages = realizer()
     realizer_.submit(f'<bml {NS} id="face"><faceLexeme id="f1" lexeme="RAISE_BROWS" amount="0.4" '
@@ -133,13 +149,8 @@ def test_a_parameter_value_change_changes_a_running_faces_amount():
     morph, weight = next(iter(entry.morphs.items()))
     index = layout.morph_names.index(morph)
     assert engine.pose().morph[index] == pytest.approx(0.4 * weight, abs=1e-3)
-    realizer_.submit(f'<bml {NS} id="more"><bmla:parametervaluechange id="p1" target="face:f1" paramId="amount" '
-                     'start="0" end="0.5"><bmla:trajectory type="linear" targetValue="1"/>'
-                     '</bmla:parametervaluechange></bml>')
-    weights = []
-    for frame in range(round(engine.time * FPS) + 1, round(3.8 * FPS)):
-        engine.advance(frame / FPS)
-        weights.append(engine.pose().morph[index])
+    change_amount(realizer_, "face:f1", 0.5)
+    weights = sampled(engine, 3.8, lambda: engine.pose().morph[index])
     assert max(weights) == pytest.approx(weight, abs=1e-3)  # amount 1 by 1.5 s
     assert np.abs(np.diff(weights)).max() < 0.1 * weight  # no jump, in or out
     assert weights[-1] == pytest.approx(0.0, abs=1e-3)  # its own retraction took it away
@@ -167,13 +178,8 @@ def test_a_parameter_value_change_changes_a_running_head_movements_amount():
         engine.advance(frame / FPS)
         turns.append(sideways())
     small = max(np.abs(turns))
-    realizer_.submit(f'<bml {NS} id="more"><bmla:parametervaluechange id="p1" target="shake:h1" paramId="amount" '
-                     'start="0" end="0.3"><bmla:trajectory type="linear" targetValue="1"/>'
-                     '</bmla:parametervaluechange></bml>')
-    later = []
-    for frame in range(round(engine.time * FPS) + 1, round(5.3 * FPS)):
-        engine.advance(frame / FPS)
-        later.append(sideways())
+    change_amount(realizer_, "shake:h1", 0.3)
+    later = sampled(engine, 5.3, sideways)
     assert max(np.abs(later)) > 2.5 * small  # the shakes still to come are wider
     assert np.abs(np.diff(turns[-1:] + later)).max() < 0.05  # no jump when it changes
     assert abs(later[-1]) < 0.02  # back to straight ahead at its end

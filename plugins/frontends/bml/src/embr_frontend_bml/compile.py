@@ -135,10 +135,24 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
     return tuple(values) if any(values) else None
 
 
-def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.Sequence, str | None]:
-    """The gesture's stroke key bound to ``nucleus``, the sequence started earlier by what the
-    nucleus adds before the stroke, so the stroke stays at its solved (synchronised) time."""
+def _transformed(sequence: d.Sequence, nucleus: d.Nucleus, points: list[float]) -> list[float]:
+    """Where the engine's expressivity puts each key pose of ``sequence`` (ms from its start) when
+    their time points are ``points`` (ms): the nucleus's temporal effects, as the engine applies them."""
     from embr_kernel.engine import expressivity
+    elements = tuple(attrs.evolve(e, time_point=d.TimePoint(p, True)) for e, p in zip(sequence.elements, points))
+    _, before = expressivity.timeline(attrs.evolve(sequence, start=d.Start("relative", 0.0), elements=elements),
+                                      0.0, 0.0)
+    (after,), _ = expressivity.apply([expressivity.Bound("", before, lambda group, joint: (0.0, 0.0, 0.0))],
+                                     {nucleus.id: nucleus})
+    return [k.stop * 1000.0 for k in after if k.added is None]
+
+
+def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.Sequence, str | None]:
+    """The gesture's stroke key bound to ``nucleus``, its key poses placed so that, once the engine
+    has applied the nucleus (wind-up, holds, temporal extent), each lands at its solved time: the
+    stroke's time point is brought forward by what the nucleus adds before it, the later ones with
+    it. Where the nucleus needs more time before the stroke than the key pose before it leaves, the
+    sequence starts earlier by the rest (the poses before the stroke come that much early)."""
     index = next((i for i, k in enumerate(sequence.elements) if any(
         c.feedback_id == stroke_id for c in getattr(k, "constraints", ()))), None)
     if index is None:
@@ -146,19 +160,70 @@ def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tup
     elements = list(sequence.elements)
     elements[index] = attrs.evolve(elements[index], nucleus=nucleus.id)
     bound = attrs.evolve(sequence, elements=tuple(elements))
-    _, before = expressivity.timeline(bound, 0.0, 0.0)
-    (after,), _ = expressivity.apply([expressivity.Bound("", before, lambda group, joint: (0.0, 0.0, 0.0))],
-                                     {nucleus.id: nucleus})
-    old = before[index].stop
-    new = next(k.stop for k in after if k.added is None and k.element.nucleus == nucleus.id)
-    shift = (new - old) * 1000.0
-    start = sequence.start.value - shift
-    note = None
+    wanted = [e.time_point.value for e in elements]
+    earliest = (wanted[index - 1] if index else 0.0) + 1.0
+
+    def placed(x: float) -> list[float]:  # the stroke at x, the later keys moved with it
+        return wanted[:index] + [x + w - wanted[index] for w in wanted[index:]]
+
+    low, high = earliest, wanted[index]
+    if _transformed(bound, nucleus, placed(low))[index] > wanted[index]:
+        high = low  # no room: as early as it goes, and the sequence starts earlier by the rest
+    else:
+        for _ in range(20):  # the stroke lands later the later it is placed: bisect (to 0.01 ms)
+            middle = (low + high) / 2.0
+            low, high = (middle, high) if _transformed(bound, nucleus, placed(middle))[index] < wanted[index] else \
+                (low, middle)
+    points = placed(high)
+    for _ in range(3):  # what follows the stroke: each onto its own solved time
+        landed = _transformed(bound, nucleus, points)
+        shift = landed[index] - wanted[index]
+        points[index + 1:] = [p - (got - w - shift) for p, got, w in zip(points[index + 1:], landed[index + 1:],
+                                                                          wanted[index + 1:])]
+        if any(b <= a for a, b in zip(points[index:], points[index + 1:])):
+            points = placed(high)
+            break
+    early = max(_transformed(bound, nucleus, points)[index] - wanted[index], 0.0)
+    elements = [attrs.evolve(e, time_point=d.TimePoint(round(p, 3), True)) for e, p in zip(elements, points)]
+    start, note = sequence.start.value - early, None
     if start < 0:
         note = (f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {-start:.0f} ms before the "
                 "block starts: its stroke is late by that much")
         start = 0.0
-    return attrs.evolve(bound, start=d.Start("relative", round(start, 3))), note
+    return attrs.evolve(bound, elements=tuple(elements), start=d.Start("relative", round(start, 3))), note
+
+
+def expressive_syncs(b: Behaviour, syncs: Mapping[str, float], lexicon: Lexicon) -> dict[str, float]:
+    """A gesture's nominal syncs (seconds from its start) as its expressivity makes them: what the
+    solver plans with, so a nucleus's temporal effects shape the timing of what is not synced."""
+    quality = expressivity_of(b, lexicon)
+    if quality is None:
+        return dict(syncs)
+    try:
+        keys = _gesture(b, syncs, lexicon, Body())
+    except (LookupError, KeyError):
+        return dict(syncs)
+    sequence = _sequence("_", b, DEFAULT_CHARACTER, 0.0, keys)
+    stroke = f"_:{b.id}:stroke"
+    index = next((i for i, k in enumerate(sequence.elements) if any(c.feedback_id == stroke for c in k.constraints)),
+                 None)
+    if index is None:
+        return dict(syncs)
+    nucleus = d.Nucleus(NUCLEUS_BASE, *quality)
+    elements = list(sequence.elements)
+    elements[index] = attrs.evolve(elements[index], nucleus=nucleus.id)
+    bound = attrs.evolve(sequence, elements=tuple(elements))
+    landed = _transformed(bound, nucleus, [e.time_point.value for e in elements])
+    made = dict(syncs)
+    for element, at in zip(elements, landed):
+        for c in element.constraints:
+            if c.feedback_id:
+                made[c.feedback_id.rsplit(":", 1)[1]] = at / 1000.0
+    ordered, last = {}, 0.0
+    for sync in b.syncs:  # keep the standard order (the end hold may have been shortened)
+        if sync in made:
+            ordered[sync] = last = max(made[sync], last)
+    return ordered
 
 
 def _sequence(block_id: str, b: Behaviour, character: str, start: float, keys) -> d.Sequence | None:

@@ -39,7 +39,8 @@ ROWS = (
     ("`<required>`", "yes", "yes", "never relaxed: an infeasible required part fails the block"),
     ("solver", "yes", "yes", "Bellman–Ford feasibility naming the cycle, HiGHS optimum, culprits dropped"),
     ("expressivity per behaviour (embr:spc/tmp/pwr/fld, gretabml)", "yes", "yes",
-     "a nucleus on the stroke, stroke kept on time; REP = extra strokes; OPN/TEN warned"),
+     "a nucleus on the stroke, planned with by the solver, every sync kept on its solved time; REP = extra strokes; "
+     "OPN/TEN warned"),
     ("`bmla:interrupt`, `appendAfter`, `chunkAfter`, `onStart`", "yes", "yes", "through `BMLRealizer`"),
     ("`<bmla:interrupt target>` (behaviour)", "yes", "yes", "interrupts the target at its start (`BMLRealizer`)"),
     ("`bmla:preplan` / `<bmla:activate>`, `BMLRealizer.activate`", "yes", "yes",

@@ -113,6 +113,10 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
             syncs = dict(lexicon.find(kind, behaviour.attributes.get("lexeme", "")).syncs)
             extra = (repetition(behaviour) - 1) * period(behaviour, lexicon)
             syncs = {s: t + (extra if s in ("strokeEnd", "relax", "end") else 0.0) for s, t in syncs.items()}
+            if kind == "gesture":  # its expressivity's temporal effects, planned with
+                from .compile import expressive_syncs
+                syncs = expressive_syncs(behaviour, {"start": 0.0, **syncs}, lexicon)
+                syncs.pop("start", None)
         elif kind == "faceLexeme":
             lexicon.find("face", behaviour.attributes.get("lexeme", ""))
             syncs = dict(DEFAULT_SYNCS[kind])

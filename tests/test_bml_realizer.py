@@ -346,3 +346,22 @@ def test_a_dynamic_gaze_follows_its_target_as_it_moves_and_a_static_one_does_not
         assert progress(messages, "b1:end")[1] == "DONE"
     assert turned["true"][0] < -10 and turned["true"][1] > 10  # followed it from the right to the left
     assert turned["false"][1] == pytest.approx(turned["false"][0], abs=1.0)  # kept looking where it was
+
+
+def test_a_pre_1_0_agent_per_behaviour_is_performed_by_that_character():
+    from embr_kernel import Config, Kernel
+    from embr_kernel.engine import Engine, InstanceSpec
+    from embr_kernel.errors import ScriptError
+    from embr_kernel.track import Placement
+    off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
+    scene = [InstanceSpec("Amber", "default"), InstanceSpec("Bea", "default", (), Placement((1.0, 0.0, 0.0), 0.0))]
+    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)), scene)
+    realizer_ = bml.BMLRealizer(engine)
+    embots = ('<bml><gesture id="g1" type="lexicalized" lexeme="BEAT" agent="Bea"/>'
+              '<head id="h1" type="lexicalized" lexeme="NOD"/></bml>')
+    realizer_.submit(embots, "embots.xml")
+    characters = {s.character for s in realizer_.compiled[next(iter(realizer_.compiled))].sequences}
+    assert characters == {"Amber", "Bea"}
+    with pytest.raises(ScriptError) as error:
+        realizer_.submit(embots.replace("Bea", "Nobody"), "nobody.xml")
+    assert "Nobody" in str(error.value) and "Bea" in str(error.value)

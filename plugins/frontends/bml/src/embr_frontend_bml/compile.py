@@ -36,7 +36,7 @@ from embr_kernel import description as d
 from . import inline, locomotion
 from .lexicon import Lexicon
 from .locomotion import Ground
-from .model import BMLT, Behaviour
+from .model import BMLT, PROJECT, Behaviour
 from .targets import BUILT_IN as TARGETS
 from .timing import Schedule, period, repetition
 
@@ -78,7 +78,8 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
         if b.kind in ("posture", "postureShift"):
             diagnostics += [d.Diagnostic("warning", b.location or block.location, m)
                             for m in locomotion.posture_problems(b, lexicon)]
-        sequence = _sequence(block.id, b, name, times["start"], keys)
+        who = b.attributes.get(f"{{{PROJECT}}}character") or name  # a pre-1.0 per-behaviour agent
+        sequence = _sequence(block.id, b, who, times["start"], keys)
         if sequence is None:
             continue
         greta = next((a for tag, a in b.children if tag == "description" and a.get("type") == "gretabml"), {})
@@ -116,7 +117,6 @@ QUALITIES = (("spc", "SPC.value"), ("tmp", "TMP.value"), ("pwr", "PWR.value"), (
 def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float, float] | None:
     """(spatial, temporal, power, fluidity) of a behaviour: the project's attributes (``embr:spc``
     …) over a Greta ``<description type="gretabml">`` over the lexicon entry's defaults; None if all 0."""
-    from .model import PROJECT
     greta = next((attrs_ for tag, attrs_ in b.children if tag == "description" and
                   attrs_.get("type") == "gretabml"), {})
     defaults = {}

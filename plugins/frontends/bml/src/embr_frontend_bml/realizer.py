@@ -136,6 +136,7 @@ class BMLRealizer:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
             script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body,
                                              tracking=True)
+            script = self._performers(script, block, diagnostics)
             _, after = grounds(result, targets, self.lexicon, body.ground, body.leg)
             if after != body.ground:
                 ends = max(result.times.values(), default=0.0)
@@ -235,6 +236,21 @@ class BMLRealizer:
                 self._by_sequence[number] = state
 
     # -- internals ------------------------------------------------------------------------------------
+    def _performers(self, script: d.Script, block, diagnostics) -> d.Script:
+        """Each sequence's CHARACTER as the scene's instance name (a behaviour may name its own
+        performer: a pre-1.0 agent); an unknown one refuses the block."""
+        items = []
+        for item in script.items:
+            if isinstance(item, d.Sequence):
+                try:
+                    item = attrs.evolve(item, character=self.engine.instance(item.character).name)
+                except LookupError as error:
+                    from embr_kernel.errors import ScriptError
+                    raise ScriptError(diagnostics + [d.Diagnostic("error", block.location, f"[PARSING_FAILURE] {error}")]
+                                      ) from None
+            items.append(item)
+        return attrs.evolve(script, items=tuple(items))
+
     def _character(self, block) -> str:
         engine = self.engine
         return engine.instance(block.character).name if block.character else next(iter(engine.instances))
@@ -282,9 +298,8 @@ class BMLRealizer:
                     self.interrupt(state.id)
         if block.id in self.blocks and self.blocks[block.id].running:
             self.interrupt(block.id)  # a block id sent again replaces its earlier block
-        items = tuple(attrs.evolve(item, character=character, start=d.Start(
-            "relative", item.start.value + offset * 1000.0)) if isinstance(item, d.Sequence) else item
-            for item in script.items)
+        items = tuple(attrs.evolve(item, start=d.Start("relative", item.start.value + offset * 1000.0))
+                      if isinstance(item, d.Sequence) else item for item in script.items)
         first = engine.sequences()
         engine.submit_description(attrs.evolve(script, items=items))
         numbers = tuple(range(first, engine.sequences()))

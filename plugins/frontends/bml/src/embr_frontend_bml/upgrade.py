@@ -151,7 +151,7 @@ def _behaviour(element, up: Upgrade):
             local = RENAMED[local]
         if local in ("agent", "character"):
             attributes[f"{{{PROJECT}}}character"] = value
-            up.note(line, f"per-behaviour {local}=\"{value}\": kept as embr:character (not realized yet)",
+            up.note(line, f"per-behaviour {local}=\"{value}\": kept as embr:character (that character performs it)",
                     "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
             continue
         if local == "wait":

@@ -458,9 +458,11 @@ def test_pointing_reaches_toward_the_target_with_the_index_finger():
     character = engine.instance("Amber").character
     hand = track.world_position[track.frame_at(at), character.joint("rhand")]
     shoulder = np.array([-0.168, 0.044, 0.491])  # the default character's right humerus
-    wanted = shoulder + (np.array([0.0, -2.5, 0.7]) - shoulder) / np.linalg.norm(
-        np.array([0.0, -2.5, 0.7]) - shoulder) * 0.45
-    assert np.linalg.norm(hand - wanted) < 0.02
+    toward = (np.array([0.0, -2.5, 0.7]) - shoulder) / np.linalg.norm(np.array([0.0, -2.5, 0.7]) - shoulder)
+    assert np.linalg.norm(hand - (shoulder + toward * 0.45)) < 0.02
+    knuckle, tip = (track.world_position[track.frame_at(at), character.joint(n)] for n in ("finger2-1.R", "finger2-3.R"))
+    finger = (tip - knuckle) / np.linalg.norm(tip - knuckle)
+    assert np.degrees(np.arccos(np.clip(finger @ toward, -1, 1))) < 25  # the index finger points along the line
 
 
 def test_asap_examples_interrupt_and_append_after_in_block_progress(shared):
@@ -648,3 +650,40 @@ def test_greta_repetition_and_unrealizable_qualities():
     assert t(schedule, "g1:strokeEnd") - t(schedule, "g1:stroke") >= 2 * 0.4 - 1e-6  # two extra strokes
     script = bml.parse(text, "greta.xml")
     assert any("OPN.value (openness)" in x.message for x in script.warnings)
+
+
+def test_behaviours_on_one_channel_the_later_wins_and_close_ones_skip_the_rest_pose():
+    ns = 'xmlns="http://www.bml-initiative.org/bml/bml-1.0"'
+    script = bml.parse(f'<bml {ns} id="b"><gesture id="g1" lexeme="BEAT" start="0"/>'
+                       '<gesture id="g2" lexeme="CONDUIT" start="0.5"/><head id="h1" lexeme="NOD" start="0"/>'
+                       '<head id="h2" lexeme="SHAKE" start="0.3"/><gesture id="g3" lexeme="BEAT" mode="LEFT_HAND" '
+                       'start="0.2"/></bml>', "same.xml")
+    messages = [w.message for w in script.warnings]
+    assert any("'g2' takes the right arm from gesture 'g1' at 0.500 s" in m for m in messages)
+    assert any("'h2' takes the head from head 'h1' at 0.300 s" in m for m in messages)
+    assert not any("'g3'" in m for m in messages)  # the other arm: no conflict
+    first = script.sequences[0]  # g1: nothing after g2's start
+    assert first.start.value / 1000 + max(k.time_point.value for k in first.elements) / 1000 <= 0.5 + 1e-6
+    close = bml.parse(f'<bml {ns} id="b"><gesture id="g1" lexeme="BEAT" start="0"/>'
+                      '<gesture id="g2" lexeme="BEAT" start="g1:end+0.2"/></bml>', "close.xml")
+    ends = [c for k in close.sequences[0].elements for c in k.constraints if c.feedback_id == "b:g1:end"]
+    assert ends and isinstance(ends[0], d.PositionConstraint)  # held at its relax pose, not back to rest
+    apart = bml.parse(f'<bml {ns} id="b"><gesture id="g1" lexeme="BEAT" start="0"/>'
+                      '<gesture id="g2" lexeme="BEAT" start="g1:end+2"/></bml>', "apart.xml")
+    ends = [c for k in apart.sequences[0].elements for c in k.constraints if c.feedback_id == "b:g1:end"]
+    assert ends and isinstance(ends[0], d.PoseTarget)  # time enough: to rest in between
+
+
+def test_a_gaze_returns_to_the_gaze_shift_default_and_heads_move_about_the_head_direction():
+    ns = 'xmlns="http://www.bml-initiative.org/bml/bml-1.0"'
+    script = bml.parse(f'<bml {ns} id="b"><gazeShift id="s1" target="user" start="0" end="0.5"/>'
+                       '<gaze id="g1" target="camera" start="1"/></bml>', "shift.xml")
+    back = [c.target for _, _, c in script.constraints() if c.feedback_id == "b:g1:end"]
+    assert back == [(0.0, -1.5, 0.7)]  # the shift's target, not straight ahead
+    plain = bml.parse(f'<bml {ns} id="b"><gaze id="g1" target="camera"/></bml>', "plain.xml")
+    assert [c.target for _, _, c in plain.constraints() if c.feedback_id == "b:g1:end"] == [(0.0, -2.0, 0.73)]
+    script = bml.parse(f'<bml {ns} id="b"><headDirectionShift id="d1" target="user" start="0"/>'
+                       '<head id="h1" lexeme="NOD" start="1"/></bml>', "head.xml")
+    nod = [c.target for _, _, c in script.constraints() if c.feedback_id and c.feedback_id.startswith("b:h1:")]
+    assert all(abs(t[1] + 1.5) < 1e-6 for t in nod)  # about the user 1.5 m ahead, not at 2 m
+    assert min(t[2] for t in nod) < 0.7 - 0.2  # and down: a nod

@@ -365,3 +365,12 @@ def test_a_pre_1_0_agent_per_behaviour_is_performed_by_that_character():
     with pytest.raises(ScriptError) as error:
         realizer_.submit(embots.replace("Bea", "Nobody"), "nobody.xml")
     assert "Nobody" in str(error.value) and "Bea" in str(error.value)
+
+
+def test_a_gaze_shift_stays_the_default_for_later_blocks():
+    engine, realizer_, _ = realizer()
+    realizer_.submit(f'<bml {NS} id="b1"><gazeShift id="s1" target="user"/></bml>')
+    run(engine, 1.0)
+    realizer_.submit(f'<bml {NS} id="b2"><gaze id="g1" target="camera"/></bml>')
+    back = [c.target for _, _, c in realizer_.compiled["b2"].constraints() if c.feedback_id == "b2:g1:end"]
+    assert back == [(0.0, -1.5, 0.7)]

@@ -50,8 +50,10 @@ REST_POSE = "neutral"
 
 def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tuple] | None = None,
                   character: str | None = None, elements: Mapping[str, object] | None = None,
-                  body: Body | None = None, tracking: bool = False) -> tuple[d.Script, list[d.Diagnostic]]:
-    """The description of a solved block, and what could not be realized (warnings). ``tracking``:
+                  body: Body | None = None, tracking: bool = False,
+                  looking: Attention | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
+    """The description of a solved block, and what could not be realized (warnings). ``looking``:
+    the gaze and head defaults it starts with (earlier blocks' shifts). ``tracking``:
     a BMLRealizer follows dynamic gazes' targets (else they look where the target is now). ``targets``:
     the gaze and pointing targets by name (default: the built-in ones, :mod:`.targets`); ``elements``: the extension handlers;
     ``body``: the character's shoulders and arm length (default: the default character's)."""
@@ -63,11 +65,13 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
     sequences, diagnostics = [], []
     body = body or Body()
     standing, _ = locomotion.grounds(schedule, targets, lexicon, body.ground, body.leg)
+    looks, _ = attention(schedule, targets, looking or Attention())
+    made = []
     for b in schedule.realized:
         times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
         try:
             keys = _keys(b, times, lexicon, targets, schedule, elements, attrs.evolve(body, ground=standing[b.id]),
-                         tracking)
+                         tracking, looks[b.id])
         except LookupError as error:
             diagnostics.append(d.Diagnostic("warning", b.location or block.location, str(error)))
             continue
@@ -75,6 +79,8 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
             diagnostics.append(d.Diagnostic("warning", b.location or block.location,
                                             f"[BEHAVIOR_TYPE_NOT_SUPPORTED] <{b.kind}> is timed but not realized yet"))
             continue
+        made.append((b, times, keys))
+    for b, times, keys in _share_channels(made, diagnostics, block.location):
         if b.kind in ("posture", "postureShift"):
             diagnostics += [d.Diagnostic("warning", b.location or block.location, m)
                             for m in locomotion.posture_problems(b, lexicon)]
@@ -101,6 +107,52 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
                 diagnostics.append(d.Diagnostic("warning", b.location or block.location, note))
         sequences.append(sequence)
     return d.Script(tuple(sequences), source=block.source), diagnostics
+
+
+#: What a behaviour needs to itself: two at once on one of these, the later one wins.
+CHANNEL_OF_GROUP = {"rarm": "the right arm", "rhand": "the right arm", "larm": "the left arm", "lhand": "the left arm"}
+CHANNEL_OF_KIND = {"head": "the head", "headDirectionShift": "the head", "gaze": "the gaze", "gazeShift": "the gaze"}
+
+
+def _channels(b: Behaviour, keys) -> set[str]:
+    if b.kind in CHANNEL_OF_KIND:
+        return {CHANNEL_OF_KIND[b.kind]}
+    if b.kind in ("gesture", "pointing"):
+        return {CHANNEL_OF_GROUP[c.body_group] for _, _, constraints in keys for c in constraints
+                if getattr(c, "body_group", None) in CHANNEL_OF_GROUP}
+    return set()
+
+
+def _share_channels(made: list, diagnostics: list, where) -> list:
+    """Behaviours that need the same channel (an arm, the head, the gaze): where two overlap, the
+    later one (by start, then as written) wins — the earlier one's key poses from the later's start
+    on are left out, with one warning naming both; where the pause between them is shorter than the
+    earlier's retraction and the later's preparation, the earlier holds its relax pose instead of
+    returning to rest (co-articulation)."""
+    keys = {b.id: list(k) for b, _, k in made}
+    order = {b.id: n for n, (b, _, _) in enumerate(made)}
+    users: dict[str, list] = {}
+    for b, times, k in made:
+        for channel in _channels(b, k):
+            users.setdefault(channel, []).append((times.get("start", 0.0), order[b.id], b, times))
+    warned = set()
+    for channel, listed in users.items():
+        listed.sort(key=lambda u: (u[0], u[1]))
+        for (_, _, first, early), (start, _, later, late) in zip(listed, listed[1:]):
+            end = early.get("end", start)
+            if start < end - 1e-6:
+                keys[first.id] = [k for k in keys[first.id] if k[0] <= start + 1e-6]
+                if (first.id, later.id) not in warned:
+                    warned.add((first.id, later.id))
+                    diagnostics.append(d.Diagnostic("warning", later.location or where, (
+                        f"[IMPOSSIBLE_TO_SCHEDULE] {later.kind} '{later.id}' takes {channel} from {first.kind} "
+                        f"'{first.id}' at {max(start, 0.0):.3f} s: '{first.id}' stops there (the later one wins)")))
+            elif "relax" in early and "ready" in late and \
+                    start - early["relax"] < (end - early["relax"]) + (late["ready"] - start):
+                relaxed = next((c for t, sync, c in keys[first.id] if sync == "relax"), None)
+                if relaxed is not None:  # hold the relax pose: no rest in between
+                    keys[first.id] = [(t, sync, relaxed if sync == "end" else c) for t, sync, c in keys[first.id]]
+    return [(b, times, keys[b.id]) for b, times, _ in made]
 
 
 def _number(text) -> float:
@@ -261,7 +313,8 @@ def _same_kind(c, others) -> bool:
 
 
 def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, elements, body: Body,
-          tracking: bool = False):
+          tracking: bool = False, looking: Attention = None):
+    looking = looking or Attention()
     kind = b.kind
     if inline.script_of(b) is not None:  # inline EMBRScript, as written (its targets are the script's)
         return inline.keys(b, times, b.syncs)
@@ -271,9 +324,11 @@ def _keys(b: Behaviour, times, lexicon: Lexicon, targets, schedule: Schedule, el
     if kind == "gesture":
         return [(t, sync, body.ground.apply(c)) for t, sync, c in _gesture(b, times, lexicon, body)]
     if kind == "head":
+        if looking.head is not None:  # around the headDirectionShift's point (a place in the scene)
+            return _head(b, times, lexicon, looking.head)
         return [(t, sync, body.ground.apply(c)) for t, sync, c in _head(b, times, lexicon)]
     if kind in ("gaze", "gazeShift"):
-        return _gaze(b, times, targets, body.ground, tracking)
+        return _gaze(b, times, targets, body.ground, tracking, looking.gaze)
     if kind == "pointing":
         return _pointing(b, times, targets, body)
     if kind in ("faceLexeme", "faceFacs", "faceShift"):
@@ -310,15 +365,17 @@ def _gesture(b: Behaviour, times, lexicon: Lexicon, body: Body):
     return keys
 
 
-def _head(b: Behaviour, times, lexicon: Lexicon):
+def _head(b: Behaviour, times, lexicon: Lexicon, facing=None):
     """The entry's look-at keys, scaled by ``amount``, its stroke repeated ``repetition`` times
-    between the solved stroke and strokeEnd."""
+    between the solved stroke and strokeEnd; made around ``facing`` (a headDirectionShift's point:
+    the entry's offsets from straight ahead turned and scaled onto it), else straight ahead."""
     entry = lexicon.find("head", b.attributes["lexeme"])
     neutral = getattr(lexicon, "neutral", (0.0, -2.0, 0.73))
     amount = float(b.attributes.get("amount", 1.0) or 1.0)
+    onto = _around(neutral, facing) if facing is not None else (lambda p: p)
 
     def look(target):
-        return (d.LookAtConstraint("headNeck", tuple(n + (t - n) * amount for n, t in zip(neutral, target))),)
+        return (d.LookAtConstraint("headNeck", onto(tuple(n + (t - n) * amount for n, t in zip(neutral, target)))),)
 
     keys = [(times[s], s, look(neutral)) for s in ("ready", "strokeStart") if s in times]
     repetition = max(int(float(b.attributes.get("repetition", 1) or 1)), 1)
@@ -357,17 +414,70 @@ def dynamic(b: Behaviour) -> bool:
     return b.kind == "gaze" and (b.attributes.get(f"{{{BMLT}}}dynamic") or "").strip().lower() == "true"
 
 
-def _gaze(b: Behaviour, times, targets, ground: Ground, tracking: bool = False):
-    """Look at the target from ready to relax, back ahead by end (gazeShift: stays). A dynamic
-    gaze, when ``tracking`` (a BMLRealizer follows the target), only gets there by ready."""
+@attrs.frozen
+class Attention:
+    """Where the character looks by default: the last ``gazeShift``'s point (a gaze returns there)
+    and the last ``headDirectionShift``'s (head movements are made around it); None: straight ahead."""
+
+    gaze: tuple[float, float, float] | None = None
+    head: tuple[float, float, float] | None = None
+
+
+def attention(schedule: Schedule, targets, start: Attention = Attention()) -> tuple[dict[str, Attention], Attention]:
+    """The defaults as each behaviour of a solved block starts (a gazeShift's from its end, a
+    headDirectionShift's from its stroke), and after the block."""
+    changes = []
+    for b in schedule.realized:
+        try:
+            if b.kind == "gazeShift":
+                changes.append((schedule.time(b.id, "end"), b.id, "gaze", gaze_point(b, targets)[1]))
+            elif b.kind == "headDirectionShift" and b.attributes.get("target") in targets:
+                changes.append((schedule.time(b.id, "stroke"), b.id, "head", tuple(targets[b.attributes["target"]])))
+        except (LookupError, KeyError):
+            continue
+    changes.sort(key=lambda c: c[0])
+
+    def at(t: float, excluding: str = "") -> Attention:
+        found = start
+        for when, owner, field, point in changes:
+            if when <= t + 1e-6 and owner != excluding:
+                found = attrs.evolve(found, **{field: point})
+        return found
+    found = {b.id: at(schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0, b.id)
+             for b in schedule.realized}
+    return found, at(math.inf)
+
+
+def _gaze(b: Behaviour, times, targets, ground: Ground, tracking: bool = False, default=None):
+    """Look at the target from ready to relax, back by end to the gazeShift default (``default``,
+    else straight ahead); gazeShift: stays. A dynamic gaze, when ``tracking`` (a BMLRealizer follows
+    the target), only gets there by ready."""
     group, target = gaze_point(b, targets)
     looking = (d.LookAtConstraint(group, target),)
-    ahead = (d.LookAtConstraint(group, ground.point(TARGETS["ahead"])),)
+    ahead = (d.LookAtConstraint(group, default or ground.point(TARGETS["ahead"])),)
     if tracking and dynamic(b):
         return [(times["ready"], "ready", looking)]
     if b.kind == "gazeShift":
         return [(times["end"], "end", looking)]
     return [(times["ready"], "ready", looking), (times["relax"], "relax", looking), (times["end"], "end", ahead)]
+
+
+EYES = (0.0, 0.0, 0.73)  # roughly where the default character's eyes are: what head offsets turn about
+
+
+def _around(neutral, facing):
+    """Points given about ``neutral`` (straight ahead) moved about ``facing``: turned by the yaw
+    between the two directions from the eyes and scaled by their distances."""
+    ahead = [n - e for n, e in zip(neutral, EYES)]
+    toward = [f - e for f, e in zip(facing, EYES)]
+    yaw = math.atan2(toward[0], -toward[1]) - math.atan2(ahead[0], -ahead[1])
+    scale = math.hypot(*toward) / max(math.hypot(*ahead), 1e-6)
+    c, s = math.cos(yaw), math.sin(yaw)
+
+    def moved(p):
+        x, y, z = ((a - n) * scale for a, n in zip(p, neutral))
+        return (round(facing[0] + x * c - y * s, 6), round(facing[1] + x * s + y * c, 6), round(facing[2] + z, 6))
+    return moved
 
 
 def _head_direction(b, times, targets):
@@ -448,7 +558,7 @@ class Body:
 
 def _pointing(b: Behaviour, times, targets, body: Body):
     """The index finger toward the target: the hand on the line from the shoulder to it, at a
-    comfortable reach; the eyes look at it from the stroke to relax."""
+    comfortable reach, its fingers along that line; the eyes look at it from the stroke to relax."""
     name = b.attributes.get("target", "")
     if name not in targets:
         raise LookupError(f"[NO_SUCH_TARGET] pointing '{b.id}': no target '{name}' "
@@ -465,7 +575,9 @@ def _pointing(b: Behaviour, times, targets, body: Body):
         length = math.sqrt(sum(x * x for x in direction)) or 1.0
         point = tuple(s + x / length * reach for s, x in zip(shoulder, direction))
         halfway = tuple(s + x / length * reach * 0.6 for s, x in zip(shoulder, direction))
-        stroke += [d.PositionConstraint(arm, hand, point), d.PoseTarget(hand, "hands_index")]
+        along = tuple(round(x / length, 6) for x in direction)  # the index finger (the hand's Y) toward it
+        stroke += [d.PositionConstraint(arm, hand, point), d.OrientationConstraint(arm, hand, along, d.AXES["Yaxis"]),
+                   d.PoseTarget(hand, "hands_index")]
         ready += [d.PositionConstraint(arm, hand, halfway), d.PoseTarget(hand, "hands_index")]
         rest += [d.PoseTarget(arm, REST_POSE), d.PoseTarget(hand, REST_POSE)]
     eyes = (d.LookAtConstraint("eyes", tuple(target)),)

@@ -34,7 +34,7 @@ from lxml import etree
 
 from embr_kernel import description as d
 
-from .compile import Body, compile_block, dynamic, face_change, gaze_point, head_change
+from .compile import Attention, Body, attention, compile_block, dynamic, face_change, gaze_point, head_change
 from .locomotion import Ground, grounds
 from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
@@ -98,6 +98,7 @@ class BMLRealizer:
         self._by_sequence: dict[int, BlockState] = {}
         self._actions: dict[str, tuple] = {}  # start feedback id → (act, behaviour, block id)
         self._results: dict[str, object] = {}  # block id → its Schedule
+        self._looks: dict[str, object] = {}  # character → its gaze and head defaults (compile.Attention)
         self._tracks: dict[str, tuple] = {}  # dynamic gaze step marker (or its relax) → (state, gaze, reach)
         #: character → (block id, when it ends, where it leaves the body): for blocks that follow it
         self._grounds: dict[str, tuple] = {}
@@ -117,7 +118,7 @@ class BMLRealizer:
         refused."""
         from embr_kernel.errors import ScriptError
         blocks, diagnostics = read(text, source, self.elements)
-        ready, grounds_now = [], dict(self._grounds)
+        ready, grounds_now, looks_now = [], dict(self._grounds), dict(self._looks)
         for block in blocks:
             character = self._character(block)
             offset, notes = self._when(block, character)
@@ -134,8 +135,10 @@ class BMLRealizer:
                                   self.elements, targets, body.ground)
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
+            looking = looks_now.get(character, Attention())
             script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body,
-                                             tracking=True)
+                                             tracking=True, looking=looking)
+            looks_now[character] = attention(result, targets, looking)[1]
             script = self._performers(script, block, diagnostics)
             _, after = grounds(result, targets, self.lexicon, body.ground, body.leg)
             if after != body.ground:
@@ -148,7 +151,7 @@ class BMLRealizer:
                 errors = list(self.engine.plan(script).errors)
                 if errors:
                     raise ScriptError(diagnostics + errors)
-        self._grounds = grounds_now  # nothing was refused
+        self._grounds, self._looks = grounds_now, looks_now  # nothing was refused
         for result, script, character in ready:
             if _preplanned(result.block):
                 self.prepared[result.block.id] = Prepared(result, script, character)

@@ -687,3 +687,52 @@ def test_a_gaze_returns_to_the_gaze_shift_default_and_heads_move_about_the_head_
     nod = [c.target for _, _, c in script.constraints() if c.feedback_id and c.feedback_id.startswith("b:h1:")]
     assert all(abs(t[1] + 1.5) < 1e-6 for t in nod)  # about the user 1.5 m ahead, not at 2 m
     assert min(t[2] for t in nod) < 0.7 - 0.2  # and down: a nod
+
+
+def test_lexicon_entries_bound_their_phases_and_may_give_the_left_hand_its_own_keys(tmp_path):
+    mine = tmp_path / "mine.toml"
+    mine.write_text('''
+[gesture.SLOW_STROKE]
+hands = "RH"
+syncs = { ready = 0.3, strokeStart = 0.35, stroke = 0.85, strokeEnd = 0.95, relax = 1.0, end = 1.4 }
+min = { stroke = 0.4 }
+max = { stroke = 0.45 }
+
+[[gesture.SLOW_STROKE.key]]
+sync = "stroke"
+embr = """
+BEGIN POSITION_CONSTRAINT
+  BODY_GROUP:rarm
+  JOINT:rhand
+  TARGET:-0.2;-0.3;0.25
+END
+"""
+
+[[gesture.SLOW_STROKE.left]]
+sync = "stroke"
+embr = """
+BEGIN POSITION_CONSTRAINT
+  BODY_GROUP:larm
+  JOINT:lhand
+  TARGET:0.1;-0.35;0.4
+END
+"""
+''')
+    lexicon = bml.Lexicon([mine])
+    ns = 'xmlns="http://www.bml-initiative.org/bml/bml-1.0"'
+
+    def solved(constraint: str):
+        text = (f'<bml {ns} id="b"><speech id="s1"><text>One <sync id="a"/>two three four <sync id="b"/>five.</text>'
+                f'</speech><gesture id="g1" lexeme="SLOW_STROKE" {constraint}/></bml>')
+        (schedule,), diagnostics = bml.solve_text(text, "mine.xml", lexicon)
+        return schedule, [x.message for x in diagnostics]
+
+    schedule, _ = solved('stroke="s1:b"')  # its nominal stroke (0.5 s) is longer than its max
+    assert schedule.time("g1", "stroke") - schedule.time("g1", "strokeStart") == pytest.approx(0.45, abs=1e-6)
+    schedule, messages = solved('strokeStart="s1:a" stroke="s1:a+0.1"')  # far shorter than its min
+    assert "g1" not in {b.id for b in schedule.realized}
+    assert any("g1: strokeStart → stroke ≥ 0.4 s" in m or "'g1' is dropped" in m for m in messages)
+    left = bml.parse(f'<bml {ns} id="b"><gesture id="g1" lexeme="SLOW_STROKE" mode="LEFT_HAND"/></bml>', "l.xml",
+                     lexicon)
+    targets = [c.target for _, _, c in left.constraints() if isinstance(c, d.PositionConstraint)]
+    assert targets[0] == (0.1, -0.35, 0.4)  # its own, not the right hand's mirrored

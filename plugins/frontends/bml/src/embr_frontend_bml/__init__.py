@@ -253,9 +253,13 @@ def register_commands(cli):
             click.echo(f"{kind} {entry.name}")
             if kind == "gesture":
                 click.echo(f"  hands {entry.hands}; syncs {dict(entry.syncs)}; {entry.description}")
-                for key in entry.keys:
-                    click.echo(f"  at {key.sync}:")
-                    constraints(key.constraints)
+                for label, table in (("least", entry.shortest), ("most", entry.longest)):
+                    if table:
+                        click.echo(f"  {label} seconds of the phase ending at: {dict(table)}")
+                for side, keys in (("", entry.keys), (" (left hand)", entry.left)):
+                    for key in keys:
+                        click.echo(f"  at {key.sync}{side}:")
+                        constraints(key.constraints)
             elif kind == "stance":
                 click.echo(f"  root displaced {list(entry.target)} m, leaning {entry.lean:g}°; {entry.description}")
             elif kind == "pose":

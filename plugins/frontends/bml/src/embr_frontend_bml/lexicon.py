@@ -37,14 +37,20 @@ class Gesture:
     description: str = ""
     expressivity: Mapping[str, float] = attrs.field(factory=dict)
     source: str = ""
+    left: tuple[GestureKey, ...] = ()  # the left hand's own key poses (default: the right's, mirrored)
+    shortest: Mapping[str, float] = attrs.field(factory=dict)  # sync → least seconds of the phase ending there
+    longest: Mapping[str, float] = attrs.field(factory=dict)  # sync → most seconds of the phase ending there
 
     def for_hands(self, mode: str | None) -> tuple[GestureKey, ...]:
         """The key poses for ``mode`` (BML's LEFT_HAND, RIGHT_HAND, BOTH_HANDS; default: the entry's)."""
         mode = (mode or {"LH": "LEFT_HAND", "2H": "BOTH_HANDS"}.get(self.hands, "RIGHT_HAND")).upper()
+        left = self.left or tuple(GestureKey(k.sync, tuple(mirror(c) for c in k.constraints)) for k in self.keys)
         if mode == "LEFT_HAND":
-            return tuple(GestureKey(k.sync, tuple(mirror(c) for c in k.constraints)) for k in self.keys)
+            return left
         if mode == "BOTH_HANDS":
-            return tuple(GestureKey(k.sync, k.constraints + tuple(mirror(c) for c in k.constraints)) for k in self.keys)
+            by_sync = {k.sync: k.constraints for k in left}
+            return tuple(GestureKey(k.sync, k.constraints + by_sync.get(k.sync, ())) for k in self.keys) + tuple(
+                k for k in left if k.sync not in {r.sync for r in self.keys})
         return self.keys
 
 
@@ -55,6 +61,8 @@ class HeadMovement:
     keys: tuple[tuple[str, tuple[float, float, float]], ...]  # (sync, look-at target)
     period: float
     description: str = ""
+    shortest: Mapping[str, float] = attrs.field(factory=dict)
+    longest: Mapping[str, float] = attrs.field(factory=dict)
 
 
 @attrs.frozen
@@ -132,15 +140,17 @@ class Lexicon:
         except (OSError, tomllib.TOMLDecodeError) as error:
             raise EmbrError(f"{path}: cannot read the lexicon: {error}") from None
         for name, entry in data.get("gesture", {}).items():
-            keys = tuple(GestureKey(k["sync"], _constraints(k["embr"], f"{path}: gesture {name}"))
-                         for k in entry.get("key", ()))
+            keys, left = (tuple(GestureKey(k["sync"], _constraints(k["embr"], f"{path}: gesture {name}"))
+                                for k in entry.get(field, ())) for field in ("key", "left"))
             self._add("gesture", name, entry.get("aliases", ()), Gesture(
                 name, entry.get("hands", "RH"), dict(entry["syncs"]), keys, entry.get("description", ""),
-                dict(entry.get("expressivity", {})), str(path)), self.gestures)
+                dict(entry.get("expressivity", {})), str(path), left, *_limits(entry, f"{path}: gesture {name}")),
+                self.gestures)
         for name, entry in data.get("head", {}).items():
             self._add("head", name, entry.get("aliases", ()), HeadMovement(
                 name, dict(entry["syncs"]), tuple((k["sync"], tuple(k["target"])) for k in entry["keys"]),
-                float(entry.get("period", 0.4)), entry.get("description", "")), self.heads)
+                float(entry.get("period", 0.4)), entry.get("description", ""),
+                *_limits(entry, f"{path}: head {name}")), self.heads)
         for name, entry in data.get("face", {}).items():
             self._add("face", name, entry.get("aliases", ()), Face(name, dict(entry.get("morphs", {}))), self.faces)
         for name, entry in data.get("stance", {}).items():
@@ -170,6 +180,18 @@ class Lexicon:
             known = [n for k, n in self.names if k == kind]
             raise LookupError(f"unknown {kind} lexeme '{name}'{did_you_mean(name.lower(), known)}")
         return table[real]
+
+
+def _limits(entry, where: str) -> tuple[dict[str, float], dict[str, float]]:
+    """An entry's ``min`` and ``max`` tables: seconds of the phase that ends at each sync named."""
+    found = []
+    for field in ("min", "max"):
+        table = entry.get(field, {})
+        try:
+            found.append({str(s): float(v) for s, v in table.items()})
+        except (AttributeError, TypeError, ValueError):
+            raise EmbrError(f"{where}: {field} must map syncs to seconds, e.g. {{ stroke = 0.15 }}") from None
+    return found[0], found[1]
 
 
 def _constraints(text: str, where: str) -> tuple:

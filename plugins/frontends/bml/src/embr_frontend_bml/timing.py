@@ -131,6 +131,17 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
     return {"start": 0.0, **syncs}
 
 
+def limits(behaviour: Behaviour, lexicon: Lexicon) -> tuple[Mapping[str, float], Mapping[str, float]]:
+    """The lexicon entry's least and most seconds of the phases ending at its syncs (gestures, heads)."""
+    if behaviour.kind in ("gesture", "head"):
+        try:
+            entry = lexicon.find(behaviour.kind, behaviour.attributes.get("lexeme", ""))
+            return entry.shortest, entry.longest
+        except LookupError:
+            pass
+    return {}, {}
+
+
 def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
              other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None,
              elements: Mapping[str, object] | None = None, targets=None, ground=None) -> Schedule:
@@ -176,7 +187,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
 
     while True:  # drop what cannot be scheduled, then solve what is left
         active = [b for b in block.behaviours if b.id in syncs and b.id not in dropped]
-        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {}, periods)
+        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {}, periods, lexicon)
         if any(b.required and b.id in dropped for b in block.behaviours):
             failed = [b for b in block.behaviours if b.required and b.id in dropped]
             _report(diagnostics, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
@@ -211,13 +222,14 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     return Schedule(block, result, tuple(active), dropped, plans, tuple(differences), tuple(diagnostics))
 
 
-def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods):
+def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods, lexicon):
     differences: list[Difference] = []
     phases: list[Phase] = []
     known = {b.id: b for b in active}
     for b in active:
         names = list(syncs[b.id])
         order = [s for s in b.syncs if s in syncs[b.id]]
+        least, most = limits(b, lexicon)
         for s in names:  # no sync before the block's start
             differences.append(Difference(var(b.id, s), ORIGIN, 0.0, f"{b.id}:{s} ≥ 0"))
         for first, second in zip(order, order[1:]):
@@ -230,9 +242,13 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
                 hold = (first, second) in HOLDS or (first, second) in CHEAP_PHASES or b.kind == "wait" or b.kind.startswith("{")
                 weight = GESTURE_WEIGHTS.get((first, second), CHEAP if hold else SOFT)
                 phases.append(Phase(var(b.id, first), var(b.id, second), span, weight))
-                if not hold and span > 0:  # a motion takes at least half its nominal time
-                    differences.append(Difference(var(b.id, second), var(b.id, first), -SHORTEST * span,
-                                                  f"{b.id}: {first} → {second} ≥ {SHORTEST * span:.3g} s"))
+                shortest = least.get(second, SHORTEST * span if not hold else 0.0)
+                if shortest > 0:  # a motion takes at least half its nominal time (or its entry's min)
+                    differences.append(Difference(var(b.id, second), var(b.id, first), -shortest,
+                                                  f"{b.id}: {first} → {second} ≥ {shortest:.3g} s"))
+                if second in most:  # and at most its entry's max
+                    differences.append(Difference(var(b.id, first), var(b.id, second), most[second],
+                                                  f"{b.id}: {first} → {second} ≤ {most[second]:.3g} s"))
         for sync, ref in b.refs.items():
             target = _resolve(ref, b, known, syncs, dropped, problem, block, other_blocks, periods)
             if target is None:

@@ -689,6 +689,12 @@ def test_a_gaze_returns_to_the_gaze_shift_default_and_heads_move_about_the_head_
     assert min(t[2] for t in nod) < 0.7 - 0.2  # and down: a nod
 
 
+def hand_key(entry: str, field: str, group: str, joint: str, target: str) -> str:
+    """A lexicon key pose (TOML) reaching ``target`` at the stroke."""
+    return (f'\n[[gesture.{entry}.{field}]]\nsync = "stroke"\nembr = """\nBEGIN POSITION_CONSTRAINT\n'
+            f'  BODY_GROUP:{group}\n  JOINT:{joint}\n  TARGET:{target}\nEND\n"""\n')
+
+
 def test_lexicon_entries_bound_their_phases_and_may_give_the_left_hand_its_own_keys(tmp_path):
     mine = tmp_path / "mine.toml"
     mine.write_text('''
@@ -698,26 +704,8 @@ syncs = { ready = 0.3, strokeStart = 0.35, stroke = 0.85, strokeEnd = 0.95, rela
 min = { stroke = 0.4 }
 max = { stroke = 0.45 }
 
-[[gesture.SLOW_STROKE.key]]
-sync = "stroke"
-embr = """
-BEGIN POSITION_CONSTRAINT
-  BODY_GROUP:rarm
-  JOINT:rhand
-  TARGET:-0.2;-0.3;0.25
-END
-"""
-
-[[gesture.SLOW_STROKE.left]]
-sync = "stroke"
-embr = """
-BEGIN POSITION_CONSTRAINT
-  BODY_GROUP:larm
-  JOINT:lhand
-  TARGET:0.1;-0.35;0.4
-END
-"""
-''')
+''' + hand_key("SLOW_STROKE", "key", "rarm", "rhand", "-0.2;-0.3;0.25") +
+                    hand_key("SLOW_STROKE", "left", "larm", "lhand", "0.1;-0.35;0.4"))
     lexicon = bml.Lexicon([mine])
     ns = 'xmlns="http://www.bml-initiative.org/bml/bml-1.0"'
 

@@ -374,3 +374,24 @@ def test_a_gaze_shift_stays_the_default_for_later_blocks():
     realizer_.submit(f'<bml {NS} id="b2"><gaze id="g1" target="camera"/></bml>')
     back = [c.target for _, _, c in realizer_.compiled["b2"].constraints() if c.feedback_id == "b2:g1:end"]
     assert back == [(0.0, -1.5, 0.7)]
+
+
+def test_speech_timed_by_the_text_estimate_is_said_once_and_plans_are_asked_for_once():
+    from embr_kernel.speech import estimate
+    engine, realizer_, messages = realizer()
+    text = f'<bml {NS} id="b1"><speech id="s1"><text>Hello there.</text></speech></bml>'
+    realizer_.submit(text)
+    realizer_.submit(text.replace("b1", "b2"))
+    said = [m for m in messages if etree.QName(m).localname == "warningFeedback" and m.get("type") == "SPEECH_ESTIMATED"]
+    assert len(said) == 1
+    asked = []
+
+    def planner(request):
+        asked.append(request)
+        return estimate(request)
+    two = (f'<bml {NS} id="b3"><speech id="s1"><text>One two.</text></speech>'
+           '<speech id="s2" start="s1:end"><text>Three four.</text></speech></bml>')
+    (schedule,), _ = bml.solve_text(two, "two.xml", planner=planner)
+    bml.solve_text(two, "two.xml", planner=planner)
+    assert len(asked) == 2 and {r.text for r in asked} == {"One two.", "Three four."}  # each once, not per solve
+    assert schedule.time("s2", "start") == pytest.approx(schedule.time("s1", "end"))

@@ -33,6 +33,7 @@ import attrs
 from lxml import etree
 
 from embr_kernel import description as d
+from embr_kernel.speech import estimate
 
 from .compile import Attention, Body, attention, compile_block, dynamic, face_change, gaze_point, head_change
 from .locomotion import Ground, grounds
@@ -80,8 +81,6 @@ class BMLRealizer:
         """``planner``: a speech planner's ``plan`` (default: the first the engine's kernel has
         registered, else the text estimate); ``targets``: ``{name: (x, y, z)}`` besides the scene's
         (:mod:`.targets`); ``lexicon``: default the built-in one with the plugins' lexicon files."""
-        from embr_kernel.speech import estimate
-
         from .extensions import handlers, lexicon_files
         extensions = engine.kernel.extensions_of("bml")
         self.engine, self.fade = engine, fade
@@ -98,6 +97,7 @@ class BMLRealizer:
         self._by_sequence: dict[int, BlockState] = {}
         self._actions: dict[str, tuple] = {}  # start feedback id → (act, behaviour, block id)
         self._results: dict[str, object] = {}  # block id → its Schedule
+        self._estimated = False  # the text estimate has been warned about
         self._looks: dict[str, object] = {}  # character → its gaze and head defaults (compile.Attention)
         self._tracks: dict[str, tuple] = {}  # dynamic gaze step marker (or its relax) → (state, gaze, reach)
         #: character → (block id, when it ends, where it leaves the body): for blocks that follow it
@@ -159,6 +159,11 @@ class BMLRealizer:
             else:
                 offset, _ = self._when(result.block, character)
                 self._launch(result, script, character, offset)
+        if self.planner is estimate and not self._estimated and any(
+                b.kind == "speech" for r, _, _ in ready for b in r.realized):
+            self._estimated = True  # said once: every speech is timed so until a planner is installed
+            self._warn("[SPEECH_ESTIMATED] no speech planner is installed: speech is timed by the text estimate "
+                       "(word lengths from letters, coarse visemes) and has no audio", source)
         for x in diagnostics:
             self._warn(x.message, x.location)
         return diagnostics

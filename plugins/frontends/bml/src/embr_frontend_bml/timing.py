@@ -16,6 +16,7 @@ fails the block, naming each constraint on the cycle with its place.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Mapping
 
 import attrs
@@ -131,6 +132,36 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
     return {"start": 0.0, **syncs}
 
 
+_PLANS: dict = {}  # (planner, request) → plan: plans are deterministic, so asked for once
+_PLANS_KEPT = 256
+_PLANS_LOCK = threading.Lock()
+
+
+def _plan(planner, request: SpeechRequest) -> SpeechPlan:
+    key = (planner, request)
+    with _PLANS_LOCK:
+        if key in _PLANS:
+            return _PLANS[key]
+    made = planner(request)
+    with _PLANS_LOCK:
+        if len(_PLANS) >= _PLANS_KEPT:
+            _PLANS.pop(next(iter(_PLANS)))
+        _PLANS[key] = made
+    return made
+
+
+def plan_speech(block: Block, planner) -> dict[str, SpeechPlan]:
+    """Every speech of ``block`` planned before solving — in parallel where there are several (a
+    voice may take a while) — and remembered (plans are deterministic)."""
+    requests = {b.id: SpeechRequest(b.text, tuple((s.id, s.offset) for s in b.speech_syncs), character=block.character)
+                for b in block.behaviours if b.kind == "speech"}
+    if len(requests) < 2 or planner is estimate:
+        return {i: _plan(planner, r) for i, r in requests.items()}
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(max_workers=min(8, len(requests))) as pool:
+        return dict(zip(requests, pool.map(lambda r: _plan(planner, r), requests.values())))
+
+
 def limits(behaviour: Behaviour, lexicon: Lexicon) -> tuple[Mapping[str, float], Mapping[str, float]]:
     """The lexicon entry's least and most seconds of the phases ending at its syncs (gestures, heads)."""
     if behaviour.kind in ("gesture", "head"):
@@ -153,8 +184,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     from .extensions import handlers
     elements = handlers() if elements is None else elements
     diagnostics: list[d.Diagnostic] = []
-    plans = {b.id: planner(SpeechRequest(b.text, tuple((s.id, s.offset) for s in b.speech_syncs)))
-             for b in block.behaviours if b.kind == "speech"}
+    plans = plan_speech(block, planner)
     syncs: dict[str, dict[str, float]] = {}
     dropped: dict[str, str] = {}
     periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n

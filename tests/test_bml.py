@@ -724,3 +724,14 @@ max = { stroke = 0.45 }
                      lexicon)
     targets = [c.target for _, _, c in left.constraints() if isinstance(c, d.PositionConstraint)]
     assert targets[0] == (0.1, -0.35, 0.4)  # its own, not the right hand's mirrored
+
+
+def test_lexicon_phase_bounds_are_checked_when_read(tmp_path):
+    from embr_kernel.errors import EmbrError
+    base = '[gesture.X]\nsyncs = { ready = 0.3, strokeStart = 0.35, stroke = 0.6, strokeEnd = 0.7, relax = 0.8, end = 1.2 }\n'
+    for bounds, wanted in (("min = { strok = 0.1 }", "did you mean"), ("max = { stroke = nan }", "0 or more"),
+                           ("min = { stroke = 0.5 }\nmax = { stroke = 0.2 }", "more than max")):
+        path = tmp_path / "bad.toml"
+        path.write_text(base + bounds + "\n")
+        with pytest.raises(EmbrError, match=wanted):
+            bml.Lexicon([path])

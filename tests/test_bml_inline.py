@@ -132,3 +132,29 @@ def test_bml_with_inline_embrscript_is_claimed_by_the_bml_front_end_only(tmp_pat
     assert choose_frontend(kernel.frontends, "inline.xml", text(SCRIPT)).name == "bml"
     with pytest.raises(ScriptError):
         bml.parse(text(SCRIPT).replace("</embr:script>", ""), "unclosed.xml")
+
+
+def test_the_highest_priority_description_understood_is_the_one_used():
+    described = """  <gesture id="g1" lexeme="BEAT">
+    <description priority="{script}" type="application/x-embrscript">
+      BEGIN K_POSE_SEQUENCE
+        CHARACTER:Amber
+        START:+0
+        BEGIN K_POSE
+          TIME_POINT:+300
+          BEGIN POSITION_CONSTRAINT
+            BODY_GROUP:larm
+            JOINT:lhand
+            TARGET:0.2;-0.35;0.3
+            FEEDBACK_ID:stroke
+          END
+        END
+      END
+    </description>
+    <description priority="{greta}" type="gretabml"><SPC.value>0.5</SPC.value></description>
+  </gesture>
+"""
+    for script_priority, greta_priority, arm, nucleus in ((2, 1, "larm", False), (1, 2, "rarm", True)):
+        script = bml.parse(text(described.format(script=script_priority, greta=greta_priority)), "p.xml")
+        arms = {c.body_group for _, _, c in script.constraints() if isinstance(c, d.PositionConstraint)}
+        assert arms == {arm} and any(isinstance(i, d.Nucleus) for i in script.items) is nucleus

@@ -395,3 +395,53 @@ def test_speech_timed_by_the_text_estimate_is_said_once_and_plans_are_asked_for_
     bml.solve_text(two, "two.xml", planner=planner)
     assert len(asked) == 2 and {r.text for r in asked} == {"One two.", "Three four."}  # each once, not per solve
     assert schedule.time("s2", "start") == pytest.approx(schedule.time("s1", "end"))
+
+
+def test_speech_audio_from_a_planner_is_kept_with_its_start_for_the_bake(tmp_path):
+    import json
+
+    import attrs
+    from embr_kernel.default_plugins.engine_commands import write_feedback
+    from embr_kernel.engine import EventLog
+    from embr_kernel.speech import estimate
+    wav = b"RIFF\x24\x00\x00\x00WAVEfmt "  # what a voice would give (the bytes are passed on as they are)
+    engine, _, _ = realizer()
+    realizer_ = bml.BMLRealizer(engine, planner=lambda request: attrs.evolve(estimate(request), audio=wav))
+    realizer_.submit(f'<bml {NS} id="b1"><speech id="s1" start="0.5"><text>Hello there.</text></speech></bml>')
+    run_out(engine)
+    (said,) = realizer_.audio
+    assert (said.block, said.speech, said.audio) == ("b1", "s1", wav) and said.start == pytest.approx(0.5, abs=1 / FPS + 1e-6)
+    output = tmp_path / "out.npz"
+    written = write_feedback(EventLog(), [realizer_.feedback(), *realizer_.outputs()], output)
+    assert (tmp_path / "out.speech-b1-s1.wav").read_bytes() == wav and "out.speech.json" in written
+    (entry,) = json.loads((tmp_path / "out.speech.json").read_text())
+    assert entry["file"] == ".speech-b1-s1.wav" and entry["start"] == pytest.approx(0.5, abs=1 / FPS + 1e-6)
+
+
+def test_what_the_review_found_stays_fixed():
+    """Co-articulation keeps to the arm the later gesture takes; a behaviour whose channel is taken
+    before its first key pose still reports its syncs; a dynamic gaze stops following when another
+    gaze takes over; duplicate ids are refused."""
+    engine, realizer_, messages = realizer()
+    character = engine.instance("Amber").character
+    realizer_.submit(f'<bml {NS} id="b1"><gesture id="g1" lexeme="BEAT" mode="BOTH_HANDS" start="0"/>'
+                     '<gesture id="g2" lexeme="BEAT" mode="RIGHT_HAND" start="g1:end+0.1"/></bml>')
+    run_out(engine)
+    pose = engine.pose()
+    lhand = character.skeleton.world(pose.rotation, pose.translation)[0][character.joint("lhand")]
+    rest = character.rest_pose()
+    assert lhand == pytest.approx(character.skeleton.world(rest.rotation, rest.translation)[0][
+        character.joint("lhand")], abs=0.02)  # the left hand went back to rest
+    realizer_.submit(f'<bml {NS} id="b2"><gesture id="g1" lexeme="BEAT" start="0"/>'
+                     '<gesture id="g2" lexeme="BEAT" start="0"/></bml>')
+    run_out(engine)
+    assert {f"b2:g1:{s}" for s in ("start", "ready", "stroke", "end")} <= set(syncs(messages))
+    realizer_.set_target("fly", (-1.0, -2.0, 0.7))
+    realizer_.submit(f'<bml {NS} id="b3"><gaze id="g1" target="fly" bmlt:dynamic="true" start="0" ready="0.3" '
+                     'relax="3" end="3.3"/><gaze id="g2" target="camera" start="1" ready="1.3" relax="2.5" '
+                     'end="2.8"/></bml>')
+    run_out(engine)
+    assert not [fid for fid in realizer_._tracks if fid.startswith("b3:")]  # nothing left pending
+    diagnostics = bml.parse(f'<bml {NS} id="b4"><head id="h1" lexeme="NOD"/><head id="h1" lexeme="SHAKE"/></bml>',
+                            "dup.xml").warnings
+    assert any("'h1' is used twice" in x.message and x.severity == "error" for x in diagnostics)

@@ -28,7 +28,8 @@ class Frontend(Protocol):
     # Optional: ``feedback(script, events) -> (suffix, text) | None``, the language's own feedback
     # of a run (``embr bake`` writes it beside the track: BML's ``.bmlfeedback.xml``); and
     # ``session(engine)``, an object whose ``submit(text, source)`` schedules scripts among each
-    # other (BML's composition) and whose ``feedback()`` gives that run's feedback.
+    # other (BML's composition), whose ``feedback()`` gives that run's feedback and whose optional
+    # ``outputs()`` gives more files of the run, ``[(suffix, bytes), …]`` (BML: speech audio).
 
 
 def choose_frontend(frontends, source: str, text: str, name: str | None = None,

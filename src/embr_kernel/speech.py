@@ -58,7 +58,7 @@ class SpeechPlan:
     words: tuple[Word, ...] = ()
     phonemes: tuple[tuple[str, float, float], ...] = ()  # (symbol, start, end)
     visemes: tuple[Viseme, ...] = ()
-    audio: bytes | None = None
+    audio: bytes | None = None  # the speech as a WAV file, if the planner makes sound
     planner: str = "estimate"
 
 

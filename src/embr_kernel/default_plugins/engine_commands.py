@@ -34,7 +34,8 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     """(engine, Scene, EventLog, extra) of a script baked from time 0 — and of the ``later``
     scripts, ``(path, seconds)``, each submitted when the clock reaches its time. A front-end that
     offers ``session(engine)`` (BML: composition among blocks) gets the scripts through it.
-    ``extra`` is the front-end's own feedback for the run, ``(suffix, text)``, or None."""
+    ``extra`` is the front-end's own files of the run, ``[(suffix, text or bytes), …]``: its
+    feedback (``(suffix, text)``) and its session's ``outputs()``."""
     from embr_kernel.engine import EventLog
     from embr_kernel.engine.engine import SETTLE
     from embr_kernel.track import PoseTrack, Scene
@@ -79,10 +80,10 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in engine.instances.items()})
     language, session, script = first
     if session is not None and hasattr(session, "feedback"):
-        extra = session.feedback()
+        extra = [session.feedback(), *(session.outputs() if hasattr(session, "outputs") else ())]
     else:
-        extra = language.feedback(script, log.events) if hasattr(language, "feedback") else None
-    return engine, scene, log, extra
+        extra = [language.feedback(script, log.events)] if hasattr(language, "feedback") else []
+    return engine, scene, log, [e for e in extra if e is not None]
 
 
 def parse_later(values) -> list[tuple[Path, float]]:
@@ -102,15 +103,18 @@ def parse_later(values) -> list[tuple[Path, float]]:
 
 
 def write_feedback(log, extra, output: Path) -> str:
-    """The feedback files beside ``output``: the events as JSON lines, and the front-end's own."""
+    """The feedback files beside ``output``: the events as JSON lines, and the front-end's own
+    (text or bytes, each named by its suffix)."""
     log.write(feedback_path(output))
-    written = str(feedback_path(output))
-    if extra is not None:
-        suffix, text = extra
+    written = [str(feedback_path(output))]
+    for suffix, content in extra:
         path = output / f"feedback{suffix}" if output.suffix == "" else output.with_suffix(suffix)
-        path.write_text(text, encoding="utf-8")
-        written += f" and {path}"
-    return written
+        if isinstance(content, bytes):
+            path.write_bytes(content)
+        else:
+            path.write_text(content, encoding="utf-8")
+        written.append(str(path))
+    return ", ".join(written[:-1]) + " and " + written[-1] if len(written) > 1 else written[0]
 
 
 def feedback_path(output: Path) -> Path:
@@ -185,9 +189,10 @@ def perform_to_file(path: Path, output: Path, fps=None, duration=None, character
     _, scene, log, extra = bake_file(path, fps, duration, character, seed)
     render_scene(scene, output, None, renderer, size, camera)
     if feedback is not None:
-        if extra is not None and extra[0] == ".bmlfeedback.xml":
+        bml_feedback = next((text for suffix, text in extra if suffix == ".bmlfeedback.xml"), None)
+        if bml_feedback is not None:
             from lxml import etree
-            for message in etree.fromstring(extra[1].encode("utf-8")):
+            for message in etree.fromstring(bml_feedback.encode("utf-8")):
                 feedback(etree.tostring(message, encoding="unicode").strip())
         else:
             for event in log.events:

@@ -50,9 +50,10 @@ REST_POSE = "neutral"
 
 def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tuple] | None = None,
                   character: str | None = None, elements: Mapping[str, object] | None = None,
-                  body: Body | None = None, tracking: bool = False,
-                  looking: Attention | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
-    """The description of a solved block, and what could not be realized (warnings). ``looking``:
+                  body: Body | None = None, tracking: bool = False, looking: Attention | None = None,
+                  compiled: dict | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
+    """The description of a solved block, and what could not be realized (warnings). ``compiled``,
+    if given, gets each realized behaviour's id → when another took its channel (None: never). ``looking``:
     the gaze and head defaults it starts with (earlier blocks' shifts). ``tracking``:
     a BMLRealizer follows dynamic gazes' targets (else they look where the target is now). ``targets``:
     the gaze and pointing targets by name (default: the built-in ones, :mod:`.targets`); ``elements``: the extension handlers;
@@ -80,7 +81,10 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
                                             f"[BEHAVIOR_TYPE_NOT_SUPPORTED] <{b.kind}> is timed but not realized yet"))
             continue
         made.append((b, times, keys))
-    for b, times, keys in _share_channels(made, diagnostics, block.location):
+    cut: dict[str, float] = {}
+    for b, times, keys in _share_channels(made, diagnostics, block.location, cut):
+        if compiled is not None:
+            compiled[b.id] = cut.get(b.id)
         if b.kind in ("posture", "postureShift"):
             diagnostics += [d.Diagnostic("warning", b.location or block.location, m)
                             for m in locomotion.posture_problems(b, lexicon)]
@@ -123,36 +127,47 @@ def _channels(b: Behaviour, keys) -> set[str]:
     return set()
 
 
-def _share_channels(made: list, diagnostics: list, where) -> list:
+def _on(channel: str, c) -> bool:
+    """Whether constraint ``c`` drives ``channel`` (an arm's groups; all of a head or gaze behaviour's)."""
+    return channel in CHANNEL_OF_KIND.values() or CHANNEL_OF_GROUP.get(getattr(c, "body_group", None)) == channel
+
+
+def _share_channels(made: list, diagnostics: list, where, cut: dict | None = None) -> list:
     """Behaviours that need the same channel (an arm, the head, the gaze): where two overlap, the
-    later one (by start, then as written) wins — the earlier one's key poses from the later's start
-    on are left out, with one warning naming both; where the pause between them is shorter than the
-    earlier's retraction and the later's preparation, the earlier holds its relax pose instead of
-    returning to rest (co-articulation)."""
-    keys = {b.id: list(k) for b, _, k in made}
-    order = {b.id: n for n, (b, _, _) in enumerate(made)}
+    later one (by start, then as written) wins — the earlier one's constraints on that channel from
+    the later's start on are left out (``cut``: behaviour id → when), with one warning naming both;
+    where the pause between them is shorter than the earlier's retraction and the later's
+    preparation, the earlier holds its relax pose on that channel instead of returning to rest
+    (co-articulation)."""
+    keys = [list(k) for _, _, k in made]
     users: dict[str, list] = {}
-    for b, times, k in made:
+    for n, (b, times, k) in enumerate(made):
         for channel in _channels(b, k):
-            users.setdefault(channel, []).append((times.get("start", 0.0), order[b.id], b, times))
+            users.setdefault(channel, []).append((times.get("start", 0.0), n))
     warned = set()
     for channel, listed in users.items():
-        listed.sort(key=lambda u: (u[0], u[1]))
-        for (_, _, first, early), (start, _, later, late) in zip(listed, listed[1:]):
+        listed.sort()
+        for (_, n), (start, m) in zip(listed, listed[1:]):
+            (first, early, _), (later, late, _) = made[n], made[m]
             end = early.get("end", start)
             if start < end - 1e-6:
-                keys[first.id] = [k for k in keys[first.id] if k[0] <= start + 1e-6]
-                if (first.id, later.id) not in warned:
-                    warned.add((first.id, later.id))
+                keys[n] = [(t, sync, tuple(c for c in cs if not _on(channel, c)) if t > start + 1e-6 else cs)
+                           for t, sync, cs in keys[n]]
+                if cut is not None:
+                    cut[first.id] = min(cut.get(first.id, start), start)
+                if (n, m) not in warned:
+                    warned.add((n, m))
                     diagnostics.append(d.Diagnostic("warning", later.location or where, (
                         f"[IMPOSSIBLE_TO_SCHEDULE] {later.kind} '{later.id}' takes {channel} from {first.kind} "
                         f"'{first.id}' at {max(start, 0.0):.3f} s: '{first.id}' stops there (the later one wins)")))
             elif "relax" in early and "ready" in late and \
                     start - early["relax"] < (end - early["relax"]) + (late["ready"] - start):
-                relaxed = next((c for t, sync, c in keys[first.id] if sync == "relax"), None)
-                if relaxed is not None:  # hold the relax pose: no rest in between
-                    keys[first.id] = [(t, sync, relaxed if sync == "end" else c) for t, sync, c in keys[first.id]]
-    return [(b, times, keys[b.id]) for b, times, _ in made]
+                relaxed = next((cs for t, sync, cs in keys[n] if sync == "relax"), None)
+                if relaxed is not None:  # hold the relax pose on this channel: no rest in between
+                    keys[n] = [(t, sync, tuple(c for c in cs if not _on(channel, c)) +
+                                tuple(c for c in relaxed if _on(channel, c)) if sync == "end" else cs)
+                               for t, sync, cs in keys[n]]
+    return [(b, times, k) for (b, times, _), k in zip(made, keys)]
 
 
 def _number(text) -> float:
@@ -168,11 +183,13 @@ QUALITIES = (("spc", "SPC.value"), ("tmp", "TMP.value"), ("pwr", "PWR.value"), (
 
 def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float, float] | None:
     """(spatial, temporal, power, fluidity) of a behaviour: the project's attributes (``embr:spc``
-    …) over a Greta ``<description type="gretabml">`` over the lexicon entry's defaults; None if all 0."""
-    greta = next((attrs_ for tag, attrs_ in b.children if tag == "description" and
-                  attrs_.get("type") == "gretabml"), {})
+    …) over a Greta ``<description type="gretabml">`` over the lexicon entry's defaults; None if all 0.
+    A behaviour realized by an inline EMBRScript description takes the project's attributes only."""
+    scripted = inline.description_of(b) is not None
+    greta = {} if scripted else next((attrs_ for tag, attrs_ in b.children if tag == "description" and
+                                      attrs_.get("type") == "gretabml"), {})
     defaults = {}
-    if b.kind == "gesture":
+    if b.kind == "gesture" and not scripted:
         try:
             defaults = lexicon.find("gesture", b.attributes.get("lexeme", "")).expressivity
         except LookupError:
@@ -235,13 +252,18 @@ def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tup
         if any(b <= a for a, b in zip(points[index:], points[index + 1:])):
             points = placed(high)
             break
-    early = max(_transformed(bound, nucleus, points)[index] - wanted[index], 0.0)
+    landed = _transformed(bound, nucleus, points)
+    early = max(landed[index] - wanted[index], 0.0)
     elements = [attrs.evolve(e, time_point=d.TimePoint(round(p, 3), True)) for e, p in zip(elements, points)]
     start, note = sequence.start.value - early, None
-    if start < 0:
+    late = max((got - early - w for got, w in zip(landed[index + 1:], wanted[index + 1:])), default=0.0)
+    if start < -0.5:
         note = (f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {-start:.0f} ms before the "
                 "block starts: its stroke is late by that much")
-        start = 0.0
+    elif late > 1000.0 / 60.0:
+        note = (f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {late:.0f} ms more after the "
+                "stroke than the block leaves: what follows it is late by up to that much")
+    start = max(start, 0.0)
     return attrs.evolve(bound, elements=tuple(elements), start=d.Start("relative", round(start, 3))), note
 
 
@@ -358,8 +380,11 @@ def _gesture(b: Behaviour, times, lexicon: Lexicon, body: Body):
         tuple(d.PoseTarget(hands[g], REST_POSE) for g in groups if g in hands)
     plan = {"ready": ready, "strokeStart": ready, "stroke": stroke, "strokeEnd": after, "relax": after, "end": rest}
     keys = [(times[s], s, plan[s]) for s in plan if s in times]
+    count = repetition(b)
     every = period(b, lexicon)
-    for k in range(2, repetition(b) + 1):  # the stroke again: back to its start, then through it
+    if count > 1 and "strokeEnd" in times:  # the repeats fit between the solved stroke and strokeEnd
+        every = min(every, max(times["strokeEnd"] - times["stroke"], 0.0) / (count - 1))
+    for k in range(2, count + 1):  # the stroke again: back to its start, then through it
         keys.append((times["stroke"] + (k - 1.5) * every, None, ready))
         keys.append((times["stroke"] + (k - 1) * every, None, stroke))
     return keys
@@ -630,20 +655,21 @@ def face_change(b: Behaviour, syncs: Mapping[str, float], reach: float, lexicon:
 
 
 def head_change(b: Behaviour, syncs: Mapping[str, float], reach: float, amount: float, lexicon: Lexicon,
-                ground: Ground = Ground()) -> list[tuple]:
+                ground: Ground = Ground(), facing=None) -> list[tuple]:
     """A running head movement's key poses still to come, its ``amount`` going to ``amount`` over
     ``reach`` seconds from now (``syncs``: seconds from now, negative if passed): ``[(seconds,
     constraints), …]``."""
-    before = sorted(_head(b, syncs, lexicon), key=lambda k: k[0])
-    after = sorted(_head(attrs.evolve(b, attributes={**b.attributes, "amount": str(amount)}), syncs, lexicon),
+    before = sorted(_head(b, syncs, lexicon, facing), key=lambda k: k[0])
+    after = sorted(_head(attrs.evolve(b, attributes={**b.attributes, "amount": str(amount)}), syncs, lexicon, facing),
                    key=lambda k: k[0])
     keys = []
     for (t, _, old), (_, _, new) in zip(before, after):
         if t <= 1e-3 or (keys and t - keys[-1][0] < 1e-3):
             continue
         w = min(t / max(reach, 1e-3), 1.0)
-        keys.append((t, ground.apply(tuple(attrs.evolve(o, target=tuple(a + (z - a) * w for a, z in zip(
-            o.target, n.target))) for o, n in zip(old, new)))))
+        looks = tuple(attrs.evolve(o, target=tuple(a + (z - a) * w for a, z in zip(o.target, n.target)))
+                      for o, n in zip(old, new))
+        keys.append((t, looks if facing is not None else ground.apply(looks)))
     return keys
 
 

@@ -3,7 +3,8 @@
 ``<embr:script id="s1" start="speech1:w2">…EMBRScript…</embr:script>`` (namespace
 ``urn:embr-python:bml:1``) is a behaviour whose syncs are ``start``, the ``FEEDBACK_ID`` of each of
 its key poses in time order, and ``end`` (its last key pose and hold): other behaviours reference
-them (``s1:peak``) and its own attributes reference theirs (``peak="speech1:w3"``). A core behaviour
+them (``s1:peak``) and its own attributes reference theirs (``peak="speech1:w3"``); ``start`` and
+``end`` are the behaviour's own bounds (0, and its last key pose's end) whatever keys name them. A core behaviour
 with a ``<description type="application/x-embrscript">`` is realized by that script instead of its
 core form (the highest-priority description understood); its key poses whose ``FEEDBACK_ID`` is one
 of the behaviour's standard syncs (``stroke`` …) are pinned to that sync.
@@ -43,10 +44,25 @@ def parsed(text: str) -> d.Script:
     return script
 
 
+UNDERSTOOD = (*TYPES, "gretabml")  # the description types this front-end reads
+
+
+def _priority(a) -> float:
+    try:
+        return float(a.get("priority") or 0)
+    except ValueError:
+        return 0.0
+
+
 def description_of(b) -> str | None:
-    """A core behaviour's inline EMBRScript ``<description>``, if it has one."""
-    return next((a.get("#text", "") for tag, a in b.children
-                 if tag == "description" and (a.get("type") or "").strip().lower() in TYPES), None)
+    """A core behaviour's inline EMBRScript ``<description>``, if that is the highest-priority
+    description understood (a higher ``gretabml`` one means the core form, with its qualities)."""
+    understood = [a for tag, a in b.children if tag == "description" and
+                  (a.get("type") or "").strip().lower() in UNDERSTOOD]
+    if not understood:
+        return None
+    best = max(understood, key=_priority)  # the first of equals, as written
+    return best.get("#text", "") if best.get("type", "").strip().lower() in TYPES else None
 
 
 def script_of(b) -> d.Script | None:
@@ -113,7 +129,7 @@ def keys(b, times, syncs: tuple[str, ...]) -> list:
             return ys[0] + t - xs[0]
         return float(np.interp(t, xs, ys, left=ys[0] + t - xs[0], right=ys[-1] + t - xs[-1]))
 
-    made, used = [], set()
+    made, used = [], {"start", "end"}  # those two are the behaviour's own bounds (engine markers)
     for at, hold, ids, constraints in timeline(script):
         labels = [i for i in ids if i in syncs and i not in used]
         used.update(labels)

@@ -183,14 +183,28 @@ class Lexicon:
 
 
 def _limits(entry, where: str) -> tuple[dict[str, float], dict[str, float]]:
-    """An entry's ``min`` and ``max`` tables: seconds of the phase that ends at each sync named."""
+    """An entry's ``min`` and ``max`` tables: seconds of the phase that ends at each sync named
+    (known syncs, finite, not negative, each min at most its max)."""
+    import math
+
+    from .model import GESTURE_SYNCS
     found = []
     for field in ("min", "max"):
         table = entry.get(field, {})
         try:
-            found.append({str(s): float(v) for s, v in table.items()})
+            values = {str(s): float(v) for s, v in table.items()}
         except (AttributeError, TypeError, ValueError):
             raise EmbrError(f"{where}: {field} must map syncs to seconds, e.g. {{ stroke = 0.15 }}") from None
+        for sync, value in values.items():
+            if sync not in GESTURE_SYNCS[1:]:
+                raise EmbrError(f"{where}: {field} names '{sync}'{did_you_mean(sync, list(GESTURE_SYNCS[1:]))}; "
+                                f"a phase is named by the sync it ends at ({', '.join(GESTURE_SYNCS[1:])})")
+            if not math.isfinite(value) or value < 0:
+                raise EmbrError(f"{where}: {field} {sync} = {value:g}: expected seconds, 0 or more")
+        found.append(values)
+    for sync, least in found[0].items():
+        if sync in found[1] and least > found[1][sync]:
+            raise EmbrError(f"{where}: min {sync} = {least:g} is more than max {sync} = {found[1][sync]:g}")
     return found[0], found[1]
 
 

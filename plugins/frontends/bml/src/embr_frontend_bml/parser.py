@@ -195,15 +195,19 @@ def _block(element, reader: Reader) -> Block:
                                   f"(first on line {seen[behaviour.id]})", reader.line_of(child))
                 else:
                     seen[behaviour.id] = reader.line_of(child)
-                behaviours.append(behaviour)
+                    behaviours.append(behaviour)
             elif namespace in _CORE:
                 suggestion = did_you_mean(tag, list(SYNCS) + ["constraint", "required"])
                 reader.report("error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}",
                               reader.line_of(child))
             elif child.tag == inline.SCRIPT:
                 behaviour = _inline_script(child, reader, required)
-                if behaviour is not None:
-                    seen.setdefault(behaviour.id, reader.line_of(child))
+                if behaviour is not None and behaviour.id in seen:
+                    reader.report("error", "PARSING_FAILURE", f"behaviour id '{behaviour.id}' is used twice "
+                                  f"(first on line {seen[behaviour.id]}): this <embr:script> is left out",
+                                  reader.line_of(child))
+                elif behaviour is not None:
+                    seen[behaviour.id] = reader.line_of(child)
                     behaviours.append(behaviour)
             elif child.tag in reader.elements:
                 behaviour = _behaviour(child, child.tag, reader, required)
@@ -307,9 +311,13 @@ def _script_text(element, reader: Reader):
     if (element.get("type") or "").strip().lower() not in inline.TYPES:
         return text
     try:
-        inline.parsed(text)
+        script = inline.parsed(text)
     except (ScriptError, LookupError) as error:
         _inline_errors(error, element, reader)
+        return False
+    if not script.sequences:
+        reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED", "this inline EMBRScript description has no "
+                      "K_POSE_SEQUENCE: the behaviour's core form is used", reader.line_of(element))
         return False
     return text
 
@@ -319,10 +327,14 @@ def _inline_script(element, reader: Reader, required: bool) -> Behaviour | None:
     (None, reported, if the script is broken)."""
     text = "".join(element.itertext())
     try:
-        syncs = inline.syncs_of(inline.parsed(text))
+        script = inline.parsed(text)
+        syncs = inline.syncs_of(script)
     except (ScriptError, LookupError) as error:
         _inline_errors(error, element, reader)
         return None
+    if not script.sequences:
+        reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED", "<embr:script> has no K_POSE_SEQUENCE: it moves "
+                      "nothing (its start and end are still reported)", reader.line_of(element))
     behaviour_id = element.get("id")
     if not behaviour_id:
         reader.report("error", "PARSING_FAILURE", "<embr:script> needs an id", reader.line_of(element))

@@ -68,6 +68,17 @@ class BlockState:
 
 
 @attrs.frozen
+class SpeechAudio:
+    """A speech's audio (its planner's bytes: a WAV file) and when it began (engine seconds)."""
+
+    block: str
+    speech: str
+    start: float
+    audio: bytes
+    character: str
+
+
+@attrs.frozen
 class Prepared:
     """A block solved and compiled, not started (``bmla:preplan``)."""
 
@@ -93,11 +104,14 @@ class BMLRealizer:
         self.prepared: dict[str, Prepared] = {}
         self.compiled: dict[str, d.Script] = {}  # block id → the description it was started as
         self.sent: list[str] = []  # every message, in order (``feedback()``)
+        self.audio: list[SpeechAudio] = []  # speeches with audio, as they began
         self._listeners: list[Callable[[str], None]] = []
         self._by_sequence: dict[int, BlockState] = {}
         self._actions: dict[str, tuple] = {}  # start feedback id → (act, behaviour, block id)
         self._results: dict[str, object] = {}  # block id → its Schedule
         self._estimated = False  # the text estimate has been warned about
+        #: block id → (its compiled behaviours → when another took their channel, the defaults it began with)
+        self._made: dict[str, tuple[dict, object]] = {}
         self._looks: dict[str, object] = {}  # character → its gaze and head defaults (compile.Attention)
         self._tracks: dict[str, tuple] = {}  # dynamic gaze step marker (or its relax) → (state, gaze, reach)
         #: character → (block id, when it ends, where it leaves the body): for blocks that follow it
@@ -135,9 +149,10 @@ class BMLRealizer:
                                   self.elements, targets, body.ground)
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
-            looking = looks_now.get(character, Attention())
+            looking, compiled = looks_now.get(character, Attention()), {}
             script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body,
-                                             tracking=True, looking=looking)
+                                             tracking=True, looking=looking, compiled=compiled)
+            self._made[block.id] = (compiled, looking)
             looks_now[character] = attention(result, targets, looking)[1]
             script = self._performers(script, block, diagnostics)
             _, after = grounds(result, targets, self.lexicon, body.ground, body.leg)
@@ -230,8 +245,9 @@ class BMLRealizer:
         ramp_end = 1e-3 if kind == "instant" else max(own.get(f"{block_id}:{b.id}:end", now) - now, 1e-3)
         if behaviour.kind == "head":
             instance = self.engine.instances[state.character]
+            facing = self._made.get(target_block, ({}, Attention()))[1].head
             keys = head_change(behaviour, syncs, ramp_end, value, self.lexicon,
-                               Ground.of(instance.character, instance.scheduler.scripted))
+                               Ground.of(instance.character, instance.scheduler.scripted), facing)
         else:
             keys = face_change(changed, syncs, ramp_end, self.lexicon)
         if keys:
@@ -320,7 +336,8 @@ class BMLRealizer:
         self._predict(result, character, start, None)
         moving = {c.feedback_id for _, _, c in script.constraints() if c.feedback_id}
         kinds = {b.id: b.kind for b in result.realized}
-        shown = {fid.split(":")[1] for fid in moving}  # behaviours that move something
+        compiled, looking = self._made.get(block.id, ({}, Attention()))
+        shown = {fid.split(":")[1] for fid in moving} | set(compiled)  # behaviours made (if only in part)
         for fid, at in syncs.items():  # syncs no key pose carries (a wait's, a start …): markers
             behaviour = fid.split(":")[1]
             if fid in moving or not (behaviour in shown or kinds.get(behaviour) == "wait" or
@@ -332,14 +349,17 @@ class BMLRealizer:
             if act is not None and fid.endswith(":start"):
                 self._actions[fid] = (act, result.block.behaviour(behaviour), block.id)
         for b in result.realized:  # dynamic gazes: follow the target from ready to relax, then return
-            if dynamic(b):
+            if dynamic(b) and b.id in compiled:
                 ready, relax = syncs[f"{block.id}:{b.id}:ready"], syncs[f"{block.id}:{b.id}:relax"]
-                steps = max(int((relax - ready) / TRACK_STEP), 0)
+                taken = compiled[b.id]  # another gaze takes over from then: it stops following
+                until = relax if taken is None else min(relax, start + taken)
+                steps = max(int((until - ready) / TRACK_STEP), 0)
                 for k in range(steps):  # from each step's time, reached by the next
                     fid = f"{block.id}:{b.id}:~track{k}"
                     self._tracks[fid] = (state, b, TRACK_STEP)
                     state.marks.append(engine.mark(ready + k * TRACK_STEP, (fid,), character))
-                self._tracks[f"{block.id}:{b.id}:relax"] = (state, b, None)
+                if taken is None:
+                    self._tracks[f"{block.id}:{b.id}:relax"] = (state, b, looking.gaze)
         self._results[block.id] = result
         self.compiled[block.id] = attrs.evolve(script, items=items)
         if not numbers and not state.open:  # nothing to move or wait for: it starts and ends at once
@@ -379,6 +399,8 @@ class BMLRealizer:
         """A dynamic gaze's next step: a look-at toward where its target is now, reached in a
         :data:`TRACK_STEP` (its relax: back ahead by its end, from wherever it looks)."""
         state, b, reach = self._tracks.pop(fid)
+        back = reach if fid.endswith(":relax") else None  # a relax: the gaze default to return to
+        reach = None if fid.endswith(":relax") else reach
         if not state.running or state.status == "SUBSIDING":
             return
         now = self.engine.time
@@ -386,9 +408,9 @@ class BMLRealizer:
             group, point = gaze_point(b, self.targets.table(state.character))
         except LookupError:
             return  # the target is gone: it keeps looking where it last was
-        if reach is None:  # relax: return
+        if reach is None:  # relax: return, to the gazeShift default or straight ahead
             instance = self.engine.instances[state.character]
-            ahead = Ground.of(instance.character, instance.scheduler.scripted).point(BUILT_IN["ahead"])
+            ahead = back or Ground.of(instance.character, instance.scheduler.scripted).point(BUILT_IN["ahead"])
             end = state.syncs.get(f"{state.id}:{b.id}:end", now) - now
             key = d.KeyPose(d.TimePoint(round(max(end, 0.05) * 1000.0, 3), True), (d.LookAtConstraint(group, ahead),))
         else:
@@ -427,6 +449,10 @@ class BMLRealizer:
     def _reached(self, state: BlockState, fid: str, at: float) -> None:
         if state.status == "PENDING":
             self._begin(state)
+        if fid.endswith(":start") and fid not in state.reported:  # a speech with audio: when it begins
+            plan = getattr(self._results.get(state.id), "speech", {}).get(fid.split(":")[1])
+            if plan is not None and plan.audio:
+                self.audio.append(SpeechAudio(state.id, fid.split(":")[1], at, plan.audio, state.character))
         if fid in self._tracks:  # a dynamic gaze's relax: it returns from here
             self._follow(fid)
         if fid not in state.reported:
@@ -457,6 +483,17 @@ class BMLRealizer:
         warning = _element("warningFeedback", id=str(location), type=found.group(1) if found else "WARNING")
         warning.text = _TYPE.sub("", message)
         self._send(warning)
+
+    def outputs(self) -> list[tuple[str, bytes | str]]:
+        """A bake's other files: each speech's audio (``.speech-BLOCK-ID.wav``, as its planner made
+        it) and ``.speech.json``, when each began (engine seconds) and on whom."""
+        if not self.audio:
+            return []
+        import json
+        files = [(f".speech-{a.block}-{a.speech}.wav", a.audio) for a in self.audio]
+        listing = [{"file": suffix, "block": a.block, "speech": a.speech, "start": round(a.start, 6),
+                    "character": a.character} for (suffix, _), a in zip(files, self.audio)]
+        return files + [(".speech.json", json.dumps(listing, indent=1) + "\n")]
 
     def feedback(self) -> tuple[str, str]:
         """Every message sent so far as one document (``OUT.bmlfeedback.xml`` of a bake)."""

@@ -10,7 +10,9 @@ from __future__ import annotations
 ROWS = (
     # (feature, parsed, realized, notes)
     ("`<bml>` id, characterId, composition", "yes", "yes", "composition MERGE / APPEND / REPLACE through `BMLRealizer`"),
-    ("`<speech>` with `<text>` and `<sync id>`", "yes", "yes", "timed by a speech planner or the text estimate; visemes; rigid"),
+    ("`<speech>` with `<text>` and `<sync id>`", "yes", "yes",
+     "timed by a speech planner (planned in parallel, once) or the text estimate; visemes; rigid; a planner's audio "
+     "written by bakes"),
     ("`<gesture>` lexeme, mode, repetition", "yes", "yes",
      "25 lexicon gestures (plus plugins' and embr.toml's), either hand or both; repeated strokes; scaled by arm length"),
     ("`<pointing>` target, mode", "yes", "yes", "index toward a scene target, reach scaled by arm length, eyes on it"),

@@ -114,10 +114,6 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
             syncs = dict(lexicon.find(kind, behaviour.attributes.get("lexeme", "")).syncs)
             extra = (repetition(behaviour) - 1) * period(behaviour, lexicon)
             syncs = {s: t + (extra if s in ("strokeEnd", "relax", "end") else 0.0) for s, t in syncs.items()}
-            if kind == "gesture":  # its expressivity's temporal effects, planned with
-                from .compile import expressive_syncs
-                syncs = expressive_syncs(behaviour, {"start": 0.0, **syncs}, lexicon)
-                syncs.pop("start", None)
         elif kind == "faceLexeme":
             lexicon.find("face", behaviour.attributes.get("lexeme", ""))
             syncs = dict(DEFAULT_SYNCS[kind])
@@ -138,7 +134,11 @@ _PLANS_LOCK = threading.Lock()
 
 
 def _plan(planner, request: SpeechRequest) -> SpeechPlan:
-    key = (planner, request)
+    try:
+        key = (planner, request)
+        hash(key)
+    except TypeError:  # a planner that cannot be a key is asked every time
+        return planner(request)
     with _PLANS_LOCK:
         if key in _PLANS:
             return _PLANS[key]
@@ -152,7 +152,7 @@ def _plan(planner, request: SpeechRequest) -> SpeechPlan:
 
 def plan_speech(block: Block, planner) -> dict[str, SpeechPlan]:
     """Every speech of ``block`` planned before solving — in parallel where there are several (a
-    voice may take a while) — and remembered (plans are deterministic)."""
+    voice may take a while; planners are thread-safe) — and remembered (plans are deterministic)."""
     requests = {b.id: SpeechRequest(b.text, tuple((s.id, s.offset) for s in b.speech_syncs), character=block.character)
                 for b in block.behaviours if b.kind == "speech"}
     if len(requests) < 2 or planner is estimate:
@@ -186,6 +186,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     diagnostics: list[d.Diagnostic] = []
     plans = plan_speech(block, planner)
     syncs: dict[str, dict[str, float]] = {}
+    plain: dict[str, dict[str, float]] = {}  # a gesture's nominal syncs before its expressivity
     dropped: dict[str, str] = {}
     periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n
     from .locomotion import LEG, Ground, planned_grounds
@@ -204,6 +205,10 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
                 syncs[b.id] = {"start": 0.0, **getattr(handler, "nominal", {"end": 0.0})}
             continue
         made = nominal(b, lexicon, plans, targets, starting.get(b.id, ground))
+        if b.kind == "gesture" and not isinstance(made, str):  # its expressivity's temporal effects, planned with
+            from .compile import expressive_syncs
+            plain[b.id] = made
+            made = expressive_syncs(b, made, lexicon)
         if isinstance(made, str):
             _report(diagnostics, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")
             dropped[b.id] = made
@@ -217,7 +222,8 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
 
     while True:  # drop what cannot be scheduled, then solve what is left
         active = [b for b in block.behaviours if b.id in syncs and b.id not in dropped]
-        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {}, periods, lexicon)
+        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {}, periods, lexicon,
+                                      plain)
         if any(b.required and b.id in dropped for b in block.behaviours):
             failed = [b for b in block.behaviours if b.required and b.id in dropped]
             _report(diagnostics, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
@@ -252,7 +258,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     return Schedule(block, result, tuple(active), dropped, plans, tuple(differences), tuple(diagnostics))
 
 
-def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods, lexicon):
+def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods, lexicon, plain):
     differences: list[Difference] = []
     phases: list[Phase] = []
     known = {b.id: b for b in active}
@@ -272,13 +278,15 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
                 hold = (first, second) in HOLDS or (first, second) in CHEAP_PHASES or b.kind == "wait" or b.kind.startswith("{")
                 weight = GESTURE_WEIGHTS.get((first, second), CHEAP if hold else SOFT)
                 phases.append(Phase(var(b.id, first), var(b.id, second), span, weight))
-                shortest = least.get(second, SHORTEST * span if not hold else 0.0)
+                bare = plain.get(b.id, syncs[b.id])  # half the phase without the nucleus's additions
+                shortest = least.get(second, SHORTEST * min(span, bare[second] - bare[first]) if not hold else 0.0)
+                shortest = min(shortest, most.get(second, shortest))
                 if shortest > 0:  # a motion takes at least half its nominal time (or its entry's min)
                     differences.append(Difference(var(b.id, second), var(b.id, first), -shortest,
-                                                  f"{b.id}: {first} → {second} ≥ {shortest:.3g} s"))
+                                                  f"{b.id}: {first} → {second} ≥ {shortest:.3g} s", owner=b.id))
                 if second in most:  # and at most its entry's max
                     differences.append(Difference(var(b.id, first), var(b.id, second), most[second],
-                                                  f"{b.id}: {first} → {second} ≤ {most[second]:.3g} s"))
+                                                  f"{b.id}: {first} → {second} ≤ {most[second]:.3g} s", owner=b.id))
         for sync, ref in b.refs.items():
             target = _resolve(ref, b, known, syncs, dropped, problem, block, other_blocks, periods)
             if target is None:

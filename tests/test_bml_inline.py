@@ -38,6 +38,24 @@ SCRIPT = """  <embr:script id="s1" peak="sp1:w">
   </embr:script>
 """
 
+#: A core gesture's inline EMBRScript description (the left hand at its stroke), of priority {script}.
+DESCRIPTION = """    <description priority="{script}" type="application/x-embrscript">
+      BEGIN K_POSE_SEQUENCE
+        CHARACTER:Amber
+        START:+0
+        BEGIN K_POSE
+          TIME_POINT:+300
+          BEGIN POSITION_CONSTRAINT
+            BODY_GROUP:larm
+            JOINT:lhand
+            TARGET:0.2;-0.35;0.3
+            FEEDBACK_ID:stroke
+          END
+        END
+      END
+    </description>
+"""
+
 
 def text(*parts: str) -> str:
     return HEAD + "".join(parts) + "</bml>\n"
@@ -98,24 +116,7 @@ def test_what_an_inline_script_may_not_hold_and_stray_attributes_are_reported():
 
 
 def test_a_core_behaviour_with_an_inline_description_is_realized_by_it():
-    gesture = """  <gesture id="g1" lexeme="BEAT" stroke="sp1:w">
-    <description priority="2" type="application/x-embrscript">
-      BEGIN K_POSE_SEQUENCE
-        CHARACTER:Amber
-        START:+0
-        BEGIN K_POSE
-          TIME_POINT:+300
-          BEGIN POSITION_CONSTRAINT
-            BODY_GROUP:larm
-            JOINT:lhand
-            TARGET:0.2;-0.35;0.3
-            FEEDBACK_ID:stroke
-          END
-        END
-      END
-    </description>
-  </gesture>
-"""
+    gesture = '  <gesture id="g1" lexeme="BEAT" stroke="sp1:w">\n' + DESCRIPTION.format(script=2) + "  </gesture>\n"
     script = bml.parse(text(gesture), "g.xml")
     hands = [(k, c) for s in script.sequences for k in s.elements for c in k.constraints
              if isinstance(c, d.PositionConstraint)]
@@ -135,26 +136,10 @@ def test_bml_with_inline_embrscript_is_claimed_by_the_bml_front_end_only(tmp_pat
 
 
 def test_the_highest_priority_description_understood_is_the_one_used():
-    described = """  <gesture id="g1" lexeme="BEAT">
-    <description priority="{script}" type="application/x-embrscript">
-      BEGIN K_POSE_SEQUENCE
-        CHARACTER:Amber
-        START:+0
-        BEGIN K_POSE
-          TIME_POINT:+300
-          BEGIN POSITION_CONSTRAINT
-            BODY_GROUP:larm
-            JOINT:lhand
-            TARGET:0.2;-0.35;0.3
-            FEEDBACK_ID:stroke
-          END
-        END
-      END
-    </description>
-    <description priority="{greta}" type="gretabml"><SPC.value>0.5</SPC.value></description>
-  </gesture>
-"""
     for script_priority, greta_priority, arm, nucleus in ((2, 1, "larm", False), (1, 2, "rarm", True)):
-        script = bml.parse(text(described.format(script=script_priority, greta=greta_priority)), "p.xml")
+        described = ('  <gesture id="g1" lexeme="BEAT">\n' + DESCRIPTION.format(script=script_priority) +
+                     f'    <description priority="{greta_priority}" type="gretabml"><SPC.value>0.5</SPC.value>'
+                     '</description>\n  </gesture>\n')
+        script = bml.parse(text(described), "p.xml")
         arms = {c.body_group for _, _, c in script.constraints() if isinstance(c, d.PositionConstraint)}
         assert arms == {arm} and any(isinstance(i, d.Nucleus) for i in script.items) is nucleus

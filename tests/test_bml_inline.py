@@ -143,3 +143,12 @@ def test_the_highest_priority_description_understood_is_the_one_used():
         script = bml.parse(text(described), "p.xml")
         arms = {c.body_group for _, _, c in script.constraints() if isinstance(c, d.PositionConstraint)}
         assert arms == {arm} and any(isinstance(i, d.Nucleus) for i in script.items) is nucleus
+
+
+def test_empty_inline_scripts_are_reported():
+    script = bml.parse(text('  <embr:script id="e1"></embr:script>\n'), "empty.xml")
+    assert any("<embr:script> has no K_POSE_SEQUENCE" in w.message for w in script.warnings)
+    empty = '  <gesture id="g1" lexeme="BEAT">\n    <description type="application/x-embrscript"> </description>\n  </gesture>\n'
+    script = bml.parse(text(empty), "empty.xml")
+    assert any("core form is used" in w.message for w in script.warnings)
+    assert any(c.body_group == "rarm" for _, _, c in script.constraints() if isinstance(c, d.PositionConstraint))

@@ -305,36 +305,38 @@ def _inline_errors(error, element, reader: Reader) -> None:
         reader.report("error", "PARSING_FAILURE", f"inline EMBRScript: {error}", reader.line_of(element))
 
 
+def _read_inline(element, reader: Reader, if_empty: str):
+    """The inline EMBRScript of ``element``, read now: None (reported) if it is broken; an empty
+    one is reported with ``if_empty``."""
+    try:
+        script = inline.parsed("".join(element.itertext()))
+    except (ScriptError, LookupError) as error:
+        _inline_errors(error, element, reader)
+        return None
+    if not script.sequences:
+        reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED", f"{if_empty}", reader.line_of(element))
+    return script
+
+
 def _script_text(element, reader: Reader):
-    """A ``<description>``'s text; an inline EMBRScript one is read now: False if it is broken."""
+    """A ``<description>``'s text; an inline EMBRScript one is read now: False if it is broken or empty."""
     text = "".join(element.itertext())
     if (element.get("type") or "").strip().lower() not in inline.TYPES:
         return text
-    try:
-        script = inline.parsed(text)
-    except (ScriptError, LookupError) as error:
-        _inline_errors(error, element, reader)
-        return False
-    if not script.sequences:
-        reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED", "this inline EMBRScript description has no "
-                      "K_POSE_SEQUENCE: the behaviour's core form is used", reader.line_of(element))
-        return False
-    return text
+    script = _read_inline(element, reader, "this inline EMBRScript description has no K_POSE_SEQUENCE: the "
+                                           "behaviour's core form is used")
+    return text if script is not None and script.sequences else False
 
 
 def _inline_script(element, reader: Reader, required: bool) -> Behaviour | None:
     """``<embr:script>``: a behaviour of inline EMBRScript, its syncs its key poses' FEEDBACK_IDs
     (None, reported, if the script is broken)."""
     text = "".join(element.itertext())
-    try:
-        script = inline.parsed(text)
-        syncs = inline.syncs_of(script)
-    except (ScriptError, LookupError) as error:
-        _inline_errors(error, element, reader)
+    script = _read_inline(element, reader, "<embr:script> has no K_POSE_SEQUENCE: it moves nothing (its start and "
+                                           "end are still reported)")
+    if script is None:
         return None
-    if not script.sequences:
-        reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED", "<embr:script> has no K_POSE_SEQUENCE: it moves "
-                      "nothing (its start and end are still reported)", reader.line_of(element))
+    syncs = inline.syncs_of(script)
     behaviour_id = element.get("id")
     if not behaviour_id:
         reader.report("error", "PARSING_FAILURE", "<embr:script> needs an id", reader.line_of(element))

@@ -445,3 +445,16 @@ def test_what_the_review_found_stays_fixed():
     diagnostics = bml.parse(f'<bml {NS} id="b4"><head id="h1" lexeme="NOD"/><head id="h1" lexeme="SHAKE"/></bml>',
                             "dup.xml").warnings
     assert any("'h1' is used twice" in x.message and x.severity == "error" for x in diagnostics)
+
+
+def test_a_block_id_sent_again_ends_the_subsiding_one_at_once():
+    engine, realizer_, messages = realizer()
+    text = f'<bml {NS} id="b1"><gesture id="g1" lexeme="BEAT" start="0"/></bml>'
+    realizer_.submit(text)
+    run(engine, 0.5)
+    realizer_.submit(text)  # the first fades out; the second begins
+    old_end = [m for m in messages if etree.QName(m).localname == "blockProgress" and m.get("id") == "b1:end"]
+    assert len(old_end) == 1 and old_end[0].get("{http://www.asap-project.org/bmla}status") == "INTERRUPTED"
+    run_out(engine)
+    ends = [m for m in messages if etree.QName(m).localname == "blockProgress" and m.get("id") == "b1:end"]
+    assert [m.get("{http://www.asap-project.org/bmla}status") for m in ends] == ["INTERRUPTED", "DONE"]

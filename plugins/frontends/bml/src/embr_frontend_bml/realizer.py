@@ -322,6 +322,12 @@ class BMLRealizer:
                     self.interrupt(state.id)
         if block.id in self.blocks and self.blocks[block.id].running:
             self.interrupt(block.id)  # a block id sent again replaces its earlier block
+        old = self.blocks.get(block.id)
+        if old is not None and old.status == "SUBSIDING":  # its ids are taken over now: it ends at once
+            engine.unmark(old.marks)
+            for fid in sorted(old.open, key=lambda f: f.endswith(":end")):  # relax before end
+                old.open.discard(fid)
+                self._reached(old, fid, now)
         items = tuple(attrs.evolve(item, start=d.Start("relative", item.start.value + offset * 1000.0))
                       if isinstance(item, d.Sequence) else item for item in script.items)
         first = engine.sequences()

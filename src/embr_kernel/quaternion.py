@@ -113,6 +113,15 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     return v + w * t + _cross(axis, t)
 
 
+def heading_and_lean(turn: np.ndarray, rest: np.ndarray) -> tuple[float, float]:
+    """How far rotation ``turn`` is turned from ``rest`` about the vertical (positive to the left)
+    and tilted forward, in radians, read off where it puts the character's forward direction: a
+    root's rotation as ROOT_CONSTRAINT's HEADING and LEAN state it."""
+    from .conventions import FORWARD
+    f = rotate(multiply(turn, conjugate(rest)), FORWARD)
+    return float(np.arctan2(f[0], -f[1])), float(np.arctan2(-f[2], np.hypot(f[0], f[1])))
+
+
 def between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     """The shortest rotation taking direction ``u`` onto direction ``v``."""
     u = np.asarray(u, dtype=float) / np.linalg.norm(u, axis=-1, keepdims=True)

@@ -17,6 +17,7 @@ IK solves, so arms and look-ats solve on the body where it now stands.
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import attrs
@@ -133,17 +134,14 @@ class RootPlan:
         self.planted: list = []  # each foot where it stands at activation
         self.intervals: list[Interval] = []
         self.steps: list[Step] = []
+        self._by_foot: list[tuple[list[Step], list[float]]] = []  # each foot's steps and when they begin
         self._cache: tuple | None = None
 
     # -- planning, at activation -----------------------------------------------------------------
     def begin(self, pose: Pose) -> None:
         skeleton = self.character.skeleton
         offset = pose.translation[self.root] - self.rest_translation
-        relative = quaternion.multiply(pose.rotation[self.root], quaternion.conjugate(self.rest_rotation))
-        forward = quaternion.rotate(relative, FORWARD)
-        heading = math.atan2(float(forward[0]), float(-forward[1]))
-        lean = math.atan2(float(-forward[2]), float(math.hypot(forward[0], forward[1])))
-        start = Place(offset, heading, lean)
+        start = Place(offset, *quaternion.heading_and_lean(pose.rotation[self.root], self.rest_rotation))
         position, world = skeleton.world(pose.rotation, pose.translation)
         feet = [(position[a].copy(), world[a].copy()) for a in self.ankles]
         root_rotation = self._rotation(start)
@@ -157,6 +155,8 @@ class RootPlan:
                 interval, feet = self._plan_steps(interval, feet)
             self.intervals.append(interval)
             previous, at = place, until
+        by_foot = [[s for s in self.steps if s.foot == f] for f in range(len(self.legs))]
+        self._by_foot = [(steps, [s.begin for s in steps]) for steps in by_foot]
         self._cache = None
 
     def _placement(self, foot: int, place: Place) -> tuple[np.ndarray, np.ndarray]:
@@ -202,12 +202,15 @@ class RootPlan:
         return quaternion.multiply(tilt, self.rest_rotation)
 
     def _feet(self, u: float, planted: list) -> list:
+        """Each foot at progress ``u``: planted where its last step put it, or on its swing."""
         feet = list(planted)
-        for step in self.steps:
-            if u < step.begin:
-                break
+        for foot, (steps, begins) in enumerate(self._by_foot):
+            k = bisect.bisect_right(begins, u) - 1  # its last step begun
+            if k < 0:
+                continue
+            step = steps[k]
             if u >= step.end:
-                feet[step.foot] = step.goal
+                feet[foot] = step.goal
                 continue
             phase = (u - step.begin) / max(step.end - step.begin, 1e-9)
             s = phase * phase * (3.0 - 2.0 * phase)

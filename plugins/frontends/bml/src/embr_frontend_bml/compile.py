@@ -216,19 +216,28 @@ def _transformed(sequence: d.Sequence, nucleus: d.Nucleus, points: list[float]) 
     return [k.stop * 1000.0 for k in after if k.added is None]
 
 
-def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.Sequence, str | None]:
-    """The gesture's stroke key bound to ``nucleus``, its key poses placed so that, once the engine
-    has applied the nucleus (wind-up, holds, temporal extent), each lands at its solved time: the
-    stroke's time point is brought forward by what the nucleus adds before it, the later ones with
-    it. Where the nucleus needs more time before the stroke than the key pose before it leaves, the
-    sequence starts earlier by the rest (the poses before the stroke come that much early)."""
+def _bound(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.Sequence, int | None]:
+    """``sequence`` with its stroke key pose (the one carrying ``stroke_id``) bound to ``nucleus``,
+    and that key's index (None, and the sequence as it was, if no key carries it)."""
     index = next((i for i, k in enumerate(sequence.elements) if any(
         c.feedback_id == stroke_id for c in getattr(k, "constraints", ()))), None)
     if index is None:
         return sequence, None
     elements = list(sequence.elements)
     elements[index] = attrs.evolve(elements[index], nucleus=nucleus.id)
-    bound = attrs.evolve(sequence, elements=tuple(elements))
+    return attrs.evolve(sequence, elements=tuple(elements)), index
+
+
+def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.Sequence, str | None]:
+    """The gesture's stroke key bound to ``nucleus``, its key poses placed so that, once the engine
+    has applied the nucleus (wind-up, holds, temporal extent), each lands at its solved time: the
+    stroke's time point is brought forward by what the nucleus adds before it, the later ones with
+    it. Where the nucleus needs more time before the stroke than the key pose before it leaves, the
+    sequence starts earlier by the rest (the poses before the stroke come that much early)."""
+    bound, index = _bound(sequence, nucleus, stroke_id)
+    if index is None:
+        return sequence, None
+    elements = list(bound.elements)
     wanted = [e.time_point.value for e in elements]
     earliest = (wanted[index - 1] if index else 0.0) + 1.0
 
@@ -277,16 +286,11 @@ def expressive_syncs(b: Behaviour, syncs: Mapping[str, float], lexicon: Lexicon)
         keys = _gesture(b, syncs, lexicon, Body())
     except (LookupError, KeyError):
         return dict(syncs)
-    sequence = _sequence("_", b, DEFAULT_CHARACTER, 0.0, keys)
-    stroke = f"_:{b.id}:stroke"
-    index = next((i for i, k in enumerate(sequence.elements) if any(c.feedback_id == stroke for c in k.constraints)),
-                 None)
+    nucleus = d.Nucleus(NUCLEUS_BASE, *quality)
+    bound, index = _bound(_sequence("_", b, DEFAULT_CHARACTER, 0.0, keys), nucleus, f"_:{b.id}:stroke")
     if index is None:
         return dict(syncs)
-    nucleus = d.Nucleus(NUCLEUS_BASE, *quality)
-    elements = list(sequence.elements)
-    elements[index] = attrs.evolve(elements[index], nucleus=nucleus.id)
-    bound = attrs.evolve(sequence, elements=tuple(elements))
+    elements = bound.elements
     landed = _transformed(bound, nucleus, [e.time_point.value for e in elements])
     made = dict(syncs)
     for element, at in zip(elements, landed):
@@ -460,17 +464,13 @@ def attention(schedule: Schedule, targets, start: Attention = Attention()) -> tu
                 changes.append((schedule.time(b.id, "stroke"), b.id, "head", tuple(targets[b.attributes["target"]])))
         except (LookupError, KeyError):
             continue
-    changes.sort(key=lambda c: c[0])
-
-    def at(t: float, excluding: str = "") -> Attention:
-        found = start
-        for when, owner, field, point in changes:
-            if when <= t + 1e-6 and owner != excluding:
-                found = attrs.evolve(found, **{field: point})
-        return found
-    found = {b.id: at(schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0, b.id)
+    timeline, current = locomotion.Timeline(start), start
+    for when, owner, field, point in sorted(changes, key=lambda c: c[0]):
+        current = attrs.evolve(current, **{field: point})
+        timeline.add(when, owner, current)
+    found = {b.id: timeline.at(schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0, b.id)
              for b in schedule.realized}
-    return found, at(math.inf)
+    return found, timeline.at(math.inf)
 
 
 def _gaze(b: Behaviour, times, targets, ground: Ground, tracking: bool = False, default=None):

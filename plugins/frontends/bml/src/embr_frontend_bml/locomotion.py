@@ -53,14 +53,10 @@ class Ground:
         import numpy as np
 
         from embr_kernel import quaternion
-        from embr_kernel.conventions import FORWARD
         rest = character.rest_pose()
         root = int(np.flatnonzero(character.skeleton.parents < 0)[0])
         x, y, z = (float(v) for v in pose.translation[root] - rest.translation[root])
-        f = quaternion.rotate(quaternion.multiply(pose.rotation[root], quaternion.conjugate(rest.rotation[root])),
-                              FORWARD)
-        heading = math.degrees(math.atan2(float(f[0]), float(-f[1])))
-        lean = math.degrees(math.atan2(float(-f[2]), math.hypot(float(f[0]), float(f[1]))))
+        heading, lean = (math.degrees(a) for a in quaternion.heading_and_lean(pose.rotation[root], rest.rotation[root]))
         ground = cls(x, y, heading, z, lean, pivot=tuple(float(v) for v in rest.translation[root]))
         try:
             feet = [character.joint(n) for n in ("foot.Left", "foot.Right")]
@@ -124,25 +120,22 @@ class Ground:
 
 
 class Timeline:
-    """Where the body stands over a block: ``(seconds, Ground)`` changes, each from then on."""
+    """A state over a block (where the body stands, where it looks): ``(seconds, owner, value)``
+    changes, each from then on; ``at(t, excluding)`` leaves out an owner's own changes."""
 
-    def __init__(self, start: Ground):
-        self.changes: list[tuple[float, str, Ground]] = [(-math.inf, "", start)]
+    def __init__(self, start):
+        self.changes: list[tuple[float, str, object]] = [(-math.inf, "", start)]
 
-    def at(self, t: float, excluding: str = "") -> Ground:
+    def at(self, t: float, excluding: str = ""):
         found = self.changes[0][2]
-        for when, owner, ground in self.changes:
+        for when, owner, value in self.changes:
             if when <= t + 1e-6 and owner != excluding:
-                found = ground
+                found = value
         return found
 
-    def add(self, when: float, owner: str, ground: Ground) -> None:
-        self.changes.append((when, owner, ground))
+    def add(self, when: float, owner: str, value) -> None:
+        self.changes.append((when, owner, value))
         self.changes.sort(key=lambda c: c[0])
-
-    @property
-    def last(self) -> Ground:
-        return self.changes[-1][2]
 
 
 MOVERS = ("locomotion", "posture", "postureShift")

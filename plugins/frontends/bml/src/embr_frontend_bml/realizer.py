@@ -113,7 +113,7 @@ class BMLRealizer:
         #: block id → (its compiled behaviours → when another took their channel, the defaults it began with)
         self._made: dict[str, tuple[dict, object]] = {}
         self._looks: dict[str, object] = {}  # character → its gaze and head defaults (compile.Attention)
-        self._tracks: dict[str, tuple] = {}  # dynamic gaze step marker (or its relax) → (state, gaze, reach)
+        self._tracks: dict[str, tuple] = {}  # dynamic gaze step marker (or its relax) → (state, gaze, default)
         #: character → (block id, when it ends, where it leaves the body): for blocks that follow it
         self._grounds: dict[str, tuple] = {}
         engine.subscribe(self._event)
@@ -362,7 +362,7 @@ class BMLRealizer:
                 steps = max(int((until - ready) / TRACK_STEP), 0)
                 for k in range(steps):  # from each step's time, reached by the next
                     fid = f"{block.id}:{b.id}:~track{k}"
-                    self._tracks[fid] = (state, b, TRACK_STEP)
+                    self._tracks[fid] = (state, b, None)
                     state.marks.append(engine.mark(ready + k * TRACK_STEP, (fid,), character))
                 if taken is None:
                     self._tracks[f"{block.id}:{b.id}:relax"] = (state, b, looking.gaze)
@@ -404,9 +404,7 @@ class BMLRealizer:
     def _follow(self, fid: str) -> None:
         """A dynamic gaze's next step: a look-at toward where its target is now, reached in a
         :data:`TRACK_STEP` (its relax: back ahead by its end, from wherever it looks)."""
-        state, b, reach = self._tracks.pop(fid)
-        back = reach if fid.endswith(":relax") else None  # a relax: the gaze default to return to
-        reach = None if fid.endswith(":relax") else reach
+        state, b, back = self._tracks.pop(fid)  # back: at a relax, the gaze default to return to
         if not state.running or state.status == "SUBSIDING":
             return
         now = self.engine.time
@@ -414,13 +412,13 @@ class BMLRealizer:
             group, point = gaze_point(b, self.targets.table(state.character))
         except LookupError:
             return  # the target is gone: it keeps looking where it last was
-        if reach is None:  # relax: return, to the gazeShift default or straight ahead
+        if fid.endswith(":relax"):  # return, to the gazeShift default or straight ahead
             instance = self.engine.instances[state.character]
             ahead = back or Ground.of(instance.character, instance.scheduler.scripted).point(BUILT_IN["ahead"])
             end = state.syncs.get(f"{state.id}:{b.id}:end", now) - now
             key = d.KeyPose(d.TimePoint(round(max(end, 0.05) * 1000.0, 3), True), (d.LookAtConstraint(group, ahead),))
         else:
-            key = d.KeyPose(d.TimePoint(round(max(reach, 0.02) * 1000.0, 3), True), (d.LookAtConstraint(group, point),))
+            key = d.KeyPose(d.TimePoint(round(TRACK_STEP * 1000.0, 3), True), (d.LookAtConstraint(group, point),))
         first = self.engine.sequences()
         self.engine.submit_description(d.Script((d.Sequence(state.character, d.Start("relative", 0.0), (key,)),),
                                                 source=str(b.location)))

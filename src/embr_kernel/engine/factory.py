@@ -13,8 +13,9 @@ elements play over the same span without advancing it. Then:
 * each key pose's scalar targets (morphs, shaders, behaviour parameters) become one ramp segment
   per actuator; each ``ANIMATION`` one clip segment;
 * every segment lasts to the end of its sequence (holding its last value), so the sequence's fades
-  act on all of it together: fade-in from the pose current at its start, fade-out back to the
-  underlying motion;
+  act on all of it together: fade-in from the pose current at its start, over at most the time to
+  its first key (a longer ``FADE_IN`` is shortened); fade-out back to the underlying motion, after
+  the last key pose's hold (the sequence ends ``FADE_OUT`` later), so a fade never hides a key;
 * time warps shape the motion into each key (a constraint's own ``TIME_WARP``, else its
   sequence's), so keys are still reached at their time points;
 * priorities: an ``asap`` sequence overrides what runs (+10), a segment with a kinematic
@@ -208,21 +209,23 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
     spans = [(k.element, k.begin, k.stop, k.hold, k) for k in timeline]
     if not spans:
         return None
-    end = max(stop + hold for _, _, stop, hold, _ in spans)
+    fade_in, fade_out = sequence.fade_in / 1000.0, sequence.fade_out / 1000.0
+    end = max(stop + hold for _, _, stop, hold, _ in spans) + fade_out  # the fade-out follows the last hold
     asap = sequence.start.kind == "asap"
     warp = TimeWarp.of(sequence.time_warp)
-    fades = (sequence.fade_in / 1000.0, sequence.fade_out / 1000.0)
     segments: list[PlannedSegment] = []
 
-    def build(actuator: ActuatorType, request: ActuatorRequest, begin: float, reach: float, kinematic: bool,
-              group: str, location) -> None:
+    def build(actuator: ActuatorType, request: ActuatorRequest, begin: float, first: float, reach: float,
+              kinematic: bool, group: str, location) -> None:
+        """A segment from ``begin`` whose first key is at ``first`` and last at ``reach``."""
         try:
             made = tuple(actuator.create(request))
         except EmbrError as error:
             errors.append(d.Diagnostic("error", location or d.Location(source, 0), str(error)))
             return
         priority = (ASAP_PRIORITY if asap else 0) + (KINEMATIC_PRIORITY if kinematic else 0)
-        segments.append(PlannedSegment(instance, made, begin, max(reach, begin), end, *fades, priority, group))
+        segments.append(PlannedSegment(instance, made, begin, max(reach, begin), end,
+                                       min(fade_in, max(first - begin, 0.0)), fade_out, priority, group))
 
     # one segment per (rotation actuator, body group) over the whole sequence
     tracks: dict[tuple[str, str], tuple[ActuatorType, list]] = {}  # (actuator name, group) → its key poses
@@ -230,7 +233,8 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
         if isinstance(element, d.Animation):
             request = ActuatorRequest(character, (KeyTarget(1.0, (element,), warp=warp),), element.body_group,
                                       details={"clip": element.clip})
-            build(by_kind["ANIMATION"], request, begin, stop, False, element.body_group, element.location)
+            build(by_kind["ANIMATION"], request, begin, stop, stop, False, element.body_group,
+                  element.location)
             continue
         scalar: dict[str, tuple[ActuatorType, list]] = {}
         for c in element.constraints:
@@ -245,7 +249,7 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
         for actuator, constraints in scalar.values():
             request = ActuatorRequest(character, (KeyTarget(1.0, tuple(constraints), warp=_warp(constraints, warp)),),
                                       details={"parameters": parameters})
-            build(actuator, request, begin, stop, False, "all", constraints[0].location)
+            build(actuator, request, begin, stop, stop, False, "all", constraints[0].location)
     for (_, group), (actuator, track) in tracks.items():
         first = track[0][1]
         reach = track[-1][2]
@@ -263,7 +267,7 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
             previous = keys[-1].held_until
         kinematic = any(d.kind_of(c) in IK_KINDS for k in keys for c in k.constraints)
         request = ActuatorRequest(character, tuple(keys), group, sequence.interpolation)
-        build(actuator, request, first, reach, kinematic, group, track[0][4][0].location)
+        build(actuator, request, first, track[0][2], reach, kinematic, group, track[0][4][0].location)
     keys = tuple(PlannedKey(stop, hold, tuple(c.feedback_id for c in element.constraints if c.feedback_id),
                             str(element.location or source))
                  for element, _, stop, hold, k in spans if isinstance(element, d.KeyPose) and k.added is None)

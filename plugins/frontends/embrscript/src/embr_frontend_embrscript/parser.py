@@ -49,6 +49,8 @@ HOME = {key: element for element, keys in KEYS.items() if element not in CONSTRA
 ALL_KEYS = frozenset(HOME) | {"FEEDBACK_MESSAGE"}
 INTERPOLATIONS = ("linear", "slerp", "squad")
 WARP_PROFILES = ("EXP", "TAN")
+#: What a builder returns for a constraint accepted with a warning that does nothing: it is left out.
+_DROPPED = object()
 
 
 @attrs.define(slots=True)
@@ -192,7 +194,7 @@ class IncrementalParser:
             parent = self._stack[-1]
             if node is None:
                 parent.failed = True
-            else:
+            elif node is not _DROPPED:
                 parent.children.append(node)
             parent.messages.extend(element.messages)
             return
@@ -466,7 +468,7 @@ def _position(p, e):
 def _orientation(p, e):
     group, joint = p.name(e, "BODY_GROUP"), p.name(e, "JOINT")
     direction = p.vector(e, "DIRECTION", required=False)
-    normal = d.DEFAULT_NORMAL
+    normal, aimed_by, notes = d.DEFAULT_NORMAL, "DIRECTION", []
     if "NORMAL" in e.params:
         text, location, raw = p._value(e, "NORMAL")
         if text in d.AXES:
@@ -474,21 +476,42 @@ def _orientation(p, e):
         else:
             vector = p.vector(e, "NORMAL")
             if vector is not None and direction is None:
-                p._warning(location, raw, "NORMAL given as a vector without DIRECTION: read as the direction the "
-                                          "joint's default axis (local -Z) points along")
-                direction, normal = vector, d.DEFAULT_NORMAL
+                notes.append((location, raw, "NORMAL given as a vector without DIRECTION: read as the direction "
+                                             "the joint's default axis (local -Z) points along"))
+                direction, aimed_by = vector, "NORMAL"
             elif vector is not None:
-                p._warning(location, raw, "NORMAL given as a vector: read as the joint's local axis")
+                notes.append((location, raw, "NORMAL given as a vector: read as the joint's local axis"))
                 normal = vector
-    if direction is None and not e.failed:
-        p._fail(e, e.location, e.text, "ORIENTATION_CONSTRAINT needs DIRECTION (or NORMAL as a vector)")
-    if direction is not None and not any(direction):
-        _, location, raw = p._value(e, "DIRECTION" if "DIRECTION" in e.params else "NORMAL")
-        p._fail(e, location, raw, "the direction is the zero vector")
     p.ignore(e, CONSTRAINTS[e.name])
     warp = _time_warp(p, e)
+    aimless = None if e.failed else _aimless(p, e, direction, normal, aimed_by)
+    if aimless is not None:
+        p._warning(*aimless)
+        return _DROPPED
+    for note in notes:
+        p._warning(*note)
     return None if e.failed else d.OrientationConstraint(group, joint, direction, normal, _feedback(p, e),
                                                          time_warp=warp, location=e.location)
+
+
+def _aimless(p: IncrementalParser, e: _Open, direction, normal,
+             aimed_by: str) -> tuple[d.Location, str, str] | None:
+    """Why an orientation constraint aims nothing, located, or None. The original's authoring tools
+    wrote ``DIRECTION:0;0;0`` for "no orientation" (0;0;0 is also its default) and its solver then
+    moved nothing, so such a constraint is left out with a warning rather than refused."""
+    dropped = "so the constraint is dropped" + (" (its FEEDBACK_ID is not reported)" if "FEEDBACK_ID" in e.params
+                                                 else "")
+    if direction is None:
+        return e.location, e.text, "ORIENTATION_CONSTRAINT without DIRECTION: no orientation (the original's " \
+                                   f"default, 0;0;0, which its solver did nothing with), {dropped}"
+    if not any(direction):
+        _, location, raw = p._value(e, aimed_by)
+        return location, raw, f"{aimed_by} is the zero vector: no orientation (the original's solver did nothing " \
+                              f"with it), {dropped}"
+    if not any(normal):
+        _, location, raw = p._value(e, "NORMAL")
+        return location, raw, f"NORMAL is the zero vector: no axis to aim, {dropped}"
+    return None
 
 
 def _swivel(p, e):

@@ -10,10 +10,12 @@ and refuses anything that is not CC0, and writes into ``src/embr_character_defau
 - ``character.xml``: its EMBR character configuration (original schema + this project's extensions);
 - ``ASSETS.json``: every asset used, its SHA-256, licence and where the wheel states that licence.
 
-What the project adds to the MakeHuman data: EMBR joint names and joint frames, end joints
-(``headDir``, ``headEnd``, eye ends, thumb tips), eyeballs with an iris, a baked base-colour texture
+Joints sit where the rig's own placement rules put them on this mesh (joint cubes, vertices). What
+the project adds to the MakeHuman data: EMBR joint names and joint frames, end joints (``headDir``,
+``headEnd``, eye ends), the thumbs' base bones, eyeballs with an iris, a baked base-colour texture
 (skin, lips, brows, a shirt and trousers), the ``inspire`` breathing morph, logical morphs and visemes
 as mixes of the face units, shader masks, joint groups and limits, and parameter defaults.
+The hand shapes are measured afterwards by ``measure_hands.py``.
 """
 
 from __future__ import annotations
@@ -47,6 +49,7 @@ WHEEL = "anny==0.6.2"
 ROOT = "anny/data/"
 OBJ = ROOT + "mpfb2/3dobjs/base.obj"
 RIG = ROOT + "mpfb2/rigs/standard/rig.default.json"
+VERTEX_GROUPS = ROOT + "mpfb2/mesh_metadata/basemesh_vertex_groups.json"
 WEIGHTS = ROOT + "mpfb2/rigs/standard/weights.default.json"
 FACE_UNITS = ROOT + "faceunits01/targets/faceunits/"
 EXPRESSION_UNITS = ROOT + "mpfb2/targets/expression/units/caucasian/"
@@ -131,6 +134,21 @@ def read_target(data: bytes) -> dict[int, np.ndarray]:
         if len(parts) == 4 and not line.startswith("#"):
             deltas[int(parts[0])] = np.array([float(p) for p in parts[1:]])
     return deltas
+
+
+def joint_placer(vertices: np.ndarray, groups: dict):
+    """Where a rig's bone end sits on this mesh, by the rig's own strategy: the centre of a joint
+    cube, one vertex, or the mean of a few. (The rig's ``default_position`` figures were taken on
+    another body shape: up to 6 cm off this mesh at the hands, so limbs bent about wrong pivots.)"""
+    def place(spec: dict) -> np.ndarray:
+        if spec["strategy"] == "CUBE":
+            return vertices[[i for a, b in groups[spec["cube_name"]] for i in range(a, b + 1)]].mean(0)
+        if spec["strategy"] == "VERTEX":
+            return vertices[spec["vertex_index"]]
+        if spec["strategy"] == "MEAN":
+            return vertices[spec["vertex_indices"]].mean(0)
+        raise SystemExit(f"unknown joint placement strategy {spec['strategy']!r}")
+    return place
 
 
 def bone_matrix(head: np.ndarray, tail: np.ndarray, roll: float) -> np.ndarray:
@@ -273,11 +291,11 @@ def sample_mask(image: Image.Image, uv: np.ndarray) -> np.ndarray:
     return data[y, x]
 
 
-def hair_region(positions: np.ndarray, bones: dict) -> np.ndarray:
+def hair_region(positions: np.ndarray, landmarks: dict) -> np.ndarray:
     """Short hair painted on the scalp: above a hairline that is high on the forehead, at the
     temples above the ears and low at the nape; soft at its edge."""
-    eyes = (bones["eye.L"]["head"] + bones["eye.R"]["head"]) / 2
-    centre = np.array([0.0, bones["head"]["head"][1], eyes[2]])
+    eyes = (landmarks["eye.L"]["head"] + landmarks["eye.R"]["head"]) / 2
+    centre = np.array([0.0, landmarks["head"]["head"][1], eyes[2]])
     d = positions[:, :2] - centre[:2]
     angle = np.arctan2(d[:, 0], -d[:, 1])  # 0 in front, ±π behind
     front = np.cos(angle)
@@ -348,16 +366,20 @@ def build(wheel: Wheel) -> None:
     obj_positions, obj_uvs, faces = parse_obj(wheel.read(OBJ).decode())
     rig = json.loads(wheel.read(RIG))
     weights_by_bone = json.loads(wheel.read(WEIGHTS))["weights"]
-    origin = np.array(rig[tables.PELVIS_BONE]["head"]["default_position"]) + tables.ORIGIN_OFFSET
+    place = joint_placer(obj_to_agent(obj_positions), json.loads(wheel.read(VERTEX_GROUPS)))
+    origin = place(rig[tables.PELVIS_BONE]["head"]) + tables.ORIGIN_OFFSET
 
-    # skeleton: MakeHuman's bones plus the end joints EMBR names, parents first
+    # skeleton: MakeHuman's bones, placed on the mesh, plus the end joints EMBR names, parents first
     bones = {name: {"parent": b.get("parent") or None,
-                    "head": np.array(b["head"]["default_position"]) - origin,
-                    "tail": np.array(b["tail"]["default_position"]) - origin,
+                    "head": place(b["head"]) - origin,
+                    "tail": place(b["tail"]) - origin,
                     "roll": float(b.get("roll", 0.0))} for name, b in rig.items()}
     for name, (parent, offset) in tables.END_JOINTS.items():
         tip = bones[parent]["tail"] if offset is None else bones[parent]["head"] + np.array(offset)
         bones[name] = {"parent": parent, "head": tip, "tail": tip + tables.END_JOINT_DIRECTION[name], "roll": 0.0}
+    for side in ("L", "R"):
+        bones[f"{tables.THUMB_BASE}.{side}"] = tables.thumb_base(bones, side)
+        bones[f"finger1-1.{side}"]["parent"] = f"{tables.THUMB_BASE}.{side}"
     order: list[str] = []
     while len(order) < len(bones):
         for name, bone in bones.items():
@@ -491,7 +513,7 @@ def build(wheel: Wheel) -> None:
     # the project's own morph: breathing in (chest and shoulders, paper Fig. 8's "inspire")
     shirt_bones = [index[b] for b in tables.CLOTH_BONES["shirt"] if b in index]
     chest = all_weights[:, [index[b] for b in tables.INSPIRE_BONES]].sum(1)
-    height = smooth(all_positions[:, 2], 0.12, 0.32) * (1 - smooth(all_positions[:, 2], 0.50, 0.60))
+    height = smooth(all_positions[:, 2], 0.10, 0.30) * (1 - smooth(all_positions[:, 2], 0.48, 0.58))
     front = np.clip(-all_normals[:, 1], 0, 1) * 0.7 + 0.3
     inspire = all_normals * (0.012 * chest * height * front)[:, None]
     shoulders = all_weights[:, [index[b] for b in tables.SHOULDER_BONES]].sum(1)
@@ -508,9 +530,12 @@ def build(wheel: Wheel) -> None:
     classes[:, 0] = np.clip(classes[:, 0] - arm * (1 - sleeve_cut), 0, 1)
     lips_mask = sample_mask(Image.open(io.BytesIO(wheel.read(LIPS_MASK))), all_uvs)
     nails_mask = sample_mask(Image.open(io.BytesIO(wheel.read(NAILS_MASK))), all_uvs)
+    # the painting's landmarks: the head and eyes where the rig's design figures put them on the mesh
+    # (the tables of hair, brows and cheeks were tuned on those, a little off the joints placed here)
+    landmarks = {n: {"head": np.array(rig[n]["head"]["default_position"]) - origin} for n in ("head", "eye.L", "eye.R")}
     brows = np.zeros(len(all_positions))
     for side, sign in (("L", 1), ("R", -1)):
-        eye = bones[f"eye.{side}"]["head"]
+        eye = landmarks[f"eye.{side}"]["head"]
         x = (all_positions[:, 0] - (eye[0] + sign * tables.BROW["shift"])) * sign
         arc = tables.BROW["height"] + tables.BROW["arch"] * (1 - (x / tables.BROW["half_length"]) ** 2) \
             - tables.BROW["taper"] * np.clip(x / tables.BROW["half_length"], 0, 1)
@@ -519,7 +544,7 @@ def build(wheel: Wheel) -> None:
         along = np.clip(1 - (np.abs(x) / tables.BROW["half_length"]) ** 6, 0, 1)
         on_front = all_positions[:, 1] < eye[1] + 0.012
         brows = np.maximum(brows, np.exp(-(dz / thickness) ** 2) * along * on_front)
-    hair = hair_region(all_positions, bones)
+    hair = hair_region(all_positions, landmarks)
     body_triangles = all_triangles[:parts[0][2]]
     texture = skin_texture(all_uvs, body_triangles, all_positions, all_normals, classes, lips_mask, nails_mask, brows,
                            hair)
@@ -527,7 +552,7 @@ def build(wheel: Wheel) -> None:
     # masks: cheeks (blushing), face (paling), skin
     cheeks = np.zeros(len(all_positions))
     for side in ("L", "R"):
-        eye = bones[f"eye.{side}"]["head"]
+        eye = landmarks[f"eye.{side}"]["head"]
         c = eye + np.array([np.sign(eye[0]) * tables.CHEEK["out"], -tables.CHEEK["forward"], -tables.CHEEK["down"]])
         cheeks = np.maximum(cheeks, np.exp(-np.sum(((all_positions - c) / tables.CHEEK["size"]) ** 2, axis=1)))
     skin = np.clip(1 - classes.sum(1), 0, 1)

@@ -15,7 +15,7 @@ from embr_kernel import quaternion
 PELVIS_BONE = "spine05"
 #: Agent-space origin relative to the pelvis bone's head: placed as the original Amber's model origin,
 #: so that the original scripts' rest targets (hands near ±0.25;0;0) are hands hanging at the sides.
-ORIGIN_OFFSET = (0.0, -0.05, -0.055)
+ORIGIN_OFFSET = (0.0, -0.049, -0.052)
 
 #: Joints EMBR scripts and look-at need that MakeHuman lacks: (parent, offset from the parent's head
 #: in metres, or None for the parent's tail).
@@ -24,15 +24,20 @@ END_JOINTS = {
     "headEnd": ("headDir", (0.0, -0.10, 0.0)),      # 10 cm in front of it: the look-at lever
     "eyeEnd.L": ("eye.L", None),
     "eyeEnd.R": ("eye.R", None),
-    "thumbEnd.L": ("finger1-3.L", None),
-    "thumbEnd.R": ("finger1-3.R", None),
 }
 #: Each end joint's bone direction (its frame's +Y).
 END_JOINT_DIRECTION = {
     "headDir": np.array([0.0, -0.05, 0.0]), "headEnd": np.array([0.0, -0.05, 0.0]),
     "eyeEnd.L": np.array([0.0, -0.02, 0.0]), "eyeEnd.R": np.array([0.0, -0.02, 0.0]),
-    "thumbEnd.L": np.array([-0.005, -0.01, -0.01]), "thumbEnd.R": np.array([0.005, -0.01, -0.01]),
 }
+#: The original's thumb has four bones where MakeHuman's has three: its first, 1Cp, runs from the
+#: base of the palm to the thumb's carpometacarpal joint. ``thumbBase.L/R`` is that bone (no skin
+#: weights), inserted above ``finger1-1``: it ends at finger1-1's head and comes from this
+#: direction (radial, along the palm, dorsal), the mean of 1Cp in the original's hand-shape BVHs,
+#: so that retargeted hand shapes turn it without moving the thumb's base.
+THUMB_BASE = "thumbBase"
+THUMB_BASE_DIRECTION = (0.83, 0.20, -0.52)
+THUMB_BASE_LENGTH = 0.03
 
 #: EMBR (Amber/Alfonse/Max) joint name → this character's joint.
 ALIASES = {
@@ -46,8 +51,8 @@ ALIASES = {
 for _side, _embr, _mh in (("l", "Left", "L"), ("r", "Right", "R")):
     ALIASES.update({f"{_side}clavicle": f"clavicle.{_mh}", f"{_side}humerus": f"upperarm01.{_mh}",
                     f"{_side}radius": f"lowerarm01.{_mh}", f"{_side}hand": f"wrist.{_mh}"})
-    ALIASES.update({f"1Cp.{_embr}": f"finger1-1.{_mh}", f"1Mcp.{_embr}": f"finger1-2.{_mh}",
-                    f"1Prox.{_embr}": f"finger1-3.{_mh}", f"1Dist.{_embr}": f"thumbEnd.{_mh}"})
+    ALIASES.update({f"1Cp.{_embr}": f"{THUMB_BASE}.{_mh}", f"1Mcp.{_embr}": f"finger1-1.{_mh}",
+                    f"1Prox.{_embr}": f"finger1-2.{_mh}", f"1Dist.{_embr}": f"finger1-3.{_mh}"})
     for _n in (2, 3, 4, 5):
         ALIASES.update({f"{_n}Cp.{_embr}": f"metacarpal{_n - 1}.{_mh}", f"{_n}Mcp.{_embr}": f"finger{_n}-1.{_mh}",
                         f"{_n}Prox.{_embr}": f"finger{_n}-2.{_mh}", f"{_n}Dist.{_embr}": f"finger{_n}-3.{_mh}"})
@@ -71,13 +76,35 @@ def _kind(embr: str) -> str:
     return "spine"
 
 
+def hand_axes(bones: dict, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit vectors of a hand (MakeHuman side ``L`` or ``R``) at bind: toward the thumb (radial),
+    from the wrist to the middle finger's knuckle (along), and out of the back of the hand (dorsal)."""
+    across = bones[f"finger2-1.{side}"]["head"] - bones[f"finger5-1.{side}"]["head"]
+    along = bones[f"finger3-1.{side}"]["head"] - bones[f"wrist.{side}"]["head"]
+    along = along / np.linalg.norm(along)
+    dorsal = np.cross(across * (1.0 if side == "L" else -1.0), along)
+    dorsal /= np.linalg.norm(dorsal)
+    return np.cross(along, dorsal) * (1.0 if side == "L" else -1.0), along, dorsal
+
+
+def thumb_base(bones: dict, side: str) -> dict:
+    """The inserted thumb base bone of a hand (see ``THUMB_BASE``)."""
+    radial, along, dorsal = hand_axes(bones, side)
+    tail = bones[f"finger1-1.{side}"]["head"]
+    direction = np.array(THUMB_BASE_DIRECTION) @ np.stack([radial, along, dorsal])
+    head = tail - THUMB_BASE_LENGTH * direction / np.linalg.norm(direction)
+    return {"parent": f"wrist.{side}", "head": head, "tail": tail, "roll": 0.0}
+
+
 def embr_frame(embr: str, ours: str, skeleton, bones: dict, index: dict) -> np.ndarray:
     """C for joint ``ours``: the rotation from its own frame to the original's convention
     (R_embr = R_ours · C). The convention, read from the original Amber rig: +Y along the bone
     toward the child; the spine, neck and head have +Z forward and +X to the character's left; the
     head ends and eyes look along +Y with +Z up; along the arms and fingers +Z is the back of the hand
     (so the default NORMAL, −Z, is the palm normal), up along the clavicles and hip bones; the legs have +Z
-    outward; the root has +Y up, +X forward and +Z to the character's right."""
+    outward; the root has +Y up, +X forward and +Z to the character's right. The hand's +Y runs from
+    the wrist to the middle finger's knuckle (the original's hand bone; MakeHuman's wrist bone points
+    some 20° toward the palm), so NORMAL:Yaxis is along the palm and the fingers' frames agree with it."""
     world = skeleton.rest_world()[1][index[ours]]
     bone = bones[ours]
     y = bone["tail"] - bone["head"]
@@ -93,13 +120,9 @@ def embr_frame(embr: str, ours: str, skeleton, bones: dict, index: dict) -> np.n
     elif kind == "leg":
         hint = np.array([side, 0.0, 0.0])
     else:
-        mh = ours.split(".")[-1]
-        wrist = bones[f"wrist.{mh}"]["head"]
-        across = bones[f"finger2-1.{mh}"]["head"] - bones[f"finger5-1.{mh}"]["head"]  # toward the thumb
-        along = bones[f"finger3-1.{mh}"]["head"] - wrist
-        radial = across / np.linalg.norm(across)
-        dorsal = np.cross(radial * side, along / np.linalg.norm(along))
-        dorsal /= np.linalg.norm(dorsal)
+        radial, along, dorsal = hand_axes(bones, ours.split(".")[-1])
+        if embr[1:] == "hand":  # the original's hand bone runs from the wrist to the knuckles
+            y = along
         hint = dorsal if kind == "arm" else (dorsal + radial)
     z = hint - np.dot(hint, y) * y
     z /= np.linalg.norm(z)
@@ -163,7 +186,7 @@ CLOTH_BONES = {
                                                  "toe5-3")],
 }
 UPPER_ARM_BONES = ["upperarm01.L", "upperarm01.R", "upperarm02.L", "upperarm02.R"]
-SLEEVE_END_Z = 0.40  # sleeves stop above the elbow (bind pose height)
+SLEEVE_END_Z = 0.38  # sleeves stop above the elbow (bind pose height)
 INSPIRE_BONES = ["spine01", "spine02", "spine03", "breast.L", "breast.R"]
 SHOULDER_BONES = ["clavicle.L", "clavicle.R", "shoulder01.L", "shoulder01.R"]
 FACE_BONES = {"head", "jaw", "neck01", "neck02", "neck03"}

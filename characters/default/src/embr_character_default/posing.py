@@ -48,14 +48,14 @@ def both_sides(table: Table) -> dict[str, tuple[float, float, float]]:
 
 def local_rotations(character: Character, table: Table, base: np.ndarray) -> dict[int, np.ndarray]:
     """Joint index → local rotation: ``base`` turned by the table's EMBR-frame rotations."""
-    result = {}
-    for joint, angles in table.items():
-        j = character.joint(joint)
-        c = character.embr_frame(j)
-        delta = quaternion.from_euler("XYZ", np.array(angles, dtype=float))
-        local_delta = quaternion.multiply(quaternion.multiply(c, delta), quaternion.conjugate(c))
-        result[j] = quaternion.normalize(quaternion.multiply(base[j], local_delta))
-    return result
+    joints = [character.joint(joint) for joint in table]
+    if not joints:
+        return {}
+    c = np.array([character.embr_frame(j) for j in joints])
+    delta = quaternion.from_euler("XYZ", np.array(list(table.values()), dtype=float))
+    local_delta = quaternion.multiply(quaternion.multiply(c, delta), quaternion.conjugate(c))
+    rotations = quaternion.normalize(quaternion.multiply(base[joints], local_delta))
+    return dict(zip(joints, rotations))
 
 
 def stored_pose(character: Character, name: str, table: Table, base: np.ndarray | None = None) -> StoredPose:

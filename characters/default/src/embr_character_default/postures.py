@@ -19,7 +19,7 @@ from .posing import both_sides, local_rotations, stored_pose
 NEUTRAL = {
     **both_sides({"lclavicle": (-4, 0, 0), "lhumerus": (-37, 0, 0), "lradius": (0, 0, 33), "lhand": (0, 0, 0),
                   "femur.Left": (-6, 0, 0), "foot.Left": (6, 0, 0)}),
-    **both_sides(hands.table(hands.SHAPES["hands_open-relaxed"])),
+    **both_sides(hands.table("hands_open-relaxed")),
 }
 
 #: Arms held out horizontally, palms down, from the A-pose: the rest pose of most motion capture

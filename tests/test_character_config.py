@@ -133,7 +133,7 @@ def test_unknown_names_are_all_reported_with_lines_and_the_closest():
     with pytest.raises(AssetError) as error:
         build_character(spec, tiny_skeleton())
     lines = str(error.value).splitlines()
-    assert lines[0] == "tiny.xml:4: alias 'rhand' names joint 'handr', which the avatar lacks (did you mean 'hand_r'?)"
+    assert lines[0] == "tiny.xml:4: alias 'rhand' names joint 'handr', which the given skeleton lacks (did you mean 'hand_r'?)"
     assert lines[1].startswith("tiny.xml:9: unknown joint 'shoulderr' in joint group 'rarm' (did you mean 'shoulder_r'?)")
 
 
@@ -156,4 +156,4 @@ def test_check_runs_on_a_configuration_file(shared, tmp_path):
     assert "Amber: every EMBR name the original scripts need resolves" in result.stdout
     bad = run_embr("character", "check", str(shared / "corpus/embr/config/"
                                              "BenSignLanguage-characterConfiguration-CorrelationMap.xml"))
-    assert bad.returncode == 1 and ":322: malformed XML" in bad.stderr and "Traceback" not in bad.stderr
+    assert bad.returncode == 2 and ":322: malformed XML" in bad.stderr and "Traceback" not in bad.stderr

@@ -2,8 +2,9 @@
 
 Presets frame the characters of a scene in their rest pose: ``upper`` (the
 original EMBR's default: upper body, slightly from the front), ``full`` and
-``face``. A camera can also be given explicitly, as ``x,y,z@tx,ty,tz``
-(position @ target). Matrices follow OpenGL: the camera looks down its −Z.
+``face``; a character without a mesh is framed by the capsule figure drawn for
+it (:mod:`embr_kernel.figure`). A camera can also be given explicitly, as
+``x,y,z@tx,ty,tz`` (position @ target). Matrices follow OpenGL: the camera looks down its −Z.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 
 from .character import Character
 from .errors import ConfigError
+from .figure import figure_mesh
 from .track import Placement
 
 PRESETS = ("upper", "full", "face")
@@ -92,12 +94,14 @@ class Camera:
     @classmethod
     def preset(cls, name: str, characters: Sequence[tuple[Character, Placement]], fov: float = 30.0) -> Camera:
         """Frame ``characters`` (in their rest poses, placed) for preset ``name``."""
-        points, faces, tops, hips, headings = [], [], [], [], []
+        points, faces, bottoms, tops, hips, headings = [], [], [], [], [], []
         for character, placement in characters:
             positions, _ = character.skeleton.world(character.rest_pose().rotation)
             world = positions @ placement.matrix()[:3, :3].T + placement.position
             points.append(world)
-            tops.append(world[:, 2].max() + 0.06)
+            bottom, top = _heights(character, positions) + placement.position[2]
+            bottoms.append(bottom)
+            tops.append(top)
             hips.append(world[_find(character, "spine1", 0), 2])
             eyes = [_find(character, n, None) for n in ("leye", "reye")]
             faces.append(world[[e for e in eyes if e is not None]].mean(0) if None not in eyes else
@@ -105,7 +109,7 @@ class Camera:
             headings.append(placement.heading)
         allpoints = np.concatenate(points)
         if name == "full":
-            low, high = allpoints[:, 2].min() - 0.05, max(tops)
+            low, high = min(bottoms), max(tops)
         elif name == "upper":
             low, high = min(hips) - 0.12, max(tops)
         elif name == "face":
@@ -116,13 +120,26 @@ class Camera:
         centre = np.array([allpoints[:, 0].mean(), allpoints[:, 1].mean(), (low + high) / 2])
         if name == "face":
             centre[:2] = np.mean(faces, axis=0)[:2]
-        width = np.ptp(allpoints[:, 0]) if len(characters) > 1 and name != "face" else 0.0
+        if len(characters) == 1:
+            width = 0.0
+        else:  # wide enough for every character (every face, with some room about each)
+            width = np.ptp(np.array(faces)[:, 0]) + 0.3 if name == "face" else np.ptp(allpoints[:, 0])
         height = max(high - low, width * 0.75)
         distance = (height / 2) / np.tan(np.radians(fov) / 2) * 1.08
         heading = np.radians(np.mean(headings) + 15.0)  # slightly from the character's left
         front = np.array([np.sin(heading), -np.cos(heading), 0.0])
         position = centre + distance * (front * np.cos(np.radians(6)) + np.array([0, 0, np.sin(np.radians(6))]))
         return cls(position, centre, fov=fov, near=max(0.01, distance * 0.05), far=distance * 20)
+
+
+def _heights(character: Character, positions: np.ndarray) -> np.ndarray:
+    """The lowest and highest agent-space heights a character at rest (joints ``positions``)
+    reaches: some centimetres beyond its joints for a mesh (6 above for the head), the surface of
+    the capsule figure drawn for a character without one."""
+    if character.mesh is None:
+        surface = figure_mesh(character).positions[:, 2]
+        return np.array([surface.min() - 0.02, surface.max() + 0.02])
+    return np.array([positions[:, 2].min() - 0.05, positions[:, 2].max() + 0.06])
 
 
 def _find(character: Character, name: str, default):

@@ -48,6 +48,11 @@ class CharacterPackage(Protocol):
         ``options`` are its ``[characters.<name>]`` entries of embr.toml."""
         ...
 
+    # Optional: ``builders() -> (poses, clips)``, name → function of a Character making that stored
+    # pose or clip, for any character with the original's joint names. A character configured from
+    # a file under a name this package answers to (the original macBuild ``Amber``) borrows the
+    # ones it lacks, as the original's scripts expect them (``default``, postures, idle clips).
+
 
 @attrs.frozen
 class BodyGroup:

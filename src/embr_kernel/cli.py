@@ -35,7 +35,9 @@ class State:
 
     @classmethod
     def from_params(cls, params: dict[str, Any]) -> State:
-        overrides = [(key, params[key], f"--{key}") for key in ("renderer", "character") if params.get(key)]
+        overrides = [(key, params[key], f"--{key}") for key in ("renderer", "character", "skeleton") if params.get(key)]
+        if params.get("poses"):
+            overrides.append(("poses", [str(p) for p in params["poses"]], "--poses"))
         for item in params.get("settings") or ():
             key, sep, value = item.partition("=")
             if not sep or not key.strip():
@@ -94,7 +96,13 @@ class EmbrGroup(click.Group):
 @click.option("--config", type=click.Path(dir_okay=False, exists=True, path_type=Path),
               help="Configuration file (default: ./embr.toml when present).")
 @click.option("--renderer", metavar="NAME", help="Renderer to use (overrides embr.toml).")
-@click.option("--character", metavar="NAME", help="Character to use (overrides embr.toml).")
+@click.option("--character", metavar="NAME|FILE.xml",
+              help="Character to use (overrides embr.toml): an installed one, or a character configuration "
+                   "(one instance per character it defines).")
+@click.option("--skeleton", metavar="FILE.bvh[:FRAME]",
+              help="The skeleton of a configured character that names none: that BVH frame is its rest pose.")
+@click.option("--poses", multiple=True, metavar="DIR",
+              help="A folder of BVH files, each added to the characters as a stored pose and a clip (repeatable).")
 @click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
               help="Override any configuration key, e.g. --set blending.morph=weighted.")
 @click.option("--debug", is_flag=True, help="Show tracebacks of errors.")

@@ -3,13 +3,15 @@
 Sources, later ones winning: the kernel's defaults, the file (``--config`` or
 ``embr.toml`` in the working directory), the environment (``EMBR_LOAD_PLUGINS``,
 ``EMBR_DISABLE_PLUGINS``, ``EMBR_STRICT_PLUGINS``) and the command line
-(``--renderer``, ``--character``, ``--set KEY=VALUE``). A key the kernel does
+(``--renderer``, ``--character``, ``--skeleton``, ``--poses``, ``--set KEY=VALUE``). A key the kernel does
 not know is an error naming the file, its line and the valid keys.
 
 Layout::
 
     renderer = "moderngl"          # a name from `embr plugins`
-    character = "default"
+    character = "default"          # or a character configuration: "rig/characters.xml"
+    skeleton = "poseNeutral.bvh:0" # BVH[:frame] for a configuration that names no skeleton
+    poses = ["bvh"]                # BVH folders: each file a stored pose and a clip
 
     [blending]                     # blend policy per pose channel
     rotation = "priority"
@@ -26,7 +28,9 @@ Layout::
     msaa = 4
 
     [scene.Amber]                  # character instances (default: Amber, the default character)
-    character = "default"
+    character = "default"          # or a configuration file (its character named like the instance)
+    skeleton = "poseNeutral.bvh"   # as the top-level keys, for this instance (paths: relative to embr.toml)
+    poses = ["bvh"]
     aliases = ["Alfonse"]
     position = [0.0, 0.0, 0.0]
     heading = 0.0
@@ -69,7 +73,10 @@ class Key:
 
 KERNEL_KEYS: dict[str, Key] = {
     "renderer": Key("moderngl", str, "renderer that draws the characters"),
-    "character": Key("Amber", str, "character (instance name) a script drives when none is configured"),
+    "character": Key("Amber", str, "character (instance name) a script drives when none is configured, or a "
+                                   "character configuration file (one instance per character it defines)"),
+    "skeleton": Key(None, str, "FILE.bvh[:FRAME]: the rest pose of a configured character without a skeleton"),
+    "poses": Key([], list, "folders of BVH files added to every character as stored poses and clips"),
     "camera": Key("upper", str, "camera: upper, full, face, or x,y,z@tx,ty,tz"),
     "size": Key("640x480", str, "frame size, WIDTHxHEIGHT"),
     "fps": Key(30.0, float, "frames per second of renders and bakes"),
@@ -90,7 +97,9 @@ _PATTERNS = ("plugins.choose.<kind>.<name>", "<table>.<name>.<option>", "scene.<
 
 #: ``[scene.<instance>]`` options: (check, what is expected).
 SCENE_OPTIONS = {
-    "character": (lambda v: isinstance(v, str), "a character name"),
+    "character": (lambda v: isinstance(v, str), "a character name or a configuration file"),
+    "skeleton": (lambda v: isinstance(v, str), "a BVH file, FILE.bvh[:FRAME]"),
+    "poses": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v), "a list of folders"),
     "aliases": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v), "a list of names"),
     "position": (lambda v: isinstance(v, list) and len(v) == 3 and all(
         isinstance(x, (int, float)) and not isinstance(x, bool) for x in v), "[x, y, z] in metres"),

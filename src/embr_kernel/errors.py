@@ -65,6 +65,8 @@ class AssetError(EmbrError):
     """A character, configuration, BVH or glTF file is malformed. Each problem
     is one line ``file:line: message`` (``file: message`` where no line is known)."""
 
+    exit_code = 2
+
     def __init__(self, source: str, message: str, line: int | None = None,
                  more: Iterable[tuple[int | None, str]] = ()):
         self.source = source

@@ -148,12 +148,15 @@ class Kernel:
     def check_config(self) -> None:
         """Raise a ConfigError, located in embr.toml or on the command line, for
         a name no installed plugin answers to or an option no implementation declares."""
+        from .assets.loader import is_configuration
         named = [("renderer", "renderer"), ("character", "character"),
                  *((f"blending.{c.value}", "blend_policy") for c in Channel)]
         for key, kind_key in named:
             value, source = self.config[key], self.config.source(key)
             if source == "default" and value not in self.registries[kind_key]:
                 continue  # an uninstalled default is reported when it is used
+            if key == "character" and is_configuration(value):
+                continue  # a character configuration file: read when the scene is made
             try:
                 self.registries[kind_key].resolve(value)
             except EmbrError as error:

@@ -10,10 +10,12 @@ from .character import Character, Mesh
 from .pose import Pose
 
 
-def joint_matrices(character: Character, pose: Pose, placement: np.ndarray | None = None) -> np.ndarray:
-    """(J, 4, 4): bind space → world, per joint (FK · inverse bind; then the placement)."""
+def joint_matrices(character: Character, pose: Pose, placement: np.ndarray | None = None,
+                   mesh: Mesh | None = None) -> np.ndarray:
+    """(J, 4, 4): bind space → world, per joint (FK · inverse bind; then the placement), for
+    ``mesh`` (default: the character's own)."""
     world = character.skeleton.world_matrices(pose.rotation, pose.translation)
-    matrices = world @ character.mesh.inverse_bind
+    matrices = world @ (mesh if mesh is not None else character.mesh).inverse_bind
     return matrices if placement is None else placement @ matrices
 
 

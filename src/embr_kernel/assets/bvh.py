@@ -43,10 +43,18 @@ class Bvh:
     def frame_count(self) -> int:
         return len(self.motion)
 
-    def skeleton(self) -> Skeleton:
-        """The hierarchy with identity rest rotations and OFFSETs as rest translations."""
-        return Skeleton(self.joint_names, self.parents, np.tile([0.0, 0.0, 0.0, 1.0], (len(self.joint_names), 1)),
-                        self.offsets)
+    def skeleton(self, frame: int | None = None) -> Skeleton:
+        """The hierarchy at rest. ``frame=None``: zero rotations and the OFFSETs (the BVH's own rest,
+        which retargeting with ``frames="rest"`` compares against); ``frame=k``: that frame's local
+        rotations and translations, e.g. the original Amber's rest pose (poseNeutral, frame 0)."""
+        if frame is None:
+            return Skeleton(self.joint_names, self.parents,
+                            np.tile([0.0, 0.0, 0.0, 1.0], (len(self.joint_names), 1)), self.offsets)
+        if not 0 <= frame < self.frame_count:
+            raise AssetError(self.source, f"frame {frame} is out of range: the file has {self.frame_count} "
+                                          f"frame{'s' if self.frame_count != 1 else ''} (0 to {self.frame_count - 1})")
+        return Skeleton(self.joint_names, self.parents, self.local_rotation()[frame],
+                        self.local_translation()[frame])
 
     def local_rotation(self) -> np.ndarray:
         """(F, J, 4) local rotations."""
@@ -79,6 +87,14 @@ class Bvh:
 
     def pose(self, name: str | None = None, frame: int = 0) -> StoredPose:
         return StoredPose(name or Path(self.source).stem, self.joint_names, self.local_rotation()[frame], self.source)
+
+
+def read_skeleton(spec: str | Path) -> Skeleton:
+    """The skeleton of ``FILE.bvh[:FRAME]`` (default frame 0), at rest in that frame's pose."""
+    name, colon, frame = str(spec).rpartition(":")
+    if colon and frame.isdigit() and name:
+        return read_bvh(name).skeleton(int(frame))
+    return read_bvh(spec).skeleton(0)
 
 
 def read_bvh(path: str | Path, scale: float = 1.0) -> Bvh:

@@ -12,11 +12,13 @@ Extensions, namespace :data:`NAMESPACE` (prefix ``embr`` by convention), as
 children of ``<character>``::
 
     <embr:avatar file="default.glb"/>                 skinned glTF 2.0 (relative paths: to this file)
+    <embr:skeleton file="poseNeutral.bvh" frame="0"/>  or only a skeleton: a BVH frame as the rest pose
     <embr:alias name="rhand" joint="wrist.R" frame="x y z w"/>   EMBR joint name → avatar joint,
                                                       frame: rotation from the joint's frame to the original's
     <embr:morph name="ExpSmileOpen" min="0" max="1.51">           logical morph = Σ weight · mesh morph
         <embr:mix morph="mouthSmileLeft" weight="0.8"/> …
     </embr:morph>
+    <embr:morph name="inspire"/>                       a morph channel without a mix (skeleton-only)
     <embr:poses directory="hands" frames="embr|rest" scale="1"/>   each BVH file a stored pose (frame 0)
     <embr:clips directory="mocap" frames="rest" reference="tpose" up="Y" scale="0.01"/>   each BVH file a clip
         (both may hold <embr:map from="LeftWrist" to="lhand"/> to map other skeletons' joint names)
@@ -181,6 +183,7 @@ class CharacterSpec:
     behaviours: tuple[BehaviourSpec, ...] = ()
     correlations: tuple[CorrelationSpec, ...] = ()
     avatar: tuple[Path, int] | None = None
+    skeleton: tuple[Path, int, int] | None = None  # (BVH file, frame, line): the rest pose without an avatar
     aliases: tuple[AliasSpec, ...] = ()
     morphs: tuple[MorphSpec, ...] = ()
     libraries: tuple[LibrarySpec, ...] = ()
@@ -225,9 +228,15 @@ def parse_config(data: bytes, source: str, base: Path = Path(".")) -> list[Chara
     if root.tag != "characters":
         reader.error(root, f"expected the root element <characters>, got <{_name(root.tag)}>")
     characters = [reader.character(e) for e in root if e.tag == "character"]
+    first: dict[str, int] = {}
     for element in root:
         if element.tag != "character":
             reader.unknown(element, "characters")
+        elif element.get("name") in first:
+            reader.error(element, f"character '{element.get('name')}' is defined twice (first on line "
+                                  f"{first[element.get('name')]}): each character needs its own name")
+        elif element.get("name") is not None:
+            first[element.get("name")] = element.sourceline
     if not characters and not reader.errors:
         reader.error(root, "no <character> element")
     if reader.errors:
@@ -289,7 +298,7 @@ class _Reader:
                         "behaviours": [], "correlations": [], "aliases": [], "morphs": [], "libraries": [],
                         "compounds": [], "settings": []}
         up = "Z"
-        avatar = rest = None
+        avatar = rest = skeleton = None
         for child in element:
             tag = child.tag
             if tag == "upVector":
@@ -316,6 +325,8 @@ class _Reader:
                 self.behaviours(child, fields)
             elif tag == _E + "avatar":
                 avatar = (self.base / (self.attr(child, "file") or ""), child.sourceline)
+            elif tag == _E + "skeleton":
+                skeleton = self.skeleton(child)
             elif tag == _E + "alias":
                 self.alias(child, fields)
             elif tag == _E + "morph":
@@ -336,8 +347,19 @@ class _Reader:
                                            child.sourceline))
             else:
                 self.unknown(child, "character")
-        return CharacterSpec(name, self.source, element.sourceline, up, avatar=avatar, rest_pose=rest,
+        if avatar is not None and skeleton is not None:
+            self.errors.append((skeleton[2], "a character takes <embr:avatar> or <embr:skeleton>, not both "
+                                             f"(the avatar on line {avatar[1]} has its own skeleton)"))
+        return CharacterSpec(name, self.source, element.sourceline, up, avatar=avatar, skeleton=skeleton,
+                             rest_pose=rest,
                              warnings=tuple(self.warnings), **{k: tuple(v) for k, v in fields.items()})
+
+    def skeleton(self, element) -> tuple[Path, int, int]:
+        frame = self.attr(element, "frame", "0") or "0"
+        if not frame.isdigit():
+            self.error(element, f"attribute frame of <embr:skeleton> must be a frame number (0, 1, …), got '{frame}'")
+            frame = "0"
+        return self.base / (self.attr(element, "file") or ""), int(frame), element.sourceline
 
     def kinematics(self, element, fields: dict) -> None:
         for child in element:

@@ -1,8 +1,11 @@
-"""From a character configuration (and its avatar) to a :class:`Character`.
+"""From a character configuration (and its avatar or skeleton) to a :class:`Character`.
 
-Every name the configuration uses is resolved here, against the avatar's
-skeleton and morphs; all unknown names are reported together, each with its
-line and the closest valid name.
+Every name the configuration uses is resolved here, against the avatar's (or
+the BVH skeleton's) joints and the avatar's morphs; all unknown names are
+reported together, each with its line and the closest valid name. A
+character without a mesh (skeleton-only, like the original Amber on
+poseNeutral.bvh) has the morph and shader channels its configuration
+declares, or else the original Amber's.
 """
 
 from __future__ import annotations
@@ -42,14 +45,36 @@ _SOLVER_OF = {"HALStructure": "analytic-arm", "CCDStructure": "ccd", "iterativeI
 _SOLVER_RANK = {"analytic-arm": 0, "analytic-leg": 1, "look-at": 2, "ccd": 3, "iterative": 4}
 
 
+#: The morph channels of the original Amber and Alfonse (their front-end registered these and
+#: ``inspire``): what a skeleton-only configuration that declares no morph accepts, so that the
+#: original scripts run on the original rig.
+ORIGINAL_MORPHS = (
+    "ExpSmileClosed", "ExpAnger", "ExpDisgust", "ExpFear", "ExpSad", "ExpSurprise", "ExpSmileOpen",
+    "ModBlinkLeft", "ModBlinkRight", "ModBrowDownLeft", "ModBrowDownRight", "ModBrowInLeft", "ModBrowInRight",
+    "ModBrowUpLeft", "ModBrowUpRight", "ModEarsOut", "ModEyeSquintLeft", "ModEyeSquintRight", "ModLookDown",
+    "ModLookLeft", "ModLookRight", "ModLookUp",
+    "Phonaah", "PhonB,M,P", "Phonbigaah", "Phonch,J,sh", "PhonD,S,T", "Phonee", "Phoneh", "PhonF,V", "Phoni",
+    "PhonK", "PhonN", "Phonoh", "Phonooh,Q", "PhonR", "Phonth", "PhonW",
+    "inspire")
+#: The shader parameter of the original Amber, for a skeleton-only configuration that declares none.
+ORIGINAL_SHADERS = ("blushing",)
+
+
+def is_configuration(reference: str) -> bool:
+    """Whether a ``--character`` value names a configuration file rather than an installed character."""
+    return reference.lower().endswith(".xml") or Path(reference).is_file()
+
+
 def load_character(path: str | Path, name: str | None = None, skeleton: Skeleton | None = None,
                    extra_poses: Mapping[str, Callable[[Character], object]] | None = None,
                    extra_clips: Mapping[str, Callable[[Character], object]] | None = None,
-                   libraries: Iterable[tuple[str, Path]] = ()) -> Character:
+                   libraries: Iterable[tuple[str, Path]] = (),
+                   skeleton_source: str = "the given skeleton") -> Character:
     """The character ``name`` (default: the first) of configuration ``path``.
 
-    Its avatar (``<embr:avatar>``) gives skeleton and mesh; without one, pass
-    ``skeleton`` (e.g. the original Amber skeleton from a BVH file).
+    Its avatar (``<embr:avatar>``) gives skeleton and mesh, ``<embr:skeleton>`` a skeleton only;
+    with neither, pass ``skeleton`` (e.g. the original Amber's, ``read_skeleton("poseNeutral.bvh")``),
+    which ``skeleton_source`` names in errors.
     ``extra_poses`` / ``extra_clips`` add library entries built from the
     character (a character package's own poses); ``libraries`` adds BVH
     folders or files, ``("poses" | "clips", path)``, in the original's joint frames."""
@@ -64,11 +89,13 @@ def load_character(path: str | Path, name: str | None = None, skeleton: Skeleton
     added = tuple(LibrarySpec(kind, Path(folder), None, "embr", 1.0, (), 0) for kind, folder in libraries)
     if added:
         spec = attrs.evolve(spec, libraries=spec.libraries + added)
-    return build_character(spec, skeleton, extra_poses=extra_poses, extra_clips=extra_clips)
+    return build_character(spec, skeleton, extra_poses=extra_poses, extra_clips=extra_clips,
+                           skeleton_source=skeleton_source)
 
 
 def build_character(spec: CharacterSpec, skeleton: Skeleton | None = None, mesh: Mesh | None = None,
-                    extra_poses=None, extra_clips=None) -> Character:
+                    extra_poses=None, extra_clips=None, skeleton_source: str = "the given skeleton") -> Character:
+    """The character of ``spec``: on its avatar, its ``<embr:skeleton>``, or else ``skeleton``."""
     builder = _Builder(spec)
     if spec.avatar is not None:
         avatar_path, line = spec.avatar
@@ -76,10 +103,88 @@ def build_character(spec: CharacterSpec, skeleton: Skeleton | None = None, mesh:
             raise AssetError(spec.source, f"avatar file {avatar_path} does not exist", line)
         skeleton, mesh, warnings = read_gltf(avatar_path)
         builder.warnings.extend(warnings)
+        skeleton_source = "the avatar"
+    elif spec.skeleton is not None:
+        skeleton = _configured_skeleton(spec)
+        skeleton_source = f"the skeleton of {spec.skeleton[0].name}"
     elif skeleton is None:
-        raise AssetError(spec.source, f"character '{spec.name}' has no <embr:avatar> and no skeleton was given",
-                         spec.line)
+        raise AssetError(spec.source, f"character '{spec.name}' has no <embr:avatar> or <embr:skeleton> and no "
+                                      "skeleton was given (--skeleton FILE.bvh[:FRAME])", spec.line)
+    builder.skeleton_source = skeleton_source
     return builder.build(skeleton, mesh, extra_poses or {}, extra_clips or {})
+
+
+def _configured_skeleton(spec: CharacterSpec) -> Skeleton:
+    path, frame, line = spec.skeleton
+    if not path.is_file():
+        raise AssetError(spec.source, f"skeleton file {path} does not exist", line)
+    bvh = read_bvh(path)
+    if frame >= bvh.frame_count:
+        raise AssetError(spec.source, f"<embr:skeleton frame=\"{frame}\">: {path.name} has {bvh.frame_count} "
+                                      f"frame{'s' if bvh.frame_count != 1 else ''} (0 to {bvh.frame_count - 1})", line)
+    return bvh.skeleton(frame)
+
+
+def with_bvh_folders(character: Character, folders: Iterable[Path]) -> Character:
+    """``character`` with every BVH file of ``folders`` added both as a stored pose and as a clip
+    under its name, in the original's joint frames (``frames="embr"``); a file replaces an entry
+    of that name. The original's ``hands_*`` shapes and postures, on any rig."""
+    folders = [Path(f) for f in folders]
+    if not folders:
+        return character
+    poses = Library({n: (lambda n=n: character.poses[n]) for n in character.poses})
+    clips = Library({n: (lambda n=n: character.clips[n]) for n in character.clips})
+    box: list[Character] = []
+    for folder in folders:
+        if not folder.is_dir():
+            raise AssetError(str(folder), "not a folder (expected a folder of BVH files for --poses)")
+        files = sorted(folder.glob("*.bvh"))
+        if not files:
+            raise AssetError(str(folder), "the folder holds no .bvh files")
+        for file in files:
+            for kind, library in (("pose", poses), ("clip", clips)):
+                load = _bvh_entry(file, file.stem, kind, str(folder), None)
+                library.add(file.stem, lambda load=load: load(box[0]))
+    result = attrs.evolve(character, poses=poses, clips=clips)
+    box.append(result)
+    return result
+
+
+def with_builders(character: Character, poses: Mapping[str, Callable[[Character], object]],
+                  clips: Mapping[str, Callable[[Character], object]]) -> Character:
+    """``character`` with the stored poses and clips of ``poses`` / ``clips`` (name → builder of a
+    character) that it lacks, built on first use for this character."""
+    box: list[Character] = []
+    libraries = {}
+    for kind, builders in (("poses", poses), ("clips", clips)):
+        own = getattr(character, kind)
+        library = Library({n: (lambda n=n, own=own: own[n]) for n in own})
+        for name, build in builders.items():
+            if name not in own:
+                library.add(name, lambda build=build: build(box[0]))
+        libraries[kind] = library
+    result = attrs.evolve(character, **libraries)
+    box.append(result)
+    return result
+
+
+def _bvh_entry(path: Path, name: str, kind: str, source: str, line: int | None,
+               library: LibrarySpec | None = None) -> Callable[[Character], object]:
+    """The loader of one pose or clip from a BVH file, retargeted when first used."""
+    frames, up, scale = (library.frames, library.up, library.scale) if library else ("embr", "Z", 1.0)
+    mapping = dict(library.mapping) if library else {}
+    reference_name = library.reference if library else None
+
+    def load(character: Character):
+        if not path.is_file():
+            raise AssetError(source, f"{kind} '{name}': {path} does not exist", line)
+        bvh = read_bvh(path, scale)
+        # the rest pose itself is retargeted over the bind pose, every other entry over the rest pose
+        base = character.bind_pose().rotation if name == character.rest_pose_name else None
+        reference = character.reference_rotation(reference_name) if reference_name is not None else None
+        convert = pose_from_bvh if kind == "pose" else clip_from_bvh
+        return convert(bvh, character, name, mapping, frames, up, base=base, reference=reference)
+    return load
 
 
 class _Builder:
@@ -87,6 +192,7 @@ class _Builder:
         self.spec = spec
         self.problems: list[tuple[int, str]] = []
         self.warnings = list(spec.warnings)
+        self.skeleton_source = "the given skeleton"  # where the skeleton came from, for messages
 
     def problem(self, line: int, message: str) -> None:
         self.problems.append((line, message))
@@ -98,8 +204,9 @@ class _Builder:
         frames: dict[str, np.ndarray] = {}
         for alias in spec.aliases:
             if alias.joint not in skeleton._index:
-                self.problem(alias.line, f"alias '{alias.name}' names joint '{alias.joint}', which the avatar "
-                                         f"lacks{did_you_mean(alias.joint, skeleton.joint_names)}")
+                close = did_you_mean(alias.joint, skeleton.joint_names)
+                self.problem(alias.line, f"alias '{alias.name}' names joint '{alias.joint}', which "
+                                         f"{self.skeleton_source} lacks{close}")
                 continue
             aliases[alias.name] = alias.joint
             if alias.frame is not None:
@@ -120,6 +227,7 @@ class _Builder:
             chain = self.chain(group, body, limit, solvers)
             if chain is not None:
                 chains[group.name] = chain
+        self.warn_rest_outside_limits()
         if "eyes" not in groups:
             eyes = [j for g in ("leye", "reye") if g in groups for j in groups[g].joints]
             if not eyes:
@@ -179,7 +287,8 @@ class _Builder:
                                      f"read as '{modern}'")
         if index is None:
             candidates = [*self.skeleton.joint_names, *self.aliases]
-            self.problem(line, f"unknown joint '{name}' in {where}{did_you_mean(name, candidates)}")
+            self.problem(line, f"unknown joint '{name}' in {where}{did_you_mean(name, candidates)}: "
+                               f"{self.skeleton_source} has no such joint")
         return index
 
     def group(self, group: GroupSpec):
@@ -202,6 +311,20 @@ class _Builder:
         pick = (lambda rows: np.array(rows).reshape(-1, 3)[order])
         limit = DofLimits(joints, pick(lower), pick(upper), pick(gain), pick(free).astype(bool))
         return BodyGroup(group.name, tuple(int(j) for j in joints), group.side), limit
+
+    def warn_rest_outside_limits(self) -> None:
+        """One warning per character naming every DOF whose range leaves out the rest pose (0): the
+        limits bound IK solutions, so such an arm is shown at rest until a key moves it into the
+        range (see docs/characters.md)."""
+        outside = [(joint.name, dof) for group in self.spec.groups for joint in group.joints for dof in joint.dofs
+                   if dof.lower > 0 or dof.upper < 0]
+        if not outside:
+            return
+        seen = list(dict.fromkeys(f"{name} {dof.axis}axis {dof.lower:g}..{dof.upper:g}°" for name, dof in outside))
+        self.warnings.append(
+            f"{self.spec.source}:{outside[0][1].line}: warning: character '{self.spec.name}': the limits of "
+            f"{', '.join(seen)} leave out the rest pose; IK solutions keep to them and the rest pose is shown "
+            f"as it is (the arm moves from it into the range when a key asks)")
 
     def solvers(self) -> dict[str, tuple[str | None, bool]]:
         chosen: dict[str, tuple[str | None, bool]] = {}
@@ -259,13 +382,18 @@ class _Builder:
 
     # -- morphs, shaders, behaviours ------------------------------------------
     def morphs(self, mesh: Mesh | None) -> tuple[LogicalMorph, ...]:
+        if mesh is None and not self.spec.morphs:  # the original Amber's channels
+            return tuple(LogicalMorph(name, ()) for name in ORIGINAL_MORPHS)
         mesh_names = list(mesh.morph_names) if mesh is not None else []
         index = {n: i for i, n in enumerate(mesh_names)}
         logical = []
         for morph in self.spec.morphs:
             components = []
             for mesh_morph, weight in morph.components:
-                if mesh_morph not in index:
+                if mesh is None:
+                    self.problem(morph.line, f"morph '{morph.name}' mixes '{mesh_morph}', but the character has "
+                                             "no mesh: without one, declare the channel alone (<embr:morph name=…/>)")
+                elif mesh_morph not in index:
                     self.problem(morph.line, f"morph '{morph.name}' mixes '{mesh_morph}', which the avatar "
                                              f"lacks{did_you_mean(mesh_morph, mesh_names)}")
                 else:
@@ -276,6 +404,8 @@ class _Builder:
         return tuple(logical)
 
     def shaders(self, mesh: Mesh | None) -> tuple[ShaderParameter, ...]:
+        if mesh is None and not self.spec.shaders:  # the original Amber's
+            return tuple(ShaderParameter(name) for name in ORIGINAL_SHADERS)
         masks = set(mesh.masks) if mesh is not None else set()
         result = []
         for shader in self.spec.shaders:
@@ -321,21 +451,7 @@ class _Builder:
 
     # -- libraries ------------------------------------------------------------
     def bvh_loader(self, path: Path, name: str, kind: str, line: int, library: LibrarySpec | None = None):
-        source = self.spec.source
-        frames, up, scale = (library.frames, library.up, library.scale) if library else ("embr", "Z", 1.0)
-        mapping = dict(library.mapping) if library else {}
-        reference_name = library.reference if library else None
-
-        def load(character: Character):
-            if not path.is_file():
-                raise AssetError(source, f"{kind} '{name}': {path} does not exist", line)
-            bvh = read_bvh(path, scale)
-            # the rest pose itself is retargeted over the bind pose, every other entry over the rest pose
-            base = character.bind_pose().rotation if name == character.rest_pose_name else None
-            reference = character.reference_rotation(reference_name) if reference_name is not None else None
-            convert = pose_from_bvh if kind == "pose" else clip_from_bvh
-            return convert(bvh, character, name, mapping, frames, up, base=base, reference=reference)
-        return load
+        return _bvh_entry(path, name, kind, self.spec.source, line, library)
 
     def library(self, library: LibrarySpec, target: Library, later) -> None:
         kind = "pose" if library.kind == "poses" else "clip"

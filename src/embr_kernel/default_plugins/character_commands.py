@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import click
 
@@ -12,18 +11,21 @@ from embr_kernel.embr_names import missing_names
 from embr_kernel.hookspecs import hookimpl
 
 
-def _load(name: str, skeleton: Path | None = None):
+def _load(name: str, skeleton: str | None = None):
     """A registered character by name or alias, or a configuration file's first character
-    (on the skeleton of a BVH file when the configuration names no avatar)."""
-    if name.endswith(".xml") or Path(name).is_file():
-        from embr_kernel.assets.bvh import read_bvh
+    (on the skeleton of a BVH frame when the configuration names none)."""
+    from embr_kernel.assets.loader import is_configuration
+    if is_configuration(name):
+        from embr_kernel.assets.bvh import read_skeleton
         from embr_kernel.assets.loader import load_character
-        return load_character(name, skeleton=read_bvh(skeleton).skeleton() if skeleton else None)
+        return load_character(name, skeleton=read_skeleton(skeleton) if skeleton else None,
+                              skeleton_source=f"the skeleton of {skeleton}")
     return current_kernel().character(name)
 
 
-_SKELETON = click.option("--skeleton", type=click.Path(exists=True, dir_okay=False, path_type=Path),
-                         help="For a configuration without <embr:avatar>: a BVH file whose skeleton to use.")
+_SKELETON = click.option("--skeleton", metavar="FILE.bvh[:FRAME]",
+                         help="For a configuration without <embr:avatar> or <embr:skeleton>: the BVH frame "
+                              "(default 0) whose pose is the rest pose.")
 
 
 @hookimpl
@@ -56,7 +58,7 @@ def register_commands(cli):
     @click.argument("name")
     @_SKELETON
     @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-    def info_command(name: str, skeleton: Path | None, as_json: bool) -> None:
+    def info_command(name: str, skeleton: str | None, as_json: bool) -> None:
         """Describe a character (NAME, or a configuration FILE.xml): joints, groups, morphs, poses, clips,
         parameters, aliases."""
         described = _load(name, skeleton).describe()
@@ -79,7 +81,7 @@ def register_commands(cli):
     @click.argument("name")
     @_SKELETON
     @click.option("--strict", is_flag=True, help="Also fail on names the scripts use that it lacks.")
-    def check_command(name: str, skeleton: Path | None, strict: bool) -> None:
+    def check_command(name: str, skeleton: str | None, strict: bool) -> None:
         """Which EMBR names of the original scripts the character (NAME, or FILE.xml) lacks; exit 1 if a
         required one is missing."""
         loaded = _load(name, skeleton)

@@ -9,28 +9,23 @@ from pathlib import Path
 import click
 
 from embr_kernel.cli import current_kernel
+from embr_kernel.default_plugins.render_commands import character_options
 from embr_kernel.errors import ConfigError, ScriptError
 from embr_kernel.hookspecs import hookimpl
 
 
-def start_engine(character: str | None = None, seed: int = 0):
-    """An engine on the configured scene; ``character`` replaces the character type of its
-    (single) default instance, so that scripts for Amber drive it."""
-    from embr_kernel.engine import Engine, InstanceSpec
+def start_engine(character: str | None = None, seed: int = 0, skeleton: str | None = None, poses=()):
+    """An engine on the configured scene; ``character`` (an installed name or a configuration
+    file) replaces the character type of its (single) default instance, so that scripts for Amber
+    drive it; ``skeleton`` and ``poses`` as the global options (:func:`scene_from_config`)."""
+    from embr_kernel.engine import Engine
     from embr_kernel.engine.scene import scene_from_config
     kernel = current_kernel()
-    scene = scene_from_config(kernel)
-    if character:
-        if len(scene) != 1:
-            raise ConfigError("--character picks the character of a one-instance scene; this scene has "
-                              f"{', '.join(s.name for s in scene)} (set each in [scene.<name>])")
-        package = kernel.characters.get(character)
-        names = {package.name, *getattr(package, "aliases", ())} | set(scene[0].aliases)
-        scene = [InstanceSpec(scene[0].name, character, tuple(sorted(names - {scene[0].name})), scene[0].placement)]
-    return Engine(kernel, scene, seed)
+    return Engine(kernel, scene_from_config(kernel, character, skeleton, poses), seed)
 
 
-def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0, later=()):
+def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0, later=(), skeleton=None,
+              poses=()):
     """(engine, Scene, EventLog, extra) of a script baked from time 0 — and of the ``later``
     scripts, ``(path, seconds)``, each submitted when the clock reaches its time. A front-end that
     offers ``session(engine)`` (BML: composition among blocks) gets the scripts through it.
@@ -39,7 +34,7 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     from embr_kernel.engine import EventLog
     from embr_kernel.engine.engine import SETTLE
     from embr_kernel.track import PoseTrack, Scene
-    engine = start_engine(character, seed)
+    engine = start_engine(character, seed, skeleton, poses)
     log = EventLog()
     engine.subscribe(log)
     fps = float(fps or engine.kernel.config["fps"])
@@ -122,9 +117,14 @@ def feedback_path(output: Path) -> Path:
 
 
 def _summary(log) -> str:
+    """What a bake did, in a line; its warnings (each distinct one once) go to standard error first."""
     keys = [e for e in log.events if e.kind == "key"]
     late = max((e.actual - e.scheduled for e in keys), default=0.0)
-    return f"{len(keys)} key poses reached, at most {late * 1000:.1f} ms after their time"
+    warnings = list(dict.fromkeys(e.message for e in log.events if e.kind == "warning"))
+    for message in warnings:
+        click.echo(message, err=True)
+    told = f"; {len(warnings)} warning{'s' * (len(warnings) != 1)}" if warnings else ""
+    return f"{len(keys)} key poses reached, at most {late * 1000:.1f} ms after their time{told}"
 
 
 def _bake_options(function):
@@ -132,7 +132,8 @@ def _bake_options(function):
         click.option("--fps", type=float, help="Frames per second (default: embr.toml's fps)."),
         click.option("--duration", type=float, metavar="S",
                      help="Seconds to bake (default: until every sequence ends, plus 0.5 s)."),
-        click.option("--character", metavar="NAME", help="The character that plays the scene's instance."),
+        character_options("The character that plays the scene's instance: an installed one, or a character "
+                          "configuration (one instance per character it defines)."),
         click.option("--seed", type=int, default=0, show_default=True, help="Seed of the autonomous behaviours."),
     ]):
         function = option(function)
@@ -153,7 +154,7 @@ def feedback_writer(target: str | None):
 
 
 def perform_live(path: Path, character=None, seed: int = 0, seconds=None, renderer=None, size=None,
-                 camera=None, feedback=None) -> None:
+                 camera=None, feedback=None, skeleton=None, poses=()) -> None:
     """Perform a script in a window, in real time, until it closes; ``feedback``: a writer that
     gets each feedback message as it happens (the front-end's own, such as BML's XML, else the
     engine's events as JSON lines)."""
@@ -163,7 +164,7 @@ def perform_live(path: Path, character=None, seed: int = 0, seconds=None, render
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError("no display to open a window on: give -o out.mp4 to render a video "
                           "(or run under a virtual display such as Xvfb)")
-    engine = start_engine(character, seed)
+    engine = start_engine(character, seed, skeleton, poses)
     text = read_text(path)[0]
     language = engine._frontend(text, str(path), None)
     session = language.session(engine) if hasattr(language, "session") else None
@@ -182,12 +183,14 @@ def perform_live(path: Path, character=None, seed: int = 0, seconds=None, render
 
 
 def perform_to_file(path: Path, output: Path, fps=None, duration=None, character=None, seed: int = 0,
-                    renderer=None, size=None, camera=None, feedback=None) -> None:
+                    renderer=None, size=None, camera=None, feedback=None, skeleton=None, poses=()) -> None:
     """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it;
     ``feedback``: a writer that also gets every feedback message (as :func:`perform_live`)."""
     from embr_kernel.default_plugins.render_commands import render_scene
-    _, scene, log, extra = bake_file(path, fps, duration, character, seed)
-    render_scene(scene, output, None, renderer, size, camera)
+    from embr_kernel.renderer import SceneCharacter
+    engine, scene, log, extra = bake_file(path, fps, duration, character, seed, skeleton=skeleton, poses=poses)
+    characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
+    render_scene(scene, output, None, renderer, size, camera, characters)
     if feedback is not None:
         bml_feedback = next((text for suffix, text in extra if suffix == ".bmlfeedback.xml"), None)
         if bml_feedback is not None:
@@ -210,25 +213,29 @@ def register_commands(cli):
     @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
                   help="track.npz (a folder for a scene of several characters).")
     @_bake_options
-    def bake(script, later, output, fps, duration, character, seed):
+    def bake(script, later, output, fps, duration, character, skeleton, poses, seed):
         """Perform a script offline into a pose track, with its feedback as JSON lines beside it;
-        more scripts may follow, each submitted at its time (``b.xml@3``: at 3 s)."""
-        _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later))
+        more scripts may follow, each submitted at its time (``b.xml@3``: at 3 s). A scene of
+        several instances (a configuration of several characters) is a folder of tracks."""
+        _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later), skeleton,
+                                         poses)
         if len(scene.tracks) == 1 and output.suffix:
             scene.tracks[0].save(output)
+            written = str(output)
         else:
             scene.save(output)
+            written = f"{output}/ (a scene: {', '.join(f'{t.character}.npz' for t in scene.tracks)})"
         track = scene.tracks[0]
-        click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
+        click.echo(f"wrote {written}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
                    f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}")
 
     @cli.command("expressivity")
     @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @click.option("--character", metavar="NAME", help="The character that plays the scene's instance.")
-    def expressivity(script, character):
+    @character_options("The character that plays the scene's instance (a name or FILE.xml).")
+    def expressivity(script, character, skeleton, poses):
         """Show what each NUCLEUS does to the key poses bound to it: times, holds and hand targets
         before and after (keys the transformation adds are marked)."""
-        engine = start_engine(character)
+        engine = start_engine(character, skeleton=skeleton, poses=poses)
         text = script.read_text(encoding="utf-8", errors="replace")
         language = engine._frontend(text, str(script), None)
         planned = engine.plan(language.parse(text, str(script)))
@@ -249,10 +256,10 @@ def register_commands(cli):
                     click.echo(f"  {change.instance} key {change.index}: {_describe(change.before)}  →  {after}")
 
     @cli.command("behaviours")
-    @click.option("--character", metavar="NAME", help="The character whose behaviours to list.")
-    def behaviours(character):
+    @character_options("The character whose behaviours to list (a name or FILE.xml).")
+    def behaviours(character, skeleton, poses):
         """List the autonomous behaviours each instance runs, with the parameters scripts may ramp."""
-        engine = start_engine(character)
+        engine = start_engine(character, skeleton=skeleton, poses=poses)
         types = engine.kernel.behaviours
         for name, instance in engine.instances.items():
             values = dict(zip(instance.character.layout.autonomous_names, instance.scheduler.held.autonomous))
@@ -281,13 +288,15 @@ def register_commands(cli):
                   "output), as it happens when live: the front-end's own (BML's XML) or the events as JSON lines.")
     @_bake_options
     @render_options
-    def run(script, output, seconds, feedback, fps, duration, character, seed, renderer, size, camera):
+    def run(script, output, seconds, feedback, fps, duration, character, skeleton, poses, seed, renderer, size,
+            camera):
         """Perform a script: render it to a video (with a progress bar), or show it live."""
         writer = feedback_writer(feedback)
         if output is None:
-            perform_live(script, character, seed, seconds, renderer, size, camera, writer)
+            perform_live(script, character, seed, seconds, renderer, size, camera, writer, skeleton, poses)
         else:
-            perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera, writer)
+            perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera, writer,
+                            skeleton, poses)
 
 
 def _describe(state: tuple) -> str:

@@ -47,14 +47,42 @@ def open_session(renderer: str | None, characters, size, window=False):
     return implementation.open(characters, size, kernel.options("renderer", name), window=window)
 
 
-def _scene_characters(scene: Scene):
+def character_options(help_text: str):
+    """The --character, --skeleton and --poses options of every command that makes characters."""
+    def decorate(function):
+        for option in reversed([
+            click.option("--character", metavar="NAME|FILE.xml", help=help_text),
+            click.option("--skeleton", metavar="FILE.bvh[:FRAME]",
+                         help="The skeleton of a configured character that names none: that BVH frame "
+                              "(default 0) is its rest pose."),
+            click.option("--poses", multiple=True, metavar="DIR",
+                         help="A folder of BVH files, each added as a stored pose and a clip (repeatable)."),
+        ]):
+            function = option(function)
+        return function
+    return decorate
+
+
+def _scene_characters(scene: Scene, character=None, skeleton=None, poses=()):
+    """The characters to draw ``scene``'s tracks on: a track of an instance the options (or
+    embr.toml) make from a configuration is drawn on that configuration's character, any other on
+    the installed character of its type."""
+    from embr_kernel.engine.scene import scene_from_config
     kernel = current_kernel()
+    configured = {s.name: s for s in scene_from_config(kernel, character, skeleton, poses)
+                  if s.configuration is not None}
     characters = []
     for track in scene.tracks:
-        character = kernel.character(track.character_type)
+        spec = configured.get(track.character)
+        if spec is not None and spec.character == track.character_type:
+            character = spec.load(kernel)
+        else:
+            character = kernel.character(track.character_type)
         problems = track.check(character)
         if problems:
-            raise EmbrError(f"track of '{track.character}': " + "; ".join(problems))
+            hint = "" if spec is not None else (" (a track baked on a character configuration is drawn with the "
+                                                "same --character FILE.xml and --skeleton)")
+            raise EmbrError(f"track of '{track.character}': " + "; ".join(problems) + hint)
         characters.append(SceneCharacter(track.character, character, scene.placement(track.character)))
     return characters
 
@@ -74,14 +102,16 @@ def render_options(function):
     return function
 
 
-def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None, camera=None) -> None:
-    """Render every frame of ``scene`` to ``output`` (MP4, GIF, PNG or a folder), with a progress bar."""
+def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None, camera=None,
+                 characters=None) -> None:
+    """Render every frame of ``scene`` to ``output`` (MP4, GIF, PNG or a folder), with a progress bar;
+    ``characters``: the scene's (SceneCharacters), when the caller has them."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from embr_kernel.player import render_offline, scene_source
     from embr_kernel.video import FrameWriter
     kernel = current_kernel()
-    characters = _scene_characters(scene)
+    characters = characters if characters is not None else _scene_characters(scene)
     frame_size = parse_size(size or kernel.config["size"])
     rate = fps or scene.fps
     session = open_session(renderer, characters, frame_size)
@@ -130,25 +160,26 @@ def show_live(characters, source, duration: float, loop: bool = True, seconds=No
 @hookimpl
 def register_commands(cli):
     @cli.command("snapshot")
-    @click.option("--character", metavar="NAME", help="Character (default: embr.toml's character).")
-    @click.option("--pose", "poses", multiple=True, metavar="NAME", help="Stored pose(s) to apply, in order.")
+    @character_options("Character (default: embr.toml's character); of a configuration FILE.xml, its first.")
+    @click.option("--pose", "pose_names", multiple=True, metavar="NAME", help="Stored pose(s) to apply, in order.")
     @click.option("--morph", "morphs", multiple=True, metavar="NAME=W", help="A morph weight.")
     @click.option("--shader", "shaders", multiple=True, metavar="NAME=V", help="A shader parameter, e.g. blushing=1.")
     @render_options
     @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="The PNG to write.")
-    def snapshot(character, poses, morphs, shaders, renderer, size, camera, output):
+    def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, size, camera, output):
         """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
+        from embr_kernel.engine.scene import character_instances
         kernel = current_kernel()
-        loaded = kernel.character(character)
+        spec = character_instances(kernel, character, skeleton, poses)[0]
+        loaded = spec.load(kernel)
         pose = loaded.rest_pose()
-        for name in poses:
+        for name in pose_names:
             loaded.apply(pose, loaded.pose(name))
         for channel, values in ((Channel.MORPH, parse_assignments(morphs, "morph")),
                                 (Channel.SHADER, parse_assignments(shaders, "shader"))):
             if values:
                 pose[channel][loaded.layout.indices(channel, values)] = list(values.values())
-        draw_still(SceneCharacter(character or kernel.config["character"], loaded), pose, output, renderer, size,
-                   camera)
+        draw_still(SceneCharacter(spec.name, loaded), pose, output, renderer, size, camera)
 
     @cli.command("render")
     @click.argument("track", type=click.Path(exists=True, path_type=Path))
@@ -156,19 +187,24 @@ def register_commands(cli):
                   help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.")
     @click.option("--fps", type=float, help="Frames per second (default: the track's).")
     @render_options
-    def render(track, output, fps, renderer, size, camera):
+    @character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
+                       "where it names none).")
+    def render(track, output, fps, renderer, size, camera, character, skeleton, poses):
         """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
-        render_scene(Scene.load(track), output, fps, renderer, size, camera)
+        scene = Scene.load(track)
+        render_scene(scene, output, fps, renderer, size, camera, _scene_characters(scene, character, skeleton, poses))
 
     @cli.command("view")
     @click.argument("track", type=click.Path(exists=True, path_type=Path))
     @click.option("--seconds", type=float, help="Close after this long (default: when the window closes).")
     @render_options
-    def view(track, seconds, renderer, size, camera):
+    @character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
+                       "where it names none).")
+    def view(track, seconds, renderer, size, camera, character, skeleton, poses):
         """Play a pose track in a window (space pauses, 1/2/3 camera presets, drag orbits, q closes)."""
         from embr_kernel.player import scene_source
         scene = Scene.load(track)
-        characters = _scene_characters(scene)
+        characters = _scene_characters(scene, character, skeleton, poses)
         show_live(characters, scene_source(scene, [c.character.layout for c in characters]), scene.duration,
                   seconds=seconds, renderer=renderer, size=size, camera=camera)
 

@@ -84,13 +84,14 @@ class Engine:
         scene = scene if scene is not None else scene_from_config(self.kernel)
         for spec in scene:
             given = (characters or {}).get(spec.character)
-            character = given if given is not None else self.kernel.character(spec.character)
+            character = given if given is not None else spec.load(self.kernel)
             behaviours, character, notes = self._behaviours(spec.name, character)
             scheduler = Scheduler(character.rest_pose(), behaviours, policies, character,
-                                  self._disabled(spec.name, behaviours))
+                                  self._disabled(spec, behaviours))
             self.instances[spec.name] = Instance(spec, character, scheduler)
             for name in spec.names:
                 self._names[name] = spec.name
+            notes = [*character.warnings, *notes]  # the configuration's located warnings, once per instance
             self._pending += [(0.0, -1, Event("warning", 0.0, 0.0, spec.name, message=note)) for note in notes]
 
     def _behaviours(self, instance: str, character: Character) -> tuple[dict, Character, list[str]]:
@@ -119,10 +120,12 @@ class Engine:
             notes += configured.notes
         return running, character, notes
 
-    def _disabled(self, instance: str, behaviours: Mapping) -> list[str]:
+    def _disabled(self, spec: InstanceSpec, behaviours: Mapping) -> list[str]:
+        instance = spec.name
         scene = self.kernel.config.scene().get(instance, {})
         off = set(scene.get("disabled_behaviours", ()))
         unknown = sorted(off - set(behaviours) - set(self.kernel.behaviours.names()))
+        off |= set(spec.disabled_behaviours) & set(behaviours)
         if unknown:
             raise ConfigError(f"[scene.{instance}] disabled_behaviours: unknown behaviour "
                               f"'{unknown[0]}'{did_you_mean(unknown[0], behaviours)}")

@@ -1,52 +1,103 @@
-"""Character instances: a character *type* (skeleton, mesh, capabilities: a character package)
-placed in the world under an instance name that scripts address with ``CHARACTER:``.
+"""Character instances: a character *type* placed in the world under an instance name that scripts
+address with ``CHARACTER:``.
 
-The scene comes from ``[scene.<instance>]`` tables in embr.toml; without any, it is one instance
-of the configured ``character`` (by default ``Amber``, the default character). Unless its table
-says ``aliases``, the first instance of a character package also answers to the package's other
-names (``Alfonse``, ``default``).
+A type is an installed character package, or a character of a configuration file (the original
+EMBR's, on a BVH skeleton, or one's own avatar). The scene comes from ``[scene.<instance>]`` tables
+in embr.toml; without any, it is one instance of the configured ``character`` (by default
+``Amber``, the default character), or, where that names a configuration, one instance per
+``<character>`` of it, named as there and standing side by side, as the original registered every
+character. Unless its table says ``aliases``, the first instance of a character package also
+answers to the package's other names (``Alfonse``, ``default``), and the first instance of a
+configuration to the name it replaces (``Amber``), so that the original scripts drive it.
+
+A character from a configuration runs the autonomous behaviours the configuration declares; the
+behaviour plugins run on it only where embr.toml enables them (``[behaviours.breathing]
+enabled = true``), as the original ran only what its configuration named.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
 import attrs
 
-from ..errors import ConfigError, UnknownNameError
+from ..assets.bvh import read_skeleton
+from ..assets.embr_config import CharacterSpec, read_config
+from ..assets.loader import is_configuration, load_character, with_builders, with_bvh_folders
+from ..character import Character
+from ..config import KERNEL_KEYS
+from ..errors import ConfigError, UnknownNameError, did_you_mean
 from ..track import Placement
+
+#: How far apart the instances of a configuration of several characters stand (metres).
+SPACING = 1.4
 
 
 @attrs.frozen
 class InstanceSpec:
     name: str
-    character: str  # a name the character registry knows
+    character: str  # a name the character registry knows, or the name of a character of `configuration`
     aliases: tuple[str, ...] = ()
     placement: Placement = Placement()
+    #: The character configuration file that defines ``character`` (None: an installed character).
+    configuration: Path | None = None
+    #: ``FILE.bvh[:FRAME]``: the skeleton of a configured character that names none.
+    skeleton: str | None = None
+    #: Folders of BVH files added to the character as stored poses and clips.
+    poses: tuple[Path, ...] = ()
+    #: Behaviours this instance does without (the plugins' that embr.toml does not enable for a
+    #: configured character).
+    disabled_behaviours: tuple[str, ...] = ()
 
     @property
     def names(self) -> tuple[str, ...]:
         return (self.name, *self.aliases)
 
+    def load(self, kernel) -> Character:
+        """The instance's character: the installed one, or the configuration's on its skeleton."""
+        if self.configuration is None:
+            character = kernel.character(self.character)
+        else:
+            skeleton = read_skeleton(self.skeleton) if self.skeleton else None
+            character = load_character(self.configuration, self.character, skeleton,
+                                       skeleton_source=f"the skeleton of {self.skeleton}")
+            character = _borrowed(kernel, self.character, character)
+        return with_bvh_folders(character, self.poses)
 
-def scene_from_config(kernel) -> list[InstanceSpec]:
-    """The configured instances (every character checked to exist)."""
-    tables = kernel.config.scene()
-    if not tables:
-        tables = {kernel.config["character"]: {}}
-    specs, given = [], set(tables)
+
+def _borrowed(kernel, name: str, character: Character) -> Character:
+    """A configured character with the stored poses and clips it lacks from the installed character
+    package answering to its name, where that package offers builders (see CharacterPackage)."""
+    try:
+        package = kernel.characters.get(name)
+    except (UnknownNameError, KeyError):
+        return character
+    builders = getattr(package, "builders", None)
+    return with_builders(character, *builders()) if builders else character
+
+
+def scene_from_config(kernel, character: str | None = None, skeleton: str | None = None,
+                      poses: Iterable[str | Path] = ()) -> list[InstanceSpec]:
+    """The configured instances (every character checked to exist). ``character``, ``skeleton``
+    and ``poses`` are a command's own options: ``character`` (an installed name or a
+    configuration file) replaces the character of a one-instance scene, ``skeleton`` the
+    configured one, ``poses`` are added to the configured ones."""
+    config = kernel.config
+    tables = config.scene()
+    if character and len(tables) > 1:
+        raise ConfigError("--character picks the character of a one-instance scene; this scene has "
+                          f"{', '.join(tables)} (set each in [scene.<name>])")
+    if character or not tables:
+        name, options = next(iter(tables.items())) if tables else (None, {})
+        return character_instances(kernel, character, skeleton, poses, name, options)
+    specs: list[InstanceSpec] = []
+    given = set(tables)
     for name, options in tables.items():
-        character = options.get("character", name)
-        try:
-            package = kernel.characters.get(character)
-        except UnknownNameError as error:
-            raise ConfigError(f"scene instance '{name}': {error}") from None
-        package_names = [package.name, *getattr(package, "aliases", ())]
-        aliases = options.get("aliases")
-        if aliases is None:  # the character package's other names, to its first instance
-            aliases = [n for n in package_names if n not in given]
-        given.update(aliases)
-        specs.append(InstanceSpec(name, character, tuple(aliases),
-                                  Placement(tuple(float(v) for v in options.get("position", (0, 0, 0))),
-                                            float(options.get("heading", 0.0)))))
+        reference = _reference(config, f"scene.{name}.character", options.get("character", name))
+        specs += _instances(kernel, name, options, reference, True, given, skeleton, poses)
+        given.update(n for spec in specs for n in spec.names)
     seen: dict[str, str] = {}
     for spec in specs:
         for n in spec.names:
@@ -54,3 +105,89 @@ def scene_from_config(kernel) -> list[InstanceSpec]:
                 raise ConfigError(f"scene: the name '{n}' is given to both '{seen[n]}' and '{spec.name}'")
             seen[n] = spec.name
     return specs
+
+
+def character_instances(kernel, reference: str | None = None, skeleton: str | None = None,
+                        poses: Iterable[str | Path] = (), name: str | None = None,
+                        options: Mapping[str, Any] | None = None) -> list[InstanceSpec]:
+    """The instances one character (default: embr.toml's ``character``) makes on its own: an
+    installed character's one (named ``name``, by default embr.toml's ``character`` or ``Amber``),
+    or one per character of a configuration file, the first also answering to ``name``.
+    ``options``: a scene table's."""
+    if reference is None:
+        reference = _reference(kernel.config, "character", kernel.config["character"])
+    if name is None:
+        configured = kernel.config["character"]
+        name = KERNEL_KEYS["character"].default if is_configuration(configured) else configured
+    return _instances(kernel, name, options or {}, reference, False, {name}, skeleton, poses)
+
+
+def _instances(kernel, name: str, options: Mapping[str, Any], reference: str, from_table: bool, given: set[str],
+               skeleton: str | None, poses: Iterable[str | Path]) -> list[InstanceSpec]:
+    config = kernel.config
+    placement = Placement(tuple(float(v) for v in options.get("position", (0, 0, 0))),
+                          float(options.get("heading", 0.0)))
+    if skeleton is None:
+        key = f"scene.{name}.skeleton" if "skeleton" in options else "skeleton"
+        skeleton = _path(config, key, options.get("skeleton", config["skeleton"]))
+    folders = [*(_path(config, "poses", p) for p in config["poses"]),
+               *(_path(config, f"scene.{name}.poses", p) for p in options.get("poses", ())), *poses]
+    common = dict(skeleton=skeleton, poses=tuple(Path(p) for p in folders))
+    if is_configuration(reference):
+        return _configured(kernel, name, Path(reference), options, placement, from_table, common)
+    try:
+        package = kernel.characters.get(reference)
+    except UnknownNameError as error:
+        raise ConfigError(f"scene instance '{name}': {error}") from None
+    aliases = options.get("aliases")
+    if aliases is None:  # the character package's other names, to its first instance
+        aliases = [n for n in (package.name, *getattr(package, "aliases", ())) if n not in given]
+    return [InstanceSpec(name, reference, tuple(aliases), placement, **common)]
+
+
+def _configured(kernel, name: str, path: Path, options: Mapping[str, Any], placement: Placement,
+                from_table: bool, common: dict) -> list[InstanceSpec]:
+    """The instances of configuration ``path``: for a ``[scene.<name>]`` table, its character
+    ``name`` (or its only one); otherwise one per character, the first also answering to ``name``."""
+    characters = read_config(path)
+    if from_table:
+        chosen = [c for c in characters if c.name == name] or (characters if len(characters) == 1 else [])
+        if not chosen:
+            names = [c.name for c in characters]
+            raise ConfigError(f"scene instance '{name}': {path} defines {', '.join(names)}; name the instance "
+                              f"after one of them{did_you_mean(name, names)}")
+        return [InstanceSpec(name, chosen[0].name, tuple(options.get("aliases", ())), placement, path,
+                             disabled_behaviours=_plugins_off(kernel, chosen[0]), **common)]
+    names = {c.name for c in characters}
+    extra = tuple(n for n in (name, *options.get("aliases", ())) if n not in names)
+    count = len(characters)
+    return [InstanceSpec(c.name, c.name, extra if k == 0 else (),
+                         Placement((SPACING * ((count - 1) / 2 - k) + placement.position[0], *placement.position[1:]),
+                                   placement.heading),
+                         path, disabled_behaviours=_plugins_off(kernel, c), **common)
+            for k, c in enumerate(characters)]
+
+
+def _plugins_off(kernel, spec: CharacterSpec) -> tuple[str, ...]:
+    """The behaviour plugins a configured character goes without: those embr.toml does not enable
+    (its own behaviours, even one named like a plugin's, run)."""
+    own = {b.name for b in spec.behaviours}
+    enabled = {name for name in kernel.behaviours.implementations()
+               if (setting := kernel.config.options("behaviours", name).get("enabled")) is not None
+               and setting.value is True}
+    return tuple(sorted(set(kernel.behaviours.implementations()) - own - enabled))
+
+
+def _reference(config, key: str, value: str) -> str:
+    """A ``character`` value: a configuration file's path (see :func:`_path`), or a character's name."""
+    path = _path(config, key, value)
+    return path if is_configuration(path) else value
+
+
+def _path(config, key: str, value: str | None) -> str | None:
+    """``value`` of ``key`` as a path: relative to embr.toml's folder when the file gave it."""
+    if value is None:
+        return None
+    setting = config.settings.get(tuple(key.split(".")))
+    from_file = setting is not None and config.path is not None and setting.source.startswith(str(config.path))
+    return str(config.path.parent / value) if from_file and not Path(value).is_absolute() else value

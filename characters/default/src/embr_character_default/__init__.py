@@ -53,6 +53,11 @@ class DefaultCharacter:
         options = {**self.options, **(options or {})}
         return _load(tuple(options["poses"]), tuple(options["clips"]))
 
+    def builders(self):
+        """The hand shapes, postures and idle clips written here, for any character with the
+        original's joint names (the original macBuild Amber borrows those it lacks)."""
+        return _poses(), _clips()
+
 
 @embr.hookimpl
 def register_characters(register):

@@ -1,7 +1,8 @@
 """The moderngl renderer: GPU linear-blend skinning and morph targets, a soft three-point
 light rig for skin, MSAA, base-colour textures and the characters' shader parameters
 (``blushing``, ``paling`` and their own GLSL snippets). Offscreen through EGL (Mesa's
-llvmpipe works without a GPU) or live in a glfw window.
+llvmpipe works without a GPU) or live in a glfw window. A character without a mesh is drawn as
+its capsule figure (:mod:`embr_kernel.figure`).
 
 Options (``[renderers.moderngl]``): ``msaa`` (samples, 0 to turn off; default 4).
 """

@@ -10,6 +10,7 @@ import numpy as np
 
 from embr_kernel.camera import Camera
 from embr_kernel.errors import EmbrError
+from embr_kernel.figure import figure_mesh
 from embr_kernel.pose import Pose
 from embr_kernel.renderer import BACKGROUND, Event, SceneCharacter
 
@@ -39,9 +40,7 @@ class _GpuCharacter:
         import moderngl
         self.scene = scene
         character = scene.character
-        mesh = character.mesh
-        if mesh is None:
-            raise EmbrError(f"character '{character.name}' has no mesh to draw")
+        mesh = self.mesh = character.mesh if character.mesh is not None else figure_mesh(character)
         self.ctx = ctx
         params = list(character.shaders)
         self.effects = [(i, p) for i, p in enumerate(params) if shaders.effect_code(p) is not None][:4]
@@ -89,7 +88,7 @@ class _GpuCharacter:
     def draw(self, pose: Pose, view_projection: np.ndarray, eye: np.ndarray) -> None:
         from embr_kernel.skinning import joint_matrices
         character = self.scene.character
-        matrices = joint_matrices(character, pose, self.scene.placement.matrix())
+        matrices = joint_matrices(character, pose, self.scene.placement.matrix(), self.mesh)
         weights = pose.morph @ self.morph_matrix if len(pose.morph) else np.zeros(0)
         active = np.flatnonzero(np.abs(weights) > 1e-5)[:shaders.MAX_MORPHS]
         program = self.program

@@ -11,6 +11,7 @@ import numpy as np
 from embr_kernel import shading
 from embr_kernel.camera import Camera
 from embr_kernel.errors import EmbrError
+from embr_kernel.figure import figure_mesh
 from embr_kernel.pose import Pose
 from embr_kernel.renderer import BACKGROUND, Event, SceneCharacter
 from embr_kernel.skinning import joint_matrices, skin
@@ -43,9 +44,7 @@ class _VtkCharacter:
     def __init__(self, plotter, scene: SceneCharacter, options):
         import pyvista as pv
         character = scene.character
-        mesh = character.mesh
-        if mesh is None:
-            raise EmbrError(f"character '{character.name}' has no mesh to draw")
+        mesh = character.mesh if character.mesh is not None else figure_mesh(character)
         self.scene, self.mesh = scene, mesh
         faces = np.hstack([np.full((len(mesh.indices), 1), 3), mesh.indices]).astype(np.int64).ravel()
         self.poly = pv.PolyData(mesh.positions.astype(float), faces)
@@ -63,7 +62,7 @@ class _VtkCharacter:
 
     def update(self, pose: Pose) -> None:
         character = self.scene.character
-        matrices = joint_matrices(character, pose, self.scene.placement.matrix())
+        matrices = joint_matrices(character, pose, self.scene.placement.matrix(), self.mesh)
         weights = pose.morph @ self.morph_matrix if len(pose.morph) else np.zeros(0)
         positions, normals = skin(self.mesh, matrices, weights)
         self.poly.points = positions

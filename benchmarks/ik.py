@@ -8,6 +8,13 @@ degenerate inputs for NaN. Speed: the arm solve per target, single and batched, 
 solver on the 5-joint spine chain per solve. (For comparison: ikpy, a general optimiser, takes
 200–300 ms per solve, as its maintainer says in ikpy issue 92.)
 
+Limits: the shoulder's flexion range narrowed to 15–100° (leaving the hanging rest pose out, as the
+original macBuild rig's humerus range does), targets made by forward kinematics from poses within
+those limits: how many the solve meets within 1 cm, and its cost per arm — the analytic step alone
+(today's solve before the limit model) beside the whole limited solve (analytic, refinement, swivel
+search), and a re-solve warm-started from the last solution (the per-frame case). Target: ≤ 2× the
+analytic step.
+
 Run: ``python benchmarks/ik.py [--samples 10000]``
 """
 
@@ -15,6 +22,8 @@ from __future__ import annotations
 
 import argparse
 import time
+
+import attrs
 
 import numpy as np
 
@@ -118,6 +127,42 @@ def chain_speed(character, count: int, rng) -> tuple[float, float, float]:
     return single, elapsed, float(np.median(batched.error)), float(np.median(batched.iterations)), warm
 
 
+def narrowed(character, group: str = "rarm"):
+    """``character`` with its ``group`` shoulder's Z range set to 15–100° (excluding the rest pose)."""
+    chain = character.chains[group]
+    row = ArmSolver(character, group).k["shoulder"] + len(chain.limits.joints) - len(chain.joints)
+    lower, upper = chain.limits.lower.copy(), chain.limits.upper.copy()
+    lower[row, 2], upper[row, 2] = np.radians([15.0, 100.0])
+    chain = attrs.evolve(chain, limits=attrs.evolve(chain.limits, lower=lower, upper=upper))
+    return attrs.evolve(character, chains=dict(character.chains, **{group: chain}))
+
+
+def limited(character, count: int, rng) -> dict:
+    from embr_kinematics.arm import _Targets
+    character = narrowed(character)
+    solver = ArmSolver(character, "rarm")
+    m = solver.model
+    rest = character.rest_pose().rotation
+    goal = np.broadcast_to(rest, (count, *rest.shape)).copy()
+    goal[:, m.path[m.offset:]] = quaternion.from_matrix(m.local_from_angles(
+        slice(None), rng.uniform(m.low, m.high, size=(count, *m.low.shape))))
+    target = m.world(m.path_locals(goal))[1][:, solver.wrist]
+    current = np.broadcast_to(rest, goal.shape)
+    clamped = solver._analytic(_Targets(current, target, int(m.path[solver.wrist]), np.zeros((count, 3)), None, (),
+                                        None))
+    solved = solver.solve(current, target)
+    analytic_us = per_call(lambda i: solver._analytic(_Targets(
+        rest[None], target[i:i + 1], int(m.path[solver.wrist]), np.zeros((1, 3)), None, (), None)), count)
+    solve_us = per_call(lambda i: solver.solve(rest[None], target[i:i + 1]), count)
+    missed = np.flatnonzero(clamped.position_error > 1e-3)
+    warm_us = per_call(lambda i: solver.solve(rest[None], target[missed[i % len(missed)]][None] + 0.002,
+                                              warm=solved.take(missed[i % len(missed)][None])), count)
+    return {"analytic_met": float(np.mean(clamped.position_error < 0.01)),
+            "met": float(np.mean(solved.position_error < 0.01)), "max": float(solved.position_error.max()),
+            "analytic_us": analytic_us, "solve_us": solve_us, "warm_us": warm_us,
+            "refined": len(missed) / count}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--samples", type=int, default=10_000)
@@ -135,6 +180,13 @@ def main() -> None:
               f"(target ≤ 50)")
     print(f"  degenerate inputs (target at the shoulder, far away, zero direction, parallel axes) NaN-free: "
           f"{degenerate(character)}")
+    r = limited(character, 200, rng)
+    print(f"joint limits (shoulder flexion 15–100°, rest pose outside), 200 targets reachable within them: "
+          f"{r['met'] * 100:.0f} % met within 1 cm (max error {r['max'] * 1000:.2f} mm; the clamped analytic "
+          f"step alone: {r['analytic_met'] * 100:.0f} %); {r['refined'] * 100:.0f} % needed the refinement")
+    print(f"        {r['analytic_us']:.0f} µs the analytic step alone, {r['solve_us']:.0f} µs the limited solve "
+          f"({r['solve_us'] / r['analytic_us']:.2f}×, target ≤ 2×), {r['warm_us']:.0f} µs a warm re-solve of a "
+          f"refined target ({r['warm_us'] / r['analytic_us']:.2f}×)")
     single, batched, error, iterations, warm = chain_speed(character, 300, rng)
     print(f"iterative solver, 5-joint spine chain, reachable targets from the rest pose: {single:.0f} µs per "
           f"solve alone (target ≤ 500), {batched:.1f} µs per solve batched ({iterations:.0f} iterations); "

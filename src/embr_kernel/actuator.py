@@ -12,6 +12,9 @@ A *kinematic* actuator (``kinematic = True``: IK constraints) is sampled after
 every other contribution of the frame has been blended, on that pose, in
 order of ``depth`` (the chain's distance from the root: a spine before the
 arms on it), so its solution holds against what the rest of the body does.
+It may also offer ``residual(u) -> float | None``: what its last solve left
+unmet at the key reached at progress ``u`` (metres), which the engine reports
+with that key's feedback, as the original's ``error value``.
 """
 
 from __future__ import annotations

@@ -328,7 +328,10 @@ class Engine:
                     self._emit(Event("warning", t, t, name, message=instance.scheduler.failures.pop(0)))
             while self._pending and self._pending[0][0] <= t + 1e-9:
                 _, _, event = self._pending.pop(0)
-                self._emit(attrs.evolve(event, actual=t))
+                error = None
+                if event.kind == "key":
+                    error = self.instances[event.character].scheduler.residual(event.sequence, event.scheduled)
+                self._emit(attrs.evolve(event, actual=t, error=error))
             return poses
 
     def step(self, dt: float) -> dict[str, Pose]:
@@ -337,6 +340,12 @@ class Engine:
     def pose(self, name: str | None = None) -> Pose:
         """The current pose of an instance (the first one by default)."""
         return self._instance_or_first(name).pose
+
+    def scheduled(self) -> list[Event]:
+        """The events still to come (sequence starts and ends, key poses, markers), in time order,
+        at their scheduled times: what a caller can plan around, e.g. to sample a key's exact time."""
+        with self._lock:
+            return [event for _, _, event in self._pending]
 
     def busy_until(self) -> float:
         """When the last scheduled sequence ends or the last marker is due (the current time if none)."""

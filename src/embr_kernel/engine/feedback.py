@@ -45,10 +45,15 @@ class Event:
     message: str = ""
     location: str = ""  # file:line
     hold: float = 0.0  # a key pose's HOLD, seconds
+    #: A key pose's IK residual (metres; orientations weighed as a 10 cm lever), as the original's
+    #: ``error value``: what the joint limits or the reach left unmet. None: nothing solved.
+    error: float | None = None
 
     def to_json(self) -> str:
         data = {k: v for k, v in attrs.asdict(self).items() if v not in (None, "", ()) and not (k == "hold" and not v)}
         data["scheduled"], data["actual"] = round(self.scheduled, 6), round(self.actual, 6)
+        if self.error is not None:
+            data["error"] = round(self.error, 6)
         return json.dumps(data, sort_keys=True)
 
 

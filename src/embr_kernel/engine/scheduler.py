@@ -89,6 +89,18 @@ class Scheduler:
     def busy_until(self) -> float:
         return max((r.stopping[0] + r.stopping[1] if r.stopping else r.segment.end for r in self.segments), default=0.0)
 
+    def residual(self, sequence: int, at: float) -> float | None:
+        """What the IK left unmet (metres, the largest over its body groups) at the key pose of
+        ``sequence`` due at engine time ``at``; None where no actuator solves one then."""
+        found = []
+        for running in self.segments:
+            segment = running.segment
+            if running.sequence != sequence or not segment.start - 1e-9 <= at <= segment.reach + 1e-9:
+                continue
+            u = (at - segment.start) / (segment.reach - segment.start) if segment.reach > segment.start else 1.0
+            found += [r for a in segment.actuators if hasattr(a, "residual") and (r := a.residual(u)) is not None]
+        return float(max(found)) if found else None
+
     def cancel(self) -> list[int]:
         """Remove every segment (a TIME_RESET), leaving the body where it is now; returns the
         sequences that had not ended."""

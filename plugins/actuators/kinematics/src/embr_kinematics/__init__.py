@@ -14,11 +14,11 @@ idle motion and expressivity use. numpy only, batched over targets (no Python lo
 from __future__ import annotations
 
 from .arm import ArmSolution, ArmSolver, LegSolver
-from .iterative import AxisTask, ChainSolution, ChainSolver, PositionTask
+from .iterative import LEVER, AxisTask, ChainSolution, ChainSolver, PositionTask
 from .lookat import LookAtSolution, LookAtSolver
 from .model import ChainModel
 
-__all__ = ["ArmSolution", "ArmSolver", "AxisTask", "ChainModel", "ChainSolution", "ChainSolver", "LegSolver",
+__all__ = ["LEVER", "ArmSolution", "ArmSolver", "AxisTask", "ChainModel", "ChainSolution", "ChainSolver", "LegSolver",
            "LookAtSolution", "LookAtSolver", "PositionTask", "solver_for"]
 
 _SOLVERS = {"analytic-arm": ArmSolver, "analytic-leg": LegSolver, "iterative": ChainSolver, "ccd": ChainSolver, "look-at": LookAtSolver}

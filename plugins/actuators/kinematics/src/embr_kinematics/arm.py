@@ -1,8 +1,10 @@
-"""Analytic arm IK: position with an OFFSET, swivel angle, orientation constraints, joint limits.
+"""Arm IK: position with an OFFSET, swivel angle, orientation constraints, within the joint limits.
 
 The arm is the last three joints its body group lists (shoulder, elbow, wrist, as the original
-engine took them); joints between them (twist bones) keep their current rotation, and the clavicle
-keeps the current pose's. All on the current pose of the rest of the body, batched over targets.
+engine took them); joints between them (twist bones) keep their current rotation. All on the
+current pose of the rest of the body, batched over targets.
+
+The analytic solve (the original's HAL step, made exact):
 
 1. The elbow's flexion comes from the law of cosines for the shoulder–wrist distance, by turning
    the forearm about the elbow's hinge.
@@ -13,7 +15,14 @@ keeps the current pose's. All on the current pose of the rest of the body, batch
 3. The shoulder turns the arm so that elbow and wrist land there (two-vector alignment).
 4. The wrist turns so that each constrained local axis (``NORMAL``, in the original's joint frame)
    points along its ``DIRECTION``; twist the wrist's limits refuse goes to the forearm.
-5. Every joint is clamped to its limits; what then is not reached is the reported residual.
+
+Each joint is kept within its limits, so where a limit cuts the analytic solution short it misses.
+Then the **limited refinement** takes over, as the original's iterative step did: damped least
+squares over every free DOF of the group (the clavicle too), limits as an active set, the
+configured gains, warm-started from the analytic solution (or the previous frame's). Where that
+still misses, the swivel angle is searched within the limits — the analytic solution at other
+swivels, each refined — and the best is kept. So a target the arm can reach within its limits is
+met, and one it cannot gets the closest point the limits allow and its residual.
 """
 
 from __future__ import annotations
@@ -27,7 +36,14 @@ from embr_kernel import quaternion
 from embr_kernel.character import Character
 from embr_kernel.conventions import FORWARD
 
-from .model import ChainModel, axis_rotation, cross, frame_from, normalised
+from .iterative import LEVER, AxisTask, ChainSolver, PositionTask
+from .model import ALL, ChainModel, axis_rotation, cross, frame_from, normalised
+
+REACHED = 1e-3  # metres: a constrained point this close to its target is met (else refine)
+ALIGNED = np.radians(0.5)  # an orientation this close is met
+SEARCH = np.arange(45.0, 360.0, 45.0)  # swivel offsets tried (degrees) where a refined solution still misses
+SPREAD = 8  # poses within the limits tried as starts there too
+WARM_ITERATIONS = 8  # a re-solve from the last solution: the body moved a little, so a few steps
 
 
 def _wrap(angle: np.ndarray) -> np.ndarray:
@@ -40,6 +56,21 @@ class ArmSolution:
     position_error: np.ndarray  # (B,) metres between the constrained point and its target
     orientation_error: np.ndarray  # (B,) radians, the largest over the orientation constraints
     swivel: np.ndarray  # (B,) degrees, the swivel angle reached
+    #: (B, n, 3) the chain's DOF angles where the refinement made the solution (NaN or None where
+    #: the analytic step did): a warm start for the next solve of the same targets.
+    angles: np.ndarray | None = None
+    #: (B,) whether the limited refinement made the solution (the analytic step alone missed).
+    refined: np.ndarray | None = None
+
+    def take(self, rows: np.ndarray) -> "ArmSolution":
+        return ArmSolution(*(None if (value := getattr(self, f.name)) is None else value[rows]
+                             for f in attrs.fields(ArmSolution)))
+
+    @property
+    def error(self) -> np.ndarray:
+        """(B,) one residual per target, as the original reported it: metres, orientation errors
+        weighed as a 10 cm lever (the refinement's measure)."""
+        return self.position_error + LEVER * self.orientation_error
 
 
 def rodrigues(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -62,6 +93,50 @@ def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return rodrigues(normalised(axis), np.arctan2(s, c))
 
 
+@attrs.frozen(eq=False)
+class _Targets:
+    """One batch of what a solve is asked for, as arrays of B rows (the swivel may be None)."""
+
+    rotation: np.ndarray  # (B, J, 4) the current poses
+    target: np.ndarray  # (B, 3)
+    joint: int  # the constrained joint (skeleton index)
+    offset: np.ndarray  # (B, 3) in that joint's EMBR frame
+    swivel: np.ndarray | None  # (B,) degrees
+    orientations: tuple[tuple[np.ndarray, np.ndarray], ...]  # (wrist axis (B, 3), world direction (B, 3))
+    translation: np.ndarray | None  # (B, J, 3)
+
+    def take(self, rows: np.ndarray) -> "_Targets":
+        return _Targets(self.rotation[rows], self.target[rows], self.joint, self.offset[rows],
+                        None if self.swivel is None else self.swivel[rows],
+                        tuple((n[rows], d[rows]) for n, d in self.orientations),
+                        None if self.translation is None else self.translation[rows])
+
+
+def _missed(solution: ArmSolution) -> np.ndarray:
+    return (solution.position_error > REACHED) | (solution.orientation_error > ALIGNED)
+
+
+def _score(solution: ArmSolution) -> np.ndarray:
+    """How good a solution is, position first: a point off its target by more than REACHED
+    outweighs any orientation (a hand goes where it is sent, then turns as far as it can)."""
+    return 1e3 * np.maximum(solution.position_error - REACHED, 0.0) + solution.error
+
+
+def _merged(solution: ArmSolution, rows: np.ndarray, part: ArmSolution) -> ArmSolution:
+    """``solution`` with its ``rows`` replaced by ``part``'s."""
+    fields = {}
+    for field in attrs.fields(ArmSolution):
+        whole, piece = getattr(solution, field.name), getattr(part, field.name)
+        if whole is None or piece is None:  # angles the analytic step did not work out: unknown there
+            whole = np.full((len(solution.rotation), *np.shape(piece)[1:]), np.nan) if piece is not None else None
+        else:
+            whole = np.array(whole)
+        if whole is not None:
+            whole[rows] = piece
+        fields[field.name] = whole
+    return ArmSolution(**fields)
+
+
 class ArmSolver:
     """Prepared once for a character's arm chain; ``solve`` takes batches of targets."""
 
@@ -75,12 +150,24 @@ class ArmSolver:
         self.shoulder, self.elbow, self.wrist = (self.model.index(j) for j in listed[-3:])
         self.k = {name: self.model.index(j) - self.model.offset
                   for name, j in zip(("shoulder", "elbow", "wrist"), listed[-3:])}
+        self._group = group
+        self._refiner: ChainSolver | None = None
+        self._spread: np.ndarray | None = None
         self.side = -1.0 if chain.swivel and self._is_right(group, character) else 1.0
-        #: The skeleton joints a solve changes (shoulder to wrist; the clavicle keeps the current pose's).
-        self.driven = self.model.path[self.shoulder:]
+        #: The skeleton joints a solve changes: the group's chain (the analytic solve turns shoulder
+        #: to wrist and keeps the clavicle as it is; the limited refinement may turn it too).
+        self.driven = self.model.path[self.model.offset:]
         spine = self._spine = (character.joint("spine1"), character.joint("spine4"))
         on_path = [np.flatnonzero(self.model.path == j) for j in spine]
         self._up_on_path = tuple(int(i[0]) for i in on_path) if all(len(i) for i in on_path) else None
+
+    @property
+    def refiner(self) -> ChainSolver:
+        """The limited iterative solve of the whole group, where the analytic solution misses
+        (made when first needed: most solves never need it)."""
+        if self._refiner is None:
+            self._refiner = ChainSolver(self.character, self._group, iterations=32, tolerance=REACHED / 4)
+        return self._refiner
 
     @staticmethod
     def _is_right(group: str, character: Character) -> bool:
@@ -90,29 +177,60 @@ class ArmSolver:
     def solve(self, rotation: np.ndarray, target: np.ndarray, joint: int | None = None,
               offset: np.ndarray | None = None, swivel: np.ndarray | None = None,
               orientations: Sequence[tuple[np.ndarray, np.ndarray]] = (),
-              translation: np.ndarray | None = None) -> ArmSolution:
+              translation: np.ndarray | None = None, warm: ArmSolution | None = None) -> ArmSolution:
         """Solve B targets on B current poses.
 
         ``rotation`` (B, J, 4) local rotations of the whole skeleton (the current pose);
         ``target`` (B, 3) where joint ``joint`` (default: the wrist) plus ``offset`` (B, 3, in that
         joint's EMBR frame) should be; ``swivel`` (B,) degrees or None to keep the current one;
-        ``orientations``: (local axis (3,) or (B, 3), world direction (B, 3)) pairs for the wrist."""
-        m = self.model
+        ``orientations``: (local axis (3,) or (B, 3), world direction (B, 3)) pairs for the wrist;
+        ``warm``: an earlier solution of the same targets (a re-solve after the body moved a
+        little): where the refinement made it, the refinement goes on from it for a few steps
+        (no analytic step, no search); elsewhere the analytic step alone."""
         rotation = np.asarray(rotation, dtype=float)
         batch = len(rotation)
-        target = np.broadcast_to(np.asarray(target, dtype=float), (batch, 3))
-        offset = np.zeros((batch, 3)) if offset is None else np.broadcast_to(np.asarray(offset, float), (batch, 3))
-        joint_p = self.wrist if joint is None else m.index(joint)
+        wanted = _Targets(
+            rotation, np.broadcast_to(np.asarray(target, dtype=float), (batch, 3)),
+            self.model.path[self.wrist] if joint is None else int(joint),
+            np.zeros((batch, 3)) if offset is None else np.broadcast_to(np.asarray(offset, float), (batch, 3)),
+            None if swivel is None else np.broadcast_to(np.asarray(swivel, float), (batch,)),
+            tuple((np.broadcast_to(np.asarray(n, float), (batch, 3)), np.broadcast_to(np.asarray(d, float), (batch, 3)))
+                  for n, d in orientations),
+            None if translation is None else np.asarray(translation, float))
+        if warm is not None and np.any(warm.refined):  # a re-solve: what was refined refines on from there
+            again = np.flatnonzero(warm.refined)
+            part = wanted.take(again)
+            refined = self._refine(part, part.rotation, warm.angles[again], WARM_ITERATIONS)
+            if len(again) == batch:
+                return refined
+            return _merged(self._analytic(wanted), again, refined)
+        solution = self._analytic(wanted)
+        missed = np.flatnonzero(_missed(solution)) if warm is None else ()
+        if not len(missed):
+            return solution
+        part = wanted.take(missed)
+        m = self.model
+        start = m.angles_from_local(ALL, m.path_locals(solution.rotation[missed])[:, m.offset:])
+        refined = self._search(part, self._refine(part, solution.rotation[missed], start))
+        better = _score(refined) < _score(solution)[missed]  # (a refinement never makes a solution worse)
+        return _merged(solution, missed[better], refined.take(better))
+
+    def _analytic(self, wanted: _Targets, with_angles: bool = False) -> ArmSolution:
+        """The analytic step; ``with_angles``: also its DOF angles (a refinement's start)."""
+        m = self.model
+        rotation, target, offset, swivel, orientations = (wanted.rotation, wanted.target, wanted.offset,
+                                                          wanted.swivel, wanted.orientations)
+        batch = len(rotation)
+        joint_p = m.index(wanted.joint)
         locals_ = m.path_locals(rotation)
-        up_translation = translation
-        if translation is not None:
-            translation = np.asarray(translation, float)[:, m.path]
+        translation = None if wanted.translation is None else wanted.translation[:, m.path]
         fixed = m.world(locals_, translation)  # above the shoulder nothing moves
-        up = self._up(rotation, fixed, up_translation)
+        up = self._up(rotation, fixed, wanted.translation)
         w = self.wrist
-        # A point off the wrist moves with the hand, so where the wrist must go depends on the
-        # solution: a few passes, each aiming the wrist with the lever the last one left.
-        passes = 1 if joint_p == w and not np.any(offset) else 8
+        # A point off the wrist moves with the hand, and a forearm twist whose axis is not quite the
+        # bone's moves the wrist, so where the wrist must go depends on the solution: a few passes,
+        # each aiming with what the last one left.
+        passes = 1 if joint_p == w and not np.any(offset) and not orientations else 8
         previous = np.full(batch, np.inf)
         for attempt in range(passes + 1):
             world, position = self._fk(locals_, translation, fixed)
@@ -127,16 +245,75 @@ class ArmSolver:
             locals_ = self._place(locals_, target - lever[..., 0], swivel, up, translation, fixed)
             if orientations:
                 locals_ = self._orient(locals_, orientations, translation, fixed)
-        errors = np.zeros(batch)
-        hand = m.embr_world(world, w)
-        for normal, direction in orientations:
-            axis = np.einsum("bij,bj->bi", hand, np.broadcast_to(normal, (batch, 3)))
-            cos = np.sum(normalised(axis) * normalised(np.asarray(direction, float)), axis=-1)
-            errors = np.maximum(errors, np.arccos(np.clip(cos, -1, 1)))
         out = np.array(rotation)
         out[:, m.path[self.shoulder:]] = quaternion.from_matrix(locals_[:, self.shoulder:])
-        return ArmSolution(out, np.linalg.norm(reached - target, axis=-1), errors,
-                           self.swivel_of(position, up))
+        angles = m.angles_from_local(ALL, locals_[:, m.offset:]) if with_angles else None
+        return ArmSolution(out, miss, self._misaligned(world, orientations), self.swivel_of(position, up), angles,
+                           np.zeros(batch, bool))
+
+    def _misaligned(self, world, orientations) -> np.ndarray:
+        """(B,) radians: the largest angle between a constrained wrist axis and its direction."""
+        hand = self.model.embr_world(world, self.wrist)
+        errors = np.zeros(len(world))
+        for normal, direction in orientations:
+            axis = np.einsum("bij,bj->bi", hand, normal)
+            cos = np.sum(normalised(axis) * normalised(direction), axis=-1)
+            errors = np.maximum(errors, np.arccos(np.clip(cos, -1, 1)))
+        return errors
+
+    def _refine(self, wanted: _Targets, rotation: np.ndarray, start: np.ndarray,
+                iterations: int | None = None) -> ArmSolution:
+        """The limited iterative solve of every free DOF of the group from DOF angles ``start``."""
+        m = self.model
+        wrist = int(m.path[self.wrist])
+        tasks = [PositionTask(wanted.joint, wanted.target, wanted.offset)]
+        tasks += [AxisTask(wrist, normal, direction) for normal, direction in wanted.orientations]
+        solved = self.refiner.solve(rotation, tasks, warm=start, translation=wanted.translation, iterations=iterations)
+        translation = None if wanted.translation is None else wanted.translation[:, m.path]
+        world, position = m.world(m.path_locals(solved.rotation), translation)
+        joint_p = m.index(wanted.joint)
+        reached = position[:, joint_p] + (m.embr_world(world, joint_p) @ wanted.offset[..., None])[..., 0]
+        up = self._up(solved.rotation, (world, position), wanted.translation)
+        return ArmSolution(solved.rotation, np.linalg.norm(reached - wanted.target, axis=-1),
+                           self._misaligned(world, wanted.orientations), self.swivel_of(position, up), solved.angles,
+                           np.ones(len(solved.angles), bool))
+
+    def _search(self, wanted: _Targets, refined: ArmSolution) -> ArmSolution:
+        """Where the refined solution still misses: refine again from other starts, all in one
+        batch — the analytic solution at other swivel angles, and a fixed spread of poses within
+        the limits (local minima at a limit are where damped least squares gets stuck) — and keep
+        the best (the first refinement on a tie)."""
+        missed = np.flatnonzero(_missed(refined))
+        if not len(missed):
+            return refined
+        part = wanted.take(missed)
+        count = len(missed)
+        base = part.swivel if part.swivel is not None else refined.swivel[missed]
+        turned = part.take(np.tile(np.arange(count), len(SEARCH)))
+        turned = self._analytic(attrs.evolve(turned, swivel=np.repeat(SEARCH, count) + np.tile(base, len(SEARCH))),
+                                with_angles=True)
+        spread = self.spread
+        starts = np.concatenate([turned.angles, np.repeat(spread, count, axis=0)])
+        rows = np.concatenate([np.tile(np.arange(count), len(SEARCH)), np.tile(np.arange(count), len(spread))])
+        rotation = np.concatenate([turned.rotation, part.rotation[rows[len(turned.angles):]]])
+        found = self._refine(part.take(rows), rotation, starts)
+        tries = len(SEARCH) + len(spread)
+        score = np.concatenate([_score(refined)[missed, None], _score(found).reshape(tries, count).T], axis=1)
+        best = np.argmin(score - 1e-6 * (np.arange(tries + 1) == 0), axis=1)  # the refined one on a tie
+        pick = np.flatnonzero(best > 0)
+        if not len(pick):
+            return refined
+        return _merged(refined, missed[pick], found.take((best[pick] - 1) * count + pick))
+
+    @property
+    def spread(self) -> np.ndarray:
+        """(S, n, 3) fixed starting poses for the search: the middle of every range and poses
+        spread within the limits (the same every run: solutions are deterministic)."""
+        if self._spread is None:
+            m = self.model
+            fractions = np.random.default_rng(0).uniform(size=(SPREAD - 1, *m.low.shape))
+            self._spread = m.low + (m.high - m.low) * np.concatenate([np.full((1, *m.low.shape), 0.5), fractions])
+        return self._spread
 
     # -- steps --------------------------------------------------------------------------------------
     def _fk(self, locals_, translation, fixed):
@@ -318,5 +495,18 @@ class LegSolver(ArmSolver):
         world, position = self._fk(locals_, path_translation, fixed)
         out = np.array(rotation)
         out[:, m.path[self.shoulder:]] = quaternion.from_matrix(locals_[:, self.shoulder:])
-        return ArmSolution(out, np.linalg.norm(position[:, self.wrist] - ankle, axis=-1),
-                           np.zeros(len(out)), np.zeros(len(out)))
+        batch = len(out)
+        frame = foot_world @ m.frames[self.wrist]  # the foot's wanted EMBR frame
+        axes = tuple((np.broadcast_to(np.eye(3)[a], (batch, 3)), frame[:, :, a]) for a in (1, 2))
+        solution = ArmSolution(out, np.linalg.norm(position[:, self.wrist] - ankle, axis=-1),
+                               self._misaligned(world, axes), np.zeros(batch),
+                               m.angles_from_local(ALL, locals_[:, m.offset:]), np.zeros(batch, bool))
+        missed = np.flatnonzero(_missed(solution))
+        if not len(missed):
+            return solution
+        # a limit cut the analytic solution short: refine within the limits, keep the better
+        wanted = _Targets(rotation, np.asarray(ankle, float), int(m.path[self.wrist]), np.zeros((batch, 3)),
+                          None, axes, None if translation is None else np.asarray(translation, float))
+        refined = self._refine(wanted.take(missed), out[missed], solution.angles[missed])
+        better = _score(refined) < _score(solution)[missed]
+        return _merged(solution, missed[better], attrs.evolve(refined.take(better), swivel=np.zeros(better.sum())))

@@ -21,6 +21,16 @@ from embr_kernel.character import Character
 from .model import ALL, ChainModel, cross, dof_axes
 
 LEVER = 0.1  # metres: how orientation errors weigh against position errors
+STRIDE = 0.05  # metres: the most of a task's error one step goes after (a linear step stays valid)
+STALL = 1e-5  # metres: an iteration that changes the error by less has found the closest point
+
+
+def _clamped(residual: np.ndarray, batch: int) -> np.ndarray:
+    """Each task's error vector (B, 3·tasks) shortened to at most STRIDE (Buss & Kim's clamped
+    error: far or unreachable targets are approached, not overshot)."""
+    rows = residual.reshape(batch, -1, 3)
+    length = np.linalg.norm(rows, axis=-1, keepdims=True)
+    return (rows * np.minimum(1.0, STRIDE / np.maximum(length, 1e-12))).reshape(residual.shape)
 
 
 @attrs.frozen
@@ -59,9 +69,13 @@ class ChainSolver:
         self.driven = m.path[m.offset:]  # the skeleton joints a solve changes
 
     def solve(self, rotation: np.ndarray, tasks: Sequence[PositionTask | AxisTask],
-              warm: np.ndarray | None = None, translation: np.ndarray | None = None) -> ChainSolution:
+              warm: np.ndarray | None = None, translation: np.ndarray | None = None,
+              iterations: int | None = None) -> ChainSolution:
         """Meet ``tasks`` on B current poses (local rotations (B, J, 4)); ``warm``: the previous
-        frame's angles (B, n, 3)."""
+        frame's angles (B, n, 3); ``iterations``: this solve's budget (default: the solver's).
+        A target that cannot be met stops the solve once its error no longer changes (the
+        closest point the limits allow is found)."""
+        budget = self.iterations if iterations is None else iterations
         m = self.model
         rotation = np.asarray(rotation, dtype=float)
         batch = len(rotation)
@@ -74,6 +88,7 @@ class ChainSolver:
         as_is = warm is None and np.max(np.abs(angles - start), initial=0.0) < 1e-9  # the current pose: first guess
         step = np.zeros_like(angles)
         iteration = 0
+        previous = np.full(batch, np.inf)
         while True:
             trig = np.cos(angles), np.sin(angles)
             if as_is:
@@ -84,15 +99,17 @@ class ChainSolver:
                 world, position = m.world(locals_, path_translation, prefix=fixed, start=m.offset)
             residual, ends = self._residual(world, position, tasks)
             error = np.max(np.linalg.norm(residual.reshape(batch, -1, 3), axis=-1), axis=-1, initial=0.0)
-            active = error > self.tolerance
-            if iteration == self.iterations or not np.any(active) or not len(self.dof_joint):
+            total = np.linalg.norm(residual, axis=-1)
+            active = (error > self.tolerance) & (np.abs(previous - total) > STALL)
+            previous = total
+            if iteration == budget or not np.any(active) or not len(self.dof_joint):
                 break
             iteration += 1
             jacobian = self._jacobian(world, position, trig, tasks, ends)
             jw = jacobian * self._weights(angles, jacobian, residual)
-            damping = np.minimum(self.damping, error)[:, None, None]  # Levenberg: less as it closes in
+            damping = np.clip(error, 1e-4, self.damping)[:, None, None]  # Levenberg: less as it closes in
             system = jw @ np.swapaxes(jacobian, 1, 2) + damping ** 2 * np.eye(jacobian.shape[1])
-            delta = (np.swapaxes(jw, 1, 2) @ np.linalg.solve(system, residual[..., None]))[..., 0]
+            delta = (np.swapaxes(jw, 1, 2) @ np.linalg.solve(system, _clamped(residual, batch)[..., None]))[..., 0]
             step[:, self.dof_joint, self.dof_axis] = delta * active[:, None]
             angles = m.clamp(ALL, angles + step)
         out = np.array(rotation)

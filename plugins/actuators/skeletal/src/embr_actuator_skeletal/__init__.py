@@ -23,7 +23,8 @@ from embr_kernel import description as d
 from embr_kernel.actuator import ActuatorRequest, KeyTarget
 from embr_kernel.engine import RotationKeys
 from embr_kernel.errors import EmbrError
-from embr_kinematics import ArmSolver, AxisTask, ChainSolver, LookAtSolver, PositionTask, solver_for
+from embr_kinematics import (LEVER, ArmSolution, ArmSolver, AxisTask, ChainSolution, ChainSolver, LookAtSolver,
+                             PositionTask, solver_for)
 
 from . import root
 
@@ -81,6 +82,10 @@ class KeyPoses:
         self._seen: np.ndarray | None = None
         self._start: np.ndarray | None = None
         self.keys: RotationKeys | None = None
+        #: Per key: what its solve left unmet (metres; orientations and look-ats weighed as a 10 cm
+        #: lever), as of the last solve; reported with the key's feedback.
+        self.errors = np.zeros(len(self.key_targets))
+        self._warm: dict[tuple, ArmSolution] = {}  # an arm batch's last solution: where its re-solve starts
 
     def _check_joint(self, constraint) -> None:
         """A constrained joint must lie on the group's chain (it is what the chain moves)."""
@@ -113,6 +118,11 @@ class KeyPoses:
             self._solve(pose)
         return self.keys.sample(u)
 
+    def residual(self, u: float) -> float | None:
+        """What the last solve left unmet at the key reached at progress ``u`` (None: no key there)."""
+        errors = [e for key, e in zip(self.key_targets, self.errors) if abs(key.at - u) < 1e-6]
+        return float(max(errors)) if errors else None
+
     # -- solving ------------------------------------------------------------------------------------
     def _state(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
         return pose.rotation[self.watched], pose.translation[0].copy()
@@ -132,6 +142,7 @@ class KeyPoses:
         for k, targets in enumerate(self.poses):
             for joints, values in targets:
                 rotation[k, joints] = values
+        self.errors = np.zeros(count)
         if "ik" in self.solvers:
             self._solve_ik(rotation, translation)
         if "look-at" in self.solvers:
@@ -156,7 +167,9 @@ class KeyPoses:
         rows = [k for k, key in enumerate(self.key_targets) if _first(key, d.LookAtConstraint)]
         if rows:
             target = np.array([_first(self.key_targets[k], d.LookAtConstraint).target for k in rows])
-            rotation[rows] = solver.solve(rotation[rows], target, translation[rows]).rotation
+            solved = solver.solve(rotation[rows], target, translation[rows])
+            rotation[rows] = solved.rotation
+            self.errors[rows] = np.maximum(self.errors[rows], LEVER * solved.error)
 
     def _solve_ik(self, rotation, translation) -> None:
         solver = self.solvers["ik"]
@@ -168,11 +181,15 @@ class KeyPoses:
         for signature, rows in batches.items():
             keys = [self.key_targets[k] for k in rows]
             if isinstance(solver, ArmSolver):
-                rotation[rows] = self._arm(solver, keys, rotation[rows], translation[rows], signature)
+                solved = self._arm(solver, keys, rotation[rows], translation[rows], signature)
+                self._warm[signature] = solved
             else:
-                rotation[rows] = self._chain(solver, keys, rotation[rows], translation[rows])
+                solved = self._chain(solver, keys, rotation[rows], translation[rows])
+            if solved is not None:
+                rotation[rows] = solved.rotation
+                self.errors[rows] = solved.error
 
-    def _arm(self, solver: ArmSolver, keys, rotation, translation, signature) -> np.ndarray:
+    def _arm(self, solver: ArmSolver, keys, rotation, translation, signature) -> ArmSolution:
         character = self.character
         positions = [_first(k, d.PositionConstraint) for k in keys]
         joint = character.joint(positions[0].joint) if positions[0] else None
@@ -188,10 +205,10 @@ class KeyPoses:
         for i in range(signature[2]):
             chosen = [[c for c in k.constraints if isinstance(c, d.OrientationConstraint)][i] for k in keys]
             orientations.append((np.array(chosen[0].normal), np.array([c.direction for c in chosen])))
-        return solver.solve(rotation, target, joint=joint, offset=offset, swivel=swivel,
-                            orientations=orientations, translation=translation).rotation
+        return solver.solve(rotation, target, joint=joint, offset=offset, swivel=swivel, orientations=orientations,
+                            translation=translation, warm=self._warm.get(signature))
 
-    def _chain(self, solver: ChainSolver, keys, rotation, translation) -> np.ndarray:
+    def _chain(self, solver: ChainSolver, keys, rotation, translation) -> ChainSolution | None:
         character = self.character
         listed = [_ik(k) for k in keys]  # the same kinds, joints and normals in each (the signature)
         tasks = []
@@ -203,7 +220,7 @@ class KeyPoses:
             elif isinstance(c, d.OrientationConstraint):
                 tasks.append(AxisTask(character.joint(c.joint), np.array(c.normal),
                                       np.array([v.direction for v in values])))
-        return solver.solve(rotation, tasks, translation=translation).rotation if tasks else rotation
+        return solver.solve(rotation, tasks, translation=translation) if tasks else None
 
 
 def _first(key: KeyTarget, kind):

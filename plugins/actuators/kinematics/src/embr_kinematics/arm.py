@@ -186,7 +186,7 @@ class ArmSolver:
         ``orientations``: (local axis (3,) or (B, 3), world direction (B, 3)) pairs for the wrist;
         ``warm``: an earlier solution of the same targets (a re-solve after the body moved a
         little): where the refinement made it, the refinement goes on from it for a few steps
-        (no analytic step, no search); elsewhere the analytic step alone."""
+        (no search); elsewhere the analytic step alone."""
         rotation = np.asarray(rotation, dtype=float)
         batch = len(rotation)
         wanted = _Targets(
@@ -197,21 +197,20 @@ class ArmSolver:
             tuple((np.broadcast_to(np.asarray(n, float), (batch, 3)), np.broadcast_to(np.asarray(d, float), (batch, 3)))
                   for n, d in orientations),
             None if translation is None else np.asarray(translation, float))
-        if warm is not None and np.any(warm.refined):  # a re-solve: what was refined refines on from there
-            again = np.flatnonzero(warm.refined)
-            part = wanted.take(again)
-            refined = self._refine(part, part.rotation, warm.angles[again], WARM_ITERATIONS)
-            if len(again) == batch:
-                return refined
-            return _merged(self._analytic(wanted), again, refined)
         solution = self._analytic(wanted)
-        missed = np.flatnonzero(_missed(solution)) if warm is None else ()
+        if warm is not None:  # a re-solve: what was refined refines on from there
+            missed = np.flatnonzero(_missed(solution) & warm.refined)
+            part = wanted.take(missed)
+            refined = self._refine(part, part.rotation, warm.angles[missed], WARM_ITERATIONS) if len(missed) else None
+        else:
+            missed = np.flatnonzero(_missed(solution))
+            part = wanted.take(missed)
+            if len(missed):
+                m = self.model
+                start = m.angles_from_local(ALL, m.path_locals(solution.rotation[missed])[:, m.offset:])
+                refined = self._search(part, self._refine(part, solution.rotation[missed], start))
         if not len(missed):
             return solution
-        part = wanted.take(missed)
-        m = self.model
-        start = m.angles_from_local(ALL, m.path_locals(solution.rotation[missed])[:, m.offset:])
-        refined = self._search(part, self._refine(part, solution.rotation[missed], start))
         better = _score(refined) < _score(solution)[missed]  # (a refinement never makes a solution worse)
         return _merged(solution, missed[better], refined.take(better))
 

@@ -96,10 +96,14 @@ def thumb_base(bones: dict, side: str) -> dict:
     return {"parent": f"wrist.{side}", "head": head, "tail": tail, "roll": 0.0}
 
 
+#: Where the original's single upper-arm and forearm bones end, in MakeHuman's (split) arm.
+LIMB_END = {"humerus": "lowerarm01", "radius": "wrist"}
+
+
 def embr_frame(embr: str, ours: str, skeleton, bones: dict, index: dict) -> np.ndarray:
     """C for joint ``ours``: the rotation from its own frame to the original's convention
     (R_embr = R_ours · C). The convention, read from the original Amber rig: +Y along the bone
-    toward the child; the spine, neck and head have +Z forward and +X to the character's left; the
+    toward the child (for the upper arm and forearm: toward the elbow and the wrist); the spine, neck and head have +Z forward and +X to the character's left; the
     head ends and eyes look along +Y with +Z up; along the arms and fingers +Z is the back of the hand
     (so the default NORMAL, −Z, is the palm normal), up along the clavicles and hip bones; the legs have +Z
     outward; the root has +Y up, +X forward and +Z to the character's right. The hand's +Y runs from
@@ -123,6 +127,9 @@ def embr_frame(embr: str, ours: str, skeleton, bones: dict, index: dict) -> np.n
         radial, along, dorsal = hand_axes(bones, ours.split(".")[-1])
         if embr[1:] == "hand":  # the original's hand bone runs from the wrist to the knuckles
             y = along
+        elif embr[1:] in LIMB_END:  # the original's upper arm and forearm are one bone each: +Y to the
+            end = bones[f"{LIMB_END[embr[1:]]}.{ours.split('.')[-1]}"]["head"] - bone["head"]  # next joint, so
+            y = end / np.linalg.norm(end)  # a twist about it does not move that joint (MakeHuman's are split)
         hint = dorsal if kind == "arm" else (dorsal + radial)
     z = hint - np.dot(hint, y) * y
     z /= np.linalg.norm(z)

@@ -30,8 +30,8 @@
     <embr:alias name="tibia.Right" joint="lowerleg01.R" frame="0.000000 -0.699783 -0.000000 0.714355"/>
     <embr:alias name="foot.Right" joint="foot.R" frame="0.000000 -0.735946 -0.000000 0.677040"/>
     <embr:alias name="lclavicle" joint="clavicle.L" frame="0.000000 -0.700707 0.000000 0.713449"/>
-    <embr:alias name="lhumerus" joint="upperarm01.L" frame="0.000000 -0.654230 0.000000 0.756295"/>
-    <embr:alias name="lradius" joint="lowerarm01.L" frame="0.000000 -0.712137 -0.000000 0.702040"/>
+    <embr:alias name="lhumerus" joint="upperarm01.L" frame="-0.033920 -0.650969 0.017860 0.758136"/>
+    <embr:alias name="lradius" joint="lowerarm01.L" frame="0.014545 -0.711987 0.014736 0.701887"/>
     <embr:alias name="lhand" joint="wrist.L" frame="0.190820 -0.193382 0.067762 0.960000"/>
     <embr:alias name="1Cp.Left" joint="thumbBase.L" frame="-0.000000 -0.228931 -0.000000 0.973443"/>
     <embr:alias name="1Mcp.Left" joint="finger1-1.L" frame="0.000000 -0.938978 -0.000000 -0.343978"/>
@@ -54,8 +54,8 @@
     <embr:alias name="5Prox.Left" joint="finger5-2.L" frame="-0.000000 0.999989 0.000000 0.004601"/>
     <embr:alias name="5Dist.Left" joint="finger5-3.L" frame="-0.000000 0.999816 0.000000 -0.019164"/>
     <embr:alias name="rclavicle" joint="clavicle.R" frame="0.000000 0.700707 0.000000 0.713449"/>
-    <embr:alias name="rhumerus" joint="upperarm01.R" frame="0.000000 0.654230 0.000000 0.756295"/>
-    <embr:alias name="rradius" joint="lowerarm01.R" frame="0.000000 0.712137 0.000000 0.702040"/>
+    <embr:alias name="rhumerus" joint="upperarm01.R" frame="-0.033920 0.650969 -0.017860 0.758136"/>
+    <embr:alias name="rradius" joint="lowerarm01.R" frame="0.014545 0.711987 -0.014736 0.701887"/>
     <embr:alias name="rhand" joint="wrist.R" frame="0.190820 0.193382 -0.067762 0.960000"/>
     <embr:alias name="1Cp.Right" joint="thumbBase.R" frame="-0.000000 0.228931 0.000000 0.973443"/>
     <embr:alias name="1Mcp.Right" joint="finger1-1.R" frame="0.000000 0.938978 0.000000 -0.343978"/>

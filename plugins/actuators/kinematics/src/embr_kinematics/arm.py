@@ -226,10 +226,9 @@ class ArmSolver:
         fixed = m.world(locals_, translation)  # above the shoulder nothing moves
         up = self._up(rotation, fixed, wanted.translation)
         w = self.wrist
-        # A point off the wrist moves with the hand, and a forearm twist whose axis is not quite the
-        # bone's moves the wrist, so where the wrist must go depends on the solution: a few passes,
-        # each aiming with what the last one left.
-        passes = 1 if joint_p == w and not np.any(offset) and not orientations else 8
+        # A point off the wrist moves with the hand, so where the wrist must go depends on the
+        # solution: a few passes, each aiming the wrist with the lever the last one left.
+        passes = 1 if joint_p == w and not np.any(offset) else 8
         previous = np.full(batch, np.inf)
         for attempt in range(passes + 1):
             world, position = self._fk(locals_, translation, fixed)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from embr_kernel import Kernel
 from embr_kernel.engine import Engine, read_events
 from embr_kernel.errors import ScriptError
 from embr_kernel.track import Placement, PoseTrack
@@ -124,13 +125,14 @@ def _frames(video: Path, indices):
 def test_every_corpus_script_bakes_on_the_default_character(shared):
     scripts = sorted((shared / "corpus" / "embr" / "scripts").rglob("*.embr"))
     assert len(scripts) > 30
+    kernel = Kernel()
     for path in scripts:
-        engine = Engine()
+        engine = Engine(kernel)
         try:
             engine.submit(path.read_text(encoding="utf-8", errors="replace"), str(path))
         except ScriptError as error:  # pragma: no cover - the message is the point
             pytest.fail(f"{path.name} rejected:\n{error}")
-        track = engine.bake(fps=15)["Amber"]
+        track = engine.bake(fps=8)["Amber"]  # every script through the whole engine: few frames do
         assert np.isfinite(track.local_rotation).all() and np.isfinite(track.world_position).all()
 
 

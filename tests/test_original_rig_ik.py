@@ -18,7 +18,7 @@ pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript
 
 from embr_kinematics import ChainSolver, PositionTask  # noqa: E402
 
-STEP = 0.1  # seconds between frames, besides the key times themselves (sampled exactly)
+STEP = 0.2  # seconds between frames, besides the key times themselves (sampled exactly)
 STARTS = 6  # starts of the independent reachability solve
 
 

@@ -12,6 +12,8 @@ per frame.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from . import quaternion
@@ -51,6 +53,7 @@ NOSE_BELOW, NOSE_LENGTH, NOSE_RADIUS = 0.5, 0.5, 0.16
 HEAD_SIZE, EYES_ABOVE, EYES_AHEAD = 0.9, 2.0, 1.4
 
 
+@functools.lru_cache(maxsize=8)  # built once per character: the camera and each renderer ask
 def figure_mesh(character: Character, rings: int = 6, segments: int = 16) -> Mesh:
     """The character's capsule figure, in its rest pose (``rings`` per half capsule, ``segments``
     around it)."""

@@ -132,9 +132,7 @@ def with_bvh_folders(character: Character, folders: Iterable[Path]) -> Character
     folders = [Path(f) for f in folders]
     if not folders:
         return character
-    poses = Library({n: (lambda n=n: character.poses[n]) for n in character.poses})
-    clips = Library({n: (lambda n=n: character.clips[n]) for n in character.clips})
-    box: list[Character] = []
+    entries: dict[str, dict[str, Callable[[Character], object]]] = {"poses": {}, "clips": {}}
     for folder in folders:
         if not folder.is_dir():
             raise AssetError(str(folder), "not a folder (expected a folder of BVH files for --poses)")
@@ -142,25 +140,30 @@ def with_bvh_folders(character: Character, folders: Iterable[Path]) -> Character
         if not files:
             raise AssetError(str(folder), "the folder holds no .bvh files")
         for file in files:
-            for kind, library in (("pose", poses), ("clip", clips)):
-                load = _bvh_entry(file, file.stem, kind, str(folder), None)
-                library.add(file.stem, lambda load=load: load(box[0]))
-    result = attrs.evolve(character, poses=poses, clips=clips)
-    box.append(result)
-    return result
+            entries["poses"][file.stem] = _bvh_entry(file, file.stem, "pose", str(folder), None)
+            entries["clips"][file.stem] = _bvh_entry(file, file.stem, "clip", str(folder), None)
+    return _with_entries(character, entries, replace=True)
 
 
 def with_builders(character: Character, poses: Mapping[str, Callable[[Character], object]],
                   clips: Mapping[str, Callable[[Character], object]]) -> Character:
     """``character`` with the stored poses and clips of ``poses`` / ``clips`` (name → builder of a
     character) that it lacks, built on first use for this character."""
+    return _with_entries(character, {"poses": poses, "clips": clips}, replace=False)
+
+
+def _with_entries(character: Character, entries: Mapping[str, Mapping[str, Callable[[Character], object]]],
+                  replace: bool) -> Character:
+    """``character`` with library entries (``"poses"`` / ``"clips"`` → name → builder of a
+    character) built on first use for the new character; ``replace``: an entry replaces one of its
+    name, else only names the character lacks are added."""
     box: list[Character] = []
     libraries = {}
-    for kind, builders in (("poses", poses), ("clips", clips)):
+    for kind, builders in entries.items():
         own = getattr(character, kind)
         library = Library({n: (lambda n=n, own=own: own[n]) for n in own})
         for name, build in builders.items():
-            if name not in own:
+            if replace or name not in own:
                 library.add(name, lambda build=build: build(box[0]))
         libraries[kind] = library
     result = attrs.evolve(character, **libraries)

@@ -48,6 +48,8 @@ class Diagnostic:
     location: Location
     message: str
     text: str = ""  # the source line
+    #: what it is about, as the front-end names it (BML: ``block:behaviour``, or the block's id)
+    subject: str = attrs.field(default="", kw_only=True)
 
     def __str__(self) -> str:
         head = f"{self.location}: {self.severity}: {self.message}"

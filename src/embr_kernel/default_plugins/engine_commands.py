@@ -71,6 +71,8 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
             frames[name].append(pose)
         times.append(t)
         frame += 1
+        if duration is None and not queue and engine.busy_until() > t + 1e-9:  # what a session started
+            end = max(end, engine.busy_until() + SETTLE)  # meanwhile (an appended block) runs too
     tracks = [PoseTrack.from_poses(engine.instances[n].character, times, poses, n) for n, poses in frames.items()]
     scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in engine.instances.items()})
     language, session, script = first

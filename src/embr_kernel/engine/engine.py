@@ -286,11 +286,11 @@ class Engine:
         if kind == "reset":
             self.offset = operation[1]
             self.nuclei.clear()
-            for instance in self.instances.values():
-                for number in instance.scheduler.cancel():
-                    self._emit(Event("cancelled", self.time, self.time, instance.name, number))
+            cancelled = [(instance.name, n) for instance in self.instances.values() for n in instance.scheduler.cancel()]
             ended = {n for _, n, e in self._pending if e.kind == "sequence-end"}
             self._pending = [p for p in self._pending if p[1] not in ended]
+            for name, number in cancelled:  # after: what a subscriber schedules on hearing it stays
+                self._emit(Event("cancelled", self.time, self.time, name, number))
         elif kind == "nucleus":
             self.nuclei[operation[1].id] = operation[1]
         elif kind == "message":
@@ -355,25 +355,29 @@ class Engine:
     def bake(self, duration: float | None = None, fps: float | None = None,
              log: EventLog | None = None) -> dict[str, PoseTrack]:
         """Frames at a fixed step from now for ``duration`` seconds (default: until every sequence has
-        ended, plus half a second): one track per instance. Deterministic for a given seed."""
+        ended, plus half a second — also what a subscriber schedules meanwhile, such as a front-end's
+        block that waited for another): one track per instance. Deterministic for a given seed."""
         fps = float(fps or self.kernel.config["fps"])
         if fps <= 0:
             raise EmbrError(f"fps must be positive, got {fps}")
-        if duration is None:
-            duration = self.busy_until() - self.time + SETTLE
         unsubscribe = self.subscribe(log) if log is not None else None
+        start, times = self.time, []
+        horizon = self.busy_until()  # the last thing scheduled so far
+        frames: dict[str, list[Pose]] = {name: [] for name in self.instances}
         try:
-            start = self.time
-            count = max(1, int(round(duration * fps)) + 1)
-            times = start + np.arange(count) / fps
-            frames: dict[str, list[Pose]] = {name: [] for name in self.instances}
-            for t in times:
-                for name, pose in self.advance(float(t)).items():
+            while True:
+                t = start + len(times) / fps
+                for name, pose in self.advance(t).items():
                     frames[name].append(pose)
+                times.append(t)
+                busy = self.busy_until()
+                horizon = max(horizon, busy) if busy > t + 1e-9 else horizon
+                if t >= (start + duration if duration is not None else horizon + SETTLE) - 0.5 / fps:
+                    break
         finally:
             if unsubscribe:
                 unsubscribe()
-        return {name: PoseTrack.from_poses(self.instances[name].character, times, poses, name)
+        return {name: PoseTrack.from_poses(self.instances[name].character, np.array(times), poses, name)
                 for name, poses in frames.items()}
 
     # -- feedback -------------------------------------------------------------------------------------

@@ -400,30 +400,32 @@ def test_append_starts_when_the_previous_block_ends():
 
 
 def test_an_interrupted_block_fades_out_gracefully_and_ends_interrupted():
+    from lxml import etree
     engine, realizer_, messages = realizer()
     realizer_.submit(block("b1", lexeme="WAVE"), "b1.xml")
     frames = [engine.advance(i / 60)["Amber"].rotation.copy() for i in range(40)]
+    before = len(messages)
     realizer_.interrupt("b1")
+    at_once = [etree.fromstring(m) for m in messages[before:]]
     frames += [engine.advance(i / 60)["Amber"].rotation.copy() for i in range(40, 120)]
-    assert progress(messages, "b1:end")[1] == "INTERRUPTED"
+    assert len(messages) == before + len(at_once)  # nothing after the interruption: the fade delays nothing
     q = np.array(frames)
     step = np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0, 1))).max(axis=1)
     assert step[40:].max() < 8  # no jump: it fades out over 0.3 s
     rest = engine.instance("Amber").character.rest_pose().rotation
     assert np.abs(np.abs(np.sum(q[-1] * rest, axis=-1)) - 1).max() < 1e-6  # back to rest
-    from lxml import etree
     now = 39 / 60
-    late = [etree.fromstring(m) for m in messages if "syncPointProgress" in m and
-            float(etree.fromstring(m).get("globalTime")) > now]
-    begun = {e.get("id").rsplit(":", 1)[0] for e in map(etree.fromstring, messages) if "syncPointProgress" in
-             e.tag and float(e.get("globalTime")) <= now}
-    # what had begun reports its remaining relax now and its end once the fade is over, each once
-    assert sorted(e.get("id") for e in late) == sorted(f"{b}:{s}" for b in begun for s in ("relax", "end"))
-    for e in late:
-        wanted = now + (0.3 if e.get("id").endswith(":end") else 0.0)
-        assert wanted - 1e-4 <= float(e.get("globalTime")) <= wanted + 1 / 60 + 1e-4  # 4 decimals
-    end, _ = progress(messages, "b1:end")
-    assert end == pytest.approx(max(float(e.get("globalTime")) for e in late))
+    earlier = [etree.fromstring(m) for m in messages[:before] if "syncPointProgress" in m]
+    begun = {e.get("id").rsplit(":", 1)[0] for e in earlier}
+    syncs_of = {"g": ("start", "ready", "strokeStart", "stroke", "strokeEnd", "relax", "end"),
+                "h": ("start", "ready", "strokeStart", "stroke", "strokeEnd", "relax", "end")}
+    remaining = [f"{b}:{s}" for b in sorted(begun) for s in syncs_of[b.split(":")[1]]
+                 if f"{b}:{s}" not in {e.get("id") for e in earlier}]
+    # what had begun reports its remaining syncs now, each once, in order; then the block ends
+    assert sorted(e.get("id") for e in at_once[:-1]) == sorted(remaining) and remaining
+    assert all(float(e.get("globalTime")) == pytest.approx(now, abs=1e-4) for e in at_once)
+    assert at_once[-1].get("id") == "b1:end" and at_once[-1].get("{http://www.asap-project.org/bmla}status") == \
+        "INTERRUPTED"
 
 
 def test_replace_interrupts_the_running_block():
@@ -442,7 +444,7 @@ def test_a_refused_block_changes_nothing():
         '<head', '<required><head').replace('</bml>', '</required></bml>')
     with pytest.raises(ScriptError):
         realizer_.submit(bad, "bad.xml")
-    assert engine.sequences() == 0 and not messages
+    assert engine.sequences() == 0 and messages and all("<warningFeedback" in m for m in messages)
 
 
 def test_pointing_reaches_toward_the_target_with_the_index_finger():
@@ -475,8 +477,8 @@ def test_asap_examples_interrupt_and_append_after_in_block_progress(shared):
     realizer_.submit((folder / "bml4.xml").read_text(), "bml4.xml")
     diagnostics = realizer_.submit((folder / "bml5.xml").read_text(), "bml5.xml")
     engine.bake(None, 60)
-    end, status = progress(messages, "bml1:end")  # after its begun behaviours' 0.3 s fade-out
-    assert status == "INTERRUPTED" and end == pytest.approx(3.3, abs=1 / 60 + 1e-4)
+    end, status = progress(messages, "bml1:end")  # at the interruption (its fade-out delays no feedback)
+    assert status == "INTERRUPTED" and end == pytest.approx(3.0, abs=1 / 60 + 1e-4)
     wink_end, status = progress(messages, "bml4:end")
     assert status == "DONE"
     start, _ = progress(messages, "bml5:start")
@@ -590,7 +592,7 @@ def test_embr_bake_of_several_blocks_shows_interrupt_and_append_after(shared, tm
     progress_ = {m.get("id"): (float(m.get("globalTime")), m.get("{http://www.asap-project.org/bmla}status"))
                  for m in etree.parse(str(output.with_suffix(".bmlfeedback.xml"))).getroot()
                  if etree.QName(m).localname == "blockProgress"}
-    assert progress_["bml1:end"][1] == "INTERRUPTED" and abs(progress_["bml1:end"][0] - 3.3) <= 1 / 60 + 1e-4  # faded
+    assert progress_["bml1:end"][1] == "INTERRUPTED" and abs(progress_["bml1:end"][0] - 3.0) <= 1 / 60 + 1e-4
     assert progress_["bml5:start"][0] == pytest.approx(progress_["bml4:end"][0], abs=1 / 60 + 1e-4)
     assert progress_["bml2:start"] and progress_["bml5:end"][1] == "DONE"
 

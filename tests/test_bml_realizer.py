@@ -91,8 +91,8 @@ def test_the_bmla_interrupt_behaviour_interrupts_at_its_start():
     realizer_.submit(f'<bml {NS} id="long"><gesture id="g1" lexeme="WAVE" repetition="4"/></bml>')
     realizer_.submit(f'<bml {NS} id="stopper"><bmla:interrupt id="i1" target="long" start="0.5"/></bml>')
     run_out(engine)
-    end, status = progress(messages, "long:end")
-    assert status == "INTERRUPTED" and end == pytest.approx(0.5 + 0.3, abs=1 / FPS + 1e-4)
+    end, status = progress(messages, "long:end")  # at the interruption: the fade-out delays no feedback
+    assert status == "INTERRUPTED" and end == pytest.approx(0.5, abs=1 / FPS + 1e-4)
     reached = syncs(messages)
     assert reached["long:g1:end"] == pytest.approx(end) and reached["stopper:i1:start"] == pytest.approx(0.5)
 
@@ -441,7 +441,7 @@ def test_what_the_review_found_stays_fixed():
                      'relax="3" end="3.3"/><gaze id="g2" target="camera" start="1" ready="1.3" relax="2.5" '
                      'end="2.8"/></bml>')
     run_out(engine)
-    assert not [fid for fid in realizer_._tracks if fid.startswith("b3:")]  # nothing left pending
+    assert not realizer_.blocks["b3"].tracks  # nothing left pending
     diagnostics = bml.parse(f'<bml {NS} id="b4"><head id="h1" lexeme="NOD"/><head id="h1" lexeme="SHAKE"/></bml>',
                             "dup.xml").warnings
     assert any("'h1' is used twice" in x.message and x.severity == "error" for x in diagnostics)

@@ -126,11 +126,6 @@ class Bml:
         configured lexicon."""
         return BMLRealizer(engine, configured_lexicon(engine.kernel))
 
-    def feedback(self, script: d.Script, events) -> tuple[str, str]:
-        """The run's BML feedback messages, as ``OUT.bmlfeedback.xml``."""
-        from .feedback import document
-        return ".bmlfeedback.xml", document(events, script.warnings, script)
-
 
 @embr.hookimpl
 def register_frontends(register):

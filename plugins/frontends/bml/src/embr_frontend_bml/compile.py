@@ -74,19 +74,21 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
             keys = _keys(b, times, lexicon, targets, schedule, elements, attrs.evolve(body, ground=standing[b.id]),
                          tracking, looks[b.id])
         except LookupError as error:
-            diagnostics.append(d.Diagnostic("warning", b.location or block.location, str(error)))
+            diagnostics.append(d.Diagnostic("warning", b.location or block.location, str(error),
+                                            subject=f"{block.id}:{b.id}"))
             continue
         if keys is None:
             diagnostics.append(d.Diagnostic("warning", b.location or block.location,
-                                            f"[BEHAVIOR_TYPE_NOT_SUPPORTED] <{b.kind}> is timed but not realized yet"))
+                                            f"[BEHAVIOR_TYPE_NOT_SUPPORTED] <{b.kind}> is timed but not realized yet",
+                                            subject=f"{block.id}:{b.id}"))
             continue
         made.append((b, times, keys))
     cut: dict[str, float] = {}
-    for b, times, keys in _share_channels(made, diagnostics, block.location, cut):
+    for b, times, keys in _share_channels(made, diagnostics, block, cut):
         if compiled is not None:
             compiled[b.id] = cut.get(b.id)
         if b.kind in ("posture", "postureShift"):
-            diagnostics += [d.Diagnostic("warning", b.location or block.location, m)
+            diagnostics += [d.Diagnostic("warning", b.location or block.location, m, subject=f"{block.id}:{b.id}")
                             for m in locomotion.posture_problems(b, lexicon)]
         who = b.attributes.get(f"{{{PROJECT}}}character") or name  # a pre-1.0 per-behaviour agent
         sequence = _sequence(block.id, b, who, times["start"], keys)
@@ -97,18 +99,19 @@ def compile_block(schedule: Schedule, lexicon: Lexicon, targets: Mapping[str, tu
             if _number(greta.get(quality_name)) != 0.0:
                 diagnostics.append(d.Diagnostic("warning", b.location or block.location,
                                                 f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {quality_name} ({meaning}) has no "
-                                                "EMBR realization: left out"))
+                                                "EMBR realization: left out", subject=f"{block.id}:{b.id}"))
         if b.kind == "locomotion" and (b.attributes.get("manner") or "WALK").upper() not in d.GAITS:
             diagnostics.append(d.Diagnostic("warning", b.location or block.location, (
                 f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] locomotion '{b.id}': manner '{b.attributes['manner']}' is "
-                f"walked (realized: {', '.join(d.GAITS)})")))
+                f"walked (realized: {', '.join(d.GAITS)})"), subject=f"{block.id}:{b.id}"))
         quality = expressivity_of(b, lexicon)
         if quality is not None and b.kind == "gesture":
             nucleus = d.Nucleus(NUCLEUS_BASE + len(sequences), *quality)
             sequence, note = _expressive(sequence, nucleus, f"{block.id}:{b.id}:stroke")
             sequences.append(nucleus)
             if note:
-                diagnostics.append(d.Diagnostic("warning", b.location or block.location, note))
+                diagnostics.append(d.Diagnostic("warning", b.location or block.location, note,
+                                                subject=f"{block.id}:{b.id}"))
         sequences.append(sequence)
     return d.Script(tuple(sequences), source=block.source), diagnostics
 
@@ -118,13 +121,17 @@ CHANNEL_OF_GROUP = {"rarm": "the right arm", "rhand": "the right arm", "larm": "
 CHANNEL_OF_KIND = {"head": "the head", "headDirectionShift": "the head", "gaze": "the gaze", "gazeShift": "the gaze"}
 
 
-def _channels(b: Behaviour, keys) -> set[str]:
-    if b.kind in CHANNEL_OF_KIND:
-        return {CHANNEL_OF_KIND[b.kind]}
-    if b.kind in ("gesture", "pointing"):
-        return {CHANNEL_OF_GROUP[c.body_group] for _, _, constraints in keys for c in constraints
-                if getattr(c, "body_group", None) in CHANNEL_OF_GROUP}
+def channels(kind: str, constraints) -> set[str]:
+    """What a behaviour of ``kind`` with these constraints needs to itself (an arm, the head, the gaze)."""
+    if kind in CHANNEL_OF_KIND:
+        return {CHANNEL_OF_KIND[kind]}
+    if kind in ("gesture", "pointing"):
+        return {CHANNEL_OF_GROUP[c.body_group] for c in constraints if getattr(c, "body_group", None) in CHANNEL_OF_GROUP}
     return set()
+
+
+def _channels(b: Behaviour, keys) -> set[str]:
+    return channels(b.kind, [c for _, _, constraints in keys for c in constraints])
 
 
 def _on(channel: str, c) -> bool:
@@ -132,7 +139,7 @@ def _on(channel: str, c) -> bool:
     return channel in CHANNEL_OF_KIND.values() or CHANNEL_OF_GROUP.get(getattr(c, "body_group", None)) == channel
 
 
-def _share_channels(made: list, diagnostics: list, where, cut: dict | None = None) -> list:
+def _share_channels(made: list, diagnostics: list, block, cut: dict | None = None) -> list:
     """Behaviours that need the same channel (an arm, the head, the gaze): where two overlap, the
     later one (by start, then as written) wins — the earlier one's constraints on that channel from
     the later's start on are left out (``cut``: behaviour id → when), with one warning naming both;
@@ -157,9 +164,10 @@ def _share_channels(made: list, diagnostics: list, where, cut: dict | None = Non
                     cut[first.id] = min(cut.get(first.id, start), start)
                 if (n, m) not in warned:
                     warned.add((n, m))
-                    diagnostics.append(d.Diagnostic("warning", later.location or where, (
+                    diagnostics.append(d.Diagnostic("warning", first.location or block.location, (
                         f"[IMPOSSIBLE_TO_SCHEDULE] {later.kind} '{later.id}' takes {channel} from {first.kind} "
-                        f"'{first.id}' at {max(start, 0.0):.3f} s: '{first.id}' stops there (the later one wins)")))
+                        f"'{first.id}' at {max(start, 0.0):.3f} s: '{first.id}' stops there (the later one wins)"),
+                        subject=f"{block.id}:{first.id}"))
             elif "relax" in early and "ready" in late and \
                     start - early["relax"] < (end - early["relax"]) + (late["ready"] - start):
                 relaxed = next((cs for t, sync, cs in keys[n] if sync == "relax"), None)

@@ -94,12 +94,25 @@ def _breathing_emitter(b: Behaviour, times):
 # -- BMLA: interrupt, activate, parametervaluechange ------------------------------------------------
 
 def _interrupt(b: Behaviour, realizer, block_id: str) -> None:
+    """``<bmla:interrupt target include exclude>``: the target blocks, or only their behaviours
+    ``include`` less ``exclude`` (ids the target does not have: one warning naming them)."""
+    include, exclude = ids(b.attributes.get("include")) or None, ids(b.attributes.get("exclude")) or None
     for target in ids(b.attributes.get("target")):
-        realizer.interrupt(target)
+        if target not in realizer.blocks:
+            realizer.warn(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] interrupt '{b.id}': no block '{target}' is known: "
+                          "nothing to interrupt", b.location, f"{block_id}:{b.id}")
+            continue
+        unknown = realizer.interrupt(target, include, exclude)
+        if unknown:
+            realizer.warn(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] interrupt '{b.id}': block '{target}' has no behaviour "
+                          f"{', '.join(repr(u) for u in unknown)}: left alone", b.location, f"{block_id}:{b.id}")
 
 
 def _activate(b: Behaviour, realizer, block_id: str) -> None:
     for target in ids(b.attributes.get("target")):
+        if target not in realizer.blocks:
+            realizer.warn(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] activate '{b.id}': no block '{target}' is known: "
+                          "nothing to activate", b.location, f"{block_id}:{b.id}")
         realizer.activate(target)
 
 
@@ -147,7 +160,8 @@ BUILT_IN = (
             notes="avgwaitingtime → blinkProbability (range: the blinking behaviour's own spread)"),
     Element("bmlt-breathingemitter", f"{{{BMLT}}}breathingemitter", keys=_breathing_emitter,
             notes="avgwaitingtime → breathingFrequency"),
-    Element("bmla-interrupt", f"{{{BMLA}}}interrupt", act=_interrupt, notes="interrupts `target` at its start"),
+    Element("bmla-interrupt", f"{{{BMLA}}}interrupt", act=_interrupt,
+            notes="interrupts `target` (or its behaviours `include` less `exclude`) at its start"),
     Element("bmla-activate", f"{{{BMLA}}}activate", act=_activate, notes="activates a preplanned `target` at its start"),
     Element("bmla-parametervaluechange", f"{{{BMLA}}}parametervaluechange", keys=_parameter_change,
             act=_change_amount, nominal={"end": 1.0},

@@ -19,6 +19,7 @@ from embr_kernel import description as d
 from embr_kernel.errors import ScriptError, did_you_mean
 
 from . import inline, upgrade
+from .extensions import ids
 from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, SYNCS, Behaviour, Block, Constraint, \
     Ref, SpeechSync
 
@@ -30,6 +31,8 @@ _ENTITY = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
 _NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
 _OFFSET = re.compile(r"^(?P<ref>.*?)\s*(?P<offset>[+-]\s*(\d+(\.\d*)?|\.\d+))$")
 _NAME = re.compile(r"^[\w.\-]+$")  # ids; older encodings use numbers too
+NO_ID = "?"  # the id of a <bml> without one (an error: a realizer refuses the block)
+_OLDER_COMPOSITION = re.compile(r"^\s*(APPEND|CHUNK)-AFTER\s*\(([^)]*)\)\s*$", re.I)
 
 ENUMERATIONS = {
     ("gesture", "mode"): ("LEFT_HAND", "RIGHT_HAND", "BOTH_HANDS"),
@@ -56,6 +59,7 @@ class Reader:
     def __init__(self, text: str, source: str):
         self.source, self.lines = source, text.splitlines()
         self.diagnostics: list[d.Diagnostic] = []
+        self.subject = ""  # the block (``block``) or behaviour (``block:behaviour``) being read
 
     def line(self, number: int) -> str:
         return self.lines[number - 1] if 0 < number <= len(self.lines) else ""
@@ -65,7 +69,7 @@ class Reader:
 
     def report(self, severity: str, kind: str, message: str, line: int, column: int = 1) -> None:
         self.diagnostics.append(d.Diagnostic(severity, d.Location(self.source, line, column),
-                                             f"[{kind}] {message}", self.line(line).strip()))
+                                             f"[{kind}] {message}", self.line(line).strip(), subject=self.subject))
 
     def column(self, element, attribute: str) -> tuple[int, int]:
         """(column, line) of ``attribute=`` in the element's start tag (the tag's own if not found)."""
@@ -165,10 +169,18 @@ def _block(element, reader: Reader) -> Block:
     block_id = element.get("id")
     if not block_id:
         reader.report("error", "PARSING_FAILURE", "<bml> needs an id", reader.line_of(element))
-        block_id = "?"
+        block_id = NO_ID
+    reader.subject = block_id
     composition = (element.get("composition") or "MERGE").upper()
+    extensions, older = {}, _OLDER_COMPOSITION.match(element.get("composition") or "")
+    if older:  # the pre-1.0 APPEND-AFTER(b1,b2) / CHUNK-AFTER(…): BMLA's appendAfter / chunkAfter
+        upgraded = f"{{{BMLA}}}{'appendAfter' if older.group(1).upper() == 'APPEND' else 'chunkAfter'}"
+        column, line = reader.column(element, "composition")
+        reader.report("warning", "UPGRADED", f"composition=\"{element.get('composition')}\" (before BML 1.0) read as "
+                      f"composition=\"MERGE\" bmla:{upgraded.split('}')[1]}=\"{' '.join(ids(older.group(2)))}\"",
+                      line, column)
+        composition = "MERGE"
     _enumerated(reader, element, "bml", "composition", composition)
-    extensions = {}
     for name, value in element.attrib.items():
         if _namespace(name) in (BMLA, BMLT, PROJECT) or ":" in name:
             extensions[name] = value
@@ -176,6 +188,8 @@ def _block(element, reader: Reader) -> Block:
                 column, line = reader.column(element, name)
                 reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
                               f"<bml> attribute '{_pretty(name, element)}' is kept but not realized (yet)", line, column)
+    if older:
+        extensions[upgraded] = " ".join(ids(extensions.get(upgraded)) + ids(older.group(2)))
     behaviours, constraints = [], []
     seen: dict[str, int] = {}
 
@@ -189,7 +203,9 @@ def _block(element, reader: Reader) -> Block:
             elif namespace in _CORE and tag == "constraint":
                 constraints.extend(_constraints(child, reader, required))
             elif namespace in _CORE and tag in SYNCS:
+                reader.subject = f"{block_id}:{child.get('id') or '?'}"
                 behaviour = _behaviour(child, tag, reader, required)
+                reader.subject = block_id
                 if behaviour.id in seen:
                     reader.report("error", "PARSING_FAILURE", f"behaviour id '{behaviour.id}' is used twice "
                                   f"(first on line {seen[behaviour.id]})", reader.line_of(child))
@@ -201,7 +217,9 @@ def _block(element, reader: Reader) -> Block:
                 reader.report("error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}",
                               reader.line_of(child))
             elif child.tag == inline.SCRIPT:
+                reader.subject = f"{block_id}:{child.get('id') or '?'}"
                 behaviour = _inline_script(child, reader, required)
+                reader.subject = block_id
                 if behaviour is not None and behaviour.id in seen:
                     reader.report("error", "PARSING_FAILURE", f"behaviour id '{behaviour.id}' is used twice "
                                   f"(first on line {seen[behaviour.id]}): this <embr:script> is left out",
@@ -210,18 +228,23 @@ def _block(element, reader: Reader) -> Block:
                     seen[behaviour.id] = reader.line_of(child)
                     behaviours.append(behaviour)
             elif child.tag in reader.elements:
+                reader.subject = f"{block_id}:{child.get('id') or '?'}"
                 behaviour = _behaviour(child, child.tag, reader, required)
+                reader.subject = block_id
                 seen.setdefault(behaviour.id, reader.line_of(child))
                 behaviours.append(behaviour)
             else:
                 known = namespace in KNOWN_NAMESPACES
+                reader.subject = f"{block_id}:{child.get('id')}" if child.get("id") else block_id
                 reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
                               f"<{_pretty(child.tag, child)}> ({'a known extension' if known else 'namespace ' + (namespace or 'none')})"
                               " is kept but not realized", reader.line_of(child))
                 behaviours.append(Behaviour(f"{{{namespace}}}{tag}", child.get("id") or f"_custom{len(behaviours)}",
                                             dict(child.attrib), {}, required=required, location=reader.at(child)))
+                reader.subject = block_id
 
     visit(element, False)
+    reader.subject = ""
     return Block(block_id, element.get("characterId"), composition, tuple(behaviours), tuple(constraints),
                  reader.source, reader.at(element), extensions)
 

@@ -8,20 +8,26 @@
     realizer.interrupt("bml1")                # what runs fades out, what is pending is dropped
 
 Per character, a block's ``composition`` says when it starts: ``MERGE`` (the default) now, beside
-what runs; ``APPEND`` when the character's current and pending blocks are predicted to end;
-``REPLACE`` now, after interrupting the character's running and pending blocks. BMLA's attributes:
-``bmla:interrupt="b1 b2"`` interrupts those blocks first; ``bmla:appendAfter`` (and ``chunkAfter``,
-read the same way) starts when those are predicted to end, ``bmla:onStart`` when they start; an
-unknown block id is a warning and counts as finished. ``bmla:preplan="true"``: solved and checked
-now, started by ``activate(id)`` or a ``<bmla:activate target>``. ``block:behaviour:sync``
-references to other blocks use their actual times once reached, else their predicted ones.
+what runs; ``APPEND`` when the character's current and pending blocks have ended; ``REPLACE`` now,
+after interrupting the character's running and pending blocks. BMLA, as AsapRealizer defines it:
+``bmla:interrupt="b1 b2"`` interrupts those blocks as this one starts; ``bmla:appendAfter`` starts
+it when those have ended; ``bmla:chunkAfter`` when those are subsiding (every behaviour past its
+``relax``): a behaviour of theirs on a channel this block uses (an arm, the head, the gaze) ends
+there (relax = end) and the two join; ``bmla:onStart`` activates those (preplanned) blocks when
+this one starts; ``bmla:preplan="true"``: solved and checked now, started by ``activate(id)`` or a
+``<bmla:activate target>``. An unknown block id is a warning naming it. Blocks wait *in the
+realizer* and start at the frame their condition is met, so what they follow may end early, late or
+be interrupted. ``block:behaviour:sync`` references to other blocks use their actual times once
+reached, else their predicted ones.
 
-Feedback: ``predictionFeedback`` (the block and each behaviour's predicted syncs, engine time) when
-a block is accepted or activated, ``blockProgress :start`` when it starts, a ``syncPointProgress``
-per sync once, when a frame reaches it (syncs that move nothing — a wait's, an extension's — are
-engine markers, :meth:`~embr_kernel.engine.Engine.mark`), ``blockProgress :end`` with ``bmla:status``
-``DONE``, or ``INTERRUPTED``: an interrupted behaviour that had begun reports its remaining
-``relax`` now and its ``end`` when its fade-out is over, then its block ends.
+Feedback is sent at the moment things happen, each with the time of the frame at which it
+happened (``globalTime``; ``time`` from the block's start): ``predictionFeedback`` (predicted syncs)
+when a block is accepted (``bmla:status="PENDING"`` if it waits) and when it starts;
+``blockProgress :start``; a ``syncPointProgress`` per sync, once; ``blockProgress :end`` with
+``bmla:status`` ``DONE``, or ``INTERRUPTED``. An interruption reports, at once, the remaining syncs
+of every affected behaviour that had begun, then the block's end; the visual fade-out goes on after
+it and delays no feedback. Every accepted block ends exactly once. Warnings name the
+``block:behaviour`` (or the block) they are about, the source location in their text.
 """
 
 from __future__ import annotations
@@ -33,38 +39,75 @@ import attrs
 from lxml import etree
 
 from embr_kernel import description as d
+from embr_kernel.errors import ScriptError
 from embr_kernel.speech import estimate
 
-from .compile import Attention, Body, attention, compile_block, dynamic, face_change, gaze_point, head_change
-from .locomotion import Ground, grounds
+from .compile import Attention, Body, attention, channels, compile_block, dynamic, face_change, gaze_point, \
+    head_change
+from .extensions import ids as _ids
 from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
+from .locomotion import Ground, grounds
 from .model import BML, BMLA
-from .parser import read
-from .extensions import ids as _ids
+from .parser import NO_ID, read
 from .targets import BUILT_IN, SceneTargets
 from .timing import BlockFailed, schedule
 
 TRACK_STEP = 0.1  # seconds: how often a dynamic gaze looks where its target has gone
+FINISHED = ("DONE", "INTERRUPTED")
 
 
 @attrs.define(eq=False)
 class BlockState:
+    """A block the realizer has accepted, from then until it ends."""
+
     id: str
     character: str
-    start: float  # engine time: the block's time 0
+    start: float  # engine time of its time 0: predicted until it begins, then the frame it began
     end: float  # predicted
-    syncs: dict  # feedback id → predicted engine time
-    sequences: tuple[int, ...] = ()
-    status: str = "PENDING"  # PENDING, IN_EXEC, SUBSIDING (interrupted, fading out), DONE, INTERRUPTED
-    ended: set = attrs.field(factory=set)  # sequences that ended
+    syncs: dict  # feedback id → engine time: predicted, the actual one once reached
+    result: object  # its timing.Schedule
+    script: d.Script  # what it is compiled to, sequences relative to its start
+    waits: frozenset = frozenset()  # blocks it starts after (APPEND, bmla:appendAfter)
+    chunks: frozenset = frozenset()  # blocks it starts at the subsiding of (bmla:chunkAfter)
+    preplanned: bool = False  # waits for an activation (bmla:preplan)
+    launched: bool = False  # its motion and markers are on the engine
+    status: str = "PENDING"  # PENDING, IN_EXEC, SUBSIDING (every behaviour past its relax), DONE, INTERRUPTED
+    sequences: dict = attrs.field(factory=dict)  # engine sequence number → behaviour id ("" if none)
+    expected: dict = attrs.field(factory=dict)  # behaviour id → the feedback ids it reports, in time order
     reported: set = attrs.field(factory=set)  # feedback ids sent
-    marks: list = attrs.field(factory=list)  # engine marker handles
+    marks: dict = attrs.field(factory=dict)  # engine marker handle → feedback id
     open: set = attrs.field(factory=set)  # marker feedback ids not reached yet
+    ended: set = attrs.field(factory=set)  # sequences that ended or were stopped
+    cut: set = attrs.field(factory=set)  # behaviours stopped before their end (interrupted, joined)
+    interrupted: bool = False  # some behaviour of it was interrupted: it ends INTERRUPTED
+    order: int = 0  # accepted (or activated) as the realizer's n-th block
+    checked: float | None = None  # engine time its script was last checked against the engine
+    tracks: dict = attrs.field(factory=dict)  # a dynamic gaze's step marker (or its relax) → (gaze, default)
+    actions: dict = attrs.field(factory=dict)  # start feedback id → (act, behaviour): extensions acting then
 
     @property
     def running(self) -> bool:
-        return self.status in ("PENDING", "IN_EXEC")
+        """Accepted and not ended (waiting, preplanned or under way)."""
+        return self.status not in FINISHED
+
+    def behaviour_of(self, fid: str) -> str:
+        return fid.split(":")[1] if fid.count(":") >= 2 else ""
+
+    def settled(self, behaviour: str) -> bool:
+        """Past its relax (its end, for behaviours without one), or stopped."""
+        fids = self.expected.get(behaviour, [])
+        relax = [f for f in fids if f.endswith((":relax", ":end"))]
+        return behaviour in self.cut or not fids or (relax[0] if relax else fids[-1]) in self.reported
+
+    def subsides(self) -> float:
+        """When every behaviour is predicted to be past its relax (engine time)."""
+        times = [self.start]
+        for b in self.result.realized:
+            at = self.syncs.get(f"{self.id}:{b.id}:relax", self.syncs.get(f"{self.id}:{b.id}:end"))
+            if at is not None:
+                times.append(at)
+        return max(times)
 
 
 @attrs.frozen
@@ -78,20 +121,12 @@ class SpeechAudio:
     character: str
 
 
-@attrs.frozen
-class Prepared:
-    """A block solved and compiled, not started (``bmla:preplan``)."""
-
-    result: object
-    script: d.Script
-    character: str
-
-
 class BMLRealizer:
     def __init__(self, engine, lexicon: Lexicon | None = None, fade: float = 0.3, planner=None, targets=None):
         """``planner``: a speech planner's ``plan`` (default: the first the engine's kernel has
         registered, else the text estimate); ``targets``: ``{name: (x, y, z)}`` besides the scene's
-        (:mod:`.targets`); ``lexicon``: default the built-in one with the plugins' lexicon files."""
+        (:mod:`.targets`); ``lexicon``: default the built-in one with the plugins' lexicon files;
+        ``fade``: seconds an interrupted behaviour's motion takes to fade out."""
         from .extensions import handlers, lexicon_files
         extensions = engine.kernel.extensions_of("bml")
         self.engine, self.fade = engine, fade
@@ -100,22 +135,20 @@ class BMLRealizer:
         installed = list(engine.kernel.speech_planners.implementations().values())
         self.planner = planner or (installed[0].plan if installed else estimate)
         self.targets = SceneTargets(engine, targets)
-        self.blocks: dict[str, BlockState] = {}
-        self.prepared: dict[str, Prepared] = {}
-        self.compiled: dict[str, d.Script] = {}  # block id → the description it was started as
+        self.blocks: dict[str, BlockState] = {}  # by id: the latest block of each id
+        self.compiled: dict[str, d.Script] = {}  # block id → the description it is performed as
         self.sent: list[str] = []  # every message, in order (``feedback()``)
         self.audio: list[SpeechAudio] = []  # speeches with audio, as they began
         self._listeners: list[Callable[[str], None]] = []
         self._by_sequence: dict[int, BlockState] = {}
-        self._actions: dict[str, tuple] = {}  # start feedback id → (act, behaviour, block id)
-        self._results: dict[str, object] = {}  # block id → its Schedule
         self._estimated = False  # the text estimate has been warned about
         #: block id → (its compiled behaviours → when another took their channel, the defaults it began with)
         self._made: dict[str, tuple[dict, object]] = {}
         self._looks: dict[str, object] = {}  # character → its gaze and head defaults (compile.Attention)
-        self._tracks: dict[str, tuple] = {}  # dynamic gaze step marker (or its relax) → (state, gaze, default)
         #: character → (block id, when it ends, where it leaves the body): for blocks that follow it
         self._grounds: dict[str, tuple] = {}
+        self._releasing = self._again = False
+        self._accepted = 0  # blocks accepted so far
         engine.subscribe(self._event)
 
     def on_feedback(self, listener: Callable[[str], None]) -> None:
@@ -128,91 +161,115 @@ class BMLRealizer:
 
     def submit(self, text: str, source: str = "<bml>") -> list[d.Diagnostic]:
         """Read, solve, compose and schedule every block of ``text``; its diagnostics (each also
-        sent as ``warningFeedback``). Raises ``ScriptError`` — and changes nothing — if a block is
-        refused."""
-        from embr_kernel.errors import ScriptError
+        sent as ``warningFeedback``). Raises ``ScriptError`` — and changes nothing but sending its
+        diagnostics as ``warningFeedback`` — if a block is refused."""
+        try:
+            return self._submit(text, source)
+        except ScriptError as refused:
+            for x in refused.diagnostics:
+                self.warn(x.message, x.location, x.subject)
+            raise
+
+    def _submit(self, text: str, source: str) -> list[d.Diagnostic]:
         blocks, diagnostics = read(text, source, self.elements)
-        ready, grounds_now, looks_now = [], dict(self._grounds), dict(self._looks)
+        if any(b.id == NO_ID for b in blocks):  # a block nothing could refer to, or report on
+            raise ScriptError(diagnostics)
+        named = {b.id for b in blocks}
+        ready, planned, grounds_now, looks_now = [], {}, dict(self._grounds), dict(self._looks)
         for block in blocks:
             character = self._character(block)
-            offset, notes = self._when(block, character)
+            offset, waits, chunks, notes = self._when(block, character, planned, named)
             instance = self.engine.instances[character]
             body = Body.of(instance.character, instance.scheduler.scripted)
             previous = grounds_now.get(character)
             if previous and self.engine.time + offset >= previous[1] - 1e-6 and (
-                    previous[0] in self.prepared or getattr(self.blocks.get(previous[0]), "running", False) or
-                    any(r.block.id == previous[0] for r, _, _ in ready)):
+                    getattr(self.blocks.get(previous[0]), "running", False) or previous[0] in planned):
                 body = attrs.evolve(body, ground=previous[2])  # after a block still to finish: where it leaves it
             targets = self.targets.table(character)
+            start = self.engine.time + offset
             try:
-                result = schedule(block, self.lexicon, self.planner, self._other_times(self.engine.time + offset),
-                                  self.elements, targets, body.ground)
+                result = schedule(block, self.lexicon, self.planner, self._other_times(start, planned), self.elements,
+                                  targets, body.ground)
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
             looking, compiled = looks_now.get(character, Attention()), {}
             script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body,
                                              tracking=True, looking=looking, compiled=compiled)
-            self._made[block.id] = (compiled, looking)
             looks_now[character] = attention(result, targets, looking)[1]
             script = self._performers(script, block, diagnostics)
             _, after = grounds(result, targets, self.lexicon, body.ground, body.leg)
+            length = max(result.times.values(), default=0.0)
             if after != body.ground:
-                ends = max(result.times.values(), default=0.0)
-                grounds_now[character] = (block.id, self.engine.time + offset + ends, after)
+                grounds_now[character] = (block.id, start + length, after)
             diagnostics += list(result.diagnostics) + problems + notes
-            ready.append((result, script, character))
-        if len(ready) > 1 or any(_preplanned(r.block) for r, _, _ in ready):  # check each before any starts
-            for _, script, _ in ready:
-                errors = list(self.engine.plan(script).errors)
-                if errors:
-                    raise ScriptError(diagnostics + errors)
+            syncs = {f"{block.id}:{b}:{s}": start + t for (b, s), t in sorted(result.times.items(), key=lambda i: i[1])}
+            state = BlockState(block.id, character, start, start + length, syncs, result, script, waits, chunks,
+                               _preplanned(block), order=self._accepted + len(planned))
+            planned[block.id] = state
+            ready.append((state, compiled, looking))
+        for state, _, _ in ready:  # each checked before anything changes: one that waits cannot be refused later
+            errors = list(self.engine.plan(state.script).errors)
+            if errors:
+                raise ScriptError(diagnostics + [attrs.evolve(x, subject=x.subject or state.id) for x in errors])
+            state.checked = self.engine.time
         self._grounds, self._looks = grounds_now, looks_now  # nothing was refused
-        for result, script, character in ready:
-            if _preplanned(result.block):
-                self.prepared[result.block.id] = Prepared(result, script, character)
-                self._predict(result, character, self.engine.time, "PENDING")
-            else:
-                offset, _ = self._when(result.block, character)
-                self._launch(result, script, character, offset)
-        if self.planner is estimate and not self._estimated and any(
-                b.kind == "speech" for r, _, _ in ready for b in r.realized):
+        self._accepted += len(ready)
+        for state, compiled, looking in ready:
+            old = self.blocks.get(state.id)
+            if old is not None and old.running:
+                self.interrupt(state.id)  # a block id sent again replaces its earlier block
+            self.blocks[state.id] = state
+            self._made[state.id] = (compiled, looking)
+            self.compiled[state.id] = state.script
+            if state.waits or state.chunks or state.preplanned:
+                self._predict(state, "PENDING")
+        self._release()
+        speaking = next((f"{s.id}:{b.id}" for s, _, _ in ready for b in s.result.realized if b.kind == "speech"), None)
+        if self.planner is estimate and not self._estimated and speaking:
             self._estimated = True  # said once: every speech is timed so until a planner is installed
-            self._warn("[SPEECH_ESTIMATED] no speech planner is installed: speech is timed by the text estimate "
-                       "(word lengths from letters, coarse visemes) and has no audio", source)
+            self.warn("[SPEECH_ESTIMATED] no speech planner is installed: speech is timed by the text estimate "
+                       "(word lengths from letters, coarse visemes) and has no audio", source, speaking)
         for x in diagnostics:
-            self._warn(x.message, x.location)
+            self.warn(x.message, x.location, x.subject)
         return diagnostics
 
     def activate(self, block_id: str) -> None:
-        """Start a preplanned block now (it was solved and checked when it was submitted)."""
-        prepared = self.prepared.pop(block_id, None)
-        if prepared is not None:
-            self._launch(prepared.result, prepared.script, prepared.character, 0.0)
+        """Start a preplanned block (it was solved and checked when it was submitted): now, or when
+        what it waits for (``bmla:appendAfter`` …) is over."""
+        state = self.blocks.get(block_id)
+        if state is not None and state.preplanned and state.running:
+            state.preplanned, state.order = False, self._accepted  # from now on as if just accepted
+            self._accepted += 1
+            self._release()
 
-    def interrupt(self, block_id: str) -> None:
-        """Stop a block gracefully: its motion fades out over ``fade`` seconds, what has not begun
-        is dropped; each behaviour that had begun reports its ``relax`` now and its ``end`` when
-        the fade is over; then the block ends ``INTERRUPTED``."""
-        self.prepared.pop(block_id, None)
+    def interrupt(self, block_id: str, include=None, exclude=None) -> list[str]:
+        """Stop a block, or only its behaviours ``include`` (default: all) less ``exclude``: what
+        runs fades out over ``fade`` seconds, what has not begun is dropped, and each stopped
+        behaviour that had begun reports its remaining syncs now. A block whose every behaviour is
+        stopped ends ``INTERRUPTED`` now; a waiting one ends without starting. Returns the ids in
+        ``include``/``exclude`` that the block does not have."""
         state = self.blocks.get(block_id)
         if state is None or not state.running:
-            return
-        engine, now = self.engine, self.engine.time
-        engine.stop(state.sequences, self.fade)
-        engine.unmark(state.marks)
-        state.open.clear()
-        begun = {fid.rsplit(":", 1)[0] for fid in state.reported}
-        remaining = [(fid, now if fid.endswith(":relax") else now + self.fade) for fid in state.syncs
-                     if fid.rsplit(":", 1)[0] in begun and fid not in state.reported and
-                     fid.rsplit(":", 1)[1] in ("relax", "end")]
-        state.end = now + self.fade if remaining else now
-        if state.status == "PENDING" or not remaining:
+            return []
+        own = [b.id for b in state.result.realized]
+        unknown = [i for i in [*(include or ()), *(exclude or ())] if state.result.block.behaviour(i) is None]
+        chosen = ((set(include) if include else set(own)) - set(exclude or ())) & set(own)
+        now = self.engine.time
+        if chosen >= set(own) - state.cut:  # the whole block (an empty one too)
+            if state.launched:
+                self._stop(state, set(own), now)
             self._finish(state, "INTERRUPTED", now)
-            return
-        state.status = "SUBSIDING"
-        for fid, at in remaining:
-            state.marks.append(engine.mark(at, (fid,), state.character))
-            state.open.add(fid)
+            return unknown
+        if not chosen - state.cut:  # nothing of it left to stop
+            return unknown
+        state.interrupted = True
+        if not state.launched:  # not begun: it starts without them
+            state.script = _without(state.script, state.id, chosen)
+            state.cut |= chosen
+        else:
+            self._stop(state, chosen & set(own), now)
+            self._progress(state, now)
+        return unknown
 
     def change_amount(self, b, block_id: str) -> None:
         """``<bmla:parametervaluechange target="block:behaviour" paramId="amount">``: the running
@@ -222,20 +279,27 @@ class BMLRealizer:
         from .extensions import trajectory
         target_block, _, target = (b.attributes.get("target") or "").partition(":")
         state = self.blocks.get(target_block)
+        subject = f"{block_id}:{b.id}"
         try:
             kind, value, _ = trajectory(b)
-            if (b.attributes.get("paramId") or "") != "amount":
-                raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId=\"{b.attributes.get('paramId')}\" of a "
-                                  "behaviour: only amount changes a running behaviour")
-            if state is None or not state.running or f"{target_block}:{target}:end" not in state.syncs:
+            behaviour = self._behaviour_of(target_block, target)
+            if state is None or not state.running or not state.launched or behaviour is None or \
+                    f"{target_block}:{target}:end" not in state.syncs or target in state.cut:
                 raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': no running "
                                   f"behaviour '{b.attributes.get('target')}'")
-            behaviour = self._behaviour_of(target_block, target)
-            if behaviour is None or behaviour.kind not in ("faceLexeme", "faceFacs", "faceShift", "head"):
+            name = b.attributes.get("paramId") or ""
+            if behaviour.kind == "speech" and name in ("volume", "rate", "pitch"):
+                raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId=\"{name}\" of the running speech "
+                                  f"'{b.attributes.get('target')}' is not changed: its audio and timing were planned "
+                                  "whole when it started")
+            if name != "amount":
+                raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId=\"{name}\" of a behaviour: only amount "
+                                  "changes a running behaviour")
+            if behaviour.kind not in ("faceLexeme", "faceFacs", "faceShift", "head"):
                 raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': amount changes "
                                   f"a face behaviour or a head movement while it runs (not '{target}')")
         except LookupError as problem:
-            self._warn(str(problem), b.location)
+            self.warn(str(problem), b.location, subject)
             return
         now = self.engine.time
         changed = attrs.evolve(behaviour, attributes={**behaviour.attributes, "amount": str(value)})
@@ -253,11 +317,7 @@ class BMLRealizer:
         if keys:
             sequence = d.Sequence(state.character, d.Start("relative", 0.0), tuple(
                 d.KeyPose(d.TimePoint(round(max(t, 1e-3) * 1000.0, 3), True), c) for t, c in keys))
-            first = self.engine.sequences()
-            self.engine.submit_description(d.Script((sequence,), source=str(b.location)))
-            state.sequences += tuple(range(first, self.engine.sequences()))
-            for number in range(first, self.engine.sequences()):
-                self._by_sequence[number] = state
+            self._add(state, target, d.Script((sequence,), source=str(b.location)))
 
     # -- internals ------------------------------------------------------------------------------------
     def _performers(self, script: d.Script, block, diagnostics) -> d.Script:
@@ -269,143 +329,248 @@ class BMLRealizer:
                 try:
                     item = attrs.evolve(item, character=self.engine.instance(item.character).name)
                 except LookupError as error:
-                    from embr_kernel.errors import ScriptError
-                    raise ScriptError(diagnostics + [d.Diagnostic("error", block.location, f"[PARSING_FAILURE] {error}")]
-                                      ) from None
+                    raise ScriptError(diagnostics + [d.Diagnostic("error", block.location, f"[PARSING_FAILURE] {error}",
+                                                                  subject=block.id)]) from None
             items.append(item)
         return attrs.evolve(script, items=tuple(items))
 
     def _character(self, block) -> str:
-        engine = self.engine
-        return engine.instance(block.character).name if block.character else next(iter(engine.instances))
+        if not block.character:
+            return next(iter(self.engine.instances))
+        try:
+            return self.engine.instance(block.character).name
+        except LookupError as error:
+            raise ScriptError([d.Diagnostic("error", block.location or d.Location(block.source, 1),
+                                            f"[PARSING_FAILURE] characterId=\"{block.character}\": {error}",
+                                            subject=block.id)]) from None
 
-    def _when(self, block, character: str) -> tuple[float, list[d.Diagnostic]]:
-        """Seconds from now that the block starts (composition, bmla:appendAfter …), and notes."""
+    def _when(self, block, character: str, planned: dict, named: set):
+        """When the block is predicted to start (seconds from now); the blocks it waits to end and
+        to subside; notes. ``planned``: the blocks of this submission before it."""
         now, notes = self.engine.time, []
-        ends = {i: s.end for i, s in self.blocks.items() if s.running}
-        interrupting = set(_ids(block.extensions.get(f"{{{BMLA}}}interrupt")))
+        known = {i: s for i, s in self.blocks.items() if s.running}
+        known.update(planned)
+        interrupting = set(_ids(block.extensions.get(f"{{{BMLA}}}interrupt"))) | {block.id}
         if block.composition == "REPLACE":
-            interrupting |= {i for i, s in self.blocks.items() if s.character == character and s.running}
-        for i in interrupting & set(ends):
-            ends[i] = now + self.fade
-        after = _ids(block.extensions.get(f"{{{BMLA}}}appendAfter")) + _ids(block.extensions.get(f"{{{BMLA}}}chunkAfter"))
-        starting = _ids(block.extensions.get(f"{{{BMLA}}}onStart"))
-        for target in after + starting:
-            if target not in self.blocks and target not in self.prepared:
+            interrupting |= {i for i, s in known.items() if s.character == character and not s.preplanned}
+        after = _ids(block.extensions.get(f"{{{BMLA}}}appendAfter"))
+        chunk = _ids(block.extensions.get(f"{{{BMLA}}}chunkAfter"))
+        for name, meaning in (("appendAfter", "counted as ended"), ("chunkAfter", "counted as ended"),
+                              ("onStart", "nothing to activate"), ("interrupt", "nothing to interrupt")):
+            for target in _ids(block.extensions.get(f"{{{BMLA}}}{name}")):
+                if target in planned or (target in self.blocks and target != block.id) or \
+                        (name == "onStart" and target in named):
+                    continue  # onStart may name a block later in the same submission: it is known when this starts
+                why = f"block '{target}' comes later in this submission" if target in named else \
+                    f"no block '{target}' is known"
                 notes.append(d.Diagnostic("warning", block.location or d.Location(block.source, 1),
-                                          f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] no block '{target}' is known: "
-                                          "counted as finished"))
-        waits = [ends[t] for t in after if t in ends]
-        waits += [self.blocks[t].start for t in starting if t in self.blocks and self.blocks[t].status == "PENDING"]
+                                          f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] bmla:{name}: {why}: {meaning}",
+                                          subject=block.id))
+        waits = {t for t in after if t in known} - interrupting
+        chunks = {t for t in chunk if t in known} - interrupting
         if block.composition == "APPEND":
-            waits += [e for i, e in ends.items() if self.blocks[i].character == character]
-        return max(waits + [now]) - now, notes
+            waits |= {i for i, s in known.items() if s.character == character and not s.preplanned} - interrupting
+        times = [known[t].end for t in waits] + [known[t].subsides() for t in chunks]
+        return max(times + [now]) - now, frozenset(waits), frozenset(chunks), notes
 
-    def _other_times(self, origin: float) -> dict:
-        """Every known block's syncs, seconds from ``origin``: actual once reached, else predicted."""
+    def _other_times(self, origin: float, planned: dict) -> dict:
+        """Every known block's syncs (and those of ``planned``, earlier in this submission), seconds
+        from ``origin``: actual once reached, else predicted."""
         result = {}
-        for state in self.blocks.values():
+        for state in [*self.blocks.values(), *planned.values()]:
             times = result.setdefault(state.id, {})
             for fid, predicted in state.syncs.items():
                 _, behaviour, sync = fid.split(":", 2)
                 times[(behaviour, sync)] = predicted - origin
         return result
 
-    def _launch(self, result, script: d.Script, character: str, offset: float) -> None:
-        block, engine = result.block, self.engine
+    def _release(self) -> None:
+        """Launch every waiting block whose condition is met (now, at this frame)."""
+        if self._releasing:
+            self._again = True
+            return
+        self._releasing = True
+        try:
+            self._again = True
+            while self._again:
+                self._again = False
+                for state in sorted(self.blocks.values(), key=lambda s: s.order):
+                    if state.status == "PENDING" and not state.launched and not state.preplanned and \
+                            all(self._over(w) for w in state.waits) and \
+                            all(self._over(c) or self.blocks[c].status == "SUBSIDING" for c in state.chunks):
+                        self._launch(state)
+        finally:
+            self._releasing = False
+
+    def _over(self, block_id: str) -> bool:
+        state = self.blocks.get(block_id)
+        return state is None or not state.running
+
+    def _launch(self, state: BlockState) -> None:
+        block, engine = state.result.block, self.engine
         now = engine.time
+        if state.checked != now:  # it waited: the scene may have changed since it was checked
+            errors = list(engine.plan(state.script).errors)
+            if errors:
+                for x in errors:
+                    self.warn(x.message, x.location, x.subject or state.id)
+                self._finish(state, "INTERRUPTED", now)
+                return
+        state.launched = True
         for target in _ids(block.extensions.get(f"{{{BMLA}}}interrupt")):
-            self.interrupt(target)
+            if getattr(self.blocks.get(target), "order", state.order) < state.order:  # accepted before it
+                self.interrupt(target)
         if block.composition == "REPLACE":
-            for state in list(self.blocks.values()):
-                if state.character == character and state.running:
-                    self.interrupt(state.id)
-        if block.id in self.blocks and self.blocks[block.id].running:
-            self.interrupt(block.id)  # a block id sent again replaces its earlier block
-        old = self.blocks.get(block.id)
-        if old is not None and old.status == "SUBSIDING":  # its ids are taken over now: it ends at once
-            engine.unmark(old.marks)
-            for fid in sorted(old.open, key=lambda f: f.endswith(":end")):  # relax before end
-                old.open.discard(fid)
-                self._reached(old, fid, now)
-        items = tuple(attrs.evolve(item, start=d.Start("relative", item.start.value + offset * 1000.0))
-                      if isinstance(item, d.Sequence) else item for item in script.items)
-        first = engine.sequences()
-        engine.submit_description(attrs.evolve(script, items=items))
-        numbers = tuple(range(first, engine.sequences()))
-        start = now + offset
-        syncs = {f"{block.id}:{b}:{s}": start + t for (b, s), t in sorted(result.times.items(), key=lambda i: i[1])}
-        state = BlockState(block.id, character, start, start + max(result.times.values(), default=0.0), syncs, numbers)
-        self.blocks[block.id] = state
-        for number in numbers:
-            self._by_sequence[number] = state
-        self._predict(result, character, start, None)
-        moving = {c.feedback_id for _, _, c in script.constraints() if c.feedback_id}
+            for other in list(self.blocks.values()):  # what was accepted (or activated) before it
+                if other.order < state.order and other.character == state.character and other.running and \
+                        not other.preplanned:
+                    self.interrupt(other.id)
+        for target in state.chunks:
+            self._join(self.blocks.get(target), state)
+        shift = now - state.start
+        state.start, state.end = now, state.end + shift
+        state.syncs = {fid: at + shift for fid, at in state.syncs.items()}
+        self._add(state, None, state.script)
+        self._predict(state, None)
+        result, character = state.result, state.character
+        moving = {c.feedback_id for _, _, c in state.script.constraints() if c.feedback_id}
         kinds = {b.id: b.kind for b in result.realized}
         compiled, looking = self._made.get(block.id, ({}, Attention()))
-        shown = {fid.split(":")[1] for fid in moving} | set(compiled)  # behaviours made (if only in part)
-        for fid, at in syncs.items():  # syncs no key pose carries (a wait's, a start …): markers
-            behaviour = fid.split(":")[1]
-            if fid in moving or not (behaviour in shown or kinds.get(behaviour) == "wait" or
-                                     kinds.get(behaviour, "").startswith("{")):
+        shown = {state.behaviour_of(fid) for fid in moving} | set(compiled)  # behaviours made (if only in part)
+        for fid, at in state.syncs.items():  # in time order
+            behaviour = state.behaviour_of(fid)
+            if behaviour in state.cut:
                 continue
-            state.marks.append(engine.mark(at, (fid,), character))
-            state.open.add(fid)
-            act = getattr(self.elements.get(kinds[behaviour]), "act", None)
+            if fid not in moving:  # a sync no key pose carries (a wait's, a start …): a marker
+                if not (behaviour in shown or kinds.get(behaviour) == "wait" or kinds.get(behaviour, "").startswith("{")):
+                    continue
+                self._mark(state, at, fid)
+            state.expected.setdefault(behaviour, []).append(fid)
+            act = getattr(self.elements.get(kinds.get(behaviour)), "act", None)
             if act is not None and fid.endswith(":start"):
-                self._actions[fid] = (act, result.block.behaviour(behaviour), block.id)
+                state.actions[fid] = (act, result.block.behaviour(behaviour))
         for b in result.realized:  # dynamic gazes: follow the target from ready to relax, then return
-            if dynamic(b) and b.id in compiled:
-                ready, relax = syncs[f"{block.id}:{b.id}:ready"], syncs[f"{block.id}:{b.id}:relax"]
+            if dynamic(b) and b.id in compiled and b.id not in state.cut:
+                ready, relax = state.syncs[f"{block.id}:{b.id}:ready"], state.syncs[f"{block.id}:{b.id}:relax"]
                 taken = compiled[b.id]  # another gaze takes over from then: it stops following
-                until = relax if taken is None else min(relax, start + taken)
-                steps = max(int((until - ready) / TRACK_STEP), 0)
-                for k in range(steps):  # from each step's time, reached by the next
+                until = relax if taken is None else min(relax, now + taken)
+                for k in range(max(int((until - ready) / TRACK_STEP), 0)):  # from each step's time, reached by the next
                     fid = f"{block.id}:{b.id}:~track{k}"
-                    self._tracks[fid] = (state, b, None)
-                    state.marks.append(engine.mark(ready + k * TRACK_STEP, (fid,), character))
+                    state.tracks[fid] = (b, None)
+                    state.marks[engine.mark(ready + k * TRACK_STEP, (fid,), character)] = fid
                 if taken is None:
-                    self._tracks[f"{block.id}:{b.id}:relax"] = (state, b, looking.gaze)
-        self._results[block.id] = result
-        self.compiled[block.id] = attrs.evolve(script, items=items)
-        if not numbers and not state.open:  # nothing to move or wait for: it starts and ends at once
-            self._begin(state)
-            self._finish(state, "DONE", now)
+                    state.tracks[f"{block.id}:{b.id}:relax"] = (b, looking.gaze)
+        state.marks[engine.mark(now, (f"{block.id}:~start",), character)] = f"{block.id}:~start"
 
-    def _predict(self, result, character: str, start: float, status: str | None) -> None:
-        prediction = _element("predictionFeedback", characterId=character)
-        length = max(result.times.values(), default=0.0)
-        prediction.append(_element("bml", id=result.block.id, globalStart=start, globalEnd=start + length,
-                                   bmla_status=status))
+    def _mark(self, state: BlockState, at: float, fid: str) -> None:
+        state.marks[self.engine.mark(at, (fid,), state.character)] = fid
+        state.open.add(fid)
+
+    def _add(self, state: BlockState, behaviour: str | None, script: d.Script) -> None:
+        """Motion of a block on the engine: its own (``behaviour`` None: each sequence belongs to the
+        behaviour its feedback ids name), or more for one behaviour (a changed amount, a gaze's next look)."""
+        first = self.engine.sequences()
+        self.engine.submit_description(script)
+        numbers = range(first, self.engine.sequences())
+        owners = {e.sequence: state.behaviour_of(e.feedback_ids[0]) for e in self.engine.scheduled()
+                  if e.kind == "key" and e.feedback_ids and e.sequence in numbers}
+        for number in numbers:
+            state.sequences[number] = behaviour if behaviour is not None else owners.get(number, "")
+            self._by_sequence[number] = state
+
+    def _stop(self, state: BlockState, behaviours: set, now: float) -> None:
+        """Stop these behaviours of a launched block now: their motion fades out, their markers are
+        dropped, and those that had begun report their remaining syncs at once."""
+        numbers = [n for n, owner in state.sequences.items() if n not in state.ended and (owner in behaviours or (
+            owner == "" and behaviours >= {b.id for b in state.result.realized}))]
+        state.ended |= set(numbers)
+        self.engine.stop(numbers, self.fade)
+        handles = [h for h, fid in state.marks.items() if state.behaviour_of(fid) in behaviours]
+        self.engine.unmark(handles)
+        for handle in handles:
+            state.open.discard(state.marks.pop(handle))
+        for b, fids in state.expected.items():
+            if b in behaviours and b not in state.cut and any(f in state.reported for f in fids):
+                for fid in fids:
+                    self._report(state, fid, now)
+        state.cut |= behaviours
+        for table in (state.tracks, state.actions):
+            for fid in [f for f in table if state.behaviour_of(f) in behaviours]:
+                del table[fid]
+
+    def _join(self, previous: BlockState | None, state: BlockState) -> None:
+        """``bmla:chunkAfter``: where a subsiding behaviour of ``previous`` is on a channel this block
+        uses (the same character's arm, head or gaze), its retraction is cut — it ends now, at its
+        relax — and the new behaviour goes on from there."""
+        if previous is None or not previous.running or not previous.launched:
+            return
+        mine = {channel for sequence in state.script.sequences for channel in _channels(state, sequence)}
+        taken = {_owner(sequence) for sequence in previous.script.sequences
+                 if _owner(sequence) not in previous.cut and _channels(previous, sequence) & mine}
+        if taken - {""}:
+            self._stop(previous, taken - {""}, self.engine.time)
+            self._progress(previous, self.engine.time)
+
+    def _predict(self, state: BlockState, status: str | None) -> None:
+        prediction = _element("predictionFeedback", characterId=state.character)
+        result, start = state.result, state.start
+        prediction.append(_element("bml", id=state.id, globalStart=start, globalEnd=state.end, bmla_status=status))
         for b in result.realized:
+            if b.id in state.cut:
+                continue
             namespace, tag = (b.kind[1:].split("}") if b.kind.startswith("{") else (BML, b.kind))
             element = etree.SubElement(prediction, f"{{{namespace}}}{tag}", id=b.id)
             for sync in b.syncs:
-                if (b.id, sync) not in result.times:
+                at = state.syncs.get(f"{state.id}:{b.id}:{sync}")
+                if at is None:
                     continue
-                at = f"{start + result.times[(b.id, sync)]:.4f}"
                 if b.kind == "speech" and sync not in ("start", "end"):
-                    etree.SubElement(element, f"{{{BML}}}sync", id=sync, globalTime=at)
+                    etree.SubElement(element, f"{{{BML}}}sync", id=sync, globalTime=f"{at:.4f}")
                 else:
-                    element.set(sync, at)
+                    element.set(sync, f"{at:.4f}")
         self._send(prediction)
 
-    def _begin(self, state: BlockState) -> None:
-        state.status = "IN_EXEC"
-        self._send(_element("blockProgress", id=f"{state.id}:start", globalTime=state.start,
-                            characterId=state.character, bmla_status="IN_EXEC",
-                            bmla_posixTime=int(clock.time() * 1000)))
+    def _begin(self, state: BlockState, at: float) -> None:
+        state.status, state.start = "IN_EXEC", at
+        self._send(_element("blockProgress", id=f"{state.id}:start", globalTime=at, characterId=state.character,
+                            bmla_status="IN_EXEC", bmla_posixTime=int(clock.time() * 1000)))
+        if state.running:  # (a listener may have interrupted it)
+            for target in _ids(state.result.block.extensions.get(f"{{{BMLA}}}onStart")):
+                self.activate(target)
 
     def _finish(self, state: BlockState, status: str, at: float) -> None:
+        if not state.running:
+            return
         state.status = status
+        self.engine.unmark(list(state.marks))
+        state.marks.clear()
+        state.open.clear()
+        state.tracks.clear()
+        state.actions.clear()
         self._send(_element("blockProgress", id=f"{state.id}:end", globalTime=at, characterId=state.character,
                             bmla_status=status, bmla_posixTime=int(clock.time() * 1000)))
+        self._release()
 
-    def _follow(self, fid: str) -> None:
+    def _progress(self, state: BlockState, at: float) -> None:
+        """After something of a launched block happened: does it subside, does it end?"""
+        if not state.running or not state.launched:
+            return
+        done = not state.open and state.ended >= set(state.sequences)
+        if state.status == "PENDING":  # stopped from outside before its first frame: it ends unbegun
+            if done and state.interrupted:
+                self._finish(state, "INTERRUPTED", at)
+            return
+        if state.status == "IN_EXEC" and all(state.settled(b) for b in state.expected):
+            state.status = "SUBSIDING"
+            self._release()
+        if done and state.running:
+            self._finish(state, "INTERRUPTED" if state.interrupted else "DONE", at)
+
+    def _follow(self, state: BlockState, fid: str) -> None:
         """A dynamic gaze's next step: a look-at toward where its target is now, reached in a
         :data:`TRACK_STEP` (its relax: back ahead by its end, from wherever it looks)."""
-        state, b, back = self._tracks.pop(fid)  # back: at a relax, the gaze default to return to
-        if not state.running or state.status == "SUBSIDING":
+        b, back = state.tracks.pop(fid)  # back: at a relax, the gaze default to return to
+        if not state.running or b.id in state.cut:
             return
         now = self.engine.time
         try:
@@ -419,21 +584,22 @@ class BMLRealizer:
             key = d.KeyPose(d.TimePoint(round(max(end, 0.05) * 1000.0, 3), True), (d.LookAtConstraint(group, ahead),))
         else:
             key = d.KeyPose(d.TimePoint(round(TRACK_STEP * 1000.0, 3), True), (d.LookAtConstraint(group, point),))
-        first = self.engine.sequences()
-        self.engine.submit_description(d.Script((d.Sequence(state.character, d.Start("relative", 0.0), (key,)),),
-                                                source=str(b.location)))
-        state.sequences += tuple(range(first, self.engine.sequences()))
-        for number in range(first, self.engine.sequences()):
-            self._by_sequence[number] = state
+        self._add(state, b.id, d.Script((d.Sequence(state.character, d.Start("relative", 0.0), (key,)),),
+                                        source=str(b.location)))
 
     def _event(self, event) -> None:
         if event.kind == "mark":
             for fid in event.feedback_ids:
-                if fid in self._tracks and not fid.endswith(":relax"):
-                    self._follow(fid)
-                    continue
                 state = self.blocks.get(fid.split(":", 1)[0])
-                if state is not None and fid in state.open:
+                if state is None:
+                    continue
+                if fid in state.tracks and not fid.endswith(":relax"):
+                    self._follow(state, fid)
+                elif fid == f"{state.id}:~start":  # the frame its time 0 is reached
+                    if state.status == "PENDING" and state.launched:
+                        self._begin(state, event.actual)
+                        self._progress(state, event.actual)
+                elif fid in state.open:
                     state.open.discard(fid)
                     self._reached(state, fid, event.actual)
             return
@@ -441,51 +607,64 @@ class BMLRealizer:
         if state is None or not state.running:
             return
         if event.kind == "sequence-start" and state.status == "PENDING":
-            self._begin(state)
+            self._begin(state, event.actual)
         elif event.kind == "key":
             for fid in event.feedback_ids:
                 if fid.startswith(f"{state.id}:"):
                     self._reached(state, fid, event.actual)
         elif event.kind == "sequence-end":
             state.ended.add(event.sequence)
-            self._settle(state, event.actual)
+            self._progress(state, event.actual)
+        elif event.kind in ("interrupted", "cancelled") and event.sequence not in state.ended:
+            self._lost(state, event.sequence, event.actual)
+
+    def _lost(self, state: BlockState, number: int, at: float) -> None:
+        """A sequence stopped by someone else (``Engine.stop``, a TIME_RESET): once all of a
+        behaviour's are, it is interrupted, as by :meth:`interrupt`."""
+        state.ended.add(number)
+        behaviour = state.sequences.get(number, "")
+        if all(n in state.ended for n, b in state.sequences.items() if b == behaviour):
+            state.interrupted = True
+            self._stop(state, {behaviour} if behaviour else {b.id for b in state.result.realized}, at)
+        self._progress(state, at)
 
     def _reached(self, state: BlockState, fid: str, at: float) -> None:
         if state.status == "PENDING":
-            self._begin(state)
-        if fid.endswith(":start") and fid not in state.reported:  # a speech with audio: when it begins
-            plan = getattr(self._results.get(state.id), "speech", {}).get(fid.split(":")[1])
-            if plan is not None and plan.audio:
-                self.audio.append(SpeechAudio(state.id, fid.split(":")[1], at, plan.audio, state.character))
-        if fid in self._tracks:  # a dynamic gaze's relax: it returns from here
-            self._follow(fid)
-        if fid not in state.reported:
-            state.reported.add(fid)
-            state.syncs[fid] = at  # from now on the actual time (cross-block references)
-            self._send(_element("syncPointProgress", id=fid, time=at - state.start, globalTime=at,
-                                characterId=state.character))
-        action = self._actions.pop(fid, None)
-        if action is not None:
-            act, behaviour, block_id = action
-            act(behaviour, self, block_id)
-        self._settle(state, at)
-
-    def _settle(self, state: BlockState, at: float) -> None:
-        if state.open:
+            self._begin(state, at)
+        if state.behaviour_of(fid) in state.cut or not state.running:
             return
-        if state.status == "SUBSIDING":
-            self._finish(state, "INTERRUPTED", at)
-        elif state.running and state.ended >= set(state.sequences):
-            self._finish(state, "DONE", at)
+        if fid.endswith(":start") and fid not in state.reported:  # a speech with audio: when it begins
+            plan = getattr(state.result, "speech", {}).get(state.behaviour_of(fid))
+            if plan is not None and plan.audio:
+                self.audio.append(SpeechAudio(state.id, state.behaviour_of(fid), at, plan.audio, state.character))
+        if fid in state.tracks:  # a dynamic gaze's relax: it returns from here
+            self._follow(state, fid)
+        self._report(state, fid, at)
+        action = state.actions.pop(fid, None)
+        if action is not None:
+            act, behaviour = action
+            act(behaviour, self, state.id)
+        self._progress(state, at)
+
+    def _report(self, state: BlockState, fid: str, at: float) -> None:
+        """A ``syncPointProgress``, once per sync; from then on its time is the actual one."""
+        if fid in state.reported:
+            return
+        state.reported.add(fid)
+        state.syncs[fid] = at
+        self._send(_element("syncPointProgress", id=fid, time=at - state.start, globalTime=at,
+                            characterId=state.character))
 
     def _behaviour_of(self, block_id: str, behaviour_id: str):
-        result = self._results.get(block_id)
-        return result.block.behaviour(behaviour_id) if result is not None else None
+        state = self.blocks.get(block_id)
+        return state.result.block.behaviour(behaviour_id) if state is not None else None
 
-    def _warn(self, message: str, location) -> None:
+    def warn(self, message: str, location, subject: str = "") -> None:
+        """A ``warningFeedback`` about ``subject`` (``block:behaviour``, a block id; else the
+        location), the location leading its text."""
         found = _TYPE.match(message)
-        warning = _element("warningFeedback", id=str(location), type=found.group(1) if found else "WARNING")
-        warning.text = _TYPE.sub("", message)
+        warning = _element("warningFeedback", id=subject or str(location), type=found.group(1) if found else "WARNING")
+        warning.text = f"{location}: {_TYPE.sub('', message)}" if location else _TYPE.sub("", message)
         self._send(warning)
 
     def outputs(self) -> list[tuple[str, bytes | str]]:
@@ -512,5 +691,30 @@ class BMLRealizer:
             listener(text)
 
 
+
 def _preplanned(block) -> bool:
     return (block.extensions.get(f"{{{BMLA}}}preplan") or "").lower() == "true"
+
+
+def _owner(sequence: d.Sequence) -> str:
+    """The behaviour a compiled sequence belongs to (by its feedback ids), "" if it carries none."""
+    for element in sequence.elements:
+        for c in getattr(element, "constraints", ()):
+            if c.feedback_id and c.feedback_id.count(":") >= 2:
+                return c.feedback_id.split(":")[1]
+    return ""
+
+
+def _channels(state: BlockState, sequence: d.Sequence) -> set[tuple[str, str]]:
+    """(character, channel) pairs a compiled sequence of ``state`` drives (an arm, the head, the gaze)."""
+    behaviour = state.result.block.behaviour(_owner(sequence))
+    if behaviour is None:
+        return set()
+    constraints = [c for element in sequence.elements for c in getattr(element, "constraints", ())]
+    return {(sequence.character, channel) for channel in channels(behaviour.kind, constraints)}
+
+
+def _without(script: d.Script, block_id: str, behaviours: set) -> d.Script:
+    """``script`` less the sequences of ``behaviours``."""
+    return attrs.evolve(script, items=tuple(i for i in script.items if not (
+        isinstance(i, d.Sequence) and _owner(i) in behaviours)))

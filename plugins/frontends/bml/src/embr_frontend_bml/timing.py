@@ -210,7 +210,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
             plain[b.id] = made
             made = expressive_syncs(b, made, lexicon)
         if isinstance(made, str):
-            _report(diagnostics, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")
+            _report(diagnostics, block, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")
             dropped[b.id] = made
         else:
             syncs[b.id] = made
@@ -218,7 +218,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     def problem(b: Behaviour, ref: Ref, message: str) -> None:
         where = ref.location or b.location
         diagnostics.append(d.Diagnostic("error", where or d.Location(block.source, 0),
-                                        f"[IMPOSSIBLE_TO_SCHEDULE] {message}"))
+                                        f"[IMPOSSIBLE_TO_SCHEDULE] {message}", subject=f"{block.id}:{b.id}"))
 
     while True:  # drop what cannot be scheduled, then solve what is left
         active = [b for b in block.behaviours if b.id in syncs and b.id not in dropped]
@@ -226,7 +226,7 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
                                       plain)
         if any(b.required and b.id in dropped for b in block.behaviours):
             failed = [b for b in block.behaviours if b.required and b.id in dropped]
-            _report(diagnostics, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
+            _report(diagnostics, block, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
                     f"required behaviour '{failed[0].id}' cannot be realized ({dropped[failed[0].id]}): the block fails")
             raise BlockFailed(diagnostics)
         if len(active) != len([b for b in block.behaviours if b.id in syncs and b.id not in dropped]):
@@ -239,17 +239,18 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
             if not culprits:
                 for c in conflict.cycle:
                     diagnostics.append(d.Diagnostic("error", _location(c, block), f"[IMPOSSIBLE_TO_SCHEDULE] "
-                                                    f"required constraints conflict: {c.why}"))
+                                                    f"required constraints conflict: {c.why}",
+                                                    subject=_subject(c, block)))
                 raise BlockFailed(diagnostics) from None
             last = max(culprits, key=lambda c: _order(c, block))
             owner = block.behaviour(last.owner)
             why = "; ".join(c.why for c in conflict.cycle if c.owner is not None)
             if owner is None:  # a <constraint> element: give up that constraint alone
                 diagnostics.append(d.Diagnostic("warning", _location(last, block),
-                                                f"[IMPOSSIBLE_TO_SCHEDULE] constraint dropped: {why}"))
+                                                f"[IMPOSSIBLE_TO_SCHEDULE] constraint dropped: {why}", subject=block.id))
                 dropped[last.owner] = why
                 continue
-            _report(diagnostics, owner, "warning", "IMPOSSIBLE_TO_SCHEDULE",
+            _report(diagnostics, block, owner, "warning", "IMPOSSIBLE_TO_SCHEDULE",
                     f"'{owner.id}' is dropped: its timing conflicts with the block's ({why})")
             dropped[owner.id] = why
             continue
@@ -361,8 +362,14 @@ def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Bloc
     return None
 
 
-def _report(diagnostics, b: Behaviour, severity: str, kind: str, message: str) -> None:
-    diagnostics.append(d.Diagnostic(severity, b.location or d.Location("<bml>", 0), f"[{kind}] {message}"))
+def _report(diagnostics, block: Block, b: Behaviour, severity: str, kind: str, message: str) -> None:
+    diagnostics.append(d.Diagnostic(severity, b.location or d.Location("<bml>", 0), f"[{kind}] {message}",
+                                    subject=f"{block.id}:{b.id}"))
+
+
+def _subject(c: Difference, block: Block) -> str:
+    """``block:behaviour`` of the behaviour a constraint belongs to, or the block's id."""
+    return f"{block.id}:{c.owner}" if c.owner and block.behaviour(c.owner) is not None else block.id
 
 
 def _location(c: Difference, block: Block):

@@ -108,7 +108,9 @@ def _block(block, number: int, up: Upgrade) -> str:
     if not block.get("id"):
         up.note(block.sourceline, f"<bml> without an id: '{new.get('id')}'")
     composition = (block.get("composition") or "").lower()
-    if composition:
+    if re.match(r"^\s*(append|chunk)-after\s*\(", composition):
+        new.set("composition", block.get("composition"))  # the parser reads it as BMLA's appendAfter / chunkAfter
+    elif composition:
         new.set("composition", {"blend": "MERGE", "merge": "MERGE", "append": "APPEND",
                                 "replace": "REPLACE"}.get(composition, "MERGE"))
         up.note(block.sourceline, f"composition=\"{block.get('composition')}\" read as {new.get('composition')}")

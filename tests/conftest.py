@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import subprocess
 import sys
 import textwrap
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -68,6 +71,30 @@ def run_embr(*args: str, cwd: Path | None = None, env: dict[str, str] | None = N
     """Run ``embr`` as a user would (a new process) and capture its output."""
     return subprocess.run([sys.executable, "-m", "embr_kernel", *args], cwd=cwd, env=env or embr_env(),
                           capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture
+def embr(monkeypatch) -> Callable[..., subprocess.CompletedProcess]:
+    """:func:`run_embr` inside this process: the same entry point, arguments and result, without a
+    new interpreter (imports, plugins and the character, seconds each time). For tests of what a
+    command does; each command keeps a test through :func:`run_embr`, the path a user takes."""
+    from embr_kernel.cli import main
+
+    def run(*args: str, cwd: Path | None = None, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+        out, err = io.StringIO(), io.StringIO()
+        with monkeypatch.context() as patch:
+            for name in set(os.environ) - set(env or embr_env()):
+                patch.delenv(name)
+            for name, value in (env or {}).items():
+                patch.setenv(name, value)
+            if cwd is not None:
+                patch.chdir(cwd)
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+                    pytest.raises(SystemExit) as exit_:
+                main([str(a) for a in args])
+        return subprocess.CompletedProcess(["embr", *args], int(exit_.value.code or 0), out.getvalue(),
+                                           err.getvalue())
+    return run
 
 
 @pytest.fixture(autouse=True)

@@ -51,8 +51,10 @@ def morph(track, name):
 
 @pytest.fixture(scope="module")
 def minute():
+    """A minute of an empty script, for the statistics of breathing, blinks, saccades and idle
+    motion: at 30 fps (half the work of FPS), still 6 frames per 0.2 s blink."""
     engine = Engine(seed=11)
-    return engine, engine.bake(60.0, FPS)["Amber"]
+    return engine, engine.bake(60.0, 30.0)["Amber"]
 
 
 # -- breathing -------------------------------------------------------------------------------------
@@ -320,7 +322,7 @@ def test_the_linux_build_configuration_breathes_from_its_xml(shared):
     character = build_character(spec, skeleton, mesh)
     engine = engine_with(scene=[InstanceSpec("Amber", "linux")], characters={"linux": character})
     assert "breathing" in engine.behaviours()
-    notes = [e.message for _, _, e in engine._pending if e.kind == "warning"]
+    notes = [e.message for e in engine.scheduled() if e.kind == "warning"]
     assert any("clip 'breathing'" in n for n in notes)  # its skeletal part's BVH is not in the corpus
     track = engine.bake(12.0, FPS)["Amber"]
     inspire = morph(track, "inspire")

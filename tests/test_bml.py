@@ -278,14 +278,14 @@ def test_the_readme_bml_example_runs_and_the_stroke_meets_the_word():
     assert namespace["track"].frames > 30
 
 
-def test_bake_feedback_validates_and_comes_in_the_standards_order(shared, tmp_path):
+def test_bake_feedback_validates_and_comes_in_the_standards_order(shared, tmp_path, embr):
     pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
     from importlib import resources
     from lxml import etree
     schema = etree.XMLSchema(etree.parse(str(resources.files("embr_frontend_bml") / "feedback.xsd")))
     for name in ("testrequiredbeh.xml", "testspeech_unknownsync.xml", "before.xml"):
         output = tmp_path / (name + ".npz")
-        result = run_embr("bake", str(shared / FIXTURES / name), "-o", str(output), "--fps", "60")
+        result = embr("bake", str(shared / FIXTURES / name), "-o", str(output), "--fps", "60")
         assert result.returncode == 0, result.stderr
         root = etree.parse(str(output.with_suffix(".bmlfeedback.xml"))).getroot()
         messages = list(root)
@@ -560,8 +560,12 @@ def test_bml1_syncs_meet_their_speech_marks_with_the_estimator_and_a_fixed_mark_
         return SpeechPlan(0.7 * (len(request.marks) + 1), tuple((m, 0.7 * (k + 1)) for k, (m, _) in
                                                                  enumerate(request.marks)))
 
+    from embr_kernel import Config, Kernel
+    # the autonomous behaviours move nothing a sync waits for: off, the 35 s at 60 fps take half the time
+    still = Config.load(use_working_directory=False, environ={}, overrides=[
+        (f"behaviours.{name}.enabled", False, "test") for name in Kernel().behaviours.names()])
     for planner in (estimate, fixed):
-        engine, log = Engine(), EventLog()
+        engine, log = Engine(Kernel(still)), EventLog()
         engine.subscribe(log)
         realizer_ = bml.BMLRealizer(engine, planner=planner)
         realizer_.submit(text, str(path))

@@ -12,7 +12,7 @@ from embr_kernel.engine import Engine, read_events
 from embr_kernel.errors import ScriptError
 from embr_kernel.track import Placement, PoseTrack
 
-from .conftest import run_embr
+from .conftest import embr_env, run_embr
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")
@@ -59,19 +59,20 @@ def test_a_bad_script_is_reported_located_without_a_traceback(tmp_path):
     assert not (tmp_path / "bad.npz").exists()
 
 
-def test_embr_run_renders_a_video(tmp_path):
+def test_embr_run_renders_a_video(tmp_path, embr):
     script = tmp_path / "wave.embr"
     script.write_text(WAVE)
     result = run_embr("run", str(script), "-o", str(tmp_path / "wave.gif"), "--size", "160x120", "--fps", "10")
     assert result.returncode == 0, result.stderr
     assert (tmp_path / "wave.gif").stat().st_size > 1000 and (tmp_path / "wave.feedback.jsonl").exists()
-    live = run_embr("run", str(script), env={k: v for k, v in __import__("os").environ.items()
-                                              if k not in ("DISPLAY", "WAYLAND_DISPLAY")})
+    headless = {k: v for k, v in embr_env().items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    live = embr("run", str(script), env=headless)
     assert live.returncode != 0 and "no display" in live.stderr
 
 
 @pytest.mark.slow
 def test_embr_demo_waves_points_nods_smiles_and_blushes(tmp_path):
+    (tmp_path / "embr.toml").write_text('size = "320x240"\n')  # a quarter of the default's pixels to render
     result = run_embr("demo", "-o", str(tmp_path / "demo.mp4"), cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     events = read_events(tmp_path / "demo.feedback.jsonl")
@@ -102,7 +103,7 @@ def test_embr_demo_waves_points_nods_smiles_and_blushes(tmp_path):
                   for eye, side in (("leye", 1), ("reye", -1))]
         values = []
         for column, row in camera.project(np.array(cheeks), (image.shape[1], image.shape[0])):
-            patch = image[int(row) - 3:int(row) + 4, int(column) - 3:int(column) + 4].astype(float)
+            patch = image[int(row) - 2:int(row) + 3, int(column) - 2:int(column) + 3].astype(float)  # 5×5
             values.append(np.mean(patch[..., 0] - patch[..., 1]))
         redness.append(np.mean(values))
     assert redness[1] > redness[0] + 5, redness

@@ -219,11 +219,11 @@ def test_planted_feet_stay_put_while_the_pelvis_lowers(amber, rest):
     assert within_limits(LegSolver(amber, "lleg").model, rotation)
 
 
-def test_embr_ik_solves_from_the_command_line():
+def test_embr_ik_solves_from_the_command_line(embr):
     result = run_embr("ik", "rarm=-0.25;0;0", "spine=0.02;-0.05;0.4", "eyes=0.3;-1;0.7")
     assert result.returncode == 0, result.stderr
     assert "rarm: position error" in result.stdout and "spine: error" in result.stdout and "eyes: looks" in result.stdout
     for bad_input, expected in (("rarm=nowhere", "expected x;y;z"), ("rarm", "expected GROUP=x;y;z"),
                                 ("tail=0;0;0", "'tail' is not a kinematic chain")):
-        bad = run_embr("ik", bad_input)
+        bad = embr("ik", bad_input)
         assert bad.returncode != 0 and expected in bad.stderr and "Traceback" not in bad.stderr

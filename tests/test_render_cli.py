@@ -4,6 +4,7 @@ import os
 import shutil
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -30,24 +31,32 @@ def test_snapshot_writes_a_picture(tmp_path):
     (["--camera", "sideways"], "camera 'sideways': expected one of upper, full, face or x,y,z@tx,ty,tz"),
     (["--renderer", "ogre"], "unknown renderer 'ogre'"),
 ])
-def test_snapshot_errors_are_one_line(tmp_path, args, message):
-    result = run_embr("snapshot", *args, "-o", str(tmp_path / "x.png"))
+def test_snapshot_errors_are_one_line(tmp_path, args, message, embr):
+    result = embr("snapshot", *args, "-o", str(tmp_path / "x.png"))
     assert result.returncode != 0 and message in result.stderr and "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
 
 
-def track(tmp_path, shared):
+@pytest.fixture(scope="module")
+def tracks(tmp_path_factory, shared):
+    """shrug.npz (from a BVH) and moods.npz (two poses, 0.5 s each at 12 fps: 13 frames), made once
+    by ``embr track`` in its own process; the tests render them."""
+    folder = tmp_path_factory.mktemp("tracks")
     result = run_embr("track", "from-bvh", str(shared / "corpus/embr/bvh/shrug.bvh"), "--fps", "10",
-                      "-o", str(tmp_path / "shrug.npz"))
+                      "-o", str(folder / "shrug.npz"))
     assert result.returncode == 0, result.stderr
     result = run_embr("track", "from-pose", "joy", "fear", "--seconds", "0.5", "--fps", "12",
-                      "-o", str(tmp_path / "moods.npz"))
+                      "-o", str(folder / "moods.npz"))
     assert result.returncode == 0, result.stderr
-    return tmp_path / "moods.npz"
+    return folder
 
 
-def test_render_writes_a_playable_mp4_with_the_right_frames(tmp_path, shared):
-    moods = track(tmp_path, shared)
+@pytest.fixture
+def moods(tracks):
+    return tracks / "moods.npz"
+
+
+def test_render_writes_a_playable_mp4_with_the_right_frames(tmp_path, tracks, moods, embr):
     result = run_embr("render", str(moods), "-o", str(tmp_path / "moods.mp4"), "--size", "160x120")
     assert result.returncode == 0, result.stderr
     assert "13 frames" in result.stdout and "at 12 fps" in result.stdout
@@ -55,56 +64,55 @@ def test_render_writes_a_playable_mp4_with_the_right_frames(tmp_path, shared):
     frames = imageio_ffmpeg.read_frames(str(tmp_path / "moods.mp4"))
     meta = next(frames)
     assert meta["fps"] == 12 and meta["size"] == (160, 120) and sum(1 for _ in frames) == 13
-    result = run_embr("render", str(tmp_path / "shrug.npz"), "-o", str(tmp_path / "frames/"), "--size", "64x48")
+    result = embr("render", str(tracks / "shrug.npz"), "-o", str(tmp_path / "frames/"), "--size", "64x48")
     assert result.returncode == 0, result.stderr
     assert len(list((tmp_path / "frames").glob("frame_*.png"))) >= 1
 
 
-def test_render_a_gif_with_pyvista_chosen_in_embr_toml(tmp_path, shared):
+def test_render_a_gif_with_pyvista_chosen_in_embr_toml(tmp_path, moods, embr):
     pytest.importorskip("embr_renderer_pyvista", reason="embr-renderer-pyvista is not installed")
-    moods = track(tmp_path, shared)
     (tmp_path / "embr.toml").write_text('renderer = "pyvista"\nsize = "96x72"\n')
-    result = run_embr("render", str(moods), "-o", str(tmp_path / "moods.gif"), cwd=tmp_path)
+    result = embr("render", str(moods), "-o", str(tmp_path / "moods.gif"), cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     gif = Image.open(tmp_path / "moods.gif")
     assert gif.n_frames == 13 and gif.size == (96, 72)
 
 
-def test_without_pyvista_moderngl_still_works_and_pyvista_is_a_clear_error(tmp_path):
+def test_without_pyvista_moderngl_still_works_and_pyvista_is_a_clear_error(tmp_path, embr):
     env = embr_env(EMBR_DISABLE_PLUGINS="embr-renderer-pyvista")
-    assert run_embr("snapshot", "--size", "64x48", "-o", str(tmp_path / "a.png"), env=env).returncode == 0
-    result = run_embr("snapshot", "--renderer", "pyvista", "-o", str(tmp_path / "b.png"), env=env)
+    assert embr("snapshot", "--size", "64x48", "-o", str(tmp_path / "a.png"), env=env).returncode == 0
+    result = embr("snapshot", "--renderer", "pyvista", "-o", str(tmp_path / "b.png"), env=env)
     assert result.returncode == 2
     assert result.stderr.strip() == ("embr: error: unknown renderer 'pyvista'; available: moderngl; install it with: "
                                      "pip install embr-renderer-pyvista")
 
 
-def test_a_track_of_another_character_is_refused(tmp_path, shared):
-    moods = track(tmp_path, shared)
+def test_a_track_of_another_character_is_refused(tmp_path, moods, embr):
     data = dict(np.load(moods))
     data["joint_names"] = data["joint_names"][::-1]
     np.savez(tmp_path / "bad.npz", **data)
-    result = run_embr("render", str(tmp_path / "bad.npz"), "-o", str(tmp_path / "bad.mp4"))
+    result = embr("render", str(tmp_path / "bad.npz"), "-o", str(tmp_path / "bad.mp4"))
     assert result.returncode == 1 and "joints differ from character 'default': same names, other order" in result.stderr
 
 
-def test_view_without_a_display_says_so(tmp_path, shared):
-    moods = track(tmp_path, shared)
+@pytest.mark.filterwarnings("ignore:.*DISPLAY environment variable is missing")  # glfw's, in-process
+def test_view_without_a_display_says_so(moods, embr):
     env = {k: v for k, v in embr_env().items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
-    result = run_embr("view", str(moods), env=env)
+    result = embr("view", str(moods), env=env)
     assert result.returncode == 1 and "no display" in result.stderr and "Traceback" not in result.stderr
 
 
 @pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install xvfb)")
-def test_view_opens_a_window_under_xvfb(tmp_path, shared):
-    moods = track(tmp_path, shared)
-    display = f":{100 + os.getpid() % 800}"  # per process: two suites at once must not share one
-    server = subprocess.Popen(["Xvfb", display, "-screen", "0", "800x600x24", "-nolisten", "tcp"],
+def test_view_opens_a_window_under_xvfb(moods):
+    number = 100 + os.getpid() % 800  # per process: two suites at once must not share one
+    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "800x600x24", "-nolisten", "tcp"],
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        time.sleep(1.0)
+        ready = time.monotonic() + 10
+        while not Path(f"/tmp/.X11-unix/X{number}").exists() and time.monotonic() < ready:
+            time.sleep(0.05)  # the server listens once its socket is there
         result = run_embr("view", str(moods), "--seconds", "1.5", "--size", "320x240",
-                          env=embr_env(DISPLAY=display))
+                          env=embr_env(DISPLAY=f":{number}"))
         assert result.returncode == 0, result.stderr
         assert result.stdout.startswith("shown ") and int(result.stdout.split()[1]) >= 3
     finally:

@@ -5,12 +5,17 @@ Targets (the BML issue): one nod ≤ 16.7 ms, AsapExamples' ``bml1.xml`` (20 spe
 behaviours) ≤ 50 ms with the text estimate, and a block of 200 behaviours. Medians of several runs
 on the default character (behaviours running), in milliseconds.
 
-Run: ``python benchmarks/bml.py``
+At the reader's limits (issue 18): a chain of ``MAX_BEHAVIOURS`` behaviours and a speech of
+``MAX_SPEECH_SYNCS`` syncs must solve and compile (``embr_frontend_bml.parse``) within 60 s; one run
+each, in seconds (``--limits``: they take a while).
+
+Run: ``python benchmarks/bml.py [--limits]``
 """
 
 from __future__ import annotations
 
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -31,6 +36,21 @@ def many(count: int) -> str:
         ref = f' start="x{i - 1}:end"' if i else ""
         parts.append(f'<{kind} id="x{i}" lexeme="{lexemes[i % 4]}"{ref}/>')
     return '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="big">' + "".join(parts) + "</bml>"
+
+
+def speech(syncs: int) -> str:
+    """One speech of ``syncs`` marks, a nod's stroke on the last."""
+    words = "".join(f'w{i} <sync id="s{i}"/>' for i in range(syncs))
+    return ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="talk">'
+            f'<speech id="sp"><text>{words}</text></speech><head id="h" lexeme="NOD" stroke="sp:s{syncs - 1}"/></bml>')
+
+
+def solve_and_compile_s(text: str) -> float:
+    """Seconds to read, solve and compile ``text`` to its motion description."""
+    from embr_frontend_bml import parse
+    start = time.perf_counter()
+    parse(text, "bench.xml")
+    return time.perf_counter() - start
 
 
 def submit_to_frame_ms(text: str, repeats: int = 5, realizer: bool = False) -> float:
@@ -80,6 +100,12 @@ def main() -> None:
     print(f"{'solver alone (chain, every 7th pinned)':<40}")
     for syncs in (10, 100, 500, 2000):
         print(f"  {syncs:5d} syncs {solver_ms(syncs):27.1f}")
+    if "--limits" in sys.argv:
+        from embr_frontend_bml.parser import MAX_BEHAVIOURS, MAX_SPEECH_SYNCS
+        print(f"{'at the limits: solve + compile':<40} {'s':>9} {'target':>8}")
+        for label, text in ((f"{MAX_BEHAVIOURS:,} behaviours in a chain", many(MAX_BEHAVIOURS)),
+                            (f"a speech of {MAX_SPEECH_SYNCS:,} syncs", speech(MAX_SPEECH_SYNCS))):
+            print(f"{label:<40} {solve_and_compile_s(text):9.1f} {'≤ 60':>8}")
 
 
 if __name__ == "__main__":

@@ -68,7 +68,7 @@ def test_the_malformed_corpus_file_fails_with_file_and_line(shared):
     path = shared / "corpus/embr/config/BenSignLanguage-characterConfiguration-CorrelationMap.xml"
     with pytest.raises(AssetError) as error:
         read_config(path)
-    assert str(error.value).startswith(f"{path}:322: malformed XML: Opening and ending tag mismatch")
+    assert str(error.value).startswith(f"{path}:322:22: not well-formed XML: Opening and ending tag mismatch")
 
 
 def test_external_entities_are_refused(tmp_path):
@@ -77,7 +77,7 @@ def test_external_entities_are_refused(tmp_path):
     path = tmp_path / "xxe.xml"
     path.write_text(f'<?xml version="1.0"?>\n<!DOCTYPE characters [<!ENTITY leak SYSTEM "file://{secret}">]>\n'
                     '<characters><character name="&leak;"><upVector>Z</upVector></character></characters>\n')
-    with pytest.raises(AssetError, match=r"xxe.xml:2: the document declares entities .* refused"):
+    with pytest.raises(AssetError, match=r"xxe.xml:2:23: the document declares entities .* refused"):
         read_config(path)
 
 
@@ -156,4 +156,4 @@ def test_check_runs_on_a_configuration_file(shared, tmp_path):
     assert "Amber: every EMBR name the original scripts need resolves" in result.stdout
     bad = run_embr("character", "check", str(shared / "corpus/embr/config/"
                                              "BenSignLanguage-characterConfiguration-CorrelationMap.xml"))
-    assert bad.returncode == 2 and ":322: malformed XML" in bad.stderr and "Traceback" not in bad.stderr
+    assert bad.returncode == 2 and ":322:22: not well-formed XML" in bad.stderr and "Traceback" not in bad.stderr

@@ -251,7 +251,7 @@ sequences = st.builds(d.Sequence, names, st.builds(d.Start, st.just("asap"), st.
                       | st.builds(d.Start, st.sampled_from(["relative", "absolute"]), times),
                       st.lists(elements, min_size=1, max_size=4).map(tuple), times, times,
                       st.none() | st.builds(d.TimeWarp, st.sampled_from(["EXP", "TAN"]),
-                                            times.filter(lambda x: x > 0)),
+                                            st.floats(0.001, 1000).map(lambda x: float(f"{x:.6g}"))),
                       st.none() | st.sampled_from(["linear", "slerp", "squad"]))
 nuclei = st.builds(d.Nucleus, st.integers(-10, 100), *[st.floats(-1, 1).map(lambda x: float(f"{x:.4g}"))] * 4)
 scripts = st.builds(d.Script, st.lists(st.one_of(sequences, nuclei, st.builds(d.TimeReset),

@@ -36,9 +36,10 @@ import attrs
 import numpy as np
 
 from . import kernels, quaternion
+from .blending import entries_problem
 from .conventions import FORWARD
 from .errors import UnknownNameError
-from .pose import Channel, Pose
+from .pose import Channel, Pose, PoseLayout
 
 #: Seconds a behaviour takes to fade in or out when it is enabled or disabled at run time.
 ENABLE_FADE = 0.3
@@ -117,12 +118,37 @@ class BehaviourFrame:
         return np.zeros(len(_indices(indices))) if weights is None else weights[_indices(indices)]
 
 
+def layers_problem(made: object, layout: PoseLayout) -> str | None:
+    """What is wrong with what a behaviour's ``update`` returned, or None: it must be a sequence
+    of :class:`Layer` within ``layout``, with weights in
+    [0, 1] and values fit for a pose (:func:`~embr_kernel.blending.entries_problem`)."""
+    if not isinstance(made, (list, tuple)) and (not isinstance(made, Sequence) or isinstance(made, (str, bytes))):
+        return f"update returned {_shown(made)}, not a sequence of Layer"
+    for k, layer in enumerate(made):
+        if not isinstance(layer, Layer):
+            return f"update returned {_shown(layer)} as item {k}, not a Layer"
+        if not (isinstance(layer.weight, _NUMBERS) and 0.0 <= layer.weight <= 1.0):
+            return f"layer {k} has weight {layer.weight!r}, outside [0, 1]"
+        problem = entries_problem(layer.channel, layer.indices, layer.values, layout.size(layer.channel))
+        if problem:
+            return f"layer {k} has {problem}"
+    return None
+
+
+_NUMBERS = (int, float, np.integer, np.floating)  # concrete types: numbers.Real's check is slow per frame
+
+
+def _shown(value: object) -> str:
+    return f"{type(value).__name__} {value!r:.60}"
+
+
 @runtime_checkable
 class Behaviour(Protocol):
     """One behaviour running on one character (optionally with ``stage = "gaze"``)."""
 
     def update(self, frame: BehaviourFrame) -> Sequence[Layer]:
-        """What the behaviour adds to this frame."""
+        """What the behaviour adds to this frame. Raising, or returning anything else
+        (:func:`layers_problem`), stops the behaviour on that character for the run, reported."""
         ...
 
 

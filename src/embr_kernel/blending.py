@@ -14,6 +14,11 @@ underlying pose. The two built-ins are registered through the
 ``weighted``
     A weighted average by fade weight, ignoring priority; where the weights
     sum to less than one the underlying pose fills the rest.
+
+What a plugin hands over (an actuator's values, a behaviour's layers, a
+third-party policy's result) is checked at the boundary with
+:func:`entries_problem` / :func:`blend_problem`: an index outside the pose, a
+non-finite number or a zero quaternion never reaches a pose.
 """
 
 from __future__ import annotations
@@ -24,11 +29,13 @@ from typing import Protocol, runtime_checkable
 import attrs
 import numpy as np
 
-from . import quaternion
+from . import kernels, quaternion
 from .pose import Channel, Pose
 
 #: Priority of autonomous behaviours: below every scripted segment.
 AUTONOMOUS_PRIORITY = -100
+#: A rotation whose quaternion is shorter than this has no direction: a plugin handing one over is refused.
+MIN_QUATERNION_NORM = 1e-6
 
 
 def _indices(value) -> np.ndarray:
@@ -112,6 +119,39 @@ class WeightedBlend:
             scale, remainder = scale[:, None], remainder[:, None]
         result = accumulated / scale + base * remainder
         return quaternion.normalize(result) if channel is Channel.ROTATION else result
+
+
+def entries_problem(channel: Channel, indices: np.ndarray | None, values: np.ndarray, size: int) -> str | None:
+    """What makes ``values`` for entries ``indices`` (``intp``, as contributions and layers hold
+    them; None: all of a ``size``-entry channel, in order) unfit for a pose — an index outside the
+    channel, which numpy would wrap around or refuse mid-frame, a NaN or infinity, a zero quaternion
+    — or None: the check at every plugin boundary, one compiled call where all is well."""
+    rotation = channel is Channel.ROTATION
+    k = kernels.first_unfit(values, _ALL if indices is None else indices, size,
+                            MIN_QUATERNION_NORM if rotation else 0.0)
+    if k < 0:
+        return None
+    if indices is not None and not 0 <= indices[k] < size:
+        return f"{channel.value} index {int(indices[k])}, outside 0..{size - 1}"
+    row = np.asarray(values, dtype=float)[k]
+    what = "a non-finite value" if not np.isfinite(row).all() else "a zero quaternion"
+    return f"{what} {row.tolist()} for {channel.value} entry {k if indices is None else int(indices[k])}"
+
+
+_ALL = np.empty(0, dtype=np.intp)  # no indices to check: a whole channel's values
+
+
+def blend_problem(result: object, base: np.ndarray, channel: Channel) -> str | None:
+    """What is wrong with a blend policy's ``result`` for ``base`` (not an array shaped like it,
+    unfit values), or None."""
+    try:
+        array = np.asarray(result, dtype=float)
+    except (TypeError, ValueError):
+        return f"returned {type(result).__name__} {result!r:.60}, not an array of numbers"
+    if array.shape != np.shape(base):
+        return f"returned shape {array.shape}, expected {np.shape(base)}"
+    problem = entries_problem(channel, None, array, len(array))
+    return f"returned {problem}" if problem else None
 
 
 def blend_pose(base: Pose, contributions: Iterable[Contribution],

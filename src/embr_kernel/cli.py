@@ -3,7 +3,9 @@
 Plugins add subcommands through the ``register_commands`` hook; they are
 looked up only when needed, so ``embr plugins`` and ``embr config`` work even
 when a plugin is broken. Errors print one line and exit non-zero (2 for bad
-configuration or usage); ``--debug`` shows the traceback.
+configuration or usage); ``--debug`` shows the traceback. Every command but ``embr plugins``
+checks the configuration against the loaded plugins first, and numeric options go through the
+configuration's validator (:class:`Checked`), so the command line refuses what embr.toml refuses.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import json
 import sys
 import traceback
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +22,7 @@ import click
 
 from . import __version__
 from .config import Config, parse_value
-from .errors import ConfigError, EmbrError
+from .errors import ConfigError, EmbrError, FileError
 from .kernel import Kernel
 
 
@@ -32,6 +35,7 @@ class State:
     debug: bool = False
     commands_added: bool = False
     _kernel: Kernel | None = None
+    _checked: bool = False
 
     @classmethod
     def from_params(cls, params: dict[str, Any]) -> State:
@@ -42,7 +46,7 @@ class State:
             key, sep, value = item.partition("=")
             if not sep or not key.strip():
                 raise ConfigError(f"--set expects KEY=VALUE, got {item!r}")
-            overrides.append((key.strip(), parse_value(value.strip()), "--set"))
+            overrides.append((key.strip(), parse_value(value.strip(), f"--set {key.strip()}"), "--set"))
         return cls(params.get("config"), overrides, bool(params.get("debug")))
 
     def config(self) -> Config:
@@ -54,10 +58,48 @@ class State:
             self._kernel = Kernel(self.config())
         return self._kernel
 
+    @property
+    def checked_kernel(self) -> Kernel:
+        """The kernel, its configuration checked once against what the plugins declare (an
+        option of the wrong type, ``enabled = "no"``, is refused by every command)."""
+        kernel = self.kernel
+        if not self._checked:
+            kernel.check_config()
+            self._checked = True
+        return kernel
+
 
 def current_kernel() -> Kernel:
-    """The kernel of the running ``embr`` command (for plugins' commands)."""
-    return _state(click.get_current_context()).kernel
+    """The kernel of the running ``embr`` command (for plugins' commands), its configuration checked."""
+    return _state(click.get_current_context()).checked_kernel
+
+
+class Checked(click.ParamType):
+    """An option's value through one of the configuration's checks (a :class:`~embr_kernel.config.Number`,
+    :func:`~embr_kernel.config.frame_size`): a bad value is one line naming the option, exit 2.
+    ``keep_text``: the option keeps the text it was given (the check only validates it)."""
+
+    def __init__(self, check: Callable[[Any, str], Any], name: str = "number", keep_text: bool = False):
+        self.check, self.name, self.keep_text = check, name, keep_text
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        what = max(param.opts, key=len) if param is not None else self.name
+        checked = self.check(value, what)
+        return value if self.keep_text else checked
+
+
+class OutputPath(click.ParamType):
+    """A file or folder to write: never the empty name (which would mean the working folder)."""
+
+    name = "path"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Path:
+        if isinstance(value, Path):
+            return value
+        if not str(value).strip():
+            what = max(param.opts, key=len) if param is not None else "output"
+            raise FileError(f"{what}: an empty output name; give a file name")
+        return Path(value)
 
 
 def _state(ctx: click.Context) -> State:

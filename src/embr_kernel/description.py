@@ -40,6 +40,14 @@ def _warp():
     return attrs.field(default=None, kw_only=True)
 
 
+#: The most diagnostics a front-end reports for one file (``embr check --max-errors``); one more
+#: line then says how many were left out, so a file full of errors costs memory for this many.
+MAX_ERRORS = 100
+#: The most characters of its source line a diagnostic shows, around its column (a 1 MB line
+#: with thousands of errors must not print the line once per error).
+EXCERPT_CHARS = 200
+
+
 @attrs.frozen
 class Diagnostic:
     """An error or warning about a script, with its location and the line it is on."""
@@ -55,8 +63,24 @@ class Diagnostic:
         head = f"{self.location}: {self.severity}: {self.message}"
         if not self.text:
             return head
-        line = self.text.rstrip("\r\n").expandtabs(1)
-        return f"{head}\n    {line}\n    {' ' * (self.location.column - 1)}^"
+        excerpt, caret = _excerpt(self.text.rstrip("\r\n"), self.location.column - 1)
+        return f"{head}\n    {excerpt}\n    {' ' * caret}^"
+
+
+def _excerpt(line: str, column: int) -> tuple[str, int]:
+    """At most :data:`EXCERPT_CHARS` of ``line`` around ``column`` (0-based), with ``…`` where it
+    is cut, and where the caret goes in it."""
+    start = max(0, min(column - EXCERPT_CHARS // 2, len(line) - EXCERPT_CHARS))
+    end = start + EXCERPT_CHARS
+    excerpt = ("…" if start else "") + line[start:end].replace("\t", " ") + ("…" if end < len(line) else "")
+    return excerpt, column - start + (1 if start else 0)
+
+
+def omitted(count: int, limit: int, location: Location, severity: str) -> Diagnostic:
+    """The one line that stands for the ``count`` diagnostics a front-end left out over its cap of
+    ``limit``, at the first of them."""
+    return Diagnostic(severity, location, f"{count:,} more errors and warnings, the first of them here, are not "
+                                          f"shown (at most {limit:,} per file; embr check --max-errors N shows more)")
 
 
 # -- times ------------------------------------------------------------------------------------

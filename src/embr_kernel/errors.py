@@ -22,6 +22,18 @@ class ConfigError(EmbrError):
     exit_code = 2
 
 
+class UsageError(EmbrError, TypeError, ValueError):
+    """An embedding API called with an argument of the wrong type or out of its range; the call
+    changed nothing. A ``TypeError`` and a ``ValueError`` too, so callers catching those still do."""
+
+    exit_code = 2
+
+
+class PluginWarning(UserWarning):
+    """A plugin broke its contract (it raised, or returned what it must not) and was skipped;
+    the program goes on without it."""
+
+
 class UnknownNameError(EmbrError, LookupError):
     """A name that no registry entry, joint, morph, … answers to."""
 
@@ -59,6 +71,11 @@ def listing(names: Iterable[str], kind: str) -> str:
     if not names:
         return f"no {kind} is installed"
     return f"available: {', '.join(names)}"
+
+
+class FileError(EmbrError):
+    """A file cannot be read or written as asked (not a regular file, too large, a missing or
+    read-only folder, a full disk): one line naming the path and the reason."""
 
 
 class AssetError(EmbrError):

@@ -21,7 +21,7 @@ from .config import Config, Setting
 from .errors import ConfigError, EmbrError, did_you_mean
 from .frontend import Frontend
 from .kinds import BY_KEY, BY_TABLE, KINDS, KNOWN_DISTRIBUTIONS
-from .plugins import LoadedPlugins, PluginInfo, load_plugins
+from .plugins import LoadedPlugins, PluginInfo, load_plugins, plugin_code
 from .pose import Channel
 from .registry import Registry
 from .renderer import RendererType
@@ -121,7 +121,8 @@ class Kernel:
             plugin = by_name[impl.plugin_name]
             kwargs = kwargs_for(plugin)
             try:
-                impl.function(**{arg: kwargs[arg] for arg in impl.argnames})
+                with plugin_code():  # a plugin's sys.exit() too
+                    impl.function(**{arg: kwargs[arg] for arg in impl.argnames})
             except Exception as error:  # a broken plugin is reported, never fatal
                 for registry in self.registries.values():
                     registry.withdraw(plugin.name)

@@ -10,6 +10,7 @@ R = R_parent · R_local; joints ordered parents first.
 from __future__ import annotations
 
 import importlib.util
+import math
 
 import numpy as np
 
@@ -252,6 +253,47 @@ def post_multiply(rotation: np.ndarray, indices: np.ndarray, offsets: np.ndarray
     else:  # an entry listed twice: in order
         for k, j in enumerate(indices):
             rotation[j] = quaternion.multiply(rotation[j], scaled[k])
+
+
+# -- the plugin boundary's check of what a plugin hands over (per contribution and layer, every frame) --
+
+def _unfit_loop(values, width, indices, size, min_norm2):
+    for k in range(indices.shape[0]):
+        if indices[k] < 0 or indices[k] >= size:
+            return k
+    flat = values.ravel()  # C-contiguous: a view
+    for k in range(flat.shape[0] // width):
+        norm2 = 0.0
+        for c in range(width):
+            v = flat[k * width + c]
+            if not math.isfinite(v):
+                return k
+            norm2 += v * v
+        if norm2 < min_norm2:
+            return k
+    return -1
+
+
+def first_unfit(values: np.ndarray, indices: np.ndarray, size: int, min_norm: float = 0.0) -> int:
+    """The first entry k of ``values`` ((K,) or (K, W) floats, for the ``intp`` ``indices`` of a
+    ``size``-entry channel, or none) that is unfit for a pose — ``indices[k]`` outside it, a NaN or
+    infinity in row k, or row k shorter than ``min_norm`` — else -1. One compiled call, not the
+    handful of numpy reductions it replaces: it runs for every contribution and layer of a frame."""
+    if not (isinstance(values, np.ndarray) and values.dtype == np.float64 and values.flags.c_contiguous):
+        values = np.ascontiguousarray(values, dtype=np.float64)
+    width = values.shape[1] if values.ndim == 2 else 1
+    compiled = _kernel("_unfit_loop")
+    if compiled is not None:
+        return compiled(values, width, indices, size, min_norm * min_norm)
+    inside = (indices >= 0) & (indices < size)
+    if not inside.all():
+        return int(np.argmin(inside))
+    rows = values.reshape(-1, width)
+    fit = np.isfinite(rows).all(axis=1)
+    if min_norm > 0.0:
+        with np.errstate(over="ignore"):  # a huge finite row is long enough
+            fit &= np.einsum("ij,ij->i", rows, rows) >= min_norm * min_norm
+    return -1 if fit.all() else int(np.argmin(fit))
 
 
 # -- quaternion products of small arrays (numpy's per-call overhead dominates below ~100 rows) ---------

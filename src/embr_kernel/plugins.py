@@ -3,16 +3,21 @@
 A plugin that fails to import, implements a hook the kernel does not know, or
 raises while registering is recorded in :attr:`LoadedPlugins.failed` (name,
 distribution, what failed) and left out; it never stops the CLI or the engine
-unless ``plugins.strict`` is set. The built-ins (:data:`DEFAULT_PLUGINS`) go
+unless ``plugins.strict`` is set. That includes a plugin calling ``sys.exit()``
+or raising ``KeyboardInterrupt`` itself (:func:`plugin_code`); the user's own
+Ctrl-C still stops the program. The built-ins (:data:`DEFAULT_PLUGINS`) go
 through the same hooks, so a third party can replace any of them by name.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import importlib.metadata
+import signal
+import threading
 import traceback
-from collections.abc import Callable, Collection, Iterable
+from collections.abc import Callable, Collection, Iterable, Iterator
 from typing import Any
 
 import attrs
@@ -69,7 +74,10 @@ class LoadedPlugins:
 
     def fail(self, plugin: PluginInfo, stage: str, error: BaseException) -> None:
         """Record ``plugin`` as failed and unregister it."""
-        failure = PluginFailure(plugin, stage, f"{type(error).__name__}: {error}", traceback.format_exc())
+        if isinstance(error, PluginExit):
+            error = error.__cause__
+        described = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
+        failure = PluginFailure(plugin, stage, described, traceback.format_exc())
         if self.strict:
             raise EmbrError(f"plugin {plugin.name} ({plugin.distribution}) failed at {stage}: "
                             f"{failure.error}") from error
@@ -114,14 +122,69 @@ def _entry_points() -> Iterable[importlib.metadata.EntryPoint]:
     return importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
 
 
+class PluginExit(Exception):
+    """A plugin's own ``SystemExit`` or ``KeyboardInterrupt`` (its ``__cause__``), turned into
+    an ordinary failure of that plugin by :func:`plugin_code`."""
+
+
+@contextlib.contextmanager
+def plugin_code() -> Iterator[None]:
+    """Around a plugin's own code while it loads (its import, its registration hooks): a
+    ``SystemExit`` or ``KeyboardInterrupt`` it raises becomes :class:`PluginExit`, failed like
+    any error. A real Ctrl-C meanwhile still stops the program: on the main thread (the only one
+    Python delivers SIGINT to) a handler installed for the while notes it, then does what the
+    one before it does."""
+    interrupted: list[int] = []
+    previous = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
+    noting = previous is not None  # None also where a handler not set from Python is there: left alone
+
+    def note(signum, frame):
+        if previous == signal.SIG_IGN:
+            return
+        interrupted.append(signum)
+        if callable(previous):
+            return previous(signum, frame)  # Python's own handler raises KeyboardInterrupt
+        raise KeyboardInterrupt  # SIG_DFL: the process would end
+
+    if noting:
+        signal.signal(signal.SIGINT, note)
+    try:
+        yield
+    except (SystemExit, KeyboardInterrupt) as error:
+        if interrupted:
+            raise
+        raise PluginExit(type(error).__name__) from error
+    finally:
+        if noting:
+            signal.signal(signal.SIGINT, previous)
+
+
+def owner_of(implementation: object) -> str:
+    """The plugin whose code ``implementation`` (a behaviour, actuator, blend policy …) is, as
+    ``embr plugins`` lists it, for messages that blame it: the entry point whose package holds
+    its class, else the class's module."""
+    module = type(implementation).__module__
+    package = module.partition(".")[0]
+    if package == "embr_kernel":
+        return f"{KERNEL_DISTRIBUTION} (built-in)"
+    for entry_point in _entry_points():
+        if entry_point.module.partition(".")[0] == package:
+            dist = entry_point.dist
+            return f"plugin '{entry_point.name}' ({dist.name} {dist.version})" if dist else \
+                f"plugin '{entry_point.name}'"
+    return f"module '{module}'"
+
+
 def _register(plugins: LoadedPlugins, info: PluginInfo, load: Callable[[], Any]) -> None:
     try:
-        module = load()
+        with plugin_code():
+            module = load()
     except Exception as error:
         plugins.fail(info, "import", error)
         return
     try:
-        plugins.manager.register(module, name=info.name)
+        with plugin_code():
+            plugins.manager.register(module, name=info.name)
         unknown = [caller.name for caller in plugins.manager.get_hookcallers(module) or []
                    if caller.spec is None]
         if unknown:

@@ -21,25 +21,33 @@ A :class:`PoseTrack` is one character instance over F frames, saved as an
 ==================  ==========  ===============================================
 
 A scene of several characters is a directory of tracks plus ``scene.json``
-(each instance's track file and its placement in the world).
+(each instance's track file and its placement in the world). Every file is written whole or not
+at all (:mod:`embr_kernel.files`); a track is named after its instance, an identifier, and
+``scene.json`` may name only files inside its own folder.
 """
 
 from __future__ import annotations
 
 import json
+import math
+import zipfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import attrs
 import numpy as np
 
+from . import files
 from .character import Character
+from .config import check_instance_name
 from .errors import AssetError
 from .pose import Channel, Pose, PoseLayout
 
 FORMAT = "embr-pose-track"
 VERSION = 1
 SCENE_FILE = "scene.json"
+#: The largest track read: its file, and its arrays once uncompressed (2 GiB).
+MAX_TRACK_BYTES = 2 * 2**30
 
 _ARRAYS = {  # name → (trailing shape from the track's sizes)
     "local_rotation": ("J", 4), "local_translation": ("J", 3), "world_position": ("J", 3),
@@ -193,19 +201,28 @@ class PoseTrack:
 
     # -- files ----------------------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
+        """Write the track to ``path`` (whatever its suffix), whole or not at all."""
         arrays = {name: getattr(self, name) for name in ("time", "parents", *_ARRAYS)}
         names = {name: np.array(getattr(self, name), dtype=str) for name in
                  ("joint_names", "morph_names", "shader_names", "autonomous_names")}
-        np.savez_compressed(path, **arrays, **names, character=np.array(self.character),
-                            character_type=np.array(self.character_type), format=np.array(FORMAT),
-                            version=np.array(VERSION))
+        with files.replacing(path) as temporary, open(temporary, "wb") as file:
+            np.savez_compressed(file, **arrays, **names, character=np.array(self.character),
+                                character_type=np.array(self.character_type), format=np.array(FORMAT),
+                                version=np.array(VERSION))
 
     @classmethod
     def load(cls, path: str | Path) -> PoseTrack:
+        """A track file: a regular file whose arrays stay within MAX_TRACK_BYTES, checked before reading them."""
         path = Path(path)
+        files.check_input(path, MAX_TRACK_BYTES)
         try:
+            with zipfile.ZipFile(path) as archive:
+                size = sum(member.file_size for member in archive.infolist())
+            if size > MAX_TRACK_BYTES:
+                raise AssetError(str(path), f"its arrays take {size} bytes uncompressed, more than the limit of "
+                                            f"{MAX_TRACK_BYTES}")
             data = np.load(path, allow_pickle=False)
-        except (OSError, ValueError) as error:
+        except (OSError, ValueError, zipfile.BadZipFile) as error:
             raise AssetError(str(path), f"not a pose track (.npz): {error}") from None
         with data:
             if "format" not in data or str(data["format"]) != FORMAT:
@@ -249,8 +266,12 @@ class Scene:
         return max(t.fps for t in self.tracks)
 
     def save(self, directory: str | Path) -> None:
-        directory = Path(directory)
-        directory.mkdir(parents=True, exist_ok=True)
+        """Write the tracks (``<instance>.npz``) and ``scene.json`` into ``directory`` (made if its
+        parent exists), each file whole or not at all."""
+        directory = files.check_output(directory, folder=True)
+        for track in self.tracks:
+            check_instance_name(track.character, f"{directory}: track")
+        directory.mkdir(exist_ok=True)
         entries = []
         for track in self.tracks:
             file = f"{track.character}.npz"
@@ -258,24 +279,48 @@ class Scene:
             p = self.placement(track.character)
             entries.append({"instance": track.character, "track": file, "position": list(p.position),
                             "heading": p.heading})
-        (directory / SCENE_FILE).write_text(json.dumps({"format": "embr-scene", "version": 1,
-                                                        "characters": entries}, indent=2))
+        files.write_text(directory / SCENE_FILE, json.dumps({"format": "embr-scene", "version": 1,
+                                                             "characters": entries}, indent=2))
 
     @classmethod
     def load(cls, path: str | Path) -> Scene:
-        """A scene directory (with ``scene.json``) or a single track file."""
+        """A scene directory (with ``scene.json``, naming only files inside it) or a single track file."""
         path = Path(path)
         if path.is_dir():
             manifest = path / SCENE_FILE
             try:
-                data = json.loads(manifest.read_text())
+                data = json.loads(files.read_bytes(manifest))
                 entries = data["characters"]
-                tracks = tuple(PoseTrack.load(path / e["track"]) for e in entries)
-                placements = {e["instance"]: Placement(tuple(e.get("position", (0, 0, 0))), e.get("heading", 0.0))
-                              for e in entries}
-            except (OSError, ValueError, KeyError, TypeError) as error:
+                tracks = tuple(PoseTrack.load(_inside(path, e["track"], manifest)) for e in entries)
+                placements = {e["instance"]: _placement(e, manifest) for e in entries}
+            except (ValueError, KeyError, TypeError) as error:
                 raise AssetError(str(manifest), f"not a readable scene manifest: {error}") from None
+            except RecursionError:
+                raise AssetError(str(manifest), "not a readable scene manifest: nested too deeply") from None
             return cls(tracks, placements)
         if not path.exists():
             raise AssetError(str(path), "no such track file or scene directory")
         return cls((PoseTrack.load(path),))
+
+
+def _inside(folder: Path, name: object, manifest: Path) -> Path:
+    """``folder / name`` where ``name`` is a file inside ``folder`` (no absolute path, no ``..``,
+    no link leading out); an AssetError naming the manifest otherwise."""
+    if not isinstance(name, str) or not name:
+        raise AssetError(str(manifest), f"a track must be a file name, got {name!r}")
+    path = folder / name
+    if Path(name).is_absolute() or not path.resolve().is_relative_to(folder.resolve()):
+        raise AssetError(str(manifest), f"the track '{name}' lies outside the scene's folder; only files "
+                                        "inside it are read")
+    return path
+
+
+def _placement(entry: Mapping, manifest: Path) -> Placement:
+    """An entry's placement: three finite coordinates and a finite heading."""
+    position, heading = entry.get("position", (0, 0, 0)), entry.get("heading", 0.0)
+    numbers = [*position, heading] if isinstance(position, (list, tuple)) and len(position) == 3 else []
+    if not numbers or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                              for x in numbers):
+        raise AssetError(str(manifest), f"instance {entry.get('instance')!r}: position must be three finite "
+                                        "numbers and heading a finite number")
+    return Placement(tuple(float(x) for x in position), float(heading))

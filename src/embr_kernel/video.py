@@ -1,12 +1,16 @@
 """Writing rendered frames: MP4 (through imageio-ffmpeg, whose wheel ships
-ffmpeg), GIF (Pillow), a folder of PNGs, or one PNG."""
+ffmpeg), GIF (Pillow), a folder of PNGs, or one PNG. A video, GIF or PNG is written to a
+temporary file beside its target and renamed when complete (:func:`embr_kernel.files.replacing`),
+so a failed render leaves no half-written file."""
 
 from __future__ import annotations
 
+from contextlib import ExitStack
 from pathlib import Path
 
 import numpy as np
 
+from . import files
 from .errors import EmbrError
 
 VIDEO_SUFFIXES = (".mp4", ".mov", ".mkv", ".webm")
@@ -34,6 +38,8 @@ class FrameWriter:
         self.count = 0
         self._gif: list = []
         self._ffmpeg = None
+        self._files = ExitStack()  # the temporary file, renamed over the target on close
+        self._target = self.path
         if self.kind == "video":
             if size[0] % 2 or size[1] % 2:
                 raise EmbrError(f"video size {size[0]}x{size[1]}: width and height must be even")
@@ -41,15 +47,20 @@ class FrameWriter:
                 import imageio_ffmpeg
             except ImportError:
                 raise EmbrError("writing video needs imageio-ffmpeg: pip install imageio-ffmpeg") from None
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._ffmpeg = imageio_ffmpeg.write_frames(str(self.path), size, fps=fps, codec="libx264",
-                                                       pix_fmt_out="yuv420p", quality=8, macro_block_size=1,
-                                                       output_params=["-movflags", "+faststart"])
-            self._ffmpeg.send(None)
-        elif self.kind == "frames":
-            self.path.mkdir(parents=True, exist_ok=True)
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+        if self.kind == "frames":
+            files.check_output(self.path, folder=True)
+            self.path.mkdir(exist_ok=True)
+            return
+        self._target = self._files.enter_context(files.replacing(self.path))
+        if self.kind == "video":
+            try:
+                self._ffmpeg = imageio_ffmpeg.write_frames(str(self._target), size, fps=fps, codec="libx264",
+                                                           pix_fmt_out="yuv420p", quality=8, macro_block_size=1,
+                                                           output_params=["-movflags", "+faststart"])
+                self._ffmpeg.send(None)
+            except BaseException as error:
+                self.__exit__(type(error), error, error.__traceback__)
+                raise
 
     def add(self, frame: np.ndarray) -> None:
         from PIL import Image
@@ -63,20 +74,32 @@ class FrameWriter:
         elif self.kind == "frames":
             Image.fromarray(frame).save(self.path / f"frame_{self.count:05d}.png")
         elif self.count == 0:
-            Image.fromarray(frame).save(self.path)
+            Image.fromarray(frame).save(self._target, format="PNG")
         self.count += 1
 
     def close(self) -> None:
+        """Finish the file and put it in place."""
         if self._ffmpeg is not None:
             self._ffmpeg.close()
             self._ffmpeg = None
         if self._gif:
-            self._gif[0].save(self.path, save_all=True, append_images=self._gif[1:], loop=0,
+            self._gif[0].save(self._target, format="GIF", save_all=True, append_images=self._gif[1:], loop=0,
                               duration=max(20, int(round(1000 / self.fps))), optimize=False)
             self._gif = []
+        self._files.close()
 
     def __enter__(self) -> FrameWriter:
         return self
 
     def __exit__(self, *exc) -> None:
-        self.close()
+        if exc[0] is None:
+            self.close()
+            return
+        if self._ffmpeg is not None:  # a failure half-way: nothing is put in place
+            try:
+                self._ffmpeg.close()
+            except Exception:  # ffmpeg's own complaint; the original error is the one to report
+                pass
+            self._ffmpeg = None
+        self._gif = []
+        self._files.__exit__(*exc)  # removes the temporary file; the error goes on

@@ -18,7 +18,8 @@ import numpy as np
 
 from .. import quaternion
 from ..animation import Clip, StoredPose
-from ..errors import AssetError
+from ..errors import AssetError, FileError
+from ..files import read_bytes
 from ..skeleton import Skeleton
 
 _ROTATIONS = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
@@ -100,9 +101,9 @@ def read_skeleton(spec: str | Path) -> Skeleton:
 def read_bvh(path: str | Path, scale: float = 1.0) -> Bvh:
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except OSError as error:
-        raise AssetError(str(path), f"cannot read: {error.strerror}") from None
+        text = read_bytes(path).decode("utf-8", errors="replace")  # a regular file within MAX_INPUT_BYTES
+    except FileError as error:
+        raise AssetError(str(path), str(error).removeprefix(f"{path}: ")) from None
     return parse_bvh(text, str(path), scale)
 
 

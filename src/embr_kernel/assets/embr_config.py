@@ -31,27 +31,25 @@ children of ``<character>``::
 and, on the original elements: ``<jointGroup embr:solver="look-at">`` and
 ``<shaderParameter embr:min="0" embr:max="1" embr:region="cheeks" embr:glsl="effect.glsl">``.
 
-Parsing never resolves entities, loads a DTD or touches the network; a
-document that declares entities is refused.
+Parsing is the kernel's safe XML reader (:mod:`embr_kernel.safe_xml`): it never
+resolves entities, loads a DTD or touches the network; a document that declares
+entities is refused.
 """
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import attrs
 from lxml import etree
 
+from .. import safe_xml
 from ..errors import AssetError
 
 NAMESPACE = "urn:embr-python:character:1"
 _E = "{%s}" % NAMESPACE
+#: Largest character configuration read, in bytes.
 MAX_BYTES = 16 * 1024 * 1024
-_INTERNAL_SUBSET = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
-
-_PARSER_OPTIONS = dict(resolve_entities=False, load_dtd=False, no_network=True, dtd_validation=False,
-                       huge_tree=False, remove_comments=True, remove_pis=True)
 
 
 @attrs.frozen
@@ -194,22 +192,8 @@ class CharacterSpec:
 
 
 def parse_xml(data: bytes, source: str) -> etree._Element:
-    """Parse ``data`` safely: no entities, DTD or network; bounded size."""
-    if len(data) > MAX_BYTES:
-        raise AssetError(source, f"the file is larger than {MAX_BYTES // (1024 * 1024)} MiB")
-    subset = _INTERNAL_SUBSET.search(data)
-    if subset and b"<!ENTITY" in subset.group(1):
-        line = data.count(b"\n", 0, subset.start(1) + subset.group(1).index(b"<!ENTITY")) + 1
-        raise AssetError(source, "the document declares entities (<!ENTITY …>); refused: entity expansion "
-                                 "is a known attack (XXE, 'billion laughs')", line)
-    parser = etree.XMLParser(**_PARSER_OPTIONS)
-    try:
-        root = etree.fromstring(data, parser)
-    except etree.XMLSyntaxError as error:
-        line = error.lineno or (error.position[0] if error.position else None)
-        message = error.msg.split(" (", 1)[0] if error.msg else str(error)
-        raise AssetError(source, f"malformed XML: {message}", line) from None
-    return root
+    """Parse ``data`` with the kernel's safe XML reader: no entities, DTD or network; bounded size."""
+    return safe_xml.parse(data, source, max_bytes=MAX_BYTES).root
 
 
 def read_config(path: str | Path) -> list[CharacterSpec]:

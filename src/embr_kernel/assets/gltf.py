@@ -50,8 +50,12 @@ def read_gltf(path: str | Path) -> tuple[Skeleton, Mesh, list[str]]:
     if not gltf.skins:
         raise AssetError(source, "the file has no skin: a character needs a skinned mesh (glTF 'skins')")
     warnings = [f"{source}: warning: only the first of {len(gltf.skins)} skins is used"] if len(gltf.skins) > 1 else []
-    skeleton, order = reader.skeleton(gltf.skins[0])
-    mesh = reader.mesh(0, order, warnings)
+    try:
+        skeleton, order = reader.skeleton(gltf.skins[0])
+        mesh = reader.mesh(0, order, warnings)
+    except (TypeError, ValueError, KeyError, IndexError, AttributeError, OverflowError) as error:
+        # pygltflib keeps what the JSON holds: a value of the wrong type or size surfaces here
+        raise AssetError(source, f"not a valid glTF 2.0 character: {type(error).__name__}: {error}") from None
     return skeleton, mesh, warnings
 
 

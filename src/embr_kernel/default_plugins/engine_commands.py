@@ -8,10 +8,15 @@ from pathlib import Path
 
 import click
 
-from embr_kernel.cli import current_kernel
+from embr_kernel import files
+from embr_kernel.cli import Checked, OutputPath, current_kernel
+from embr_kernel.config import FPS_RANGE, MAX_INTEGER_DIGITS, MAX_SECONDS, Number
 from embr_kernel.default_plugins.render_commands import character_options
-from embr_kernel.errors import ConfigError, ScriptError
+from embr_kernel.errors import ConfigError, FileError, ScriptError
 from embr_kernel.hookspecs import hookimpl
+
+#: Seconds on the command line: ``--duration``, ``--seconds``, ``FILE@SECONDS``.
+SECONDS = Number(0.0, MAX_SECONDS, unit=" s")
 
 
 def start_engine(character: str | None = None, seed: int = 0, skeleton: str | None = None, poses=()):
@@ -33,13 +38,12 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     feedback (``(suffix, text)``) and its session's ``outputs()``."""
     from embr_kernel.engine import EventLog
     from embr_kernel.engine.engine import SETTLE
+    from embr_kernel.engine.feedback import Event
     from embr_kernel.track import PoseTrack, Scene
     engine = start_engine(character, seed, skeleton, poses)
     log = EventLog()
     engine.subscribe(log)
-    fps = float(fps or engine.kernel.config["fps"])
-    if fps <= 0:
-        raise ConfigError(f"fps must be positive, got {fps}")
+    fps = float(engine.kernel.config["fps"] if fps is None else fps)  # both checked: FPS_RANGE
     queue = sorted([(0.0, Path(path)), *((float(t), Path(p)) for p, t in later)], key=lambda item: item[0])
     sessions, first = {}, None
 
@@ -52,6 +56,9 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
             sessions[language.name] = language.session(engine) if hasattr(language, "session") else None
         session = sessions[language.name]
         script = session.submit(text, str(source)) if session else engine.submit(text, str(source), language.name)
+        if session:  # what the session reports of an accepted script (BML: a behaviour dropped) the bake warns of
+            for x in script or ():
+                log(Event("warning", engine.time, engine.time, message=x.message, location=str(x.location)))
         if first is None:
             first = (language, session, script)
 
@@ -64,6 +71,7 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
         while queue and queue[0][0] <= t + 1e-9:
             submit(queue.pop(0)[1])
             if not queue and duration is None:  # the last script is in: run until it is done
+                engine.check_bake(since=0.0)  # ... if that is within [engine] max_bake_seconds
                 end = engine.busy_until() + SETTLE
         if end is not None and t > end + 1e-9 and not queue:
             break
@@ -72,6 +80,7 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
         times.append(t)
         frame += 1
         if duration is None and not queue and engine.busy_until() > t + 1e-9:  # what a session started
+            engine.check_bake(since=0.0)
             end = max(end, engine.busy_until() + SETTLE)  # meanwhile (an appended block) runs too
     tracks = [PoseTrack.from_poses(engine.instances[n].character, times, poses, n) for n, poses in frames.items()]
     scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in engine.instances.items()})
@@ -88,28 +97,22 @@ def parse_later(values) -> list[tuple[Path, float]]:
     result, last = [], 0.0
     for value in values:
         name, at, when = str(value).rpartition("@") if "@" in str(value) else (str(value), "", "")
-        try:
-            last = float(when) if at else last
-        except ValueError:
-            raise ConfigError(f"{value}: expected FILE or FILE@SECONDS") from None
+        last = SECONDS(when, f"{name}@SECONDS") if at else last
         path = Path(name)
-        if not path.is_file():
-            raise ConfigError(f"{path}: no such script")
+        files.check_input(path)  # before any work: a FIFO or a device is never read
         result.append((path, last))
     return result
 
 
 def write_feedback(log, extra, output: Path) -> str:
-    """The feedback files beside ``output``: the events as JSON lines, and the front-end's own
-    (text or bytes, each named by its suffix)."""
-    log.write(feedback_path(output))
+    """The feedback files beside ``output``, each written whole or not at all: the events as JSON
+    lines, and the front-end's own (text or bytes, each named by its suffix)."""
+    with files.replacing(feedback_path(output)) as temporary:
+        log.write(temporary)
     written = [str(feedback_path(output))]
     for suffix, content in extra:
         path = output / f"feedback{suffix}" if output.suffix == "" else output.with_suffix(suffix)
-        if isinstance(content, bytes):
-            path.write_bytes(content)
-        else:
-            path.write_text(content, encoding="utf-8")
+        files.write_bytes(path, content if isinstance(content, bytes) else content.encode("utf-8"))
         written.append(str(path))
     return ", ".join(written[:-1]) + " and " + written[-1] if len(written) > 1 else written[0]
 
@@ -118,11 +121,21 @@ def feedback_path(output: Path) -> Path:
     return output / "feedback.jsonl" if output.suffix == "" else output.with_suffix(".feedback.jsonl")
 
 
+def check_outputs(output: Path, folder: bool) -> None:
+    """Before any work: ``output`` (a file, or with ``folder`` a folder) and the feedback beside it
+    can be written."""
+    files.check_output(output, folder=folder)
+    if output.suffix:  # beside it (else inside the folder, made with it)
+        files.check_output(feedback_path(output))
+
+
 def _summary(log) -> str:
-    """What a bake did, in a line; its warnings (each distinct one once) go to standard error first."""
+    """What a bake did, in a line; its warnings (each distinct one once, located where the
+    front-end said where) go to standard error first."""
     keys = [e for e in log.events if e.kind == "key"]
     late = max((e.actual - e.scheduled for e in keys), default=0.0)
-    warnings = list(dict.fromkeys(e.message for e in log.events if e.kind == "warning"))
+    warnings = list(dict.fromkeys(f"{e.location}: warning: {e.message}" if e.location else e.message
+                                  for e in log.events if e.kind == "warning"))
     for message in warnings:
         click.echo(message, err=True)
     told = f"; {len(warnings)} warning{'s' * (len(warnings) != 1)}" if warnings else ""
@@ -131,12 +144,13 @@ def _summary(log) -> str:
 
 def _bake_options(function):
     for option in reversed([
-        click.option("--fps", type=float, help="Frames per second (default: embr.toml's fps)."),
-        click.option("--duration", type=float, metavar="S",
+        click.option("--fps", type=Checked(Number(*FPS_RANGE)), help="Frames per second (default: embr.toml's fps)."),
+        click.option("--duration", type=Checked(SECONDS), metavar="S",
                      help="Seconds to bake (default: until every sequence ends, plus 0.5 s)."),
         character_options("The character that plays the scene's instance: an installed one, or a character "
                           "configuration (one instance per character it defines)."),
-        click.option("--seed", type=int, default=0, show_default=True, help="Seed of the autonomous behaviours."),
+        click.option("--seed", type=Checked(Number(0, 10 ** MAX_INTEGER_DIGITS - 1, integer=True), "integer"),
+                     default=0, show_default=True, help="Seed of the autonomous behaviours."),
     ]):
         function = option(function)
     return function
@@ -147,7 +161,12 @@ def feedback_writer(target: str | None):
     file; None without the option."""
     if target is None:
         return None
-    stream = click.get_text_stream("stdout") if target == "-" else open(target, "w", encoding="utf-8")
+    if target != "-":  # a live log, read as it grows: checked first, then written in place
+        files.check_output(target)
+    try:
+        stream = click.get_text_stream("stdout") if target == "-" else open(target, "w", encoding="utf-8")
+    except OSError as error:
+        raise FileError(f"{target}: cannot write: {error.strerror or error}") from None
 
     def write(text: str) -> None:
         stream.write(text.rstrip("\n") + "\n")
@@ -190,6 +209,8 @@ def perform_to_file(path: Path, output: Path, fps=None, duration=None, character
     ``feedback``: a writer that also gets every feedback message (as :func:`perform_live`)."""
     from embr_kernel.default_plugins.render_commands import render_scene
     from embr_kernel.renderer import SceneCharacter
+    from embr_kernel.video import kind_of
+    check_outputs(output, kind_of(output) == "frames")
     engine, scene, log, extra = bake_file(path, fps, duration, character, seed, skeleton=skeleton, poses=poses)
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
     render_scene(scene, output, None, renderer, size, camera, characters)
@@ -212,16 +233,19 @@ def register_commands(cli):
     @cli.command("bake")
     @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
     @click.argument("later", nargs=-1, metavar="[MORE[@SECONDS]]...")
-    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+    @click.option("-o", "--output", type=OutputPath(), required=True,
                   help="track.npz (a folder for a scene of several characters).")
     @_bake_options
     def bake(script, later, output, fps, duration, character, skeleton, poses, seed):
         """Perform a script offline into a pose track, with its feedback as JSON lines beside it;
         more scripts may follow, each submitted at its time (``b.xml@3``: at 3 s). A scene of
         several instances (a configuration of several characters) is a folder of tracks."""
+        files.check_input(script)
+        folder = not output.suffix or output.is_dir()  # a scene folder (also where several instances play)
+        check_outputs(output, folder)
         _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later), skeleton,
                                          poses)
-        if len(scene.tracks) == 1 and output.suffix:
+        if len(scene.tracks) == 1 and not folder:
             scene.tracks[0].save(output)
             written = str(output)
         else:
@@ -238,7 +262,8 @@ def register_commands(cli):
         """Show what each NUCLEUS does to the key poses bound to it: times, holds and hand targets
         before and after (keys the transformation adds are marked)."""
         engine = start_engine(character, skeleton=skeleton, poses=poses)
-        text = script.read_text(encoding="utf-8", errors="replace")
+        from embr_kernel.default_plugins.script_commands import read_text
+        text = read_text(script)[0]
         language = engine._frontend(text, str(script), None)
         planned = engine.plan(language.parse(text, str(script)))
         if planned.errors:
@@ -283,9 +308,9 @@ def register_commands(cli):
 
     @cli.command("run")
     @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @click.option("-o", "--output", type=click.Path(path_type=Path),
+    @click.option("-o", "--output", type=OutputPath(),
                   help="out.mp4, .gif, .png or a folder of PNGs; without it, live in a window.")
-    @click.option("--seconds", type=float, help="Live: close the window after this long.")
+    @click.option("--seconds", type=Checked(SECONDS), help="Live: close the window after this long.")
     @click.option("--feedback", metavar="PATH|-", help="Also write every feedback message there ('-': standard "
                   "output), as it happens when live: the front-end's own (BML's XML) or the events as JSON lines.")
     @_bake_options
@@ -293,6 +318,7 @@ def register_commands(cli):
     def run(script, output, seconds, feedback, fps, duration, character, skeleton, poses, seed, renderer, size,
             camera):
         """Perform a script: render it to a video (with a progress bar), or show it live."""
+        files.check_input(script)
         writer = feedback_writer(feedback)
         if output is None:
             perform_live(script, character, seed, seconds, renderer, size, camera, writer, skeleton, poses)

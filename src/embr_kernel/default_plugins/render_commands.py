@@ -8,8 +8,10 @@ from pathlib import Path
 
 import click
 
+from embr_kernel import files
 from embr_kernel.camera import Camera
-from embr_kernel.cli import current_kernel
+from embr_kernel.cli import Checked, OutputPath, current_kernel
+from embr_kernel.config import FPS_RANGE, MAX_SECONDS, Number, frame_size, parse_number
 from embr_kernel.errors import ConfigError, EmbrError
 from embr_kernel.hookspecs import hookimpl
 from embr_kernel.pose import Channel
@@ -17,26 +19,18 @@ from embr_kernel.renderer import SceneCharacter
 from embr_kernel.track import PoseTrack, Scene
 
 
-def parse_size(text: str) -> tuple[int, int]:
-    try:
-        width, height = (int(v) for v in text.lower().split("x"))
-        if width < 16 or height < 16 or width > 8192 or height > 8192:
-            raise ValueError
-    except ValueError:
-        raise ConfigError(f"size '{text}': expected WIDTHxHEIGHT, e.g. 640x480 (16 to 8192)") from None
-    return width, height
+#: ``--fps`` of the commands that draw or make tracks.
+FPS = Checked(Number(*FPS_RANGE))
 
 
 def parse_assignments(items, what: str) -> dict[str, float]:
+    """``NAME=VALUE`` items (``--morph``, ``--shader``) as {name: value}; each value a plain, finite number."""
     values = {}
     for item in items:
         name, sep, value = item.rpartition("=")
-        try:
-            values[name] = float(value)
-        except ValueError:
-            name = ""
         if not sep or not name:
             raise ConfigError(f"--{what} expects NAME=VALUE, got '{item}'")
+        values[name] = float(parse_number(value, f"--{what} {name}"))
     return values
 
 
@@ -95,7 +89,8 @@ def render_options(function):
     """The --renderer, --size and --camera options of every command that draws."""
     for option in reversed([
         click.option("--renderer", metavar="NAME", help="Renderer (default: embr.toml's renderer)."),
-        click.option("--size", metavar="WxH", help="Frame size (default: embr.toml's size, 640x480)."),
+        click.option("--size", metavar="WxH", type=Checked(frame_size, "size", keep_text=True),
+                     help="Frame size (default: embr.toml's size, 640x480)."),
         click.option("--camera", metavar="PRESET|x,y,z@tx,ty,tz", help="upper, full, face, or position@target."),
     ]):
         function = option(function)
@@ -112,12 +107,12 @@ def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None,
     from embr_kernel.video import FrameWriter
     kernel = current_kernel()
     characters = characters if characters is not None else _scene_characters(scene)
-    frame_size = parse_size(size or kernel.config["size"])
+    pixels = frame_size(size or kernel.config["size"])
     rate = fps or scene.fps
-    session = open_session(renderer, characters, frame_size)
+    session = open_session(renderer, characters, pixels)
     try:
         source = scene_source(scene, [c.character.layout for c in characters])
-        with FrameWriter(output, frame_size, rate) as writer, Progress(
+        with FrameWriter(output, pixels, rate) as writer, Progress(
                 TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"),
                 TimeRemainingColumn(), transient=True) as progress:
             task = progress.add_task("render", total=max(1, int(round(scene.duration * rate)) + 1))
@@ -132,22 +127,22 @@ def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None,
 def draw_still(character: SceneCharacter, pose, output: Path, renderer=None, size=None, camera=None) -> None:
     """Draw one pose of one character to a PNG."""
     from PIL import Image
-    frame_size = parse_size(size or current_kernel().config["size"])
-    session = open_session(renderer, [character], frame_size)
+    width, height = frame_size(size or current_kernel().config["size"])
+    session = open_session(renderer, [character], (width, height))
     try:
         image = session.draw([pose], camera_for(camera, [character]))
     finally:
         session.close()
-    Path(output).parent.mkdir(parents=True, exist_ok=True)
-    Image.fromarray(image).save(output)
-    click.echo(f"wrote {output} ({frame_size[0]}x{frame_size[1]})")
+    with files.replacing(output) as temporary:
+        Image.fromarray(image).save(temporary, format="PNG")
+    click.echo(f"wrote {output} ({width}x{height})")
 
 
 def show_live(characters, source, duration: float, loop: bool = True, seconds=None, renderer=None, size=None,
               camera=None) -> None:
     """Play ``source`` (t → poses of ``characters``) in a window until it closes (or ``seconds``)."""
     from embr_kernel.player import play_live
-    session = open_session(renderer, characters, parse_size(size or current_kernel().config["size"]), window=True)
+    session = open_session(renderer, characters, frame_size(size or current_kernel().config["size"]), window=True)
     placed = [(c.character, c.placement) for c in characters]
     try:
         stats = play_live(session, source, camera_for(camera, characters), duration,
@@ -165,10 +160,11 @@ def register_commands(cli):
     @click.option("--morph", "morphs", multiple=True, metavar="NAME=W", help="A morph weight.")
     @click.option("--shader", "shaders", multiple=True, metavar="NAME=V", help="A shader parameter, e.g. blushing=1.")
     @render_options
-    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="The PNG to write.")
+    @click.option("-o", "--output", type=OutputPath(), required=True, help="The PNG to write.")
     def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, size, camera, output):
         """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
         from embr_kernel.engine.scene import character_instances
+        files.check_output(output)
         kernel = current_kernel()
         spec = character_instances(kernel, character, skeleton, poses)[0]
         loaded = spec.load(kernel)
@@ -183,20 +179,23 @@ def register_commands(cli):
 
     @cli.command("render")
     @click.argument("track", type=click.Path(exists=True, path_type=Path))
-    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+    @click.option("-o", "--output", type=OutputPath(), required=True,
                   help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.")
-    @click.option("--fps", type=float, help="Frames per second (default: the track's).")
+    @click.option("--fps", type=FPS, help="Frames per second (default: the track's).")
     @render_options
     @character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
                        "where it names none).")
     def render(track, output, fps, renderer, size, camera, character, skeleton, poses):
         """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
+        from embr_kernel.video import kind_of
+        files.check_output(output, folder=kind_of(output) == "frames")
         scene = Scene.load(track)
         render_scene(scene, output, fps, renderer, size, camera, _scene_characters(scene, character, skeleton, poses))
 
     @cli.command("view")
     @click.argument("track", type=click.Path(exists=True, path_type=Path))
-    @click.option("--seconds", type=float, help="Close after this long (default: when the window closes).")
+    @click.option("--seconds", type=Checked(Number(0.0, MAX_SECONDS, unit=" s")),
+                  help="Close after this long (default: when the window closes).")
     @render_options
     @character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
                        "where it names none).")
@@ -214,20 +213,22 @@ def register_commands(cli):
 
     @track_group.command("from-bvh")
     @click.argument("bvh", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True, help="The .npz to write.")
+    @click.option("-o", "--output", type=OutputPath(), required=True, help="The .npz to write.")
     @click.option("--character", metavar="NAME", help="Character to retarget onto (default: embr.toml's).")
     @click.option("--frames", type=click.Choice(["embr", "rest"]), default="embr", show_default=True,
                   help="embr: the BVH follows the original's joint frames; rest: its rest pose matches --reference.")
     @click.option("--reference", metavar="POSE", help="With --frames rest: the character's pose matching the "
                                                        "BVH's rest pose: a stored pose (tpose) or bind.")
     @click.option("--up", type=click.Choice(["Z", "Y"]), default="Z", show_default=True, help="The BVH's up axis.")
-    @click.option("--scale", type=float, default=1.0, show_default=True, help="BVH units → metres.")
+    @click.option("--scale", type=Checked(Number(1e-6, 1e6)), default=1.0, show_default=True,
+                  help="BVH units → metres.")
     @click.option("--map", "maps", multiple=True, metavar="BVH=EMBR", help="Map a BVH joint onto an EMBR name.")
-    @click.option("--fps", type=float, help="Resample to this rate (default: the BVH's).")
+    @click.option("--fps", type=FPS, help="Resample to this rate (default: the BVH's).")
     def from_bvh(bvh, output, character, frames, reference, up, scale, maps, fps):
         """A pose track of a BVH clip retargeted onto a character."""
         from embr_kernel.assets.bvh import read_bvh
         from embr_kernel.assets.retarget import clip_from_bvh
+        files.check_output(output)
         kernel = current_kernel()
         loaded = kernel.character(character)
         mapping = dict(item.split("=", 1) for item in maps if "=" in item)
@@ -243,15 +244,17 @@ def register_commands(cli):
 
     @track_group.command("from-pose")
     @click.argument("poses", nargs=-1)
-    @click.option("-o", "--output", type=click.Path(path_type=Path), required=True)
+    @click.option("-o", "--output", type=OutputPath(), required=True)
     @click.option("--character", metavar="NAME")
-    @click.option("--seconds", type=float, default=1.0, show_default=True, help="Seconds per pose.")
-    @click.option("--fps", type=float, default=30.0, show_default=True)
+    @click.option("--seconds", type=Checked(Number(0.0, 3600.0, unit=" s")), default=1.0, show_default=True,
+                  help="Seconds per pose.")
+    @click.option("--fps", type=FPS, default=30.0, show_default=True)
     def from_pose(poses, output, character, seconds, fps):
         """A track that moves through stored poses (each blended in over SECONDS) from the rest pose."""
         import numpy as np
 
         from embr_kernel import quaternion
+        files.check_output(output)
         kernel = current_kernel()
         loaded = kernel.character(character)
         keys = [loaded.rest_pose().rotation]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import inspect
 import json
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import click
 from embr_kernel import description as d
 from embr_kernel.cli import current_kernel
 from embr_kernel.errors import ScriptError
+from embr_kernel.files import MAX_INPUT_BYTES, read_bytes
 from embr_kernel.frontend import choose_frontend
 from embr_kernel.hookspecs import hookimpl
 from embr_kernel.resolve import check_names, check_nuclei
@@ -34,13 +36,22 @@ def script_files(paths, suffixes=(".embr", ".bml")) -> list[Path]:
 
 
 def read_text(path: Path) -> tuple[str, list[d.Diagnostic]]:
-    data = path.read_bytes()
+    """A script's text (a regular file of at most MAX_INPUT_BYTES, else a FileError), with a
+    warning where it is not valid UTF-8."""
+    data = read_bytes(path, MAX_INPUT_BYTES)
     try:
         return data.decode("utf-8"), []
     except UnicodeDecodeError as error:
         line = data[:error.start].count(b"\n") + 1
         return data.decode("utf-8", errors="replace"), [d.Diagnostic(
             "warning", d.Location(str(path), line), f"invalid UTF-8 (byte {error.start}); read with replacements")]
+
+
+def parse_capped(language, text: str, source: str, max_errors: int) -> d.Script:
+    """``language.parse``, given the diagnostic cap where the front-end takes one (EMBRScript)."""
+    if "max_errors" in inspect.signature(language.parse).parameters:
+        return language.parse(text, source, max_errors=max_errors)
+    return language.parse(text, source)
 
 
 def summarise(script: d.Script, counts: collections.Counter, by_type: collections.Counter) -> None:
@@ -62,8 +73,10 @@ def register_commands(cli):
     @click.option("--character", metavar="NAME", help="Also check every name against this character.")
     @click.option("--frontend", metavar="NAME", help="Read the files as this language (default: by content).")
     @click.option("--strict", is_flag=True, help="Warnings count as errors.")
+    @click.option("--max-errors", type=click.IntRange(1, 1_000_000), default=d.MAX_ERRORS, show_default=True,
+                  help="Report at most this many errors and warnings per file, then how many more.")
     @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-    def check(paths, character, frontend, strict, as_json):
+    def check(paths, character, frontend, strict, max_errors, as_json):
         """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
         report errors and warnings;
         exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
@@ -78,7 +91,7 @@ def register_commands(cli):
             text, diagnostics = read_text(path)
             language = frontend_for(kernel, path, text, frontend)
             try:
-                script = language.parse(text, str(path))
+                script = parse_capped(language, text, str(path), max_errors)
                 diagnostics += list(script.warnings) + check_nuclei(script)
                 summarise(script, counts, by_type)
                 if loaded is not None:

@@ -17,10 +17,15 @@ another thread while frames are being made.
 
 from __future__ import annotations
 
+import heapq
+import itertools
+import math
+import numbers
+import re
 import threading
 import warnings
 import zlib
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import attrs
 import numpy as np
@@ -28,7 +33,8 @@ import numpy as np
 from .. import description as d
 from ..behaviour import IDLE_INTENSITY, parameter_defaults
 from ..character import Character
-from ..errors import ConfigError, EmbrError, ScriptError, UnknownNameError, did_you_mean
+from ..config import MAX_SECONDS, shown
+from ..errors import ConfigError, ScriptError, UnknownNameError, UsageError, did_you_mean
 from ..frontend import choose_frontend
 from ..kernel import Kernel
 from ..pose import Pose
@@ -42,6 +48,10 @@ from .scene import InstanceSpec, scene_from_config
 from .scheduler import Scheduler
 
 SETTLE = 0.5  # seconds a bake runs past the last sequence's end
+#: The configuration key bounding a bake without a duration (seconds from its start; default 3,600).
+MAX_BAKE_KEY = "engine.max_bake_seconds"
+#: Marker handles count up from here: below every sequence number and the start-up warnings' -1.
+MARK_HANDLES = -(1 << 40)
 #: Feedback kinds that are also named events for the instance's behaviours (with a key's FEEDBACK_IDs).
 BEHAVIOUR_EVENTS = ("sequence-start", "sequence-end", "key", "cancelled")
 
@@ -62,24 +72,62 @@ class Instance:
 
 
 class Engine:
+    """The realizer: the scene's instances, the scripts scheduled on them, their frames.
+
+    Threads: the methods that read or change the schedule and the poses (``submit``,
+    ``submit_description``, ``plan``, ``advance``, ``step``, ``bake``, ``stop``, ``mark``,
+    ``unmark``, ``set_parameter``, ``trigger``, ``enable_behaviour``, ``behaviours``, ``scheduled``,
+    ``busy_until``, ``check_bake``, ``subscribe``) hold the engine's re-entrant lock, so they are
+    safe to call from several threads: each runs whole before another begins (a front-end reads a
+    script's text before taking it); ``pose``, ``instance`` and ``sequences`` only read what a
+    frame or a submit replaces whole. Frames are made from one thread (``advance`` refuses a time
+    before the last one, so two clocks cannot interleave unnoticed); a bake takes the lock frame by
+    frame, so scripts submitted meanwhile join it. Subscribers are called on the thread that made
+    the event, with the lock held: they may call the engine, but must not wait on another thread
+    that does. A subscriber that raises is reported (a Python warning) and the rest goes on, so a
+    submit is applied whole or not at all.
+
+    Every public method checks its arguments first and raises :class:`~embr_kernel.errors.UsageError`
+    (a wrong type or range), :class:`~embr_kernel.errors.UnknownNameError` (an instance, behaviour
+    or parameter the scene lacks) or :class:`~embr_kernel.errors.ScriptError` (a script's located
+    errors), having changed nothing.
+    """
+
     def __init__(self, kernel: Kernel | None = None, scene: Sequence[InstanceSpec] | None = None, seed: int = 0,
                  characters: Mapping[str, Character] | None = None):
         """``scene``: the instances (default: embr.toml's); ``characters``: character objects the
         application loaded itself (e.g. ``load_character("ben.xml", skeleton=…)``), by the name an
-        instance's ``character`` gives, used instead of the installed character packages."""
+        instance's ``character`` gives, used instead of the installed character packages;
+        ``seed``: of every behaviour's random numbers (an integer ≥ 0)."""
+        if kernel is not None and not isinstance(kernel, Kernel):
+            raise UsageError(f"kernel must be an embr_kernel.Kernel (or None), got {shown(kernel)}")
+        if scene is not None and (isinstance(scene, (str, bytes)) or not isinstance(scene, Iterable)):
+            raise UsageError(f"scene must be a sequence of InstanceSpec (or None), got {shown(scene)}")
+        scene = list(scene) if scene is not None else None
+        if scene is not None and not all(isinstance(spec, InstanceSpec) for spec in scene):
+            raise UsageError(f"scene must hold InstanceSpec objects, got {shown(scene)}")
+        if characters is not None and not (isinstance(characters, Mapping) and
+                                           all(isinstance(c, Character) for c in characters.values())):
+            raise UsageError(f"characters must map names to Character objects, got {shown(characters)}")
+        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+            raise UsageError(f"seed must be an integer ≥ 0, got {shown(seed)}")
         self.kernel = kernel or Kernel()
-        self.seed = seed
+        self.seed = int(seed)
         self.time = 0.0
         self.offset = 0.0  # engine time of the last TIME_RESET: the script clock's zero
         self.nuclei: dict[int, d.Nucleus] = {}
         self.instances: dict[str, Instance] = {}
         self._names: dict[str, str] = {}
         self._subscribers: list[Subscriber] = []
-        self._pending: list[tuple[float, int, Event]] = []  # (scheduled, sequence, or < 0: warnings and marks, event)
+        #: A heap of (scheduled, sequence, or < 0: warnings and marks, arrival, event): in time order,
+        #: then by handle (marks before sequences at one time), then as they came.
+        self._pending: list[tuple[float, int, int, Event]] = []
+        self._arrival = itertools.count()
         self._sequences = 0
         self._marks = 0
         self._lock = threading.RLock()
         self._listeners = list(self.kernel.feedback_listeners.implementations().items())
+        self._planning: tuple[Mapping, tuple] | None = None  # the actuators and parameters plans use
         policies = self.kernel.blend_policy_for()
         scene = scene if scene is not None else scene_from_config(self.kernel)
         for spec in scene:
@@ -92,7 +140,8 @@ class Engine:
             for name in spec.names:
                 self._names[name] = spec.name
             notes = [*character.warnings, *notes]  # the configuration's located warnings, once per instance
-            self._pending += [(0.0, -1, Event("warning", 0.0, 0.0, spec.name, message=note)) for note in notes]
+            for note in notes:
+                self._push(0.0, -1, Event("warning", 0.0, 0.0, spec.name, message=note))
 
     def _behaviours(self, instance: str, character: Character) -> tuple[dict, Character, list[str]]:
         """The instance's running behaviours by name, its character with every behaviour parameter
@@ -137,14 +186,18 @@ class Engine:
     # -- autonomous behaviours ------------------------------------------------------------------------
     def behaviours(self, instance: str | None = None) -> dict[str, bool]:
         """The behaviours of an instance (the first by default): name → enabled."""
-        scheduler = self._instance_or_first(instance).scheduler
-        return {name: b.enabled for name, b in scheduler.behaviours.items()}
+        with self._lock:
+            scheduler = self._instance_or_first(instance).scheduler
+            return {name: b.enabled for name, b in scheduler.behaviours.items()}
 
     def enable_behaviour(self, name: str, enabled: bool = True, instance: str | None = None) -> None:
         """Switch a behaviour on or off on one instance (default: every instance that runs it); it
         fades in or out over ``embr_kernel.behaviour.ENABLE_FADE`` seconds."""
+        _text(name, "behaviour name")
+        if not isinstance(enabled, (bool, np.bool_)):
+            raise UsageError(f"enabled must be True or False, got {shown(enabled)}")
         with self._lock:
-            targets = [self.instance(instance)] if instance else list(self.instances.values())
+            targets = [self.instance(instance)] if instance is not None else list(self.instances.values())
             found = [i for i in targets if name in i.scheduler.behaviours]
             if not found:
                 known = {n for i in targets for n in i.scheduler.behaviours}
@@ -156,62 +209,82 @@ class Engine:
         """How many sequences have been scheduled so far (the next one gets this number)."""
         return self._sequences
 
-    def stop(self, sequences, fade: float = 0.3) -> list[int]:
-        """Interrupt the given sequences now: what runs fades out over ``fade`` seconds back to what
-        is underneath, what has not begun is dropped, their key poses not yet reached report
-        nothing, and each gets an ``interrupted`` event now. Returns the ones that had not ended."""
+    def stop(self, sequences: Iterable[int], fade: float = 0.3) -> list[int]:
+        """Interrupt the given sequences (numbers from :meth:`sequences`' count) now: what runs fades
+        out over ``fade`` seconds (≥ 0) back to what is underneath, what has not begun is dropped,
+        their key poses not yet reached report nothing, and each gets an ``interrupted`` event now.
+        Returns the ones that had not ended."""
+        given = _integers(sequences, "sequences")
+        fade = _number(fade, "fade", 0.0)
         with self._lock:
-            wanted = set(sequences)
-            live = sorted({n for _, n, e in self._pending if n in wanted})
-            owner = {n: e.character for _, n, e in self._pending if n in wanted}
+            unknown = [n for n in given if not 0 <= n < self._sequences]
+            if unknown:
+                raise UsageError(f"unknown sequence {unknown[0]}: the engine has scheduled "
+                                 f"{self._sequences} (numbered from 0)")
+            wanted = set(given)
+            live = sorted({n for _, n, _, _ in self._pending if n in wanted})
+            owner = {n: e.character for _, n, _, e in self._pending if n in wanted}
             for instance in self.instances.values():
                 instance.scheduler.stop(wanted, self.time, fade)
-            self._pending = [p for p in self._pending if p[1] not in wanted]
+            self._drop(wanted)
             for number in live:
                 self._emit(Event("interrupted", self.time, self.time, owner.get(number), number))
             return live
 
-    def mark(self, at: float, feedback_ids: tuple[str, ...], instance: str | None = None,
+    def mark(self, at: float, feedback_ids: Iterable[str], instance: str | None = None,
              location: str = "") -> int:
-        """A marker: a ``mark`` event with ``feedback_ids`` on the first frame at or after engine time
-        ``at`` (as a key pose's, with no motion: what a front-end reports that nothing moves for,
-        such as a BML wait). Returns a handle for :meth:`unmark`."""
+        """A marker: a ``mark`` event with ``feedback_ids`` (a sequence of strings) on the first
+        frame at or after engine time ``at`` (as a key pose's, with no motion: what a front-end
+        reports that nothing moves for, such as a BML wait). Returns a handle for :meth:`unmark`."""
+        at = _number(at, "at")
+        if isinstance(feedback_ids, str) or not isinstance(feedback_ids, Iterable):
+            raise UsageError(f"feedback_ids must be a sequence of strings, e.g. ('id',), got {shown(feedback_ids)}")
+        feedback_ids = tuple(feedback_ids)
+        for fid in feedback_ids:
+            _text(fid, "each of feedback_ids")
+        _text(location, "location")
         with self._lock:
-            self._marks += 1
-            handle = -(1 << 40) + self._marks  # below -1 (the start-up warnings), in the order set
             name = self._instance_or_first(instance).name
-            self._pending.append((float(at), handle, Event("mark", float(at), float(at), name, None, None,
-                                                            tuple(feedback_ids), location=location)))
-            self._pending.sort(key=lambda p: (p[0], p[1]))
+            self._marks += 1
+            handle = MARK_HANDLES + self._marks  # below -1 (the start-up warnings), in the order set
+            self._push(at, handle, Event("mark", at, at, name, None, None, feedback_ids, location=location))
             return handle
 
-    def unmark(self, handles) -> None:
-        """Drop markers not yet reached."""
+    def unmark(self, handles: Iterable[int]) -> None:
+        """Drop markers not yet reached (handles from :meth:`mark`; ones already reached are ignored)."""
+        dropped = set(_integers(handles, "handles"))
         with self._lock:
-            dropped = set(handles)
-            self._pending = [p for p in self._pending if p[1] not in dropped]
+            wrong = sorted(h for h in dropped if not MARK_HANDLES < h <= MARK_HANDLES + self._marks)
+            if wrong:
+                raise UsageError(f"{wrong[0]} is not a marker's handle (mark() returns them)")
+            self._drop(dropped)
 
     def set_parameter(self, name: str, value: float, instance: str | None = None) -> None:
         """Set an autonomous parameter (``idleIntensity``, ``breathingFrequency``, …) now, on one
         instance (default: all), as if a script had ramped it there; values are clamped to the
         declared range."""
+        _text(name, "parameter name")
+        value = _number(value, "value")
         declared = {p.name: p for b in self.kernel.behaviours.implementations().values() for p in b.parameters}
         declared[IDLE_INTENSITY.name] = IDLE_INTENSITY
         with self._lock:
-            for target in [self.instance(instance)] if instance else self.instances.values():
+            targets = [self.instance(instance)] if instance is not None else list(self.instances.values())
+            for target in targets:  # every target checked before any changes
                 names = target.character.layout.autonomous_names
                 if name not in names:
                     raise UnknownNameError("autonomous parameter", name, names, f" on {target.name}")
-                clamped = declared[name].clamp(float(value)) if name in declared else float(value)
-                index = names.index(name)
+            clamped = declared[name].clamp(value) if name in declared else value
+            for target in targets:
+                index = target.character.layout.autonomous_names.index(name)
                 for pose in (target.scheduler.held, target.scheduler.scripted):
                     pose.autonomous[index] = clamped
 
     def trigger(self, event: str, instance: str | None = None) -> None:
         """Fire a named event for the behaviours of one instance (default: all); event-based
         behaviours start on the next frame."""
+        _text(event, "event")
         with self._lock:
-            for target in [self.instance(instance)] if instance else self.instances.values():
+            for target in [self.instance(instance)] if instance is not None else self.instances.values():
                 target.scheduler.events.append(event)
 
     def _personality(self, instance: str) -> tuple[float, float, float, float]:
@@ -223,10 +296,12 @@ class Engine:
         return personality_of(self.instances[instance].character)
 
     def _instance_or_first(self, name: str | None) -> Instance:
-        return self.instance(name) if name else next(iter(self.instances.values()))
+        return self.instance(name) if name is not None else next(iter(self.instances.values()))
 
     # -- scripts --------------------------------------------------------------------------------------
     def instance(self, name: str) -> Instance:
+        """The instance answering to ``name`` (its name or an alias)."""
+        _text(name, "instance name")
         try:
             return self.instances[self._names[name]]
         except KeyError:
@@ -234,42 +309,55 @@ class Engine:
                                    " in this scene (configure instances with [scene.<name>] in embr.toml)") from None
 
     def submit(self, text: str, source: str = "<script>", frontend: str | None = None) -> d.Script:
-        """Read ``text`` and schedule it from now. Raises :class:`ScriptError` (every error,
-        located) and changes nothing if the script has any error or names anything the scene's
-        characters or the installed plugins lack."""
+        """Read ``text`` (``source`` names it in locations; ``frontend``: a front-end's name, default
+        the one that claims the text) and schedule it from now. Raises :class:`ScriptError` (every
+        error, located) and changes nothing if the script has any error or names anything the
+        scene's characters or the installed plugins lack."""
+        _text(text, "text", hint=" (decode the file's bytes first)" if isinstance(text, (bytes, bytearray)) else "")
+        _text(source, "source (the script's name in locations)")
+        if frontend is not None:
+            _text(frontend, "frontend")
         language = self._frontend(text, source, frontend)
         try:
             script = language.parse(text, source)
         except ScriptError as error:
-            self._reject(error.diagnostics)
+            with self._lock:
+                self._reject(error.diagnostics)
             raise
         return self.submit_description(script)
 
     def submit_description(self, script: d.Script) -> d.Script:
         """Schedule a motion description (from any front-end) from now; as :meth:`submit`."""
+        _script(script)
         with self._lock:
             planned = self.plan(script)
             if planned.errors:
                 self._reject(list(planned.errors) + list(script.warnings) + list(planned.warnings))
                 raise ScriptError(list(planned.errors) + list(planned.warnings))
+            operations = [self._prepared(operation) for operation in planned.operations]  # may raise: nothing changed
             for warning in [*script.warnings, *planned.warnings]:
                 self._emit(Event("warning", self.time, self.time, message=warning.message,
                                  location=str(warning.location)))
-            for operation in planned.operations:
+            for operation in operations:
                 self._apply(operation)
             return script
 
     def plan(self, script: d.Script):
         """What :meth:`submit_description` would schedule now (an ``engine.factory.Plan``: the
         operations, errors, warnings and what each nucleus changed), without scheduling it."""
+        _script(script)
+
         def character_for(name: str):
             instance = self.instance(name)
             return instance.name, instance.character
 
         with self._lock:
-            behaviours = self.kernel.behaviours.implementations().values()
-            return plan(script, self.time, self.offset, character_for, self.kernel.actuators.implementations(),
-                        [IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)], self.nuclei,
+            if self._planning is None:  # the kernel's plugins are loaded once: read them once
+                behaviours = self.kernel.behaviours.implementations().values()
+                self._planning = (self.kernel.actuators.implementations(),
+                                  (IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)))
+            actuators, parameters = self._planning
+            return plan(script, self.time, self.offset, character_for, actuators, parameters, self.nuclei,
                         lambda name: self.instances[name].scheduler.scripted, self._personality)
 
     def _frontend(self, text: str, source: str, name: str | None):
@@ -281,14 +369,22 @@ class Engine:
         self._emit(Event("rejected", self.time, self.time, message="; ".join(
             f"{x.location}: {x.message}" for x in errors), location=str(first)))
 
+    def _prepared(self, operation: tuple) -> tuple:
+        """An operation ready to apply: a sequence with its segments built (what may still fail)."""
+        if operation[0] != "sequence":
+            return operation
+        planned = operation[1]
+        segments = [Segment(p.actuators, p.start, p.reach, p.end - p.reach, p.fade_in, p.fade_out, p.priority,
+                            p.body_group) for p in planned.segments]
+        return ("sequence", planned, segments)
+
     def _apply(self, operation: tuple) -> None:
         kind = operation[0]
         if kind == "reset":
             self.offset = operation[1]
             self.nuclei.clear()
             cancelled = [(instance.name, n) for instance in self.instances.values() for n in instance.scheduler.cancel()]
-            ended = {n for _, n, e in self._pending if e.kind == "sequence-end"}
-            self._pending = [p for p in self._pending if p[1] not in ended]
+            self._drop({n for _, n, _, e in self._pending if e.kind == "sequence-end"})
             for name, number in cancelled:  # after: what a subscriber schedules on hearing it stays
                 self._emit(Event("cancelled", self.time, self.time, name, number))
         elif kind == "nucleus":
@@ -296,38 +392,45 @@ class Engine:
         elif kind == "message":
             self._emit(Event("message", self.time, self.time, message=operation[1], location=operation[2]))
         else:
-            self._schedule(operation[1])
+            self._schedule(operation[1], operation[2])
 
-    def _schedule(self, planned) -> None:
+    def _schedule(self, planned, segments: list[Segment]) -> None:
         number = self._sequences
         self._sequences += 1
         scheduler = self.instances[planned.instance].scheduler
-        for p in planned.segments:
-            segment = Segment(p.actuators, p.start, p.reach, p.end - p.reach, p.fade_in, p.fade_out, p.priority,
-                              p.body_group)
+        for segment in segments:
             scheduler.add(segment, number, number)
-        self._pending.append((planned.start, number, Event(
-            "sequence-start", planned.start, planned.start, planned.instance, number, location=planned.location)))
+        self._push(planned.start, number, Event(
+            "sequence-start", planned.start, planned.start, planned.instance, number, location=planned.location))
         for index, key in enumerate(planned.keys):
-            self._pending.append((key.time, number, Event("key", key.time, key.time, planned.instance, number, index,
-                                                          key.feedback_ids, location=key.location, hold=key.hold)))
-        self._pending.append((planned.end, number, Event(
-            "sequence-end", planned.end, planned.end, planned.instance, number, location=planned.location)))
-        self._pending.sort(key=lambda p: (p[0], p[1]))
+            self._push(key.time, number, Event("key", key.time, key.time, planned.instance, number, index,
+                                               key.feedback_ids, location=key.location, hold=key.hold))
+        self._push(planned.end, number, Event(
+            "sequence-end", planned.end, planned.end, planned.instance, number, location=planned.location))
+
+    def _push(self, at: float, handle: int, event: Event) -> None:
+        heapq.heappush(self._pending, (at, handle, next(self._arrival), event))
+
+    def _drop(self, handles: set[int]) -> None:
+        """Remove the pending items of these sequences or markers."""
+        if handles:
+            self._pending = [p for p in self._pending if p[1] not in handles]
+            heapq.heapify(self._pending)
 
     # -- time -----------------------------------------------------------------------------------------
     def advance(self, t: float) -> dict[str, Pose]:
-        """Make the frame at engine time ``t`` (seconds, not before the last): every instance's pose."""
+        """Make the frame at engine time ``t`` (seconds, finite, not before the last): every instance's pose."""
+        t = _number(t, "t")
         with self._lock:
             if t < self.time - 1e-12:
-                raise ValueError(f"time runs forward: {t} s is before the engine's {self.time} s")
+                raise UsageError(f"time runs forward: {t} s is before the engine's {self.time} s")
             self.time = t
             poses = {name: instance.scheduler.frame(t) for name, instance in self.instances.items()}
             for name, instance in self.instances.items():
                 while instance.scheduler.failures:
                     self._emit(Event("warning", t, t, name, message=instance.scheduler.failures.pop(0)))
             while self._pending and self._pending[0][0] <= t + 1e-9:
-                _, _, event = self._pending.pop(0)
+                event = heapq.heappop(self._pending)[3]
                 error = None
                 if event.kind == "key":
                     error = self.instances[event.character].scheduler.residual(event.sequence, event.scheduled)
@@ -335,7 +438,8 @@ class Engine:
             return poses
 
     def step(self, dt: float) -> dict[str, Pose]:
-        return self.advance(self.time + dt)
+        """Make the frame ``dt`` seconds (≥ 0) after the last."""
+        return self.advance(self.time + _number(dt, "dt", 0.0))
 
     def pose(self, name: str | None = None) -> Pose:
         """The current pose of an instance (the first one by default)."""
@@ -345,23 +449,71 @@ class Engine:
         """The events still to come (sequence starts and ends, key poses, markers), in time order,
         at their scheduled times: what a caller can plan around, e.g. to sample a key's exact time."""
         with self._lock:
-            return [event for _, _, event in self._pending]
+            return [entry[3] for entry in sorted(self._pending)]
 
     def busy_until(self) -> float:
         """When the last scheduled sequence ends or the last marker is due (the current time if none)."""
-        return max([self.time] + [i.scheduler.busy_until() for i in self.instances.values()] +
-                   [t for t, _, e in self._pending if e.kind == "mark"])
+        with self._lock:
+            return max([self.time] + [i.scheduler.busy_until() for i in self.instances.values()] +
+                       [t for t, _, _, e in self._pending if e.kind == "mark"])
+
+    def check_bake(self, duration: float | None = None, since: float | None = None) -> None:
+        """Refuse a bake from engine time ``since`` (default now) that could not end in bounded time.
+        With a ``duration`` (seconds), that it is a number from 0 to ``config.MAX_SECONDS``
+        (:class:`UsageError`); without one — a bake until what is scheduled has ended — that this
+        ends within ``[engine] max_bake_seconds`` of ``since``: else a :class:`ScriptError` located
+        at the key pose, sequence or marker that lies furthest, suggesting a duration. Bakes call
+        it before their first frame, and again whenever what they wait for grows."""
+        if duration is not None:
+            _number(duration, "duration", 0.0, MAX_SECONDS)
+            return
+        with self._lock:
+            since = self.time if since is None else _number(since, "since")
+            limit = float(self.kernel.config[MAX_BAKE_KEY])
+            end = self.busy_until()
+            if end - since <= limit:
+                return
+            where, what, at = self._furthest(since + limit, end)
+            raise ScriptError([d.Diagnostic("error", where, (
+                f"{what} {at - since:.6g} s after the bake's start, past [engine] max_bake_seconds = {limit:g} "
+                f"({self.kernel.config.source(MAX_BAKE_KEY)}): bake a part of it with a duration "
+                f"(embr bake --duration SECONDS) or raise the limit"))])
+
+    def _furthest(self, horizon: float, end: float) -> tuple[d.Location, str, float]:
+        """What keeps the engine busy past ``horizon``: the pending item that lies furthest (for a
+        sequence, its start or the key pose whose hold reaches furthest, where beyond), what it is
+        and its time."""
+        items = [entry[3] for entry in self._pending
+                 if entry[3].kind in ("mark", "sequence-start", "key", "sequence-end")]
+        last = max(items, key=lambda e: e.scheduled + e.hold, default=None)
+        if last is None or last.scheduled + last.hold <= horizon:  # a sequence stopped with a long fade
+            return d.Location("<engine>", 0), "an interrupted sequence fades out until", end
+        if last.kind == "mark":
+            return _location(last.location), "this marker is due", last.scheduled
+        own = [e for e in items if e.sequence == last.sequence]
+        start = next((e for e in own if e.kind == "sequence-start"), None)
+        if start is not None and start.scheduled > horizon:
+            return _location(start.location), "this sequence starts", start.scheduled
+        key = max((e for e in own if e.kind == "key"), key=lambda e: e.scheduled + e.hold, default=None)
+        if key is not None and key.scheduled + key.hold > horizon:
+            what = "this key pose is held until" if key.hold else "this key pose is reached"
+            return _location(key.location), what, key.scheduled + key.hold
+        return _location(last.location), "this sequence ends", last.scheduled
 
     def bake(self, duration: float | None = None, fps: float | None = None,
              log: EventLog | None = None) -> dict[str, PoseTrack]:
         """Frames at a fixed step from now for ``duration`` seconds (default: until every sequence has
         ended, plus half a second — also what a subscriber schedules meanwhile, such as a front-end's
-        block that waited for another): one track per instance. Deterministic for a given seed."""
-        fps = float(fps or self.kernel.config["fps"])
+        block that waited for another — refused by :meth:`check_bake` beyond ``[engine]
+        max_bake_seconds``): one track per instance. Deterministic for a given seed."""
+        fps = float(self.kernel.config["fps"]) if fps is None else _number(fps, "fps")
         if fps <= 0:
-            raise EmbrError(f"fps must be positive, got {fps}")
-        unsubscribe = self.subscribe(log) if log is not None else None
+            raise UsageError(f"fps must be positive, got {fps:g}")
+        if log is not None and not callable(log):
+            raise UsageError(f"log must be an EventLog (or a subscriber), got {shown(log)}")
+        self.check_bake(duration)  # without one: what is scheduled ends within the horizon
         start, times = self.time, []
+        unsubscribe = self.subscribe(log) if log is not None else None
         horizon = self.busy_until()  # the last thing scheduled so far
         frames: dict[str, list[Pose]] = {name: [] for name in self.instances}
         try:
@@ -371,7 +523,10 @@ class Engine:
                     frames[name].append(pose)
                 times.append(t)
                 busy = self.busy_until()
-                horizon = max(horizon, busy) if busy > t + 1e-9 else horizon
+                if busy > t + 1e-9 and busy > horizon:
+                    horizon = busy
+                    if duration is None:
+                        self.check_bake(None, start)  # what a subscriber scheduled meanwhile
                 if t >= (start + duration if duration is not None else horizon + SETTLE) - 0.5 / fps:
                     break
         finally:
@@ -381,19 +536,77 @@ class Engine:
                 for name, poses in frames.items()}
 
     # -- feedback -------------------------------------------------------------------------------------
-    def subscribe(self, subscriber: Subscriber):
-        """Call ``subscriber(event)`` for every event from now on; returns a function that stops it."""
-        self._subscribers.append(subscriber)
-        return lambda: self._subscribers.remove(subscriber) if subscriber in self._subscribers else None
+    def subscribe(self, subscriber: Subscriber) -> Callable[[], None]:
+        """Call ``subscriber(event)`` for every event from now on; returns a function that stops it.
+        One that raises is reported as a warning and goes on hearing events."""
+        if not callable(subscriber):
+            raise UsageError(f"a subscriber must be callable (event → None), got {shown(subscriber)}")
+        with self._lock:
+            self._subscribers.append(subscriber)
+
+        def unsubscribe() -> None:
+            with self._lock:
+                if subscriber in self._subscribers:
+                    self._subscribers.remove(subscriber)
+        return unsubscribe
 
     def _emit(self, event: Event) -> None:
         if event.character in self.instances:  # behaviours hear feedback as named events
             names = [event.kind, *event.feedback_ids] if event.kind in BEHAVIOUR_EVENTS else []
             self.instances[event.character].scheduler.events.extend(names)
         for subscriber in list(self._subscribers):
-            subscriber(event)
+            try:
+                subscriber(event)
+            except Exception as error:  # the caller's bug: reported; the engine's change stays whole
+                warnings.warn(f"feedback subscriber {shown(subscriber)} failed on a '{event.kind}' event: "
+                              f"{error!r}", stacklevel=2)
         for name, listener in self._listeners:
             try:
                 listener.receive(event)
             except Exception as error:  # a plugin's listener: reported, never fatal
                 warnings.warn(f"feedback listener '{name}' failed: {error!r}", stacklevel=2)
+
+
+def _number(value, what: str, low: float | None = None, high: float | None = None) -> float:
+    """``value`` as a finite float within ``low``..``high``; a UsageError naming ``what`` otherwise."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise UsageError(f"{what} must be a number, got {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise UsageError(f"{what} must be a finite number, got {shown(value)}")
+    if (low is not None and number < low) or (high is not None and number > high):
+        bounds = f"from {low:g} to {high:g}" if low is not None and high is not None else \
+            f"at least {low:g}" if low is not None else f"at most {high:g}"
+        raise UsageError(f"{what} must be {bounds}, got {number:g}")
+    return number
+
+
+def _integers(values, what: str) -> list[int]:
+    """``values`` (an iterable of integers) as a list; a UsageError naming ``what`` otherwise."""
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise UsageError(f"{what} must be a sequence of integers, e.g. [3], got {shown(values)}")
+    values = list(values)
+    wrong = [v for v in values if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral)]
+    if wrong:
+        raise UsageError(f"{what} must hold integers, got {shown(wrong[0])}")
+    return [int(v) for v in values]
+
+
+def _text(value, what: str, hint: str = "") -> str:
+    if not isinstance(value, str):
+        raise UsageError(f"{what} must be a string, got {shown(value)}{hint}")
+    return value
+
+
+def _script(script) -> None:
+    if not isinstance(script, d.Script):
+        raise UsageError(f"expected a motion description (embr_kernel.description.Script), got {shown(script)}")
+
+
+def _location(text: str) -> d.Location:
+    """An event's ``file:line:col`` (or ``file``) back as a Location."""
+    match = re.fullmatch(r"(.*):(\d+):(\d+)", text)
+    return d.Location(match[1], int(match[2]), int(match[3])) if match else d.Location(text or "<script>", 0)

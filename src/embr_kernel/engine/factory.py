@@ -29,6 +29,7 @@ returns the errors of all of them; the engine applies a plan only when it has no
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Mapping
 
 import attrs
@@ -211,6 +212,11 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
         return None
     fade_in, fade_out = sequence.fade_in / 1000.0, sequence.fade_out / 1000.0
     end = max(stop + hold for _, _, stop, hold, _ in spans) + fade_out  # the fade-out follows the last hold
+    if not all(math.isfinite(x) for x in (start, end, *(t for span in spans for t in span[1:4]))):
+        errors.append(d.Diagnostic("error", sequence.location or d.Location(source, 0),
+                                   "this sequence's times add up past any representable time (an infinite or "
+                                   "undefined time point, hold or fade)"))
+        return None
     asap = sequence.start.kind == "asap"
     warp = TimeWarp.of(sequence.time_warp)
     segments: list[PlannedSegment] = []

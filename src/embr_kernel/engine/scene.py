@@ -13,6 +13,9 @@ configuration to the name it replaces (``Amber``), so that the original scripts 
 A character from a configuration runs the autonomous behaviours the configuration declares; the
 behaviour plugins run on it only where embr.toml enables them (``[behaviours.breathing]
 enabled = true``), as the original ran only what its configuration named.
+
+An instance name is an identifier (:func:`~embr_kernel.config.check_instance_name`): it names the
+instance's track file in a scene folder, so it can never lead a write outside it.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ from ..assets.bvh import read_skeleton
 from ..assets.embr_config import CharacterSpec, read_config
 from ..assets.loader import is_configuration, load_character, with_builders, with_bvh_folders
 from ..character import Character
-from ..config import KERNEL_KEYS
+from ..config import KERNEL_KEYS, check_instance_name
 from ..errors import ConfigError, UnknownNameError, did_you_mean
 from ..track import Placement
 
@@ -125,6 +128,7 @@ def character_instances(kernel, reference: str | None = None, skeleton: str | No
 def _instances(kernel, name: str, options: Mapping[str, Any], reference: str, from_table: bool, given: set[str],
                skeleton: str | None, poses: Iterable[str | Path]) -> list[InstanceSpec]:
     config = kernel.config
+    check_instance_name(name, "scene")
     placement = Placement(tuple(float(v) for v in options.get("position", (0, 0, 0))),
                           float(options.get("heading", 0.0)))
     if skeleton is None:
@@ -150,6 +154,8 @@ def _configured(kernel, name: str, path: Path, options: Mapping[str, Any], place
     """The instances of configuration ``path``: for a ``[scene.<name>]`` table, its character
     ``name`` (or its only one); otherwise one per character, the first also answering to ``name``."""
     characters = read_config(path)
+    for c in characters:
+        check_instance_name(c.name, f"{path}: <character name>")
     if from_table:
         chosen = [c for c in characters if c.name == name] or (characters if len(characters) == 1 else [])
         if not chosen:

@@ -17,6 +17,13 @@ Each frame at time t:
 
 Segments begin on, and leave their values in, the scripted pose: a behaviour's layer (a breath,
 a blink) is never baked into the held pose.
+
+What plugins hand over is checked here, at the boundary: a behaviour, actuator or third-party
+blend policy that raises, returns what its contract does not allow, or hands over an index
+outside the pose, a NaN, an infinity or a zero quaternion is stopped on this character — the
+behaviour removed for the run, the policy replaced by ``priority`` for the run, the segment the
+actuator drives dropped — and reported once in :attr:`Scheduler.failures`, naming its plugin;
+nothing it made reaches a pose.
 """
 
 from __future__ import annotations
@@ -26,8 +33,10 @@ from collections.abc import Mapping, Sequence
 import attrs
 import numpy as np
 
-from ..behaviour import ENABLE_FADE, IDLE_INTENSITY, Behaviour, BehaviourFrame, apply_layers
-from ..blending import BlendPolicy, Contribution, blend_pose, mix
+from ..behaviour import ENABLE_FADE, IDLE_INTENSITY, Behaviour, BehaviourFrame, apply_layers, layers_problem
+from ..blending import (BlendPolicy, Contribution, PriorityOverride, WeightedBlend, blend_pose, blend_problem,
+                        entries_problem, mix)
+from ..plugins import owner_of
 from ..pose import Channel, Pose
 from ..segment import Segment
 
@@ -66,10 +75,12 @@ class Scheduler:
         self.character = character
         self.behaviours = {name: RunningBehaviour(name, b, name not in disabled, float(name not in disabled))
                            for name, b in behaviours.items()}
-        self.policies = policies
+        self.policies = {channel: policy if type(policy) in (PriorityOverride, WeightedBlend)  # the built-ins
+                         else _CheckedPolicy(policy, self) for channel, policy in policies.items()}
         self.segments: list[Running] = []
         self.events: list[str] = []  # named events for the behaviours' next frame
-        self.failures: list[str] = []  # behaviours that raised (the engine reports them)
+        self.failures: list[str] = []  # plugins stopped at the boundary, one line each (the engine reports them)
+        self._refused: set[tuple[type, str]] = set()  # actuator classes (and channels) already reported
         self.time: float | None = None
         self._last: float | None = None  # the last frame's time
         self._previous: dict[str, Pose | None] = {"body": None, "gaze": None}  # what each stage saw last
@@ -98,8 +109,13 @@ class Scheduler:
             if running.sequence != sequence or not segment.start - 1e-9 <= at <= segment.reach + 1e-9:
                 continue
             u = (at - segment.start) / (segment.reach - segment.start) if segment.reach > segment.start else 1.0
-            found += [r for a in segment.actuators if hasattr(a, "residual") and (r := a.residual(u)) is not None]
-        return float(max(found)) if found else None
+            try:
+                found += [float(r) for a in segment.actuators if hasattr(a, "residual") and
+                          (r := a.residual(u)) is not None]
+            except Exception as error:  # a plugin's bug: that segment stops, the character goes on
+                self._refuse(running, f"residual() raised {error!r}")
+        found = [r for r in found if np.isfinite(r)]
+        return max(found) if found else None
 
     def cancel(self) -> list[int]:
         """Remove every segment (a TIME_RESET), leaving the body where it is now; returns the
@@ -136,14 +152,14 @@ class Scheduler:
             if running.kinematic:
                 kinematic.append(running)
             else:
-                contributions += _faded(running, t, running.segment.contributions(t, self.scripted, running.order))
+                contributions += _faded(running, t, self._contributions(running, t, self.scripted))
         pose = blend_pose(self.held, contributions, self.policies)
         body = self._body_layers(t, pose, contributions) if self.behaviours else []
         if kinematic:
             solved: list[Contribution] = []
             working = self._lay(pose, body)  # what each solve sees: the body as the solves before it left it
             for running in sorted(kinematic, key=lambda r: (r.depth, r.order)):
-                made = _faded(running, t, running.segment.contributions(t, working, running.order))
+                made = _faded(running, t, self._contributions(running, t, working))
                 solved += made
                 for c in made:
                     working[c.channel][c.indices] = mix(working[c.channel][c.indices], c.values, c.weight,
@@ -170,16 +186,42 @@ class Scheduler:
                 contributions = []
                 for running in self.segments:
                     if running.begun and not running.kinematic:
-                        contributions += _faded(running, start, running.segment.contributions(
-                            start, self.scripted, running.order))
+                        contributions += _faded(running, start, self._contributions(running, start, self.scripted))
                 if contributions:
                     base = blend_pose(self.scripted, contributions, self.policies)
             for running in due:
                 if running.segment.start == start:
-                    running.segment.begin(base)
-                    running.begun = True
-                    self._supersede(running)
+                    try:
+                        running.segment.begin(base)
+                        running.begun = True
+                        self._supersede(running)
+                    except Exception as error:  # a plugin's bug: that segment stops, the character goes on
+                        self._refuse(running, f"raised {error!r} as it began")
         self._last = t
+
+    def _contributions(self, running: Running, t: float, pose: Pose) -> list[Contribution]:
+        """What ``running``'s actuators propose at ``t`` over ``pose``, checked at the plugin
+        boundary: where an actuator raises or hands over values unfit for the pose, the segment stops."""
+        try:
+            made = running.segment.contributions(t, pose, running.order)
+            problem = next((p for c in made if (p := entries_problem(
+                c.channel, c.indices, c.values, pose.layout.size(c.channel)))), None)
+        except Exception as error:  # a plugin's bug (Contribution refuses a wrong shape, weight)
+            problem = f"raised {error!r}"
+        if problem is None:
+            return made
+        self._refuse(running, problem)
+        return []
+
+    def _refuse(self, running: Running, problem: str) -> None:
+        """Drop ``running``, whose actuator failed; report the first failure of each actuator class."""
+        self.segments = [r for r in self.segments if r is not running]
+        actuator = running.segment.actuators[0]
+        channel = getattr(getattr(actuator, "channel", None), "value", "unknown-channel")
+        if (type(actuator), channel) not in self._refused:
+            self._refused.add((type(actuator), channel))
+            self.failures.append(f"{channel} actuator {type(actuator).__name__} failed: {problem}; "
+                                 f"its segments are dropped; from {owner_of(actuator)}")
 
     def _lay(self, pose: Pose, layers: list, solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
         if not layers:
@@ -219,8 +261,12 @@ class Scheduler:
         for r in running:
             try:
                 made = r.behaviour.update(frame)  # also while faded out: its clock goes on
+                problem = layers_problem(made, pose.layout)
             except Exception as error:  # a plugin's bug: that behaviour stops, the character goes on
-                self.failures.append(f"behaviour '{r.name}' failed and was stopped: {error!r}")
+                problem = repr(error)
+            if problem is not None:
+                self.failures.append(f"behaviour '{r.name}' failed and was stopped: {problem}; "
+                                     f"from {owner_of(r.behaviour)}")
                 del self.behaviours[r.name]
                 continue
             scale = self.idle * r.weight
@@ -246,10 +292,38 @@ class Scheduler:
             segment = running.segment
             if segment.fade_out > 0.0:
                 continue
-            for c in segment.contributions(segment.end, self.scripted, running.order):
+            for c in self._contributions(running, segment.end, self.scripted):
                 final.append(attrs.evolve(c, weight=1.0))
         if final:
             self.held = blend_pose(self.held, final, self.policies)
+
+
+class _CheckedPolicy:
+    """A third-party blend policy behind the boundary: a result that is not an array shaped
+    like the channel, or holds a NaN, an infinity or a zero quaternion, is refused, reported once,
+    and the built-in ``priority`` blends that channel on this character for the rest of the run."""
+
+    def __init__(self, policy: BlendPolicy, scheduler: Scheduler):
+        self.policy, self.scheduler, self.stopped = policy, scheduler, False
+        self.name, self.description = policy.name, getattr(policy, "description", "")
+
+    def blend(self, base: np.ndarray, contributions: Sequence[Contribution], channel: Channel) -> np.ndarray:
+        if not self.stopped:
+            try:
+                result = self.policy.blend(base.copy(), contributions, channel)  # the held pose stays its own
+                problem = blend_problem(result, base, channel)
+            except Exception as error:  # a plugin's bug: the built-in takes over, the character goes on
+                problem = f"raised {error!r}"
+            if problem is None:
+                return np.asarray(result, dtype=float)
+            self.stopped = True
+            self.scheduler.failures.append(
+                f"blend policy '{self.name}' failed on channel {channel.value} and was replaced by 'priority' "
+                f"for this run: {problem}; from {owner_of(self.policy)}")
+        return _PRIORITY.blend(base, contributions, channel)
+
+
+_PRIORITY = PriorityOverride()
 
 
 class _Driven(Mapping):

@@ -1,21 +1,26 @@
 """Reading BML 1.0 safely into the :mod:`.model`, with located diagnostics.
 
-The XML is parsed with lxml without entity resolution, DTD loading or network access; a DOCTYPE
-that declares entities is refused, and so are files over :data:`MAX_BYTES` or nested deeper than
-libxml2's limit. Diagnostics have EMBRScript's form ``file:line:col: error|warning: [TYPE] message``
-with the source line; an *error* breaks the standard, a *warning* is valid BML not fully realizable.
-An undeclared namespace prefix is a located warning (the item is kept); XML that is not
-well-formed is ``PARSING_FAILURE`` and nothing runs.
+The XML is read by the kernel's safe reader (:mod:`embr_kernel.safe_xml`: no entity, DTD or network;
+a document declaring entities is refused). Diagnostics have EMBRScript's form
+``file:line:col: error|warning: [TYPE] message`` with the source line; an *error* breaks the
+standard, a *warning* is valid BML not fully realizable. An undeclared namespace prefix is a located
+warning (the item is kept); XML that is not well-formed is ``PARSING_FAILURE`` and nothing runs, and
+so is a document beyond one of the limits below (size, nesting, behaviours, speech syncs, attribute
+length). Numbers follow a plain grammar (ASCII digits, sign, point, exponent; :func:`plain_number`);
+a number out of its attribute's range is an error and the attribute is not used. Every scan is
+linear in the input.
 """
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping
 
 from lxml import etree
 
 from embr_kernel import description as d
+from embr_kernel import safe_xml
 from embr_kernel.errors import ScriptError, did_you_mean
 
 from . import inline, upgrade
@@ -23,13 +28,37 @@ from .extensions import ids
 from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, SYNCS, Behaviour, Block, Constraint, \
     Ref, SpeechSync
 
+#: Largest BML document read, in bytes.
 MAX_BYTES = 8 * 1024 * 1024
+#: Deepest element nesting in a BML document (BML needs a handful of levels).
+MAX_DEPTH = 32
+#: Most behaviours in one document (all its blocks together): the timing solver's feasibility check
+#: (Bellman–Ford) grows with the square of a chain's length; a chain of this many solves and compiles in
+#: well under 60 s (``benchmarks/bml.py``: 10,000 would take hours).
+MAX_BEHAVIOURS = 1_000
+#: Most ``<sync>`` marks in one speech (the same reason: ``benchmarks/bml.py``).
+MAX_SPEECH_SYNCS = 1_000
+#: Most sync references in one document's ``<constraint>`` elements.
+MAX_CONSTRAINT_SYNCS = 10_000
+#: Longest attribute value, in characters.
+MAX_ATTRIBUTE_CHARS = 64 * 1024
+#: Most attributes of one element (lxml looks each one up by a scan: k attributes cost k²).
+MAX_ATTRIBUTES = 64
+#: Most strokes of a repeated movement (``repetition``, a Greta ``REP.value``).
+MAX_REPETITION = 100
+#: Latest sync time and largest offset, in seconds (a day).
+MAX_SECONDS = 86_400.0
+#: Longest number, in characters.
+MAX_NUMBER_CHARS = 32
+#: Numeric attributes: (lowest, highest) allowed.
+NUMBERS = {"amount": (-1.0, 1.0), "repetition": (0.0, float(MAX_REPETITION)), "offsetAngle": (-360.0, 360.0),
+           **{f"{{{PROJECT}}}{quality}": (-1.0, 1.0) for quality in ("spc", "tmp", "pwr", "fld")}}
+#: A Greta ``<description type="gretabml">``'s numbers: (lowest, highest) allowed.
+GRETA_NUMBERS = {**{f"{quality}.value": (-1.0, 1.0) for quality in ("SPC", "TMP", "PWR", "FLD", "OPN", "TEN")},
+                 "REP.value": (0.0, float(MAX_REPETITION))}
 #: BMLA's scheduling attributes of <bml>: realized by :class:`~.realizer.BMLRealizer`.
 COMPOSING = tuple(f"{{{BMLA}}}{name}" for name in ("interrupt", "appendAfter", "chunkAfter", "onStart", "preplan"))
 _CORE = (BML, CORE_EXTENSIONS)
-_ENTITY = re.compile(rb"<!DOCTYPE[^\[>]*\[(.*?)\]\s*>", re.S)
-_NUMBER = re.compile(r"^[+-]?(\d+(\.\d*)?|\.\d+)$")
-_OFFSET = re.compile(r"^(?P<ref>.*?)\s*(?P<offset>[+-]\s*(\d+(\.\d*)?|\.\d+))$")
 _NAME = re.compile(r"^[\w.\-]+$")  # ids; older encodings use numbers too
 NO_ID = "?"  # the id of a <bml> without one (an error: a realizer refuses the block)
 _OLDER_COMPOSITION = re.compile(r"^\s*(APPEND|CHUNK)-AFTER\s*\(([^)]*)\)\s*$", re.I)
@@ -57,38 +86,53 @@ class Reader:
     """One file's reading: its lines (for columns and excerpts) and its diagnostics."""
 
     def __init__(self, text: str, source: str):
-        self.source, self.lines = source, text.splitlines()
+        self.source, self.text, self.lines = source, text, safe_xml.lines(text)
         self.diagnostics: list[d.Diagnostic] = []
         self.subject = ""  # the block (``block``) or behaviour (``block:behaviour``) being read
+        self.locator: safe_xml.Locator | None = None  # set once the document is parsed
+        self._original: dict = {}  # element → its line before an upgrade (None: not upgraded)
 
     def line(self, number: int) -> str:
         return self.lines[number - 1] if 0 < number <= len(self.lines) else ""
 
     def line_of(self, element) -> int:
-        return int(element.get(f"{{{PROJECT}}}line", element.sourceline))
+        original = self.original_line(element)
+        return element.sourceline if original is None else original
+
+    def original_line(self, element) -> int | None:
+        """An upgraded element's line in the file as written (None for an element read as written);
+        remembered, as looking an attribute up takes time in the element's attribute count."""
+        if element not in self._original:
+            written = element.get(f"{{{PROJECT}}}line")
+            self._original[element] = int(written) if written is not None else None
+        return self._original[element]
 
     def report(self, severity: str, kind: str, message: str, line: int, column: int = 1) -> None:
         self.diagnostics.append(d.Diagnostic(severity, d.Location(self.source, line, column),
-                                             f"[{kind}] {message}", self.line(line).strip(), subject=self.subject))
+                                             f"[{kind}] {message}", self.line(line), subject=self.subject))
+
+    def refuse(self, message: str, line: int, column: int = 1) -> ScriptError:
+        """The error that stops the reading: the document is refused as a whole."""
+        self.report("error", "PARSING_FAILURE", message, line, column)
+        return ScriptError(self.diagnostics)
 
     def column(self, element, attribute: str) -> tuple[int, int]:
         """(column, line) of ``attribute=`` in the element's start tag (the tag's own if not found)."""
-        name = attribute.split("}")[-1]
-        for offset in range(0, 6):
-            text = self.line(element.sourceline + offset)
-            found = re.search(rf"(?<![\w:.-]){re.escape(name)}\s*=", text) or \
-                re.search(rf"[\w.-]+:{re.escape(name)}\s*=", text)
-            if found:
-                return found.start() + 1, element.sourceline + offset
-        return 1, element.sourceline
+        original = self.original_line(element)  # an upgraded element: where it was written
+        if original is not None:
+            return 1, original
+        found = self.locator.attribute(element, attribute) if self.locator else None
+        if found is None:
+            found = (self.locator.tag(element) if self.locator else None) or (element.sourceline, 1)
+        return found[1], found[0]
 
     def at(self, element, attribute: str | None = None) -> d.Location:
-        original = element.get(f"{{{PROJECT}}}line")  # an upgraded element: where it was written
+        original = self.original_line(element)  # an upgraded element: where it was written
         if original is not None:
-            return d.Location(self.source, int(original), 1)
+            return d.Location(self.source, original, 1)
         if attribute is None:
-            text = self.line(element.sourceline)
-            return d.Location(self.source, element.sourceline, max(text.find("<") + 1, 1))
+            line, column = (self.locator.tag(element) if self.locator else None) or (element.sourceline, 1)
+            return d.Location(self.source, line, column)
         column, line = self.column(element, attribute)
         return d.Location(self.source, line, column)
 
@@ -97,7 +141,8 @@ def read(text: str, source: str, elements: Mapping[str, object] | None = None) -
     """Every ``<bml>`` block of ``text`` (one, or several under any root) and the diagnostics.
     ``elements``: the extension handlers, ``{"{namespace}tag": handler}`` (default: the built-in
     ones, :mod:`.extensions`): such elements are read as behaviours with sync references.
-    Raises :class:`ScriptError` when the XML is not well-formed (``PARSING_FAILURE``)."""
+    Raises :class:`ScriptError` when the XML is not well-formed or a limit is exceeded
+    (``PARSING_FAILURE``)."""
     from .extensions import handlers
     reader = Reader(text, source)
     reader.elements = handlers() if elements is None else elements
@@ -105,56 +150,89 @@ def read(text: str, source: str, elements: Mapping[str, object] | None = None) -
         try:
             text, notes = upgrade.upgrade(text, source)
         except ValueError as error:  # what the older encoding holds cannot be written as BML 1.0
-            reader.report("error", "PARSING_FAILURE", f"cannot upgrade this older BML: {error}", 1)
-            raise ScriptError(reader.diagnostics) from None
+            raise reader.refuse(f"cannot upgrade this older BML: {error}", 1) from None
         reader.diagnostics += notes
+    else:
+        text = None  # the original, whose positions the reader knows
     root = _parse_xml(text, reader)
     blocks = [root] if _local(root.tag) == "bml" else [e for e in root.iter() if _local(e.tag) == "bml"]
     if not blocks:
-        reader.report("error", "PARSING_FAILURE", f"no <bml> block (the root is <{_local(root.tag)}>)",
-                      root.sourceline)
-        raise ScriptError(reader.diagnostics)
+        raise reader.refuse(f"no <bml> block (the root is <{_local(root.tag)}>)", root.sourceline)
     foreign = [b for b in blocks if _namespace(b.tag) != BML]
     if foreign:
-        reader.report("error", "PARSING_FAILURE", f"this <bml> is not BML 1.0 (its namespace is "
-                      f"'{_namespace(foreign[0].tag) or 'none'}', not {BML}); the pre-1.0 dialects (SmartBody, "
-                      "Greta, EMBOTS) are not read yet", foreign[0].sourceline)
-        raise ScriptError(reader.diagnostics)
-    result = [_block(element, reader) for element in blocks]
+        raise reader.refuse(f"this <bml> is not BML 1.0 (its namespace is '{_namespace(foreign[0].tag) or 'none'}', "
+                            f"not {BML}); the pre-1.0 dialects (SmartBody, Greta, EMBOTS) are not read yet",
+                            foreign[0].sourceline)
+    _check_sizes(root, reader)
+    result, first = [], {}
+    for element in blocks:
+        block = _block(element, reader)
+        if block.id in first and block.id != NO_ID:
+            reader.subject = block.id
+            reader.report("error", "PARSING_FAILURE", f"block id '{block.id}' is used twice (first on line "
+                          f"{first[block.id]}): each block needs its own id", block.location.line, block.location.column)
+            reader.subject = ""
+        first.setdefault(block.id, block.location.line)
+        result.append(block)
     return result, reader.diagnostics
 
 
-def _parse_xml(text: str, reader: Reader):
-    data = text.encode("utf-8")
-    if len(data) > MAX_BYTES:
-        reader.report("error", "PARSING_FAILURE", f"the file is larger than {MAX_BYTES // (1024 * 1024)} MiB", 1)
-        raise ScriptError(reader.diagnostics)
-    subset = _ENTITY.search(data)
-    if subset and b"<!ENTITY" in subset.group(1):
-        line = data.count(b"\n", 0, subset.start(1) + subset.group(1).index(b"<!ENTITY")) + 1
-        reader.report("error", "PARSING_FAILURE", "the document declares entities (<!ENTITY …>): refused "
-                                                 "(entity expansion is a known attack: XXE, 'billion laughs')", line)
-        raise ScriptError(reader.diagnostics)
-    options = dict(resolve_entities=False, load_dtd=False, no_network=True, dtd_validation=False, huge_tree=False,
-                   remove_comments=True, remove_pis=True)
-    strict = etree.XMLParser(**options)
+def _parse_xml(upgraded: str | None, reader: Reader):
+    """The document's root (``upgraded``: the BML 1.0 text an older encoding became, else the reader's own)."""
     try:
-        return etree.fromstring(data, strict)
-    except etree.XMLSyntaxError as error:
-        problems = [p for p in strict.error_log if p.level_name in ("ERROR", "FATAL")]  # this parse's own
-        if not problems or any(p.domain_name != "NAMESPACE" for p in problems):
-            line, column = error.position if error.position else (1, 1)
-            reader.report("error", "PARSING_FAILURE", f"not well-formed XML: {error.msg}", line or 1, column or 1)
-            raise ScriptError(reader.diagnostics) from None
-    parser = etree.XMLParser(recover=True, **options)  # only undeclared prefixes: read on, and say where
-    root = etree.fromstring(data, parser)
-    for problem in parser.error_log:
-        if problem.domain_name == "NAMESPACE":
-            found = re.search(r"prefix (\S+) for (\S+) on", problem.message)
-            what = f"'{found.group(1)}:{found.group(2)}'" if found else problem.message
-            reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
-                          f"undeclared namespace prefix in {what}: kept, not realized", problem.line, problem.column)
-    return root
+        document = safe_xml.parse(reader.text if upgraded is None else upgraded, reader.source, max_bytes=MAX_BYTES,
+                                  max_depth=MAX_DEPTH, undeclared_prefixes=True)
+    except safe_xml.XMLError as error:
+        raise reader.refuse(error.reason, error.line or 1, error.column or 1) from None
+    if upgraded is None:
+        reader.locator = safe_xml.Locator(document.text, document.root)
+    for problem in document.undeclared_prefixes:
+        what = _undeclared(problem.message)
+        reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                      f"undeclared namespace prefix in {what}: kept, not realized", problem.line, problem.column)
+    return document.root
+
+
+def _undeclared(message: str) -> str:
+    """``'prefix:name'`` from libxml2's "Namespace prefix p on n is not defined" (a linear split)."""
+    words = message.split()
+    if len(words) >= 5 and words[0] == "Namespace" and words[1] == "prefix" and words[3] in ("on", "for"):
+        return f"'{words[2]}:{words[4]}'"
+    return message
+
+
+def _check_sizes(root, reader: Reader) -> None:
+    """Refuse a document beyond the limits on attributes, behaviours, speech syncs and constraints."""
+    behaviours = constraint_syncs = 0
+    for element in root.iter(etree.Element):
+        if len(element.attrib) > MAX_ATTRIBUTES:
+            line, column = reader.locator.tag(element) if reader.locator and reader.locator.tag(element) else \
+                (reader.line_of(element), 1)
+            raise reader.refuse(f"<{_local(element.tag)}> has {len(element.attrib):,} attributes: more than the "
+                                f"{MAX_ATTRIBUTES} of one element", line, column)
+        for name, value in element.attrib.items():
+            if len(value) > MAX_ATTRIBUTE_CHARS:
+                column, line = reader.column(element, name)
+                raise reader.refuse(f"attribute '{_pretty(name, element)}' is {len(value):,} characters long: more than "
+                                    f"the {MAX_ATTRIBUTE_CHARS:,} read", line, column)
+        tag, parent = _local(element.tag), element.getparent()
+        if parent is not None and _local(parent.tag) in ("bml", "required") and tag not in ("constraint", "required"):
+            behaviours += 1
+            if behaviours > MAX_BEHAVIOURS:
+                line, column = reader.at(element).line, reader.at(element).column
+                raise reader.refuse(f"more than {MAX_BEHAVIOURS:,} behaviours in one document", line, column)
+        elif tag == "text" and parent is not None and _local(parent.tag) == "speech":
+            marks = sum(1 for c in element if isinstance(c.tag, str) and _local(c.tag) == "sync")
+            if marks > MAX_SPEECH_SYNCS:
+                location = reader.at(parent)
+                raise reader.refuse(f"this speech has {marks:,} <sync> marks: more than the {MAX_SPEECH_SYNCS:,} "
+                                    "of one speech", location.line, location.column)
+        elif tag == "sync" and parent is not None and _local(parent.tag) in ("synchronize", "before", "after"):
+            constraint_syncs += 1
+            if constraint_syncs > MAX_CONSTRAINT_SYNCS:
+                location = reader.at(element)
+                raise reader.refuse(f"more than {MAX_CONSTRAINT_SYNCS:,} constraint syncs in one document",
+                                    location.line, location.column)
 
 
 def _local(tag) -> str:
@@ -296,6 +374,7 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
         elif name != "id":
             attributes[name] = value
             _enumerated(reader, element, kind, name, value)
+    _numbers(reader, element, attributes, NUMBERS)
     for needed in REQUIRED.get(kind, ()):
         if needed not in attributes:
             reader.report("error", "PARSING_FAILURE", f"<{kind} id=\"{behaviour_id}\"> needs the attribute {needed}",
@@ -308,6 +387,9 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
                                       **({"#text": _script_text(c, reader)} if _local(c.tag) == "description" else {})})
                      for c in element if isinstance(c.tag, str) and _local(c.tag) != "text")
     children = tuple((tag, a) for tag, a in children if a.get("#text") is not False)  # a broken script: reported
+    for (tag, values), child in zip(children, (c for c in element if isinstance(c.tag, str) and _local(c.tag) != "text")):
+        if tag == "description" and values.get("type") == "gretabml":
+            _numbers(reader, child, values, GRETA_NUMBERS)
     for child in element:
         if isinstance(child.tag, str) and _local(child.tag) in ("stance", "pose"):
             for attribute in ("type", "part"):
@@ -315,6 +397,20 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
                     _enumerated(reader, child, _local(child.tag), attribute, child.get(attribute))
     return Behaviour(kind, behaviour_id, attributes, refs, text, speech_syncs, children, required, reader.at(element),
                      tuple(syncs) if handler is not None else ())
+
+
+def _numbers(reader: Reader, element, values: dict, ranges: Mapping[str, tuple[float, float]]) -> None:
+    """Check the numeric ``values`` against their ``ranges``: a bad one is an error and is not used."""
+    for name, (low, high) in ranges.items():
+        if name not in values:
+            continue
+        number = plain_number(str(values[name]).strip())
+        if number is None or not low <= number <= high:
+            column, line = reader.column(element, name)
+            shown = _pretty(name, element) if name.startswith("{") else name
+            reader.report("error", "PARSING_FAILURE", f"{shown}=\"{str(values[name])[:40]}\": a number from {low:g} to "
+                          f"{high:g} is expected (ASCII digits, sign, point, exponent): not used", line, column)
+            del values[name]
 
 
 def _inline_errors(error, element, reader: Reader) -> None:
@@ -437,15 +533,22 @@ def parse_ref(value: str | None, reader: Reader, element, attribute: str) -> Ref
                       location.column)
         return None
     text = value.strip()
-    if _NUMBER.match(text):
-        return Ref(None, None, float(text), text=text, location=location)
-    offset, body = 0.0, text
-    found = _OFFSET.match(text)
-    if found and ":" in found.group("ref"):
-        body, offset = found.group("ref"), float(found.group("offset").replace(" ", ""))
+    seconds = plain_number(text, exponent=False)
+    if seconds is not None or _signed_digits(text):
+        if seconds is None or not 0.0 <= seconds <= MAX_SECONDS:
+            reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\": a time from 0 to {MAX_SECONDS:g} s "
+                          "is expected", location.line, location.column)
+            return None
+        return Ref(None, None, seconds, text=text, location=location)
+    body, offset = _split_offset(text)
+    if offset is not None and abs(offset) > MAX_SECONDS:
+        reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\": an offset of at most {MAX_SECONDS:g} s "
+                      "is expected", location.line, location.column)
+        return None
+    offset = offset or 0.0
     parts = [p.strip() for p in body.split(":")]
     occurrence, block = 1, None
-    if len(parts) >= 3 and parts[-1].isdigit():
+    if len(parts) >= 3 and _digits(parts[-1]) and len(parts[-1]) <= 9:
         occurrence, parts = int(parts[-1]), parts[:-1]
     if len(parts) == 3:
         block, parts = parts[0], parts[1:]
@@ -454,3 +557,42 @@ def parse_ref(value: str | None, reader: Reader, element, attribute: str) -> Ref
                       "[block:]behaviour:sync[:n][+-offset]", location.line, location.column)
         return None
     return Ref(parts[0], parts[1], offset, block, occurrence, text, location)
+
+
+def plain_number(text: str, exponent: bool = True) -> float | None:
+    """The finite number ``text`` writes in the plain grammar — ASCII digits, an optional sign, point
+    and (if ``exponent``) ``e`` exponent, at most :data:`MAX_NUMBER_CHARS` characters — else None.
+    Not Python's ``float`` grammar: no ``nan``, ``inf``, ``1_0`` or other scripts' digits."""
+    if not 0 < len(text) <= MAX_NUMBER_CHARS or not text.isascii():
+        return None
+    mantissa, mark, power = text.lower().partition("e")
+    if mark and not (exponent and _digits(power[1:] if power[:1] in ("+", "-") else power)):
+        return None
+    whole, _, fraction = (mantissa[1:] if mantissa[:1] in ("+", "-") else mantissa).partition(".")
+    if not (whole or fraction) or (whole and not _digits(whole)) or (fraction and not _digits(fraction)):
+        return None
+    value = float(text)
+    return value if math.isfinite(value) else None
+
+
+def _digits(text: str) -> bool:
+    return text.isascii() and text.isdigit()
+
+
+def _signed_digits(text: str) -> bool:
+    """Whether ``text`` is meant as a number (a sign or digit first, no ``:``): an error, not a reference."""
+    return text[:1] in ("+", "-", ".") or (text[:1].isdigit() and ":" not in text)
+
+
+def _split_offset(text: str) -> tuple[str, float | None]:
+    """``(reference, offset)`` of ``behaviour:sync ± seconds``, scanned from the end (linear); the offset
+    is None where there is none."""
+    number = text.rstrip("0123456789.")
+    digits = text[len(number):]
+    rest = number.rstrip()
+    if not digits or not rest or rest[-1] not in "+-" or plain_number(digits, exponent=False) is None:
+        return text, None
+    body = rest[:-1].rstrip()
+    if ":" not in body:
+        return text, None
+    return body, plain_number(digits, exponent=False) * (-1.0 if rest[-1] == "-" else 1.0)

@@ -50,6 +50,8 @@ GESTURE_WEIGHTS = {("start", "ready"): SOFT, ("ready", "strokeStart"): CHEAP, ("
 HOLDS = {("ready", "relax"), ("attackPeak", "relax"), ("start", "end")}
 CHEAP_PHASES = {("ready", "strokeStart"), ("strokeEnd", "relax")}
 SHORTEST = 0.5  # a motion phase lasts at least this fraction of its nominal time (hard)
+#: Most conflicts given up in one block (each costs a solve of the whole block); beyond, the block fails.
+MAX_CONFLICTS = 20
 
 
 @attrs.frozen
@@ -79,12 +81,12 @@ def var(behaviour: str, sync: str) -> str:
 def repetition(behaviour: Behaviour) -> int:
     """How many strokes: ``repetition``, else 1 plus a Greta description's ``REP.value`` extra ones."""
     greta = next((a for tag, a in behaviour.children if tag == "description" and a.get("type") == "gretabml"), {})
-    try:
-        if "repetition" in behaviour.attributes:
-            return max(int(float(behaviour.attributes["repetition"] or 1)), 1)
-        return 1 + max(int(round(float(greta.get("REP.value", 0) or 0))), 0)
-    except ValueError:
-        return 1
+    from .parser import MAX_REPETITION, plain_number
+    if "repetition" in behaviour.attributes:
+        count = plain_number(str(behaviour.attributes["repetition"] or 1).strip())
+        return min(max(int(count), 1), MAX_REPETITION) if count is not None else 1
+    extra = plain_number(str(greta.get("REP.value", 0) or 0).strip())
+    return 1 + min(max(int(round(extra)), 0), MAX_REPETITION - 1) if extra is not None else 1
 
 
 def period(behaviour: Behaviour, lexicon: Lexicon) -> float:
@@ -220,10 +222,11 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
         diagnostics.append(d.Diagnostic("error", where or d.Location(block.source, 0),
                                         f"[IMPOSSIBLE_TO_SCHEDULE] {message}", subject=f"{block.id}:{b.id}"))
 
+    conflicts = 0
     while True:  # drop what cannot be scheduled, then solve what is left
         active = [b for b in block.behaviours if b.id in syncs and b.id not in dropped]
         differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {}, periods, lexicon,
-                                      plain)
+                                      plain, diagnostics.append)
         if any(b.required and b.id in dropped for b in block.behaviours):
             failed = [b for b in block.behaviours if b.required and b.id in dropped]
             _report(diagnostics, block, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
@@ -235,6 +238,14 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
         try:
             times = solve(variables, differences, phases, [var(b.id, "start") for b in active])
         except Infeasible as conflict:
+            conflicts += 1
+            if conflicts > MAX_CONFLICTS:  # each one costs a solve of the whole block: bounded
+                located = [c for c in conflict.cycle if c.location] or list(conflict.cycle)
+                where = _location(max(located, key=lambda c: _order(c, block)), block)
+                diagnostics.append(d.Diagnostic("error", where, (
+                    f"[IMPOSSIBLE_TO_SCHEDULE] more than {MAX_CONFLICTS} timing conflicts in block '{block.id}': "
+                    "the block is refused"), subject=block.id))
+                raise BlockFailed(diagnostics) from None
             culprits = [c for c in conflict.cycle if c.owner is not None and not c.required]
             if not culprits:
                 for c in conflict.cycle:
@@ -259,8 +270,20 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     return Schedule(block, result, tuple(active), dropped, plans, tuple(differences), tuple(diagnostics))
 
 
-def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods, lexicon, plain):
+def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods, lexicon, plain, warn):
     differences: list[Difference] = []
+
+    def unresolved(constraint, ref: Ref) -> None:  # the constraint is given up, once, with a located warning
+        target = block.behaviour(ref.behaviour) if ref.behaviour else None
+        why = (f"no block '{ref.block}' is known (running or finished)" if ref.block is not None else
+               f"no behaviour '{ref.behaviour}' in block '{block.id}'" if target is None else
+               f"'{ref.behaviour}' is dropped" if ref.behaviour in dropped else
+               f"'{ref.behaviour}' makes fewer than {ref.occurrence} strokes" if ref.occurrence > 1 else
+               f"{target.kind} '{target.id}' has no sync '{ref.sync}'")
+        warn(d.Diagnostic("warning", ref.location or constraint.location or block.location or
+                                    d.Location(block.source, 0), f"[IMPOSSIBLE_TO_SCHEDULE] <{constraint.kind}> "
+                                    f"on '{ref}' is left out: {why}", subject=block.id))
+
     phases: list[Phase] = []
     known = {b.id: b for b in active}
     for b in active:
@@ -305,6 +328,8 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
         for ref in ([constraint.ref] if constraint.ref else []) + list(constraint.syncs):
             target = _resolve_sync(ref, known, syncs, other_blocks, periods)
             if target is None:
+                dropped[key] = f"'{ref}' cannot be resolved"
+                unresolved(constraint, ref)
                 points = None
                 break
             points.append(target)

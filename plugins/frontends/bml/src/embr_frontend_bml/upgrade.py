@@ -25,6 +25,7 @@ import re
 from lxml import etree
 
 from embr_kernel import description as d
+from embr_kernel import safe_xml
 from embr_kernel.errors import ScriptError
 
 from .model import BML, PROJECT
@@ -36,6 +37,9 @@ SIGN_ATTRIBUTES = {"handshape", "locationBodyArm", "distance", "srcContact", "ex
 RENAMED = {"stroke_start": "strokeStart", "stroke_end": "strokeEnd", "repeats": "repetition"}
 HEAD_LEXEMES = {"NOD", "SHAKE", "TILT", "TOSS"}
 LINE = f"{{{PROJECT}}}line"  # on an upgraded element: its line in the original file
+#: Deepest nesting of arrays and objects in a JSON BML document.
+MAX_JSON_DEPTH = 32
+_JSON_MARKS = re.compile(r'[\[\]{}"\\]')
 
 
 class Upgrade:
@@ -44,8 +48,14 @@ class Upgrade:
         self.diagnostics: list[d.Diagnostic] = []
 
     def note(self, line: int, message: str, kind: str = "UPGRADED") -> None:
-        text = self.lines[line - 1].strip() if 0 < line <= len(self.lines) else ""
+        text = self.lines[line - 1] if 0 < line <= len(self.lines) else ""
         self.diagnostics.append(d.Diagnostic("warning", d.Location(self.source, line), f"[{kind}] {message}", text))
+
+    def fail(self, line: int, column: int, message: str) -> ScriptError:
+        """The refusal of the document: one located ``PARSING_FAILURE`` (after the notes so far)."""
+        text = self.lines[line - 1] if 0 < line <= len(self.lines) else ""
+        return ScriptError(self.diagnostics + [d.Diagnostic("error", d.Location(self.source, line, column),
+                                                           f"[PARSING_FAILURE] {message}", text)])
 
 
 def needed(text: str) -> bool:
@@ -56,8 +66,7 @@ def needed(text: str) -> bool:
 
 def upgrade(text: str, source: str) -> tuple[str, list[d.Diagnostic]]:
     """BML 1.0 text for an older encoding, and a warning per construct upgraded or left out."""
-    lines = text.splitlines()
-    up = Upgrade(source, lines)
+    up = Upgrade(source, safe_xml.lines(text))
     if text.lstrip()[:1] in ("[", "{"):
         return _from_json(text, up), up.diagnostics
     root = _parse(text, up)
@@ -77,20 +86,19 @@ def upgrade(text: str, source: str) -> tuple[str, list[d.Diagnostic]]:
 
 
 def _parse(text: str, up: Upgrade):
-    data = text.encode("utf-8")
-    data = re.sub(rb"^<\?xml[^>]*\?>", b"", data.lstrip())  # the declared encoding is already decoded
-    parser = etree.XMLParser(recover=True, resolve_entities=False, load_dtd=False, no_network=True,
-                             remove_comments=True, remove_pis=True)
-    root = etree.fromstring(data, parser)
-    if root is None:
-        raise ScriptError([d.Diagnostic("error", d.Location(up.source, 1), "[PARSING_FAILURE] not XML")])
-    for problem in parser.error_log:
-        if problem.domain_name == "NAMESPACE":
-            found = re.search(r"prefix (\S+) for (\S+) on", problem.message)
-            what = f"{found.group(1)}:{found.group(2)}" if found else "an element"
-            up.note(problem.line, f"undeclared prefix in '{what}': no BML 1.0 equivalent, left out",
-                    "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
-    return root
+    """The older document's root, read by the kernel's safe reader like BML 1.0 (no recovery: broken
+    XML is a located error); undeclared prefixes are noted."""
+    from .parser import MAX_BYTES, MAX_DEPTH
+    try:
+        document = safe_xml.parse(text, up.source, max_bytes=MAX_BYTES, max_depth=MAX_DEPTH, undeclared_prefixes=True)
+    except safe_xml.XMLError as error:
+        raise up.fail(error.line or 1, error.column or 1, error.reason) from None
+    for problem in document.undeclared_prefixes:
+        words = problem.message.split()
+        what = f"{words[2]}:{words[4]}" if len(words) >= 5 and words[:2] == ["Namespace", "prefix"] else "an element"
+        up.note(problem.line, f"undeclared prefix in '{what}': no BML 1.0 equivalent, left out",
+                "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+    return document.root
 
 
 def _local(tag) -> str:
@@ -240,11 +248,17 @@ def _copy(element):
 
 
 def _from_json(text: str, up: Upgrade) -> str:
+    from .parser import MAX_BYTES
+    if len(text) > MAX_BYTES:
+        raise up.fail(1, 1, f"the document is {len(text):,} characters: more than the {MAX_BYTES:,} read")
+    deep = _too_deep(text)
+    if deep is not None:
+        line = text.count("\n", 0, deep) + 1
+        raise up.fail(line, deep - text.rfind("\n", 0, deep), f"JSON BML nested more than {MAX_JSON_DEPTH} deep")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as error:
-        raise ScriptError([d.Diagnostic("error", d.Location(up.source, error.lineno, error.colno),
-                                        f"[PARSING_FAILURE] JSON BML: {error.msg}")]) from None
+        raise up.fail(error.lineno, error.colno, f"JSON BML: {error.msg}") from None
     items = data if isinstance(data, list) else data.get("behaviours", data.get("bml", [data]))
     block = etree.Element(f"{{{BML}}}bml", nsmap={None: BML})
     block.set("id", "json1")
@@ -257,7 +271,8 @@ def _from_json(text: str, up: Upgrade) -> str:
             up.note(1, f"item {number}: type '{item['type']}' is not a behaviour name")
             continue
         element = etree.SubElement(block, f"{{{BML}}}{item['type']}")
-        element.set("id", str(item.get("id", f"j{number}")))
+        if not _set(element, "id", item.get("id", f"j{number}"), number, up):
+            element.set("id", f"j{number}")
         for name, value in item.items():
             if name in ("type", "id") or not re.fullmatch(r"[A-Za-z_][\w.-]*", str(name)):
                 continue
@@ -265,9 +280,43 @@ def _from_json(text: str, up: Upgrade) -> str:
                 up.note(1, f"item {number}: sign-language attribute '{name}' has no BML 1.0 equivalent",
                         "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
                 continue
-            element.set(name, str(value))
+            _set(element, name, value, number, up)
         if item["type"] == "gesture" and "lexeme" not in item:
             element.set("lexeme", "BEAT")
             up.note(1, f"item {number}: a gesture without a lexeme (a sign) is shown as a BEAT",
                     "CANNOT_CREATE_BEHAVIOR")
     return etree.tostring(block, encoding="unicode")
+
+
+def _set(element, name: str, value, number: int, up: Upgrade) -> bool:
+    """Set a JSON item's attribute; one that XML cannot hold (control characters) is noted and left out."""
+    try:
+        element.set(name, str(value))
+        return True
+    except ValueError:
+        up.note(1, f"item {number}: '{name}' holds characters XML cannot: left out", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+        return False
+
+
+def _too_deep(text: str) -> int | None:
+    """The offset where JSON ``text`` nests arrays and objects deeper than :data:`MAX_JSON_DEPTH`, else
+    None: one pass over its brackets, quotes and backslashes (strings skipped), no recursion."""
+    depth, quoted, skip = 0, False, -1
+    for found in _JSON_MARKS.finditer(text):
+        at, mark = found.start(), found.group()
+        if at < skip:
+            continue
+        if quoted:
+            if mark == "\\":
+                skip = at + 2  # the escaped character
+            elif mark == '"':
+                quoted = False
+        elif mark == '"':
+            quoted = True
+        elif mark in "[{":
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                return at
+        elif mark in "]}":
+            depth -= 1
+    return None

@@ -14,13 +14,15 @@ from pathlib import Path
 import click
 
 import embr_kernel as embr
+from embr_kernel.description import MAX_ERRORS
 
 from .formatter import format_script
 from .parser import Accepted, IncrementalParser, Rejected, parse
 
 __all__ = ["Accepted", "EmbrScript", "IncrementalParser", "Rejected", "format_script", "parse"]
 
-_CLAIM = re.compile(r"^\s*(BEGIN\s+(K_POSE_SEQUENCE|NUCLEUS)\b|TIME_RESET\b)", re.MULTILINE)
+#: A top-level element at a line's start (CR, LF and CRLF all end lines).
+_CLAIM = re.compile(r"(?:^|\r)[ \t]*(BEGIN\s+(K_POSE_SEQUENCE|NUCLEUS)\b|TIME_RESET\b)", re.MULTILINE)
 
 
 class EmbrScript:
@@ -33,8 +35,9 @@ class EmbrScript:
         head = text[:200_000]
         return not head.lstrip("\ufeff \t\r\n").startswith("<") and _CLAIM.search(head) is not None
 
-    def parse(self, text: str, source: str):
-        return parse(text, source)
+    def parse(self, text: str, source: str, max_errors: int = MAX_ERRORS):
+        """``max_errors``: the most diagnostics reported (``embr check --max-errors``)."""
+        return parse(text, source, max_errors)
 
     def format(self, script) -> str:
         return format_script(script)
@@ -52,10 +55,13 @@ def register_commands(cli):
     @click.option("-o", "--output", type=click.Path(path_type=Path), help="Write here instead of printing.")
     def fmt(path, output):
         """Print an EMBRScript file in canonical form (errors: nothing printed, exit 1)."""
+        from embr_kernel import files
         from embr_kernel.default_plugins.script_commands import read_text
+        if output:
+            files.check_output(output)
         text, _ = read_text(path)
         canonical = format_script(parse(text, str(path)))
         if output:
-            output.write_text(canonical)
+            files.write_text(output, canonical)
         else:
             click.echo(canonical, nl=False)

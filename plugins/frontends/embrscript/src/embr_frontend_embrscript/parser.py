@@ -8,17 +8,50 @@ the original accepted in real scripts but is dubious is accepted with a warning.
 :class:`IncrementalParser` reads a script in chunks (as it arrives over a network): each top-level
 element takes effect at its ``END`` (``TIME_RESET`` at once), and an error inside one rejects that
 element whole.
+
+Reading is bounded by the input: numbers follow the language's grammar (not Python's), every time
+lies within :data:`MAX_TIME_MS`, and the limits below (nesting, line length, size, diagnostics kept)
+are each a located error, so work and memory stay linear in the text whatever it holds.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import re
 from collections.abc import Iterable
 
 import attrs
 
 from embr_kernel import description as d
 from embr_kernel.errors import ScriptError
+
+#: The latest time a script may name, in ms (24 h): every TIME_POINT, HOLD, START (absolute or
+#: ``+`` relative), FADE_IN and FADE_OUT lies in 0 .. MAX_TIME_MS.
+MAX_TIME_MS = 86_400_000
+#: The range of a TIME_WARP's σ: beyond it the profile is as steep as the warp allows (and 1/σ
+#: stays finite).
+WARP_SIGMA = (0.001, 1000.0)
+#: The range of a NUCLEUS id (the original's C ``int``).
+NUCLEUS_IDS = (-2**31, 2**31 - 1)
+#: The most characters a number may have (sign, digits, point, exponent).
+MAX_NUMBER_CHARS = 64
+#: The deepest nesting of BEGIN … END read (the language needs 3); deeper content is skipped.
+MAX_DEPTH = 16
+#: The longest line read, in characters; a longer one is skipped.
+MAX_LINE_CHARS = 1_000_000
+#: The most characters of one submission: a whole script given to :func:`parse`, or one top-level
+#: element read by :class:`IncrementalParser` (64 Mi).
+MAX_SCRIPT_CHARS = 64 * 2**20
+
+#: A number as the language writes it: ASCII digits, an optional sign, point and exponent
+#: (not Python's float: no ``1_0``, other scripts' digits, ``nan`` or ``inf``).
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_INTEGER = re.compile(r"[+-]?[0-9]+")
+#: CRLF, CR and LF all end a line.
+_LINE_END = re.compile(r"\r\n|\r|\n")
+#: How much of a whole script :func:`parse` feeds at a time (bounds what one feed holds).
+_CHUNK = 1 << 20
 
 CONSTRAINTS = {
     "POSITION_CONSTRAINT": ("BODY_GROUP", "JOINT", "TARGET", "OFFSET", "FEEDBACK_ID"),
@@ -72,6 +105,8 @@ class Accepted:
 
     item: d.Item
     warnings: tuple[d.Diagnostic, ...] = ()
+    #: warnings found but not kept (over the parser's ``max_errors``)
+    omitted: int = 0
 
 
 @attrs.frozen
@@ -80,47 +115,107 @@ class Rejected:
 
     diagnostics: tuple[d.Diagnostic, ...]
     location: d.Location
+    #: diagnostics found but not kept (over the parser's ``max_errors``)
+    omitted: int = 0
 
 
 class IncrementalParser:
-    """Feed text in any chunks; get what took effect or was rejected, element by element."""
+    """Feed text in any chunks; get what took effect or was rejected, element by element.
 
-    def __init__(self, source: str = "<script>"):
+    At most ``max_errors`` diagnostics are kept for each top-level element (or, with
+    ``per_element=False``, over the whole input, as :func:`parse` reads a file); the rest are
+    counted: in their event's ``omitted``, in ``omitted`` over the whole input, and
+    ``first_omitted`` is where the first one left out lies."""
+
+    def __init__(self, source: str = "<script>", max_errors: int = d.MAX_ERRORS, per_element: bool = True):
+        if max_errors < 1:
+            raise ValueError(f"max_errors must be at least 1, got {max_errors}")
         self.source = source
+        self.max_errors = max_errors
+        self.per_element = per_element
         self.line = 0
-        self._pending = ""
+        self.omitted = 0
+        self.first_omitted: d.Location | None = None
+        self._partial: list[str] = []  # the pieces of a line not ended yet
+        self._partial_chars = 0
+        self._carriage = False  # the last chunk ended with a CR
+        self._overlong = False  # the rest of an over-long line is being dropped
+        self._skipping = 0  # BEGINs still open in content that is skipped (too deep, too large)
+        self._stray: d.Location | None = None  # the first error outside any element on this line
+        self._chars = 0  # characters of the top-level element now open
         self._stack: list[_Open] = []
         self._diagnostics: list[d.Diagnostic] = []  # for the element now open at top level
+        self._errors = 0  # errors found in it, kept or not
+        self._omitted = 0  # diagnostics found in it but not kept
+        self._kept = 0  # diagnostics kept towards max_errors
+        self._nuclei: dict[int, d.Location] = {}  # NUCLEUS ids defined since the last TIME_RESET
         self._events: list = []
 
     # -- input ----------------------------------------------------------------------------------
     def feed(self, text: str) -> list:
-        if self.line == 0 and not self._pending and text.startswith("\ufeff"):
+        if not text:
+            return []
+        if self.line == 0 and not self._partial and not self._overlong and text.startswith("\ufeff"):
             text = text[1:]
-        lines = (self._pending + text).split("\n")
-        self._pending = lines.pop()
+        if self._carriage:  # a CR that ended the last chunk: a line end, with or without its LF
+            text = "\r" + text
+        self._carriage = text.endswith("\r")
+        lines = _LINE_END.split(text[:-1] if self._carriage else text)
+        tail = lines.pop()
+        if lines:  # the first piece ends the line begun in earlier chunks
+            lines[0] = "".join(self._partial) + lines[0]
+            self._partial, self._partial_chars = [], 0
         for raw in lines:
-            self._line(raw)
+            if self._overlong:  # the end of a line already reported as too long
+                self._overlong = False
+                self.line += 1
+            else:
+                self._line(raw)
+        if not self._overlong:  # pieces of a line are joined once, at its end: linear in any chunking
+            self._partial.append(tail)
+            self._partial_chars += len(tail)
+            if self._partial_chars > MAX_LINE_CHARS:
+                self._too_long(self.line + 1)
+                self._overlong, self._partial, self._partial_chars = True, [], 0
         events, self._events = self._events, []
         return events
 
     def finish(self) -> list:
         """The end of input: the last line, and an error for elements left open."""
-        if self._pending:
-            self._line(self._pending)
-            self._pending = ""
+        if self._overlong:
+            self._overlong = False
+            self.line += 1
+        elif self._partial_chars or self._carriage:
+            self._line("".join(self._partial))
+        self._partial, self._partial_chars, self._carriage = [], 0, False
         while self._stack:
             element = self._stack[-1]
-            self._error(element.location, element.text, f"BEGIN {element.name} is never closed (expected END)")
+            self._error(element.location, element.text,
+                        f"BEGIN {element.name.lstrip('?')} is never closed (expected END)")
             self._stack.pop()
             if not self._stack:
                 self._flush_rejected(element.location)
+        self._skipping = 0
         events, self._events = self._events, []
         return events
 
     # -- lines ------------------------------------------------------------------------------------
     def _line(self, raw: str) -> None:
+        """Read one line; what it holds outside any element with errors is rejected as one."""
+        self._read(raw)
+        if self._stray is not None:
+            self._flush_strays()
+
+    def _read(self, raw: str) -> None:
         self.line += 1
+        if len(raw) > MAX_LINE_CHARS:
+            self._too_long(self.line)
+            return
+        if self._stack:
+            self._chars += len(raw) + 1
+            if self._chars > MAX_SCRIPT_CHARS:
+                self._too_large()
+                return
         hash_at = raw.find("#")
         code = raw if hash_at < 0 else raw[:hash_at]
         tokens = code.split()
@@ -134,7 +229,15 @@ class IncrementalParser:
             position = code.find(token, position)
             column = position + 1
             position += len(token)
-            if token == "BEGIN":
+            if self._skipping:
+                if token == "BEGIN":
+                    self._skipping += 1
+                    i += 1  # its name
+                    if i < count:
+                        position = code.find(tokens[i], position) + len(tokens[i])
+                elif token == "END":
+                    self._skipping -= 1
+            elif token == "BEGIN":
                 if i + 1 >= count:
                     self._error(self._at(column), raw, "BEGIN needs the element's name on the same line")
                     self._fail_top()
@@ -161,30 +264,54 @@ class IncrementalParser:
     def _at(self, column: int) -> d.Location:
         return d.Location(self.source, self.line, column)
 
+    def _too_long(self, line: int) -> None:
+        """Line ``line`` is longer than MAX_LINE_CHARS: reported, not read."""
+        self._error(d.Location(self.source, line, MAX_LINE_CHARS + 1), "",
+                    f"line longer than {MAX_LINE_CHARS:,} characters (MAX_LINE_CHARS); it is not read")
+        self._fail_top()
+        self._flush_strays()
+
+    def _too_large(self) -> None:
+        """The open top-level element holds more than MAX_SCRIPT_CHARS: rejected now, the rest
+        of it skipped."""
+        element = self._stack[0]
+        self._error(self._at(1), "", f"BEGIN {element.name} at line {element.location.line} holds more than "
+                                     f"{MAX_SCRIPT_CHARS:,} characters (MAX_SCRIPT_CHARS); it is rejected")
+        self._skipping += len(self._stack)
+        self._stack.clear()
+        self._flush_rejected(element.location)
+
     # -- structure --------------------------------------------------------------------------------
     def _begin(self, name: str, location: d.Location, raw: str, name_column: int) -> None:
+        if not self._stack:
+            self._flush_strays()  # errors before it on its line are not its own
         parent = self._stack[-1].name if self._stack else None
+        name_location = d.Location(self.source, self.line, name_column)
+        if len(self._stack) >= MAX_DEPTH:
+            self._error(name_location, raw, f"BEGIN {name} nests deeper than {MAX_DEPTH} levels (MAX_DEPTH; "
+                                            "an END missing before it?); what it holds is skipped")
+            self._fail_top()
+            self._skipping = 1
+            return
         if name not in PARENTS:
-            self._error(d.Location(self.source, self.line, name_column), raw,
-                        f"unknown element '{name}' (expected {_expected_children(parent)})")
+            self._error(name_location, raw, f"unknown element '{name}' (expected {_expected_children(parent)})")
             self._fail_top()
             self._stack.append(_Open("?" + name, location, raw, failed=True))  # its END closes it, not the parent
             return
         if PARENTS[name] != parent:
             where = f"inside {parent}" if parent else "at top level"
-            self._error(d.Location(self.source, self.line, name_column), raw,
-                        f"{name} cannot stand {where} (expected {_expected_children(parent)})")
+            self._error(name_location, raw, f"{name} cannot stand {where} (expected {_expected_children(parent)})")
             self._fail_top()
             self._stack.append(_Open(name, location, raw, failed=True))
             return
         if not self._stack:
-            self._diagnostics = []
+            self._chars = len(raw) + 1
         self._stack.append(_Open(name, location, raw))
 
     def _end(self, location: d.Location, raw: str) -> None:
         if not self._stack:
             self._error(location, raw, "END without a matching BEGIN")
-            self._flush_rejected(location)
+            self._fail_top(location)
             return
         element = self._stack.pop()
         node = None
@@ -198,31 +325,35 @@ class IncrementalParser:
                 parent.children.append(node)
             parent.messages.extend(element.messages)
             return
-        if node is None or any(x.severity == "error" for x in self._diagnostics):
+        if node is None or self._errors:
             self._flush_rejected(element.location)
-        else:
-            warnings = tuple(self._diagnostics)
-            self._events.append(Accepted(node, warnings))
-            self._events.extend(Accepted(m) for m in element.messages)
-        self._diagnostics = []
+            return
+        if isinstance(node, d.Nucleus):
+            self._nuclei.setdefault(node.id, node.location)
+        self._events.append(Accepted(node, tuple(self._diagnostics), self._omitted))
+        self._events.extend(Accepted(m) for m in element.messages)
+        self._reset_reports()
 
     def _time_reset(self, location: d.Location, raw: str) -> None:
         if self._stack:
             self._error(location, raw, f"TIME_RESET inside {self._stack[-1].name}; put it between elements")
             self._fail_top()
             return
+        self._nuclei.clear()
+        self._flush_strays()
         self._events.append(Accepted(d.TimeReset(location=location)))
 
     def _parameter(self, key: str, value: str, location: d.Location, raw: str, value_column: int) -> None:
         if not self._stack:
             if key == "FEEDBACK_MESSAGE":
+                self._flush_strays()
                 self._events.append(Accepted(d.FeedbackMessage(value, location=location)))
             elif key in ALL_KEYS:
                 self._error(location, raw, f"{key} outside an element (it belongs in {HOME[key]})")
-                self._flush_rejected(location)
+                self._fail_top(location)
             else:
                 self._error(location, raw, f"unknown keyword '{key}'")
-                self._flush_rejected(location)
+                self._fail_top(location)
             return
         element = self._stack[-1]
         if element.name.startswith("?"):
@@ -243,8 +374,21 @@ class IncrementalParser:
         element.params[key] = (value, location, raw, value_column)
 
     # -- reporting --------------------------------------------------------------------------------
+    def _report(self, severity: str, location: d.Location, raw: str, message: str) -> None:
+        """Keep a diagnostic, or count it once the element holds ``max_errors``."""
+        if severity == "error":
+            self._errors += 1
+        if self._kept < self.max_errors:
+            self._diagnostics.append(d.Diagnostic(severity, location, message, raw))
+            self._kept += 1
+            return
+        self._omitted += 1
+        self.omitted += 1
+        if self.first_omitted is None:
+            self.first_omitted = location
+
     def _error(self, location: d.Location, raw: str, message: str) -> None:
-        self._diagnostics.append(d.Diagnostic("error", location, message, raw))
+        self._report("error", location, raw, message)
 
     def _fail(self, element: _Open, location: d.Location, raw: str, message: str) -> None:
         """An error that makes ``element`` yield nothing."""
@@ -252,18 +396,29 @@ class IncrementalParser:
         element.failed = True
 
     def _warning(self, location: d.Location, raw: str, message: str) -> None:
-        self._diagnostics.append(d.Diagnostic("warning", location, message, raw))
+        self._report("warning", location, raw, message)
 
-    def _fail_top(self) -> None:
+    def _fail_top(self, location: d.Location | None = None) -> None:
+        """The element open fails; outside any element, the line's strays are rejected."""
         if self._stack:
             self._stack[-1].failed = True
-        else:
-            self._flush_rejected(self._at(1))
+        elif self._stray is None:
+            self._stray = location or self._at(1)
+
+    def _flush_strays(self) -> None:
+        if self._stray is not None:
+            self._flush_rejected(self._stray)
+            self._stray = None
 
     def _flush_rejected(self, location: d.Location) -> None:
-        if self._diagnostics:
-            self._events.append(Rejected(tuple(self._diagnostics), location))
-        self._diagnostics = []
+        if self._diagnostics or self._omitted:
+            self._events.append(Rejected(tuple(self._diagnostics), location, self._omitted))
+        self._reset_reports()
+
+    def _reset_reports(self) -> None:
+        self._diagnostics, self._errors, self._omitted = [], 0, 0
+        if self.per_element:
+            self._kept = 0
 
     # -- values -----------------------------------------------------------------------------------
     def _value(self, element: _Open, key: str):
@@ -271,30 +426,40 @@ class IncrementalParser:
         return value, d.Location(self.source, location.line, column), raw
 
     def number(self, element: _Open, key: str, default=None, minimum: float | None = None):
+        """``key``'s value as a number of the language (finite, >= ``minimum`` where given), or
+        ``default`` if absent or wrong (an error then)."""
         if key not in element.params:
             return default
         text, location, raw = self._value(element, key)
-        try:
-            number = float(text)
-        except ValueError:
-            number = math.nan
-        if not math.isfinite(number):
-            self._fail(element, location, raw, f"{key}: expected a number, got '{text}'")
+        number = _number(text)
+        if number is None:
+            self._fail(element, location, raw, _not_a_number(key, text))
             return default
         if minimum is not None and number < minimum:
             self._fail(element, location, raw, f"{key} must be >= {minimum:g}, got {text}")
             return default
         return number
 
+    def duration(self, element: _Open, key: str) -> float:
+        """A HOLD or fade: milliseconds in 0 .. MAX_TIME_MS (0 if absent or wrong)."""
+        number = self.number(element, key, 0.0, minimum=0)
+        if number > MAX_TIME_MS:
+            text, location, raw = self._value(element, key)
+            self._fail(element, location, raw, _too_late(key, text))
+            return 0.0
+        return number
+
     def integer(self, element: _Open, key: str, default=None):
+        """``key``'s value as a whole number within :data:`NUCLEUS_IDS` (the language's ids)."""
         if key not in element.params:
             return default
         text, location, raw = self._value(element, key)
-        try:
+        low, high = NUCLEUS_IDS
+        if len(text) <= MAX_NUMBER_CHARS and _INTEGER.fullmatch(text) and low <= int(text) <= high:
             return int(text)
-        except ValueError:
-            self._fail(element, location, raw, f"{key}: expected a whole number, got '{text}'")
-            return default
+        self._fail(element, location, raw, f"{key}: expected a whole number from {low} to {high}, "
+                                           f"got '{_shown(text)}'")
+        return default
 
     def _missing(self, element: _Open, key: str, required: bool) -> bool:
         """Whether ``key`` is absent (an error if it is ``required``)."""
@@ -317,13 +482,10 @@ class IncrementalParser:
         if self._missing(element, key, required):
             return None
         text, location, raw = self._value(element, key)
-        parts = text.split(";")
-        try:
-            values = [float(p) for p in parts]
-        except ValueError:
-            values = []
-        if not values or len(values) > 3 or not all(math.isfinite(v) for v in values):
-            self._fail(element, location, raw, f"{key}: expected x;y;z, got '{text}'")
+        parts = text.split(";", 3)
+        values = [_number(p) for p in parts] if len(parts) <= 3 else []
+        if not values or None in values:
+            self._fail(element, location, raw, f"{key}: expected x;y;z, got '{_shown(text)}'")
             return None
         if len(values) < 3:
             read = tuple(values + [values[-1]] * (3 - len(values)))
@@ -337,15 +499,23 @@ class IncrementalParser:
             if required:
                 self._warning(element.location, element.text, f"{element.name} without {key}: 0 assumed")
             return d.TimePoint(0.0, False)
+        relative, number = self.milliseconds(element, key, "+N or N")
+        return d.TimePoint(0.0 if number is None else number, relative)
+
+    def milliseconds(self, element: _Open, key: str, forms: str) -> tuple[bool, float | None]:
+        """A time ``+N`` or ``N``: whether it is relative, and its milliseconds (None, with an
+        error, unless a number of the language in 0 .. MAX_TIME_MS)."""
         text, location, raw = self._value(element, key)
         relative = text.startswith("+")
-        try:
-            number = float(text[1:] if relative else text)
-        except ValueError:
-            number = math.nan
-        if not math.isfinite(number) or number < 0:
-            self._fail(element, location, raw, f"{key}: expected +N or N (milliseconds, >= 0), got '{text}'")
-        return d.TimePoint(number if math.isfinite(number) else 0.0, relative)
+        body = text[1:] if relative else text
+        number = None if relative and body[:1] in ("+", "-") else _number(body)
+        if number is None or number < 0:
+            self._fail(element, location, raw, f"{key}: expected {forms} (milliseconds, >= 0), got '{_shown(text)}'")
+            return relative, None
+        if number > MAX_TIME_MS:
+            self._fail(element, location, raw, _too_late(key, text))
+            return relative, None
+        return relative, number
 
     def ignore(self, element: _Open, used: Iterable[str]) -> None:
         """Warn about parameters this element's kind does not use (the original ignored them)."""
@@ -354,10 +524,34 @@ class IncrementalParser:
             self._warning(location, raw, f"{key} has no effect in {element.name}; ignored")
 
 
+def _number(text: str) -> float | None:
+    """A number as the language writes it, if finite; None otherwise."""
+    if len(text) > MAX_NUMBER_CHARS or not _NUMBER.fullmatch(text):
+        return None
+    number = float(text)
+    return number if math.isfinite(number) else None
+
+
+def _not_a_number(key: str, text: str) -> str:
+    if len(text) > MAX_NUMBER_CHARS:
+        return f"{key}: a number has at most {MAX_NUMBER_CHARS} characters (MAX_NUMBER_CHARS), got {len(text):,}"
+    return f"{key}: expected a number, got '{text}'"
+
+
+def _too_late(key: str, text: str) -> str:
+    return f"{key}: at most {MAX_TIME_MS} ms (24 h: MAX_TIME_MS), got '{_shown(text)}'"
+
+
+def _shown(text: str) -> str:
+    """A value as an error quotes it: cut to 40 characters (it may be a whole megabyte)."""
+    return text if len(text) <= 40 else text[:40] + "…"
+
+
 def _vector_text(v) -> str:
     return ";".join(f"{x:g}" for x in v)
 
 
+@functools.cache
 def _expected_children(parent: str | None) -> str:
     names = [name for name, p in PARENTS.items() if p == parent]
     return ", ".join(f"BEGIN {n}" for n in names) if names else "END"
@@ -369,18 +563,11 @@ def _sequence(p: IncrementalParser, e: _Open):
     character = p.name(e, "CHARACTER")
     start = d.Start("absolute", 0.0)
     if "START" in e.params:
-        text, location, raw = p._value(e, "START")
-        if text == "asap":
+        if p._value(e, "START")[0] == "asap":
             start = d.Start("asap", 0.0)
         else:
-            relative = text.startswith("+")
-            try:
-                value = float(text[1:] if relative else text)
-            except ValueError:
-                value = math.nan
-            if not math.isfinite(value) or value < 0:
-                p._fail(e, location, raw, f"START: expected asap, +N or N (milliseconds, >= 0), got '{text}'")
-            else:
+            relative, value = p.milliseconds(e, "START", "asap, +N or N")
+            if value is not None:
                 start = d.Start("relative" if relative else "absolute", value)
     warp = _time_warp(p, e)
     interpolation = None
@@ -389,8 +576,8 @@ def _sequence(p: IncrementalParser, e: _Open):
         if text not in INTERPOLATIONS:
             p._fail(e, location, raw, f"INTERPOLATION: expected {', '.join(INTERPOLATIONS)}, got '{text}'")
         interpolation = text
-    fade_in = p.number(e, "FADE_IN", 0.0, minimum=0)
-    fade_out = p.number(e, "FADE_OUT", 0.0, minimum=0)
+    fade_in = p.duration(e, "FADE_IN")
+    fade_out = p.duration(e, "FADE_OUT")
     if not e.children and not e.failed:
         p._warning(e.location, e.text, "K_POSE_SEQUENCE without K_POSE or ANIMATION does nothing")
     if e.failed:
@@ -405,12 +592,11 @@ def _time_warp(p: IncrementalParser, e: _Open) -> d.TimeWarp | None:
         return None
     text, location, raw = p._value(e, "TIME_WARP")
     profile, _, number = text.partition(";")
-    try:
-        value = float(number) if number else 1.0
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value) or (profile in WARP_PROFILES and value <= 0):
-        p._fail(e, location, raw, f"TIME_WARP: expected EXP;σ or TAN;σ with σ > 0, got '{text}'")
+    value = _number(number) if number else 1.0
+    low, high = WARP_SIGMA
+    if value is None or not low <= value <= high:
+        p._fail(e, location, raw, f"TIME_WARP: expected EXP;σ or TAN;σ with σ from {low:g} to {high:g}, "
+                                  f"got '{_shown(text)}'")
         return None
     if profile not in WARP_PROFILES:
         p._warning(location, raw, f"TIME_WARP profile '{profile}' is neither EXP nor TAN: no warp, as the original")
@@ -419,7 +605,7 @@ def _time_warp(p: IncrementalParser, e: _Open) -> d.TimeWarp | None:
 
 def _key_pose(p: IncrementalParser, e: _Open):
     time_point = p.time(e, "TIME_POINT", required=True)
-    hold = p.number(e, "HOLD", 0.0, minimum=0)
+    hold = p.duration(e, "HOLD")
     nucleus = p.integer(e, "NUCLEUS")
     if e.failed:
         return None
@@ -428,7 +614,7 @@ def _key_pose(p: IncrementalParser, e: _Open):
 
 def _animation(p: IncrementalParser, e: _Open):
     time_point = p.time(e, "TIME_POINT", required=True)
-    hold = p.number(e, "HOLD", 0.0, minimum=0)
+    hold = p.duration(e, "HOLD")
     clip = p.name(e, "ANIMATION_CLIP")
     group = p.name(e, "BODY_GROUP")
     if e.failed:
@@ -440,6 +626,10 @@ def _nucleus(p: IncrementalParser, e: _Open):
     identifier = p.integer(e, "NUCLEUS_ID")
     if identifier is None and "NUCLEUS_ID" not in e.params:
         p._fail(e, e.location, e.text, "NUCLEUS needs NUCLEUS_ID")
+    elif identifier in p._nuclei:  # the engine lets a redefinition replace it, for what follows
+        _, location, raw = p._value(e, "NUCLEUS_ID")
+        p._warning(location, raw, f"NUCLEUS_ID:{identifier} is already defined (at {p._nuclei[identifier]}); "
+                                  "this definition replaces it for what follows")
     values = {}
     for key, field in (("SPATIAL_EXT", "spatial"), ("TEMPORAL_EXT", "temporal"), ("POWER", "power"),
                        ("FLUIDITY", "fluidity")):
@@ -585,19 +775,42 @@ _BUILDERS = {
 }
 
 
-def parse(text: str, source: str = "<script>") -> d.Script:
+def parse(text: str, source: str = "<script>", max_errors: int = d.MAX_ERRORS) -> d.Script:
     """The description of a whole script; raises :class:`~embr_kernel.errors.ScriptError`
-    with every diagnostic if any error is found."""
-    parser = IncrementalParser(source)
-    events = parser.feed(text) + parser.finish()
-    items, diagnostics = [], []
-    for event in events:
+    with its diagnostics if any error is found. At most ``max_errors`` diagnostics are kept, then
+    one says how many more there were."""
+    if len(text) > MAX_SCRIPT_CHARS:
+        raise ScriptError([d.Diagnostic("error", _location_of(text, MAX_SCRIPT_CHARS, source),
+                                        f"the script holds {len(text):,} characters; one submission may hold "
+                                        f"at most {MAX_SCRIPT_CHARS:,} (MAX_SCRIPT_CHARS)")])
+    parser = IncrementalParser(source, max_errors, per_element=False)
+    items, diagnostics, rejected = [], [], False
+    for event in _events(parser, text):
         if isinstance(event, Accepted):
             items.append(event.item)
-            diagnostics.extend(event.warnings)
+            diagnostics += event.warnings
         else:
-            diagnostics.extend(event.diagnostics)
+            diagnostics += event.diagnostics
+            rejected = True
     diagnostics.sort(key=lambda x: (x.location.line, x.location.column))
-    if any(x.severity == "error" for x in diagnostics):
+    if parser.omitted:
+        diagnostics.append(d.omitted(parser.omitted, max_errors, parser.first_omitted,
+                                     "error" if rejected else "warning"))
+    if rejected:
         raise ScriptError(diagnostics)
     return d.Script(tuple(items), source, tuple(diagnostics))
+
+
+def _events(parser: IncrementalParser, text: str):
+    """Every event of ``text`` read whole, fed a chunk at a time so that no more than one
+    chunk's events are held."""
+    for at in range(0, len(text), _CHUNK):
+        yield from parser.feed(text[at:at + _CHUNK])
+    yield from parser.finish()
+
+
+def _location_of(text: str, offset: int, source: str) -> d.Location:
+    """Where character ``offset`` of ``text`` lies (CR, LF and CRLF end lines)."""
+    line_ends = text.count("\n", 0, offset) + text.count("\r", 0, offset) - text.count("\r\n", 0, offset)
+    start = max(text.rfind("\n", 0, offset), text.rfind("\r", 0, offset)) + 1
+    return d.Location(source, line_ends + 1, offset - start + 1)

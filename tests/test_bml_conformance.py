@@ -507,3 +507,17 @@ def test_references_within_one_submission_and_chunks_across_characters():
     h.run()
     h.assert_linked(h.block("c2", "start")[0], h.sync("c1", "g1", "relax"))
     assert h.sync("c1", "g1", "end") > h.sync("c1", "g1", "relax") + 0.2  # Bea's arm is not Amber's: no cut
+
+
+def test_the_realizer_api_refuses_wrong_arguments_and_changes_nothing(h):
+    from embr_kernel.errors import ConfigError, UsageError
+    h.perform(f'<bml id="bml1">{SPEECH}</bml>')
+    for call in (lambda: h.realizer.submit(b"<bml/>"), lambda: h.realizer.submit("<bml/>", None),
+                 lambda: h.realizer.interrupt(1), lambda: h.realizer.interrupt("bml1", include="speech1"),
+                 lambda: h.realizer.activate(None), lambda: h.realizer.set_target(3, (0, 0, 0))):
+        with pytest.raises(UsageError):
+            call()
+    with pytest.raises(ConfigError):
+        h.realizer.set_target("lamp", (0, float("nan"), 1))
+    h.run()
+    assert h.block("bml1", "end")[1] == "DONE" and h.starts() == ["bml1"]

@@ -257,3 +257,14 @@ def test_conflicts_given_up_one_by_one_are_bounded():
     last = caught.value.diagnostics[-1]
     assert last.location.line == 2 and last.message == (
         f"[IMPOSSIBLE_TO_SCHEDULE] more than {MAX_CONFLICTS} timing conflicts in block 'b1': the block is refused")
+
+
+@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-le", "iso-8859-1"])
+def test_embr_check_reads_a_bml_file_in_the_encoding_xml_allows(embr, tmp_path, encoding):
+    declared = {"utf-16": "UTF-16", "utf-16-le": "UTF-16", "iso-8859-1": "ISO-8859-1"}[encoding]
+    text = (f'<?xml version="1.0" encoding="{declared}"?>\n<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" '
+            'id="b1"><speech id="s1"><text>Café, naïve.</text></speech></bml>\n')
+    path = tmp_path / "encoded.xml"
+    path.write_bytes(text.encode(encoding))
+    result = embr("check", str(path))
+    assert result.returncode == 0 and "0 errors, 0 warnings" in result.stdout, result.stderr

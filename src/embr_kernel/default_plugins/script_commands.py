@@ -5,6 +5,7 @@ from __future__ import annotations
 import collections
 import inspect
 import json
+import re
 from pathlib import Path
 
 import click
@@ -39,12 +40,25 @@ def read_text(path: Path) -> tuple[str, list[d.Diagnostic]]:
     """A script's text (a regular file of at most MAX_INPUT_BYTES, else a FileError), with a
     warning where it is not valid UTF-8."""
     data = read_bytes(path, MAX_INPUT_BYTES)
+    if _other_xml_encoding(data):  # UTF-16 or a declared encoding: decoded as XML specifies
+        from embr_kernel.safe_xml import decode
+        return decode(data, str(path)), []
     try:
         return data.decode("utf-8"), []
     except UnicodeDecodeError as error:
         line = data[:error.start].count(b"\n") + 1
         return data.decode("utf-8", errors="replace"), [d.Diagnostic(
             "warning", d.Location(str(path), line), f"invalid UTF-8 (byte {error.start}); read with replacements")]
+
+
+def _other_xml_encoding(data: bytes) -> bool:
+    """Whether ``data`` is XML in UTF-16 (a byte-order mark, or ``<?`` in two bytes) or declares an
+    encoding other than UTF-8."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff") or data[:4] in (b"<\x00?\x00", b"\x00<\x00?"):
+        return True
+    head = data[:200].lstrip(b"\xef\xbb\xbf \t\r\n")
+    found = re.match(rb"<\?xml[^>]*encoding\s*=\s*[\"']([A-Za-z0-9._-]+)[\"']", head)
+    return bool(found) and found.group(1).lower().replace(b"_", b"-") not in (b"utf-8", b"utf8")
 
 
 def parse_capped(language, text: str, source: str, max_errors: int) -> d.Script:

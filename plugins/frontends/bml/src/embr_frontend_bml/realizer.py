@@ -39,7 +39,7 @@ import attrs
 from lxml import etree
 
 from embr_kernel import description as d
-from embr_kernel.errors import ScriptError
+from embr_kernel.errors import ScriptError, UsageError
 from embr_kernel.speech import estimate
 
 from .compile import Attention, Body, attention, channels, compile_block, dynamic, face_change, gaze_point, \
@@ -157,12 +157,15 @@ class BMLRealizer:
 
     def set_target(self, name: str, position) -> None:
         """A named gaze and pointing target (agent space, metres), for blocks submitted from now."""
+        _text(name, "name")
         self.targets.set(name, position)
 
     def submit(self, text: str, source: str = "<bml>") -> list[d.Diagnostic]:
         """Read, solve, compose and schedule every block of ``text``; its diagnostics (each also
         sent as ``warningFeedback``). Raises ``ScriptError`` — and changes nothing but sending its
         diagnostics as ``warningFeedback`` — if a block is refused."""
+        _text(text, "text")
+        _text(source, "source")
         try:
             return self._submit(text, source)
         except ScriptError as refused:
@@ -236,6 +239,7 @@ class BMLRealizer:
     def activate(self, block_id: str) -> None:
         """Start a preplanned block (it was solved and checked when it was submitted): now, or when
         what it waits for (``bmla:appendAfter`` …) is over."""
+        _text(block_id, "block_id")
         state = self.blocks.get(block_id)
         if state is not None and state.preplanned and state.running:
             state.preplanned, state.order = False, self._accepted  # from now on as if just accepted
@@ -248,6 +252,10 @@ class BMLRealizer:
         behaviour that had begun reports its remaining syncs now. A block whose every behaviour is
         stopped ends ``INTERRUPTED`` now; a waiting one ends without starting. Returns the ids in
         ``include``/``exclude`` that the block does not have."""
+        _text(block_id, "block_id")
+        for name, listed in (("include", include), ("exclude", exclude)):
+            if listed is not None and (isinstance(listed, str) or not all(isinstance(i, str) for i in listed)):
+                raise UsageError(f"{name} must be a list of behaviour ids (or None), got {listed!r:.80}")
         state = self.blocks.get(block_id)
         if state is None or not state.running:
             return []
@@ -690,6 +698,11 @@ class BMLRealizer:
         for listener in list(self._listeners):
             listener(text)
 
+
+
+def _text(value, what: str) -> None:
+    if not isinstance(value, str):
+        raise UsageError(f"{what} must be a string, got {type(value).__name__} {value!r:.80}")
 
 
 def _preplanned(block) -> bool:

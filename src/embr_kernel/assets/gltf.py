@@ -40,6 +40,7 @@ def read_gltf(path: str | Path) -> tuple[Skeleton, Mesh, list[str]]:
     :class:`Mesh`, and warnings about what was adapted."""
     path = Path(path)
     source = str(path)
+    _check_document(path, source)
     try:
         gltf = pygltflib.GLTF2().load(str(path))
     except Exception as error:  # pygltflib raises many kinds for a broken file
@@ -57,6 +58,25 @@ def read_gltf(path: str | Path) -> tuple[Skeleton, Mesh, list[str]]:
         # pygltflib keeps what the JSON holds: a value of the wrong type or size surfaces here
         raise AssetError(source, f"not a valid glTF 2.0 character: {type(error).__name__}: {error}") from None
     return skeleton, mesh, warnings
+
+
+def _check_document(path: Path, source: str) -> None:
+    """A regular file within the input limit whose JSON (a .gltf, or a .glb's JSON chunk) is an
+    object: checked before the glTF library reads it, which takes long over anything else."""
+    import json
+    import struct
+
+    from ..files import read_bytes
+    data = read_bytes(path)
+    if data[:4] == b"glTF":
+        length = struct.unpack_from("<I", data, 12)[0] if len(data) >= 20 else 0
+        data = data[20:20 + length]
+    try:
+        root = json.loads(data)
+    except (ValueError, RecursionError) as error:
+        raise AssetError(source, f"not a readable glTF 2.0 file: its JSON does not parse ({str(error)[:120]})") from None
+    if not isinstance(root, dict):
+        raise AssetError(source, f"not a readable glTF 2.0 file: its JSON is a {type(root).__name__}, not an object")
 
 
 class _GltfReader:

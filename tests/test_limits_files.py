@@ -114,6 +114,7 @@ def test_configuration_numbers_and_names(command, tmp_path, toml, fragment):
 
 
 def test_options_of_plugins_are_checked_by_every_command(command, tmp_path, script):
+    pytest.importorskip("embr_autonomous_blinking", reason="embr-autonomous-blinking (whose option this is) is not installed")
     (tmp_path / "embr.toml").write_text('[behaviours.blinking]\nenabled = "no"\n')
     one_line(command("bake", str(script), "-o", "out.npz"), 2, "embr.toml:2", "'enabled'", "must be bool")
     assert not Path("out.npz").exists()

@@ -79,9 +79,11 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
             frames[name].append(pose)
         times.append(t)
         frame += 1
-        if duration is None and not queue and engine.busy_until() > t + 1e-9:  # what a session started
-            engine.check_bake(since=0.0)
-            end = max(end, engine.busy_until() + SETTLE)  # meanwhile (an appended block) runs too
+        if duration is None and not queue:  # what a session started meanwhile (an appended block) runs too
+            busy = engine.busy_until()
+            if busy > t + 1e-9 and busy + SETTLE > end:  # checked only when it grows
+                engine.check_bake(since=0.0)
+                end = busy + SETTLE
     tracks = [PoseTrack.from_poses(engine.instances[n].character, times, poses, n) for n, poses in frames.items()]
     scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in engine.instances.items()})
     language, session, script = first

@@ -522,10 +522,10 @@ class Engine:
                 for name, pose in self.advance(t).items():
                     frames[name].append(pose)
                 times.append(t)
-                busy = self.busy_until()
-                if busy > t + 1e-9 and busy > horizon:
-                    horizon = busy
-                    if duration is None:
+                if duration is None:
+                    busy = self.busy_until()
+                    if busy > t + 1e-9 and busy > horizon:
+                        horizon = busy
                         self.check_bake(None, start)  # what a subscriber scheduled meanwhile
                 if t >= (start + duration if duration is not None else horizon + SETTLE) - 0.5 / fps:
                     break

@@ -149,6 +149,7 @@ class BMLRealizer:
         self._grounds: dict[str, tuple] = {}
         self._releasing = self._again = False
         self._accepted = 0  # blocks accepted so far
+        self._waiting: list[BlockState] = []  # accepted, not launched yet (what _release looks at)
         engine.subscribe(self._event)
 
     def on_feedback(self, listener: Callable[[str], None]) -> None:
@@ -222,6 +223,7 @@ class BMLRealizer:
             if old is not None and old.running:
                 self.interrupt(state.id)  # a block id sent again replaces its earlier block
             self.blocks[state.id] = state
+            self._waiting.append(state)
             self._made[state.id] = (compiled, looking)
             self.compiled[state.id] = state.script
             if state.waits or state.chunks or state.preplanned:
@@ -402,7 +404,8 @@ class BMLRealizer:
             self._again = True
             while self._again:
                 self._again = False
-                for state in sorted(self.blocks.values(), key=lambda s: s.order):
+                self._waiting = [s for s in self._waiting if s.running and not s.launched]
+                for state in sorted(self._waiting, key=lambda s: s.order):
                     if state.status == "PENDING" and not state.launched and not state.preplanned and \
                             all(self._over(w) for w in state.waits) and \
                             all(self._over(c) or self.blocks[c].status == "SUBSIDING" for c in state.chunks):

@@ -3,7 +3,10 @@ and memory budget, and the properties checked.
 
 Properties of every case: the reader returns, or raises one of the project's errors
 (:class:`~embr_kernel.errors.EmbrError`); it takes at most :data:`TIME_BUDGET` seconds and its peak
-allocation stays under :data:`MEMORY_BUDGET` plus :data:`MEMORY_PER_BYTE` times the input's size. For
+allocation stays under :data:`MEMORY_BUDGET` plus :data:`MEMORY_PER_BYTE` times the input's size
+(traced with ``tracemalloc`` on every ``memory_sample``-th case; during every case the process's
+peak resident size may not rise by more than that — a bound that costs nothing, as tracing slows a
+reader several times). For
 the script readers, a script the engine rejects leaves it unchanged: a running engine's next 60
 frames equal an untouched engine's (checked on a sample of the rejections).
 
@@ -15,6 +18,7 @@ frames equal an untouched engine's (checked on a sample of the rejections).
 from __future__ import annotations
 
 import random
+import resource
 import signal
 import time
 import tracemalloc
@@ -52,14 +56,16 @@ class Report:
     engine_checks: int = 0
     slowest: float = 0.0
     slowest_case: int = -1
-    peak_bytes: int = 0
+    peak_bytes: int = 0  # the most a traced case allocated at its peak
+    peak_resident: int = 0  # how far the process's peak resident size rose during the run
     seconds: float = 0.0
     findings: list[Finding] = attrs.field(factory=list)
 
     def summary(self) -> str:
         head = (f"{self.reader}: {self.cases} cases ({self.accepted} read, {self.refused} refused) in "
                 f"{self.seconds:.1f} s; slowest {self.slowest * 1000:.0f} ms (case {self.slowest_case}); peak "
-                f"{self.peak_bytes / 2 ** 20:.1f} MB; {self.engine_checks} engine checks; "
+                f"{self.peak_bytes / 2 ** 20:.1f} MB traced, resident +{self.peak_resident / 2 ** 20:.0f} MB; "
+                f"{self.engine_checks} engine checks; "
                 f"{len(self.findings)} findings")
         kinds: dict[str, int] = {}
         for f in self.findings:
@@ -85,16 +91,22 @@ def _seeds(reader: str) -> list:
     return _SEEDS[reader]
 
 
-def run(reader: str, cases: int, seed: int = 1, engine_checks: int = 3, measure_memory: bool = True) -> Report:
-    """``cases`` mutated inputs through ``reader``; ``engine_checks``: how many rejected scripts are
-    also checked to leave a running engine unchanged."""
+def run(reader: str, cases: int, seed: int = 1, engine_checks: int = 3, memory_sample: int = 1,
+        first: int = 0) -> Report:
+    """Cases ``first`` … ``first + cases - 1`` through ``reader``; ``engine_checks``: how many rejected
+    scripts are also checked to leave a running engine unchanged; ``memory_sample``: trace the
+    allocations of every n-th case (0: none, the resident-size bound only)."""
     from embr_kernel.errors import EmbrError
     chosen, report = READERS[reader], Report(reader)
     engines = _Engines() if chosen.script and engine_checks else None
+    _seeds(reader)
+    resident = _resident()
     began = time.perf_counter()
-    for case in range(cases):
+    for case in range(first, first + cases):
         data = case_input(reader, seed, case)
         size = len(data)
+        measure_memory = memory_sample > 0 and case % memory_sample == 0
+        before = _resident()
         if measure_memory:
             tracemalloc.start()
         start = time.perf_counter()
@@ -118,6 +130,11 @@ def run(reader: str, cases: int, seed: int = 1, engine_checks: int = 3, measure_
             if peak > MEMORY_BUDGET + MEMORY_PER_BYTE * size:
                 report.findings.append(Finding(reader, case, "memory", f"{peak / 2 ** 20:.0f} MB for {size} bytes",
                                                data))
+        after = _resident()
+        if after - before > MEMORY_BUDGET + MEMORY_PER_BYTE * size:
+            report.findings.append(Finding(reader, case, "memory", f"resident size grew {(after - before) / 2 ** 20:.0f}"
+                                                                   f" MB for {size} bytes", data))
+        report.peak_resident = max(report.peak_resident, after - resident)
         if elapsed > report.slowest:
             report.slowest, report.slowest_case = elapsed, case
         report.cases += 1
@@ -128,6 +145,11 @@ def run(reader: str, cases: int, seed: int = 1, engine_checks: int = 3, measure_
                 report.findings.append(Finding(reader, case, "engine changed", problem, data))
     report.seconds = time.perf_counter() - began
     return report
+
+
+def _resident() -> int:
+    """The process's peak resident size so far, in bytes (Linux counts it in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
 @contextmanager

@@ -458,3 +458,18 @@ def test_a_block_id_sent_again_ends_the_subsiding_one_at_once():
     run_out(engine)
     ends = [m for m in messages if etree.QName(m).localname == "blockProgress" and m.get("id") == "b1:end"]
     assert [m.get("{http://www.asap-project.org/bmla}status") for m in ends] == ["INTERRUPTED", "DONE"]
+
+
+def test_a_long_running_realizer_forgets_old_ended_blocks(monkeypatch):
+    from embr_frontend_bml import realizer as module
+    monkeypatch.setattr(module, "MAX_ENDED_BLOCKS", 5)
+    engine, made, messages = realizer()
+    for i in range(12):
+        made.submit(f'<bml {NS} id="b{i}"><wait id="w" start="0" end="0.05"/></bml>', f"b{i}.xml")
+        run(engine, engine.time + 0.2)
+    assert set(made.blocks) == {f"b{i}" for i in range(6, 12)}  # the five ended before b11, and b11
+    ends = [m for m in messages if etree.QName(m).localname == "blockProgress" and m.get("id").endswith(":end")]
+    assert set(made.compiled) == set(made.blocks) and len(ends) == 12
+    made.submit(f'<bml {NS} id="late" bmla:appendAfter="b0"><wait id="w" start="0" end="0.05"/></bml>', "l.xml")
+    run(engine, engine.time + 0.2)  # a forgotten block counts as ended
+    assert "late" in made.blocks and made.blocks["late"].status == "DONE"

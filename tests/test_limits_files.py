@@ -120,6 +120,17 @@ def test_options_of_plugins_are_checked_by_every_command(command, tmp_path, scri
     assert not Path("out.npz").exists()
 
 
+def test_options_of_plugins_are_checked_by_the_engine_too(tmp_path):
+    pytest.importorskip("embr_autonomous_blinking", reason="embr-autonomous-blinking (whose option this is) is not installed")
+    from embr_kernel import Config, Kernel
+    from embr_kernel.engine import Engine
+    from embr_kernel.errors import ConfigError
+    (tmp_path / "embr.toml").write_text('[behaviours.blinking]\nenabled = "no"\n')
+    kernel = Kernel(Config.load(tmp_path / "embr.toml", environ={}, use_working_directory=False))
+    with pytest.raises(ConfigError, match="embr.toml:2.*'enabled'.*must be bool"):
+        Engine(kernel)
+
+
 @pytest.mark.parametrize("toml", [
     "[" + ".".join(["t"] * 10_000) + "]\nx = 1\n",  # tables nested by name
     "a = " + "{b = " * 10_000 + "1" + "}" * 10_000 + "\n",  # inline tables

@@ -272,6 +272,8 @@ def test_embr_check_reads_a_script_beside_a_front_end_whose_claims_raises(fake_s
     assert "1 files, 1 sequences, 1 key poses" in result.stdout
     assert "front-end 'grumpy' was skipped: its claims() raised RuntimeError('moody')" in result.stderr
     assert "Traceback" not in result.stderr
+    warned = [x for x in result.stderr.splitlines() if "grumpy" in x]
+    assert len(warned) == 1 and warned[0].startswith("embr: warning: front-end 'grumpy'")  # one line, ours
 
 
 # -- exits and interrupts while a plugin loads ----------------------------------------------------

@@ -5,6 +5,7 @@ BML's structural limits and plain numbers, and scans linear in the input."""
 from __future__ import annotations
 
 import codecs
+import gc
 import json
 import time
 import tracemalloc
@@ -223,13 +224,21 @@ def test_two_blocks_with_one_id_are_a_located_error():
 # -- linear time --------------------------------------------------------------------------------------
 
 def _seconds(make, size: int) -> float:
-    text = make(size)
-    start = time.perf_counter()
+    """The least of three readings (a loaded machine only ever adds time), the collector held off."""
+    text, best = make(size), float("inf")
+    gc.collect()
+    gc.disable()
     try:
-        bml.read(text, "x.bml")
-    except ScriptError:
-        pass
-    return time.perf_counter() - start
+        for _ in range(3):
+            start = time.perf_counter()
+            try:
+                bml.read(text, "x.bml")
+            except ScriptError:
+                pass
+            best = min(best, time.perf_counter() - start)
+    finally:
+        gc.enable()
+    return best
 
 
 @pytest.mark.parametrize("make", [
@@ -243,28 +252,41 @@ def _seconds(make, size: int) -> float:
     lambda n: HEAD + '<head id="h" lexeme="NOD" ' + " ".join(f'x:a{i}="1"' for i in range(n // 12)) + "/></bml>",
 ])
 def test_reading_time_grows_linearly_up_to_1_mb(make):
+    # four times the input: linear is 4× the time, quadratic 16×
     small, large = _seconds(make, 250_000), _seconds(make, 1_000_000)
-    assert large < 6 * small + 0.05, f"250 KB: {small:.2f} s, 1 MB: {large:.2f} s"
+    assert large < 8 * small + 0.05, f"250 KB: {small:.2f} s, 1 MB: {large:.2f} s"
 
 
-def test_conflicts_given_up_one_by_one_are_bounded():
-    from embr_frontend_bml.timing import MAX_CONFLICTS
-    conflict = '<constraint><synchronize ref="g1:stroke"><sync ref="h1:stroke"/></synchronize></constraint>'
-    text = (f'{HEAD}<gesture id="g1" lexeme="BEAT"/><head id="h1" lexeme="NOD" start="g1:end+0.2"/>\n'
-            + conflict * 3000 + "</bml>")
-    with Bounded(), pytest.raises(ScriptError) as caught:
-        bml.solve_text(text, "x.bml")
-    last = caught.value.diagnostics[-1]
-    assert last.location.line == 2 and last.message == (
-        f"[IMPOSSIBLE_TO_SCHEDULE] more than {MAX_CONFLICTS} timing conflicts in block 'b1': the block is refused")
+def test_bml_diagnostics_are_capped_per_file():
+    block = HEAD + "".join(f'<head id="h{i}" lexeme="NOD" x:a="1"/>\n' for i in range(150)) + "</bml>"
+    every = bml.parse(block, "x.bml", max_errors=10_000).warnings
+    warned = bml.parse(block, "x.bml", max_errors=10).warnings
+    assert len(every) == 299 and len(warned) == 11 and warned[-1].severity == "warning"
+    assert list(warned[:10]) == sorted(every, key=lambda x: (x.location.line, x.location.column))[:10]
+    assert warned[-1].message.startswith("289 more errors and warnings, the first of them here")
+    assert len(bml.parse(block, "x.bml").warnings) == 101
+    conflict = '<constraint><synchronize ref="g1:stroke"><sync ref="h151:stroke"/></synchronize></constraint>'
+    refusing = block.replace("</bml>", '<gesture id="g1" lexeme="BEAT"/><head id="h151" lexeme="NOD" '
+                             f'start="g1:end+0.2"/>{conflict * 30}</bml>')  # more conflicts than allowed: refused
+    with pytest.raises(ScriptError) as caught:
+        bml.parse(refusing, "x.bml", max_errors=10)
+    assert len(caught.value.diagnostics) == 11 and caught.value.diagnostics[-1].severity == "error"
 
 
-@pytest.mark.parametrize("encoding", ["utf-16", "utf-16-le", "iso-8859-1"])
-def test_embr_check_reads_a_bml_file_in_the_encoding_xml_allows(embr, tmp_path, encoding):
-    declared = {"utf-16": "UTF-16", "utf-16-le": "UTF-16", "iso-8859-1": "ISO-8859-1"}[encoding]
-    text = (f'<?xml version="1.0" encoding="{declared}"?>\n<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" '
-            'id="b1"><speech id="s1"><text>Café, naïve.</text></speech></bml>\n')
-    path = tmp_path / "encoded.xml"
-    path.write_bytes(text.encode(encoding))
-    result = embr("check", str(path))
-    assert result.returncode == 0 and "0 errors, 0 warnings" in result.stdout, result.stderr
+def test_diagnostics_on_a_1_mb_line_keep_only_their_excerpts():
+    value = "v" * 1100
+    line = HEAD + "".join(f'<head id="h{i}" lexeme="NOD" x:a="{value}"/>' for i in range(900)) + "</bml>"
+    assert len(line) > 1_000_000
+    found = bml.parse(line, "x.bml").warnings
+    assert len(found) == 101 and all(len(x.text) <= 202 for x in found)
+    first = next(x for x in found if x.text)
+    shown = str(first).split("\n")
+    assert shown[2].index("^") - 4 == first.caret and len(shown[1]) <= 4 + 202
+    assert shown[1][4 + first.caret:].startswith("x:a=")
+
+
+@pytest.mark.parametrize("target", ["1_0 2", "\u0661 2", "nan 0", "1e400 0", "0x1 0"])
+def test_a_locomotion_target_takes_the_languages_numbers_only(target):
+    script = bml.parse(f'<bml xmlns="{NS}" id="b1"><locomotion id="w1" target="{target}"/></bml>', "x.bml")
+    assert [x.message.split("'")[0] for x in script.warnings if "NO_SUCH_TARGET" in x.message] == [
+        "[NO_SUCH_TARGET] locomotion "]

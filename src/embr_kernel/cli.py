@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import sys
 import traceback
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -222,6 +223,9 @@ def main(argv: list[str] | None = None) -> None:
     """Entry point of the ``embr`` script."""
     args = sys.argv[1:] if argv is None else argv
     debug = "--debug" in args
+    previous = warnings.showwarning
+    if not debug:
+        warnings.showwarning = _show_warning
     try:
         code = cli.main(args=args, prog_name="embr", standalone_mode=False)
     except click.exceptions.Exit as exit_:
@@ -243,4 +247,11 @@ def main(argv: list[str] | None = None) -> None:
         click.echo(f"embr: internal error: {type(error).__name__}: {error} "
                    "(run with --debug for the traceback)", err=True)
         code = 1
+    finally:
+        warnings.showwarning = previous
     sys.exit(code if isinstance(code, int) else 0)
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line of the command's own (``--debug``: Python's form, with where it came from)."""
+    click.echo(f"embr: warning: {message}", err=True)

@@ -63,6 +63,7 @@ import attrs
 from .errors import ConfigError, did_you_mean
 from .files import read_bytes
 from .kinds import BY_KEY, BY_TABLE
+from .numbers import INTEGER, NUMBER
 from .pose import Channel
 
 CONFIG_FILENAME = "embr.toml"
@@ -88,8 +89,6 @@ MAX_NAME_LENGTH = 64
 #: What an instance name is: an identifier (it names files, so never a path).
 INSTANCE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
-_INTEGER = re.compile(r"[+-]?[0-9]+")
 
 Path_ = tuple[str, ...]
 
@@ -107,9 +106,9 @@ def parse_number(text: str, what: str, integer: bool = False) -> int | float:
     text = text.strip()
     if len(text) > MAX_NUMBER_LENGTH:
         raise ConfigError(f"{what}: a number of {len(text)} characters (at most {MAX_NUMBER_LENGTH})")
-    if not (_INTEGER if integer else _NUMBER).fullmatch(text):
+    if not (INTEGER if integer else NUMBER).fullmatch(text):
         raise ConfigError(f"{what}: expected {'an integer' if integer else 'a number'}, got {shown(text)}")
-    if _INTEGER.fullmatch(text):
+    if INTEGER.fullmatch(text):
         digits = len(text.lstrip("+-"))
         if digits > MAX_INTEGER_DIGITS:
             raise ConfigError(f"{what}: an integer has at most {MAX_INTEGER_DIGITS} digits, got {digits}")
@@ -153,7 +152,7 @@ def frame_size(text: Any, what: str = "size") -> tuple[int, int]:
     """``WIDTHxHEIGHT`` (each within FRAME_SIZE_RANGE) as (width, height); a ConfigError naming ``what``."""
     low, high = FRAME_SIZE_RANGE
     parts = text.lower().split("x") if isinstance(text, str) else []
-    if len(parts) != 2 or not all(_INTEGER.fullmatch(p.strip()) and len(p.strip()) <= 5 for p in parts) or \
+    if len(parts) != 2 or not all(INTEGER.fullmatch(p.strip()) and len(p.strip()) <= 5 for p in parts) or \
             not all(low <= int(p) <= high for p in parts):
         raise ConfigError(f"{what} {shown(text)}: expected WIDTHxHEIGHT, e.g. 640x480, from {low} to {high} "
                           "pixels each")

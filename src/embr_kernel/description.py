@@ -58,12 +58,24 @@ class Diagnostic:
     text: str = ""  # the source line
     #: what it is about, as the front-end names it (BML: ``block:behaviour``, or the block's id)
     subject: str = attrs.field(default="", kw_only=True)
+    #: where the caret goes in ``text`` once a long line is cut to its excerpt (None: at the column)
+    caret: int | None = attrs.field(default=None, kw_only=True, repr=False)
+
+    def __attrs_post_init__(self) -> None:
+        # a long line is kept only as its excerpt: 10,000 diagnostics on a 1 MB line cost 10,000 excerpts
+        if len(self.text) > 2 * EXCERPT_CHARS and self.caret is None:
+            excerpt, caret = _excerpt(self.text.rstrip("\r\n"), self.location.column - 1)
+            object.__setattr__(self, "text", excerpt)
+            object.__setattr__(self, "caret", caret)
 
     def __str__(self) -> str:
         head = f"{self.location}: {self.severity}: {self.message}"
         if not self.text:
             return head
-        excerpt, caret = _excerpt(self.text.rstrip("\r\n"), self.location.column - 1)
+        if self.caret is not None:
+            excerpt, caret = self.text, self.caret
+        else:
+            excerpt, caret = _excerpt(self.text.rstrip("\r\n"), self.location.column - 1)
         return f"{head}\n    {excerpt}\n    {' ' * caret}^"
 
 
@@ -74,6 +86,19 @@ def _excerpt(line: str, column: int) -> tuple[str, int]:
     end = start + EXCERPT_CHARS
     excerpt = ("…" if start else "") + line[start:end].replace("\t", " ") + ("…" if end < len(line) else "")
     return excerpt, column - start + (1 if start else 0)
+
+
+def capped(diagnostics: list[Diagnostic], max_errors: int = MAX_ERRORS,
+           severity: str = "warning") -> list[Diagnostic]:
+    """The first ``max_errors`` of ``diagnostics`` (in file order), then one line saying how many
+    more there were (``severity``: that of the whole, "error" where the file is refused)."""
+    if max_errors < 1:
+        raise ValueError(f"max_errors must be at least 1, got {max_errors}")
+    if len(diagnostics) <= max_errors:
+        return list(diagnostics)
+    ordered = sorted(diagnostics, key=lambda x: (x.location.source, x.location.line, x.location.column))
+    rest = ordered[max_errors:]
+    return ordered[:max_errors] + [omitted(len(rest), max_errors, rest[0].location, severity)]
 
 
 def omitted(count: int, limit: int, location: Location, severity: str) -> Diagnostic:

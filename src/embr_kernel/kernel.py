@@ -39,6 +39,7 @@ class Kernel:
         self.notes: list[str] = []
         #: ``embr`` subcommand -> the plugin that added it.
         self.command_owners: dict[str, str] = {}
+        self._options_checked = False
         self.registries: dict[str, Registry[Any]] = {
             kind.key: Registry(kind, self.config.choices(kind.key),
                                {n: d for (k, n), d in KNOWN_DISTRIBUTIONS.items() if k == kind.kind})
@@ -162,12 +163,21 @@ class Kernel:
                 self.registries[kind_key].resolve(value)
             except EmbrError as error:
                 raise ConfigError(f"{source}: {key}: {error}") from None
+        self.check_options()
+
+    def check_options(self) -> None:
+        """Raise a ConfigError, located, for an option of an installed implementation that it does
+        not declare or whose value has the wrong type (``enabled = "no"``); checked once, as an
+        engine is made, so the API refuses what every command refuses."""
+        if self._options_checked:
+            return
         for table, name in sorted(self.config.option_tables()):
             kind = BY_TABLE[table]
             if name in self.registries[kind.key]:
                 declared = _declared_options(kind.key, self.registries[kind.key].get(name))
                 for option, setting in self.config.options(table, name).items():
                     _check_option(kind.kind, name, option, setting, declared)
+        self._options_checked = True
 
     def option_defaults(self) -> list[tuple[str, Any, str]]:
         """``(key, default, source)`` of every option the implementations in

@@ -112,6 +112,7 @@ class Engine:
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
             raise UsageError(f"seed must be an integer ≥ 0, got {shown(seed)}")
         self.kernel = kernel or Kernel()
+        self.kernel.check_options()  # enabled = "no" is refused here as by every command
         self.seed = int(seed)
         self.time = 0.0
         self.offset = 0.0  # engine time of the last TIME_RESET: the script clock's zero

@@ -55,11 +55,16 @@ def solve_text(text: str, source: str, lexicon: Lexicon | None = None,
     return schedules, diagnostics
 
 
-def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, planner=None) -> d.Script:
+def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, planner=None,
+          max_errors: int = d.MAX_ERRORS) -> d.Script:
     """The motion description of every block in ``text``; its diagnostics are the script's warnings
-    (a behaviour that breaks the standard is reported as an error and left out; the rest runs)."""
+    (a behaviour that breaks the standard is reported as an error and left out; the rest runs).
+    At most ``max_errors`` diagnostics are kept, then one says how many more there were."""
     lexicon = lexicon or default_lexicon()
-    schedules, diagnostics = solve_text(text, source, lexicon, planner)
+    try:
+        schedules, diagnostics = solve_text(text, source, lexicon, planner)
+    except ScriptError as error:
+        raise ScriptError(d.capped(error.diagnostics, max_errors, "error")) from None
     items: list = []
     elements = handlers()
     for solved in schedules:
@@ -80,7 +85,7 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, plan
     counts = Counter({"bml blocks": len(schedules)})
     for solved in schedules:
         counts.update(f"<{_shown(b.kind)}>" for b in solved.block.behaviours)
-    return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(diagnostics),
+    return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(d.capped(diagnostics, max_errors)),
                         counts=tuple(sorted(counts.items())))
 
 
@@ -118,8 +123,9 @@ class Bml:
         head = text[:200_000]
         return _CLAIM.search(head) is not None or _OLDER.match(head) is not None
 
-    def parse(self, text: str, source: str) -> d.Script:
-        return parse(text, source)
+    def parse(self, text: str, source: str, max_errors: int = d.MAX_ERRORS) -> d.Script:
+        """``max_errors``: the most diagnostics reported (``embr check --max-errors``)."""
+        return parse(text, source, max_errors=max_errors)
 
     def session(self, engine) -> BMLRealizer:
         """Blocks submitted together (a bake of several files): composition among them, with the

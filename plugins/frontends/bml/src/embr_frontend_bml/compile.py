@@ -32,6 +32,7 @@ from collections.abc import Mapping
 import attrs
 
 from embr_kernel import description as d
+from embr_kernel.numbers import plain_number
 
 from . import inline, locomotion
 from .lexicon import Lexicon
@@ -179,10 +180,9 @@ def _share_channels(made: list, diagnostics: list, block, cut: dict | None = Non
 
 
 def _number(text) -> float:
-    try:
-        return float(text or 0)
-    except ValueError:
-        return 0.0
+    """A number the reader already checked (a bad one was reported and dropped there), else 0."""
+    number = plain_number(str(text).strip()) if text is not None else None
+    return number if number is not None else 0.0
 
 
 NUCLEUS_BASE = 9000  # nucleus ids of compiled behaviours (a block's own scripts use small ones)
@@ -205,10 +205,7 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
     values = []
     for (short, element), name in zip(QUALITIES, ("spatial", "temporal", "power", "fluidity")):
         given = b.attributes.get(f"{{{PROJECT}}}{short}", greta.get(element))
-        try:
-            values.append(float(given) if given not in (None, "") else float(defaults.get(name, 0.0)))
-        except ValueError:
-            values.append(0.0)
+        values.append(_number(given) if given not in (None, "") else float(defaults.get(name, 0.0)))
     return tuple(values) if any(values) else None
 
 

@@ -24,6 +24,7 @@ from pathlib import Path
 import attrs
 
 from embr_kernel import description as d
+from embr_kernel.numbers import plain_number
 
 from .model import BMLA, BMLT, Behaviour
 
@@ -66,10 +67,11 @@ def _number(b: Behaviour, name: str, default: float | None = None) -> float:
         if default is None:
             raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] <{_short(b)} id=\"{b.id}\"> needs {name}")
         return default
-    try:
-        return float(value)
-    except ValueError:
-        raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {name}=\"{value}\" of '{b.id}' is not a number") from None
+    number = plain_number(str(value).strip())
+    if number is None:
+        raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {name}=\"{str(value)[:40]}\" of '{b.id}' is not a number "
+                          "(ASCII digits, sign, point, exponent)")
+    return number
 
 
 def _short(b: Behaviour) -> str:
@@ -125,12 +127,12 @@ def trajectory(b: Behaviour) -> tuple[str, float, float | None]:
     if kind not in ("linear", "instant"):
         raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] trajectory type=\"{kind}\" of '{b.id}': "
                           "linear or instant")
-    try:
-        target = float(found["targetValue"])
-        initial = float(found["initialValue"]) if found.get("initialValue") not in (None, "") else None
-    except (KeyError, ValueError):
+    target = plain_number(str(found.get("targetValue", "")).strip())
+    given = found.get("initialValue")
+    initial = plain_number(str(given).strip()) if given not in (None, "") else None
+    if target is None or (given not in (None, "") and initial is None):
         raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] trajectory of '{b.id}' needs a numeric "
-                          "targetValue") from None
+                          "targetValue (and initialValue, where given)")
     return kind, target, initial
 
 

@@ -23,6 +23,7 @@ import attrs
 import numpy as np
 
 from embr_kernel import description as d
+from embr_kernel.numbers import plain_number
 
 from .model import PROJECT
 
@@ -48,10 +49,7 @@ UNDERSTOOD = (*TYPES, "gretabml")  # the description types this front-end reads
 
 
 def _priority(a) -> float:
-    try:
-        return float(a.get("priority") or 0)
-    except ValueError:
-        return 0.0
+    return plain_number(str(a.get("priority") or 0).strip()) or 0.0
 
 
 def description_of(b) -> str | None:

@@ -19,6 +19,7 @@ import math
 import attrs
 
 from embr_kernel import description as d
+from embr_kernel.numbers import plain_number
 
 SPEED = {"WALK": 1.2, "RUN": 2.6}  # metres per second, nominal
 TURN_SPEED = math.radians(150.0)  # radians per second when turning in place
@@ -190,12 +191,9 @@ def destination(b, targets) -> tuple[float, float]:
     text = (b.attributes.get("target") or "").strip()
     parts = text.replace(",", " ").split()
     if len(parts) in (2, 3):
-        try:
-            x, y = float(parts[0]), float(parts[1])
-            if math.isfinite(x) and math.isfinite(y) and math.hypot(x, y) <= FARTHEST:
-                return x, y
-        except ValueError:
-            pass
+        x, y = plain_number(parts[0]), plain_number(parts[1])
+        if x is not None and y is not None and math.hypot(x, y) <= FARTHEST:
+            return x, y
     if text in targets:
         x, y, _ = targets[text]
         return float(x), float(y)

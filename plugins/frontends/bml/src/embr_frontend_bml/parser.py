@@ -13,14 +13,13 @@ linear in the input.
 
 from __future__ import annotations
 
-import math
 import re
 from collections.abc import Mapping
 
 from lxml import etree
 
 from embr_kernel import description as d
-from embr_kernel import safe_xml
+from embr_kernel import numbers, safe_xml
 from embr_kernel.errors import ScriptError, did_you_mean
 
 from . import inline, upgrade
@@ -560,19 +559,10 @@ def parse_ref(value: str | None, reader: Reader, element, attribute: str) -> Ref
 
 
 def plain_number(text: str, exponent: bool = True) -> float | None:
-    """The finite number ``text`` writes in the plain grammar — ASCII digits, an optional sign, point
-    and (if ``exponent``) ``e`` exponent, at most :data:`MAX_NUMBER_CHARS` characters — else None.
-    Not Python's ``float`` grammar: no ``nan``, ``inf``, ``1_0`` or other scripts' digits."""
-    if not 0 < len(text) <= MAX_NUMBER_CHARS or not text.isascii():
-        return None
-    mantissa, mark, power = text.lower().partition("e")
-    if mark and not (exponent and _digits(power[1:] if power[:1] in ("+", "-") else power)):
-        return None
-    whole, _, fraction = (mantissa[1:] if mantissa[:1] in ("+", "-") else mantissa).partition(".")
-    if not (whole or fraction) or (whole and not _digits(whole)) or (fraction and not _digits(fraction)):
-        return None
-    value = float(text)
-    return value if math.isfinite(value) else None
+    """The finite number ``text`` writes in the plain grammar (:mod:`embr_kernel.numbers`: ASCII
+    digits, sign, point and, if ``exponent``, an exponent), at most :data:`MAX_NUMBER_CHARS`
+    characters — else None."""
+    return numbers.plain_number(text, MAX_NUMBER_CHARS, exponent)
 
 
 def _digits(text: str) -> bool:

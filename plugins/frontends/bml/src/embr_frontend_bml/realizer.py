@@ -32,6 +32,7 @@ it and delays no feedback. Every accepted block ends exactly once. Warnings name
 
 from __future__ import annotations
 
+import collections
 import time as clock
 from collections.abc import Callable
 
@@ -55,6 +56,11 @@ from .timing import BlockFailed, schedule
 
 TRACK_STEP = 0.1  # seconds: how often a dynamic gaze looks where its target has gone
 FINISHED = ("DONE", "INTERRUPTED")
+#: Ended blocks remembered (for other blocks' references to their syncs and ids); older ones are
+#: forgotten, so a realizer running for days holds what is running plus this many.
+MAX_ENDED_BLOCKS = 1000
+#: Feedback messages kept for ``feedback()`` (listeners hear every one): the latest this many.
+MAX_MESSAGES = 100_000
 
 
 @attrs.define(eq=False)
@@ -137,7 +143,7 @@ class BMLRealizer:
         self.targets = SceneTargets(engine, targets)
         self.blocks: dict[str, BlockState] = {}  # by id: the latest block of each id
         self.compiled: dict[str, d.Script] = {}  # block id → the description it is performed as
-        self.sent: list[str] = []  # every message, in order (``feedback()``)
+        self.sent: collections.deque[str] = collections.deque(maxlen=MAX_MESSAGES)  # messages, in order
         self.audio: list[SpeechAudio] = []  # speeches with audio, as they began
         self._listeners: list[Callable[[str], None]] = []
         self._by_sequence: dict[int, BlockState] = {}
@@ -236,7 +242,21 @@ class BMLRealizer:
                        "(word lengths from letters, coarse visemes) and has no audio", source, speaking)
         for x in diagnostics:
             self.warn(x.message, x.location, x.subject)
+        self._forget()
         return diagnostics
+
+    def _forget(self) -> None:
+        """Forget the oldest ended blocks beyond :data:`MAX_ENDED_BLOCKS`."""
+        ended = [x for x in self.blocks.values() if not x.running]
+        if len(ended) <= MAX_ENDED_BLOCKS:
+            return
+        ended.sort(key=lambda x: x.order)
+        for old in ended[:len(ended) - MAX_ENDED_BLOCKS]:
+            del self.blocks[old.id]
+            self.compiled.pop(old.id, None)
+            self._made.pop(old.id, None)
+            for number in old.sequences:
+                self._by_sequence.pop(number, None)
 
     def activate(self, block_id: str) -> None:
         """Start a preplanned block (it was solved and checked when it was submitted): now, or when

@@ -17,7 +17,6 @@ are each a located error, so work and memory stay linear in the text whatever it
 from __future__ import annotations
 
 import functools
-import math
 import re
 from collections.abc import Iterable
 
@@ -25,6 +24,7 @@ import attrs
 
 from embr_kernel import description as d
 from embr_kernel.errors import ScriptError
+from embr_kernel.numbers import INTEGER, plain_number
 
 #: The latest time a script may name, in ms (24 h): every TIME_POINT, HOLD, START (absolute or
 #: ``+`` relative), FADE_IN and FADE_OUT lies in 0 .. MAX_TIME_MS.
@@ -44,10 +44,6 @@ MAX_LINE_CHARS = 1_000_000
 #: element read by :class:`IncrementalParser` (64 Mi).
 MAX_SCRIPT_CHARS = 64 * 2**20
 
-#: A number as the language writes it: ASCII digits, an optional sign, point and exponent
-#: (not Python's float: no ``1_0``, other scripts' digits, ``nan`` or ``inf``).
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
-_INTEGER = re.compile(r"[+-]?[0-9]+")
 #: CRLF, CR and LF all end a line.
 _LINE_END = re.compile(r"\r\n|\r|\n")
 #: How much of a whole script :func:`parse` feeds at a time (bounds what one feed holds).
@@ -455,7 +451,7 @@ class IncrementalParser:
             return default
         text, location, raw = self._value(element, key)
         low, high = NUCLEUS_IDS
-        if len(text) <= MAX_NUMBER_CHARS and _INTEGER.fullmatch(text) and low <= int(text) <= high:
+        if len(text) <= MAX_NUMBER_CHARS and INTEGER.fullmatch(text) and low <= int(text) <= high:
             return int(text)
         self._fail(element, location, raw, f"{key}: expected a whole number from {low} to {high}, "
                                            f"got '{_shown(text)}'")
@@ -525,11 +521,8 @@ class IncrementalParser:
 
 
 def _number(text: str) -> float | None:
-    """A number as the language writes it, if finite; None otherwise."""
-    if len(text) > MAX_NUMBER_CHARS or not _NUMBER.fullmatch(text):
-        return None
-    number = float(text)
-    return number if math.isfinite(number) else None
+    """A number as the language writes it (:mod:`embr_kernel.numbers`), if finite; None otherwise."""
+    return plain_number(text, MAX_NUMBER_CHARS)
 
 
 def _not_a_number(key: str, text: str) -> str:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from embr_kernel.engine import Engine, EventLog
-from embr_kernel.errors import ScriptError
+from embr_kernel.core.errors import ScriptError
 
 CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "embr" / "scripts"
 

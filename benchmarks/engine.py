@@ -8,7 +8,7 @@ pose. Target: ≤ 250 µs per character-frame at 4 sequences.
 
 Core: the workload of ``../shared/reference/perf-anchors.md`` (163 joints in chains of 4, 2 or 8
 layers each a 30-key clip over 2 s, weights 0.6/0.4 or ≈1/8, time advancing 1/60 s and wrapping at
-2 s): sample every track, blend the layers, local → model, with ``embr_kernel.kernels``. Target:
+2 s): sample every track, blend the layers, local → model, with ``embr_kernel.core.kernels``. Target:
 within 3× of ozz-animation and faster than three.js (their figures from the anchors file).
 
 Run: ``python benchmarks/engine.py [--frames 600]``
@@ -21,7 +21,8 @@ import time
 
 import numpy as np
 
-from embr_kernel import Config, Kernel, kernels
+from embr_kernel import Config, Kernel
+from embr_kernel.core import kernels
 from embr_kernel.engine import Engine
 
 ANCHORS = {(163, 2): {"ozz-animation (C++)": 3.4, "three.js": 45.9, "numpy (anchor)": 174.5},

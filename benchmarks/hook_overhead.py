@@ -26,9 +26,10 @@ import timeit
 import numpy as np
 import pluggy
 
-from embr_kernel import Config, Kernel, Pose, PoseLayout, hookspecs
-from embr_kernel.behaviour import BehaviourFrame
-from embr_kernel.hookspecs import hookimpl
+from embr_kernel import Config, Kernel, Pose, PoseLayout
+from embr_kernel.plugin_system import hookspecs
+from embr_kernel.contracts.behaviour import BehaviourFrame
+from embr_kernel.plugin_system.hookspecs import hookimpl
 
 FRAME_US = 1e6 / 60
 THREEJS_CHARACTER_FRAME_US = 45.9

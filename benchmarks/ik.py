@@ -27,7 +27,8 @@ import attrs
 
 import numpy as np
 
-from embr_kernel import Kernel, quaternion
+from embr_kernel import Kernel
+from embr_kernel.core import quaternion
 from embr_kinematics import ArmSolver, ChainSolver, PositionTask
 from embr_kinematics.model import ChainModel
 

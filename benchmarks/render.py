@@ -14,8 +14,8 @@ import statistics
 import time
 
 from embr_kernel import Kernel
-from embr_kernel.camera import Camera
-from embr_kernel.renderer import SceneCharacter
+from embr_kernel.output.camera import Camera
+from embr_kernel.output.renderer import SceneCharacter
 
 REFERENCE_MS = 5.5
 SIZE = (640, 480)

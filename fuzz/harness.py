@@ -2,7 +2,7 @@
 and memory budget, and the properties checked.
 
 Properties of every case: the reader returns, or raises one of the project's errors
-(:class:`~embr_kernel.errors.EmbrError`); it takes at most :data:`TIME_BUDGET` seconds and its peak
+(:class:`~embr_kernel.core.errors.EmbrError`); it takes at most :data:`TIME_BUDGET` seconds and its peak
 allocation stays under :data:`MEMORY_BUDGET` plus :data:`MEMORY_PER_BYTE` times the input's size
 (traced with ``tracemalloc`` on every ``memory_sample``-th case; during every case the process's
 peak resident size may not rise by more than that — a bound that costs nothing, as tracing slows a
@@ -96,7 +96,7 @@ def run(reader: str, cases: int, seed: int = 1, engine_checks: int = 3, memory_s
     """Cases ``first`` … ``first + cases - 1`` through ``reader``; ``engine_checks``: how many rejected
     scripts are also checked to leave a running engine unchanged; ``memory_sample``: trace the
     allocations of every n-th case (0: none, the resident-size bound only)."""
-    from embr_kernel.errors import EmbrError
+    from embr_kernel.core.errors import EmbrError
     chosen, report = READERS[reader], Report(reader)
     engines = _Engines() if chosen.script and engine_checks else None
     _seeds(reader)
@@ -187,7 +187,7 @@ class _Engines:
         """"" if submitting ``data`` is refused and the next frames match an untouched engine's."""
         import numpy as np
 
-        from embr_kernel.errors import EmbrError
+        from embr_kernel.core.errors import EmbrError
         if self.pair is None:
             self.pair = (self._engine(), self._engine())
         touched, untouched = self.pair

@@ -3,7 +3,7 @@ where ``../shared`` is present, the project's own files and generated inputs alw
 mutate one, and how to read one.
 
 A reader may answer a case with a result or with one of the project's errors
-(:class:`embr_kernel.errors.EmbrError` and its kinds); anything else is a finding.
+(:class:`embr_kernel.core.errors.EmbrError` and its kinds); anything else is a finding.
 """
 
 from __future__ import annotations
@@ -172,8 +172,8 @@ def _gltf_seeds() -> list[str]:
     import pygltflib
 
     from embr_kernel.assets.gltf import write_glb
-    from embr_kernel.character import Mesh
-    from embr_kernel.skeleton import Skeleton
+    from embr_kernel.core.character import Mesh
+    from embr_kernel.core.skeleton import Skeleton
     skeleton = Skeleton(("root", "spine", "head"), [-1, 0, 1], [[1.0, 0, 0, 0]] * 3,
                         [[0, 0, 0.9], [0, 0, 0.3], [0, 0, 0.4]])
     world = np.array([[0, 0, 0.9], [0, 0, 1.2], [0, 0, 1.6]])

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from embr_kernel.assets.gltf import write_glb
-from embr_kernel.character import Material, Mesh, Submesh
-from embr_kernel.skeleton import Skeleton
+from embr_kernel.core.character import Material, Mesh, Submesh
+from embr_kernel.core.skeleton import Skeleton
 
 
 def box_mesh(skeleton: Skeleton, morphs: dict[str, tuple[int, tuple[float, float, float]]] | None = None) -> Mesh:

@@ -6,7 +6,7 @@ import attrs
 import numpy as np
 
 from embr_kernel import Pose, PoseLayout, parameter_defaults
-from embr_kernel.behaviour import BehaviourFrame
+from embr_kernel.contracts.behaviour import BehaviourFrame
 
 
 @attrs.frozen

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from embr_kernel import Kernel
-from embr_kernel.camera import Camera
-from embr_kernel.renderer import BACKGROUND, SceneCharacter
+from embr_kernel.output.camera import Camera
+from embr_kernel.output.renderer import BACKGROUND, SceneCharacter
 
 SIZE = (200, 150)
 

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from embr_kernel import Channel, Config, Kernel, quaternion
+from embr_kernel import Channel, Config, Kernel
+from embr_kernel.core import quaternion
 from embr_kernel.engine import Engine, InstanceSpec
-from embr_kernel.segment import Segment
+from embr_kernel.contracts.segment import Segment
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
@@ -312,7 +313,7 @@ def test_the_linux_build_configuration_breathes_from_its_xml(shared):
     from embr_kernel.assets.bvh import read_bvh
     from embr_kernel.assets.embr_config import read_config
     from embr_kernel.assets.loader import build_character
-    from embr_kernel.character import Mesh
+    from embr_kernel.core.character import Mesh
     skeleton = read_bvh(shared / "corpus/embr/bvh/poseNeutral.bvh").skeleton()
     names = ("inspire", "ModBlinkLeft", "ModBlinkRight")
     mesh = Mesh(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32),
@@ -378,8 +379,8 @@ def test_a_configured_behaviour_plays_a_compound_clip_on_its_group():
     """The paper's compound animations (here sequential(idle2, reverse(idle2))) run through a
     configuration-defined periodic behaviour, as offsets on the group's joints, scaled by α."""
     import attrs
-    from embr_kernel import animation
-    from embr_kernel.character import BehaviourDefinition, SkeletalAnimation
+    from embr_kernel.core import animation
+    from embr_kernel.core.character import BehaviourDefinition, SkeletalAnimation
     character = Kernel().character()
     clip = character.clips["idle2"]
     clips = animation.Library({name: (lambda n=name: character.clips[n]) for name in character.clips})

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from embr_kernel import Channel, Kernel, Pose, PoseLayout, UnknownNameError, parameter_defaults
-from embr_kernel.behaviour import BehaviourFrame
+from embr_kernel.contracts.behaviour import BehaviourFrame
 
 from .behaviours import LayoutOnly, run_alone
 

@@ -5,8 +5,8 @@ compilation to EMBRScript, and baking on the default character."""
 import numpy as np
 import pytest
 
-from embr_kernel import description as d
-from embr_kernel.errors import ScriptError
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError
 
 from .conftest import run_embr
 
@@ -552,7 +552,7 @@ def test_older_encodings_upgrade_with_a_located_warning_per_construct(shared):
 def test_bml1_syncs_meet_their_speech_marks_with_the_estimator_and_a_fixed_mark_planner(shared):
     pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
     from embr_kernel.engine import Engine, EventLog
-    from embr_kernel.speech import SpeechPlan, SpeechRequest, estimate
+    from embr_kernel.contracts.speech import SpeechPlan, SpeechRequest, estimate
     path = shared / "corpus/bml/AsapExamples/bmlscripts/bml1.xml"
     text = path.read_text()
 
@@ -618,7 +618,7 @@ def test_lexicon_commands_and_overrides_from_embr_toml(tmp_path, shared):
                      '<faceLexeme id="f" lexeme="big_smile" amount="0.5"/></bml>')
     baked = run_embr("--config", str(config), "bake", str(block), "-o", str(tmp_path / "grin.npz"))
     assert baked.returncode == 0, baked.stderr
-    from embr_kernel.track import PoseTrack
+    from embr_kernel.output.track import PoseTrack
     track = PoseTrack.load(tmp_path / "grin.npz")
     assert track.morph_weights[:, track.morph_names.index("ExpSmileOpen")].max() == pytest.approx(0.5, abs=0.01)
 
@@ -733,7 +733,7 @@ max = { stroke = 0.45 }
 
 
 def test_lexicon_phase_bounds_are_checked_when_read(tmp_path):
-    from embr_kernel.errors import EmbrError
+    from embr_kernel.core.errors import EmbrError
     base = '[gesture.X]\nsyncs = { ready = 0.3, strokeStart = 0.35, stroke = 0.6, strokeEnd = 0.7, relax = 0.8, end = 1.2 }\n'
     for bounds, wanted in (("min = { strok = 0.1 }", "did you mean"), ("max = { stroke = nan }", "0 or more"),
                            ("min = { stroke = 0.5 }\nmax = { stroke = 0.2 }", "more than max")):

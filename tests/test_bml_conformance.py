@@ -9,7 +9,7 @@ no other scenario without a real problem gets any warning."""
 import pytest
 from lxml import etree
 
-from embr_kernel.errors import ScriptError
+from embr_kernel.core.errors import ScriptError
 
 bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
@@ -33,7 +33,7 @@ class Harness:
         """``others``: more instances of the default character beside Amber, one metre apart."""
         from embr_kernel import Config, Kernel
         from embr_kernel.engine import Engine, InstanceSpec
-        from embr_kernel.track import Placement
+        from embr_kernel.output.track import Placement
         off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
         scene = [InstanceSpec("Amber", "default")] + [
             InstanceSpec(name, "default", (), Placement((1.0 + k, 0.0, 0.0), 0.0)) for k, name in enumerate(others)]
@@ -510,7 +510,7 @@ def test_references_within_one_submission_and_chunks_across_characters():
 
 
 def test_the_realizer_api_refuses_wrong_arguments_and_changes_nothing(h):
-    from embr_kernel.errors import ConfigError, UsageError
+    from embr_kernel.core.errors import ConfigError, UsageError
     h.perform(f'<bml id="bml1">{SPEECH}</bml>')
     for call in (lambda: h.realizer.submit(b"<bml/>"), lambda: h.realizer.submit("<bml/>", None),
                  lambda: h.realizer.interrupt(1), lambda: h.realizer.interrupt("bml1", include="speech1"),

@@ -4,8 +4,8 @@ syncs, and core behaviours realized by an inline EMBRScript ``<description>``.""
 import pytest
 from lxml import etree
 
-from embr_kernel import description as d
-from embr_kernel.errors import ScriptError
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError
 
 bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
@@ -128,7 +128,7 @@ def test_a_core_behaviour_with_an_inline_description_is_realized_by_it():
 
 def test_bml_with_inline_embrscript_is_claimed_by_the_bml_front_end_only(tmp_path):
     from embr_kernel import Config, Kernel
-    from embr_kernel.frontend import choose_frontend
+    from embr_kernel.contracts.frontend import choose_frontend
     kernel = Kernel(Config.load(use_working_directory=False, environ={}))
     assert choose_frontend(kernel.frontends, "inline.xml", text(SCRIPT)).name == "bml"
     with pytest.raises(ScriptError):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from embr_kernel import description as d
+from embr_kernel.core import description as d
 
 bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
@@ -158,8 +158,8 @@ def test_a_parameter_value_change_changes_a_running_faces_amount():
 
 
 def test_a_parameter_value_change_changes_a_running_head_movements_amount():
-    from embr_kernel import quaternion
-    from embr_kernel.conventions import FORWARD
+    from embr_kernel.core import quaternion
+    from embr_kernel.core.conventions import FORWARD
     engine, realizer_, messages = realizer()
     character = engine.instance("Amber").character
     head = character.joint("head")
@@ -239,7 +239,7 @@ def test_lexicon_targets_scale_with_arm_length():
 EXTENSION_PLUGIN = '''
     from pathlib import Path
     import embr_kernel as embr
-    from embr_kernel import description as d
+    from embr_kernel.core import description as d
 
     LEXICON = Path(__file__).with_name("robot_lexicon.toml")
 
@@ -316,8 +316,8 @@ def test_embr_run_prints_the_bml_feedback(tmp_path):
 
 
 def test_a_dynamic_gaze_follows_its_target_as_it_moves_and_a_static_one_does_not():
-    from embr_kernel import quaternion
-    from embr_kernel.conventions import FORWARD
+    from embr_kernel.core import quaternion
+    from embr_kernel.core.conventions import FORWARD
 
     def facing(engine) -> float:  # the head's turn to its left, degrees
         character = engine.instance("Amber").character
@@ -351,8 +351,8 @@ def test_a_dynamic_gaze_follows_its_target_as_it_moves_and_a_static_one_does_not
 def test_a_pre_1_0_agent_per_behaviour_is_performed_by_that_character():
     from embr_kernel import Config, Kernel
     from embr_kernel.engine import Engine, InstanceSpec
-    from embr_kernel.errors import ScriptError
-    from embr_kernel.track import Placement
+    from embr_kernel.core.errors import ScriptError
+    from embr_kernel.output.track import Placement
     off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
     scene = [InstanceSpec("Amber", "default"), InstanceSpec("Bea", "default", (), Placement((1.0, 0.0, 0.0), 0.0))]
     engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)), scene)
@@ -377,7 +377,7 @@ def test_a_gaze_shift_stays_the_default_for_later_blocks():
 
 
 def test_speech_timed_by_the_text_estimate_is_said_once_and_plans_are_asked_for_once():
-    from embr_kernel.speech import estimate
+    from embr_kernel.contracts.speech import estimate
     engine, realizer_, messages = realizer()
     text = f'<bml {NS} id="b1"><speech id="s1"><text>Hello there.</text></speech></bml>'
     realizer_.submit(text)
@@ -401,9 +401,9 @@ def test_speech_audio_from_a_planner_is_kept_with_its_start_for_the_bake(tmp_pat
     import json
 
     import attrs
-    from embr_kernel.default_plugins.engine_commands import write_feedback
+    from embr_kernel.cli.engine_commands import write_feedback
     from embr_kernel.engine import EventLog
-    from embr_kernel.speech import estimate
+    from embr_kernel.contracts.speech import estimate
     wav = b"RIFF\x24\x00\x00\x00WAVEfmt "  # what a voice would give (the bytes are passed on as they are)
     engine, _, _ = realizer()
     realizer_ = bml.BMLRealizer(engine, planner=lambda request: attrs.evolve(estimate(request), audio=wav))

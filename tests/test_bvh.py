@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from embr_kernel.assets.bvh import parse_bvh, read_bvh
-from embr_kernel.errors import AssetError
+from embr_kernel.core.errors import AssetError
 
 TWO_JOINTS = """HIERARCHY
 ROOT hips

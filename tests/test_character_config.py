@@ -6,8 +6,8 @@ import pytest
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.embr_config import parse_config, read_config
 from embr_kernel.assets.loader import build_character, load_character
-from embr_kernel.errors import AssetError
-from embr_kernel.skeleton import Skeleton
+from embr_kernel.core.errors import AssetError
+from embr_kernel.core.skeleton import Skeleton
 
 from .conftest import run_embr
 

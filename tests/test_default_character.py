@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from embr_kernel import Kernel, quaternion
+from embr_kernel import Kernel
+from embr_kernel.core import quaternion
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.retarget import pose_from_bvh
-from embr_kernel.embr_names import missing_names
+from embr_kernel.assets.embr_names import missing_names
 
 from .conftest import run_embr
 

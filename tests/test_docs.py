@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from embr_kernel import Config, Kernel, hookspecs
-from embr_kernel.kinds import KINDS
+from embr_kernel import Config, Kernel
+from embr_kernel.plugin_system import hookspecs
+from embr_kernel.plugin_system.kinds import KINDS
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text()

@@ -9,8 +9,8 @@ import pytest
 
 from embr_kernel import Kernel
 from embr_kernel.engine import Engine, read_events
-from embr_kernel.errors import ScriptError
-from embr_kernel.track import Placement, PoseTrack
+from embr_kernel.core.errors import ScriptError
+from embr_kernel.output.track import Placement, PoseTrack
 
 from .conftest import embr_env, run_embr
 
@@ -93,7 +93,7 @@ def test_embr_demo_waves_points_nods_smiles_and_blushes(tmp_path):
     blush = next(e.actual for e in events if "blush" in e.feedback_ids)
     frames = _frames(tmp_path / "demo.mp4", [int(round((blush - 2.0) * 30)), int(round((blush + 0.5) * 30))])
     from embr_kernel import Kernel
-    from embr_kernel.camera import Camera
+    from embr_kernel.output.camera import Camera
     kernel = Kernel()
     camera = Camera.parse(kernel.config["camera"], [(character, Placement())])
     redness = []

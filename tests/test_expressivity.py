@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from embr_kernel import Config, Kernel
-from embr_kernel import description as d
+from embr_kernel.core import description as d
 from embr_kernel.engine import Engine, EventLog
 from embr_kernel.engine.expressivity import bind
-from embr_kernel.errors import ScriptError
+from embr_kernel.core.errors import ScriptError
 
 from .conftest import run_embr
 
@@ -281,7 +281,7 @@ def test_the_nucleus_keys_carry_the_spline_parameters_of_power_and_fluidity():
 
 
 def test_per_key_spline_parameters_match_uniform_ones_when_equal():
-    from embr_kernel import quaternion
+    from embr_kernel.core import quaternion
     from embr_kernel.engine import RotationKeys
     rng = np.random.default_rng(1)
     q = quaternion.normalize(rng.normal(size=(5, 3, 4)))

@@ -5,7 +5,7 @@ import pytest
 
 from embr_kernel import Config, Kernel
 from embr_kernel.engine import Engine, EventLog
-from embr_kernel.engine.engine import SETTLE
+from embr_kernel.engine.baking import SETTLE
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")

@@ -5,7 +5,7 @@ import pygltflib
 import pytest
 
 from embr_kernel.assets.gltf import read_gltf
-from embr_kernel.errors import AssetError
+from embr_kernel.core.errors import AssetError
 
 from .avatars import MIXAMO, chain_skeleton, mixamo_configuration, write_avatar
 from .conftest import run_embr

@@ -4,7 +4,8 @@ project's own table, matching the original's BVHs and reading as what they are."
 import numpy as np
 import pytest
 
-from embr_kernel import Kernel, quaternion
+from embr_kernel import Kernel
+from embr_kernel.core import quaternion
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.retarget import joint_mapping, retarget
 

@@ -8,7 +8,8 @@ import attrs
 import numpy as np
 import pytest
 
-from embr_kernel import Kernel, quaternion
+from embr_kernel import Kernel
+from embr_kernel.core import quaternion
 
 kinematics = pytest.importorskip("embr_kinematics", reason="embr-kinematics is not installed")
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")

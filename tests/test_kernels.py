@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from embr_kernel import kernels, quaternion
-from embr_kernel.skeleton import Skeleton
+from embr_kernel.core import kernels, quaternion
+from embr_kernel.core.skeleton import Skeleton
 
 
 def random_skeleton(count=40, seed=0):
@@ -75,7 +75,7 @@ def test_layer_offsets_are_post_multiplied_in_order_with_weights(monkeypatch):
         expected[j] = quaternion.multiply(expected[j], quaternion.slerp([0, 0, 0, 1.0], q, w))
     compiled = rotation.copy()
     kernels.post_multiply(compiled, indices, offsets, weights)
-    monkeypatch.setattr(kernels, "_compiled", {"_offset_loop": None})
+    monkeypatch.setattr(kernels, "_kernel", lambda name: None)  # every loop in its numpy form
     plain = rotation.copy()
     kernels.post_multiply(plain, indices, offsets, weights)
     for result in (compiled, plain):  # the same rotations (q and −q are one)

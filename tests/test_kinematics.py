@@ -100,7 +100,7 @@ def test_normal_yaxis_on_the_hand_is_the_forearm_to_fingers_axis(amber, rest):
     for side, suffix in (("r", "R"), ("l", "L")):
         hand = amber.joint(f"{side}hand")
         world_rotation = amber.skeleton.world(rest[0])[1][hand]
-        from embr_kernel import quaternion
+        from embr_kernel.core import quaternion
         frame = quaternion.to_matrix(quaternion.multiply(world_rotation, amber.embr_frame(hand)))
         fingers = at[amber.skeleton.joint_names.index(f"finger3-1.{suffix}")] - at[hand]
         assert np.dot(frame[:, 1], fingers / np.linalg.norm(fingers)) > np.cos(np.radians(10))
@@ -135,7 +135,7 @@ def test_an_offset_point_of_the_hand_reaches_the_target(amber, rest):
     target = np.array([[-0.25, -0.3, 0.3]])
     result = ArmSolver(amber, "rarm").solve(rest, target, offset=offset)
     hand = amber.joint("rhand")
-    from embr_kernel import quaternion
+    from embr_kernel.core import quaternion
     _, world_rotation = amber.skeleton.world(result.rotation[0])
     frame = quaternion.to_matrix(quaternion.multiply(world_rotation[hand], amber.embr_frame(hand)))
     point = positions(amber, result.rotation)[hand] + frame @ offset[0]
@@ -205,7 +205,7 @@ def test_planted_feet_stay_put_while_the_pelvis_lowers(amber, rest):
     before = positions(amber, rest)
     _, world_rotation = amber.skeleton.world(rest[0])
     translation[0, root, 2] -= 0.06  # a dip in the knees
-    from embr_kernel import quaternion
+    from embr_kernel.core import quaternion
     rotation = rest
     for side in ("lleg", "rleg"):
         solver = LegSolver(amber, side)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from embr_kernel import Config, Kernel
-from embr_kernel import description as d
+from embr_kernel.core import description as d
 from embr_kernel.engine import Engine, EventLog
 
 from .conftest import run_embr

@@ -12,8 +12,8 @@ import tracemalloc
 
 import pytest
 
-from embr_kernel import description as d
-from embr_kernel.errors import ScriptError
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError
 
 embrscript = pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
 limits = embrscript.parser

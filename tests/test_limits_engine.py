@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from embr_kernel import Config, Kernel
-from embr_kernel import description as d
+from embr_kernel.core import description as d
 from embr_kernel.cli import main
 from embr_kernel.engine import Engine, EventLog
-from embr_kernel.engine.engine import MAX_BAKE_KEY
-from embr_kernel.errors import EmbrError, ScriptError, UnknownNameError, UsageError
+from embr_kernel.engine.baking import MAX_BAKE_KEY
+from embr_kernel.core.errors import EmbrError, ScriptError, UnknownNameError, UsageError
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")

@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from embr_kernel import files
-from embr_kernel.config import MAX_CONFIG_DEPTH, Config, Number, parse_number
-from embr_kernel.errors import AssetError, ConfigError, FileError
-from embr_kernel.track import PoseTrack, Scene
-from embr_kernel.video import FrameWriter
+from embr_kernel.assets import files
+from embr_kernel.plugin_system.config import MAX_CONFIG_DEPTH, Config, Number, parse_number
+from embr_kernel.core.errors import AssetError, ConfigError, FileError
+from embr_kernel.output.track import PoseTrack, Scene
+from embr_kernel.output.video import FrameWriter
 
 SCRIPT = """BEGIN K_POSE_SEQUENCE
   CHARACTER:Amber
@@ -124,7 +124,7 @@ def test_options_of_plugins_are_checked_by_the_engine_too(tmp_path):
     pytest.importorskip("embr_autonomous_blinking", reason="embr-autonomous-blinking (whose option this is) is not installed")
     from embr_kernel import Config, Kernel
     from embr_kernel.engine import Engine
-    from embr_kernel.errors import ConfigError
+    from embr_kernel.core.errors import ConfigError
     (tmp_path / "embr.toml").write_text('[behaviours.blinking]\nenabled = "no"\n')
     kernel = Kernel(Config.load(tmp_path / "embr.toml", environ={}, use_working_directory=False))
     with pytest.raises(ConfigError, match="embr.toml:2.*'enabled'.*must be bool"):

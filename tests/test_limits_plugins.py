@@ -11,11 +11,12 @@ import time
 import numpy as np
 import pytest
 
-from embr_kernel import Channel, Config, Kernel, kernels
-from embr_kernel.blending import entries_problem
+from embr_kernel import Channel, Config, Kernel
+from embr_kernel.core import kernels
+from embr_kernel.contracts.blending import entries_problem
 from embr_kernel.engine import Engine, EventLog
-from embr_kernel.errors import PluginWarning
-from embr_kernel.plugins import PluginExit, plugin_code
+from embr_kernel.core.errors import PluginWarning, ScriptError
+from embr_kernel.plugin_system.plugins import PluginExit, plugin_code
 
 from .conftest import run_embr
 
@@ -61,7 +62,7 @@ BEHAVIOUR = """
     import numpy as np
     import embr_kernel as embr
     from embr_kernel import Channel, Parameter
-    from embr_kernel.behaviour import Layer
+    from embr_kernel.contracts.behaviour import Layer
 
     class Bad:
         def update(self, frame):
@@ -126,6 +127,7 @@ ACTUATOR = """
 
     class Bad:
         kinematic = False
+        {depth} = 0
         def __init__(self):
             self.channel, self.indices = Channel.{channel}, np.array({indices})
         def begin(self, pose):
@@ -156,7 +158,7 @@ BAD_SAMPLES = {
 @pytest.mark.parametrize("case", BAD_SAMPLES)
 def test_an_actuator_handing_over_unfit_values_is_refused_once_and_nothing_reaches_the_track(fake_site, case):
     channel, indices, result, expected = BAD_SAMPLES[case]
-    fake_site.add("embr-bad-actuator", ACTUATOR.format(channel=channel, indices=indices, result=result))
+    fake_site.add("embr-bad-actuator", ACTUATOR.format(channel=channel, indices=indices, result=result, depth="depth"))
     engine = Engine(kernel(EMBR_DISABLE_PLUGINS="embr-actuator-morph"))
     assert engine.kernel.actuators.resolve("morph").plugin == "embr-bad-actuator"
     tracks, warnings, took = bake(engine, SMILE, SMILE)  # two segments of the broken actuator: one warning
@@ -166,6 +168,18 @@ def test_an_actuator_handing_over_unfit_values_is_refused_once_and_nothing_reach
     (warning,) = [w for w in warnings if "actuator" in w]
     assert warning == (f"{channel.lower()} actuator Bad failed: {expected.format(last=len(track.morph_names) - 1)}; "
                        "its segments are dropped; from plugin 'embr-bad-actuator' (embr-bad-actuator 1.0)")
+
+
+def test_an_actuator_missing_a_declared_attribute_is_refused_when_the_script_is_planned(fake_site):
+    fake_site.add("embr-bad-actuator", ACTUATOR.format(channel="MORPH", indices=[0], result="np.zeros(1)",
+                                                       depth="deepness"))  # a misspelled attribute
+    engine = Engine(kernel(EMBR_DISABLE_PLUGINS="embr-actuator-morph"))
+    with pytest.raises(ScriptError) as caught:
+        engine.submit(SMILE, "smile.embr")
+    assert str(caught.value).splitlines()[0] == (
+        "smile.embr:7:5: error: actuator 'morph' made a Bad that is not an Actuator: it declares no integer depth (0 "
+        "for one that is not kinematic); from plugin 'embr-bad-actuator' (embr-bad-actuator 1.0)")
+    assert engine.sequences() == 0
 
 
 # -- blend policies -------------------------------------------------------------------------------
@@ -280,7 +294,7 @@ def test_embr_check_reads_a_script_beside_a_front_end_whose_claims_raises(fake_s
 
 FINE = """
     import embr_kernel as embr
-    from embr_kernel.blending import PriorityOverride
+    from embr_kernel.contracts.blending import PriorityOverride
     import attrs
 
     @embr.hookimpl
@@ -367,7 +381,7 @@ CHECKED = [  # (channel, indices or None, values, size, the problem)
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
 def test_the_boundary_check_finds_the_same_with_or_without_the_compiled_loop(monkeypatch, compiled):
     if not compiled:
-        monkeypatch.setitem(kernels._compiled, "_unfit_loop", None)
+        monkeypatch.setattr(kernels, "_kernel", lambda name: None)  # every loop in its numpy form
     elif kernels.BACKEND != "numba":
         pytest.skip("numba is not installed")
     for channel, indices, values, size, expected in CHECKED:

@@ -12,9 +12,9 @@ import tracemalloc
 
 import pytest
 
-from embr_kernel import safe_xml
+from embr_kernel.assets import safe_xml
 from embr_kernel.assets.embr_config import parse_config
-from embr_kernel.errors import AssetError, ScriptError
+from embr_kernel.core.errors import AssetError, ScriptError
 
 bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
 from embr_frontend_bml import parser, upgrade  # noqa: E402

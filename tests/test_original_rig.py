@@ -11,12 +11,12 @@ from embr_kernel.assets.bvh import read_bvh, read_skeleton
 from embr_kernel.assets.embr_config import parse_config
 from embr_kernel.assets.loader import ORIGINAL_MORPHS, load_character
 from embr_kernel.cli import main
-from embr_kernel.config import Config
+from embr_kernel.plugin_system.config import Config
 from embr_kernel.engine import Engine
 from embr_kernel.engine.scene import scene_from_config
-from embr_kernel.errors import AssetError, ScriptError
-from embr_kernel.kernel import Kernel
-from embr_kernel.track import PoseTrack, Scene
+from embr_kernel.core.errors import AssetError, ScriptError
+from embr_kernel.plugin_system.kernel import Kernel
+from embr_kernel.output.track import PoseTrack, Scene
 
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")
 

@@ -9,8 +9,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from embr_kernel import Kernel, quaternion
-from embr_kernel import description as d
+from embr_kernel import Kernel
+from embr_kernel.core import quaternion
+from embr_kernel.core import description as d
 
 pytest.importorskip("embr_kinematics", reason="embr-kinematics is not installed")
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")

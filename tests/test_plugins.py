@@ -7,7 +7,7 @@ import pytest
 
 import embr_kernel as embr
 from embr_kernel import Config, Kernel
-from embr_kernel.errors import EmbrError
+from embr_kernel.core.errors import EmbrError
 
 from .conftest import run_embr
 
@@ -72,7 +72,7 @@ def test_repository_plugins_are_discovered_with_versions():
         assert by_name[name]["version"] == version == "0.1.0"
         assert by_name[name]["distribution"] == name
         assert kind in by_name[name]["registered"]
-    builtin = by_name["embr_kernel.default_plugins.blend_policies"]
+    builtin = by_name["embr_kernel.plugin_system.blend_policies"]
     assert builtin["builtin"] and builtin["version"] == embr.__version__
     assert builtin["registered"] == {"blend policy": ["priority", "weighted"]}
     assert report["failed"] == []
@@ -111,7 +111,7 @@ def test_plugin_failing_on_import_is_listed_and_the_rest_works(fake_site):
 def test_plugin_failing_while_registering_is_withdrawn_whole(fake_site):
     fake_site.add("half", """
         import embr_kernel as embr
-        from embr_kernel.blending import PriorityOverride
+        from embr_kernel.contracts.blending import PriorityOverride
         import attrs
 
         @embr.hookimpl
@@ -162,7 +162,7 @@ def test_load_plugins_allows_only_the_named(fake_site):
     report = kernel(EMBR_LOAD_PLUGINS="flat-renderer,missing-one").report()
     names = {p["name"] for p in report["plugins"]}
     assert "flat-renderer" in names and "nod-plugin" not in names
-    assert "embr_kernel.default_plugins.blend_policies" in names  # built-ins always load
+    assert "embr_kernel.plugin_system.blend_policies" in names  # built-ins always load
     assert {"name": "nod-plugin", "distribution": "nod-plugin", "reason": "not in plugins.load"} in report["skipped"]
     assert report["not_found"] == ["missing-one"]
 

@@ -5,9 +5,9 @@ import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 from embr_kernel import Channel, Contribution, Pose, PoseLayout, UnknownNameError, blend_pose
-from embr_kernel import quaternion
-from embr_kernel.blending import PriorityOverride, WeightedBlend
-from embr_kernel.conventions import FORWARD, LEFT, UP
+from embr_kernel.core import quaternion
+from embr_kernel.contracts.blending import PriorityOverride, WeightedBlend
+from embr_kernel.core.conventions import FORWARD, LEFT, UP
 
 LAYOUT = PoseLayout(["pelvis", "spine", "head"], morph_names=["ModBlinkLeft", "ExpSmileOpen"],
                     shader_names=["blushing"], autonomous_names=["breathingFrequency"])

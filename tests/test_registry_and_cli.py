@@ -5,15 +5,15 @@ import json
 import pytest
 
 from embr_kernel import Config, Kernel, UnknownNameError
-from embr_kernel.kinds import KINDS
-from embr_kernel.registry import Registry
+from embr_kernel.plugin_system.kinds import KINDS
+from embr_kernel.plugin_system.registry import Registry
 
 from .conftest import run_embr
 
 OVERRIDE_PRIORITY = """
     import attrs
     import embr_kernel as embr
-    from embr_kernel.blending import PriorityOverride
+    from embr_kernel.contracts.blending import PriorityOverride
 
     @embr.hookimpl
     def register_blend_policies(register):

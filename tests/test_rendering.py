@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from embr_kernel import Channel, Kernel
-from embr_kernel.camera import Camera
+from embr_kernel.output.camera import Camera
+from embr_kernel.output.track import Placement
 
 from .rendering import SIZE, draw, figure, luminance, region
 
@@ -22,7 +23,7 @@ def amber():
 
 
 def camera(amber, preset):
-    return Camera.preset(preset, [(amber, __import__("embr_kernel").track.Placement())])
+    return Camera.preset(preset, [(amber, Placement())])
 
 
 @pytest.mark.parametrize("renderer", ["moderngl", "pyvista"])

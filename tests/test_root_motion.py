@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from embr_kernel import description as d
-from embr_kernel.errors import ScriptError
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError
 
 embrscript = pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")
@@ -47,8 +47,8 @@ def root_script(*keys) -> str:
 
 
 def heading_of(rotation, rest_rotation) -> float:
-    from embr_kernel import quaternion
-    from embr_kernel.conventions import FORWARD
+    from embr_kernel.core import quaternion
+    from embr_kernel.core.conventions import FORWARD
     f = quaternion.rotate(quaternion.multiply(rotation, quaternion.conjugate(rest_rotation)), FORWARD)
     return math.degrees(math.atan2(f[0], -f[1]))
 
@@ -233,8 +233,8 @@ def test_head_direction_shift_turns_the_head_and_keeps_it_there():
     frames(made, 2.0)
     pose = made.pose("Amber")
     _, world = character.skeleton.world(pose.rotation, pose.translation)
-    from embr_kernel import quaternion
-    from embr_kernel.conventions import FORWARD
+    from embr_kernel.core import quaternion
+    from embr_kernel.core.conventions import FORWARD
     bind = character.rest_pose()
     _, rest_world = character.skeleton.world(bind.rotation, bind.translation)
     joint = character.joint("head")

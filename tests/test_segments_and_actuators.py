@@ -71,10 +71,11 @@ def test_autonomous_parameter_actuator_clamps_to_the_declared_range():
     assert actuator.channel is Channel.AUTONOMOUS and np.allclose(actuator.targets, [3.0])
 
 
-def test_actuator_types_name_the_constraint_kinds_they_realise():
-    actuators = Kernel().actuators
-    kinds = {name: actuators.get(name).constraint_kinds for name in actuators}
-    assert kinds.get("morph") == ("MORPH_TARGET",)
-    for name, expected in (("shader", ("SHADER",)), ("autonomous-parameter", ("AUTONOMOUS_BEHAVIOR",))):
-        if name in kinds:
-            assert kinds[name] == expected
+@pytest.mark.parametrize("name, module, kinds", [
+    ("morph", "embr_actuator_morph", ("MORPH_TARGET",)),
+    ("shader", "embr_actuator_shader", ("SHADER",)),
+    ("autonomous-parameter", "embr_actuator_autonomous_parameter", ("AUTONOMOUS_BEHAVIOR",)),
+])
+def test_actuator_types_name_the_constraint_kinds_they_realise(name, module, kinds):
+    pytest.importorskip(module, reason=f"{module} is not installed")
+    assert Kernel().actuators.get(name).constraint_kinds == kinds

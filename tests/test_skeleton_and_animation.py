@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from embr_kernel import quaternion
-from embr_kernel.animation import Clip, Library, parallel, reverse, sequential
-from embr_kernel.skeleton import Skeleton
+from embr_kernel.core import quaternion
+from embr_kernel.core.animation import Clip, Library, parallel, reverse, sequential
+from embr_kernel.core.skeleton import Skeleton
 
 
 def random_skeleton(joints=12, seed=0):

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from embr_kernel import Kernel
-from embr_kernel.errors import AssetError
-from embr_kernel.track import Placement, PoseTrack, Scene
+from embr_kernel.core.errors import AssetError
+from embr_kernel.output.track import Placement, PoseTrack, Scene
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 

@@ -13,8 +13,9 @@ from PIL import Image, ImageDraw
 
 from embr_character_default.hands import SHAPES
 from embr_character_default.posing import local_rotations
-from embr_kernel import Config, Kernel, quaternion
-from embr_kernel.renderer import Camera, SceneCharacter
+from embr_kernel import Config, Kernel
+from embr_kernel.core import quaternion
+from embr_kernel.output.renderer import Camera, SceneCharacter
 
 #: The left arm out to the side, the forearm up, the palm forward (EMBR-frame degrees over the rest pose).
 ARM = {"lclavicle": (-8, 0, 0), "lhumerus": (56, -90, 0), "lradius": (0, 0, -90)}

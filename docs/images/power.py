@@ -13,7 +13,7 @@ from PIL import Image, ImageDraw
 
 from embr_kernel import Config, Kernel
 from embr_kernel.engine import Engine, EventLog
-from embr_kernel.renderer import Camera, SceneCharacter
+from embr_kernel.output.renderer import Camera, SceneCharacter
 
 GESTURE = """BEGIN NUCLEUS
   NUCLEUS_ID:1

@@ -9,17 +9,16 @@ Plugins import what they implement from here::
         register(MyBehaviour())
 """
 
-__version__ = "0.1.0"
-
-from .actuator import Actuator, ActuatorType, ScalarRamp  # noqa: E402
-from .behaviour import Behaviour, BehaviourType, Parameter, parameter_defaults  # noqa: E402
-from .blending import AUTONOMOUS_PRIORITY, BlendPolicy, Contribution, blend_pose  # noqa: E402
-from .config import Config  # noqa: E402
-from .errors import ConfigError, EmbrError, NameConflictError, UnknownNameError  # noqa: E402
-from .hookspecs import hookimpl  # noqa: E402
-from .kernel import Kernel  # noqa: E402
-from .pose import Channel, Pose, PoseLayout  # noqa: E402
-from .segment import Segment  # noqa: E402
+from embr_kernel.contracts.actuator import Actuator, ActuatorType, ScalarRamp
+from embr_kernel.contracts.behaviour import Behaviour, BehaviourType, Parameter, parameter_defaults
+from embr_kernel.contracts.blending import AUTONOMOUS_PRIORITY, BlendPolicy, Contribution, blend_pose
+from embr_kernel.contracts.segment import Segment
+from embr_kernel.core.errors import ConfigError, EmbrError, NameConflictError, UnknownNameError
+from embr_kernel.core.pose import Channel, Pose, PoseLayout
+from embr_kernel.core.version import __version__
+from embr_kernel.plugin_system.config import Config
+from embr_kernel.plugin_system.hookspecs import hookimpl
+from embr_kernel.plugin_system.kernel import Kernel
 
 __all__ = [
     "AUTONOMOUS_PRIORITY", "Actuator", "ActuatorType", "Behaviour", "BehaviourType", "BlendPolicy",

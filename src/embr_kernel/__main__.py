@@ -1,3 +1,3 @@
-from .cli import main
+from embr_kernel.cli.main import main
 
 main()

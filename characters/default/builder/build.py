@@ -35,10 +35,10 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from embr_kernel import quaternion
+from embr_kernel.core import quaternion
 from embr_kernel.assets.gltf import write_glb
-from embr_kernel.character import Material, Mesh, Submesh
-from embr_kernel.skeleton import Skeleton
+from embr_kernel.core.character import Material, Mesh, Submesh
+from embr_kernel.core.skeleton import Skeleton
 
 sys.path.insert(0, str(Path(__file__).parent))
 import tables  # noqa: E402  (the project's hand-written tables: names, groups, limits, mixes)

@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from embr_kernel import quaternion
+from embr_kernel.core import quaternion
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.retarget import joint_mapping, retarget
-from embr_kernel.character import Character
-from embr_kernel.errors import AssetError
+from embr_kernel.core.character import Character
+from embr_kernel.core.errors import AssetError
 
 HERE = Path(__file__).resolve().parent
 PACKAGE = HERE.parent / "src" / "embr_character_default"  # the package must be installed from here (editable)

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from embr_kernel import quaternion
+from embr_kernel.core import quaternion
 
 # -- skeleton ---------------------------------------------------------------------------------------
 

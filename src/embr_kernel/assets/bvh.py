@@ -16,11 +16,11 @@ from pathlib import Path
 import attrs
 import numpy as np
 
-from .. import quaternion
-from ..animation import Clip, StoredPose
-from ..errors import AssetError, FileError
-from ..files import read_bytes
-from ..skeleton import Skeleton
+from embr_kernel.core import quaternion
+from embr_kernel.core.animation import Clip, StoredPose
+from embr_kernel.core.errors import AssetError, FileError
+from embr_kernel.assets.files import read_bytes
+from embr_kernel.core.skeleton import Skeleton
 
 _ROTATIONS = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
 _POSITIONS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}

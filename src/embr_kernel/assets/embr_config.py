@@ -31,7 +31,7 @@ children of ``<character>``::
 and, on the original elements: ``<jointGroup embr:solver="look-at">`` and
 ``<shaderParameter embr:min="0" embr:max="1" embr:region="cheeks" embr:glsl="effect.glsl">``.
 
-Parsing is the kernel's safe XML reader (:mod:`embr_kernel.safe_xml`): it never
+Parsing is the kernel's safe XML reader (:mod:`embr_kernel.assets.safe_xml`): it never
 resolves entities, loads a DTD or touches the network; a document that declares
 entities is refused.
 """
@@ -43,8 +43,8 @@ from pathlib import Path
 import attrs
 from lxml import etree
 
-from .. import safe_xml
-from ..errors import AssetError
+from embr_kernel.assets import safe_xml
+from embr_kernel.core.errors import AssetError
 
 NAMESPACE = "urn:embr-python:character:1"
 _E = "{%s}" % NAMESPACE

@@ -18,10 +18,10 @@ from pathlib import Path
 import numpy as np
 import pygltflib
 
-from .. import quaternion
-from ..character import Material, Mesh, Submesh
-from ..errors import AssetError
-from ..skeleton import Skeleton
+from embr_kernel.core import quaternion
+from embr_kernel.core.character import Material, Mesh, Submesh
+from embr_kernel.core.errors import AssetError
+from embr_kernel.core.skeleton import Skeleton
 
 GLTF_TO_AGENT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 AGENT_TO_GLTF = GLTF_TO_AGENT.T
@@ -66,7 +66,7 @@ def _check_document(path: Path, source: str) -> None:
     import json
     import struct
 
-    from ..files import read_bytes
+    from embr_kernel.assets.files import read_bytes
     data = read_bytes(path)
     if data[:4] == b"glTF":
         length = struct.unpack_from("<I", data, 12)[0] if len(data) >= 20 else 0

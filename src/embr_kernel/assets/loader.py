@@ -18,16 +18,26 @@ from pathlib import Path
 import attrs
 import numpy as np
 
-from .. import animation
-from ..animation import Clip, Library
-from ..character import (BehaviourDefinition, BodyGroup, Character, DofLimits, KinematicChain, LogicalMorph, Mesh,
-                         MorphKeyAnimation, ShaderParameter, SkeletalAnimation)
-from ..errors import AssetError, did_you_mean
-from ..skeleton import Skeleton
-from .bvh import read_bvh
-from .embr_config import CharacterSpec, GroupSpec, LibrarySpec, read_config
-from .gltf import read_gltf
-from .retarget import clip_from_bvh, pose_from_bvh
+from embr_kernel.core import animation
+from embr_kernel.core.animation import Clip, Library
+from embr_kernel.core.character import (
+    BehaviourDefinition,
+    BodyGroup,
+    Character,
+    DofLimits,
+    KinematicChain,
+    LogicalMorph,
+    Mesh,
+    MorphKeyAnimation,
+    ShaderParameter,
+    SkeletalAnimation,
+)
+from embr_kernel.core.errors import AssetError, did_you_mean
+from embr_kernel.core.skeleton import Skeleton
+from embr_kernel.assets.bvh import read_bvh
+from embr_kernel.assets.embr_config import CharacterSpec, GroupSpec, LibrarySpec, read_config
+from embr_kernel.assets.gltf import read_gltf
+from embr_kernel.assets.retarget import clip_from_bvh, pose_from_bvh
 
 _LEGACY_FINGER = re.compile(r"^([lr])([1-5])(Mcp|Prox|Dist)$")
 

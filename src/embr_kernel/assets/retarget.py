@@ -24,12 +24,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .. import quaternion
-from ..animation import Clip, StoredPose
-from ..character import Character
-from ..skeleton import Skeleton
-from .bvh import Bvh
-from .gltf import GLTF_TO_AGENT
+from embr_kernel.core import quaternion
+from embr_kernel.core.animation import Clip, StoredPose
+from embr_kernel.core.character import Character
+from embr_kernel.core.skeleton import Skeleton
+from embr_kernel.assets.bvh import Bvh
+from embr_kernel.assets.gltf import GLTF_TO_AGENT
 
 _Y_UP = quaternion.from_matrix(GLTF_TO_AGENT)
 

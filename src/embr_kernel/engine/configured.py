@@ -32,11 +32,11 @@ from collections.abc import Mapping, Sequence
 import attrs
 import numpy as np
 
-from .. import quaternion
-from ..behaviour import BehaviourFrame, Layer
-from ..character import BehaviourDefinition, Character
-from ..errors import EmbrError
-from ..pose import Channel
+from embr_kernel.core import quaternion
+from embr_kernel.contracts.behaviour import BehaviourFrame, Layer
+from embr_kernel.core.character import BehaviourDefinition, Character
+from embr_kernel.core.errors import EmbrError
+from embr_kernel.core.pose import Channel
 
 RANDOM_RUN = 0.2  # seconds: the original's 5 cycles per second
 
@@ -57,7 +57,7 @@ class _MorphPart:
 @attrs.define(eq=False)
 class _SkeletalPart:
     weight: str
-    clip: object  # embr_kernel.animation.Clip
+    clip: object  # embr_kernel.core.animation.Clip
     joints: np.ndarray  # skeleton indices driven
     columns: np.ndarray  # their columns in the clip
     first: np.ndarray  # (K, 4) the clip's first frame on those joints, inverted

@@ -19,37 +19,34 @@ from __future__ import annotations
 
 import heapq
 import itertools
-import math
 import numbers
-import re
 import threading
 import warnings
-import zlib
 from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import attrs
 import numpy as np
 
-from .. import description as d
-from ..behaviour import IDLE_INTENSITY, parameter_defaults
-from ..character import Character
-from ..config import MAX_SECONDS, shown
-from ..errors import ConfigError, ScriptError, UnknownNameError, UsageError, did_you_mean
-from ..frontend import choose_frontend
-from ..kernel import Kernel
-from ..pose import Pose
-from ..segment import Segment
-from ..track import PoseTrack
-from .configured import configured_behaviours
-from .expressivity import personality_of
-from .factory import plan
-from .feedback import Event, EventLog, Subscriber
-from .scene import InstanceSpec, scene_from_config
-from .scheduler import Scheduler
+from embr_kernel.contracts.behaviour import IDLE_INTENSITY
+from embr_kernel.contracts.frontend import choose_frontend
+from embr_kernel.contracts.segment import Segment
+from embr_kernel.core import description as d
+from embr_kernel.core.character import Character
+from embr_kernel.core.errors import ScriptError, UnknownNameError, UsageError, shown
+from embr_kernel.core.pose import Pose
+from embr_kernel.engine import arguments as check
+from embr_kernel.engine.autonomy import disabled_behaviours, start_behaviours
+from embr_kernel.engine.baking import MAX_BAKE_KEY, bake, check_bake
+from embr_kernel.engine.expressivity import personality_of
+from embr_kernel.engine.factory import plan
+from embr_kernel.engine.feedback import Event, EventLog, Subscriber
+from embr_kernel.engine.scene import InstanceSpec, scene_from_config
+from embr_kernel.engine.scheduler import Scheduler
+from embr_kernel.output.track import PoseTrack
+from embr_kernel.plugin_system.kernel import Kernel
 
-SETTLE = 0.5  # seconds a bake runs past the last sequence's end
-#: The configuration key bounding a bake without a duration (seconds from its start; default 3,600).
-MAX_BAKE_KEY = "engine.max_bake_seconds"
+__all__ = ["MAX_BAKE_KEY", "Engine", "Instance"]
+
 #: Marker handles count up from here: below every sequence number and the start-up warnings' -1.
 MARK_HANDLES = -(1 << 40)
 #: Feedback kinds that are also named events for the instance's behaviours (with a key's FEEDBACK_IDs).
@@ -87,9 +84,9 @@ class Engine:
     that does. A subscriber that raises is reported (a Python warning) and the rest goes on, so a
     submit is applied whole or not at all.
 
-    Every public method checks its arguments first and raises :class:`~embr_kernel.errors.UsageError`
-    (a wrong type or range), :class:`~embr_kernel.errors.UnknownNameError` (an instance, behaviour
-    or parameter the scene lacks) or :class:`~embr_kernel.errors.ScriptError` (a script's located
+    Every public method checks its arguments first and raises :class:`~embr_kernel.core.errors.UsageError`
+    (a wrong type or range), :class:`~embr_kernel.core.errors.UnknownNameError` (an instance, behaviour
+    or parameter the scene lacks) or :class:`~embr_kernel.core.errors.ScriptError` (a script's located
     errors), having changed nothing.
     """
 
@@ -134,55 +131,15 @@ class Engine:
         for spec in scene:
             given = (characters or {}).get(spec.character)
             character = given if given is not None else spec.load(self.kernel)
-            behaviours, character, notes = self._behaviours(spec.name, character)
+            behaviours, character, notes = start_behaviours(self.kernel, self.seed, spec.name, character)
             scheduler = Scheduler(character.rest_pose(), behaviours, policies, character,
-                                  self._disabled(spec, behaviours))
+                                  disabled_behaviours(self.kernel, spec, behaviours))
             self.instances[spec.name] = Instance(spec, character, scheduler)
             for name in spec.names:
                 self._names[name] = spec.name
             notes = [*character.warnings, *notes]  # the configuration's located warnings, once per instance
             for note in notes:
                 self._push(0.0, -1, Event("warning", 0.0, 0.0, spec.name, message=note))
-
-    def _behaviours(self, instance: str, character: Character) -> tuple[dict, Character, list[str]]:
-        """The instance's running behaviours by name, its character with every behaviour parameter
-        in its pose layout (the character's own initial values win), and what could not be run."""
-        def rng_for(name: str) -> np.random.Generator:
-            return np.random.default_rng([self.seed, zlib.crc32(instance.encode()), zlib.crc32(name.encode())])
-
-        types = self.kernel.behaviours.implementations()
-        defaults = {IDLE_INTENSITY.name: IDLE_INTENSITY.default}
-        for behaviour in types.values():
-            defaults.update(parameter_defaults(behaviour))
-        character = attrs.evolve(character, autonomous_defaults={**defaults, **character.autonomous_defaults})
-        running: dict = {}
-        notes: list[str] = []
-        for name, behaviour in types.items():
-            options = self.kernel.options("behaviour", name)
-            try:
-                running[name] = behaviour.create(character, rng_for(name), options)
-            except UnknownNameError:
-                continue  # the character lacks what the behaviour moves (e.g. eyelid morphs)
-            except Exception as error:  # a plugin's bug: reported, never fatal
-                notes.append(f"behaviour '{name}' could not start on {instance}: {error!r}")
-        for name, configured in configured_behaviours(character, rng_for).items():
-            running[name] = configured  # the character's own definition replaces a plugin's of that name
-            notes += configured.notes
-        return running, character, notes
-
-    def _disabled(self, spec: InstanceSpec, behaviours: Mapping) -> list[str]:
-        instance = spec.name
-        scene = self.kernel.config.scene().get(instance, {})
-        off = set(scene.get("disabled_behaviours", ()))
-        unknown = sorted(off - set(behaviours) - set(self.kernel.behaviours.names()))
-        off |= set(spec.disabled_behaviours) & set(behaviours)
-        if unknown:
-            raise ConfigError(f"[scene.{instance}] disabled_behaviours: unknown behaviour "
-                              f"'{unknown[0]}'{did_you_mean(unknown[0], behaviours)}")
-        for name in behaviours:
-            if name in self.kernel.behaviours and not self.kernel.options("behaviour", name)["enabled"]:
-                off.add(name)
-        return sorted(off)
 
     # -- autonomous behaviours ------------------------------------------------------------------------
     def behaviours(self, instance: str | None = None) -> dict[str, bool]:
@@ -193,8 +150,8 @@ class Engine:
 
     def enable_behaviour(self, name: str, enabled: bool = True, instance: str | None = None) -> None:
         """Switch a behaviour on or off on one instance (default: every instance that runs it); it
-        fades in or out over ``embr_kernel.behaviour.ENABLE_FADE`` seconds."""
-        _text(name, "behaviour name")
+        fades in or out over ``embr_kernel.contracts.behaviour.ENABLE_FADE`` seconds."""
+        check.text(name, "behaviour name")
         if not isinstance(enabled, (bool, np.bool_)):
             raise UsageError(f"enabled must be True or False, got {shown(enabled)}")
         with self._lock:
@@ -215,8 +172,8 @@ class Engine:
         out over ``fade`` seconds (≥ 0) back to what is underneath, what has not begun is dropped,
         their key poses not yet reached report nothing, and each gets an ``interrupted`` event now.
         Returns the ones that had not ended."""
-        given = _integers(sequences, "sequences")
-        fade = _number(fade, "fade", 0.0)
+        given = check.integers(sequences, "sequences")
+        fade = check.number(fade, "fade", 0.0)
         with self._lock:
             unknown = [n for n in given if not 0 <= n < self._sequences]
             if unknown:
@@ -237,13 +194,13 @@ class Engine:
         """A marker: a ``mark`` event with ``feedback_ids`` (a sequence of strings) on the first
         frame at or after engine time ``at`` (as a key pose's, with no motion: what a front-end
         reports that nothing moves for, such as a BML wait). Returns a handle for :meth:`unmark`."""
-        at = _number(at, "at")
+        at = check.number(at, "at")
         if isinstance(feedback_ids, str) or not isinstance(feedback_ids, Iterable):
             raise UsageError(f"feedback_ids must be a sequence of strings, e.g. ('id',), got {shown(feedback_ids)}")
         feedback_ids = tuple(feedback_ids)
         for fid in feedback_ids:
-            _text(fid, "each of feedback_ids")
-        _text(location, "location")
+            check.text(fid, "each of feedback_ids")
+        check.text(location, "location")
         with self._lock:
             name = self._instance_or_first(instance).name
             self._marks += 1
@@ -253,7 +210,7 @@ class Engine:
 
     def unmark(self, handles: Iterable[int]) -> None:
         """Drop markers not yet reached (handles from :meth:`mark`; ones already reached are ignored)."""
-        dropped = set(_integers(handles, "handles"))
+        dropped = set(check.integers(handles, "handles"))
         with self._lock:
             wrong = sorted(h for h in dropped if not MARK_HANDLES < h <= MARK_HANDLES + self._marks)
             if wrong:
@@ -264,8 +221,8 @@ class Engine:
         """Set an autonomous parameter (``idleIntensity``, ``breathingFrequency``, …) now, on one
         instance (default: all), as if a script had ramped it there; values are clamped to the
         declared range."""
-        _text(name, "parameter name")
-        value = _number(value, "value")
+        check.text(name, "parameter name")
+        value = check.number(value, "value")
         declared = {p.name: p for b in self.kernel.behaviours.implementations().values() for p in b.parameters}
         declared[IDLE_INTENSITY.name] = IDLE_INTENSITY
         with self._lock:
@@ -283,7 +240,7 @@ class Engine:
     def trigger(self, event: str, instance: str | None = None) -> None:
         """Fire a named event for the behaviours of one instance (default: all); event-based
         behaviours start on the next frame."""
-        _text(event, "event")
+        check.text(event, "event")
         with self._lock:
             for target in [self.instance(instance)] if instance is not None else self.instances.values():
                 target.scheduler.events.append(event)
@@ -302,7 +259,7 @@ class Engine:
     # -- scripts --------------------------------------------------------------------------------------
     def instance(self, name: str) -> Instance:
         """The instance answering to ``name`` (its name or an alias)."""
-        _text(name, "instance name")
+        check.text(name, "instance name")
         try:
             return self.instances[self._names[name]]
         except KeyError:
@@ -314,10 +271,10 @@ class Engine:
         the one that claims the text) and schedule it from now. Raises :class:`ScriptError` (every
         error, located) and changes nothing if the script has any error or names anything the
         scene's characters or the installed plugins lack."""
-        _text(text, "text", hint=" (decode the file's bytes first)" if isinstance(text, (bytes, bytearray)) else "")
-        _text(source, "source (the script's name in locations)")
+        check.text(text, "text", hint=" (decode the file's bytes first)" if isinstance(text, (bytes, bytearray)) else "")
+        check.text(source, "source (the script's name in locations)")
         if frontend is not None:
-            _text(frontend, "frontend")
+            check.text(frontend, "frontend")
         language = self._frontend(text, source, frontend)
         try:
             script = language.parse(text, source)
@@ -329,7 +286,7 @@ class Engine:
 
     def submit_description(self, script: d.Script) -> d.Script:
         """Schedule a motion description (from any front-end) from now; as :meth:`submit`."""
-        _script(script)
+        check.script(script)
         with self._lock:
             planned = self.plan(script)
             if planned.errors:
@@ -346,7 +303,7 @@ class Engine:
     def plan(self, script: d.Script):
         """What :meth:`submit_description` would schedule now (an ``engine.factory.Plan``: the
         operations, errors, warnings and what each nucleus changed), without scheduling it."""
-        _script(script)
+        check.script(script)
 
         def character_for(name: str):
             instance = self.instance(name)
@@ -421,7 +378,7 @@ class Engine:
     # -- time -----------------------------------------------------------------------------------------
     def advance(self, t: float) -> dict[str, Pose]:
         """Make the frame at engine time ``t`` (seconds, finite, not before the last): every instance's pose."""
-        t = _number(t, "t")
+        t = check.number(t, "t")
         with self._lock:
             if t < self.time - 1e-12:
                 raise UsageError(f"time runs forward: {t} s is before the engine's {self.time} s")
@@ -440,7 +397,7 @@ class Engine:
 
     def step(self, dt: float) -> dict[str, Pose]:
         """Make the frame ``dt`` seconds (≥ 0) after the last."""
-        return self.advance(self.time + _number(dt, "dt", 0.0))
+        return self.advance(self.time + check.number(dt, "dt", 0.0))
 
     def pose(self, name: str | None = None) -> Pose:
         """The current pose of an instance (the first one by default)."""
@@ -459,82 +416,17 @@ class Engine:
                        [t for t, _, _, e in self._pending if e.kind == "mark"])
 
     def check_bake(self, duration: float | None = None, since: float | None = None) -> None:
-        """Refuse a bake from engine time ``since`` (default now) that could not end in bounded time.
-        With a ``duration`` (seconds), that it is a number from 0 to ``config.MAX_SECONDS``
-        (:class:`UsageError`); without one — a bake until what is scheduled has ended — that this
-        ends within ``[engine] max_bake_seconds`` of ``since``: else a :class:`ScriptError` located
-        at the key pose, sequence or marker that lies furthest, suggesting a duration. Bakes call
-        it before their first frame, and again whenever what they wait for grows."""
-        if duration is not None:
-            _number(duration, "duration", 0.0, MAX_SECONDS)
-            return
-        with self._lock:
-            since = self.time if since is None else _number(since, "since")
-            limit = float(self.kernel.config[MAX_BAKE_KEY])
-            end = self.busy_until()
-            if end - since <= limit:
-                return
-            where, what, at = self._furthest(since + limit, end)
-            raise ScriptError([d.Diagnostic("error", where, (
-                f"{what} {at - since:.6g} s after the bake's start, past [engine] max_bake_seconds = {limit:g} "
-                f"({self.kernel.config.source(MAX_BAKE_KEY)}): bake a part of it with a duration "
-                f"(embr bake --duration SECONDS) or raise the limit"))])
-
-    def _furthest(self, horizon: float, end: float) -> tuple[d.Location, str, float]:
-        """What keeps the engine busy past ``horizon``: the pending item that lies furthest (for a
-        sequence, its start or the key pose whose hold reaches furthest, where beyond), what it is
-        and its time."""
-        items = [entry[3] for entry in self._pending
-                 if entry[3].kind in ("mark", "sequence-start", "key", "sequence-end")]
-        last = max(items, key=lambda e: e.scheduled + e.hold, default=None)
-        if last is None or last.scheduled + last.hold <= horizon:  # a sequence stopped with a long fade
-            return d.Location("<engine>", 0), "an interrupted sequence fades out until", end
-        if last.kind == "mark":
-            return _location(last.location), "this marker is due", last.scheduled
-        own = [e for e in items if e.sequence == last.sequence]
-        start = next((e for e in own if e.kind == "sequence-start"), None)
-        if start is not None and start.scheduled > horizon:
-            return _location(start.location), "this sequence starts", start.scheduled
-        key = max((e for e in own if e.kind == "key"), key=lambda e: e.scheduled + e.hold, default=None)
-        if key is not None and key.scheduled + key.hold > horizon:
-            what = "this key pose is held until" if key.hold else "this key pose is reached"
-            return _location(key.location), what, key.scheduled + key.hold
-        return _location(last.location), "this sequence ends", last.scheduled
+        """Refuse a bake from engine time ``since`` (default now) that could not end in bounded time
+        (:func:`.baking.check_bake`: a duration within range, or what is scheduled ending within
+        ``[engine] max_bake_seconds``, else a located :class:`ScriptError` suggesting a duration)."""
+        check_bake(self, duration, since)
 
     def bake(self, duration: float | None = None, fps: float | None = None,
              log: EventLog | None = None) -> dict[str, PoseTrack]:
         """Frames at a fixed step from now for ``duration`` seconds (default: until every sequence has
-        ended, plus half a second — also what a subscriber schedules meanwhile, such as a front-end's
-        block that waited for another — refused by :meth:`check_bake` beyond ``[engine]
-        max_bake_seconds``): one track per instance. Deterministic for a given seed."""
-        fps = float(self.kernel.config["fps"]) if fps is None else _number(fps, "fps")
-        if fps <= 0:
-            raise UsageError(f"fps must be positive, got {fps:g}")
-        if log is not None and not callable(log):
-            raise UsageError(f"log must be an EventLog (or a subscriber), got {shown(log)}")
-        self.check_bake(duration)  # without one: what is scheduled ends within the horizon
-        start, times = self.time, []
-        unsubscribe = self.subscribe(log) if log is not None else None
-        horizon = self.busy_until()  # the last thing scheduled so far
-        frames: dict[str, list[Pose]] = {name: [] for name in self.instances}
-        try:
-            while True:
-                t = start + len(times) / fps
-                for name, pose in self.advance(t).items():
-                    frames[name].append(pose)
-                times.append(t)
-                if duration is None:
-                    busy = self.busy_until()
-                    if busy > t + 1e-9 and busy > horizon:
-                        horizon = busy
-                        self.check_bake(None, start)  # what a subscriber scheduled meanwhile
-                if t >= (start + duration if duration is not None else horizon + SETTLE) - 0.5 / fps:
-                    break
-        finally:
-            if unsubscribe:
-                unsubscribe()
-        return {name: PoseTrack.from_poses(self.instances[name].character, np.array(times), poses, name)
-                for name, poses in frames.items()}
+        ended, plus half a second, within ``[engine] max_bake_seconds``): one track per instance
+        (:func:`.baking.bake`). Deterministic for a given seed."""
+        return bake(self, duration, fps, log)
 
     # -- feedback -------------------------------------------------------------------------------------
     def subscribe(self, subscriber: Subscriber) -> Callable[[], None]:
@@ -566,48 +458,3 @@ class Engine:
                 listener.receive(event)
             except Exception as error:  # a plugin's listener: reported, never fatal
                 warnings.warn(f"feedback listener '{name}' failed: {error!r}", stacklevel=2)
-
-
-def _number(value, what: str, low: float | None = None, high: float | None = None) -> float:
-    """``value`` as a finite float within ``low``..``high``; a UsageError naming ``what`` otherwise."""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
-        raise UsageError(f"{what} must be a number, got {shown(value)}")
-    try:
-        number = float(value)
-    except OverflowError:
-        number = math.inf
-    if not math.isfinite(number):
-        raise UsageError(f"{what} must be a finite number, got {shown(value)}")
-    if (low is not None and number < low) or (high is not None and number > high):
-        bounds = f"from {low:g} to {high:g}" if low is not None and high is not None else \
-            f"at least {low:g}" if low is not None else f"at most {high:g}"
-        raise UsageError(f"{what} must be {bounds}, got {number:g}")
-    return number
-
-
-def _integers(values, what: str) -> list[int]:
-    """``values`` (an iterable of integers) as a list; a UsageError naming ``what`` otherwise."""
-    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
-        raise UsageError(f"{what} must be a sequence of integers, e.g. [3], got {shown(values)}")
-    values = list(values)
-    wrong = [v for v in values if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral)]
-    if wrong:
-        raise UsageError(f"{what} must hold integers, got {shown(wrong[0])}")
-    return [int(v) for v in values]
-
-
-def _text(value, what: str, hint: str = "") -> str:
-    if not isinstance(value, str):
-        raise UsageError(f"{what} must be a string, got {shown(value)}{hint}")
-    return value
-
-
-def _script(script) -> None:
-    if not isinstance(script, d.Script):
-        raise UsageError(f"expected a motion description (embr_kernel.description.Script), got {shown(script)}")
-
-
-def _location(text: str) -> d.Location:
-    """An event's ``file:line:col`` (or ``file``) back as a Location."""
-    match = re.fullmatch(r"(.*):(\d+):(\d+)", text)
-    return d.Location(match[1], int(match[2]), int(match[3])) if match else d.Location(text or "<script>", 0)

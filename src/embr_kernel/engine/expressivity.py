@@ -1,7 +1,7 @@
 """Expressivity: the paper's four motion qualities, applied to a nucleus, as a transformation of
 key-pose timelines (before the factory turns them into segments).
 
-A :class:`~embr_kernel.description.Nucleus` (``BEGIN NUCLEUS``: ``SPATIAL_EXT``, ``TEMPORAL_EXT``,
+A :class:`~embr_kernel.core.description.Nucleus` (``BEGIN NUCLEUS``: ``SPATIAL_EXT``, ``TEMPORAL_EXT``,
 ``POWER``, ``FLUIDITY``, nominally −1..1, clamped) binds the key poses that name it
 (``NUCLEUS:id``), in any number of sequences of one script (both hands of a bihanded gesture).
 The character's *personality* (its ``personality_spatial`` … settings, or the scene's
@@ -42,7 +42,7 @@ from collections.abc import Callable, Iterable, Mapping
 import attrs
 import numpy as np
 
-from .. import description as d
+from embr_kernel.core import description as d
 
 SHORTEST = 1.0 / 60.0  # seconds: a transition never shrinks below one frame
 MINIMUM_SPAN = 0.04  # seconds: what the original gives a key pose that would take no time

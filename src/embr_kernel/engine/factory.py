@@ -36,15 +36,16 @@ import attrs
 
 import numpy as np
 
-from .. import description as d
-from ..actuator import Actuator, ActuatorRequest, ActuatorType, KeyTarget
-from ..character import Character
-from ..errors import EmbrError
-from ..kinds import ACTUATOR_OF_KIND, KNOWN_DISTRIBUTIONS
-from ..pose import Channel, Pose
-from ..resolve import check_names, check_nuclei
-from . import expressivity
-from .timewarp import TimeWarp
+from embr_kernel.core import description as d
+from embr_kernel.contracts.actuator import Actuator, ActuatorRequest, ActuatorType, KeyTarget, actuator_problem
+from embr_kernel.core.character import Character
+from embr_kernel.core.errors import EmbrError
+from embr_kernel.plugin_system.kinds import ACTUATOR_OF_KIND, KNOWN_DISTRIBUTIONS
+from embr_kernel.plugin_system.plugins import owner_of
+from embr_kernel.core.pose import Channel, Pose
+from embr_kernel.engine.resolve import check_names, check_nuclei
+from embr_kernel.engine import expressivity
+from embr_kernel.engine.timewarp import TimeWarp
 ASAP_PRIORITY, KINEMATIC_PRIORITY = 10, 1
 IK_KINDS = frozenset({"POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT",
                       "ROOT_CONSTRAINT"})
@@ -100,7 +101,7 @@ def plan(script: d.Script, now: float, offset: float, character_for: Callable[[s
     """Plan ``script`` arriving at engine time ``now`` with the script clock's zero at ``offset``
     (the last TIME_RESET). ``character_for(name)`` gives (instance name, character) or raises
     LookupError; ``actuators``: the installed actuator types by name; ``parameters``: the running
-    behaviours' :class:`~embr_kernel.behaviour.Parameter` declarations; ``nuclei``: those defined by
+    behaviours' :class:`~embr_kernel.contracts.behaviour.Parameter` declarations; ``nuclei``: those defined by
     earlier scripts; ``pose_of(instance)``: its pose now (where a power wind-up starts from; default
     the rest pose); ``personality(instance)``: its default expressivity (added to every nucleus)."""
     parameters = tuple(parameters)
@@ -229,6 +230,13 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
         except EmbrError as error:
             errors.append(d.Diagnostic("error", location or d.Location(source, 0), str(error)))
             return
+        for one in made:
+            problem = actuator_problem(one)
+            if problem:
+                errors.append(d.Diagnostic("error", location or d.Location(source, 0), (
+                    f"actuator '{actuator.name}' made a {type(one).__name__} that is not an Actuator: {problem}; "
+                    f"from {owner_of(one)}")))
+                return
         priority = (ASAP_PRIORITY if asap else 0) + (KINEMATIC_PRIORITY if kinematic else 0)
         segments.append(PlannedSegment(instance, made, begin, max(reach, begin), end,
                                        min(fade_in, max(first - begin, 0.0)), fade_out, priority, group))

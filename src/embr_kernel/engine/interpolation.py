@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import kernels, quaternion
+from embr_kernel.core import kernels, quaternion
 
 METHODS = ("linear", "slerp", "squad")
 

@@ -14,7 +14,7 @@ A character from a configuration runs the autonomous behaviours the configuratio
 behaviour plugins run on it only where embr.toml enables them (``[behaviours.breathing]
 enabled = true``), as the original ran only what its configuration named.
 
-An instance name is an identifier (:func:`~embr_kernel.config.check_instance_name`): it names the
+An instance name is an identifier (:func:`~embr_kernel.plugin_system.config.check_instance_name`): it names the
 instance's track file in a scene folder, so it can never lead a write outside it.
 """
 
@@ -26,13 +26,14 @@ from typing import Any
 
 import attrs
 
-from ..assets.bvh import read_skeleton
-from ..assets.embr_config import CharacterSpec, read_config
-from ..assets.loader import is_configuration, load_character, with_builders, with_bvh_folders
-from ..character import Character
-from ..config import KERNEL_KEYS, check_instance_name
-from ..errors import ConfigError, UnknownNameError, did_you_mean
-from ..track import Placement
+from embr_kernel.assets.bvh import read_skeleton
+from embr_kernel.assets.embr_config import CharacterSpec, read_config
+from embr_kernel.assets.loader import is_configuration, load_character, with_builders, with_bvh_folders
+from embr_kernel.core.character import Character
+from embr_kernel.core.names import check_instance_name
+from embr_kernel.plugin_system.config import KERNEL_KEYS
+from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
+from embr_kernel.output.track import Placement
 
 #: How far apart the instances of a configuration of several characters stand (metres).
 SPACING = 1.4

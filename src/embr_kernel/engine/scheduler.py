@@ -13,7 +13,7 @@ Each frame at time t:
 4. everything is blended once more in priority order: kinematic segments over the others on
    their joints, ``asap`` sequences over both: the **scripted pose**;
 5. the autonomous behaviours see the scripted pose and lay their layers on top
-   (:mod:`embr_kernel.behaviour`): the pose shown.
+   (:mod:`embr_kernel.contracts.behaviour`): the pose shown.
 
 Segments begin on, and leave their values in, the scripted pose: a behaviour's layer (a breath,
 a blink) is never baked into the held pose.
@@ -33,12 +33,15 @@ from collections.abc import Mapping, Sequence
 import attrs
 import numpy as np
 
-from ..behaviour import ENABLE_FADE, IDLE_INTENSITY, Behaviour, BehaviourFrame, apply_layers, layers_problem
-from ..blending import (BlendPolicy, Contribution, PriorityOverride, WeightedBlend, blend_pose, blend_problem,
-                        entries_problem, mix)
-from ..plugins import owner_of
-from ..pose import Channel, Pose
-from ..segment import Segment
+from embr_kernel.contracts.behaviour import (
+    ENABLE_FADE, IDLE_INTENSITY, Behaviour, BehaviourFrame, apply_layers, layers_problem,
+)
+from embr_kernel.contracts.blending import (
+    BlendPolicy, Contribution, PriorityOverride, WeightedBlend, blend_pose, blend_problem, entries_problem, mix,
+)
+from embr_kernel.plugin_system.plugins import owner_of
+from embr_kernel.core.pose import Channel, Pose
+from embr_kernel.contracts.segment import Segment
 
 
 @attrs.define(eq=False)
@@ -54,8 +57,8 @@ class Running:
 
     def __attrs_post_init__(self) -> None:
         actuators = self.segment.actuators
-        self.kinematic = any(getattr(a, "kinematic", False) for a in actuators)
-        self.depth = min((getattr(a, "depth", 0) for a in actuators), default=0)
+        self.kinematic = any(a.kinematic for a in actuators)  # declared: the factory checked each actuator
+        self.depth = min((a.depth for a in actuators), default=0)
 
 
 @attrs.define(eq=False)

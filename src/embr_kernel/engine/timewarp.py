@@ -45,7 +45,7 @@ class TimeWarp:
 
     @classmethod
     def of(cls, warp) -> TimeWarp | None:
-        """From the description's :class:`~embr_kernel.description.TimeWarp` (None stays None)."""
+        """From the description's :class:`~embr_kernel.core.description.TimeWarp` (None stays None)."""
         return None if warp is None else cls(warp.profile, warp.value)
 
     def __call__(self, u):

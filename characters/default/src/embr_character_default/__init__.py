@@ -17,7 +17,7 @@ from typing import Any
 
 import embr_kernel as embr
 from embr_kernel.assets.loader import load_character
-from embr_kernel.character import Character
+from embr_kernel.core.character import Character
 
 from . import hands, idle, postures
 
@@ -79,7 +79,7 @@ def register_commands(cli):
     def demo(output, live, script):
         """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
         rendered to demo.mp4 with its feedback log beside it."""
-        from embr_kernel.default_plugins.engine_commands import perform_live, perform_to_file
+        from embr_kernel.cli.engine_commands import perform_live, perform_to_file
         if script:
             click.echo(DEMO.read_text(), nl=False)
         elif live:

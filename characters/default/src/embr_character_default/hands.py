@@ -6,8 +6,8 @@ hand-shape BVHs by ``builder/measure_hands.py``; the right hand mirrors the left
 
 from __future__ import annotations
 
-from embr_kernel.animation import StoredPose
-from embr_kernel.character import Character
+from embr_kernel.core.animation import StoredPose
+from embr_kernel.core.character import Character
 
 from .hand_shapes import JOINTS, SHAPES
 from .posing import both_sides, stored_pose

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from embr_kernel.animation import Clip
-from embr_kernel.character import Character
+from embr_kernel.core.animation import Clip
+from embr_kernel.core.character import Character
 
 from .posing import both_sides, local_rotations
 from .postures import NEUTRAL, neutral_rotations

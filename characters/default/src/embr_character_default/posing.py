@@ -16,9 +16,9 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from embr_kernel import quaternion
-from embr_kernel.animation import StoredPose
-from embr_kernel.character import Character
+from embr_kernel.core import quaternion
+from embr_kernel.core.animation import StoredPose
+from embr_kernel.core.character import Character
 
 Table = Mapping[str, tuple[float, float, float]]
 

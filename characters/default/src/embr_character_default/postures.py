@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from embr_kernel.character import Character
+from embr_kernel.core.character import Character
 
 from . import hands
 from .posing import both_sides, local_rotations, stored_pose

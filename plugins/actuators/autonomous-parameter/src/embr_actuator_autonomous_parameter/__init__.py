@@ -8,8 +8,8 @@ from collections.abc import Mapping, Sequence
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter, PoseLayout, ScalarRamp
-from embr_kernel.actuator import ActuatorRequest
-from embr_kernel.description import AutonomousTarget
+from embr_kernel.contracts.actuator import ActuatorRequest
+from embr_kernel.core.description import AutonomousTarget
 
 
 def ramp(layout: PoseLayout, targets: Mapping[str, float], parameters: Sequence[Parameter] = ()) -> ScalarRamp:

@@ -12,14 +12,15 @@ import numpy as np
 
 import embr_kernel as embr
 from embr_kernel import Channel, Pose
-from embr_kernel.actuator import ActuatorRequest
-from embr_kernel.errors import EmbrError
+from embr_kernel.contracts.actuator import ActuatorRequest
+from embr_kernel.core.errors import EmbrError
 
 
 class ClipChannel:
     """One channel of a clip, sampled at u × its duration."""
 
     kinematic = False
+    depth = 0
 
     def __init__(self, clip, channel: Channel, indices: np.ndarray, columns: np.ndarray, warp=None):
         self.clip, self.channel, self.indices, self.columns, self.warp = clip, channel, indices, columns, warp

@@ -32,9 +32,9 @@ from collections.abc import Sequence
 import attrs
 import numpy as np
 
-from embr_kernel import quaternion
-from embr_kernel.character import Character
-from embr_kernel.conventions import FORWARD
+from embr_kernel.core import quaternion
+from embr_kernel.core.character import Character
+from embr_kernel.core.conventions import FORWARD
 
 from .iterative import LEVER, AxisTask, ChainSolver, PositionTask
 from .model import ALL, ChainModel, axis_rotation, cross, frame_from, normalised

@@ -15,8 +15,8 @@ from collections.abc import Sequence
 import attrs
 import numpy as np
 
-from embr_kernel import quaternion
-from embr_kernel.character import Character
+from embr_kernel.core import quaternion
+from embr_kernel.core.character import Character
 
 from .model import ALL, ChainModel, cross, dof_axes
 

@@ -15,8 +15,8 @@ from __future__ import annotations
 import attrs
 import numpy as np
 
-from embr_kernel import quaternion
-from embr_kernel.character import Character
+from embr_kernel.core import quaternion
+from embr_kernel.core.character import Character
 
 from .arm import ALIGNED, between
 from .iterative import AxisTask, ChainSolver

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from embr_kernel import quaternion
-from embr_kernel.character import Character, KinematicChain
+from embr_kernel.core import quaternion
+from embr_kernel.core.character import Character, KinematicChain
 
 # DOF order inside the composition, as (axis index into X, Y, Z): X, then Z, then Y.
 ORDER = (0, 2, 1)

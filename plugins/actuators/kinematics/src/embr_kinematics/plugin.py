@@ -7,8 +7,8 @@ import click
 import numpy as np
 
 from embr_kernel.cli import current_kernel
-from embr_kernel.errors import ConfigError
-from embr_kernel.hookspecs import hookimpl
+from embr_kernel.core.errors import ConfigError
+from embr_kernel.plugin_system.hookspecs import hookimpl
 
 
 def _vector(text: str) -> np.ndarray:
@@ -31,7 +31,7 @@ def _constraint(text: str) -> tuple[str, np.ndarray]:
 def solve_on(character, rotation: np.ndarray, group: str, goal: np.ndarray, swivel=None, orientation=None,
              point: bool = False):
     """Solve one target for ``group`` on local rotations (1, J, 4); returns (rotation, report)."""
-    from embr_kernel.description import AXES, DEFAULT_NORMAL
+    from embr_kernel.core.description import AXES, DEFAULT_NORMAL
 
     from . import ArmSolver, LookAtSolver, PositionTask, solver_for
     if group not in character.chains and group != "eyes":
@@ -94,7 +94,7 @@ def register_commands(cli):
             rotation, report = solve_on(loaded, rotation, group, goal, swivel, orientation, point)
             click.echo(f"{group}: {report}")
         if output:
-            from embr_kernel.default_plugins.render_commands import draw_still
-            from embr_kernel.renderer import SceneCharacter
+            from embr_kernel.cli.render_commands import draw_still
+            from embr_kernel.output.renderer import SceneCharacter
             pose.rotation = rotation[0]
             draw_still(SceneCharacter(loaded.name, loaded), pose, output, camera=camera)

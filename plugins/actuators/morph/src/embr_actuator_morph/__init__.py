@@ -9,8 +9,8 @@ from collections.abc import Mapping
 
 import embr_kernel as embr
 from embr_kernel import Channel, PoseLayout, ScalarRamp
-from embr_kernel.actuator import ActuatorRequest
-from embr_kernel.description import MorphTarget
+from embr_kernel.contracts.actuator import ActuatorRequest
+from embr_kernel.core.description import MorphTarget
 
 DEFAULT_RANGE = (0.0, 1.51)
 

@@ -23,11 +23,12 @@ import math
 import attrs
 import numpy as np
 
-from embr_kernel import Channel, Pose, quaternion
-from embr_kernel import description as d
-from embr_kernel.actuator import ActuatorRequest
-from embr_kernel.conventions import FORWARD, LEFT, UP
-from embr_kernel.errors import EmbrError
+from embr_kernel import Channel, Pose
+from embr_kernel.core import quaternion
+from embr_kernel.core import description as d
+from embr_kernel.contracts.actuator import ActuatorRequest
+from embr_kernel.core.conventions import FORWARD, LEFT, UP
+from embr_kernel.core.errors import EmbrError
 from embr_kinematics import LegSolver
 
 STEP = {"WALK": 0.5, "RUN": 0.8}  # metres between successive placements of the two feet

@@ -16,7 +16,7 @@ import numpy as np
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter
-from embr_kernel.behaviour import BehaviourFrame, Layer
+from embr_kernel.contracts.behaviour import BehaviourFrame, Layer
 
 MORPHS = ("ModBlinkLeft", "ModBlinkRight")
 CLOSING, OPENING = 0.08, 0.12  # seconds

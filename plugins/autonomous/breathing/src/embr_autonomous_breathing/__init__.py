@@ -22,8 +22,8 @@ import numpy as np
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter, UnknownNameError
-from embr_kernel.behaviour import BehaviourFrame, Layer, axis_angle, rest_axes
-from embr_kernel.conventions import FORWARD, LEFT
+from embr_kernel.contracts.behaviour import BehaviourFrame, Layer, axis_angle, rest_axes
+from embr_kernel.core.conventions import FORWARD, LEFT
 
 INHALE = 0.4  # the fraction of a breath spent breathing in
 CHEST = np.radians(20.0)  # chest extension per unit of amplitude

@@ -24,8 +24,9 @@ import attrs
 import numpy as np
 
 import embr_kernel as embr
-from embr_kernel import Channel, Parameter, quaternion
-from embr_kernel.behaviour import BehaviourFrame, Layer, eyes, world_offsets
+from embr_kernel import Channel, Parameter
+from embr_kernel.core import quaternion
+from embr_kernel.contracts.behaviour import BehaviourFrame, Layer, eyes, world_offsets
 
 DEFAULT_DISTANCE = 1.5  # metres ahead when the eyes are parallel
 NEAREST, FARTHEST = 0.1, 10.0  # vergence distances taken as a fixation

@@ -22,9 +22,10 @@ import attrs
 import numpy as np
 
 import embr_kernel as embr
-from embr_kernel import Channel, Parameter, UnknownNameError, quaternion
-from embr_kernel.behaviour import BehaviourFrame, Layer, axis_angle, rest_axes
-from embr_kernel.conventions import FORWARD, LEFT, UP
+from embr_kernel import Channel, Parameter, UnknownNameError
+from embr_kernel.core import quaternion
+from embr_kernel.contracts.behaviour import BehaviourFrame, Layer, axis_angle, rest_axes
+from embr_kernel.core.conventions import FORWARD, LEFT, UP
 from embr_kinematics import LegSolver
 
 LEG_STEP = 0.5  # seconds between leg solves

@@ -29,9 +29,10 @@ import attrs
 import numpy as np
 
 import embr_kernel as embr
-from embr_kernel import Channel, Parameter, quaternion
-from embr_kernel.behaviour import BehaviourFrame, Layer, axis_angle, eyes, rest_axes
-from embr_kernel.conventions import LEFT, UP
+from embr_kernel import Channel, Parameter
+from embr_kernel.core import quaternion
+from embr_kernel.contracts.behaviour import BehaviourFrame, Layer, axis_angle, eyes, rest_axes
+from embr_kernel.core.conventions import LEFT, UP
 
 MAX_AMPLITUDE = 15.0  # degrees
 INTERVAL_SHAPE = 4.0

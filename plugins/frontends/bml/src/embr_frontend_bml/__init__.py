@@ -18,8 +18,8 @@ import attrs
 import click
 
 import embr_kernel as embr
-from embr_kernel import description as d
-from embr_kernel.errors import ScriptError
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError
 
 from .compile import compile_block
 from .extensions import BUILT_IN, handlers, lexicon_files
@@ -40,8 +40,8 @@ def solve_text(text: str, source: str, lexicon: Lexicon | None = None,
                planner=None) -> tuple[list[Schedule], list[d.Diagnostic]]:
     """Every block of ``text`` solved; raises :class:`ScriptError` if the XML is broken or a
     block's required parts cannot be met. ``planner``: a speech planner's ``plan`` (default: the
-    text estimate, ``embr_kernel.speech.estimate``)."""
-    from embr_kernel.speech import estimate
+    text estimate, ``embr_kernel.contracts.speech.estimate``)."""
+    from embr_kernel.contracts.speech import estimate
     lexicon = lexicon or default_lexicon()
     blocks, diagnostics = read(text, source)
     schedules = []
@@ -237,7 +237,7 @@ def register_commands(cli):
         """One entry (gesture, head, face, stance or pose lexeme) as the lexicon holds it."""
         from embr_frontend_embrscript import format_script
         from embr_kernel.cli import current_kernel
-        from embr_kernel.errors import EmbrError
+        from embr_kernel.core.errors import EmbrError
         lexicon = configured_lexicon(current_kernel())
         def constraints(listed) -> None:
             pose = d.Script((d.Sequence("Amber", elements=(d.KeyPose(d.TimePoint(100, True), tuple(listed)),)),))
@@ -278,7 +278,7 @@ def register_commands(cli):
     def lexicon_check(character):
         """Every entry's body groups, joints, poses and morphs against a character."""
         from embr_kernel.cli import current_kernel
-        from embr_kernel.resolve import check_names
+        from embr_kernel.engine.resolve import check_names
         kernel = current_kernel()
         loaded = kernel.character(character)
         lexicon = configured_lexicon(kernel)

@@ -31,8 +31,8 @@ from collections.abc import Mapping
 
 import attrs
 
-from embr_kernel import description as d
-from embr_kernel.numbers import plain_number
+from embr_kernel.core import description as d
+from embr_kernel.core.numbers import plain_number
 
 from . import inline, locomotion
 from .lexicon import Lexicon

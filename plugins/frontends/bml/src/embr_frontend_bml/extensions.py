@@ -23,8 +23,8 @@ from pathlib import Path
 
 import attrs
 
-from embr_kernel import description as d
-from embr_kernel.numbers import plain_number
+from embr_kernel.core import description as d
+from embr_kernel.core.numbers import plain_number
 
 from .model import BMLA, BMLT, Behaviour
 

@@ -22,8 +22,8 @@ import functools
 import attrs
 import numpy as np
 
-from embr_kernel import description as d
-from embr_kernel.numbers import plain_number
+from embr_kernel.core import description as d
+from embr_kernel.core.numbers import plain_number
 
 from .model import PROJECT
 

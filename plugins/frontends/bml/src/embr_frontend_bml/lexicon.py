@@ -16,8 +16,8 @@ from pathlib import Path
 
 import attrs
 
-from embr_kernel import description as d
-from embr_kernel.errors import EmbrError, did_you_mean
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import EmbrError, did_you_mean
 
 HERE = Path(__file__).parent / "lexicon"
 

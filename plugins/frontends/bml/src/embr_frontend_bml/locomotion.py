@@ -18,8 +18,8 @@ import math
 
 import attrs
 
-from embr_kernel import description as d
-from embr_kernel.numbers import plain_number
+from embr_kernel.core import description as d
+from embr_kernel.core.numbers import plain_number
 
 SPEED = {"WALK": 1.2, "RUN": 2.6}  # metres per second, nominal
 TURN_SPEED = math.radians(150.0)  # radians per second when turning in place
@@ -53,7 +53,7 @@ class Ground:
         from the feet (their midpoint against the rest pose's) where the character has them."""
         import numpy as np
 
-        from embr_kernel import quaternion
+        from embr_kernel.core import quaternion
         rest = character.rest_pose()
         root = int(np.flatnonzero(character.skeleton.parents < 0)[0])
         x, y, z = (float(v) for v in pose.translation[root] - rest.translation[root])

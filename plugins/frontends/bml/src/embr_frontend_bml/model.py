@@ -12,7 +12,7 @@ from collections.abc import Mapping
 
 import attrs
 
-from embr_kernel import description as d
+from embr_kernel.core import description as d
 
 BML = "http://www.bml-initiative.org/bml/bml-1.0"
 CORE_EXTENSIONS = "http://www.bml-initiative.org/bml/coreextensions-1.0"

@@ -1,6 +1,6 @@
 """Reading BML 1.0 safely into the :mod:`.model`, with located diagnostics.
 
-The XML is read by the kernel's safe reader (:mod:`embr_kernel.safe_xml`: no entity, DTD or network;
+The XML is read by the kernel's safe reader (:mod:`embr_kernel.assets.safe_xml`: no entity, DTD or network;
 a document declaring entities is refused). Diagnostics have EMBRScript's form
 ``file:line:col: error|warning: [TYPE] message`` with the source line; an *error* breaks the
 standard, a *warning* is valid BML not fully realizable. An undeclared namespace prefix is a located
@@ -18,9 +18,10 @@ from collections.abc import Mapping
 
 from lxml import etree
 
-from embr_kernel import description as d
-from embr_kernel import numbers, safe_xml
-from embr_kernel.errors import ScriptError, did_you_mean
+from embr_kernel.core import description as d
+from embr_kernel.core import numbers
+from embr_kernel.assets import safe_xml
+from embr_kernel.core.errors import ScriptError, did_you_mean
 
 from . import inline, upgrade
 from .extensions import ids
@@ -559,7 +560,7 @@ def parse_ref(value: str | None, reader: Reader, element, attribute: str) -> Ref
 
 
 def plain_number(text: str, exponent: bool = True) -> float | None:
-    """The finite number ``text`` writes in the plain grammar (:mod:`embr_kernel.numbers`: ASCII
+    """The finite number ``text`` writes in the plain grammar (:mod:`embr_kernel.core.numbers`: ASCII
     digits, sign, point and, if ``exponent``, an exponent), at most :data:`MAX_NUMBER_CHARS`
     characters — else None."""
     return numbers.plain_number(text, MAX_NUMBER_CHARS, exponent)

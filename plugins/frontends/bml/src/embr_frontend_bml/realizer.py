@@ -39,9 +39,9 @@ from collections.abc import Callable
 import attrs
 from lxml import etree
 
-from embr_kernel import description as d
-from embr_kernel.errors import ScriptError, UsageError
-from embr_kernel.speech import estimate
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError, UsageError
+from embr_kernel.contracts.speech import estimate
 
 from .compile import Attention, Body, attention, channels, compile_block, dynamic, face_change, gaze_point, \
     head_change

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from embr_kernel.track import Placement
+from embr_kernel.output.track import Placement
 
 #: Built-in targets (agent space, metres): ``camera`` is straight ahead at eye height.
 BUILT_IN = {"camera": (0.0, -2.5, 0.7), "user": (0.0, -1.5, 0.7), "ahead": (0.0, -2.0, 0.73)}
@@ -95,6 +95,6 @@ def _point(name, value) -> np.ndarray:
     except (TypeError, ValueError):
         point = np.zeros(0)
     if point.shape != (3,) or not np.isfinite(point).all():
-        from embr_kernel.errors import ConfigError
+        from embr_kernel.core.errors import ConfigError
         raise ConfigError(f"target '{name}': expected [x, y, z] in metres, got {value!r}")
     return point

@@ -21,8 +21,8 @@ from collections.abc import Callable, Mapping
 
 import attrs
 
-from embr_kernel import description as d
-from embr_kernel.speech import SpeechPlan, SpeechRequest, estimate
+from embr_kernel.core import description as d
+from embr_kernel.contracts.speech import SpeechPlan, SpeechRequest, estimate
 
 from . import inline
 from .lexicon import Lexicon

@@ -24,9 +24,9 @@ import re
 
 from lxml import etree
 
-from embr_kernel import description as d
-from embr_kernel import safe_xml
-from embr_kernel.errors import ScriptError
+from embr_kernel.core import description as d
+from embr_kernel.assets import safe_xml
+from embr_kernel.core.errors import ScriptError
 
 from .model import BML, PROJECT
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import click
 
 import embr_kernel as embr
-from embr_kernel.description import MAX_ERRORS
+from embr_kernel.core.description import MAX_ERRORS
 
 from .formatter import format_script
 from .parser import Accepted, IncrementalParser, Rejected, parse
@@ -55,8 +55,8 @@ def register_commands(cli):
     @click.option("-o", "--output", type=click.Path(path_type=Path), help="Write here instead of printing.")
     def fmt(path, output):
         """Print an EMBRScript file in canonical form (errors: nothing printed, exit 1)."""
-        from embr_kernel import files
-        from embr_kernel.default_plugins.script_commands import read_text
+        from embr_kernel.assets import files
+        from embr_kernel.cli.script_commands import read_text
         if output:
             files.check_output(output)
         text, _ = read_text(path)

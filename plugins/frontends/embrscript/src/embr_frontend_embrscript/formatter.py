@@ -7,7 +7,7 @@ form, one item per line.
 
 from __future__ import annotations
 
-from embr_kernel import description as d
+from embr_kernel.core import description as d
 
 _AXIS_NAMES = {v: k for k, v in d.AXES.items()}
 

@@ -22,9 +22,9 @@ from collections.abc import Iterable
 
 import attrs
 
-from embr_kernel import description as d
-from embr_kernel.errors import ScriptError
-from embr_kernel.numbers import INTEGER, plain_number
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError
+from embr_kernel.core.numbers import INTEGER, plain_number
 
 #: The latest time a script may name, in ms (24 h): every TIME_POINT, HOLD, START (absolute or
 #: ``+`` relative), FADE_IN and FADE_OUT lies in 0 .. MAX_TIME_MS.
@@ -521,7 +521,7 @@ class IncrementalParser:
 
 
 def _number(text: str) -> float | None:
-    """A number as the language writes it (:mod:`embr_kernel.numbers`), if finite; None otherwise."""
+    """A number as the language writes it (:mod:`embr_kernel.core.numbers`), if finite; None otherwise."""
     return plain_number(text, MAX_NUMBER_CHARS)
 
 
@@ -769,7 +769,7 @@ _BUILDERS = {
 
 
 def parse(text: str, source: str = "<script>", max_errors: int = d.MAX_ERRORS) -> d.Script:
-    """The description of a whole script; raises :class:`~embr_kernel.errors.ScriptError`
+    """The description of a whole script; raises :class:`~embr_kernel.core.errors.ScriptError`
     with its diagnostics if any error is found. At most ``max_errors`` diagnostics are kept, then
     one says how many more there were."""
     if len(text) > MAX_SCRIPT_CHARS:

@@ -2,7 +2,7 @@
 light rig for skin, MSAA, base-colour textures and the characters' shader parameters
 (``blushing``, ``paling`` and their own GLSL snippets). Offscreen through EGL (Mesa's
 llvmpipe works without a GPU) or live in a glfw window. A character without a mesh is drawn as
-its capsule figure (:mod:`embr_kernel.figure`).
+its capsule figure (:mod:`embr_kernel.output.figure`).
 
 Options (``[renderers.moderngl]``): ``msaa`` (samples, 0 to turn off; default 4).
 """
@@ -10,7 +10,7 @@ Options (``[renderers.moderngl]``): ``msaa`` (samples, 0 to turn off; default 4)
 from __future__ import annotations
 
 import embr_kernel as embr
-from embr_kernel.renderer import OFFSCREEN, SHADER_PARAMETERS, SHADER_SNIPPETS, WINDOW
+from embr_kernel.output.renderer import OFFSCREEN, SHADER_PARAMETERS, SHADER_SNIPPETS, WINDOW
 
 
 class ModernglRenderer:

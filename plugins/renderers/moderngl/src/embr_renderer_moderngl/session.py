@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from embr_kernel.camera import Camera
-from embr_kernel.errors import EmbrError
-from embr_kernel.figure import figure_mesh
-from embr_kernel.pose import Pose
-from embr_kernel.renderer import BACKGROUND, Event, SceneCharacter
+from embr_kernel.output.camera import Camera
+from embr_kernel.core.errors import EmbrError
+from embr_kernel.output.figure import figure_mesh
+from embr_kernel.core.pose import Pose
+from embr_kernel.output.renderer import BACKGROUND, Event, SceneCharacter
 
 from . import shaders
 from .overlay import text_image
@@ -86,7 +86,7 @@ class _GpuCharacter:
         self.shader_index = {p.name: i for i, p in enumerate(params)}
 
     def draw(self, pose: Pose, view_projection: np.ndarray, eye: np.ndarray) -> None:
-        from embr_kernel.skinning import joint_matrices
+        from embr_kernel.output.skinning import joint_matrices
         character = self.scene.character
         matrices = joint_matrices(character, pose, self.scene.placement.matrix(), self.mesh)
         weights = pose.morph @ self.morph_matrix if len(pose.morph) else np.zeros(0)

@@ -3,7 +3,7 @@ lighting and the shader parameters' effects in the fragment shader."""
 
 from __future__ import annotations
 
-from embr_kernel import shading
+from embr_kernel.output import shading
 
 MAX_MORPHS = 48  # active (non-zero) morphs per draw
 MAX_JOINTS = 256  # joint matrices are a uniform array (256 mat4 = 4096 components, well within GL's limits)

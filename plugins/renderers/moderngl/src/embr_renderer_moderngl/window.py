@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from embr_kernel.errors import EmbrError
-from embr_kernel.renderer import Event
+from embr_kernel.core.errors import EmbrError
+from embr_kernel.output.renderer import Event
 
 _KEYS = {"1": "1", "2": "2", "3": "3", "SPACE": "space", "ESCAPE": "escape", "Q": "q"}
 

@@ -3,14 +3,14 @@ moderngl renderer, skinned on the CPU and drawn by VTK, offscreen or in an inter
 
 The mesh is built once from the character's arrays (never re-read from a file); each frame only
 its points, normals and colours change. Base-colour textures become vertex colours, on which
-the shader parameters act as :mod:`embr_kernel.shading` defines. A character without a mesh is
-drawn as its capsule figure (:mod:`embr_kernel.figure`).
+the shader parameters act as :mod:`embr_kernel.output.shading` defines. A character without a mesh is
+drawn as its capsule figure (:mod:`embr_kernel.output.figure`).
 """
 
 from __future__ import annotations
 
 import embr_kernel as embr
-from embr_kernel.renderer import OFFSCREEN, SHADER_PARAMETERS, WINDOW
+from embr_kernel.output.renderer import OFFSCREEN, SHADER_PARAMETERS, WINDOW
 
 
 class PyvistaRenderer:

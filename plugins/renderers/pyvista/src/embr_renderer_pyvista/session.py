@@ -8,13 +8,13 @@ from typing import Any
 
 import numpy as np
 
-from embr_kernel import shading
-from embr_kernel.camera import Camera
-from embr_kernel.errors import EmbrError
-from embr_kernel.figure import figure_mesh
-from embr_kernel.pose import Pose
-from embr_kernel.renderer import BACKGROUND, Event, SceneCharacter
-from embr_kernel.skinning import joint_matrices, skin
+from embr_kernel.output import shading
+from embr_kernel.output.camera import Camera
+from embr_kernel.core.errors import EmbrError
+from embr_kernel.output.figure import figure_mesh
+from embr_kernel.core.pose import Pose
+from embr_kernel.output.renderer import BACKGROUND, Event, SceneCharacter
+from embr_kernel.output.skinning import joint_matrices, skin
 
 # The moderngl renderer's rig, as VTK lights: (direction toward the light, colour, intensity).
 _LIGHTS = (((0.70, -0.60, 0.50), (1.00, 0.95, 0.88), 0.85), ((-0.75, -0.55, 0.15), (0.70, 0.78, 0.95), 0.22),

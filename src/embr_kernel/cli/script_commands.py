@@ -1,0 +1,145 @@
+"""``embr check``: read scripts with the front-end that claims them, report every error and warning."""
+
+from __future__ import annotations
+
+import collections
+import inspect
+import json
+import re
+from pathlib import Path
+
+import click
+
+from embr_kernel.core import description as d
+from embr_kernel.cli.main import current_kernel
+from embr_kernel.core.errors import ScriptError
+from embr_kernel.assets.files import MAX_INPUT_BYTES, read_bytes
+from embr_kernel.contracts.frontend import choose_frontend
+from embr_kernel.plugin_system.hookspecs import hookimpl
+from embr_kernel.engine.resolve import check_names, check_nuclei
+
+
+def frontend_for(kernel, path: Path, text: str, name: str | None):
+    """The front-end named, or the one claiming the file by content, then by extension."""
+    return choose_frontend(kernel.frontends, str(path), text, name)
+
+
+def script_files(paths, suffixes=(".embr", ".bml")) -> list[Path]:
+    """The files named, and below each directory those with one of ``suffixes`` (the installed
+    front-ends' extensions)."""
+    files = []
+    for path in paths:
+        if path.is_dir():
+            files += sorted(p for p in path.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
+        else:
+            files.append(path)
+    return files
+
+
+def read_text(path: Path) -> tuple[str, list[d.Diagnostic]]:
+    """A script's text (a regular file of at most MAX_INPUT_BYTES, else a FileError), with a
+    warning where it is not valid UTF-8."""
+    data = read_bytes(path, MAX_INPUT_BYTES)
+    if _other_xml_encoding(data):  # UTF-16 or a declared encoding: decoded as XML specifies
+        from embr_kernel.assets.safe_xml import decode
+        return decode(data, str(path)), []
+    try:
+        return data.decode("utf-8"), []
+    except UnicodeDecodeError as error:
+        line = data[:error.start].count(b"\n") + 1
+        return data.decode("utf-8", errors="replace"), [d.Diagnostic(
+            "warning", d.Location(str(path), line), f"invalid UTF-8 (byte {error.start}); read with replacements")]
+
+
+def _other_xml_encoding(data: bytes) -> bool:
+    """Whether ``data`` is XML in UTF-16 (a byte-order mark, or ``<?`` in two bytes) or declares an
+    encoding other than UTF-8."""
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff") or data[:4] in (b"<\x00?\x00", b"\x00<\x00?"):
+        return True
+    head = data[:200].lstrip(b"\xef\xbb\xbf \t\r\n")
+    found = re.match(rb"<\?xml[^>]*encoding\s*=\s*[\"']([A-Za-z0-9._-]+)[\"']", head)
+    return bool(found) and found.group(1).lower().replace(b"_", b"-") not in (b"utf-8", b"utf8")
+
+
+def parse_capped(language, text: str, source: str, max_errors: int) -> d.Script:
+    """``language.parse``, given the diagnostic cap where the front-end takes one (EMBRScript)."""
+    if "max_errors" in inspect.signature(language.parse).parameters:
+        return language.parse(text, source, max_errors=max_errors)
+    return language.parse(text, source)
+
+
+def summarise(script: d.Script, counts: collections.Counter, by_type: collections.Counter) -> None:
+    """Add the script's sequences, key poses and constraints to ``counts``, and what its front-end
+    counted in the source (BML: behaviours by element) to ``by_type``."""
+    by_type.update(dict(script.counts))
+    counts["sequences"] += len(script.sequences)
+    for sequence in script.sequences:
+        for element in sequence.elements:
+            counts["key poses" if isinstance(element, d.KeyPose) else "animations"] += 1
+    for _, _, constraint in script.constraints():
+        counts[type(constraint).__name__] += 1
+
+
+@hookimpl
+def register_commands(cli):
+    @cli.command("check")
+    @click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+    @click.option("--character", metavar="NAME", help="Also check every name against this character.")
+    @click.option("--frontend", metavar="NAME", help="Read the files as this language (default: by content).")
+    @click.option("--strict", is_flag=True, help="Warnings count as errors.")
+    @click.option("--max-errors", type=click.IntRange(1, 1_000_000), default=d.MAX_ERRORS, show_default=True,
+                  help="Report at most this many errors and warnings per file, then how many more.")
+    @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+    def check(paths, character, frontend, strict, max_errors, as_json):
+        """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
+        report errors and warnings;
+        exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
+        kernel = current_kernel()
+        loaded = kernel.character(character) if character else None
+        counts: collections.Counter = collections.Counter()
+        by_type: collections.Counter = collections.Counter()  # the front-ends' own (BML elements)
+        languages: collections.Counter = collections.Counter()
+        report = []
+        suffixes = {e for f in kernel.frontends.implementations().values() for e in f.extensions} or {".embr"}
+        for path in script_files(paths, tuple(suffixes)):
+            text, diagnostics = read_text(path)
+            language = frontend_for(kernel, path, text, frontend)
+            try:
+                script = parse_capped(language, text, str(path), max_errors)
+                diagnostics += list(script.warnings) + check_nuclei(script)
+                summarise(script, counts, by_type)
+                if loaded is not None:
+                    def character_for(name, loaded=loaded):
+                        return loaded
+                    diagnostics += check_names(script, character_for,
+                                               [p.name for b in kernel.behaviours.implementations().values()
+                                                for p in b.parameters])
+            except ScriptError as error:
+                diagnostics += error.diagnostics
+            counts["files"] += 1
+            languages[language.name] += 1
+            report.append((path, language.name, diagnostics))
+        errors = sum(1 for _, _, ds in report for x in ds if x.severity == "error")
+        warnings = sum(1 for _, _, ds in report for x in ds if x.severity == "warning")
+        failed = errors > 0 or (strict and warnings > 0)
+        if as_json:
+            click.echo(json.dumps({
+                "files": [{"path": str(p), "frontend": f, "diagnostics": [
+                    {"severity": x.severity, "line": x.location.line, "column": x.location.column,
+                     "message": x.message} for x in ds]} for p, f, ds in report],
+                "summary": dict(counts), "frontends": dict(languages), "by_type": dict(by_type), "errors": errors, "warnings": warnings, "ok": not failed}, indent=2))
+        else:
+            for _, _, diagnostics in report:
+                for x in diagnostics:
+                    click.echo(str(x), err=x.severity == "error")
+            kinds = ", ".join(f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences",
+                                                                                     "key poses", "animations"))
+            click.echo(f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
+                       f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
+                       f"{errors} errors, {warnings} warnings")
+            if len(languages) > 1 or by_type:
+                click.echo("by front-end: " + ", ".join(f"{n} {name}" for name, n in sorted(languages.items())))
+            if by_type:
+                click.echo("source elements: " + ", ".join(f"{n} {k}" for k, n in sorted(by_type.items())))
+        if failed:
+            raise SystemExit(1)

@@ -1,0 +1,59 @@
+"""The checks every public method of the engine makes of its arguments first: a wrong type or
+range is a :class:`~embr_kernel.core.errors.UsageError` naming the argument, before anything changes."""
+
+from __future__ import annotations
+
+import math
+import numbers
+import re
+from collections.abc import Iterable
+
+import numpy as np
+
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import UsageError, shown
+
+
+def number(value, what: str, low: float | None = None, high: float | None = None) -> float:
+    """``value`` as a finite float within ``low``..``high``; a UsageError naming ``what`` otherwise."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        raise UsageError(f"{what} must be a number, got {shown(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise UsageError(f"{what} must be a finite number, got {shown(value)}")
+    if (low is not None and number < low) or (high is not None and number > high):
+        bounds = f"from {low:g} to {high:g}" if low is not None and high is not None else \
+            f"at least {low:g}" if low is not None else f"at most {high:g}"
+        raise UsageError(f"{what} must be {bounds}, got {number:g}")
+    return number
+
+
+def integers(values, what: str) -> list[int]:
+    """``values`` (an iterable of integers) as a list; a UsageError naming ``what`` otherwise."""
+    if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+        raise UsageError(f"{what} must be a sequence of integers, e.g. [3], got {shown(values)}")
+    values = list(values)
+    wrong = [v for v in values if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral)]
+    if wrong:
+        raise UsageError(f"{what} must hold integers, got {shown(wrong[0])}")
+    return [int(v) for v in values]
+
+
+def text(value, what: str, hint: str = "") -> str:
+    if not isinstance(value, str):
+        raise UsageError(f"{what} must be a string, got {shown(value)}{hint}")
+    return value
+
+
+def script(script) -> None:
+    if not isinstance(script, d.Script):
+        raise UsageError(f"expected a motion description (embr_kernel.core.description.Script), got {shown(script)}")
+
+
+def location(text: str) -> d.Location:
+    """An event's ``file:line:col`` (or ``file``) back as a Location."""
+    match = re.fullmatch(r"(.*):(\d+):(\d+)", text)
+    return d.Location(match[1], int(match[2]), int(match[3])) if match else d.Location(text or "<script>", 0)

@@ -111,3 +111,24 @@ def test_the_kernels_subpackages_import_one_way_as_packages():
              if layer(a) is not None and layer(b) is not None and layer(a) != layer(b)}
     graph = {a: {b for x, b in edges if x == a} for a in LAYERS}
     assert _cycle(graph) is None
+
+
+COMMAND_MODULES = {m for m in MODULES if m.startswith("embr_kernel.cli.") and m.endswith("_commands")}
+
+
+def _kernel_names_imported(module: str) -> list[tuple[str, str]]:
+    """(module, name) of every ``from embr_kernel… import name`` in ``module``."""
+    found = []
+    for node in ast.walk(ast.parse(MODULES[module].read_text(encoding="utf-8"))):
+        if isinstance(node, ast.ImportFrom) and not node.level and (node.module or "").startswith("embr_kernel"):
+            found += [(node.module, a.name) for a in node.names]
+    return found
+
+
+def test_plugins_use_the_kernels_public_api_only():
+    plugins = [m for m in MODULES if not m.startswith("embr_kernel")]
+    private = sorted(f"{m}: {source}.{name}" for m in plugins for source, name in _kernel_names_imported(m)
+                     if name.startswith("_") or any(part.startswith("_") for part in source.split(".")))
+    commands = sorted(f"{m}: {t}" for m in plugins for t in GRAPH[m] if t in COMMAND_MODULES)
+    assert private == [], "plugins importing private kernel names:\n" + "\n".join(private)
+    assert commands == [], "plugins importing built-in command modules (use embr_kernel.cli):\n" + "\n".join(commands)

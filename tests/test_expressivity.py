@@ -8,7 +8,7 @@ import pytest
 from embr_kernel import Config, Kernel
 from embr_kernel.core import description as d
 from embr_kernel.engine import Engine, EventLog
-from embr_kernel.engine.expressivity import bind
+from embr_kernel.contracts.expressivity import bind
 from embr_kernel.core.errors import ScriptError
 
 from .conftest import run_embr
@@ -267,7 +267,7 @@ def test_embr_expressivity_shows_the_keys_before_and_after(tmp_path):
 
 
 def test_the_nucleus_keys_carry_the_spline_parameters_of_power_and_fluidity():
-    from embr_kernel.engine import expressivity
+    from embr_kernel.contracts import expressivity
     language = Kernel().frontends.get("embrscript")
     sequence_ = language.parse(gesture(1), "g.embr").sequences[0]
     _, keys = expressivity.timeline(sequence_, 0.0, 0.0)
@@ -282,7 +282,7 @@ def test_the_nucleus_keys_carry_the_spline_parameters_of_power_and_fluidity():
 
 def test_per_key_spline_parameters_match_uniform_ones_when_equal():
     from embr_kernel.core import quaternion
-    from embr_kernel.engine import RotationKeys
+    from embr_kernel import RotationKeys
     rng = np.random.default_rng(1)
     q = quaternion.normalize(rng.normal(size=(5, 3, 4)))
     times = [0.0, 0.2, 0.5, 0.7, 1.0]

@@ -16,7 +16,7 @@ from embr_kernel.core.errors import ScriptError
 from embr_kernel.assets.files import MAX_INPUT_BYTES, read_bytes
 from embr_kernel.contracts.frontend import choose_frontend
 from embr_kernel.plugin_system.hookspecs import hookimpl
-from embr_kernel.engine.resolve import check_names, check_nuclei
+from embr_kernel.contracts.resolve import check_names, check_nuclei
 
 
 def frontend_for(kernel, path: Path, text: str, name: str | None):

@@ -37,7 +37,7 @@ from embr_kernel.core.pose import Pose
 from embr_kernel.engine import arguments as check
 from embr_kernel.engine.autonomy import disabled_behaviours, start_behaviours
 from embr_kernel.engine.baking import MAX_BAKE_KEY, bake, check_bake
-from embr_kernel.engine.expressivity import personality_of
+from embr_kernel.contracts.expressivity import personality_of
 from embr_kernel.engine.factory import plan
 from embr_kernel.engine.feedback import Event, EventLog, Subscriber
 from embr_kernel.engine.scene import InstanceSpec, scene_from_config

@@ -43,8 +43,8 @@ from embr_kernel.core.errors import EmbrError
 from embr_kernel.plugin_system.kinds import ACTUATOR_OF_KIND, KNOWN_DISTRIBUTIONS
 from embr_kernel.plugin_system.plugins import owner_of
 from embr_kernel.core.pose import Channel, Pose
-from embr_kernel.engine.resolve import check_names, check_nuclei
-from embr_kernel.engine import expressivity
+from embr_kernel.contracts.resolve import check_names, check_nuclei
+from embr_kernel.contracts import expressivity
 from embr_kernel.engine.timewarp import TimeWarp
 ASAP_PRIORITY, KINEMATIC_PRIORITY = 10, 1
 IK_KINDS = frozenset({"POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT",

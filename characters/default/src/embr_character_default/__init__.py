@@ -79,7 +79,7 @@ def register_commands(cli):
     def demo(output, live, script):
         """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
         rendered to demo.mp4 with its feedback log beside it."""
-        from embr_kernel.cli.engine_commands import perform_live, perform_to_file
+        from embr_kernel.cli import perform_live, perform_to_file
         if script:
             click.echo(DEMO.read_text(), nl=False)
         elif live:

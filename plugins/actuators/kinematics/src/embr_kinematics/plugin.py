@@ -94,7 +94,7 @@ def register_commands(cli):
             rotation, report = solve_on(loaded, rotation, group, goal, swivel, orientation, point)
             click.echo(f"{group}: {report}")
         if output:
-            from embr_kernel.cli.render_commands import draw_still
+            from embr_kernel.cli import draw_still
             from embr_kernel.output.renderer import SceneCharacter
             pose.rotation = rotation[0]
             draw_still(SceneCharacter(loaded.name, loaded), pose, output, camera=camera)

@@ -22,7 +22,7 @@ from embr_kernel import Channel, Pose
 from embr_kernel.core import quaternion
 from embr_kernel.core import description as d
 from embr_kernel.contracts.actuator import ActuatorRequest, KeyTarget
-from embr_kernel.engine import RotationKeys
+from embr_kernel import RotationKeys
 from embr_kernel.core.errors import EmbrError
 from embr_kinematics import (LEVER, ArmSolution, ArmSolver, AxisTask, ChainSolution, ChainSolver, LookAtSolver,
                              PositionTask, solver_for)

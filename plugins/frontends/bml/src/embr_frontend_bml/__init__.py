@@ -278,7 +278,7 @@ def register_commands(cli):
     def lexicon_check(character):
         """Every entry's body groups, joints, poses and morphs against a character."""
         from embr_kernel.cli import current_kernel
-        from embr_kernel.engine.resolve import check_names
+        from embr_kernel.contracts.resolve import check_names
         kernel = current_kernel()
         loaded = kernel.character(character)
         lexicon = configured_lexicon(kernel)

@@ -212,7 +212,7 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
 def _transformed(sequence: d.Sequence, nucleus: d.Nucleus, points: list[float]) -> list[float]:
     """Where the engine's expressivity puts each key pose of ``sequence`` (ms from its start) when
     their time points are ``points`` (ms): the nucleus's temporal effects, as the engine applies them."""
-    from embr_kernel.engine import expressivity
+    from embr_kernel.contracts import expressivity
     elements = tuple(attrs.evolve(e, time_point=d.TimePoint(p, True)) for e, p in zip(sequence.elements, points))
     _, before = expressivity.timeline(attrs.evolve(sequence, start=d.Start("relative", 0.0), elements=elements),
                                       0.0, 0.0)

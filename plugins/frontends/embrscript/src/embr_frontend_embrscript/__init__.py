@@ -56,7 +56,7 @@ def register_commands(cli):
     def fmt(path, output):
         """Print an EMBRScript file in canonical form (errors: nothing printed, exit 1)."""
         from embr_kernel.assets import files
-        from embr_kernel.cli.script_commands import read_text
+        from embr_kernel.cli import read_text
         if output:
             files.check_output(output)
         text, _ = read_text(path)

@@ -28,72 +28,79 @@ _SKELETON = click.option("--skeleton", metavar="FILE.bvh[:FRAME]",
                               "(default 0) whose pose is the rest pose.")
 
 
+@click.group("character")
+def character():
+    """Characters: list them, describe one, check it against the original scripts' names."""
+
+
+@character.command("list")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def list_command(as_json: bool) -> None:
+    """List the installed characters and the names they answer to."""
+    registry = current_kernel().characters
+    rows = {}
+    for entry in registry.entries():
+        row = rows.setdefault(entry.value.name, {"aliases": [], "distribution": entry.distribution})
+        if entry.alias:
+            wins = registry.resolve(entry.name) is entry
+            row["aliases"].append(entry.name if wins else f"{entry.name} (taken by another character)")
+    if as_json:
+        click.echo(json.dumps(rows, indent=2))
+        return
+    if not rows:
+        click.echo("no character is installed (pip install -e characters/default)")
+    for name, row in rows.items():
+        aliases = f" (also {', '.join(row['aliases'])})" if row["aliases"] else ""
+        click.echo(f"{name}{aliases}  [{row['distribution']}]")
+
+
+@character.command("info")
+@click.argument("name")
+@_SKELETON
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def info_command(name: str, skeleton: str | None, as_json: bool) -> None:
+    """Describe a character (NAME, or a configuration FILE.xml): joints, groups, morphs, poses, clips,
+    parameters, aliases."""
+    described = _load(name, skeleton).describe()
+    if as_json:
+        click.echo(json.dumps(described, indent=2))
+        return
+    click.echo(f"{described['name']}  ({described['source']})")
+    for key in ("joints", "groups", "chains", "morphs", "shaders", "autonomous_parameters", "poses", "clips",
+                "joint_aliases"):
+        values = described[key]
+        listed = ", ".join(values) if not isinstance(values, dict) else ", ".join(values)
+        click.echo(f"  {key.replace('_', ' ')} ({len(values)}): {listed}")
+    if described["mesh"]:
+        mesh = described["mesh"]
+        click.echo(f"  mesh: {mesh['vertices']} vertices, {mesh['triangles']} triangles, materials "
+                   f"{', '.join(mesh['materials'])}, masks {', '.join(mesh['masks'])}")
+    click.echo(f"  rest pose: {described['rest_pose'] or 'the bind pose'}")
+
+
+@character.command("check")
+@click.argument("name")
+@_SKELETON
+@click.option("--strict", is_flag=True, help="Also fail on names the scripts use that it lacks.")
+def check_command(name: str, skeleton: str | None, strict: bool) -> None:
+    """Which EMBR names of the original scripts the character (NAME, or FILE.xml) lacks; exit 1 if a
+    required one is missing."""
+    loaded = _load(name, skeleton)
+    missing = missing_names(loaded)
+    for warning in loaded.warnings:
+        click.echo(warning)
+    failed = False
+    for level, label in (("required", "required"), ("used", "used by original scripts")):
+        for kind, names in missing[level].items():
+            if names:
+                click.echo(f"missing {kind}s ({label}): {', '.join(names)}")
+                failed |= level == "required" or strict
+    if failed:
+        raise SystemExit(1)
+    click.echo(f"{loaded.name}: every EMBR name the original scripts need resolves")
+
+
 @hookimpl
 def register_commands(cli):
-    @cli.group("character")
-    def character():
-        """Characters: list them, describe one, check it against the original scripts' names."""
-
-    @character.command("list")
-    @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-    def list_command(as_json: bool) -> None:
-        """List the installed characters and the names they answer to."""
-        registry = current_kernel().characters
-        rows = {}
-        for entry in registry.entries():
-            row = rows.setdefault(entry.value.name, {"aliases": [], "distribution": entry.distribution})
-            if entry.alias:
-                wins = registry.resolve(entry.name) is entry
-                row["aliases"].append(entry.name if wins else f"{entry.name} (taken by another character)")
-        if as_json:
-            click.echo(json.dumps(rows, indent=2))
-            return
-        if not rows:
-            click.echo("no character is installed (pip install -e characters/default)")
-        for name, row in rows.items():
-            aliases = f" (also {', '.join(row['aliases'])})" if row["aliases"] else ""
-            click.echo(f"{name}{aliases}  [{row['distribution']}]")
-
-    @character.command("info")
-    @click.argument("name")
-    @_SKELETON
-    @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-    def info_command(name: str, skeleton: str | None, as_json: bool) -> None:
-        """Describe a character (NAME, or a configuration FILE.xml): joints, groups, morphs, poses, clips,
-        parameters, aliases."""
-        described = _load(name, skeleton).describe()
-        if as_json:
-            click.echo(json.dumps(described, indent=2))
-            return
-        click.echo(f"{described['name']}  ({described['source']})")
-        for key in ("joints", "groups", "chains", "morphs", "shaders", "autonomous_parameters", "poses", "clips",
-                    "joint_aliases"):
-            values = described[key]
-            listed = ", ".join(values) if not isinstance(values, dict) else ", ".join(values)
-            click.echo(f"  {key.replace('_', ' ')} ({len(values)}): {listed}")
-        if described["mesh"]:
-            mesh = described["mesh"]
-            click.echo(f"  mesh: {mesh['vertices']} vertices, {mesh['triangles']} triangles, materials "
-                       f"{', '.join(mesh['materials'])}, masks {', '.join(mesh['masks'])}")
-        click.echo(f"  rest pose: {described['rest_pose'] or 'the bind pose'}")
-
-    @character.command("check")
-    @click.argument("name")
-    @_SKELETON
-    @click.option("--strict", is_flag=True, help="Also fail on names the scripts use that it lacks.")
-    def check_command(name: str, skeleton: str | None, strict: bool) -> None:
-        """Which EMBR names of the original scripts the character (NAME, or FILE.xml) lacks; exit 1 if a
-        required one is missing."""
-        loaded = _load(name, skeleton)
-        missing = missing_names(loaded)
-        for warning in loaded.warnings:
-            click.echo(warning)
-        failed = False
-        for level, label in (("required", "required"), ("used", "used by original scripts")):
-            for kind, names in missing[level].items():
-                if names:
-                    click.echo(f"missing {kind}s ({label}): {', '.join(names)}")
-                    failed |= level == "required" or strict
-        if failed:
-            raise SystemExit(1)
-        click.echo(f"{loaded.name}: every EMBR name the original scripts need resolves")
+    for command in (character,):
+        cli.add_command(command)

@@ -14,6 +14,7 @@ from embr_kernel.plugin_system.config import FPS_RANGE, MAX_INTEGER_DIGITS, MAX_
 from embr_kernel.cli.render_commands import character_options
 from embr_kernel.core.errors import ConfigError, FileError, ScriptError
 from embr_kernel.plugin_system.hookspecs import hookimpl
+from embr_kernel.cli.render_commands import render_options
 
 #: Seconds on the command line: ``--duration``, ``--seconds``, ``FILE@SECONDS``.
 SECONDS = Number(0.0, MAX_SECONDS, unit=" s")
@@ -228,105 +229,110 @@ def perform_to_file(path: Path, output: Path, fps=None, duration=None, character
     click.echo(f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}", err=feedback is not None)
 
 
+@click.command("bake")
+@click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.argument("later", nargs=-1, metavar="[MORE[@SECONDS]]...")
+@click.option("-o", "--output", type=OutputPath(), required=True,
+              help="track.npz (a folder for a scene of several characters).")
+@_bake_options
+def bake(script, later, output, fps, duration, character, skeleton, poses, seed):
+    """Perform a script offline into a pose track, with its feedback as JSON lines beside it;
+    more scripts may follow, each submitted at its time (``b.xml@3``: at 3 s). A scene of
+    several instances (a configuration of several characters) is a folder of tracks."""
+    files.check_input(script)
+    folder = not output.suffix or output.is_dir()  # a scene folder (also where several instances play)
+    check_outputs(output, folder)
+    _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later), skeleton,
+                                     poses)
+    if len(scene.tracks) == 1 and not folder:
+        scene.tracks[0].save(output)
+        written = str(output)
+    else:
+        scene.save(output)
+        written = f"{output}/ (a scene: {', '.join(f'{t.character}.npz' for t in scene.tracks)})"
+    track = scene.tracks[0]
+    click.echo(f"wrote {written}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
+               f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}")
+
+
+@click.command("expressivity")
+@click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@character_options("The character that plays the scene's instance (a name or FILE.xml).")
+def expressivity(script, character, skeleton, poses):
+    """Show what each NUCLEUS does to the key poses bound to it: times, holds and hand targets
+    before and after (keys the transformation adds are marked)."""
+    engine = start_engine(character, skeleton=skeleton, poses=poses)
+    from embr_kernel.cli.script_commands import read_text
+    text = read_text(script)[0]
+    language = engine._frontend(text, str(script), None)
+    planned = engine.plan(language.parse(text, str(script)))
+    if planned.errors:
+        raise ScriptError(list(planned.errors))
+    if not planned.expressivity:
+        click.echo("no key pose is bound to a nucleus with non-zero values")
+    nuclei = {op[1].id: op[1] for op in planned.operations if op[0] == "nucleus"} | engine.nuclei
+    for nucleus in sorted({c.nucleus for c in planned.expressivity}):
+        n = nuclei[nucleus]
+        click.echo(f"NUCLEUS {nucleus}: spatial {n.spatial:g}, temporal {n.temporal:g}, power {n.power:g}, "
+                   f"fluidity {n.fluidity:g}")
+        for change in (c for c in planned.expressivity if c.nucleus == nucleus):
+            after = _describe(change.after)
+            if change.before is None:
+                click.echo(f"  {change.instance} key {change.index}: added ({change.added}) {after}")
+            else:
+                click.echo(f"  {change.instance} key {change.index}: {_describe(change.before)}  →  {after}")
+
+
+@click.command("behaviours")
+@character_options("The character whose behaviours to list (a name or FILE.xml).")
+def behaviours(character, skeleton, poses):
+    """List the autonomous behaviours each instance runs, with the parameters scripts may ramp."""
+    engine = start_engine(character, skeleton=skeleton, poses=poses)
+    types = engine.kernel.behaviours
+    for name, instance in engine.instances.items():
+        values = dict(zip(instance.character.layout.autonomous_names, instance.scheduler.held.autonomous))
+        click.echo(f"{name} ({instance.spec.character}):")
+        for behaviour, enabled in engine.behaviours(name).items():
+            own = {b.name: b for b in instance.character.behaviours}.get(behaviour)
+            if own is not None:
+                weights = sorted({a.weight for a in (*own.morph_animations, *own.skeletal_animations)})
+                origin = (f"the character's configuration, {own.trigger} ({own.frequency}); "
+                          + ", ".join(f"{w} = {values[w]:g}" for w in weights if w in values))
+            else:
+                origin = f"plugin {types.resolve(behaviour).distribution}"
+            click.echo(f"  {behaviour}{'' if enabled else ' (disabled)'}: {origin}")
+            for p in types.get(behaviour).parameters if own is None else ():
+                unit = f" {p.unit}" if p.unit else ""
+                click.echo(f"    {p.name} = {values[p.name]:g}{unit}  [{p.minimum:g}, {p.maximum:g}]"
+                           f"{'  ' + p.description if p.description else ''}")
+        click.echo(f"  idleIntensity = {values['idleIntensity']:g}  [0, 1]  scales every behaviour")
+
+
+@click.command("run")
+@click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("-o", "--output", type=OutputPath(),
+              help="out.mp4, .gif, .png or a folder of PNGs; without it, live in a window.")
+@click.option("--seconds", type=Checked(SECONDS), help="Live: close the window after this long.")
+@click.option("--feedback", metavar="PATH|-", help="Also write every feedback message there ('-': standard "
+              "output), as it happens when live: the front-end's own (BML's XML) or the events as JSON lines.")
+@_bake_options
+@render_options
+def run(script, output, seconds, feedback, fps, duration, character, skeleton, poses, seed, renderer, size,
+        camera):
+    """Perform a script: render it to a video (with a progress bar), or show it live."""
+    files.check_input(script)
+    writer = feedback_writer(feedback)
+    if output is None:
+        perform_live(script, character, seed, seconds, renderer, size, camera, writer, skeleton, poses)
+    else:
+        perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera, writer,
+                        skeleton, poses)
+
+
 @hookimpl
 def register_commands(cli):
-    from embr_kernel.cli.render_commands import render_options
-
-    @cli.command("bake")
-    @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @click.argument("later", nargs=-1, metavar="[MORE[@SECONDS]]...")
-    @click.option("-o", "--output", type=OutputPath(), required=True,
-                  help="track.npz (a folder for a scene of several characters).")
-    @_bake_options
-    def bake(script, later, output, fps, duration, character, skeleton, poses, seed):
-        """Perform a script offline into a pose track, with its feedback as JSON lines beside it;
-        more scripts may follow, each submitted at its time (``b.xml@3``: at 3 s). A scene of
-        several instances (a configuration of several characters) is a folder of tracks."""
-        files.check_input(script)
-        folder = not output.suffix or output.is_dir()  # a scene folder (also where several instances play)
-        check_outputs(output, folder)
-        _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later), skeleton,
-                                         poses)
-        if len(scene.tracks) == 1 and not folder:
-            scene.tracks[0].save(output)
-            written = str(output)
-        else:
-            scene.save(output)
-            written = f"{output}/ (a scene: {', '.join(f'{t.character}.npz' for t in scene.tracks)})"
-        track = scene.tracks[0]
-        click.echo(f"wrote {written}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
-                   f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}")
-
-    @cli.command("expressivity")
-    @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @character_options("The character that plays the scene's instance (a name or FILE.xml).")
-    def expressivity(script, character, skeleton, poses):
-        """Show what each NUCLEUS does to the key poses bound to it: times, holds and hand targets
-        before and after (keys the transformation adds are marked)."""
-        engine = start_engine(character, skeleton=skeleton, poses=poses)
-        from embr_kernel.cli.script_commands import read_text
-        text = read_text(script)[0]
-        language = engine._frontend(text, str(script), None)
-        planned = engine.plan(language.parse(text, str(script)))
-        if planned.errors:
-            raise ScriptError(list(planned.errors))
-        if not planned.expressivity:
-            click.echo("no key pose is bound to a nucleus with non-zero values")
-        nuclei = {op[1].id: op[1] for op in planned.operations if op[0] == "nucleus"} | engine.nuclei
-        for nucleus in sorted({c.nucleus for c in planned.expressivity}):
-            n = nuclei[nucleus]
-            click.echo(f"NUCLEUS {nucleus}: spatial {n.spatial:g}, temporal {n.temporal:g}, power {n.power:g}, "
-                       f"fluidity {n.fluidity:g}")
-            for change in (c for c in planned.expressivity if c.nucleus == nucleus):
-                after = _describe(change.after)
-                if change.before is None:
-                    click.echo(f"  {change.instance} key {change.index}: added ({change.added}) {after}")
-                else:
-                    click.echo(f"  {change.instance} key {change.index}: {_describe(change.before)}  →  {after}")
-
-    @cli.command("behaviours")
-    @character_options("The character whose behaviours to list (a name or FILE.xml).")
-    def behaviours(character, skeleton, poses):
-        """List the autonomous behaviours each instance runs, with the parameters scripts may ramp."""
-        engine = start_engine(character, skeleton=skeleton, poses=poses)
-        types = engine.kernel.behaviours
-        for name, instance in engine.instances.items():
-            values = dict(zip(instance.character.layout.autonomous_names, instance.scheduler.held.autonomous))
-            click.echo(f"{name} ({instance.spec.character}):")
-            for behaviour, enabled in engine.behaviours(name).items():
-                own = {b.name: b for b in instance.character.behaviours}.get(behaviour)
-                if own is not None:
-                    weights = sorted({a.weight for a in (*own.morph_animations, *own.skeletal_animations)})
-                    origin = (f"the character's configuration, {own.trigger} ({own.frequency}); "
-                              + ", ".join(f"{w} = {values[w]:g}" for w in weights if w in values))
-                else:
-                    origin = f"plugin {types.resolve(behaviour).distribution}"
-                click.echo(f"  {behaviour}{'' if enabled else ' (disabled)'}: {origin}")
-                for p in types.get(behaviour).parameters if own is None else ():
-                    unit = f" {p.unit}" if p.unit else ""
-                    click.echo(f"    {p.name} = {values[p.name]:g}{unit}  [{p.minimum:g}, {p.maximum:g}]"
-                               f"{'  ' + p.description if p.description else ''}")
-            click.echo(f"  idleIntensity = {values['idleIntensity']:g}  [0, 1]  scales every behaviour")
-
-    @cli.command("run")
-    @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @click.option("-o", "--output", type=OutputPath(),
-                  help="out.mp4, .gif, .png or a folder of PNGs; without it, live in a window.")
-    @click.option("--seconds", type=Checked(SECONDS), help="Live: close the window after this long.")
-    @click.option("--feedback", metavar="PATH|-", help="Also write every feedback message there ('-': standard "
-                  "output), as it happens when live: the front-end's own (BML's XML) or the events as JSON lines.")
-    @_bake_options
-    @render_options
-    def run(script, output, seconds, feedback, fps, duration, character, skeleton, poses, seed, renderer, size,
-            camera):
-        """Perform a script: render it to a video (with a progress bar), or show it live."""
-        files.check_input(script)
-        writer = feedback_writer(feedback)
-        if output is None:
-            perform_live(script, character, seed, seconds, renderer, size, camera, writer, skeleton, poses)
-        else:
-            perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera, writer,
-                            skeleton, poses)
+    for command in (bake, expressivity, behaviours, run):
+        cli.add_command(command)
 
 
 def _describe(state: tuple) -> str:

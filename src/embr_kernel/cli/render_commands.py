@@ -152,150 +152,160 @@ def show_live(characters, source, duration: float, loop: bool = True, seconds=No
     click.echo(f"shown {stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.1f} fps)")
 
 
+@click.command("snapshot")
+@character_options("Character (default: embr.toml's character); of a configuration FILE.xml, its first.")
+@click.option("--pose", "pose_names", multiple=True, metavar="NAME", help="Stored pose(s) to apply, in order.")
+@click.option("--morph", "morphs", multiple=True, metavar="NAME=W", help="A morph weight.")
+@click.option("--shader", "shaders", multiple=True, metavar="NAME=V", help="A shader parameter, e.g. blushing=1.")
+@render_options
+@click.option("-o", "--output", type=OutputPath(), required=True, help="The PNG to write.")
+def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, size, camera, output):
+    """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
+    from embr_kernel.engine.scene import character_instances
+    files.check_output(output)
+    kernel = current_kernel()
+    spec = character_instances(kernel, character, skeleton, poses)[0]
+    loaded = spec.load(kernel)
+    pose = loaded.rest_pose()
+    for name in pose_names:
+        loaded.apply(pose, loaded.pose(name))
+    for channel, values in ((Channel.MORPH, parse_assignments(morphs, "morph")),
+                            (Channel.SHADER, parse_assignments(shaders, "shader"))):
+        if values:
+            pose[channel][loaded.layout.indices(channel, values)] = list(values.values())
+    draw_still(SceneCharacter(spec.name, loaded), pose, output, renderer, size, camera)
+
+
+@click.command("render")
+@click.argument("track", type=click.Path(exists=True, path_type=Path))
+@click.option("-o", "--output", type=OutputPath(), required=True,
+              help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.")
+@click.option("--fps", type=FPS, help="Frames per second (default: the track's).")
+@render_options
+@character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
+                   "where it names none).")
+def render(track, output, fps, renderer, size, camera, character, skeleton, poses):
+    """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
+    from embr_kernel.output.video import kind_of
+    files.check_output(output, folder=kind_of(output) == "frames")
+    scene = Scene.load(track)
+    render_scene(scene, output, fps, renderer, size, camera, _scene_characters(scene, character, skeleton, poses))
+
+
+@click.command("view")
+@click.argument("track", type=click.Path(exists=True, path_type=Path))
+@click.option("--seconds", type=Checked(Number(0.0, MAX_SECONDS, unit=" s")),
+              help="Close after this long (default: when the window closes).")
+@render_options
+@character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
+                   "where it names none).")
+def view(track, seconds, renderer, size, camera, character, skeleton, poses):
+    """Play a pose track in a window (space pauses, 1/2/3 camera presets, drag orbits, q closes)."""
+    from embr_kernel.output.player import scene_source
+    scene = Scene.load(track)
+    characters = _scene_characters(scene, character, skeleton, poses)
+    show_live(characters, scene_source(scene, [c.character.layout for c in characters]), scene.duration,
+              seconds=seconds, renderer=renderer, size=size, camera=camera)
+
+
+@click.group("track")
+def track_group():
+    """Pose tracks: make them from BVH files or stored poses, describe them."""
+
+
+@track_group.command("from-bvh")
+@click.argument("bvh", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("-o", "--output", type=OutputPath(), required=True, help="The .npz to write.")
+@click.option("--character", metavar="NAME", help="Character to retarget onto (default: embr.toml's).")
+@click.option("--frames", type=click.Choice(["embr", "rest"]), default="embr", show_default=True,
+              help="embr: the BVH follows the original's joint frames; rest: its rest pose matches --reference.")
+@click.option("--reference", metavar="POSE", help="With --frames rest: the character's pose matching the "
+                                                   "BVH's rest pose: a stored pose (tpose) or bind.")
+@click.option("--up", type=click.Choice(["Z", "Y"]), default="Z", show_default=True, help="The BVH's up axis.")
+@click.option("--scale", type=Checked(Number(1e-6, 1e6)), default=1.0, show_default=True,
+              help="BVH units → metres.")
+@click.option("--map", "maps", multiple=True, metavar="BVH=EMBR", help="Map a BVH joint onto an EMBR name.")
+@click.option("--fps", type=FPS, help="Resample to this rate (default: the BVH's).")
+def from_bvh(bvh, output, character, frames, reference, up, scale, maps, fps):
+    """A pose track of a BVH clip retargeted onto a character."""
+    from embr_kernel.assets.bvh import read_bvh
+    from embr_kernel.assets.retarget import clip_from_bvh
+    files.check_output(output)
+    kernel = current_kernel()
+    loaded = kernel.character(character)
+    mapping = dict(item.split("=", 1) for item in maps if "=" in item)
+    if len(mapping) != len(maps):
+        raise ConfigError("--map expects BVH=EMBR")
+    base = loaded.reference_rotation(reference) if reference else None
+    read = read_bvh(bvh, scale)
+    clip = clip_from_bvh(read, loaded, bvh.stem, mapping, frames, up, reference=base)
+    track = PoseTrack.from_clip(loaded, clip, fps or 1.0 / read.frame_time, character or kernel.config["character"])
+    track.save(output)
+    click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s, {len(clip.joint_names)} joints "
+               f"from {bvh.name}")
+
+
+@track_group.command("from-pose")
+@click.argument("poses", nargs=-1)
+@click.option("-o", "--output", type=OutputPath(), required=True)
+@click.option("--character", metavar="NAME")
+@click.option("--seconds", type=Checked(Number(0.0, 3600.0, unit=" s")), default=1.0, show_default=True,
+              help="Seconds per pose.")
+@click.option("--fps", type=FPS, default=30.0, show_default=True)
+def from_pose(poses, output, character, seconds, fps):
+    """A track that moves through stored poses (each blended in over SECONDS) from the rest pose."""
+    import numpy as np
+
+    from embr_kernel.core import quaternion
+    files.check_output(output)
+    kernel = current_kernel()
+    loaded = kernel.character(character)
+    keys = [loaded.rest_pose().rotation]
+    for name in poses:
+        rotation = keys[-1].copy()
+        loaded.apply_to(rotation, loaded.pose(name))
+        keys.append(rotation)
+    frames = []
+    steps = max(1, int(round(seconds * fps)))
+    for a, b in zip(keys, keys[1:] or keys):
+        for i in range(steps):
+            pose = loaded.rest_pose()
+            pose.rotation = quaternion.slerp(a, b, 0.5 - 0.5 * np.cos(np.pi * i / steps))
+            frames.append(pose)
+    final = loaded.rest_pose()
+    final.rotation = keys[-1]
+    frames.append(final)
+    track = PoseTrack.from_poses(loaded, np.arange(len(frames)) / fps, frames, character or kernel.config["character"])
+    track.save(output)
+    click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s")
+
+
+@track_group.command("info")
+@click.argument("track", type=click.Path(exists=True, path_type=Path))
+@click.option("--json", "as_json", is_flag=True)
+def info(track, as_json):
+    """Describe a track or scene: characters, frames, duration, and whether it matches its character."""
+    scene = Scene.load(track)
+    kernel = current_kernel()
+    rows = []
+    for t in scene.tracks:
+        try:
+            problems = t.check(kernel.character(t.character_type))
+        except EmbrError as error:
+            problems = [str(error)]
+        rows.append({"character": t.character, "type": t.character_type, "frames": t.frames,
+                     "seconds": round(t.duration, 3), "fps": round(t.fps, 3), "joints": len(t.joint_names),
+                     "morphs": len(t.morph_names), "problems": problems})
+    if as_json:
+        click.echo(json.dumps(rows, indent=2))
+        return
+    for row in rows:
+        click.echo(f"{row['character']} ({row['type']}): {row['frames']} frames, {row['seconds']} s at "
+                   f"{row['fps']} fps, {row['joints']} joints, {row['morphs']} morphs"
+                   + "".join(f"\n  problem: {p}" for p in row["problems"]))
+
+
 @hookimpl
 def register_commands(cli):
-    @cli.command("snapshot")
-    @character_options("Character (default: embr.toml's character); of a configuration FILE.xml, its first.")
-    @click.option("--pose", "pose_names", multiple=True, metavar="NAME", help="Stored pose(s) to apply, in order.")
-    @click.option("--morph", "morphs", multiple=True, metavar="NAME=W", help="A morph weight.")
-    @click.option("--shader", "shaders", multiple=True, metavar="NAME=V", help="A shader parameter, e.g. blushing=1.")
-    @render_options
-    @click.option("-o", "--output", type=OutputPath(), required=True, help="The PNG to write.")
-    def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, size, camera, output):
-        """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
-        from embr_kernel.engine.scene import character_instances
-        files.check_output(output)
-        kernel = current_kernel()
-        spec = character_instances(kernel, character, skeleton, poses)[0]
-        loaded = spec.load(kernel)
-        pose = loaded.rest_pose()
-        for name in pose_names:
-            loaded.apply(pose, loaded.pose(name))
-        for channel, values in ((Channel.MORPH, parse_assignments(morphs, "morph")),
-                                (Channel.SHADER, parse_assignments(shaders, "shader"))):
-            if values:
-                pose[channel][loaded.layout.indices(channel, values)] = list(values.values())
-        draw_still(SceneCharacter(spec.name, loaded), pose, output, renderer, size, camera)
-
-    @cli.command("render")
-    @click.argument("track", type=click.Path(exists=True, path_type=Path))
-    @click.option("-o", "--output", type=OutputPath(), required=True,
-                  help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.")
-    @click.option("--fps", type=FPS, help="Frames per second (default: the track's).")
-    @render_options
-    @character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
-                       "where it names none).")
-    def render(track, output, fps, renderer, size, camera, character, skeleton, poses):
-        """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
-        from embr_kernel.output.video import kind_of
-        files.check_output(output, folder=kind_of(output) == "frames")
-        scene = Scene.load(track)
-        render_scene(scene, output, fps, renderer, size, camera, _scene_characters(scene, character, skeleton, poses))
-
-    @cli.command("view")
-    @click.argument("track", type=click.Path(exists=True, path_type=Path))
-    @click.option("--seconds", type=Checked(Number(0.0, MAX_SECONDS, unit=" s")),
-                  help="Close after this long (default: when the window closes).")
-    @render_options
-    @character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
-                       "where it names none).")
-    def view(track, seconds, renderer, size, camera, character, skeleton, poses):
-        """Play a pose track in a window (space pauses, 1/2/3 camera presets, drag orbits, q closes)."""
-        from embr_kernel.output.player import scene_source
-        scene = Scene.load(track)
-        characters = _scene_characters(scene, character, skeleton, poses)
-        show_live(characters, scene_source(scene, [c.character.layout for c in characters]), scene.duration,
-                  seconds=seconds, renderer=renderer, size=size, camera=camera)
-
-    @cli.group("track")
-    def track_group():
-        """Pose tracks: make them from BVH files or stored poses, describe them."""
-
-    @track_group.command("from-bvh")
-    @click.argument("bvh", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @click.option("-o", "--output", type=OutputPath(), required=True, help="The .npz to write.")
-    @click.option("--character", metavar="NAME", help="Character to retarget onto (default: embr.toml's).")
-    @click.option("--frames", type=click.Choice(["embr", "rest"]), default="embr", show_default=True,
-                  help="embr: the BVH follows the original's joint frames; rest: its rest pose matches --reference.")
-    @click.option("--reference", metavar="POSE", help="With --frames rest: the character's pose matching the "
-                                                       "BVH's rest pose: a stored pose (tpose) or bind.")
-    @click.option("--up", type=click.Choice(["Z", "Y"]), default="Z", show_default=True, help="The BVH's up axis.")
-    @click.option("--scale", type=Checked(Number(1e-6, 1e6)), default=1.0, show_default=True,
-                  help="BVH units → metres.")
-    @click.option("--map", "maps", multiple=True, metavar="BVH=EMBR", help="Map a BVH joint onto an EMBR name.")
-    @click.option("--fps", type=FPS, help="Resample to this rate (default: the BVH's).")
-    def from_bvh(bvh, output, character, frames, reference, up, scale, maps, fps):
-        """A pose track of a BVH clip retargeted onto a character."""
-        from embr_kernel.assets.bvh import read_bvh
-        from embr_kernel.assets.retarget import clip_from_bvh
-        files.check_output(output)
-        kernel = current_kernel()
-        loaded = kernel.character(character)
-        mapping = dict(item.split("=", 1) for item in maps if "=" in item)
-        if len(mapping) != len(maps):
-            raise ConfigError("--map expects BVH=EMBR")
-        base = loaded.reference_rotation(reference) if reference else None
-        read = read_bvh(bvh, scale)
-        clip = clip_from_bvh(read, loaded, bvh.stem, mapping, frames, up, reference=base)
-        track = PoseTrack.from_clip(loaded, clip, fps or 1.0 / read.frame_time, character or kernel.config["character"])
-        track.save(output)
-        click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s, {len(clip.joint_names)} joints "
-                   f"from {bvh.name}")
-
-    @track_group.command("from-pose")
-    @click.argument("poses", nargs=-1)
-    @click.option("-o", "--output", type=OutputPath(), required=True)
-    @click.option("--character", metavar="NAME")
-    @click.option("--seconds", type=Checked(Number(0.0, 3600.0, unit=" s")), default=1.0, show_default=True,
-                  help="Seconds per pose.")
-    @click.option("--fps", type=FPS, default=30.0, show_default=True)
-    def from_pose(poses, output, character, seconds, fps):
-        """A track that moves through stored poses (each blended in over SECONDS) from the rest pose."""
-        import numpy as np
-
-        from embr_kernel.core import quaternion
-        files.check_output(output)
-        kernel = current_kernel()
-        loaded = kernel.character(character)
-        keys = [loaded.rest_pose().rotation]
-        for name in poses:
-            rotation = keys[-1].copy()
-            loaded.apply_to(rotation, loaded.pose(name))
-            keys.append(rotation)
-        frames = []
-        steps = max(1, int(round(seconds * fps)))
-        for a, b in zip(keys, keys[1:] or keys):
-            for i in range(steps):
-                pose = loaded.rest_pose()
-                pose.rotation = quaternion.slerp(a, b, 0.5 - 0.5 * np.cos(np.pi * i / steps))
-                frames.append(pose)
-        final = loaded.rest_pose()
-        final.rotation = keys[-1]
-        frames.append(final)
-        track = PoseTrack.from_poses(loaded, np.arange(len(frames)) / fps, frames, character or kernel.config["character"])
-        track.save(output)
-        click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s")
-
-    @track_group.command("info")
-    @click.argument("track", type=click.Path(exists=True, path_type=Path))
-    @click.option("--json", "as_json", is_flag=True)
-    def info(track, as_json):
-        """Describe a track or scene: characters, frames, duration, and whether it matches its character."""
-        scene = Scene.load(track)
-        kernel = current_kernel()
-        rows = []
-        for t in scene.tracks:
-            try:
-                problems = t.check(kernel.character(t.character_type))
-            except EmbrError as error:
-                problems = [str(error)]
-            rows.append({"character": t.character, "type": t.character_type, "frames": t.frames,
-                         "seconds": round(t.duration, 3), "fps": round(t.fps, 3), "joints": len(t.joint_names),
-                         "morphs": len(t.morph_names), "problems": problems})
-        if as_json:
-            click.echo(json.dumps(rows, indent=2))
-            return
-        for row in rows:
-            click.echo(f"{row['character']} ({row['type']}): {row['frames']} frames, {row['seconds']} s at "
-                       f"{row['fps']} fps, {row['joints']} joints, {row['morphs']} morphs"
-                       + "".join(f"\n  problem: {p}" for p in row["problems"]))
+    for command in (snapshot, render, view, track_group):
+        cli.add_command(command)

@@ -80,66 +80,70 @@ def summarise(script: d.Script, counts: collections.Counter, by_type: collection
         counts[type(constraint).__name__] += 1
 
 
+@click.command("check")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.option("--character", metavar="NAME", help="Also check every name against this character.")
+@click.option("--frontend", metavar="NAME", help="Read the files as this language (default: by content).")
+@click.option("--strict", is_flag=True, help="Warnings count as errors.")
+@click.option("--max-errors", type=click.IntRange(1, 1_000_000), default=d.MAX_ERRORS, show_default=True,
+              help="Report at most this many errors and warnings per file, then how many more.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+def check(paths, character, frontend, strict, max_errors, as_json):
+    """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
+    report errors and warnings;
+    exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
+    kernel = current_kernel()
+    loaded = kernel.character(character) if character else None
+    counts: collections.Counter = collections.Counter()
+    by_type: collections.Counter = collections.Counter()  # the front-ends' own (BML elements)
+    languages: collections.Counter = collections.Counter()
+    report = []
+    suffixes = {e for f in kernel.frontends.implementations().values() for e in f.extensions} or {".embr"}
+    for path in script_files(paths, tuple(suffixes)):
+        text, diagnostics = read_text(path)
+        language = frontend_for(kernel, path, text, frontend)
+        try:
+            script = parse_capped(language, text, str(path), max_errors)
+            diagnostics += list(script.warnings) + check_nuclei(script)
+            summarise(script, counts, by_type)
+            if loaded is not None:
+                def character_for(name, loaded=loaded):
+                    return loaded
+                diagnostics += check_names(script, character_for,
+                                           [p.name for b in kernel.behaviours.implementations().values()
+                                            for p in b.parameters])
+        except ScriptError as error:
+            diagnostics += error.diagnostics
+        counts["files"] += 1
+        languages[language.name] += 1
+        report.append((path, language.name, diagnostics))
+    errors = sum(1 for _, _, ds in report for x in ds if x.severity == "error")
+    warnings = sum(1 for _, _, ds in report for x in ds if x.severity == "warning")
+    failed = errors > 0 or (strict and warnings > 0)
+    if as_json:
+        click.echo(json.dumps({
+            "files": [{"path": str(p), "frontend": f, "diagnostics": [
+                {"severity": x.severity, "line": x.location.line, "column": x.location.column,
+                 "message": x.message} for x in ds]} for p, f, ds in report],
+            "summary": dict(counts), "frontends": dict(languages), "by_type": dict(by_type), "errors": errors, "warnings": warnings, "ok": not failed}, indent=2))
+    else:
+        for _, _, diagnostics in report:
+            for x in diagnostics:
+                click.echo(str(x), err=x.severity == "error")
+        kinds = ", ".join(f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences",
+                                                                                 "key poses", "animations"))
+        click.echo(f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
+                   f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
+                   f"{errors} errors, {warnings} warnings")
+        if len(languages) > 1 or by_type:
+            click.echo("by front-end: " + ", ".join(f"{n} {name}" for name, n in sorted(languages.items())))
+        if by_type:
+            click.echo("source elements: " + ", ".join(f"{n} {k}" for k, n in sorted(by_type.items())))
+    if failed:
+        raise SystemExit(1)
+
+
 @hookimpl
 def register_commands(cli):
-    @cli.command("check")
-    @click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
-    @click.option("--character", metavar="NAME", help="Also check every name against this character.")
-    @click.option("--frontend", metavar="NAME", help="Read the files as this language (default: by content).")
-    @click.option("--strict", is_flag=True, help="Warnings count as errors.")
-    @click.option("--max-errors", type=click.IntRange(1, 1_000_000), default=d.MAX_ERRORS, show_default=True,
-                  help="Report at most this many errors and warnings per file, then how many more.")
-    @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-    def check(paths, character, frontend, strict, max_errors, as_json):
-        """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
-        report errors and warnings;
-        exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
-        kernel = current_kernel()
-        loaded = kernel.character(character) if character else None
-        counts: collections.Counter = collections.Counter()
-        by_type: collections.Counter = collections.Counter()  # the front-ends' own (BML elements)
-        languages: collections.Counter = collections.Counter()
-        report = []
-        suffixes = {e for f in kernel.frontends.implementations().values() for e in f.extensions} or {".embr"}
-        for path in script_files(paths, tuple(suffixes)):
-            text, diagnostics = read_text(path)
-            language = frontend_for(kernel, path, text, frontend)
-            try:
-                script = parse_capped(language, text, str(path), max_errors)
-                diagnostics += list(script.warnings) + check_nuclei(script)
-                summarise(script, counts, by_type)
-                if loaded is not None:
-                    def character_for(name, loaded=loaded):
-                        return loaded
-                    diagnostics += check_names(script, character_for,
-                                               [p.name for b in kernel.behaviours.implementations().values()
-                                                for p in b.parameters])
-            except ScriptError as error:
-                diagnostics += error.diagnostics
-            counts["files"] += 1
-            languages[language.name] += 1
-            report.append((path, language.name, diagnostics))
-        errors = sum(1 for _, _, ds in report for x in ds if x.severity == "error")
-        warnings = sum(1 for _, _, ds in report for x in ds if x.severity == "warning")
-        failed = errors > 0 or (strict and warnings > 0)
-        if as_json:
-            click.echo(json.dumps({
-                "files": [{"path": str(p), "frontend": f, "diagnostics": [
-                    {"severity": x.severity, "line": x.location.line, "column": x.location.column,
-                     "message": x.message} for x in ds]} for p, f, ds in report],
-                "summary": dict(counts), "frontends": dict(languages), "by_type": dict(by_type), "errors": errors, "warnings": warnings, "ok": not failed}, indent=2))
-        else:
-            for _, _, diagnostics in report:
-                for x in diagnostics:
-                    click.echo(str(x), err=x.severity == "error")
-            kinds = ", ".join(f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences",
-                                                                                     "key poses", "animations"))
-            click.echo(f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
-                       f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
-                       f"{errors} errors, {warnings} warnings")
-            if len(languages) > 1 or by_type:
-                click.echo("by front-end: " + ", ".join(f"{n} {name}" for name, n in sorted(languages.items())))
-            if by_type:
-                click.echo("source elements: " + ", ".join(f"{n} {k}" for k, n in sorted(by_type.items())))
-        if failed:
-            raise SystemExit(1)
+    for command in (check,):
+        cli.add_command(command)

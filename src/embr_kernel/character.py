@@ -34,8 +34,10 @@ from .skeleton import Skeleton
 
 AXES = ("X", "Y", "Z")
 SOLVERS = ("analytic-arm", "analytic-leg", "iterative", "ccd", "look-at")
+#: The original engine's largest morph weight: a morph's maximum where its configuration gives none.
+DEFAULT_MORPH_MAXIMUM = 1.51
 #: The original engine's morph weight range.
-DEFAULT_MORPH_RANGE = (0.0, 1.51)
+DEFAULT_MORPH_RANGE = (0.0, DEFAULT_MORPH_MAXIMUM)
 
 
 @runtime_checkable

@@ -9,6 +9,7 @@ import math
 import numpy as np
 
 from embr_kernel import quaternion
+from embr_kernel.character import DEFAULT_MORPH_MAXIMUM
 
 # -- skeleton ---------------------------------------------------------------------------------------
 
@@ -355,10 +356,11 @@ def configuration(frames: dict[str, np.ndarray], mesh_morphs: set[str]) -> str:
         missing = set(mix) - mesh_morphs
         if missing:
             raise SystemExit(f"morph {name} mixes unknown mesh morphs {sorted(missing)}")
-        lines.append(f'    <embr:morph name="{name}" min="0" max="1.51">')
+        lines.append(f'    <embr:morph name="{name}" min="0" max="{DEFAULT_MORPH_MAXIMUM:g}">')
         lines += [f'      <embr:mix morph="{m}" weight="{w}"/>' for m, w in mix.items()]
         lines.append("    </embr:morph>")
-    lines.append('    <embr:morph name="inspire" min="0" max="1.51"><embr:mix morph="inspire" weight="1"/></embr:morph>')
+    lines.append(f'    <embr:morph name="inspire" min="0" max="{DEFAULT_MORPH_MAXIMUM:g}"><embr:mix morph="inspire" '
+                 'weight="1"/></embr:morph>')
     lines += ["    <shaders>", "      <shaderParameters>",
               '        <shaderParameter name="blushing" initialValue="0.0" embr:min="0" embr:max="1" '
               'embr:region="cheeks"/>',

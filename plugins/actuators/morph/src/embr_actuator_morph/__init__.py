@@ -1,7 +1,7 @@
 """Morph-target actuator: ramps logical morph weights (EMBRScript ``MORPH_TARGET``).
 
 Weights are clamped to each morph's range from the character, else to the
-original engine's [0, 1.51].
+original engine's [0, 1.51] (``embr_kernel.character.DEFAULT_MORPH_RANGE``).
 """
 
 import functools
@@ -10,15 +10,14 @@ from collections.abc import Mapping
 import embr_kernel as embr
 from embr_kernel import Channel, PoseLayout, ScalarRamp
 from embr_kernel.actuator import ActuatorRequest
+from embr_kernel.character import DEFAULT_MORPH_RANGE
 from embr_kernel.description import MorphTarget
-
-DEFAULT_RANGE = (0.0, 1.51)
 
 
 def ramp(layout: PoseLayout, targets: Mapping[str, float],
          ranges: Mapping[str, tuple[float, float]] | None = None) -> ScalarRamp:
     """A ramp of the named morph weights from their current values to ``targets``."""
-    return ScalarRamp.towards(Channel.MORPH, layout, targets, ranges, DEFAULT_RANGE)
+    return ScalarRamp.towards(Channel.MORPH, layout, targets, ranges, DEFAULT_MORPH_RANGE)
 
 
 @functools.lru_cache(maxsize=32)
@@ -30,7 +29,7 @@ def _ranges(character) -> dict[str, tuple[float, float]]:
 def create(request: ActuatorRequest) -> list[ScalarRamp]:
     """The ramp of a key pose's MORPH_TARGETs, in the character's morph ranges."""
     return [ScalarRamp.for_request(request, Channel.MORPH, MorphTarget, "morph", _ranges(request.character),
-                                   DEFAULT_RANGE)]
+                                   DEFAULT_MORPH_RANGE)]
 
 
 MORPH = embr.ActuatorType(

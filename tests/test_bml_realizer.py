@@ -225,15 +225,17 @@ def engine_scripts(realizer_):
     return [compiled for compiled in realizer_.compiled.values()]
 
 
-def test_lexicon_targets_scale_with_arm_length():
-    from embr_frontend_bml.compile import Body
-    reference = Body()
-    longer = Body(reference.shoulder, reference.arm * 1.2)
+def test_lexicon_targets_scale_with_arm_length_and_look_ats_move_with_the_eyes():
+    import attrs
+    from embr_frontend_bml.body import REFERENCE
+    longer = attrs.evolve(REFERENCE, arm=REFERENCE.arm * 1.2, eyes=(0.0, -0.05, 0.9))
     constraint = d.PositionConstraint("rarm", "rhand", (-0.2, -0.32, 0.3))
-    (fitted,) = longer.fit((constraint,))
-    shoulder = np.array(reference.shoulder)
+    look = d.LookAtConstraint("headNeck", (0.0, -2.0, 1.0))
+    fitted, looked = longer.fit((constraint, look))
+    shoulder = np.array(REFERENCE.shoulder(1.0))
     assert np.allclose(np.array(fitted.target) - shoulder, (np.array(constraint.target) - shoulder) * 1.2)
-    assert reference.fit((constraint,)) == (constraint,)
+    assert np.allclose(np.array(looked.target) - longer.eyes, np.array(look.target) - REFERENCE.eyes)
+    assert REFERENCE.fit((constraint, look)) == (constraint, look)
 
 
 EXTENSION_PLUGIN = '''

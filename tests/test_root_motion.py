@@ -194,9 +194,10 @@ def test_posture_sits_with_arms_crossed_then_stands_again():
     seated = next(f for f in track if f[0] >= 1.0 - 1e-9)
     stance = bml.default_lexicon().find("stance", "SITTING")
     assert seated[1] - rest.translation[0] == pytest.approx(stance.target, abs=2e-3)
-    crossed = bml.default_lexicon().find("pose", "ARMS_CROSSED").constraints
-    target = next(c for c in crossed if isinstance(c, d.PositionConstraint) and c.body_group == "rarm").target
+    from embr_frontend_bml.body import Body
     from embr_frontend_bml.locomotion import Ground
+    crossed = Body.of(character).fit(bml.default_lexicon().find("pose", "ARMS_CROSSED").constraints)  # its arms
+    target = next(c for c in crossed if isinstance(c, d.PositionConstraint) and c.body_group == "rarm").target
     sitting = Ground(stance.target[0], stance.target[1], 0.0, stance.target[2], stance.lean)
     assert seated[4][character.joint("rhand")] == pytest.approx(sitting.point(target), abs=0.02)
     for _, _, _, ankles, _ in track:

@@ -21,7 +21,9 @@ import embr_kernel as embr
 from embr_kernel import description as d
 from embr_kernel.errors import ScriptError
 
-from .compile import compile_block
+from .body import REFERENCE
+from .compile import compile_block, expressive_syncs
+from .context import CompileContext
 from .extensions import BUILT_IN, handlers, lexicon_files
 from .lexicon import Lexicon, default_lexicon
 from .model import BML, BMLA, BMLT, PROJECT, Block
@@ -32,6 +34,9 @@ from .timing import BlockFailed, Schedule, schedule
 
 __all__ = ["BMLRealizer", "Bml", "Block", "Lexicon", "Schedule", "compile_block", "parse", "read", "schedule", "solve_text"]
 
+#: Whom a block without a ``characterId`` is for where there is no scene (``parse``): the name the
+#: original's scripts use, which the default character answers to.
+DEFAULT_INSTANCE = "Amber"
 _CLAIM = re.compile(r"<bml\b[^>]*xmlns(:\w+)?\s*=\s*[\"']" + re.escape(BML))
 _OLDER = re.compile(r"^\s*(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<(act|fml-apml|bml)\b", re.S)
 
@@ -47,7 +52,7 @@ def solve_text(text: str, source: str, lexicon: Lexicon | None = None,
     schedules = []
     for block in blocks:
         try:
-            solved = schedule(block, lexicon, planner or estimate)
+            solved = schedule(block, lexicon, planner or estimate, expressive=expressive_syncs)
         except BlockFailed as failure:
             raise ScriptError(diagnostics + list(failure.diagnostics)) from None
         diagnostics += solved.diagnostics
@@ -59,7 +64,9 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, plan
           max_errors: int = d.MAX_ERRORS) -> d.Script:
     """The motion description of every block in ``text``; its diagnostics are the script's warnings
     (a behaviour that breaks the standard is reported as an error and left out; the rest runs).
-    At most ``max_errors`` diagnostics are kept, then one says how many more there were."""
+    At most ``max_errors`` diagnostics are kept, then one says how many more there were. Without a
+    scene, each block is for its ``characterId`` (else :data:`DEFAULT_INSTANCE`) with the reference
+    body (:data:`.body.REFERENCE`: the lexicon's targets as written)."""
     lexicon = lexicon or default_lexicon()
     try:
         schedules, diagnostics = solve_text(text, source, lexicon, planner)
@@ -68,7 +75,8 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, plan
     items: list = []
     elements = handlers()
     for solved in schedules:
-        script, problems = compile_block(solved, lexicon)
+        script, problems = compile_block(CompileContext(solved, lexicon, solved.block.character or DEFAULT_INSTANCE,
+                                                        REFERENCE, elements=elements))
         items += script.items
         diagnostics += problems
         for b in solved.realized:
@@ -240,7 +248,8 @@ def register_commands(cli):
         from embr_kernel.errors import EmbrError
         lexicon = configured_lexicon(current_kernel())
         def constraints(listed) -> None:
-            pose = d.Script((d.Sequence("Amber", elements=(d.KeyPose(d.TimePoint(100, True), tuple(listed)),)),))
+            key = d.KeyPose(d.TimePoint(100, True), tuple(listed))
+            pose = d.Script((d.Sequence(DEFAULT_INSTANCE, elements=(key,)),))
             lines = format_script(pose).splitlines()
             first = next(i for i, line in enumerate(lines) if "TIME_POINT" in line) + 1
             click.echo("\n".join("    " + line.strip() if line.strip().startswith(("BEGIN", "END")) else
@@ -286,13 +295,14 @@ def register_commands(cli):
         for name, entry in sorted(lexicon.gestures.items()):
             for mode in ("RIGHT_HAND", "LEFT_HAND"):
                 keys = entry.for_hands(mode)
-                script = d.Script((d.Sequence("Amber", elements=tuple(
+                script = d.Script((d.Sequence(DEFAULT_INSTANCE, elements=tuple(
                     d.KeyPose(d.TimePoint(100 * (n + 1), True), k.constraints) for n, k in enumerate(keys))),))
                 for x in check_names(script, lambda _: loaded):
                     click.echo(f"gesture {name} ({mode}): {x.message}", err=True)
                     problems += 1
         for name, entry in sorted(lexicon.poses.items()):
-            script = d.Script((d.Sequence("Amber", elements=(d.KeyPose(d.TimePoint(100, True), entry.constraints),)),))
+            key = d.KeyPose(d.TimePoint(100, True), entry.constraints)
+            script = d.Script((d.Sequence(DEFAULT_INSTANCE, elements=(key,)),))
             for x in check_names(script, lambda _: loaded):
                 click.echo(f"pose {name}: {x.message}", err=True)
                 problems += 1

@@ -8,10 +8,11 @@ way). It may have:
   its ``syncs`` (default ``start``, ``end``) take sync references and are solved with the block,
   ``nominal`` gives their nominal times (seconds from its start), and it is not reported as
   unsupported. Then ``keys(behaviour, times)`` may return key poses as the compiler's core
-  behaviours do — ``[(seconds, sync or None, (constraint, …)), …]`` — and ``act(behaviour,
-  realizer, block_id)`` is called by a running :class:`~.realizer.BMLRealizer` when its start is
-  reached (interrupt a block, activate one, change a running behaviour). A ``keys`` that raises
-  ``LookupError`` is reported as a warning with its message.
+  behaviours do — ``[(seconds, sync or None, (constraint, …)), …]`` — found by element in the one
+  registry of compilers (:func:`.behaviours.registry`); a ``keys`` that raises ``LookupError`` is
+  reported as a warning with its message. ``act(behaviour, realizer, block_id)`` is called by a
+  running :class:`~.realizer.BMLRealizer` when its start is reached (interrupt a block, activate
+  one, change a running behaviour).
 - ``lexicons``: paths of lexicon files (the format of ``lexicon/*.toml``) added after the built-in
   ones and before embr.toml's.
 """

@@ -1,5 +1,5 @@
 """Where the body stands: BML's ``<posture>``, ``<postureShift>`` and ``<locomotion>`` as
-``ROOT_CONSTRAINT`` key poses (and pose parts' constraints).
+``ROOT_CONSTRAINT`` key poses (compiled by :mod:`.behaviours.posture`, with the pose parts).
 
 The locomotion subset: a straight-line walk on a flat floor to a scene target or an ``"x y"`` point
 (agent space, metres, at most :data:`FARTHEST` away), turning toward it in place first (standing up
@@ -26,10 +26,10 @@ TURN_SPEED = math.radians(150.0)  # radians per second when turning in place
 SETTLE = 0.3  # seconds from arriving (relax) to standing still (end)
 RISE_SPEED = 0.5  # metres per second the pelvis rises when standing up before a walk
 FARTHEST = 1000.0  # metres: the longest walk
-LEG = 0.802  # the default character's leg (hip, knee, ankle), metres: what the stances are written for
+LEG = 0.802  # the reference body's leg (hip, knee, ankle), metres: what the stances are written for
 
 
-PIVOT = (0.0, 0.128, 0.051)  # the default character's root at rest (agent space): what leans turn about
+PIVOT = (0.0, 0.128, 0.051)  # the reference body's root at rest (agent space): what leans turn about
 
 
 @attrs.frozen
@@ -148,7 +148,7 @@ def _moves(b, times, targets, lexicon, ground: Ground, leg: float) -> list[tuple
         if b.kind == "locomotion":
             _, _, heading, (x, y) = route(b, targets, ground)
             return [(times["relax"], attrs.evolve(ground.standing, x=x, y=y, heading=heading))]
-        stance = _stance_type(b)
+        stance = stance_type(b)
         if not stance or stance.upper() == "LYING":
             return []
         posed = stance_of(stance, lexicon, ground, leg)
@@ -240,7 +240,7 @@ def locomotion_keys(b, times, targets, ground: Ground):
             (times["end"], "end", (there.root(),))]
 
 
-def _stance_type(b) -> str | None:
+def stance_type(b) -> str | None:
     return next((a.get("type") for tag, a in b.children if tag == "stance"), None)
 
 
@@ -254,7 +254,7 @@ def stance_of(name: str, lexicon, ground: Ground, leg: float) -> Ground:
 def posture_problems(b, lexicon) -> list[str]:
     """What of a posture cannot be realized (warnings; the rest of it is)."""
     problems, parts = [], 0
-    stance = _stance_type(b)
+    stance = stance_type(b)
     if any(tag == "stance" for tag, _ in b.children) and not stance:
         problems.append(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}': <stance> has no type: the stance stays")
     elif stance and stance.upper() == "LYING":
@@ -275,34 +275,3 @@ def posture_problems(b, lexicon) -> list[str]:
     if not parts and not (stance and stance.upper() in lexicon.stances):
         problems.append(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}' has no stance or pose part to realize")
     return problems
-
-
-def posture_keys(b, times, lexicon, ground: Ground, leg: float, rest_pose: str):
-    """The stance's root key and the pose parts' constraints (moved with the stance): reached at
-    ready and held to relax, then back as before (the stance it had, arms and head at rest) by end
-    (``postureShift``: reached at end and kept). What cannot be made is left out
-    (:func:`posture_problems` reports it)."""
-    held, rest = [], []
-    stance = _stance_type(b)
-    posed = ground
-    if stance and stance.upper() in lexicon.stances:
-        posed = stance_of(stance, lexicon, ground, leg)
-        held.append(posed.root())
-        rest.append(ground.root())
-    for tag, a in b.children:
-        if tag != "pose" or (a.get("lexeme") or "").lower() not in {n for k, n in lexicon.names if k == "pose"}:
-            continue
-        entry = lexicon.find("pose", a.get("lexeme", ""))
-        constraints = posed.apply(entry.for_part(a.get("part")))
-        held += constraints
-        for group in sorted({c.body_group for c in constraints}):
-            if group.startswith("head"):
-                rest.append(d.LookAtConstraint(group, ground.point((0.0, -2.0, 0.73))))
-            else:
-                rest.append(d.PoseTarget(group, rest_pose))
-    if not held:
-        return []
-    if b.kind == "postureShift":
-        return [(times["end"], "end", tuple(held))]
-    return [(times["ready"], "ready", tuple(held)), (times["relax"], "relax", tuple(held)),
-            (times["end"], "end", tuple(rest))]

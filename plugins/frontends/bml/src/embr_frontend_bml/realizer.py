@@ -43,15 +43,20 @@ from embr_kernel import description as d
 from embr_kernel.errors import ScriptError, UsageError
 from embr_kernel.speech import estimate
 
-from .compile import Attention, Body, attention, channels, compile_block, dynamic, face_change, gaze_point, \
-    head_change
+from .behaviours.face import face_change
+from .behaviours.gaze import attention, dynamic, gaze_point
+from .behaviours.head import head_change
+from .body import Body
+from .compile import channels, compile_block, expressive_syncs
+from .context import Attention, CompileContext
+from .extensions import handlers, lexicon_files, trajectory
 from .extensions import ids as _ids
 from .feedback import _TYPE, _element
 from .lexicon import Lexicon, default_lexicon
-from .locomotion import Ground, grounds
+from .locomotion import grounds
 from .model import BML, BMLA
 from .parser import NO_ID, read
-from .targets import BUILT_IN, SceneTargets
+from .targets import SceneTargets
 from .timing import BlockFailed, schedule
 
 TRACK_STEP = 0.1  # seconds: how often a dynamic gaze looks where its target has gone
@@ -133,7 +138,6 @@ class BMLRealizer:
         registered, else the text estimate); ``targets``: ``{name: (x, y, z)}`` besides the scene's
         (:mod:`.targets`); ``lexicon``: default the built-in one with the plugins' lexicon files;
         ``fade``: seconds an interrupted behaviour's motion takes to fade out."""
-        from .extensions import handlers, lexicon_files
         extensions = engine.kernel.extensions_of("bml")
         self.engine, self.fade = engine, fade
         self.lexicon = lexicon or (Lexicon(lexicon_files(extensions)) if lexicon_files(extensions) else default_lexicon())
@@ -189,8 +193,7 @@ class BMLRealizer:
         for block in blocks:
             character = self._character(block)
             offset, waits, chunks, notes = self._when(block, character, planned, named)
-            instance = self.engine.instances[character]
-            body = Body.of(instance.character, instance.scheduler.scripted)
+            body = self._body(character)
             previous = grounds_now.get(character)
             if previous and self.engine.time + offset >= previous[1] - 1e-6 and (
                     getattr(self.blocks.get(previous[0]), "running", False) or previous[0] in planned):
@@ -199,13 +202,14 @@ class BMLRealizer:
             start = self.engine.time + offset
             try:
                 result = schedule(block, self.lexicon, self.planner, self._other_times(start, planned), self.elements,
-                                  targets, body.ground)
+                                  targets, body, expressive_syncs)
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
             looking, compiled = looks_now.get(character, Attention()), {}
-            script, problems = compile_block(result, self.lexicon, targets, character, self.elements, body,
-                                             tracking=True, looking=looking, compiled=compiled)
-            looks_now[character] = attention(result, targets, looking)[1]
+            context = CompileContext(result, self.lexicon, character, body, targets, self.elements, tracking=True,
+                                     looking=looking)
+            script, problems = compile_block(context, compiled)
+            looks_now[character] = attention(result, targets, body.eyes, looking)[1]
             script = self._performers(script, block, diagnostics)
             _, after = grounds(result, targets, self.lexicon, body.ground, body.leg)
             length = max(result.times.values(), default=0.0)
@@ -306,7 +310,6 @@ class BMLRealizer:
         face behaviour's weights go along the trajectory (from where they are: no jump), then its
         own retraction takes them away; a running head movement's key poses still to come are
         scaled by the amount the trajectory has reached at each."""
-        from .extensions import trajectory
         target_block, _, target = (b.attributes.get("target") or "").partition(":")
         state = self.blocks.get(target_block)
         subject = f"{block_id}:{b.id}"
@@ -337,13 +340,12 @@ class BMLRealizer:
                  if f"{target_block}:{target}:{s}" in state.syncs}
         own = self.blocks[block_id].syncs if block_id in self.blocks else {}
         ramp_end = 1e-3 if kind == "instant" else max(own.get(f"{block_id}:{b.id}:end", now) - now, 1e-3)
+        body = self._body(state.character)
         if behaviour.kind == "head":
-            instance = self.engine.instances[state.character]
             facing = self._made.get(target_block, ({}, Attention()))[1].head
-            keys = head_change(behaviour, syncs, ramp_end, value, self.lexicon,
-                               Ground.of(instance.character, instance.scheduler.scripted), facing)
+            keys = head_change(behaviour, syncs, ramp_end, value, self.lexicon, body, facing)
         else:
-            keys = face_change(changed, syncs, ramp_end, self.lexicon)
+            keys = face_change(changed, syncs, ramp_end, self.lexicon, body)
         if keys:
             sequence = d.Sequence(state.character, d.Start("relative", 0.0), tuple(
                 d.KeyPose(d.TimePoint(round(max(t, 1e-3) * 1000.0, 3), True), c) for t, c in keys))
@@ -363,6 +365,11 @@ class BMLRealizer:
                                                                   subject=block.id)]) from None
             items.append(item)
         return attrs.evolve(script, items=tuple(items))
+
+    def _body(self, character: str) -> Body:
+        """The body of instance ``character``, standing where its scripted pose has it now."""
+        instance = self.engine.instances[character]
+        return Body.of(instance.character, instance.scheduler.scripted)
 
     def _character(self, block) -> str:
         if not block.character:
@@ -605,12 +612,13 @@ class BMLRealizer:
             return
         now = self.engine.time
         try:
-            group, point = gaze_point(b, self.targets.table(state.character))
+            group, point = gaze_point(b, self.targets.table(state.character),
+                                      Body.of(self.engine.instances[state.character].character).eyes)
         except LookupError:
             return  # the target is gone: it keeps looking where it last was
         if fid.endswith(":relax"):  # return, to the gazeShift default or straight ahead
-            instance = self.engine.instances[state.character]
-            ahead = back or Ground.of(instance.character, instance.scheduler.scripted).point(BUILT_IN["ahead"])
+            body = self._body(state.character)
+            ahead = back or body.ground.point(body.ahead)
             end = state.syncs.get(f"{state.id}:{b.id}:end", now) - now
             key = d.KeyPose(d.TimePoint(round(max(end, 0.05) * 1000.0, 3), True), (d.LookAtConstraint(group, ahead),))
         else:

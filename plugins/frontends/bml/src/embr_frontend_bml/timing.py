@@ -25,9 +25,15 @@ from embr_kernel import description as d
 from embr_kernel.speech import SpeechPlan, SpeechRequest, estimate
 
 from . import inline
+from .body import REFERENCE, Body
+from .extensions import handlers
 from .lexicon import Lexicon
+from .locomotion import Ground, planned_grounds
+from .locomotion import nominal as travel
 from .model import Block, Behaviour, Ref
+from .parser import MAX_REPETITION, plain_number
 from .solver import ORIGIN, Difference, Infeasible, Phase, equal, solve
+from .targets import BUILT_IN as TARGETS
 
 STIFF, SOFT, CHEAP = 10.0, 1.0, 0.1
 #: Nominal sync times (seconds from start) of behaviours the lexicon does not time.
@@ -81,7 +87,6 @@ def var(behaviour: str, sync: str) -> str:
 def repetition(behaviour: Behaviour) -> int:
     """How many strokes: ``repetition``, else 1 plus a Greta description's ``REP.value`` extra ones."""
     greta = next((a for tag, a in behaviour.children if tag == "description" and a.get("type") == "gretabml"), {})
-    from .parser import MAX_REPETITION, plain_number
     if "repetition" in behaviour.attributes:
         count = plain_number(str(behaviour.attributes["repetition"] or 1).strip())
         return min(max(int(count), 1), MAX_REPETITION) if count is not None else 1
@@ -120,9 +125,7 @@ def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPl
             lexicon.find("face", behaviour.attributes.get("lexeme", ""))
             syncs = dict(DEFAULT_SYNCS[kind])
         elif kind == "locomotion":
-            from .locomotion import Ground, nominal as travel
-            from .targets import BUILT_IN
-            syncs = travel(behaviour, BUILT_IN if targets is None else targets, ground or Ground())
+            syncs = travel(behaviour, TARGETS if targets is None else targets, ground or Ground())
         else:
             syncs = dict(DEFAULT_SYNCS.get(kind, {"end": 1.0}))
     except LookupError as error:
@@ -177,13 +180,15 @@ def limits(behaviour: Behaviour, lexicon: Lexicon) -> tuple[Mapping[str, float],
 
 def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
              other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None,
-             elements: Mapping[str, object] | None = None, targets=None, ground=None) -> Schedule:
+             elements: Mapping[str, object] | None = None, targets=None, body: Body = REFERENCE,
+             expressive: Callable[[Behaviour, dict[str, float], Lexicon], dict[str, float]] | None = None) -> Schedule:
     """Solve ``block``'s timing. Raises :class:`BlockFailed` if its required parts cannot be met.
     ``other_blocks``: ``{block: {(behaviour, sync): seconds from this block's start}}`` for
     ``block:behaviour:sync`` references; ``elements``: the extension handlers (:mod:`.extensions`;
     default the built-in ones), whose elements are timed with their declared nominal syncs;
-    ``targets`` and ``ground`` (:class:`.locomotion.Ground`): where locomotions go from and to."""
-    from .extensions import handlers
+    ``targets`` and ``body`` (:mod:`.body`: where it stands, its legs): where locomotions go from and
+    to; ``expressive``: a gesture's nominal syncs as its expressivity makes them (the compiler's
+    :func:`.compile.expressive_syncs`; None: as the lexicon gives them)."""
     elements = handlers() if elements is None else elements
     diagnostics: list[d.Diagnostic] = []
     plans = plan_speech(block, planner)
@@ -191,10 +196,8 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     plain: dict[str, dict[str, float]] = {}  # a gesture's nominal syncs before its expressivity
     dropped: dict[str, str] = {}
     periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n
-    from .locomotion import LEG, Ground, planned_grounds
-    from .targets import BUILT_IN
-    starting = planned_grounds(block.behaviours, BUILT_IN if targets is None else targets, lexicon,
-                               ground or Ground(), LEG)  # where each locomotion sets off from
+    starting = planned_grounds(block.behaviours, TARGETS if targets is None else targets, lexicon, body.ground,
+                               body.leg)  # where each locomotion sets off from
     for b in block.behaviours:
         if inline.script_of(b) is not None:  # inline EMBRScript: its key poses' times
             syncs[b.id] = inline.nominal(inline.script_of(b), b.syncs)
@@ -206,11 +209,10 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
             else:
                 syncs[b.id] = {"start": 0.0, **getattr(handler, "nominal", {"end": 0.0})}
             continue
-        made = nominal(b, lexicon, plans, targets, starting.get(b.id, ground))
-        if b.kind == "gesture" and not isinstance(made, str):  # its expressivity's temporal effects, planned with
-            from .compile import expressive_syncs
-            plain[b.id] = made
-            made = expressive_syncs(b, made, lexicon)
+        made = nominal(b, lexicon, plans, targets, starting.get(b.id, body.ground))
+        if b.kind == "gesture" and expressive is not None and not isinstance(made, str):  # planned with its
+            plain[b.id] = made  # expressivity's temporal effects
+            made = expressive(b, made, lexicon)
         if isinstance(made, str):
             _report(diagnostics, block, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")
             dropped[b.id] = made

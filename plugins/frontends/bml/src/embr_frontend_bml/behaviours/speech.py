@@ -1,0 +1,55 @@
+"""``<speech>``: viseme morph keys from the speech plan, opening on each viseme and nearly closing
+between two, and a channel-holding key at each sync mark (the viseme curve's own value there; the
+body's resting viseme where the plan has none)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from embr_kernel import description as d
+
+from ..context import CompileContext, Compiler, Keys
+from ..model import Behaviour
+
+
+def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
+    plan, resting = context.schedule.speech[b.id], context.body.viseme
+    start = times["start"]
+    keys, previous = [], None
+    visemes = list(plan.visemes)
+    for n, viseme in enumerate(visemes):  # open on each viseme, nearly closed between two
+        constraints = [d.MorphTarget(viseme.morph, viseme.weight)]
+        if previous and previous != viseme.morph:
+            constraints.append(d.MorphTarget(previous, 0.0))
+        keys.append((start + viseme.time, None, tuple(constraints)))
+        if n + 1 < len(visemes):
+            keys.append((start + (viseme.time + visemes[n + 1].time) / 2, None, (d.MorphTarget(viseme.morph, 0.1),)))
+        previous = viseme.morph
+    if previous:
+        keys.append((start + plan.duration, "end", (d.MorphTarget(previous, 0.0),)))
+    visemes = list(keys)  # the viseme keys alone
+    for sync in b.syncs:  # a channel-holding key at each mark: the viseme curve's own value there
+        if sync == "end" or sync not in times:
+            continue
+        before = [k for k in visemes if k[0] <= times[sync]]
+        morph = before[-1][2][0].morph if before else (plan.visemes[0].morph if plan.visemes else resting)
+        if morph is not None:
+            keys.append((times[sync], sync, (d.MorphTarget(morph, _curve(visemes, times[sync], morph)),)))
+    if "end" in times and resting is not None and not any(k[1] == "end" for k in keys):
+        keys.append((times["end"], "end", (d.MorphTarget(resting, 0.0),)))
+    return keys
+
+
+def _curve(keys: Keys, t: float, morph: str) -> float:
+    """The value the morph ramps have for ``morph`` at ``t`` (linear between its keys, 0 before)."""
+    points = sorted((time, c.value) for time, _, constraints in keys for c in constraints
+                    if isinstance(c, d.MorphTarget) and c.morph == morph)
+    value, last_t = 0.0, None
+    for time, v in points:
+        if time >= t:
+            return value if last_t is None else value + (v - value) * (t - last_t) / max(time - last_t, 1e-9)
+        value, last_t = v, time
+    return value
+
+
+COMPILERS = {"speech": Compiler(speech)}

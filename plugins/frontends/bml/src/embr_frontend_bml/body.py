@@ -43,7 +43,7 @@ class Body:
     arm: float  # shoulder to elbow to wrist
     leg: float  # hip to knee to ankle
     ground: Ground = Ground()  # where and how it stands now
-    morphs: Mapping[str, tuple[float, float]] = attrs.field(factory=dict)  # weight range by morph
+    morphs: Mapping[str, tuple[float, float]] = attrs.field(factory=dict, repr=False)  # weight range by morph
     viseme: str | None = REST_VISEME  # a speech's resting viseme; None: the character has none
     rest_pose: str = REST_POSE  # the stored pose arms and hands return to
 

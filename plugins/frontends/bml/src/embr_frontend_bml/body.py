@@ -92,6 +92,7 @@ class Body:
         return tuple(fitted)
 
     def morph_range(self, morph: str) -> tuple[float, float]:
+        """The weights ``morph`` takes on this character (the kernel's default range if it has no such morph)."""
         return self.morphs.get(morph, DEFAULT_MORPH_RANGE)
 
 
@@ -119,18 +120,19 @@ def _measured(character) -> Body:
     def length(joints) -> float:  # along the limb, joint to joint
         return float(sum(math.dist(a, b) for a, b in zip(joints, joints[1:]))) if joints else 0.0
 
-    eyes, legs = at("leye", "reye"), at("femur.Right", "tibia.Right", "foot.Right")
+    eyes = at("leye", "reye")
     right, left = at("rhumerus", "rradius", "rhand"), at("lhumerus", "lradius", "lhand")
+    legs = at("femur.Right", "tibia.Right", "foot.Right")
     arm, leg = length(right), length(legs)
     shoulders = REFERENCE.shoulders
-    if arm > 1e-3:
-        shoulders = (point(right[0]), point(left[0]) if left else (-float(right[0][0]), *point(right[0])[1:]))
+    if arm > 1e-3:  # the left one mirrored where the character has no left arm
+        x, y, z = point(right[0])
+        shoulders = ((x, y, z), point(left[0]) if left else (-x, y, z))
     root = int(np.flatnonzero(character.skeleton.parents < 0)[0])
-    names = [m.name for m in character.morphs]
+    names = {m.name for m in character.morphs}
     return Body(eyes=tuple(round(x, 6) for x in point(np.mean(eyes, axis=0))) if eyes else REFERENCE.eyes,
-                shoulders=shoulders,
-                arm=arm if arm > 1e-3 else REFERENCE.arm, leg=leg if leg > 1e-3 else REFERENCE.leg,
-                ground=Ground(pivot=point(rest.translation[root])),
+                shoulders=shoulders, arm=arm if arm > 1e-3 else REFERENCE.arm,
+                leg=leg if leg > 1e-3 else REFERENCE.leg, ground=Ground(pivot=point(rest.translation[root])),
                 morphs={m.name: (m.minimum, m.maximum) for m in character.morphs},
                 viseme=next((v for v in (REST_VISEME, *VISEME_OF_LETTER.values()) if v in names), None),
                 rest_pose=character.rest_pose_name or REST_POSE)

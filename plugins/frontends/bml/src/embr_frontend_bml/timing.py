@@ -181,7 +181,7 @@ def limits(behaviour: Behaviour, lexicon: Lexicon) -> tuple[Mapping[str, float],
 def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
              other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None,
              elements: Mapping[str, object] | None = None, targets=None, body: Body = REFERENCE,
-             expressive: Callable[[Behaviour, dict[str, float], Lexicon], dict[str, float]] | None = None) -> Schedule:
+             expressive: Callable[[Behaviour, dict, Lexicon], dict[str, float]] | None = None) -> Schedule:
     """Solve ``block``'s timing. Raises :class:`BlockFailed` if its required parts cannot be met.
     ``other_blocks``: ``{block: {(behaviour, sync): seconds from this block's start}}`` for
     ``block:behaviour:sync`` references; ``elements``: the extension handlers (:mod:`.extensions`;
@@ -210,8 +210,8 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
                 syncs[b.id] = {"start": 0.0, **getattr(handler, "nominal", {"end": 0.0})}
             continue
         made = nominal(b, lexicon, plans, targets, starting.get(b.id, body.ground))
-        if b.kind == "gesture" and expressive is not None and not isinstance(made, str):  # planned with its
-            plain[b.id] = made  # expressivity's temporal effects
+        if b.kind == "gesture" and expressive is not None and not isinstance(made, str):
+            plain[b.id] = made  # planned with its expressivity's temporal effects
             made = expressive(b, made, lexicon)
         if isinstance(made, str):
             _report(diagnostics, block, b, "error", "CANNOT_CREATE_BEHAVIOR", f"{b.kind} '{b.id}': {made}")

@@ -21,6 +21,11 @@ BMLT = "http://hmi.ewi.utwente.nl/bmlt"
 PROJECT = "urn:embr-python:bml:1"
 KNOWN_NAMESPACES = (BML, CORE_EXTENSIONS, BMLA, BMLT, PROJECT)
 
+#: Largest BML document read (any encoding, an older one's too), in bytes.
+MAX_BYTES = 8 * 1024 * 1024
+#: Deepest element nesting in a BML document (BML needs a handful of levels).
+MAX_DEPTH = 32
+
 #: The standard's sync points of each core behaviour, in their required order.
 GESTURE_SYNCS = ("start", "ready", "strokeStart", "stroke", "strokeEnd", "relax", "end")
 READY_SYNCS = ("start", "ready", "relax", "end")

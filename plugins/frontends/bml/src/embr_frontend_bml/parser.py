@@ -25,13 +25,9 @@ from embr_kernel.core.errors import ScriptError, did_you_mean
 
 from . import inline, upgrade
 from .extensions import ids
-from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, PROJECT, SYNCS, Behaviour, Block, Constraint, \
-    Ref, SpeechSync
+from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, MAX_BYTES, MAX_DEPTH, PROJECT, SYNCS, Behaviour, \
+    Block, Constraint, Ref, SpeechSync
 
-#: Largest BML document read, in bytes.
-MAX_BYTES = 8 * 1024 * 1024
-#: Deepest element nesting in a BML document (BML needs a handful of levels).
-MAX_DEPTH = 32
 #: Most behaviours in one document (all its blocks together): the timing solver's feasibility check
 #: (Bellman–Ford) grows with the square of a chain's length; a chain of this many solves and compiles in
 #: well under 60 s (``benchmarks/bml.py``: 10,000 would take hours).

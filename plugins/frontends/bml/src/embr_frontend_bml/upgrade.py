@@ -28,7 +28,7 @@ from embr_kernel.core import description as d
 from embr_kernel.assets import safe_xml
 from embr_kernel.core.errors import ScriptError
 
-from .model import BML, PROJECT
+from .model import BML, MAX_BYTES, MAX_DEPTH, PROJECT
 
 GRETA = "http://www.mindmakers.org/projects/BML"
 SIGN_ATTRIBUTES = {"handshape", "locationBodyArm", "distance", "srcContact", "extfidir", "secondExtfidir",
@@ -88,7 +88,6 @@ def upgrade(text: str, source: str) -> tuple[str, list[d.Diagnostic]]:
 def _parse(text: str, up: Upgrade):
     """The older document's root, read by the kernel's safe reader like BML 1.0 (no recovery: broken
     XML is a located error); undeclared prefixes are noted."""
-    from .parser import MAX_BYTES, MAX_DEPTH
     try:
         document = safe_xml.parse(text, up.source, max_bytes=MAX_BYTES, max_depth=MAX_DEPTH, undeclared_prefixes=True)
     except safe_xml.XMLError as error:
@@ -248,7 +247,6 @@ def _copy(element):
 
 
 def _from_json(text: str, up: Upgrade) -> str:
-    from .parser import MAX_BYTES
     if len(text) > MAX_BYTES:
         raise up.fail(1, 1, f"the document is {len(text):,} characters: more than the {MAX_BYTES:,} read")
     deep = _too_deep(text)

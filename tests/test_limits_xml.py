@@ -127,6 +127,15 @@ def test_truncated_files_and_nul_bytes_are_located_errors_on_every_path(text, er
     assert refused(text).startswith(error)
 
 
+def test_an_empty_document_is_a_located_error_in_every_xml_reader():
+    assert refused("") == "x.bml:1:1: [PARSING_FAILURE] the document is empty: expected an XML element"
+    for empty in ("", b""):
+        with pytest.raises(safe_xml.XMLError, match=r"^c\.xml:1:1: the document is empty"):
+            safe_xml.parse(empty, "c.xml")
+    with pytest.raises(AssetError, match="the document is empty"):
+        parse_config("", "c.xml")
+
+
 def test_nesting_100000_deep_is_a_located_error():
     assert refused("<bml>" + "<x>" * 100_000 + "</x>" * 100_000 + "</bml>") == \
         "x.bml:1:773: [PARSING_FAILURE] not well-formed XML: Excessive depth in document: 256"

@@ -92,6 +92,8 @@ def parse(document: str | bytes, source: str, *, max_bytes: int = MAX_BYTES, max
     data = text.encode("utf-8", errors="surrogatepass")
     if len(data) > max_bytes:
         raise XMLError(source, f"the document is {len(data):,} bytes in UTF-8: more than the {max_bytes:,} read")
+    if not data:
+        raise XMLError(source, "the document is empty: expected an XML element")
     root, problems = _parsed(data, text, source, undeclared_prefixes)
     _refuse_entities(root, text, source)
     if max_depth < MAX_DEPTH:
@@ -165,7 +167,7 @@ def _parsed(data: bytes, text: str, source: str, undeclared_prefixes: bool) -> t
     except etree.XMLSyntaxError as error:
         problems = [p for p in strict.error_log if p.level_name in ("ERROR", "FATAL")]
         if not undeclared_prefixes or not problems or any(p.domain_name != "NAMESPACE" for p in problems):
-            _refuse_entities(etree.fromstring(data, etree.XMLParser(recover=True, **_OPTIONS)), text, source)
+            _refuse_entities(_recovered(data), text, source)
             line, column = error.position if error.position else (1, 1)
             message = (error.msg or str(error)).splitlines()[0].split(", line ")[0]
             message = message.split(", use XML_PARSE_HUGE")[0].split(", try XML_PARSE_HUGE")[0]  # not ours to set
@@ -174,6 +176,14 @@ def _parsed(data: bytes, text: str, source: str, undeclared_prefixes: bool) -> t
     root = etree.fromstring(data, lenient)
     found = tuple(Problem(p.line, p.column, p.message) for p in lenient.error_log if p.domain_name == "NAMESPACE")
     return root, found
+
+
+def _recovered(data: bytes) -> etree._Element | None:
+    """What a lenient parser makes of a broken document (None where even it finds no element)."""
+    try:
+        return etree.fromstring(data, etree.XMLParser(recover=True, **_OPTIONS))
+    except etree.XMLSyntaxError:
+        return None
 
 
 def _refuse_entities(root: etree._Element | None, text: str, source: str) -> None:

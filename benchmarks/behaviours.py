@@ -38,8 +38,17 @@ class Timed:
 
 
 def frame_cost(frames: int, behaviours: bool, totals: dict | None = None) -> float:
-    overrides = [] if behaviours else [("plugins.disable", [f"embr-autonomous-{n}" for n in (
-        "breathing", "blinking", "saccades", "gaze", "idle")], "benchmark")]
+    overrides = (
+        []
+        if behaviours
+        else [
+            (
+                "plugins.disable",
+                [f"embr-autonomous-{n}" for n in ("breathing", "blinking", "saccades", "gaze", "idle")],
+                "benchmark",
+            )
+        ]
+    )
     engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=overrides)))
     scheduler = engine.instance("Amber").scheduler
     if not behaviours:
@@ -68,8 +77,10 @@ def main() -> None:
     print(f"{'behaviour':<34} {'µs/frame':>9} {'/ 60 Hz frame':>14} {'/ three.js char-frame':>22}")
     for name, us in sorted(each.items(), key=lambda item: -item[1]):
         print(f"{name + ' (update)':<34} {us:9.1f} {us / FRAME_US:14.2%} {us / THREEJS_CHARACTER_FRAME_US:21.2f}×")
-    print(f"{'all together (frame with − without)':<34} {together:9.1f} {together / FRAME_US:14.2%} "
-          f"{together / THREEJS_CHARACTER_FRAME_US:21.2f}×")
+    print(
+        f"{'all together (frame with − without)':<34} {together:9.1f} {together / FRAME_US:14.2%} "
+        f"{together / THREEJS_CHARACTER_FRAME_US:21.2f}×"
+    )
     print(f"frame without behaviours {bare:.1f} µs, with them {alive:.1f} µs")
 
 

@@ -20,8 +20,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-
 from embr_frontend_bml.solver import ORIGIN, Difference, Phase, equal, solve
+
 from embr_kernel.engine import Engine
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared/corpus/bml/AsapExamples/bmlscripts/bml1.xml"
@@ -41,13 +41,16 @@ def many(count: int) -> str:
 def speech(syncs: int) -> str:
     """One speech of ``syncs`` marks, a nod's stroke on the last."""
     words = "".join(f'w{i} <sync id="s{i}"/>' for i in range(syncs))
-    return ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="talk">'
-            f'<speech id="sp"><text>{words}</text></speech><head id="h" lexeme="NOD" stroke="sp:s{syncs - 1}"/></bml>')
+    return (
+        '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="talk">'
+        f'<speech id="sp"><text>{words}</text></speech><head id="h" lexeme="NOD" stroke="sp:s{syncs - 1}"/></bml>'
+    )
 
 
 def solve_and_compile_s(text: str) -> float:
     """Seconds to read, solve and compile ``text`` to its motion description."""
     from embr_frontend_bml import parse
+
     start = time.perf_counter()
     parse(text, "bench.xml")
     return time.perf_counter() - start
@@ -57,6 +60,7 @@ def submit_to_frame_ms(text: str, repeats: int = 5, realizer: bool = False) -> f
     """Median ms from submitting ``text`` (to the engine, or to a ``BMLRealizer`` on it: scene
     targets, arm-length fit, markers) to the first posed frame."""
     from embr_frontend_bml import BMLRealizer
+
     runs = []
     for _ in range(repeats):
         engine = Engine()
@@ -96,15 +100,18 @@ def main() -> None:
     rows.append(("200 behaviours in a chain", submit_to_frame_ms(many(200), 3), None))
     print(f"{'submit → first posed frame':<40} {'ms':>9} {'target':>8}")
     for label, ms, target in rows:
-        print(f"{label:<40} {ms:9.1f} {('≤ %g' % target) if target else '':>8}")
+        print(f"{label:<40} {ms:9.1f} {f'≤ {target:g}' if target else '':>8}")
     print(f"{'solver alone (chain, every 7th pinned)':<40}")
     for syncs in (10, 100, 500, 2000):
         print(f"  {syncs:5d} syncs {solver_ms(syncs):27.1f}")
     if "--limits" in sys.argv:
         from embr_frontend_bml.parser import MAX_BEHAVIOURS, MAX_SPEECH_SYNCS
+
         print(f"{'at the limits: solve + compile':<40} {'s':>9} {'target':>8}")
-        for label, text in ((f"{MAX_BEHAVIOURS:,} behaviours in a chain", many(MAX_BEHAVIOURS)),
-                            (f"a speech of {MAX_SPEECH_SYNCS:,} syncs", speech(MAX_SPEECH_SYNCS))):
+        for label, text in (
+            (f"{MAX_BEHAVIOURS:,} behaviours in a chain", many(MAX_BEHAVIOURS)),
+            (f"a speech of {MAX_SPEECH_SYNCS:,} syncs", speech(MAX_SPEECH_SYNCS)),
+        ):
             print(f"{label:<40} {solve_and_compile_s(text):9.1f} {'≤ 60':>8}")
 
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from embr_kernel.engine import Engine, EventLog
 from embr_kernel.core.errors import ScriptError
+from embr_kernel.engine import Engine, EventLog
 
 CORPUS = Path(__file__).resolve().parents[1].parent / "shared" / "corpus" / "embr" / "scripts"
 
@@ -56,19 +56,31 @@ def main() -> None:
         frame, joint = np.unravel_index(np.argmax(steps), steps.shape) if steps.size else (0, 0)
         peak = float(steps[frame, joint]) if steps.size else 0.0
         late = max((e.actual - e.scheduled for e in log.events if e.kind == "key"), default=0.0)
-        print(f"{name}: {track.duration:.1f} s; largest step {peak:.1f}° ({track.joint_names[joint]} at "
-              f"{track.time[frame + 1]:.3f} s); keys at most {late * 1000:.1f} ms late")
-        keys = sorted({t for e in log.events if e.kind in ("key", "sequence-start", "sequence-end")
-                       for t in (e.scheduled, e.scheduled + e.hold)})
-        for f, j in zip(*np.nonzero(steps > args.threshold)):
+        print(
+            f"{name}: {track.duration:.1f} s; largest step {peak:.1f}° ({track.joint_names[joint]} at "
+            f"{track.time[frame + 1]:.3f} s); keys at most {late * 1000:.1f} ms late"
+        )
+        keys = sorted(
+            {
+                t
+                for e in log.events
+                if e.kind in ("key", "sequence-start", "sequence-end")
+                for t in (e.scheduled, e.scheduled + e.hold)
+            }
+        )
+        for f, j in zip(*np.nonzero(steps > args.threshold), strict=True):
             t = track.time[f + 1]
             before = max([k for k in keys if k < t - 1e-9], default=0.0)
             after = min([k for k in keys if k >= t - 1e-9], default=track.duration)
-            print(f"    {steps[f, j]:5.1f}° {track.joint_names[j]} at {t:.3f} s, between key times {before:.3f} "
-                  f"and {after:.3f} s ({(after - before) * 1000:.0f} ms apart)")
+            print(
+                f"    {steps[f, j]:5.1f}° {track.joint_names[j]} at {t:.3f} s, between key times {before:.3f} "
+                f"and {after:.3f} s ({(after - before) * 1000:.0f} ms apart)"
+            )
         worst.append((peak, str(name)))
-    print(f"\n{len(worst)} baked, {rejected} rejected; {frames} frames in {seconds:.1f} s "
-          f"({seconds / max(frames, 1) * 1e6:.0f} µs per frame); largest step {max(worst)[0]:.1f}° ({max(worst)[1]})")
+    print(
+        f"\n{len(worst)} baked, {rejected} rejected; {frames} frames in {seconds:.1f} s "
+        f"({seconds / max(frames, 1) * 1e6:.0f} µs per frame); largest step {max(worst)[0]:.1f}° ({max(worst)[1]})"
+    )
 
 
 if __name__ == "__main__":

@@ -25,9 +25,11 @@ from embr_kernel import Config, Kernel
 from embr_kernel.core import kernels
 from embr_kernel.engine import Engine
 
-ANCHORS = {(163, 2): {"ozz-animation (C++)": 3.4, "three.js": 45.9, "numpy (anchor)": 174.5},
-           (163, 8): {"ozz-animation (C++)": 12.4, "three.js": 173.9, "numpy (anchor)": 255.7},
-           (71, 2): {"ozz-animation (C++)": 1.6, "three.js": 20.2, "numpy (anchor)": 221.0}}
+ANCHORS = {
+    (163, 2): {"ozz-animation (C++)": 3.4, "three.js": 45.9, "numpy (anchor)": 174.5},
+    (163, 8): {"ozz-animation (C++)": 12.4, "three.js": 173.9, "numpy (anchor)": 255.7},
+    (71, 2): {"ozz-animation (C++)": 1.6, "three.js": 20.2, "numpy (anchor)": 221.0},
+}
 
 ARM = """BEGIN K_POSE_SEQUENCE
   CHARACTER:Amber
@@ -73,14 +75,29 @@ def workload(sequences: int, seconds: float) -> str:
             time_ms = k * 400
             if kind < 2:
                 side = -1 if kind == 0 else 1
-                target = f"{side * rng.uniform(0.15, 0.3):.3f};{rng.uniform(-0.35, -0.15):.3f};{rng.uniform(0.1, 0.5):.3f}"
-                keys.append(KEY.format(time=time_ms, group="rarm" if kind == 0 else "larm",
-                                       joint="rhand" if kind == 0 else "lhand", target=target,
-                                       morph=MORPHS[s % len(MORPHS)], value=f"{rng.uniform(0, 1):.2f}"))
+                target = (
+                    f"{side * rng.uniform(0.15, 0.3):.3f};{rng.uniform(-0.35, -0.15):.3f};{rng.uniform(0.1, 0.5):.3f}"
+                )
+                keys.append(
+                    KEY.format(
+                        time=time_ms,
+                        group="rarm" if kind == 0 else "larm",
+                        joint="rhand" if kind == 0 else "lhand",
+                        target=target,
+                        morph=MORPHS[s % len(MORPHS)],
+                        value=f"{rng.uniform(0, 1):.2f}",
+                    )
+                )
             else:
                 target = f"{rng.uniform(-0.6, 0.6):.2f};-1.5;{rng.uniform(0.4, 1.0):.2f}"
-                keys.append(LOOK.format(time=time_ms, target=target, hand="rhand" if kind == 2 else "lhand",
-                                        shape=["hands_fist", "hands_index", "hands_open-spread"][k % 3]))
+                keys.append(
+                    LOOK.format(
+                        time=time_ms,
+                        target=target,
+                        hand="rhand" if kind == 2 else "lhand",
+                        shape=["hands_fist", "hands_index", "hands_open-spread"][k % 3],
+                    )
+                )
         text.append(ARM.format(start=0, keys="".join(keys)))
     return "".join(text)
 
@@ -89,8 +106,11 @@ def pipeline(sequences: int, frames: int, behaviours: bool = False) -> float:
     """µs per character-frame; ``behaviours``: with every autonomous behaviour plugin running (else
     the scripted motion alone, as measured before there were any but blinking)."""
     plugins = [] if behaviours else [f"embr-autonomous-{n}" for n in ("breathing", "saccades", "gaze", "idle")]
-    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={},
-                                       overrides=[("plugins.disable", plugins, "benchmark")])))
+    engine = Engine(
+        Kernel(
+            Config.load(use_working_directory=False, environ={}, overrides=[("plugins.disable", plugins, "benchmark")])
+        )
+    )
     engine.submit(workload(sequences, frames / 60 + 2), "bench.embr")
     skeleton = engine.instance("Amber").character.skeleton
     skeleton.world(skeleton.rest_rotation)  # compiled kernels: compiled (or loaded) before timing
@@ -128,7 +148,11 @@ def anchor_layers(joints: int, layers: int):
 def core(joints: int, layers: int, frames: int) -> float:
     parents = anchor_skeleton(joints)
     times, keys = anchor_layers(joints, layers)
-    weights = np.array([0.6, 0.4]) if layers == 2 else 1.0 / layers + 0.1 * np.array([(-1) ** i for i in range(layers)]) / layers
+    weights = (
+        np.array([0.6, 0.4])
+        if layers == 2
+        else 1.0 / layers + 0.1 * np.array([(-1) ** i for i in range(layers)]) / layers
+    )
     translation = np.tile([0.0, 0.1, 0.0], (joints, 1))
     frame = kernels.CoreFrame(parents, times, keys, weights, translation)
     for i in range(60):
@@ -151,8 +175,10 @@ def main() -> None:
         us = min(pipeline(sequences, args.frames) for _ in range(2))  # the better of two runs: noise only adds
         alive = min(pipeline(sequences, args.frames, behaviours=True) for _ in range(2))
         note = "  (target ≤ 250 without behaviours)" if sequences == 4 else ""
-        print(f"  {sequences:2d} concurrent sequences: {us:7.1f} µs blinking only, {alive:7.1f} µs with every "
-              f"behaviour{note}")
+        print(
+            f"  {sequences:2d} concurrent sequences: {us:7.1f} µs blinking only, {alive:7.1f} µs with every "
+            f"behaviour{note}"
+        )
     print(f"sampling + blending + FK core, the anchors' workload ({kernels.BACKEND}):")
     for joints, layers in ((163, 2), (163, 8), (71, 2)):
         us = core(joints, layers, args.frames)

@@ -33,8 +33,10 @@ def main() -> None:
     batched = per_call_us(lambda: skeleton.world(frames), 20) / len(frames)
     joints, levels = len(skeleton), len(skeleton.levels)
     print(f"default character: {joints} joints, {levels} depth levels, {len(skeleton._jumps)} pointer-jumping steps")
-    print(f"FK to world matrices, one pose:          {matrices:8.1f} µs  ({matrices / ANCHOR_NUMPY_FK_163_US:.2f}× "
-          "the numpy anchor: 82 µs for 163 joints)")
+    print(
+        f"FK to world matrices, one pose:          {matrices:8.1f} µs  ({matrices / ANCHOR_NUMPY_FK_163_US:.2f}× "
+        "the numpy anchor: 82 µs for 163 joints)"
+    )
     print(f"FK to positions + quaternions, one pose: {single:8.1f} µs  ({single / ANCHOR_NUMPY_FK_163_US:.2f}×)")
     print(f"FK to positions + quaternions, 600 frames in one call: {batched:6.1f} µs per frame")
 

@@ -27,8 +27,8 @@ import numpy as np
 import pluggy
 
 from embr_kernel import Config, Kernel, Pose, PoseLayout
-from embr_kernel.plugin_system import hookspecs
 from embr_kernel.contracts.behaviour import BehaviourFrame
+from embr_kernel.plugin_system import hookspecs
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 FRAME_US = 1e6 / 60
@@ -70,8 +70,14 @@ def main() -> None:
         params = {p.name: p.default for p in blinking.parameters}
         pose = Pose.rest(character.layout)
         clock = itertools.count(0.0, 1 / 60)
-        rows.append(("direct call: blinking.update (per frame)", per_call_us(
-            lambda: running.update(BehaviourFrame(next(clock), 1 / 60, params, pose, pose, character)), 20_000)))
+        rows.append(
+            (
+                "direct call: blinking.update (per frame)",
+                per_call_us(
+                    lambda: running.update(BehaviourFrame(next(clock), 1 / 60, params, pose, pose, character)), 20_000
+                ),
+            )
+        )
     rows.append(("registry lookup by name", per_call_us(lambda: kernel.blend_policies.get("priority"), 100_000)))
     starts = []
     for _ in range(5):

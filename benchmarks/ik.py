@@ -24,13 +24,12 @@ import argparse
 import time
 
 import attrs
-
 import numpy as np
+from embr_kinematics import ArmSolver, ChainSolver, PositionTask
+from embr_kinematics.model import ChainModel
 
 from embr_kernel import Kernel
 from embr_kernel.core import quaternion
-from embr_kinematics import ArmSolver, ChainSolver, PositionTask
-from embr_kinematics.model import ChainModel
 
 Y_AXIS, Z_AXIS = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
 
@@ -79,11 +78,20 @@ def arm_accuracy(character, group: str, count: int, rng) -> dict:
     batched_us = min(runs) / count * 1e6
     swivel_error = np.abs((result.swivel - swivel + 180) % 360 - 180)
     rest = character.rest_pose().rotation[None]
-    single = per_call(lambda i: solver.solve(rest, target[i:i + 1], swivel=swivel[i:i + 1],
-                                             orientations=[(n, d[i:i + 1]) for n, d in directions]), 200)
-    return {"position": result.position_error, "swivel": swivel_error,
-            "orientation": np.degrees(result.orientation_error), "batched_us": batched_us,
-            "single_us": single, "nan": bool(np.isnan(result.rotation).any())}
+    single = per_call(
+        lambda i: solver.solve(
+            rest, target[i : i + 1], swivel=swivel[i : i + 1], orientations=[(n, d[i : i + 1]) for n, d in directions]
+        ),
+        200,
+    )
+    return {
+        "position": result.position_error,
+        "swivel": swivel_error,
+        "orientation": np.degrees(result.orientation_error),
+        "batched_us": batched_us,
+        "single_us": single,
+        "nan": bool(np.isnan(result.rotation).any()),
+    }
 
 
 def degenerate(character) -> bool:
@@ -96,8 +104,11 @@ def degenerate(character) -> bool:
         solver.solve(rest, shoulder),
         solver.solve(rest, shoulder + 5.0, swivel=np.array([90.0])),
         solver.solve(rest, shoulder - [0, 0.3, 0], orientations=[(Y_AXIS, np.zeros((1, 3)))]),
-        solver.solve(rest, shoulder - [0, 0.3, 0], orientations=[(Y_AXIS, np.array([[1.0, 0, 0]])),
-                                                                 (Y_AXIS, np.array([[1.0, 0, 0]]))]),
+        solver.solve(
+            rest,
+            shoulder - [0, 0.3, 0],
+            orientations=[(Y_AXIS, np.array([[1.0, 0, 0]])), (Y_AXIS, np.array([[1.0, 0, 0]]))],
+        ),
     ]
     return not any(np.isnan(r.rotation).any() or np.isnan(r.position_error).any() for r in results)
 
@@ -113,7 +124,7 @@ def chain_speed(character, count: int, rng) -> tuple[float, float, float]:
     _, position = m.world(m.path_locals(poses))
     target = position[:, -1]
     task = m.joints[-1]
-    single = per_call(lambda i: solver.solve(rest[None], [PositionTask(task, target[i:i + 1])]), count)
+    single = per_call(lambda i: solver.solve(rest[None], [PositionTask(task, target[i : i + 1])]), count)
     start = time.perf_counter()
     batched = solver.solve(np.broadcast_to(rest, poses.shape), [PositionTask(task, target)])
     elapsed = (time.perf_counter() - start) / count * 1e6
@@ -122,8 +133,9 @@ def chain_speed(character, count: int, rng) -> tuple[float, float, float]:
     state = {"warm": None}
 
     def follow(i):
-        result = solver.solve(rest[None], [PositionTask(task, path[i:i + 1])], warm=state["warm"])
+        result = solver.solve(rest[None], [PositionTask(task, path[i : i + 1])], warm=state["warm"])
         state["warm"] = result.angles
+
     warm = per_call(follow, count)
     return single, elapsed, float(np.median(batched.error)), float(np.median(batched.iterations)), warm
 
@@ -140,28 +152,44 @@ def narrowed(character, group: str = "rarm"):
 
 def limited(character, count: int, rng) -> dict:
     from embr_kinematics.arm import _Targets
+
     character = narrowed(character)
     solver = ArmSolver(character, "rarm")
     m = solver.model
     rest = character.rest_pose().rotation
     goal = np.broadcast_to(rest, (count, *rest.shape)).copy()
-    goal[:, m.path[m.offset:]] = quaternion.from_matrix(m.local_from_angles(
-        slice(None), rng.uniform(m.low, m.high, size=(count, *m.low.shape))))
+    goal[:, m.path[m.offset :]] = quaternion.from_matrix(
+        m.local_from_angles(slice(None), rng.uniform(m.low, m.high, size=(count, *m.low.shape)))
+    )
     target = m.world(m.path_locals(goal))[1][:, solver.wrist]
     current = np.broadcast_to(rest, goal.shape)
-    clamped = solver._analytic(_Targets(current, target, int(m.path[solver.wrist]), np.zeros((count, 3)), None, (),
-                                        None))
+    clamped = solver._analytic(
+        _Targets(current, target, int(m.path[solver.wrist]), np.zeros((count, 3)), None, (), None)
+    )
     solved = solver.solve(current, target)
-    analytic_us = per_call(lambda i: solver._analytic(_Targets(
-        rest[None], target[i:i + 1], int(m.path[solver.wrist]), np.zeros((1, 3)), None, (), None)), count)
-    solve_us = per_call(lambda i: solver.solve(rest[None], target[i:i + 1]), count)
+    analytic_us = per_call(
+        lambda i: solver._analytic(
+            _Targets(rest[None], target[i : i + 1], int(m.path[solver.wrist]), np.zeros((1, 3)), None, (), None)
+        ),
+        count,
+    )
+    solve_us = per_call(lambda i: solver.solve(rest[None], target[i : i + 1]), count)
     missed = np.flatnonzero(clamped.position_error > 1e-3)
-    warm_us = per_call(lambda i: solver.solve(rest[None], target[missed[i % len(missed)]][None] + 0.002,
-                                              warm=solved.take(missed[i % len(missed)][None])), count)
-    return {"analytic_met": float(np.mean(clamped.position_error < 0.01)),
-            "met": float(np.mean(solved.position_error < 0.01)), "max": float(solved.position_error.max()),
-            "analytic_us": analytic_us, "solve_us": solve_us, "warm_us": warm_us,
-            "refined": len(missed) / count}
+    warm_us = per_call(
+        lambda i: solver.solve(
+            rest[None], target[missed[i % len(missed)]][None] + 0.002, warm=solved.take(missed[i % len(missed)][None])
+        ),
+        count,
+    )
+    return {
+        "analytic_met": float(np.mean(clamped.position_error < 0.01)),
+        "met": float(np.mean(solved.position_error < 0.01)),
+        "max": float(solved.position_error.max()),
+        "analytic_us": analytic_us,
+        "solve_us": solve_us,
+        "warm_us": warm_us,
+        "refined": len(missed) / count,
+    }
 
 
 def main() -> None:
@@ -173,25 +201,37 @@ def main() -> None:
     print(f"arm IK, {args.samples} reachable targets per arm (position + swivel + hand orientation)")
     for group in ("rarm", "larm"):
         r = arm_accuracy(character, group, args.samples, rng)
-        print(f"  {group}: position error median {np.median(r['position']) * 1000:.4f} mm, max "
-              f"{r['position'].max() * 1000:.4f} mm; swivel error median {np.median(r['swivel']):.4f}°, max "
-              f"{r['swivel'].max():.4f}°; orientation error median {np.median(r['orientation']):.4f}°, max "
-              f"{r['orientation'].max():.4f}°; NaN: {r['nan']}")
-        print(f"        {r['single_us']:.0f} µs per solve alone, {r['batched_us']:.1f} µs per target batched "
-              f"(target ≤ 50)")
-    print(f"  degenerate inputs (target at the shoulder, far away, zero direction, parallel axes) NaN-free: "
-          f"{degenerate(character)}")
+        print(
+            f"  {group}: position error median {np.median(r['position']) * 1000:.4f} mm, max "
+            f"{r['position'].max() * 1000:.4f} mm; swivel error median {np.median(r['swivel']):.4f}°, max "
+            f"{r['swivel'].max():.4f}°; orientation error median {np.median(r['orientation']):.4f}°, max "
+            f"{r['orientation'].max():.4f}°; NaN: {r['nan']}"
+        )
+        print(
+            f"        {r['single_us']:.0f} µs per solve alone, {r['batched_us']:.1f} µs per target batched "
+            f"(target ≤ 50)"
+        )
+    print(
+        f"  degenerate inputs (target at the shoulder, far away, zero direction, parallel axes) NaN-free: "
+        f"{degenerate(character)}"
+    )
     r = limited(character, 200, rng)
-    print(f"joint limits (shoulder flexion 15–100°, rest pose outside), 200 targets reachable within them: "
-          f"{r['met'] * 100:.0f} % met within 1 cm (max error {r['max'] * 1000:.2f} mm; the clamped analytic "
-          f"step alone: {r['analytic_met'] * 100:.0f} %); {r['refined'] * 100:.0f} % needed the refinement")
-    print(f"        {r['analytic_us']:.0f} µs the analytic step alone, {r['solve_us']:.0f} µs the limited solve "
-          f"({r['solve_us'] / r['analytic_us']:.2f}×, target ≤ 2×), {r['warm_us']:.0f} µs a warm re-solve of a "
-          f"refined target ({r['warm_us'] / r['analytic_us']:.2f}×)")
+    print(
+        f"joint limits (shoulder flexion 15–100°, rest pose outside), 200 targets reachable within them: "
+        f"{r['met'] * 100:.0f} % met within 1 cm (max error {r['max'] * 1000:.2f} mm; the clamped analytic "
+        f"step alone: {r['analytic_met'] * 100:.0f} %); {r['refined'] * 100:.0f} % needed the refinement"
+    )
+    print(
+        f"        {r['analytic_us']:.0f} µs the analytic step alone, {r['solve_us']:.0f} µs the limited solve "
+        f"({r['solve_us'] / r['analytic_us']:.2f}×, target ≤ 2×), {r['warm_us']:.0f} µs a warm re-solve of a "
+        f"refined target ({r['warm_us'] / r['analytic_us']:.2f}×)"
+    )
     single, batched, error, iterations, warm = chain_speed(character, 300, rng)
-    print(f"iterative solver, 5-joint spine chain, reachable targets from the rest pose: {single:.0f} µs per "
-          f"solve alone (target ≤ 500), {batched:.1f} µs per solve batched ({iterations:.0f} iterations); "
-          f"median error {error * 1000:.3f} mm; {warm:.0f} µs per frame warm-started along a path")
+    print(
+        f"iterative solver, 5-joint spine chain, reachable targets from the rest pose: {single:.0f} µs per "
+        f"solve alone (target ≤ 500), {batched:.1f} µs per solve batched ({iterations:.0f} iterations); "
+        f"median error {error * 1000:.3f} mm; {warm:.0f} µs per frame warm-started along a path"
+    )
 
 
 if __name__ == "__main__":

@@ -15,7 +15,9 @@ from embr_frontend_embrscript import format_script, parse
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--corpus", type=Path, default=Path(__file__).resolve().parents[2] / "shared/corpus/embr/scripts")
+    parser.add_argument(
+        "--corpus", type=Path, default=Path(__file__).resolve().parents[2] / "shared/corpus/embr/scripts"
+    )
     args = parser.parse_args()
     texts = [p.read_text(encoding="utf-8") for p in sorted(args.corpus.rglob("*.embr"))]
     if not texts:
@@ -35,9 +37,14 @@ def main() -> None:
     start = time.perf_counter()
     formatted = format_script(script)
     format_rate = (formatted.count("\n") + 1) / (time.perf_counter() - start)
-    print(f"corpus: {len(texts)} scripts, {lines} lines: {corpus_rate:,.0f} lines/s "
-          f"({corpus_rate / 100_000:.2f}× the 100,000 lines/s target)")
-    print(f"one {big.count(chr(10)) + 1:,}-line script: {big_rate:,.0f} lines/s; formatting it: {format_rate:,.0f} lines/s")
+    print(
+        f"corpus: {len(texts)} scripts, {lines} lines: {corpus_rate:,.0f} lines/s "
+        f"({corpus_rate / 100_000:.2f}× the 100,000 lines/s target)"
+    )
+    print(
+        f"one {big.count(chr(10)) + 1:,}-line script: {big_rate:,.0f} "
+        f"lines/s; formatting it: {format_rate:,.0f} lines/s"
+    )
 
 
 if __name__ == "__main__":

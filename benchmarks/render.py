@@ -46,13 +46,19 @@ def main() -> None:
     rows = []
     if "moderngl" in kernel.renderers:
         for msaa in (4, 0):
-            rows.append((f"moderngl, MSAA {msaa}x" if msaa else "moderngl, no MSAA", frame_ms(kernel, "moderngl",
-                                                                                              {"msaa": msaa})))
+            rows.append(
+                (
+                    f"moderngl, MSAA {msaa}x" if msaa else "moderngl, no MSAA",
+                    frame_ms(kernel, "moderngl", {"msaa": msaa}),
+                )
+            )
     if "pyvista" in kernel.renderers:
         rows.append(("pyvista", frame_ms(kernel, "pyvista", {}, frames=20)))
     character = kernel.character()
-    print(f"default character: {character.mesh.vertex_count} vertices, {len(character.mesh.indices)} triangles, "
-          f"{SIZE[0]}x{SIZE[1]}, headless with readback")
+    print(
+        f"default character: {character.mesh.vertex_count} vertices, {len(character.mesh.indices)} triangles, "
+        f"{SIZE[0]}x{SIZE[1]}, headless with readback"
+    )
     print(f"{'renderer':<22} {'ms/frame':>9} {'fps':>7} {'/ 5.5 ms reference':>19}")
     for label, ms in rows:
         print(f"{label:<22} {ms:>9.2f} {1000 / ms:>7.1f} {ms / REFERENCE_MS:>18.2f}×")

@@ -22,14 +22,17 @@ OFF = [(f"behaviours.{n}.enabled", False, "benchmark") for n in ("breathing", "i
 
 
 def root(ms: int, lines: str) -> str:
-    return (f"BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:+0\nBEGIN K_POSE\nTIME_POINT:+{ms}\n"
-            f"BEGIN ROOT_CONSTRAINT\n{lines}\nEND\nEND\nEND\n")
+    return (
+        f"BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:+0\nBEGIN K_POSE\nTIME_POINT:+{ms}\n"
+        f"BEGIN ROOT_CONSTRAINT\n{lines}\nEND\nEND\nEND\n"
+    )
 
 
 SCRIPTS = {
     "standing (a look-at, for the same frame work)": (
         "BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:+0\nBEGIN K_POSE\nTIME_POINT:+10000\n"
-        "BEGIN LOOK_AT_CONSTRAINT\nBODY_GROUP:headNeck\nTARGET:0.5;-2;0.7\nEND\nEND\nEND\n"),
+        "BEGIN LOOK_AT_CONSTRAINT\nBODY_GROUP:headNeck\nTARGET:0.5;-2;0.7\nEND\nEND\nEND\n"
+    ),
     "walking 8 m in 10 s": root(10000, "TARGET:0;-8;0\nGAIT:WALK"),
     "crouching over 10 s": root(10000, "TARGET:0;0.1;-0.3\nLEAN:12"),
 }
@@ -50,8 +53,10 @@ def main() -> None:
     costs = {name: min(frame_us(text) for _ in range(3)) for name, text in SCRIPTS.items()}
     base = costs.pop("standing (a look-at, for the same frame work)")
     print(f"{'script':<24} {'µs/frame':>9} {'extra µs':>9} {'/ 60 Hz frame':>14} {'/ three.js char-frame':>22}")
-    print(f"{'standing (a look-at)':<24} {base:9.1f} {'':>9} {base / FRAME_US:14.2%} "
-          f"{base / THREEJS_CHARACTER_FRAME_US:21.2f}×")
+    print(
+        f"{'standing (a look-at)':<24} {base:9.1f} {'':>9} {base / FRAME_US:14.2%} "
+        f"{base / THREEJS_CHARACTER_FRAME_US:21.2f}×"
+    )
     for name, us in costs.items():
         print(f"{name:<24} {us:9.1f} {us - base:9.1f} {us / FRAME_US:14.2%} {us / THREEJS_CHARACTER_FRAME_US:21.2f}×")
 

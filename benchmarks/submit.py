@@ -56,13 +56,16 @@ def main() -> None:
     rows = [("EMBRScript text (read, plan, schedule)", *timed(count, lambda i: engine.submit(texts[i], "s.embr")))]
     engine = Engine(kernel)
     descriptions = [engine._frontend(t, "s.embr", None).parse(t, "s.embr") for t in texts]
-    rows.append(("a description (plan, schedule)",
-                 *timed(count, lambda i: engine.submit_description(descriptions[i]))))
+    rows.append(("a description (plan, schedule)", *timed(count, lambda i: engine.submit_description(descriptions[i]))))
     engine = Engine(kernel)
     planned = [engine.plan(x) for x in descriptions]
     prepared = [[engine._prepared(op) for op in p.operations if op[0] == "sequence"][0] for p in planned]
-    rows.append(("scheduling alone (heap + scheduler)",
-                 *timed(count, lambda i: engine._schedule(prepared[i][1], prepared[i][2]))))
+    rows.append(
+        (
+            "scheduling alone (heap + scheduler)",
+            *timed(count, lambda i: engine._schedule(prepared[i][1], prepared[i][2])),
+        )
+    )
     print(f"{count:,} submits without advancing (pending at the end: {len(engine._pending):,} events)")
     print(f"{'':<42} {'total s':>8} {'first 1k ms':>12} {'last 1k ms':>11} {'last/first':>10}")
     for name, total, first, last in rows:

@@ -21,8 +21,12 @@ def main(argv=None) -> int:
     parser.add_argument("--cases", type=int, default=2000, help="cases per reader (default 2000)")
     parser.add_argument("--first", type=int, default=0, help="the first case's number (default 0)")
     parser.add_argument("--seed", type=int, default=1)
-    parser.add_argument("--memory-sample", type=int, default=1,
-                        help="trace the allocations of every M-th case (default 1: all; 0: none)")
+    parser.add_argument(
+        "--memory-sample",
+        type=int,
+        default=1,
+        help="trace the allocations of every M-th case (default 1: all; 0: none)",
+    )
     parser.add_argument("--engine-checks", type=int, default=20, help="rejected scripts checked on an engine")
     parser.add_argument("--out", type=Path, default=Path("fuzz-findings"))
     args = parser.parse_args(argv)

@@ -29,7 +29,7 @@ import attrs
 from .readers import READERS
 
 TIME_BUDGET = 10.0  # seconds a case may take
-MEMORY_BUDGET = 300 * 2 ** 20  # bytes a case may allocate at its peak, besides …
+MEMORY_BUDGET = 300 * 2**20  # bytes a case may allocate at its peak, besides …
 MEMORY_PER_BYTE = 20  # … this many per byte of its input
 FRAMES = 60  # frames of a rejected script's engine compared with an untouched one's
 
@@ -62,11 +62,13 @@ class Report:
     findings: list[Finding] = attrs.field(factory=list)
 
     def summary(self) -> str:
-        head = (f"{self.reader}: {self.cases} cases ({self.accepted} read, {self.refused} refused) in "
-                f"{self.seconds:.1f} s; slowest {self.slowest * 1000:.0f} ms (case {self.slowest_case}); peak "
-                f"{self.peak_bytes / 2 ** 20:.1f} MB traced, resident +{self.peak_resident / 2 ** 20:.0f} MB; "
-                f"{self.engine_checks} engine checks; "
-                f"{len(self.findings)} findings")
+        head = (
+            f"{self.reader}: {self.cases} cases ({self.accepted} read, {self.refused} refused) in "
+            f"{self.seconds:.1f} s; slowest {self.slowest * 1000:.0f} ms (case {self.slowest_case}); peak "
+            f"{self.peak_bytes / 2**20:.1f} MB traced, resident +{self.peak_resident / 2**20:.0f} MB; "
+            f"{self.engine_checks} engine checks; "
+            f"{len(self.findings)} findings"
+        )
         kinds: dict[str, int] = {}
         for f in self.findings:
             key = f"{f.kind}: {f.message.splitlines()[0][:160]}"
@@ -91,12 +93,14 @@ def _seeds(reader: str) -> list:
     return _SEEDS[reader]
 
 
-def run(reader: str, cases: int, seed: int = 1, engine_checks: int = 3, memory_sample: int = 1,
-        first: int = 0) -> Report:
+def run(
+    reader: str, cases: int, seed: int = 1, engine_checks: int = 3, memory_sample: int = 1, first: int = 0
+) -> Report:
     """Cases ``first`` … ``first + cases - 1`` through ``reader``; ``engine_checks``: how many rejected
     scripts are also checked to leave a running engine unchanged; ``memory_sample``: trace the
     allocations of every n-th case (0: none, the resident-size bound only)."""
     from embr_kernel.core.errors import EmbrError
+
     chosen, report = READERS[reader], Report(reader)
     engines = _Engines() if chosen.script and engine_checks else None
     _seeds(reader)
@@ -128,12 +132,18 @@ def run(reader: str, cases: int, seed: int = 1, engine_checks: int = 3, memory_s
             tracemalloc.stop()
             report.peak_bytes = max(report.peak_bytes, peak)
             if peak > MEMORY_BUDGET + MEMORY_PER_BYTE * size:
-                report.findings.append(Finding(reader, case, "memory", f"{peak / 2 ** 20:.0f} MB for {size} bytes",
-                                               data))
+                report.findings.append(Finding(reader, case, "memory", f"{peak / 2**20:.0f} MB for {size} bytes", data))
         after = _resident()
         if after - before > MEMORY_BUDGET + MEMORY_PER_BYTE * size:
-            report.findings.append(Finding(reader, case, "memory", f"resident size grew {(after - before) / 2 ** 20:.0f}"
-                                                                   f" MB for {size} bytes", data))
+            report.findings.append(
+                Finding(
+                    reader,
+                    case,
+                    "memory",
+                    f"resident size grew {(after - before) / 2**20:.0f} MB for {size} bytes",
+                    data,
+                )
+            )
         report.peak_resident = max(report.peak_resident, after - resident)
         if elapsed > report.slowest:
             report.slowest, report.slowest_case = elapsed, case
@@ -155,6 +165,7 @@ def _resident() -> int:
 @contextmanager
 def _budget(seconds: float):
     """Raise :class:`OverTime` in this (main) thread after ``seconds``; elsewhere, only measure."""
+
     def expire(signum, frame):
         raise OverTime()
 
@@ -181,13 +192,15 @@ class _Engines:
     def _engine():
         from embr_kernel import Config, Kernel
         from embr_kernel.engine import Engine
+
         return Engine(Kernel(Config.load(use_working_directory=False, environ={})))
 
     def rejected_changes_nothing(self, data) -> str:
-        """"" if submitting ``data`` is refused and the next frames match an untouched engine's."""
+        """ "" if submitting ``data`` is refused and the next frames match an untouched engine's."""
         import numpy as np
 
         from embr_kernel.core.errors import EmbrError
+
         if self.pair is None:
             self.pair = (self._engine(), self._engine())
         touched, untouched = self.pair

@@ -11,14 +11,58 @@ from __future__ import annotations
 import json
 import random
 
-NUMBERS = ("1e308", "-1e308", "1e-400", "nan", "NaN", "inf", "-inf", "+10000000", "1000000000000", "1e12",
-           "-0", "-3", "0", "1_0", "\u0663", "\uff11", "0x10", "1,5", "9" * 400, "1e", ".", "--1", "")
-WORDS = ("BEGIN", "END", ":", "::", ";", "#", "<", ">", "\"", "'", "&amp;", "&e;", "\x00", "\r", "\u202e", "\ufeff",
-         "../../x", "/dev/zero", "a" * 300)
+NUMBERS = (
+    "1e308",
+    "-1e308",
+    "1e-400",
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "+10000000",
+    "1000000000000",
+    "1e12",
+    "-0",
+    "-3",
+    "0",
+    "1_0",
+    "\u0663",
+    "\uff11",
+    "0x10",
+    "1,5",
+    "9" * 400,
+    "1e",
+    ".",
+    "--1",
+    "",
+)
+WORDS = (
+    "BEGIN",
+    "END",
+    ":",
+    "::",
+    ";",
+    "#",
+    "<",
+    ">",
+    '"',
+    "'",
+    "&amp;",
+    "&e;",
+    "\x00",
+    "\r",
+    "\u202e",
+    "\ufeff",
+    "../../x",
+    "/dev/zero",
+    "a" * 300,
+)
 XML_SAFE = tuple(w for w in NUMBERS + WORDS if not any(ord(c) < 0x20 for c in w))  # what lxml lets one set
-ENTITY = ('<!DOCTYPE bml [<!ATTLIST bml q CDATA "]>"><!ENTITY e "expanded">]>',
-          '<!DOCTYPE bml [<!ENTITY e SYSTEM "file:///etc/passwd">]>',
-          '<!DOCTYPE bml [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">]>')
+ENTITY = (
+    '<!DOCTYPE bml [<!ATTLIST bml q CDATA "]>"><!ENTITY e "expanded">]>',
+    '<!DOCTYPE bml [<!ENTITY e SYSTEM "file:///etc/passwd">]>',
+    '<!DOCTYPE bml [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">]>',
+)
 
 
 def text(source: str, rng: random.Random) -> str:
@@ -26,8 +70,22 @@ def text(source: str, rng: random.Random) -> str:
     lines = source.split("\n")
     for _ in range(rng.randint(1, 6)):
         i = rng.randrange(len(lines) + 1)
-        kind = rng.choice(("drop", "duplicate", "swap", "number", "word", "token", "nest", "long", "bytes", "ends",
-                           "truncate", "repeat"))
+        kind = rng.choice(
+            (
+                "drop",
+                "duplicate",
+                "swap",
+                "number",
+                "word",
+                "token",
+                "nest",
+                "long",
+                "bytes",
+                "ends",
+                "truncate",
+                "repeat",
+            )
+        )
         if kind == "drop" and i < len(lines):
             del lines[i]
         elif kind == "duplicate" and i < len(lines):
@@ -39,27 +97,40 @@ def text(source: str, rng: random.Random) -> str:
         elif kind in ("number", "word", "token") and i < len(lines):
             lines[i] = _token(lines[i], rng, NUMBERS if kind == "number" else WORDS if kind == "word" else None)
         elif kind == "nest":
-            lines.insert(i, "\n".join([rng.choice(("BEGIN K_POSE_SEQUENCE", "BEGIN K_POSE", "BEGIN POSE_TARGET"))] *
-                                      rng.choice((2, 50, 2000))))
+            lines.insert(
+                i,
+                "\n".join(
+                    [rng.choice(("BEGIN K_POSE_SEQUENCE", "BEGIN K_POSE", "BEGIN POSE_TARGET"))]
+                    * rng.choice((2, 50, 2000))
+                ),
+            )
         elif kind == "long":
-            lines.insert(i, rng.choice(("TARGET:", "BEGIN ", "#", "x")) + rng.choice(("1;", "Z", "é")) *
-                         rng.choice((100, 20_000, 200_000)))
+            lines.insert(
+                i,
+                rng.choice(("TARGET:", "BEGIN ", "#", "x"))
+                + rng.choice(("1;", "Z", "é")) * rng.choice((100, 20_000, 200_000)),
+            )
         elif kind == "bytes":
-            lines.insert(i, "".join(chr(rng.randrange(0x20 if rng.random() < 0.5 else 0, 0x3000))
-                                    for _ in range(rng.randint(1, 40))))
+            lines.insert(
+                i,
+                "".join(
+                    chr(rng.randrange(0x20 if rng.random() < 0.5 else 0, 0x3000)) for _ in range(rng.randint(1, 40))
+                ),
+            )
         elif kind == "ends":
             return rng.choice(("\r", "\r\n")).join(lines)
         elif kind == "truncate":
             joined = "\n".join(lines)
-            return joined[:rng.randrange(len(joined) + 1)]
+            return joined[: rng.randrange(len(joined) + 1)]
         elif kind == "repeat" and i < len(lines):
-            lines[i:i + 1] = [lines[i]] * rng.choice((10, 1000))
+            lines[i : i + 1] = [lines[i]] * rng.choice((10, 1000))
     return "\n".join(lines)
 
 
 def _token(line: str, rng: random.Random, pool) -> str:
     """One token of ``line`` (split at spaces, colons, semicolons, quotes) replaced."""
     import re
+
     parts = re.split(r"([\s:;=\"'<>])", line)
     words = [k for k, p in enumerate(parts) if p and not re.fullmatch(r"[\s:;=\"'<>]", p)]
     if not words:
@@ -72,6 +143,7 @@ def _token(line: str, rng: random.Random, pool) -> str:
 def xml(source: str, rng: random.Random) -> str:
     """Element- and attribute-level changes to an XML document (text-level when it does not parse)."""
     from lxml import etree
+
     try:
         root = etree.fromstring(source.encode("utf-8"), etree.XMLParser(resolve_entities=False, no_network=True))
     except etree.XMLSyntaxError:
@@ -79,8 +151,9 @@ def xml(source: str, rng: random.Random) -> str:
     elements = _elements(root)
     for _ in range(rng.randint(1, 5)):
         element = rng.choice(elements)
-        kind = rng.choice(("attribute", "attribute", "drop", "duplicate", "nest", "text", "rename", "entity",
-                           "truncate", "many"))
+        kind = rng.choice(
+            ("attribute", "attribute", "drop", "duplicate", "nest", "text", "rename", "entity", "truncate", "many")
+        )
         if kind == "attribute":
             names = list(element.attrib) or ["id"]
             element.set(rng.choice(names), rng.choice(XML_SAFE))
@@ -97,8 +170,11 @@ def xml(source: str, rng: random.Random) -> str:
         elif kind == "text":
             element.text = rng.choice(XML_SAFE) * rng.choice((1, 1000))
         elif kind == "rename" and isinstance(element.tag, str):
-            element.tag = element.tag.rsplit("}", 1)[0] + "}" + rng.choice(("gesture", "speech", "sync", "bml", "x"))\
-                if element.tag.startswith("{") else rng.choice(("gesture", "speech", "x"))
+            element.tag = (
+                element.tag.rsplit("}", 1)[0] + "}" + rng.choice(("gesture", "speech", "sync", "bml", "x"))
+                if element.tag.startswith("{")
+                else rng.choice(("gesture", "speech", "x"))
+            )
         elif kind == "many" and element is not root and element.getparent() is not None:
             for _ in range(rng.choice((100, 3000))):
                 element.addnext(_copy(element))
@@ -108,7 +184,7 @@ def xml(source: str, rng: random.Random) -> str:
     if roll < 0.1:
         return rng.choice(ENTITY) + written.replace(">", ">&e;", 1)
     if roll < 0.2:
-        return written[:rng.randrange(len(written) + 1)]
+        return written[: rng.randrange(len(written) + 1)]
     if roll < 0.3:
         return text(written, rng)  # raw damage: control characters, other line ends, long runs
     return written
@@ -120,6 +196,7 @@ def _elements(root) -> list:
 
 def _copy(element):
     from copy import deepcopy
+
     made = deepcopy(element)
     made.tail = element.tail
     return made
@@ -147,8 +224,25 @@ def _json_change(value, rng: random.Random, depth: int):
         k = rng.randrange(len(value))
         value[k] = _json_change(value[k], rng, depth + 1)
         return value
-    return rng.choice((-1, 0, 1e308, -1e308, 2 ** 70, "x" * 1000, "", None, [], {}, [value] * 1000, True, 3.5,
-                       "../../etc", float(rng.choice((1, -1))) * 1e-320))
+    return rng.choice(
+        (
+            -1,
+            0,
+            1e308,
+            -1e308,
+            2**70,
+            "x" * 1000,
+            "",
+            None,
+            [],
+            {},
+            [value] * 1000,
+            True,
+            3.5,
+            "../../etc",
+            float(rng.choice((1, -1))) * 1e-320,
+        )
+    )
 
 
 def binary(data: bytes, rng: random.Random) -> bytes:
@@ -162,9 +256,9 @@ def binary(data: bytes, rng: random.Random) -> bytes:
         if kind == "flip":
             buffer[i] = rng.randrange(256)
         elif kind == "cut":
-            del buffer[i:i + rng.randint(1, 64)]
+            del buffer[i : i + rng.randint(1, 64)]
         elif kind == "repeat":
-            buffer[i:i] = buffer[i:i + 16] * rng.randint(2, 100)
+            buffer[i:i] = buffer[i : i + 16] * rng.randint(2, 100)
         else:
-            buffer[i:i + 4] = b"\x00\x00\x00\x00"
+            buffer[i : i + 4] = b"\x00\x00\x00\x00"
     return bytes(buffer)

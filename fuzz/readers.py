@@ -33,8 +33,14 @@ class Reader:
 
 def _files(folder: str, pattern: str, binary: bool = False) -> list:
     root = SHARED / folder
-    return [p.read_bytes() if binary else p.read_text(encoding="utf-8", errors="replace")
-            for p in sorted(root.rglob(pattern))] if root.is_dir() else []
+    return (
+        [
+            p.read_bytes() if binary else p.read_text(encoding="utf-8", errors="replace")
+            for p in sorted(root.rglob(pattern))
+        ]
+        if root.is_dir()
+        else []
+    )
 
 
 # -- EMBRScript ---------------------------------------------------------------------------------------
@@ -73,6 +79,7 @@ def _embr_seeds() -> list[str]:
 
 def _embr_read(text: str):
     from embr_frontend_embrscript import parse
+
     return parse(text, "fuzz.embr")
 
 
@@ -87,14 +94,30 @@ GENERATED_BML = [
     '<faceLexeme id="f1" lexeme="happy" amount="0.7" start="1" end="2.5"/><wait id="w1" start="0" end="1"/>'
     '<postureShift id="p1"><stance type="SITTING"/></postureShift></bml>',
 ]
-GENERATED_OLDER = ['<bml id="b1"><gesture id="g1" type="lexicalized" lexeme="BEAT" agent="Amber"/>'
-                   '<head id="h1" type="nod" start="g1:stroke"/></bml>']
-GENERATED_JSON = [json.dumps([{"type": "gesture", "start": 0.2, "attackPeak": 0.5, "end": 1.2,
-                               "handshape": "FLAT", "locationBodyArm": "chest", "hand": "right"}])]
+GENERATED_OLDER = [
+    '<bml id="b1"><gesture id="g1" type="lexicalized" lexeme="BEAT" agent="Amber"/>'
+    '<head id="h1" type="nod" start="g1:stroke"/></bml>'
+]
+GENERATED_JSON = [
+    json.dumps(
+        [
+            {
+                "type": "gesture",
+                "start": 0.2,
+                "attackPeak": 0.5,
+                "end": 1.2,
+                "handshape": "FLAT",
+                "locationBodyArm": "chest",
+                "hand": "right",
+            }
+        ]
+    )
+]
 
 
 def _bml_read(text: str):
     from embr_frontend_bml import parse
+
     return parse(text, "fuzz.xml")
 
 
@@ -106,6 +129,7 @@ def _character_seeds() -> list[str]:
 
 def _character_read(text: str):
     from embr_kernel.assets.embr_config import parse_config
+
     return parse_config(text.encode("utf-8"), "fuzz.xml")
 
 
@@ -128,6 +152,7 @@ samples = 4
 
 def _toml_read(text: str):
     from embr_kernel import Config
+
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "embr.toml"
         path.write_text(text, encoding="utf-8")
@@ -162,6 +187,7 @@ Frame Time: 0.033333
 
 def _bvh_read(text: str):
     from embr_kernel.assets.bvh import parse_bvh
+
     return parse_bvh(text, "fuzz.bvh")
 
 
@@ -174,17 +200,24 @@ def _gltf_seeds() -> list[str]:
     from embr_kernel.assets.gltf import write_glb
     from embr_kernel.core.character import Mesh
     from embr_kernel.core.skeleton import Skeleton
-    skeleton = Skeleton(("root", "spine", "head"), [-1, 0, 1], [[1.0, 0, 0, 0]] * 3,
-                        [[0, 0, 0.9], [0, 0, 0.3], [0, 0, 0.4]])
+
+    skeleton = Skeleton(
+        ("root", "spine", "head"), [-1, 0, 1], [[1.0, 0, 0, 0]] * 3, [[0, 0, 0.9], [0, 0, 0.3], [0, 0, 0.4]]
+    )
     world = np.array([[0, 0, 0.9], [0, 0, 1.2], [0, 0, 1.6]])
     positions = np.array([[0.1, 0, 0.9], [-0.1, 0, 0.9], [0.1, 0, 1.2], [-0.1, 0, 1.2], [0, 0, 1.6]], np.float32)
     inverse = np.repeat(np.eye(4)[None], 3, axis=0)
     inverse[:, :3, 3] = -world
-    mesh = Mesh(positions, np.tile(np.array([[0, -1, 0]], np.float32), (5, 1)),
-                np.array([[0, 1, 2], [1, 3, 2], [2, 3, 4]], np.uint32),
-                np.array([[0, 0, 0, 0], [0, 0, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0], [2, 0, 0, 0]]),
-                np.array([[1.0, 0, 0, 0]] * 5, np.float32), inverse,
-                morph_names=("smile",), morph_deltas=np.zeros((1, 5, 3), np.float32))
+    mesh = Mesh(
+        positions,
+        np.tile(np.array([[0, -1, 0]], np.float32), (5, 1)),
+        np.array([[0, 1, 2], [1, 3, 2], [2, 3, 4]], np.uint32),
+        np.array([[0, 0, 0, 0], [0, 0, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0], [2, 0, 0, 0]]),
+        np.array([[1.0, 0, 0, 0]] * 5, np.float32),
+        inverse,
+        morph_names=("smile",),
+        morph_deltas=np.zeros((1, 5, 3), np.float32),
+    )
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "tiny.glb"
         write_glb(path, skeleton, mesh)
@@ -195,22 +228,41 @@ def _gltf_seeds() -> list[str]:
 
 def _gltf_read(text: str):
     from embr_kernel.assets.gltf import read_gltf
+
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "fuzz.gltf"
         path.write_text(text, encoding="utf-8")
         return read_gltf(path)
 
 
-READERS = {r.name: r for r in (
-    Reader("embrscript", _embr_seeds, mutate.text, _embr_read, script=True),
-    Reader("bml", lambda: GENERATED_BML + [t for t in _files("bml", "*.xml") if "bml-1.0" in t],
-           mutate.xml, _bml_read, script=True),
-    Reader("bml-pre-1.0", lambda: GENERATED_OLDER + _files("bml/pre-1.0", "*.xml") + _files("bml/pre-1.0", "*.bml"),
-           mutate.xml, _bml_read, script=True),
-    Reader("bml-json", lambda: GENERATED_JSON + _files("bml/json-bml", "*.bml"), mutate.json_values, _bml_read,
-           script=True),
-    Reader("character-xml", _character_seeds, mutate.xml, _character_read),
-    Reader("toml", lambda: [GENERATED_TOML], mutate.text, _toml_read),
-    Reader("bvh", lambda: [GENERATED_BVH, *_files("embr/bvh", "*.bvh")[:8]], mutate.text, _bvh_read),
-    Reader("gltf", _gltf_seeds, mutate.json_values, _gltf_read),
-)}
+READERS = {
+    r.name: r
+    for r in (
+        Reader("embrscript", _embr_seeds, mutate.text, _embr_read, script=True),
+        Reader(
+            "bml",
+            lambda: GENERATED_BML + [t for t in _files("bml", "*.xml") if "bml-1.0" in t],
+            mutate.xml,
+            _bml_read,
+            script=True,
+        ),
+        Reader(
+            "bml-pre-1.0",
+            lambda: GENERATED_OLDER + _files("bml/pre-1.0", "*.xml") + _files("bml/pre-1.0", "*.bml"),
+            mutate.xml,
+            _bml_read,
+            script=True,
+        ),
+        Reader(
+            "bml-json",
+            lambda: GENERATED_JSON + _files("bml/json-bml", "*.bml"),
+            mutate.json_values,
+            _bml_read,
+            script=True,
+        ),
+        Reader("character-xml", _character_seeds, mutate.xml, _character_read),
+        Reader("toml", lambda: [GENERATED_TOML], mutate.text, _toml_read),
+        Reader("bvh", lambda: [GENERATED_BVH, *_files("embr/bvh", "*.bvh")[:8]], mutate.text, _bvh_read),
+        Reader("gltf", _gltf_seeds, mutate.json_values, _gltf_read),
+    )
+}

@@ -16,11 +16,13 @@ class LayoutOnly:
     layout: PoseLayout
 
 
-def run_alone(behaviour_type, character, seconds: float, fps: float = 60.0, seed: int = 0, events=None,
-              options=None, **parameters) -> list[list]:
+def run_alone(
+    behaviour_type, character, seconds: float, fps: float = 60.0, seed: int = 0, events=None, options=None, **parameters
+) -> list[list]:
     """The layers a behaviour makes, frame by frame, over an unmoving rest pose."""
-    running = behaviour_type.create(character, np.random.default_rng(seed),
-                                    {**getattr(behaviour_type, "options", {}), **(options or {})})
+    running = behaviour_type.create(
+        character, np.random.default_rng(seed), {**getattr(behaviour_type, "options", {}), **(options or {})}
+    )
     values = parameter_defaults(behaviour_type) | parameters
     pose = Pose.rest(character.layout)
     frames = []

@@ -69,8 +69,14 @@ def embr_env(**extra: str) -> dict[str, str]:
 
 def run_embr(*args: str, cwd: Path | None = None, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
     """Run ``embr`` as a user would (a new process) and capture its output."""
-    return subprocess.run([sys.executable, "-m", "embr_kernel", *args], cwd=cwd, env=env or embr_env(),
-                          capture_output=True, text=True, timeout=120)
+    return subprocess.run(
+        [sys.executable, "-m", "embr_kernel", *args],
+        cwd=cwd,
+        env=env or embr_env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
 
 
 @pytest.fixture
@@ -89,11 +95,10 @@ def embr(monkeypatch) -> Callable[..., subprocess.CompletedProcess]:
                 patch.setenv(name, value)
             if cwd is not None:
                 patch.chdir(cwd)
-            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
-                    pytest.raises(SystemExit) as exit_:
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), pytest.raises(SystemExit) as exit_:
                 main([str(a) for a in args])
-        return subprocess.CompletedProcess(["embr", *args], int(exit_.value.code or 0), out.getvalue(),
-                                           err.getvalue())
+        return subprocess.CompletedProcess(["embr", *args], int(exit_.value.code or 0), out.getvalue(), err.getvalue())
+
     return run
 
 

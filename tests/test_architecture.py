@@ -42,7 +42,7 @@ def imports(name: str) -> set[str]:
             base = node.module or ""
             if node.level:
                 parts = package.split(".")
-                base = ".".join(parts[:len(parts) - node.level + 1] + ([node.module] if node.module else []))
+                base = ".".join(parts[: len(parts) - node.level + 1] + ([node.module] if node.module else []))
             submodules = {f"{base}.{a.name}" for a in node.names} & MODULES.keys()
             found |= submodules if len(submodules) == len(node.names) else submodules | {base}
     return {m for m in found if m in MODULES and m != name}
@@ -57,15 +57,19 @@ def layer(module: str) -> int | None:
 
 
 def test_every_kernel_module_lives_in_a_layer():
-    loose = sorted(m for m in MODULES if m.startswith("embr_kernel.") and layer(m) is None
-                   and m != "embr_kernel.__main__")
+    loose = sorted(
+        m for m in MODULES if m.startswith("embr_kernel.") and layer(m) is None and m != "embr_kernel.__main__"
+    )
     assert loose == [], f"kernel modules outside the layers {LAYERS}: {loose}"
 
 
 def test_the_kernels_layers_import_one_way():
-    upward = sorted(f"{a} ({LAYERS[layer(a)]}) imports {b} ({LAYERS[layer(b)]})"
-                    for a, targets in GRAPH.items() for b in targets
-                    if layer(a) is not None and layer(b) is not None and layer(b) > layer(a))
+    upward = sorted(
+        f"{a} ({LAYERS[layer(a)]}) imports {b} ({LAYERS[layer(b)]})"
+        for a, targets in GRAPH.items()
+        for b in targets
+        if layer(a) is not None and layer(b) is not None and layer(b) > layer(a)
+    )
     assert upward == [], "imports against the layer order:\n" + "\n".join(upward)
 
 
@@ -85,7 +89,7 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
         path.append(node)
         for target in sorted(graph.get(node, ())):
             if state.get(target) == 1:
-                return path[path.index(target):] + [target]
+                return path[path.index(target) :] + [target]
             if target not in state and (found := visit(target)):
                 return found
         path.pop()
@@ -100,15 +104,22 @@ def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
 
 @pytest.mark.parametrize("package", sorted({m.split(".")[0] for m in MODULES}))
 def test_no_import_circles(package):
-    graph = {m: {t for t in targets if t.split(".")[0] == package} for m, targets in GRAPH.items()
-             if m.split(".")[0] == package}
+    graph = {
+        m: {t for t in targets if t.split(".")[0] == package}
+        for m, targets in GRAPH.items()
+        if m.split(".")[0] == package
+    }
     cycle = _cycle(graph)
     assert cycle is None, "an import circle: " + " → ".join(cycle)
 
 
 def test_the_kernels_subpackages_import_one_way_as_packages():
-    edges = {(LAYERS[layer(a)], LAYERS[layer(b)]) for a, targets in GRAPH.items() for b in targets
-             if layer(a) is not None and layer(b) is not None and layer(a) != layer(b)}
+    edges = {
+        (LAYERS[layer(a)], LAYERS[layer(b)])
+        for a, targets in GRAPH.items()
+        for b in targets
+        if layer(a) is not None and layer(b) is not None and layer(a) != layer(b)
+    }
     graph = {a: {b for x, b in edges if x == a} for a in LAYERS}
     assert _cycle(graph) is None
 
@@ -127,8 +138,12 @@ def _kernel_names_imported(module: str) -> list[tuple[str, str]]:
 
 def test_plugins_use_the_kernels_public_api_only():
     plugins = [m for m in MODULES if not m.startswith("embr_kernel")]
-    private = sorted(f"{m}: {source}.{name}" for m in plugins for source, name in _kernel_names_imported(m)
-                     if name.startswith("_") or any(part.startswith("_") for part in source.split(".")))
+    private = sorted(
+        f"{m}: {source}.{name}"
+        for m in plugins
+        for source, name in _kernel_names_imported(m)
+        if name.startswith("_") or any(part.startswith("_") for part in source.split("."))
+    )
     commands = sorted(f"{m}: {t}" for m in plugins for t in GRAPH[m] if t in COMMAND_MODULES)
     assert private == [], "plugins importing private kernel names:\n" + "\n".join(private)
     assert commands == [], "plugins importing built-in command modules (use embr_kernel.cli):\n" + "\n".join(commands)

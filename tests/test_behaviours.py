@@ -2,15 +2,16 @@
 idle motion, gaze reflexes, configuration-defined and event-based behaviours, stillness."""
 
 import math
+from itertools import pairwise
 
 import numpy as np
 import pytest
 from scipy import stats
 
 from embr_kernel import Channel, Config, Kernel
+from embr_kernel.contracts.segment import Segment
 from embr_kernel.core import quaternion
 from embr_kernel.engine import Engine, InstanceSpec
-from embr_kernel.contracts.segment import Segment
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
@@ -24,14 +25,19 @@ MOVING_PLUGINS = ("breathing", "idle", "saccades", "gaze", "blinking")
 
 
 def engine_with(*off: str, seed: int = 0, **kwargs) -> Engine:
-    config = Config.load(use_working_directory=False, environ={},
-                         overrides=[(f"behaviours.{name}.enabled", False, "test") for name in off])
+    config = Config.load(
+        use_working_directory=False,
+        environ={},
+        overrides=[(f"behaviours.{name}.enabled", False, "test") for name in off],
+    )
     return Engine(Kernel(config), seed=seed, **kwargs)
 
 
 def parameter_key(at: str, hold: int, **values) -> str:
-    body = "".join(f"    BEGIN AUTONOMOUS_BEHAVIOR\n      BEHAVIOR_KEY:{k}\n      BEHAVIOR_VALUE:{v}\n    END\n"
-                   for k, v in values.items())
+    body = "".join(
+        f"    BEGIN AUTONOMOUS_BEHAVIOR\n      BEHAVIOR_KEY:{k}\n      BEHAVIOR_VALUE:{v}\n    END\n"
+        for k, v in values.items()
+    )
     return f"  BEGIN K_POSE\n    TIME_POINT:{at}\n    HOLD:{hold}\n{body}  END\n"
 
 
@@ -60,6 +66,7 @@ def minute():
 
 # -- breathing -------------------------------------------------------------------------------------
 
+
 def test_the_breathing_period_is_one_over_the_frequency(minute):
     _, track = minute
     measured = periods(morph(track, "inspire"), track.time)
@@ -82,9 +89,12 @@ def test_ramping_the_frequency_halves_the_period_without_a_jump():
 
 def test_breathing_goes_on_under_a_gesture():
     engine = engine_with("idle", "saccades", "gaze")
-    engine.submit("BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN K_POSE\n    TIME_POINT:+500\n"
-                  "    HOLD:8000\n    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:rarm\n      JOINT:rhand\n"
-                  "      TARGET:-0.22;-0.25;0.35\n    END\n  END\nEND\n", "reach.embr")
+    engine.submit(
+        "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN K_POSE\n    TIME_POINT:+500\n"
+        "    HOLD:8000\n    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:rarm\n      JOINT:rhand\n"
+        "      TARGET:-0.22;-0.25;0.35\n    END\n  END\nEND\n",
+        "reach.embr",
+    )
     track = engine.bake(8.0, FPS)["Amber"]
     held = track.time > 1.0
     chest = track.local_rotation[held, track.joint_names.index("spine01")]
@@ -111,6 +121,7 @@ def test_the_corpus_script_ramping_breathing_bakes_and_the_parameters_follow(sha
 
 # -- blinking --------------------------------------------------------------------------------------
 
+
 def blink_count(closure):
     closed = closure > 0.5
     return int(np.sum(closed[1:] & ~closed[:-1]))
@@ -130,8 +141,10 @@ def test_a_script_driving_the_eyelids_wins_over_blinking_and_blinking_resumes():
     pytest.importorskip("embr_autonomous_blinking", reason="embr-autonomous-blinking is not installed")
     engine = engine_with(seed=2)
     engine.set_parameter("blinkProbability", 300.0)  # blink often
-    script = sequence("  BEGIN K_POSE\n    TIME_POINT:+1000\n    HOLD:3000\n    BEGIN MORPH_TARGET\n"
-                      "      MORPH_KEY:ModBlinkLeft\n      MORPH_VALUE:0.4\n    END\n  END\n")
+    script = sequence(
+        "  BEGIN K_POSE\n    TIME_POINT:+1000\n    HOLD:3000\n    BEGIN MORPH_TARGET\n"
+        "      MORPH_KEY:ModBlinkLeft\n      MORPH_VALUE:0.4\n    END\n  END\n"
+    )
     engine.submit(script, "lids.embr")
     track = engine.bake(8.0, FPS)["Amber"]
     left = morph(track, "ModBlinkLeft")
@@ -142,6 +155,7 @@ def test_a_script_driving_the_eyelids_wins_over_blinking_and_blinking_resumes():
 
 
 # -- stillness, determinism, switching -------------------------------------------------------------
+
 
 def test_idle_intensity_zero_gives_a_perfectly_still_character():
     engine = engine_with(seed=5)
@@ -169,7 +183,7 @@ def test_behaviours_switch_on_and_off_by_config_and_at_run_time():
     engine.enable_behaviour("breathing", False)
     track = engine.bake(2.0, FPS)["Amber"]
     inspire = morph(track, "inspire")
-    assert inspire[track.frame_at(0.4):].max() == 0.0 and inspire[:track.frame_at(0.3)].max() > 0  # faded out
+    assert inspire[track.frame_at(0.4) :].max() == 0.0 and inspire[: track.frame_at(0.3)].max() > 0  # faded out
     with pytest.raises(Exception, match="unknown behaviour 'breath'.*did you mean 'breathing'"):
         engine.enable_behaviour("breath")
 
@@ -186,6 +200,7 @@ def test_an_instance_can_do_without_a_behaviour(tmp_path):
 
 # -- saccades --------------------------------------------------------------------------------------
 
+
 def test_saccade_statistics_over_a_minute_match_the_documented_model(minute):
     engine, _ = minute
     made = engine.instance("Amber").scheduler.behaviours["saccades"].behaviour.history
@@ -196,19 +211,25 @@ def test_saccade_statistics_over_a_minute_match_the_documented_model(minute):
     a0 = -6.9 * math.log(15 / 15.7)
     top = 1 - 15.7 / 15 * math.exp(-saccades.MAX_AMPLITUDE / 6.9)
     assert amplitudes.min() >= a0 - 1e-9 and amplitudes.max() <= saccades.MAX_AMPLITUDE
-    model = lambda a: np.clip((1 - 15.7 / 15 * np.exp(-np.asarray(a) / 6.9)) / top, 0, 1)
+
+    def model(a):
+        return np.clip((1 - 15.7 / 15 * np.exp(-np.asarray(a) / 6.9)) / top, 0, 1)
+
     assert stats.kstest(amplitudes, model).pvalue > 0.01
     # fixations: gamma, shape 4, mean 1 s, from one saccade's end to the next's start
-    gaps = np.array([b.time - (a.time + a.length) for a, b in zip(made, made[1:])])
-    assert stats.kstest(gaps, stats.gamma(saccades.INTERVAL_SHAPE, scale=1.0 / saccades.INTERVAL_SHAPE).cdf,
-                        ).pvalue > 0.01
+    gaps = np.array([b.time - (a.time + a.length) for a, b in pairwise(made)])
+    assert (
+        stats.kstest(gaps, stats.gamma(saccades.INTERVAL_SHAPE, scale=1.0 / saccades.INTERVAL_SHAPE).cdf).pvalue > 0.01
+    )
     lengths = np.array([s.length for s in made])
     assert np.allclose(lengths, 0.021 + 0.0022 * np.array([s.amplitude for s in made]))
 
 
 def look_at(target: str, at: str, hold: int) -> str:
-    return (f"  BEGIN K_POSE\n    TIME_POINT:{at}\n    HOLD:{hold}\n    BEGIN LOOK_AT_CONSTRAINT\n"
-            f"      BODY_GROUP:eyes\n      TARGET:{target}\n    END\n  END\n")
+    return (
+        f"  BEGIN K_POSE\n    TIME_POINT:{at}\n    HOLD:{hold}\n    BEGIN LOOK_AT_CONSTRAINT\n"
+        f"      BODY_GROUP:eyes\n      TARGET:{target}\n    END\n  END\n"
+    )
 
 
 def eye_speed(track, joint):
@@ -273,6 +294,7 @@ class Nod:
 
 # -- idle motion -----------------------------------------------------------------------------------
 
+
 def test_idle_motion_shifts_the_weight_with_the_feet_planted(minute):
     engine, track = minute
     character = engine.instance("Amber").character
@@ -288,6 +310,7 @@ def test_idle_motion_shifts_the_weight_with_the_feet_planted(minute):
 
 # -- configuration-defined and event-based behaviours ----------------------------------------------
 
+
 def test_an_event_fires_its_behaviour_within_one_frame():
     engine = engine_with()
     engine.bake(0.5, FPS)
@@ -300,8 +323,10 @@ def test_an_event_fires_its_behaviour_within_one_frame():
 
 def test_a_feedback_id_of_a_script_fires_an_event():
     engine = engine_with()
-    script = sequence("  BEGIN K_POSE\n    TIME_POINT:+500\n    HOLD:0\n    BEGIN MORPH_TARGET\n"
-                      "      MORPH_KEY:ExpSmileOpen\n      MORPH_VALUE:0.3\n      FEEDBACK_ID:startle\n    END\n  END\n")
+    script = sequence(
+        "  BEGIN K_POSE\n    TIME_POINT:+500\n    HOLD:0\n    BEGIN MORPH_TARGET\n"
+        "      MORPH_KEY:ExpSmileOpen\n      MORPH_VALUE:0.3\n      FEEDBACK_ID:startle\n    END\n  END\n"
+    )
     engine.submit(script, "startle.embr")
     track = engine.bake(2.0, FPS)["Amber"]
     surprise = morph(track, "ExpSurprise")
@@ -314,11 +339,19 @@ def test_the_linux_build_configuration_breathes_from_its_xml(shared):
     from embr_kernel.assets.embr_config import read_config
     from embr_kernel.assets.loader import build_character
     from embr_kernel.core.character import Mesh
+
     skeleton = read_bvh(shared / "corpus/embr/bvh/poseNeutral.bvh").skeleton()
     names = ("inspire", "ModBlinkLeft", "ModBlinkRight")
-    mesh = Mesh(np.zeros((0, 3), np.float32), np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32),
-                np.zeros((0, 4), int), np.zeros((0, 4)), np.zeros((len(skeleton), 4, 4)), morph_names=names,
-                morph_deltas=np.zeros((3, 0, 3), np.float32))
+    mesh = Mesh(
+        np.zeros((0, 3), np.float32),
+        np.zeros((0, 3), np.float32),
+        np.zeros((0, 3), np.uint32),
+        np.zeros((0, 4), int),
+        np.zeros((0, 4)),
+        np.zeros((len(skeleton), 4, 4)),
+        morph_names=names,
+        morph_deltas=np.zeros((3, 0, 3), np.float32),
+    )
     spec = read_config(shared / "corpus/embr/config/linuxBuild-characterConfiguration.xml")[0]
     character = build_character(spec, skeleton, mesh)
     engine = engine_with(scene=[InstanceSpec("Amber", "linux")], characters={"linux": character})
@@ -337,6 +370,7 @@ def test_the_linux_build_configuration_breathes_from_its_xml(shared):
 
 def test_embr_behaviours_lists_each_with_its_parameters():
     from .conftest import run_embr
+
     result = run_embr("behaviours")
     assert result.returncode == 0, result.stderr
     assert "breathing: plugin embr-autonomous-breathing" in result.stdout
@@ -345,7 +379,9 @@ def test_embr_behaviours_lists_each_with_its_parameters():
 
 
 def test_a_behaviour_that_raises_is_stopped_and_reported_never_fatal(fake_site):
-    fake_site.add("embr-broken-behaviour", """
+    fake_site.add(
+        "embr-broken-behaviour",
+        """
         import embr_kernel as embr
         from embr_kernel import Parameter
 
@@ -364,8 +400,10 @@ def test_a_behaviour_that_raises_is_stopped_and_reported_never_fatal(fake_site):
         @embr.hookimpl
         def register_behaviours(register):
             register(BrokenType())
-    """)
+    """,
+    )
     from embr_kernel.engine import EventLog
+
     engine = Engine()
     log = EventLog()
     engine.subscribe(log)
@@ -379,17 +417,23 @@ def test_a_configured_behaviour_plays_a_compound_clip_on_its_group():
     """The paper's compound animations (here sequential(idle2, reverse(idle2))) run through a
     configuration-defined periodic behaviour, as offsets on the group's joints, scaled by α."""
     import attrs
+
     from embr_kernel.core import animation
     from embr_kernel.core.character import BehaviourDefinition, SkeletalAnimation
+
     character = Kernel().character()
     clip = character.clips["idle2"]
     clips = animation.Library({name: (lambda n=name: character.clips[n]) for name in character.clips})
     clips.add("sway", animation.sequential([clip, animation.reverse(clip)], "sway"))  # the shared one stays as it is
-    definition = BehaviourDefinition("sway", "periodic", "swayFrequency",
-                                     skeletal_animations=(SkeletalAnimation("sway", "spine", "swayWeight"),))
-    custom = attrs.evolve(character, behaviours=(definition,), clips=clips,
-                          autonomous_defaults={**character.autonomous_defaults, "swayFrequency": 0.25,
-                                               "swayWeight": 1.0})
+    definition = BehaviourDefinition(
+        "sway", "periodic", "swayFrequency", skeletal_animations=(SkeletalAnimation("sway", "spine", "swayWeight"),)
+    )
+    custom = attrs.evolve(
+        character,
+        behaviours=(definition,),
+        clips=clips,
+        autonomous_defaults={**character.autonomous_defaults, "swayFrequency": 0.25, "swayWeight": 1.0},
+    )
     engine = engine_with(*MOVING_PLUGINS, scene=[InstanceSpec("Amber", "custom")], characters={"custom": custom})
     track = engine.bake(8.0, FPS)["Amber"]
     spine = [custom.joint(n) for n in ("spine05", "spine02")]

@@ -13,17 +13,19 @@ bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_kinematics", reason="embr-kinematics is not installed")
 
-from embr_frontend_bml.behaviours.pointing import REACH  # noqa: E402
-from embr_frontend_bml.body import REFERENCE, Body  # noqa: E402
-from embr_frontend_bml.compile import compile_block  # noqa: E402
-from embr_frontend_bml.context import CompileContext  # noqa: E402
+from embr_frontend_bml.behaviours.pointing import REACH
+from embr_frontend_bml.body import REFERENCE, Body
+from embr_frontend_bml.compile import compile_block
+from embr_frontend_bml.context import CompileContext
 
 NS = 'xmlns="http://www.bml-initiative.org/bml/bml-1.0"'
 LAMP = (-0.45, -1.3, 1.05)  # agent space: ahead, to the character's right, above its shoulders
-BLOCK = (f'<bml {NS} id="b1">'
-         '<gaze id="g1" target="lamp" influence="HEAD" start="0" ready="0.6" relax="2.4" end="2.8"/>'
-         '<pointing id="p1" target="lamp" start="0.2" ready="0.7" strokeStart="0.9" stroke="1.2" strokeEnd="1.8" '
-         'relax="2.0" end="2.6"/></bml>')
+BLOCK = (
+    f'<bml {NS} id="b1">'
+    '<gaze id="g1" target="lamp" influence="HEAD" start="0" ready="0.6" relax="2.4" end="2.8"/>'
+    '<pointing id="p1" target="lamp" start="0.2" ready="0.7" strokeStart="0.9" stroke="1.2" strokeEnd="1.8" '
+    'relax="2.0" end="2.6"/></bml>'
+)
 STROKE = 1.2  # seconds: the head on the lamp (since ready), the eyes and the index finger reach it
 FPS = 60
 SIZE, ARMS = 1.3, 1.2
@@ -32,6 +34,7 @@ SIZE, ARMS = 1.3, 1.2
 @pytest.fixture(scope="module")
 def kernel():
     from embr_kernel import Config, Kernel
+
     still = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
     return Kernel(Config.load(use_working_directory=False, environ={}, overrides=still))
 
@@ -62,13 +65,15 @@ def at_stroke(kernel, character, compiled_for: Body | None = None):
     block submitted through a BMLRealizer (or, with ``compiled_for``, compiled for that body)."""
     from embr_kernel.engine import Engine
     from embr_kernel.engine.scene import InstanceSpec
+
     engine = Engine(kernel, scene=[InstanceSpec("Performer", character.name)], characters={character.name: character})
     if compiled_for is None:
         assert bml.BMLRealizer(engine, targets={"lamp": LAMP}).submit(BLOCK, "bodies.xml") == []
     else:
         (solved,), _ = bml.solve_text(BLOCK, "bodies.xml")
-        engine.submit_description(compile_block(CompileContext(solved, bml.default_lexicon(), "Performer",
-                                                               compiled_for, {"lamp": LAMP}))[0])
+        engine.submit_description(
+            compile_block(CompileContext(solved, bml.default_lexicon(), "Performer", compiled_for, {"lamp": LAMP}))[0]
+        )
     for frame in range(round(STROKE * FPS) + 1):
         engine.advance(frame / FPS)
     pose = engine.instances["Performer"].pose
@@ -94,7 +99,9 @@ def test_the_body_is_measured_on_the_character(default, tall):
     rest = default.rest_pose()
     world = default.skeleton.world(rest.rotation, rest.translation)[0]
     assert body.shoulders[0] == pytest.approx(tuple(world[default.joint("rhumerus")]))
-    assert body.eyes == pytest.approx(tuple((world[default.joint("leye")] + world[default.joint("reye")]) / 2), abs=1e-6)
+    assert body.eyes == pytest.approx(
+        tuple((world[default.joint("leye")] + world[default.joint("reye")]) / 2), abs=1e-6
+    )
     assert other.eyes == pytest.approx(tuple(np.multiply(body.eyes, SIZE)), abs=1e-5)
     assert other.shoulders[1] == pytest.approx(tuple(np.multiply(body.shoulders[1], SIZE)))
     assert other.arm == pytest.approx(body.arm * SIZE * ARMS)
@@ -121,11 +128,15 @@ def test_compiled_for_another_body_the_hand_points_from_the_wrong_shoulder(kerne
 
 
 def test_face_weights_stay_in_the_characters_morph_ranges(default):
-    narrow = attrs.evolve(default, morphs=tuple(attrs.evolve(m, maximum=0.5) if m.name == "ExpSmileOpen" else m
-                                                for m in default.morphs))
+    narrow = attrs.evolve(
+        default, morphs=tuple(attrs.evolve(m, maximum=0.5) if m.name == "ExpSmileOpen" else m for m in default.morphs)
+    )
     (solved,), _ = bml.solve_text(f'<bml {NS} id="b1"><faceLexeme id="f1" lexeme="happy" amount="1"/></bml>', "f.xml")
     for character, smile in ((default, 0.8), (narrow, 0.5)):  # the lexicon gives 0.8
         script, _ = compile_block(CompileContext(solved, bml.default_lexicon(), "Performer", Body.of(character)))
         peak = script.sequences[0].elements[0]  # attackPeak
-        assert {c.morph: c.value for c in peak.constraints} == {"ExpSmileOpen": smile, "cheekSquintLeft": 0.3,
-                                                                 "cheekSquintRight": 0.3}
+        assert {c.morph: c.value for c in peak.constraints} == {
+            "ExpSmileOpen": smile,
+            "cheekSquintLeft": 0.3,
+            "cheekSquintRight": 0.3,
+        }

@@ -18,8 +18,10 @@ FPS = 30
 FRAME = 1 / FPS + 1e-4  # one frame, and the 4 decimals the feedback is written with
 TOLERANCE = min(0.1, FRAME)  # the conformance suites' 0.1 s, and one frame
 BMLA_STATUS = "{http://www.asap-project.org/bmla}status"
-NS = ('xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmla="http://www.asap-project.org/bmla" '
-      'xmlns:bmlt="http://hmi.ewi.utwente.nl/bmlt"')
+NS = (
+    'xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmla="http://www.asap-project.org/bmla" '
+    'xmlns:bmlt="http://hmi.ewi.utwente.nl/bmlt"'
+)
 GESTURE = ("start", "ready", "strokeStart", "stroke", "strokeEnd", "relax", "end")
 FACE = ("start", "attackPeak", "relax", "end")
 GAZE = ("start", "ready", "relax", "end")
@@ -34,9 +36,13 @@ class Harness:
         from embr_kernel import Config, Kernel
         from embr_kernel.engine import Engine, InstanceSpec
         from embr_kernel.output.track import Placement
-        off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
+
+        off = [
+            (f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")
+        ]
         scene = [InstanceSpec("Amber", "default")] + [
-            InstanceSpec(name, "default", (), Placement((1.0 + k, 0.0, 0.0), 0.0)) for k, name in enumerate(others)]
+            InstanceSpec(name, "default", (), Placement((1.0 + k, 0.0, 0.0), 0.0)) for k, name in enumerate(others)
+        ]
         self.engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)), scene)
         self.realizer = bml.BMLRealizer(self.engine)
         self.messages: list = []
@@ -90,7 +96,9 @@ class Harness:
 
     # -- what a conformance harness asserts -------------------------------------------------------------
     def assert_syncs_in_order(self, block: str, behaviour: str, names) -> None:
-        reported = [(fid.rsplit(":", 1)[1], t) for fid, t in self.sync_list() if fid.startswith(f"{block}:{behaviour}:")]
+        reported = [
+            (fid.rsplit(":", 1)[1], t) for fid, t in self.sync_list() if fid.startswith(f"{block}:{behaviour}:")
+        ]
         assert [name for name, _ in reported] == list(names), f"{block}:{behaviour}: {reported}"
         times = [t for _, t in reported]
         assert times == sorted(times), f"{block}:{behaviour}: {reported}"
@@ -123,8 +131,7 @@ class Harness:
         order = [m.get("id") for m in self.of("blockProgress")]
         assert order.index(f"{earlier}:end") < order.index(f"{later}:start")
 
-    def assert_one_behaviour(self, behaviour: str, names, start: float | None = None,
-                             end: float | None = None) -> None:
+    def assert_one_behaviour(self, behaviour: str, names, start: float | None = None, end: float | None = None) -> None:
         """A one-block scenario (block ``bml1``): the behaviour's syncs in order, at its relative start
         and end; the block started and ended; no warnings, nothing twice."""
         self.assert_syncs_in_order("bml1", behaviour, names)
@@ -148,8 +155,10 @@ def h():
 
 
 SPEECH = '<speech id="speech1"><text>Welcome to the lab, it is good to see you here today.</text></speech>'
-LONG_SPEECH = ('<speech id="speech1"><text>This is a long explanation of what we are going to do here today, '
-               'step by <sync id="s1"/> step, so listen carefully to every word of it please.</text></speech>')
+LONG_SPEECH = (
+    '<speech id="speech1"><text>This is a long explanation of what we are going to do here today, '
+    'step by <sync id="s1"/> step, so listen carefully to every word of it please.</text></speech>'
+)
 
 
 def test_an_empty_block_starts_and_ends_at_once(h):
@@ -182,8 +191,10 @@ def test_beat_gesture(h):
 
 
 def test_speech_with_syncs(h):
-    h.perform('<bml id="bml1"><speech id="speech1" start="0.5"><text>Good <sync id="s1"/> morning, and '
-              '<sync id="s2"/> welcome.</text></speech></bml>')
+    h.perform(
+        '<bml id="bml1"><speech id="speech1" start="0.5"><text>Good <sync id="s1"/> morning, and '
+        '<sync id="s2"/> welcome.</text></speech></bml>'
+    )
     h.run()
     h.assert_syncs_in_order("bml1", "speech1", ("start", "s1", "s2", "end"))
     h.assert_linked(h.relative("bml1", "speech1", "start"), 0.5)
@@ -208,8 +219,10 @@ def test_a_nod_timed_to_a_speech_sync(h, order):
 
 
 def test_overlapping_gazes_one_warning_naming_the_one_cut_short(h):
-    h.perform('<bml id="bml1"><gaze id="gaze1" target="camera" start="0.5" end="3"/>'
-              '<gaze id="gaze2" target="user" start="1.5" end="4"/></bml>')
+    h.perform(
+        '<bml id="bml1"><gaze id="gaze1" target="camera" start="0.5" end="3"/>'
+        '<gaze id="gaze2" target="user" start="1.5" end="4"/></bml>'
+    )
     h.run()
     h.assert_warnings(("bml1:gaze1", "IMPOSSIBLE_TO_SCHEDULE"))  # one problem, one warning
     (text,) = [m.text for m in h.of("warningFeedback")]
@@ -283,8 +296,10 @@ def test_replace_during_a_long_speech(h):
 
 
 def test_posture_shift(h):
-    h.perform('<bml id="bml1"><postureShift id="pose1" start="0.5" end="2.5"><stance type="STANDING"/>'
-              '<pose part="ARMS" lexeme="ARMS_CROSSED"/></postureShift></bml>')
+    h.perform(
+        '<bml id="bml1"><postureShift id="pose1" start="0.5" end="2.5"><stance type="STANDING"/>'
+        '<pose part="ARMS" lexeme="ARMS_CROSSED"/></postureShift></bml>'
+    )
     h.run()
     h.assert_one_behaviour("pose1", SPAN, 0.5, 2.5)
 
@@ -298,8 +313,10 @@ def test_gaze_shift(h):
 def test_a_parameter_change_from_another_block(h):
     h.perform('<bml id="bml1"><faceLexeme id="face1" lexeme="happy" amount="0.4" start="0" end="4"/></bml>')
     h.run(0.5)
-    h.perform('<bml id="bml2"><bmla:parametervaluechange id="pvc1" target="bml1:face1" paramId="amount" start="0" '
-              'end="1"><bmla:trajectory type="linear" targetValue="1"/></bmla:parametervaluechange></bml>')
+    h.perform(
+        '<bml id="bml2"><bmla:parametervaluechange id="pvc1" target="bml1:face1" paramId="amount" start="0" '
+        'end="1"><bmla:trajectory type="linear" targetValue="1"/></bmla:parametervaluechange></bml>'
+    )
     h.run()
     h.assert_syncs_in_order("bml1", "face1", FACE)
     h.assert_syncs_in_order("bml2", "pvc1", SPAN)
@@ -312,8 +329,10 @@ def test_a_parameter_change_from_another_block(h):
 def test_a_speech_volume_change_is_one_warning_naming_the_change(h):
     h.perform(f'<bml id="bml1">{LONG_SPEECH}</bml>')
     h.run(0.5)
-    h.perform('<bml id="bml2"><bmla:parametervaluechange id="pvc1" target="bml1:speech1" paramId="volume" '
-              'start="0" end="1"><bmla:trajectory type="linear" targetValue="50"/></bmla:parametervaluechange></bml>')
+    h.perform(
+        '<bml id="bml2"><bmla:parametervaluechange id="pvc1" target="bml1:speech1" paramId="volume" '
+        'start="0" end="1"><bmla:trajectory type="linear" targetValue="50"/></bmla:parametervaluechange></bml>'
+    )
     h.run()
     h.assert_warnings(("bml2:pvc1", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED"))
     assert h.block("bml1", "end")[1] == "DONE"
@@ -323,8 +342,9 @@ def test_preplan_and_activate(h):
     h.perform(f'<bml id="bml1" bmla:preplan="true">{SPEECH}</bml>')
     h.run(0.5)
     assert h.starts() == [] and [p[0].get(BMLA_STATUS) for p in h.of("predictionFeedback")] == ["PENDING"]
-    h.perform('<bml id="bml2"><head id="nod1" lexeme="NOD"/><bmla:activate id="a1" target="bml1" start="nod1:end"/>'
-              '</bml>')
+    h.perform(
+        '<bml id="bml2"><head id="nod1" lexeme="NOD"/><bmla:activate id="a1" target="bml1" start="nod1:end"/></bml>'
+    )
     h.run()
     h.assert_syncs_in_order("bml1", "speech1", SPAN)
     h.assert_syncs_in_order("bml2", "nod1", GESTURE)
@@ -465,10 +485,12 @@ def test_waiting_preplanned_and_refused_blocks_keep_the_rules():
     h.perform(f'<bml id="b1">{SPEECH}</bml>')
     h.perform('<bml id="a" composition="APPEND"/>')
     h.perform('<bml id="a"><head id="nod1" lexeme="NOD"/></bml>')  # the waiting "a" is replaced: it ends
-    refused = ('<bml id="r" composition="REPLACE"><embr:script xmlns:embr="urn:embr-python:bml:1" id="s1">'
-               'BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:+0\n  BEGIN K_POSE\n    TIME_POINT:+500\n'
-               '    BEGIN POSE_TARGET\n      BODY_GROUP:rarm\n      POSE_KEY:no_such_pose\n    END\n  END\n'
-               'END</embr:script></bml>')
+    refused = (
+        '<bml id="r" composition="REPLACE"><embr:script xmlns:embr="urn:embr-python:bml:1" id="s1">'
+        "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:+0\n  BEGIN K_POSE\n    TIME_POINT:+500\n"
+        "    BEGIN POSE_TARGET\n      BODY_GROUP:rarm\n      POSE_KEY:no_such_pose\n    END\n  END\n"
+        "END</embr:script></bml>"
+    )
     with pytest.raises(ScriptError):
         h.perform(refused)
     with pytest.raises(ScriptError):
@@ -495,15 +517,18 @@ def test_waiting_preplanned_and_refused_blocks_keep_the_rules():
 
 def test_references_within_one_submission_and_chunks_across_characters():
     h = Harness("Bea")
-    warnings = h.perform(f'<blocks><bml {NS} id="a" bmla:appendAfter="b"><head id="h1" lexeme="NOD"/></bml>'
-                         f'<bml {NS} id="b"><head id="h2" lexeme="NOD" start="a:h1:end"/></bml></blocks>')
+    warnings = h.perform(
+        f'<blocks><bml {NS} id="a" bmla:appendAfter="b"><head id="h1" lexeme="NOD"/></bml>'
+        f'<bml {NS} id="b"><head id="h2" lexeme="NOD" start="a:h1:end"/></bml></blocks>'
+    )
     assert [x.subject for x in warnings] == ["a"] and "comes later" in warnings[0].message  # not waited for
     h.run()
     h.assert_linked(h.sync("b", "h2", "start"), h.sync("a", "h1", "end"))  # an earlier block's sync: known
     h.messages.clear()
     h.perform('<bml id="c1"><gesture id="g1" lexeme="BEAT" mode="RIGHT_HAND"/></bml>')
-    h.perform('<bml id="c2" characterId="Bea" bmla:chunkAfter="c1"><gesture id="g1" lexeme="BEAT" '
-              'mode="RIGHT_HAND"/></bml>')
+    h.perform(
+        '<bml id="c2" characterId="Bea" bmla:chunkAfter="c1"><gesture id="g1" lexeme="BEAT" mode="RIGHT_HAND"/></bml>'
+    )
     h.run()
     h.assert_linked(h.block("c2", "start")[0], h.sync("c1", "g1", "relax"))
     assert h.sync("c1", "g1", "end") > h.sync("c1", "g1", "relax") + 0.2  # Bea's arm is not Amber's: no cut
@@ -511,10 +536,16 @@ def test_references_within_one_submission_and_chunks_across_characters():
 
 def test_the_realizer_api_refuses_wrong_arguments_and_changes_nothing(h):
     from embr_kernel.core.errors import ConfigError, UsageError
+
     h.perform(f'<bml id="bml1">{SPEECH}</bml>')
-    for call in (lambda: h.realizer.submit(b"<bml/>"), lambda: h.realizer.submit("<bml/>", None),
-                 lambda: h.realizer.interrupt(1), lambda: h.realizer.interrupt("bml1", include="speech1"),
-                 lambda: h.realizer.activate(None), lambda: h.realizer.set_target(3, (0, 0, 0))):
+    for call in (
+        lambda: h.realizer.submit(b"<bml/>"),
+        lambda: h.realizer.submit("<bml/>", None),
+        lambda: h.realizer.interrupt(1),
+        lambda: h.realizer.interrupt("bml1", include="speech1"),
+        lambda: h.realizer.activate(None),
+        lambda: h.realizer.set_target(3, (0, 0, 0)),
+    ):
         with pytest.raises(UsageError):
             call()
     with pytest.raises(ConfigError):

@@ -11,8 +11,10 @@ bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 
 FPS = 60
-HEAD = ('<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:embr="urn:embr-python:bml:1" id="b1">\n'
-        '  <speech id="sp1"><text>Look <sync id="w"/>over there.</text></speech>\n')
+HEAD = (
+    '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:embr="urn:embr-python:bml:1" id="b1">\n'
+    '  <speech id="sp1"><text>Look <sync id="w"/>over there.</text></speech>\n'
+)
 SCRIPT = """  <embr:script id="s1" peak="sp1:w">
     BEGIN K_POSE_SEQUENCE
       CHARACTER:Amber
@@ -62,8 +64,9 @@ def text(*parts: str) -> str:
 
 
 def test_an_inline_script_is_a_behaviour_whose_feedback_ids_are_its_syncs():
-    (schedule,), diagnostics = bml.solve_text(text(SCRIPT, '  <head id="h1" lexeme="NOD" stroke="s1:back"/>\n'),
-                                              "inline.xml")
+    (schedule,), diagnostics = bml.solve_text(
+        text(SCRIPT, '  <head id="h1" lexeme="NOD" stroke="s1:back"/>\n'), "inline.xml"
+    )
     assert not [x for x in diagnostics if x.severity == "error"]
     (script_behaviour,) = [b for b in schedule.realized if b.id == "s1"]
     assert script_behaviour.syncs == ("start", "peak", "back", "end")
@@ -75,6 +78,7 @@ def test_an_inline_script_is_a_behaviour_whose_feedback_ids_are_its_syncs():
 def test_an_inline_script_runs_and_reports_its_syncs_when_its_key_poses_are_reached():
     from embr_kernel import Config, Kernel
     from embr_kernel.engine import Engine
+
     off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
     engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
     realizer, messages = bml.BMLRealizer(engine), []
@@ -107,8 +111,9 @@ def test_a_broken_inline_script_is_a_located_error_and_the_rest_still_runs():
 
 
 def test_what_an_inline_script_may_not_hold_and_stray_attributes_are_reported():
-    nucleus = SCRIPT.replace("    BEGIN K_POSE_SEQUENCE", "    BEGIN NUCLEUS\n      NUCLEUS_ID:1\n    END\n"
-                             "    BEGIN K_POSE_SEQUENCE", 1)
+    nucleus = SCRIPT.replace(
+        "    BEGIN K_POSE_SEQUENCE", "    BEGIN NUCLEUS\n      NUCLEUS_ID:1\n    END\n    BEGIN K_POSE_SEQUENCE", 1
+    )
     script = bml.parse(text(nucleus), "n.xml")
     assert any("K_POSE_SEQUENCEs of K_POSEs only (found Nucleus)" in w.message for w in script.warnings)
     script = bml.parse(text(SCRIPT.replace('peak="sp1:w"', 'peak="sp1:w" lexeme="X"')), "a.xml")
@@ -118,8 +123,13 @@ def test_what_an_inline_script_may_not_hold_and_stray_attributes_are_reported():
 def test_a_core_behaviour_with_an_inline_description_is_realized_by_it():
     gesture = '  <gesture id="g1" lexeme="BEAT" stroke="sp1:w">\n' + DESCRIPTION.format(script=2) + "  </gesture>\n"
     script = bml.parse(text(gesture), "g.xml")
-    hands = [(k, c) for s in script.sequences for k in s.elements for c in k.constraints
-             if isinstance(c, d.PositionConstraint)]
+    hands = [
+        (k, c)
+        for s in script.sequences
+        for k in s.elements
+        for c in k.constraints
+        if isinstance(c, d.PositionConstraint)
+    ]
     assert [c.body_group for _, c in hands] == ["larm"]  # the description's, not the lexicon's BEAT
     assert hands[0][1].feedback_id == "b1:g1:stroke"
     (schedule,), _ = bml.solve_text(text(gesture), "g.xml")
@@ -129,6 +139,7 @@ def test_a_core_behaviour_with_an_inline_description_is_realized_by_it():
 def test_bml_with_inline_embrscript_is_claimed_by_the_bml_front_end_only(tmp_path):
     from embr_kernel import Config, Kernel
     from embr_kernel.contracts.frontend import choose_frontend
+
     kernel = Kernel(Config.load(use_working_directory=False, environ={}))
     assert choose_frontend(kernel.frontends, "inline.xml", text(SCRIPT)).name == "bml"
     with pytest.raises(ScriptError):
@@ -137,9 +148,12 @@ def test_bml_with_inline_embrscript_is_claimed_by_the_bml_front_end_only(tmp_pat
 
 def test_the_highest_priority_description_understood_is_the_one_used():
     for script_priority, greta_priority, arm, nucleus in ((2, 1, "larm", False), (1, 2, "rarm", True)):
-        described = ('  <gesture id="g1" lexeme="BEAT">\n' + DESCRIPTION.format(script=script_priority) +
-                     f'    <description priority="{greta_priority}" type="gretabml"><SPC.value>0.5</SPC.value>'
-                     '</description>\n  </gesture>\n')
+        described = (
+            '  <gesture id="g1" lexeme="BEAT">\n'
+            + DESCRIPTION.format(script=script_priority)
+            + f'    <description priority="{greta_priority}" type="gretabml"><SPC.value>0.5</SPC.value>'
+            "</description>\n  </gesture>\n"
+        )
         script = bml.parse(text(described), "p.xml")
         arms = {c.body_group for _, _, c in script.constraints() if isinstance(c, d.PositionConstraint)}
         assert arms == {arm} and any(isinstance(i, d.Nucleus) for i in script.items) is nucleus
@@ -148,7 +162,10 @@ def test_the_highest_priority_description_understood_is_the_one_used():
 def test_empty_inline_scripts_are_reported():
     script = bml.parse(text('  <embr:script id="e1"></embr:script>\n'), "empty.xml")
     assert any("<embr:script> has no K_POSE_SEQUENCE" in w.message for w in script.warnings)
-    empty = '  <gesture id="g1" lexeme="BEAT">\n    <description type="application/x-embrscript"> </description>\n  </gesture>\n'
+    empty = (
+        '  <gesture id="g1" lexeme="BEAT">\n    <description type="application/x-embrscript"> </description>\n'
+        "  </gesture>\n"
+    )
     script = bml.parse(text(empty), "empty.xml")
     assert any("core form is used" in w.message for w in script.warnings)
     assert any(c.body_group == "rarm" for _, _, c in script.constraints() if isinstance(c, d.PositionConstraint))

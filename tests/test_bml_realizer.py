@@ -10,14 +10,17 @@ from embr_kernel.core import description as d
 bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 
-NS = ('xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmla="http://www.asap-project.org/bmla" '
-      'xmlns:bmlt="http://hmi.ewi.utwente.nl/bmlt"')
+NS = (
+    'xmlns="http://www.bml-initiative.org/bml/bml-1.0" xmlns:bmla="http://www.asap-project.org/bmla" '
+    'xmlns:bmlt="http://hmi.ewi.utwente.nl/bmlt"'
+)
 FPS = 60
 
 
 def realizer(**targets):
     from embr_kernel import Config, Kernel
     from embr_kernel.engine import Engine
+
     off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
     engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
     messages: list = []
@@ -76,8 +79,7 @@ def test_a_preplanned_block_stays_still_until_activated_then_meets_its_predictio
     assert progress(messages, "pre:start") is None
     realizer_.submit(f'<bml {NS} id="go"><bmla:activate id="a1" target="pre" start="0.5"/></bml>')
     run_out(engine)
-    predictions = [m for m in messages if etree.QName(m).localname == "predictionFeedback" and
-                   m[0].get("id") == "pre"]
+    predictions = [m for m in messages if etree.QName(m).localname == "predictionFeedback" and m[0].get("id") == "pre"]
     predicted = {f"pre:h1:{sync}": float(value) for sync, value in predictions[-1][1].attrib.items() if sync != "id"}
     reached = syncs(messages)
     assert progress(messages, "pre:start")[0] == pytest.approx(1.5, abs=1 / FPS)  # activated at go's 0.5 s
@@ -111,9 +113,11 @@ def test_emitters_set_the_autonomous_behaviours_parameters(shared):
 
 def test_a_parameter_value_change_ramps_a_declared_parameter_without_a_jump():
     engine, realizer_, messages = realizer()
-    realizer_.submit(f'<bml {NS} id="b1"><bmla:parametervaluechange id="p1" paramId="breathingAmplitude" '
-                     'start="0" end="1"><bmla:trajectory type="linear" targetValue="1.1"/>'
-                     '</bmla:parametervaluechange></bml>')
+    realizer_.submit(
+        f'<bml {NS} id="b1"><bmla:parametervaluechange id="p1" paramId="breathingAmplitude" '
+        'start="0" end="1"><bmla:trajectory type="linear" targetValue="1.1"/>'
+        "</bmla:parametervaluechange></bml>"
+    )
     index = engine.instance("Amber").character.layout.autonomous_names.index("breathingAmplitude")
     values = []
     for frame in range(0, 80):
@@ -125,9 +129,11 @@ def test_a_parameter_value_change_ramps_a_declared_parameter_without_a_jump():
 
 def change_amount(realizer_, target: str, end: float) -> None:
     """A parametervaluechange of ``target``'s amount to 1 from now, linear over ``end`` seconds."""
-    realizer_.submit(f'<bml {NS} id="more"><bmla:parametervaluechange id="p1" target="{target}" paramId="amount" '
-                     f'start="0" end="{end}"><bmla:trajectory type="linear" targetValue="1"/>'
-                     '</bmla:parametervaluechange></bml>')
+    realizer_.submit(
+        f'<bml {NS} id="more"><bmla:parametervaluechange id="p1" target="{target}" paramId="amount" '
+        f'start="0" end="{end}"><bmla:trajectory type="linear" targetValue="1"/>'
+        "</bmla:parametervaluechange></bml>"
+    )
 
 
 def sampled(engine, until: float, read) -> list:
@@ -141,8 +147,10 @@ def sampled(engine, until: float, read) -> list:
 
 def test_a_parameter_value_change_changes_a_running_faces_amount():
     engine, realizer_, messages = realizer()
-    realizer_.submit(f'<bml {NS} id="face"><faceLexeme id="f1" lexeme="RAISE_BROWS" amount="0.4" '
-                     'start="0" attackPeak="0.3" relax="3" end="3.5"/></bml>')
+    realizer_.submit(
+        f'<bml {NS} id="face"><faceLexeme id="f1" lexeme="RAISE_BROWS" amount="0.4" '
+        'start="0" attackPeak="0.3" relax="3" end="3.5"/></bml>'
+    )
     run(engine, 0.3)  # attackPeak
     layout = engine.instance("Amber").character.layout
     entry = realizer_.lexicon.find("face", "RAISE_BROWS")
@@ -160,6 +168,7 @@ def test_a_parameter_value_change_changes_a_running_faces_amount():
 def test_a_parameter_value_change_changes_a_running_head_movements_amount():
     from embr_kernel.core import quaternion
     from embr_kernel.core.conventions import FORWARD
+
     engine, realizer_, messages = realizer()
     character = engine.instance("Amber").character
     head = character.joint("head")
@@ -171,8 +180,10 @@ def test_a_parameter_value_change_changes_a_running_head_movements_amount():
         world = character.skeleton.world(pose.rotation, pose.translation)[1][head]
         return float(quaternion.rotate(quaternion.multiply(world, quaternion.conjugate(rest_world)), FORWARD)[0])
 
-    realizer_.submit(f'<bml {NS} id="shake"><head id="h1" lexeme="SHAKE" repetition="4" amount="0.3" start="0" '
-                     'stroke="0.5" strokeEnd="4.5" end="5"/></bml>')
+    realizer_.submit(
+        f'<bml {NS} id="shake"><head id="h1" lexeme="SHAKE" repetition="4" amount="0.3" start="0" '
+        'stroke="0.5" strokeEnd="4.5" end="5"/></bml>'
+    )
     turns = []
     for frame in range(0, round(2.0 * FPS)):
         engine.advance(frame / FPS)
@@ -202,6 +213,7 @@ def test_a_reference_to_another_block_uses_its_times():
 def test_gaze_at_registered_targets_and_at_joints_of_instances():
     engine, realizer_, messages = realizer(lamp=(0.8, -1.5, 1.4))
     from embr_frontend_bml.targets import SceneTargets
+
     table = SceneTargets(engine, {"lamp": (0.8, -1.5, 1.4)}).table("Amber")
     assert table["lamp"] == pytest.approx((0.8, -1.5, 1.4))
     character = engine.instance("Amber").character
@@ -209,11 +221,16 @@ def test_gaze_at_registered_targets_and_at_joints_of_instances():
     hand = character.skeleton.world(pose.rotation, pose.translation)[0][character.joint("rhand")]
     assert table["Amber:rhand"] == pytest.approx(tuple(hand))
     realizer_.set_target("plant", (-0.6, -1.2, 0.2))
-    realizer_.submit(f'<bml {NS} id="b1"><gaze id="g1" target="plant" influence="EYES"/>'
-                     '<pointing id="p1" target="lamp"/></bml>')
+    realizer_.submit(
+        f'<bml {NS} id="b1"><gaze id="g1" target="plant" influence="EYES"/><pointing id="p1" target="lamp"/></bml>'
+    )
     run(engine, engine.busy_until())
-    looks = {c.target for s in engine_scripts(realizer_) for _, _, c in s.constraints()
-             if isinstance(c, d.LookAtConstraint) and c.body_group == "eyes"}
+    looks = {
+        c.target
+        for s in engine_scripts(realizer_)
+        for _, _, c in s.constraints()
+        if isinstance(c, d.LookAtConstraint) and c.body_group == "eyes"
+    }
     assert (-0.6, -1.2, 0.2) in looks and table["lamp"] in looks  # the gaze, and the eyes of the pointing
     diagnostics = realizer_.submit(f'<bml {NS} id="b2"><gaze id="g1" target="moon"/></bml>')
     (unknown,) = [x for x in diagnostics if "NO_SUCH_TARGET" in x.message]
@@ -228,6 +245,7 @@ def engine_scripts(realizer_):
 def test_lexicon_targets_scale_with_arm_length_and_look_ats_move_with_the_eyes():
     import attrs
     from embr_frontend_bml.body import REFERENCE
+
     longer = attrs.evolve(REFERENCE, arm=REFERENCE.arm * 1.2, eyes=(0.0, -0.05, 0.9))
     constraint = d.PositionConstraint("rarm", "rhand", (-0.2, -0.32, 0.3))
     look = d.LookAtConstraint("headNeck", (0.0, -2.0, 1.0))
@@ -238,7 +256,7 @@ def test_lexicon_targets_scale_with_arm_length_and_look_ats_move_with_the_eyes()
     assert REFERENCE.fit((constraint, look)) == (constraint, look)
 
 
-EXTENSION_PLUGIN = '''
+EXTENSION_PLUGIN = """
     from pathlib import Path
     import embr_kernel as embr
     from embr_kernel.core import description as d
@@ -261,7 +279,7 @@ EXTENSION_PLUGIN = '''
     @embr.hookimpl
     def register_frontend_extensions(register):
         register(Glow())
-'''
+"""
 
 ROBOT_LEXICON = '''
 [gesture.ROBOT_SALUTE]
@@ -285,8 +303,10 @@ def test_a_plugin_adds_an_element_handler_and_a_lexicon(fake_site):
     fake_site.add("robot-bml", EXTENSION_PLUGIN)
     (fake_site.root / "robot_lexicon.toml").write_text(ROBOT_LEXICON)
     engine, realizer_, messages = realizer()
-    diagnostics = realizer_.submit(f'<bml {NS} xmlns:robot="urn:example:robot" id="b1">'
-                                   '<robot:glow id="r1" level="0.7"/><gesture id="g1" lexeme="robot_salute"/></bml>')
+    diagnostics = realizer_.submit(
+        f'<bml {NS} xmlns:robot="urn:example:robot" id="b1">'
+        '<robot:glow id="r1" level="0.7"/><gesture id="g1" lexeme="robot_salute"/></bml>'
+    )
     assert not [x for x in diagnostics if "NOT_SUPPORTED" in x.message or "CANNOT" in x.message], diagnostics
     run_out(engine)
     reached = syncs(messages)
@@ -297,8 +317,10 @@ def test_a_plugin_adds_an_element_handler_and_a_lexicon(fake_site):
 
 def test_embr_check_summarises_by_front_end_and_element(shared):
     from .conftest import run_embr
+
     result = run_embr("check", "--json", str(shared / "corpus/bml/AsapExamples"))
     import json
+
     report = json.loads(result.stdout)
     assert report["frontends"] == {"bml": len(report["files"])}
     assert report["by_type"]["<gesture>"] > 0 and report["by_type"]["<bmlt:blinkemitter>"] == 1
@@ -308,6 +330,7 @@ def test_embr_check_summarises_by_front_end_and_element(shared):
 
 def test_embr_run_prints_the_bml_feedback(tmp_path):
     from .conftest import run_embr
+
     script = tmp_path / "nod.xml"
     script.write_text(f'<bml {NS} id="b1"><head id="h1" lexeme="NOD"/><wait id="w1" start="0.5" end="1.5"/></bml>')
     result = run_embr("run", str(script), "-o", str(tmp_path / "frames"), "--feedback", "-", "--size", "64x48")
@@ -334,8 +357,10 @@ def test_a_dynamic_gaze_follows_its_target_as_it_moves_and_a_static_one_does_not
     turned = {}
     for dynamic in ("true", "false"):
         engine, realizer_, messages = realizer(fly=(-1.0, -2.0, 0.7))
-        realizer_.submit(f'<bml {NS} id="b1"><gaze id="g1" target="fly" bmlt:dynamic="{dynamic}" start="0" ready="0.4" '
-                         'relax="3" end="3.5"/></bml>')
+        realizer_.submit(
+            f'<bml {NS} id="b1"><gaze id="g1" target="fly" bmlt:dynamic="{dynamic}" start="0" ready="0.4" '
+            'relax="3" end="3.5"/></bml>'
+        )
         run(engine, 1.0)
         before = facing(engine)
         realizer_.set_target("fly", (1.0, -2.0, 0.7))  # it flies over to the left
@@ -352,15 +377,18 @@ def test_a_dynamic_gaze_follows_its_target_as_it_moves_and_a_static_one_does_not
 
 def test_a_pre_1_0_agent_per_behaviour_is_performed_by_that_character():
     from embr_kernel import Config, Kernel
-    from embr_kernel.engine import Engine, InstanceSpec
     from embr_kernel.core.errors import ScriptError
+    from embr_kernel.engine import Engine, InstanceSpec
     from embr_kernel.output.track import Placement
+
     off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
     scene = [InstanceSpec("Amber", "default"), InstanceSpec("Bea", "default", (), Placement((1.0, 0.0, 0.0), 0.0))]
     engine = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)), scene)
     realizer_ = bml.BMLRealizer(engine)
-    embots = ('<bml><gesture id="g1" type="lexicalized" lexeme="BEAT" agent="Bea"/>'
-              '<head id="h1" type="lexicalized" lexeme="NOD"/></bml>')
+    embots = (
+        '<bml><gesture id="g1" type="lexicalized" lexeme="BEAT" agent="Bea"/>'
+        '<head id="h1" type="lexicalized" lexeme="NOD"/></bml>'
+    )
     realizer_.submit(embots, "embots.xml")
     characters = {s.character for s in realizer_.compiled[next(iter(realizer_.compiled))].sequences}
     assert characters == {"Amber", "Bea"}
@@ -380,19 +408,25 @@ def test_a_gaze_shift_stays_the_default_for_later_blocks():
 
 def test_speech_timed_by_the_text_estimate_is_said_once_and_plans_are_asked_for_once():
     from embr_kernel.contracts.speech import estimate
+
     engine, realizer_, messages = realizer()
     text = f'<bml {NS} id="b1"><speech id="s1"><text>Hello there.</text></speech></bml>'
     realizer_.submit(text)
     realizer_.submit(text.replace("b1", "b2"))
-    said = [m for m in messages if etree.QName(m).localname == "warningFeedback" and m.get("type") == "SPEECH_ESTIMATED"]
+    said = [
+        m for m in messages if etree.QName(m).localname == "warningFeedback" and m.get("type") == "SPEECH_ESTIMATED"
+    ]
     assert len(said) == 1
     asked = []
 
     def planner(request):
         asked.append(request)
         return estimate(request)
-    two = (f'<bml {NS} id="b3"><speech id="s1"><text>One two.</text></speech>'
-           '<speech id="s2" start="s1:end"><text>Three four.</text></speech></bml>')
+
+    two = (
+        f'<bml {NS} id="b3"><speech id="s1"><text>One two.</text></speech>'
+        '<speech id="s2" start="s1:end"><text>Three four.</text></speech></bml>'
+    )
     (schedule,), _ = bml.solve_text(two, "two.xml", planner=planner)
     bml.solve_text(two, "two.xml", planner=planner)
     assert len(asked) == 2 and {r.text for r in asked} == {"One two.", "Three four."}  # each once, not per solve
@@ -403,16 +437,20 @@ def test_speech_audio_from_a_planner_is_kept_with_its_start_for_the_bake(tmp_pat
     import json
 
     import attrs
+
     from embr_kernel.cli.engine_commands import write_feedback
-    from embr_kernel.engine import EventLog
     from embr_kernel.contracts.speech import estimate
+    from embr_kernel.engine import EventLog
+
     wav = b"RIFF\x24\x00\x00\x00WAVEfmt "  # what a voice would give (the bytes are passed on as they are)
     engine, _, _ = realizer()
     realizer_ = bml.BMLRealizer(engine, planner=lambda request: attrs.evolve(estimate(request), audio=wav))
     realizer_.submit(f'<bml {NS} id="b1"><speech id="s1" start="0.5"><text>Hello there.</text></speech></bml>')
     run_out(engine)
     (said,) = realizer_.audio
-    assert (said.block, said.speech, said.audio) == ("b1", "s1", wav) and said.start == pytest.approx(0.5, abs=1 / FPS + 1e-6)
+    assert (said.block, said.speech, said.audio) == ("b1", "s1", wav) and said.start == pytest.approx(
+        0.5, abs=1 / FPS + 1e-6
+    )
     output = tmp_path / "out.npz"
     written = write_feedback(EventLog(), [realizer_.feedback(), *realizer_.outputs()], output)
     assert (tmp_path / "out.speech-b1-s1.wav").read_bytes() == wav and "out.speech.json" in written
@@ -426,26 +464,33 @@ def test_what_the_review_found_stays_fixed():
     gaze takes over; duplicate ids are refused."""
     engine, realizer_, messages = realizer()
     character = engine.instance("Amber").character
-    realizer_.submit(f'<bml {NS} id="b1"><gesture id="g1" lexeme="BEAT" mode="BOTH_HANDS" start="0"/>'
-                     '<gesture id="g2" lexeme="BEAT" mode="RIGHT_HAND" start="g1:end+0.1"/></bml>')
+    realizer_.submit(
+        f'<bml {NS} id="b1"><gesture id="g1" lexeme="BEAT" mode="BOTH_HANDS" start="0"/>'
+        '<gesture id="g2" lexeme="BEAT" mode="RIGHT_HAND" start="g1:end+0.1"/></bml>'
+    )
     run_out(engine)
     pose = engine.pose()
     lhand = character.skeleton.world(pose.rotation, pose.translation)[0][character.joint("lhand")]
     rest = character.rest_pose()
-    assert lhand == pytest.approx(character.skeleton.world(rest.rotation, rest.translation)[0][
-        character.joint("lhand")], abs=0.02)  # the left hand went back to rest
-    realizer_.submit(f'<bml {NS} id="b2"><gesture id="g1" lexeme="BEAT" start="0"/>'
-                     '<gesture id="g2" lexeme="BEAT" start="0"/></bml>')
+    assert lhand == pytest.approx(
+        character.skeleton.world(rest.rotation, rest.translation)[0][character.joint("lhand")], abs=0.02
+    )  # the left hand went back to rest
+    realizer_.submit(
+        f'<bml {NS} id="b2"><gesture id="g1" lexeme="BEAT" start="0"/><gesture id="g2" lexeme="BEAT" start="0"/></bml>'
+    )
     run_out(engine)
     assert {f"b2:g1:{s}" for s in ("start", "ready", "stroke", "end")} <= set(syncs(messages))
     realizer_.set_target("fly", (-1.0, -2.0, 0.7))
-    realizer_.submit(f'<bml {NS} id="b3"><gaze id="g1" target="fly" bmlt:dynamic="true" start="0" ready="0.3" '
-                     'relax="3" end="3.3"/><gaze id="g2" target="camera" start="1" ready="1.3" relax="2.5" '
-                     'end="2.8"/></bml>')
+    realizer_.submit(
+        f'<bml {NS} id="b3"><gaze id="g1" target="fly" bmlt:dynamic="true" start="0" ready="0.3" '
+        'relax="3" end="3.3"/><gaze id="g2" target="camera" start="1" ready="1.3" relax="2.5" '
+        'end="2.8"/></bml>'
+    )
     run_out(engine)
     assert not realizer_.blocks["b3"].tracks  # nothing left pending
-    diagnostics = bml.parse(f'<bml {NS} id="b4"><head id="h1" lexeme="NOD"/><head id="h1" lexeme="SHAKE"/></bml>',
-                            "dup.xml").warnings
+    diagnostics = bml.parse(
+        f'<bml {NS} id="b4"><head id="h1" lexeme="NOD"/><head id="h1" lexeme="SHAKE"/></bml>', "dup.xml"
+    ).warnings
     assert any("'h1' is used twice" in x.message and x.severity == "error" for x in diagnostics)
 
 
@@ -464,6 +509,7 @@ def test_a_block_id_sent_again_ends_the_subsiding_one_at_once():
 
 def test_a_long_running_realizer_forgets_old_ended_blocks(monkeypatch):
     from embr_frontend_bml import realizer as module
+
     monkeypatch.setattr(module, "MAX_ENDED_BLOCKS", 5)
     engine, made, messages = realizer()
     for i in range(12):

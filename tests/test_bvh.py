@@ -45,14 +45,21 @@ def test_channels_compose_in_their_listed_order():
     assert clip.duration == 0.5 and clip.joint_names == ("hips", "chest")
 
 
-@pytest.mark.parametrize("text, line, message", [
-    (TWO_JOINTS.replace("Yrotation Zrotation Xrotation", "Yrotation Zrotation Wrotation"), 9, "unknown channel 'Wrotation'"),
-    (TWO_JOINTS.replace("OFFSET 0 10 0", "OFFSET 0 ten 0"), 8, "expected a number, got 'ten'"),
-    (TWO_JOINTS.replace("4 5 6 0 0 0 0 0 90\n", "4 5 6\n"), 20, "the file ends before 2 frames of 9 values"),
-    (TWO_JOINTS.replace("JOINT chest", "JOINT hips"), 6, "joint 'hips' is defined twice"),
-    (TWO_JOINTS.replace("Frame Time: 0.5", "Frame Time: 0"), 18, "frame time must be positive"),
-    ("HIERARCHY\nROOT a\n{\n OFFSET 0 0\n", 4, "unexpected end of file"),
-])
+@pytest.mark.parametrize(
+    "text, line, message",
+    [
+        (
+            TWO_JOINTS.replace("Yrotation Zrotation Xrotation", "Yrotation Zrotation Wrotation"),
+            9,
+            "unknown channel 'Wrotation'",
+        ),
+        (TWO_JOINTS.replace("OFFSET 0 10 0", "OFFSET 0 ten 0"), 8, "expected a number, got 'ten'"),
+        (TWO_JOINTS.replace("4 5 6 0 0 0 0 0 90\n", "4 5 6\n"), 20, "the file ends before 2 frames of 9 values"),
+        (TWO_JOINTS.replace("JOINT chest", "JOINT hips"), 6, "joint 'hips' is defined twice"),
+        (TWO_JOINTS.replace("Frame Time: 0.5", "Frame Time: 0"), 18, "frame time must be positive"),
+        ("HIERARCHY\nROOT a\n{\n OFFSET 0 0\n", 4, "unexpected end of file"),
+    ],
+)
 def test_errors_name_the_line(text, line, message):
     with pytest.raises(AssetError) as error:
         parse_bvh(text, "bad.bvh")
@@ -64,8 +71,17 @@ def test_extra_values_after_the_declared_frames_are_a_warning():
     assert bvh.frame_count == 2 and "9 values after the 2 frames" in bvh.warnings[0]
 
 
-CORPUS = ["hands_fist", "hands_index", "hands_open-relaxed", "hands_ASL_A", "hands_DGS_SCH", "poseNeutral", "shrug",
-          "endian", "test1"]
+CORPUS = [
+    "hands_fist",
+    "hands_index",
+    "hands_open-relaxed",
+    "hands_ASL_A",
+    "hands_DGS_SCH",
+    "poseNeutral",
+    "shrug",
+    "endian",
+    "test1",
+]
 
 
 @pytest.mark.parametrize("name", CORPUS)

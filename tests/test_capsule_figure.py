@@ -7,11 +7,11 @@ import pytest
 
 from embr_kernel import Kernel
 from embr_kernel.core import quaternion
-from embr_kernel.output.camera import PRESETS, Camera
 from embr_kernel.core.character import Character
-from embr_kernel.output.figure import BODY, EYES, HEAD, NOSE, PUPILS, figure_mesh
 from embr_kernel.core.pose import Pose
 from embr_kernel.core.skeleton import Skeleton
+from embr_kernel.output.camera import PRESETS, Camera
+from embr_kernel.output.figure import BODY, EYES, HEAD, NOSE, PUPILS, figure_mesh
 from embr_kernel.output.skinning import joint_matrices, skin
 from embr_kernel.output.track import Placement
 
@@ -20,16 +20,31 @@ from .rendering import draw, figure
 SIZE = (160, 120)
 RENDERERS = ["moderngl", "pyvista"]
 #: (joint, parent, offset from the parent) in agent space (Z up, facing −Y, left +X), metres.
-TINY = [("root", None, (0, 0, 1.0)), ("spine1", "root", (0, 0, 0.06)), ("spine4", "spine1", (0, 0, 0.32)),
-        ("neck", "spine4", (0, 0, 0.12)), ("head", "neck", (0, 0, 0.1)), ("headEnd", "head", (0, -0.1, 0.13)),
-        ("leye", "head", (0.033, -0.08, 0.13)), ("leyeEnd", "leye", (0, -0.04, 0)),
-        ("reye", "head", (-0.033, -0.08, 0.13)), ("reyeEnd", "reye", (0, -0.04, 0))]
+TINY = [
+    ("root", None, (0, 0, 1.0)),
+    ("spine1", "root", (0, 0, 0.06)),
+    ("spine4", "spine1", (0, 0, 0.32)),
+    ("neck", "spine4", (0, 0, 0.12)),
+    ("head", "neck", (0, 0, 0.1)),
+    ("headEnd", "head", (0, -0.1, 0.13)),
+    ("leye", "head", (0.033, -0.08, 0.13)),
+    ("leyeEnd", "leye", (0, -0.04, 0)),
+    ("reye", "head", (-0.033, -0.08, 0.13)),
+    ("reyeEnd", "reye", (0, -0.04, 0)),
+]
 for _s, _side, _x in (("l", "Left", 1), ("r", "Right", -1)):
-    TINY += [(f"{_s}clavicle", "spine4", (0.02 * _x, 0, 0.1)), (f"{_s}humerus", f"{_s}clavicle", (0.15 * _x, 0, 0)),
-             (f"{_s}radius", f"{_s}humerus", (0.02 * _x, 0, -0.26)), (f"{_s}hand", f"{_s}radius", (0, 0, -0.24)),
-             (f"2Mcp.{_side}", f"{_s}hand", (0, 0, -0.08)), (f"2Dist.{_side}", f"2Mcp.{_side}", (0, 0, -0.05)),
-             (f"hip.{_side}", "root", (0.05 * _x, 0, -0.02)), (f"femur.{_side}", f"hip.{_side}", (0.04 * _x, 0, -0.04)),
-             (f"tibia.{_side}", f"femur.{_side}", (0, 0, -0.44)), (f"foot.{_side}", f"tibia.{_side}", (0, 0, -0.42))]
+    TINY += [
+        (f"{_s}clavicle", "spine4", (0.02 * _x, 0, 0.1)),
+        (f"{_s}humerus", f"{_s}clavicle", (0.15 * _x, 0, 0)),
+        (f"{_s}radius", f"{_s}humerus", (0.02 * _x, 0, -0.26)),
+        (f"{_s}hand", f"{_s}radius", (0, 0, -0.24)),
+        (f"2Mcp.{_side}", f"{_s}hand", (0, 0, -0.08)),
+        (f"2Dist.{_side}", f"2Mcp.{_side}", (0, 0, -0.05)),
+        (f"hip.{_side}", "root", (0.05 * _x, 0, -0.02)),
+        (f"femur.{_side}", f"hip.{_side}", (0.04 * _x, 0, -0.04)),
+        (f"tibia.{_side}", f"femur.{_side}", (0, 0, -0.44)),
+        (f"foot.{_side}", f"tibia.{_side}", (0, 0, -0.42)),
+    ]
 #: The head and eye ends look along their EMBR +Y: forward (−Y) through a half turn about Z.
 LOOK_FORWARD = np.array([0.0, 0.0, 1.0, 0.0])
 
@@ -51,6 +66,7 @@ def amber(shared) -> Character:
     """The original Amber rig: macBuild's configuration on poseNeutral's skeleton, at rest in its frame."""
     from embr_kernel.assets.bvh import read_bvh
     from embr_kernel.assets.loader import load_character
+
     bvh = read_bvh(shared / "corpus/embr/bvh/poseNeutral.bvh")
     skeleton = Skeleton(bvh.joint_names, bvh.parents, bvh.local_rotation()[0], bvh.local_translation()[0])
     return load_character(shared / "corpus/embr/config/macBuild-characterConfiguration.xml", "Amber", skeleton=skeleton)
@@ -70,7 +86,7 @@ def turned(character: Character, joint: str, euler_xyz_degrees) -> Pose:
 def part(mesh, material: int) -> np.ndarray:
     """The vertices of one material's run of triangles."""
     (sub,) = [s for s in mesh.submeshes if s.material == material]
-    return np.unique(mesh.indices[sub.start:sub.start + sub.count])
+    return np.unique(mesh.indices[sub.start : sub.start + sub.count])
 
 
 def skinned(character, pose, mesh):
@@ -124,9 +140,12 @@ def test_the_nose_and_pupils_point_where_the_head_and_eyes_look(tiny):
     pose = turned(tiny, "head", (10, 0, 50))  # up a little and to the character's left
     eye = tiny.joint("leye")
     _, world = tiny.skeleton.world(pose.rotation)
-    pose.rotation[eye] = quaternion.multiply(quaternion.multiply(quaternion.conjugate(world[tiny.joint("head")]),
-                                                                 quaternion.from_euler("xyz", [[0, 0, -30]])[0]),
-                                             world[eye])  # the left eye turned back toward the right
+    pose.rotation[eye] = quaternion.multiply(
+        quaternion.multiply(
+            quaternion.conjugate(world[tiny.joint("head")]), quaternion.from_euler("xyz", [[0, 0, -30]])[0]
+        ),
+        world[eye],
+    )  # the left eye turned back toward the right
     at = skinned(tiny, pose, mesh)
     nose = at[part(mesh, NOSE)]
     axis = np.linalg.svd(nose - nose.mean(0))[2][0]
@@ -165,8 +184,7 @@ def test_the_presets_frame_every_character_of_a_scene(tiny, preset):
 def colours(image):
     r, g, b = (image[..., k].astype(int) for k in range(3))
     inside = figure(image)
-    return {"nose": inside & (r - b > 70) & (r - g > 40), "head": inside & (r - b > 12),
-            "body": inside & (b - r > 12)}
+    return {"nose": inside & (r - b > 70) & (r - g > 40), "head": inside & (r - b > 12), "body": inside & (b - r > 12)}
 
 
 def check_drawn(character, rest, camera):
@@ -177,13 +195,14 @@ def check_drawn(character, rest, camera):
     box = camera.project(figure_mesh(character).positions, SIZE)
     (c0, r0), (c1, r1) = box.min(0).astype(int) - 3, box.max(0).astype(int) + 3
     outside = inside.copy()
-    outside[max(r0, 0):r1, max(c0, 0):c1] = False
+    outside[max(r0, 0) : r1, max(c0, 0) : c1] = False
     assert not outside.any()
     parts = colours(rest)
-    hips = camera.project(character.skeleton.world(character.rest_pose().rotation)[0][character.joint("spine1")],
-                          SIZE)[0]
+    hips = camera.project(character.skeleton.world(character.rest_pose().rotation)[0][character.joint("spine1")], SIZE)[
+        0
+    ]
     head_rows = np.flatnonzero(parts["head"].any(1))
-    assert len(head_rows) and head_rows.max() < hips[1] and parts["body"][int(hips[1]):].any()
+    assert len(head_rows) and head_rows.max() < hips[1] and parts["body"][int(hips[1]) :].any()
     assert parts["nose"].sum() > 0
 
 

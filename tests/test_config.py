@@ -39,12 +39,17 @@ def test_bad_toml_stops_every_command(tmp_path):
 
 def test_unknown_key_names_file_line_key_and_valid_keys(tmp_path):
     write(tmp_path, '# my setup\nrenderer = "moderngl"\nrendrer = "pyvista"\n')
-    one_line_error(run_embr("config", cwd=tmp_path), "embr.toml:3:", "unknown key 'rendrer'",
-                   "did you mean 'renderer'", "valid keys: renderer, character")
+    one_line_error(
+        run_embr("config", cwd=tmp_path),
+        "embr.toml:3:",
+        "unknown key 'rendrer'",
+        "did you mean 'renderer'",
+        "valid keys: renderer, character",
+    )
 
 
 def test_unknown_nested_key_is_located(tmp_path):
-    path = write(tmp_path, '[plugins]\ndisable = []\nstrictly = true\n')
+    path = write(tmp_path, "[plugins]\ndisable = []\nstrictly = true\n")
     with pytest.raises(ConfigError, match=r"embr.toml:3: unknown key 'plugins.strictly'"):
         Config.load(path, environ={})
 
@@ -58,8 +63,13 @@ def test_wrong_type_is_an_error(tmp_path):
 def test_unknown_renderer_name_lists_installed_ones(tmp_path, fake_site):
     fake_site.add("flat-renderer", RENDERER_PLUGIN)
     write(tmp_path, 'renderer = "flatt"\n')
-    one_line_error(run_embr("config", cwd=tmp_path, env=fake_site.env()), "embr.toml:1:",
-                   "unknown renderer 'flatt'", "did you mean 'flat'", "available: flat")
+    one_line_error(
+        run_embr("config", cwd=tmp_path, env=fake_site.env()),
+        "embr.toml:1:",
+        "unknown renderer 'flatt'",
+        "did you mean 'flat'",
+        "available: flat",
+    )
 
 
 def test_unknown_renderer_with_none_installed(tmp_path):
@@ -68,14 +78,23 @@ def test_unknown_renderer_with_none_installed(tmp_path):
 
 
 def test_unknown_blend_policy_from_the_command_line():
-    one_line_error(run_embr("--set", "blending.morph=average", "config"),
-                   "--set: blending.morph: unknown blend policy 'average'", "available: priority, weighted")
+    one_line_error(
+        run_embr("--set", "blending.morph=average", "config"),
+        "--set: blending.morph: unknown blend policy 'average'",
+        "available: priority, weighted",
+    )
 
 
 def test_effective_configuration_shows_sources(tmp_path):
     write(tmp_path, 'plugins.strict = false\n\n[blending]\nmorph = "weighted"\n')
-    result = run_embr("--set", "blending.shader=weighted", "config", "--json", cwd=tmp_path,
-                      env=embr_env(EMBR_DISABLE_PLUGINS="embr-autonomous-blinking"))
+    result = run_embr(
+        "--set",
+        "blending.shader=weighted",
+        "config",
+        "--json",
+        cwd=tmp_path,
+        env=embr_env(EMBR_DISABLE_PLUGINS="embr-autonomous-blinking"),
+    )
     assert result.returncode == 0, result.stderr
     settings = json.loads(result.stdout)["settings"]
     assert settings["plugins.strict"] == {"value": False, "source": "embr.toml:1"}
@@ -105,10 +124,13 @@ def test_implementation_options_are_checked_against_declarations(tmp_path, fake_
     fake_site.add("flat-renderer", RENDERER_PLUGIN)
     path = write(tmp_path, '[renderers.flat]\ncolor = "red"\n')
     kernel = Kernel(Config.load(path, environ={}))
-    with pytest.raises(ConfigError, match=r"embr.toml:2: unknown option 'color' for renderer 'flat' "
-                                          r"\(did you mean 'colour'\?\); valid options: colour"):
+    with pytest.raises(
+        ConfigError,
+        match=r"embr.toml:2: unknown option 'color' for renderer 'flat' "
+        r"\(did you mean 'colour'\?\); valid options: colour",
+    ):
         kernel.check_config()
-    path.write_text('[renderers.flat]\ncolour = 3\n')
+    path.write_text("[renderers.flat]\ncolour = 3\n")
     with pytest.raises(ConfigError, match="option 'colour' of renderer 'flat' must be str"):
         Kernel(Config.load(path, environ={})).check_config()
     path.write_text('[renderers.flat]\ncolour = "red"\n')
@@ -118,16 +140,19 @@ def test_implementation_options_are_checked_against_declarations(tmp_path, fake_
 
 
 def test_options_of_uninstalled_implementations_are_ignored(tmp_path):
-    write(tmp_path, '[renderers.ogre]\nwindow_size = [640, 480]\n')
+    write(tmp_path, "[renderers.ogre]\nwindow_size = [640, 480]\n")
     result = run_embr("config", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert "[renderers.ogre] is ignored" in result.stdout
 
 
 def test_options_need_a_table_per_implementation(tmp_path):
-    path = write(tmp_path, '[renderers]\nmsaa = 4\n')
-    with pytest.raises(ConfigError, match=r"embr.toml:2: unknown key 'renderers.msaa' \(options go in a "
-                                          r"table per implementation: \[renderers.<name>\]\)"):
+    path = write(tmp_path, "[renderers]\nmsaa = 4\n")
+    with pytest.raises(
+        ConfigError,
+        match=r"embr.toml:2: unknown key 'renderers.msaa' \(options go in a "
+        r"table per implementation: \[renderers.<name>\]\)",
+    ):
         Config.load(path, environ={})
 
 
@@ -135,8 +160,11 @@ def test_choose_between_two_distributions(tmp_path, fake_site):
     fake_site.add("flat-a", RENDERER_PLUGIN, distribution="flat-a")
     fake_site.add("flat-b", RENDERER_PLUGIN, distribution="flat-b")
     write(tmp_path, 'renderer = "flat"\n')
-    one_line_error(run_embr("config", cwd=tmp_path, env=fake_site.env()),
-                   "renderer 'flat' is registered by flat-a and flat-b", "[plugins.choose.renderer]")
+    one_line_error(
+        run_embr("config", cwd=tmp_path, env=fake_site.env()),
+        "renderer 'flat' is registered by flat-a and flat-b",
+        "[plugins.choose.renderer]",
+    )
     write(tmp_path, 'renderer = "flat"\n[plugins.choose.renderer]\nflat = "flat-b"\n')
     kernel = Kernel(Config.load(tmp_path / "embr.toml", environ={}))
     assert kernel.renderers.resolve("flat").distribution == "flat-b"
@@ -164,5 +192,7 @@ def test_config_shows_declared_option_defaults(fake_site):
     fake_site.add("flat-renderer", RENDERER_PLUGIN)
     result = run_embr("config", env=fake_site.env())
     assert result.returncode == 0, result.stderr
-    assert any(line.startswith('renderers.flat.colour = "grey"') and line.endswith("# default of flat-renderer")
-               for line in result.stdout.splitlines())
+    assert any(
+        line.startswith('renderers.flat.colour = "grey"') and line.endswith("# default of flat-renderer")
+        for line in result.stdout.splitlines()
+    )

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from embr_kernel import Kernel
-from embr_kernel.core import quaternion
 from embr_kernel.assets.bvh import read_bvh
-from embr_kernel.assets.retarget import pose_from_bvh
 from embr_kernel.assets.embr_names import missing_names
+from embr_kernel.assets.retarget import pose_from_bvh
+from embr_kernel.core import quaternion
 
 from .conftest import run_embr
 
@@ -52,8 +52,10 @@ def test_hands_hang_where_the_original_rest_targets_put_them(amber):
 
 
 def test_every_name_the_original_scripts_use_resolves(amber):
-    assert missing_names(amber) == {"required": {k: [] for k in missing_names(amber)["required"]},
-                                    "used": {k: [] for k in missing_names(amber)["used"]}}
+    assert missing_names(amber) == {
+        "required": {k: [] for k in missing_names(amber)["required"]},
+        "used": {k: [] for k in missing_names(amber)["used"]},
+    }
     result = run_embr("character", "check", "Amber")
     assert result.returncode == 0 and "every EMBR name" in result.stdout
 
@@ -127,6 +129,7 @@ def test_pointing_the_character_at_a_bvh_folder(shared, tmp_path):
     result = run_embr("character", "info", "Amber", "--json", cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     import json
+
     poses = json.loads(result.stdout)["poses"]
     assert "hands_ASL_A" in poses and "hands_DGS_SCH" in poses and "neutral" in poses
 

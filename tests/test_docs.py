@@ -25,7 +25,7 @@ def test_every_hook_is_documented():
     for name in hook_names():
         spec = getattr(hookspecs, name)
         assert spec.__doc__ and len(spec.__doc__) > 40, name
-        args = ", ".join(spec.__code__.co_varnames[:spec.__code__.co_argcount])
+        args = ", ".join(spec.__code__.co_varnames[: spec.__code__.co_argcount])
         assert f"### `{name}({args})`" in plugins_doc, name
         assert name in architecture, name
     assert sorted([kind.hook for kind in KINDS] + ["register_commands"]) == hook_names()
@@ -39,7 +39,7 @@ def code_block(starting_with, language):
 def test_readme_plugin_example_runs_as_a_third_party_plugin(fake_site, tmp_path):
     source = code_block("# embr_brow_flash.py", "python")
     project = tomllib.loads(code_block("# pyproject.toml", "toml"))
-    (name, module), = project["project"]["entry-points"]["embr"].items()
+    ((name, module),) = project["project"]["entry-points"]["embr"].items()
     assert module == "embr_brow_flash" and len(source.strip().splitlines()) <= 30
     fake_site.add(name, source, distribution=project["project"]["name"], version=project["project"]["version"])
     config = tmp_path / "embr.toml"
@@ -50,6 +50,7 @@ def test_readme_plugin_example_runs_as_a_third_party_plugin(fake_site, tmp_path)
     kernel.check_config()
     pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
     from embr_kernel.engine import Engine
+
     track = Engine(kernel).bake(7.0, 60)["Amber"]
     brow = track.morph_weights[:, track.morph_names.index("ModBrowUpLeft")]
     assert brow.max() == pytest.approx(0.6, abs=0.01)  # the configured height: it moved the character

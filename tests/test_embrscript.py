@@ -46,7 +46,9 @@ def test_check_json_and_strict(shared):
 
 def test_check_against_a_character_names_the_closest(tmp_path):
     pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
-    (tmp_path / "bad.embr").write_text(SEQUENCE.format(body="""  BEGIN K_POSE
+    (tmp_path / "bad.embr").write_text(
+        SEQUENCE.format(
+            body="""  BEGIN K_POSE
    TIME_POINT:500
    BEGIN POSITION_CONSTRAINT
     BODY_GROUP:rarmm
@@ -57,7 +59,9 @@ def test_check_against_a_character_names_the_closest(tmp_path):
     MORPH_KEY:ExpSmile
     MORPH_VALUE:1
    END
-  END"""))
+  END"""
+        )
+    )
     result = run_embr("check", "--character", "Amber", str(tmp_path / "bad.embr"))
     assert result.returncode == 1
     assert "bad.embr:6:4: error: unknown body group 'rarmm' (did you mean 'rarm'?)" in result.stderr
@@ -88,34 +92,58 @@ def error_of(text: str) -> str:
     return f"{errors[0].location.line}:{errors[0].location.column}: {errors[0].message}"
 
 
-@pytest.mark.parametrize("text, expected", [
-    (SEQUENCE.format(body="  BEGIN K_POSES\n  END"), "4:9: unknown element 'K_POSES' (expected BEGIN K_POSE, "
-                                                     "BEGIN ANIMATION)"),
-    (SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")) + "END\n", "14:1: END without a matching BEGIN"),
-    ("TARGET:0;0;0\n", "1:1: TARGET outside an element (it belongs in a constraint)"),
-    (SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace(" CHARACTER:Amber\n", ""),
-     "1:1: K_POSE_SEQUENCE needs CHARACTER"),
-    (SEQUENCE.format(body=POSE.format(hold=-100, target="0;0;0")), "6:9: HOLD must be >= 0, got -100"),
-    (SEQUENCE.format(body=POSE.format(hold=0, target="0;zero;0")), "10:12: TARGET: expected x;y;z, got '0;zero;0'"),
-    (SEQUENCE.format(body=POSE.format(hold="soon", target="0;0;0")), "6:9: HOLD: expected a number, got 'soon'"),
-    (SEQUENCE.format(body="  WIGGLE\n" + POSE.format(hold=0, target="0;0;0")), "4:3: unknown keyword 'WIGGLE' "
-                                                                                "(expected BEGIN, END, TIME_RESET or "
-                                                                                "KEY:VALUE)"),
-    (SEQUENCE.format(body="  COLOUR:red\n" + POSE.format(hold=0, target="0;0;0")),
-     "4:3: unknown keyword 'COLOUR' in K_POSE_SEQUENCE"),
-    (SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace("   HOLD:0", "   CHARACTER:Amber"),
-     "6:4: CHARACTER belongs in K_POSE_SEQUENCE, not in K_POSE"),
-    (SEQUENCE.format(body="  BEGIN\n  K_POSE"), "4:3: BEGIN needs the element's name on the same line"),
-    (SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).rstrip().rsplit("\n", 1)[0],
-     "1:1: BEGIN K_POSE_SEQUENCE is never closed (expected END)"),
-    (SEQUENCE.format(body="  TIME_RESET\n" + POSE.format(hold=0, target="0;0;0")),
-     "4:3: TIME_RESET inside K_POSE_SEQUENCE; put it between elements"),
-    ("BEGIN K_POSE\nEND\n", "1:7: K_POSE cannot stand at top level (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS)"),
-    (SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace("START:asap", "START:soon"),
-     "3:8: START: expected asap, +N or N (milliseconds, >= 0), got 'soon'"),
-    (SEQUENCE.format(body=POSE.format(hold=0, target="1e999;0;0")), "10:12: TARGET: expected x;y;z, got '1e999;0;0'"),
-    ("BEGIN NUCLEUS\n SPATIAL_EXT:0.5\nEND\n", "1:1: NUCLEUS needs NUCLEUS_ID"),
-])
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        (
+            SEQUENCE.format(body="  BEGIN K_POSES\n  END"),
+            "4:9: unknown element 'K_POSES' (expected BEGIN K_POSE, BEGIN ANIMATION)",
+        ),
+        (SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")) + "END\n", "14:1: END without a matching BEGIN"),
+        ("TARGET:0;0;0\n", "1:1: TARGET outside an element (it belongs in a constraint)"),
+        (
+            SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace(" CHARACTER:Amber\n", ""),
+            "1:1: K_POSE_SEQUENCE needs CHARACTER",
+        ),
+        (SEQUENCE.format(body=POSE.format(hold=-100, target="0;0;0")), "6:9: HOLD must be >= 0, got -100"),
+        (SEQUENCE.format(body=POSE.format(hold=0, target="0;zero;0")), "10:12: TARGET: expected x;y;z, got '0;zero;0'"),
+        (SEQUENCE.format(body=POSE.format(hold="soon", target="0;0;0")), "6:9: HOLD: expected a number, got 'soon'"),
+        (
+            SEQUENCE.format(body="  WIGGLE\n" + POSE.format(hold=0, target="0;0;0")),
+            "4:3: unknown keyword 'WIGGLE' (expected BEGIN, END, TIME_RESET or KEY:VALUE)",
+        ),
+        (
+            SEQUENCE.format(body="  COLOUR:red\n" + POSE.format(hold=0, target="0;0;0")),
+            "4:3: unknown keyword 'COLOUR' in K_POSE_SEQUENCE",
+        ),
+        (
+            SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace("   HOLD:0", "   CHARACTER:Amber"),
+            "6:4: CHARACTER belongs in K_POSE_SEQUENCE, not in K_POSE",
+        ),
+        (SEQUENCE.format(body="  BEGIN\n  K_POSE"), "4:3: BEGIN needs the element's name on the same line"),
+        (
+            SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).rstrip().rsplit("\n", 1)[0],
+            "1:1: BEGIN K_POSE_SEQUENCE is never closed (expected END)",
+        ),
+        (
+            SEQUENCE.format(body="  TIME_RESET\n" + POSE.format(hold=0, target="0;0;0")),
+            "4:3: TIME_RESET inside K_POSE_SEQUENCE; put it between elements",
+        ),
+        (
+            "BEGIN K_POSE\nEND\n",
+            "1:7: K_POSE cannot stand at top level (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS)",
+        ),
+        (
+            SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace("START:asap", "START:soon"),
+            "3:8: START: expected asap, +N or N (milliseconds, >= 0), got 'soon'",
+        ),
+        (
+            SEQUENCE.format(body=POSE.format(hold=0, target="1e999;0;0")),
+            "10:12: TARGET: expected x;y;z, got '1e999;0;0'",
+        ),
+        ("BEGIN NUCLEUS\n SPATIAL_EXT:0.5\nEND\n", "1:1: NUCLEUS needs NUCLEUS_ID"),
+    ],
+)
 def test_each_class_of_error_gives_its_line_and_column(text, expected):
     assert error_of(text) == expected
 
@@ -169,7 +197,8 @@ def test_dubious_but_original_constructs_are_warned_about():
 
 def test_the_description_keeps_times_and_locations():
     text = "TIME_RESET\nBEGIN NUCLEUS\n NUCLEUS_ID:3\n POWER:1.5\nEND\n" + SEQUENCE.format(
-        body=POSE.format(hold=250, target=".5;-.2;.1").replace("HOLD:250", "HOLD:250\n   NUCLEUS:3"))
+        body=POSE.format(hold=250, target=".5;-.2;.1").replace("HOLD:250", "HOLD:250\n   NUCLEUS:3")
+    )
     script = parse(text, "s.embr")
     reset, nucleus, sequence = script.items
     assert isinstance(reset, d.TimeReset) and nucleus == d.Nucleus(3, power=1.5)
@@ -187,6 +216,7 @@ def test_crlf_comments_and_a_bom_are_fine():
 
 
 # -- incremental reading ----------------------------------------------------------------------------
+
 
 def whole(text):
     return parse(text, "s.embr")
@@ -228,34 +258,55 @@ def test_an_error_rejects_only_its_element_and_time_reset_is_immediate():
 # -- generated descriptions ------------------------------------------------------------------------
 
 names = st.text("abcdefghijklmnopqrstuvwxyzABCXYZ_-.,0123456789", min_size=1, max_size=12).filter(
-    lambda s: "#" not in s)
+    lambda s: "#" not in s
+)
 numbers = st.floats(-1e6, 1e6, allow_nan=False).map(lambda x: float(f"{x:.6g}"))
 vectors = st.tuples(numbers, numbers, numbers)
 times = st.floats(0, 1e6, allow_nan=False).map(lambda x: float(f"{x:.6g}"))
 ids = st.none() | names
 constraints = st.one_of(
     st.builds(d.PositionConstraint, names, names, vectors, vectors, ids),
-    st.builds(d.OrientationConstraint, names, names, vectors.filter(any),
-              st.sampled_from([d.DEFAULT_NORMAL, *d.AXES.values()]) | vectors.filter(any), ids),
+    st.builds(
+        d.OrientationConstraint,
+        names,
+        names,
+        vectors.filter(any),
+        st.sampled_from([d.DEFAULT_NORMAL, *d.AXES.values()]) | vectors.filter(any),
+        ids,
+    ),
     st.builds(d.SwivelConstraint, names, numbers, ids),
     st.builds(d.LookAtConstraint, names, vectors, ids),
     st.builds(d.PoseTarget, names, names, numbers, ids),
     st.builds(d.MorphTarget, names, numbers, ids),
     st.builds(d.ShaderTarget, names, numbers, ids),
-    st.builds(d.AutonomousTarget, names, numbers, ids))
+    st.builds(d.AutonomousTarget, names, numbers, ids),
+)
 time_points = st.builds(d.TimePoint, times, st.booleans())
-elements = st.one_of(st.builds(d.KeyPose, time_points, st.lists(constraints, max_size=4).map(tuple), times,
-                               st.none() | st.integers(-5, 50)),
-                     st.builds(d.Animation, time_points, names, names, times))
-sequences = st.builds(d.Sequence, names, st.builds(d.Start, st.just("asap"), st.just(0.0))
-                      | st.builds(d.Start, st.sampled_from(["relative", "absolute"]), times),
-                      st.lists(elements, min_size=1, max_size=4).map(tuple), times, times,
-                      st.none() | st.builds(d.TimeWarp, st.sampled_from(["EXP", "TAN"]),
-                                            st.floats(0.001, 1000).map(lambda x: float(f"{x:.6g}"))),
-                      st.none() | st.sampled_from(["linear", "slerp", "squad"]))
+elements = st.one_of(
+    st.builds(
+        d.KeyPose, time_points, st.lists(constraints, max_size=4).map(tuple), times, st.none() | st.integers(-5, 50)
+    ),
+    st.builds(d.Animation, time_points, names, names, times),
+)
+sequences = st.builds(
+    d.Sequence,
+    names,
+    st.builds(d.Start, st.just("asap"), st.just(0.0))
+    | st.builds(d.Start, st.sampled_from(["relative", "absolute"]), times),
+    st.lists(elements, min_size=1, max_size=4).map(tuple),
+    times,
+    times,
+    st.none()
+    | st.builds(d.TimeWarp, st.sampled_from(["EXP", "TAN"]), st.floats(0.001, 1000).map(lambda x: float(f"{x:.6g}"))),
+    st.none() | st.sampled_from(["linear", "slerp", "squad"]),
+)
 nuclei = st.builds(d.Nucleus, st.integers(-10, 100), *[st.floats(-1, 1).map(lambda x: float(f"{x:.4g}"))] * 4)
-scripts = st.builds(d.Script, st.lists(st.one_of(sequences, nuclei, st.builds(d.TimeReset),
-                                                 st.builds(d.FeedbackMessage, names)), max_size=5).map(tuple))
+scripts = st.builds(
+    d.Script,
+    st.lists(st.one_of(sequences, nuclei, st.builds(d.TimeReset), st.builds(d.FeedbackMessage, names)), max_size=5).map(
+        tuple
+    ),
+)
 
 
 @settings(max_examples=150, deadline=None)
@@ -265,6 +316,7 @@ def test_parse_of_format_is_the_identity_on_generated_descriptions(script):
 
 
 # -- fuzzing ----------------------------------------------------------------------------------------
+
 
 def mutate(text: str, data) -> str:
     lines = text.split("\n")
@@ -281,8 +333,19 @@ def mutate(text: str, data) -> str:
         elif kind == "bytes":
             lines.insert(i, data.draw(st.binary(max_size=40)).decode("utf-8", errors="replace"))
         elif kind == "huge":
-            lines.insert(i, data.draw(st.sampled_from(["HOLD:1e308", "TIME_POINT:+99999999999999999999",
-                                                       "TARGET:1e308;-1e308;nan", "NUCLEUS:999999999999999999999"])))
+            lines.insert(
+                i,
+                data.draw(
+                    st.sampled_from(
+                        [
+                            "HOLD:1e308",
+                            "TIME_POINT:+99999999999999999999",
+                            "TARGET:1e308;-1e308;nan",
+                            "NUCLEUS:999999999999999999999",
+                        ]
+                    )
+                ),
+            )
         elif kind == "nest":
             lines.insert(i, "BEGIN K_POSE_SEQUENCE\n" * data.draw(st.integers(1, 200)))
         elif kind == "long":

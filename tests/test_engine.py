@@ -6,8 +6,8 @@ import pytest
 
 from embr_kernel import Channel, Config, Kernel
 from embr_kernel.core import quaternion
-from embr_kernel.engine import Engine, EventLog, InstanceSpec, RotationKeys, TimeWarp
 from embr_kernel.core.errors import ScriptError
+from embr_kernel.engine import Engine, EventLog, InstanceSpec, RotationKeys, TimeWarp
 from embr_kernel.output.track import Placement
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
@@ -27,8 +27,10 @@ def key(time_point: str, hold: int = 0, *constraints: str) -> str:
 
 def position(group: str, joint: str, target: str, feedback: str = "") -> str:
     fid = f"      FEEDBACK_ID:{feedback}\n" if feedback else ""
-    return (f"    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:{group}\n      JOINT:{joint}\n      TARGET:{target}\n"
-            f"{fid}    END\n")
+    return (
+        f"    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:{group}\n      JOINT:{joint}\n      TARGET:{target}\n"
+        f"{fid}    END\n"
+    )
 
 
 def morph(name: str, value: float, feedback: str = "") -> str:
@@ -42,8 +44,11 @@ MOVING = ("breathing", "idle", "saccades", "gaze")
 
 def still_engine(seed: int = 0, scene=None) -> Engine:
     """An engine whose characters only blink: scripted motion, unmoved by breathing or sway."""
-    config = Config.load(use_working_directory=False, environ={},
-                         overrides=[(f"behaviours.{name}.enabled", False, "test") for name in MOVING])
+    config = Config.load(
+        use_working_directory=False,
+        environ={},
+        overrides=[(f"behaviours.{name}.enabled", False, "test") for name in MOVING],
+    )
     return Engine(Kernel(config), scene, seed)
 
 
@@ -61,6 +66,7 @@ def hand(engine, track, t, joint="rhand"):
 
 
 # -- time warps and interpolation ------------------------------------------------------------------
+
 
 def test_time_warp_profiles_follow_the_hermite_definition():
     exp3, exp033, exp1, tan = TimeWarp("EXP", 3), TimeWarp("EXP", 0.33), TimeWarp("EXP", 1), TimeWarp("TAN", 1)
@@ -82,12 +88,14 @@ def test_squad_passes_every_key_holds_exactly_and_is_smooth():
     keys[2] = keys[1]  # a hold
     times = [0.0, 0.3, 0.6, 1.0]
     spline = RotationKeys(times, keys, "squad")
-    for t, q in zip(times, keys):
+    for t, q in zip(times, keys, strict=True):
         assert np.allclose(np.abs(np.sum(spline.sample(t) * q, axis=-1)), 1.0)
     for u in np.linspace(0.3, 0.6, 13):
         assert np.allclose(np.abs(np.sum(spline.sample(u) * keys[1], axis=-1)), 1.0)
-    steps = [np.max(1 - np.abs(np.sum(spline.sample(u) * spline.sample(u + 1e-3), axis=-1))) for u in
-             np.linspace(0, 0.999, 400)]
+    steps = [
+        np.max(1 - np.abs(np.sum(spline.sample(u) * spline.sample(u + 1e-3), axis=-1)))
+        for u in np.linspace(0, 0.999, 400)
+    ]
     assert max(steps) < 1e-4  # no jumps
     straight = RotationKeys([0.0, 0.5, 1.0], keys[[0, 1, 3]], "squad", tcb=(1.0, 0.0, 0.0))
     mid = straight.sample(0.25)
@@ -100,10 +108,10 @@ def test_squad_passes_every_key_holds_exactly_and_is_smooth():
 
 # -- key poses --------------------------------------------------------------------------------------
 
+
 def test_a_reachable_target_is_met_at_its_time_point_and_held_through_its_hold():
     target = (-0.22, -0.25, 0.35)
-    script = "TIME_RESET\n" + sequence(key("+800", 600, position("rarm", "rhand", ";".join(map(str, target)),
-                                                                   "reach")))
+    script = "TIME_RESET\n" + sequence(key("+800", 600, position("rarm", "rhand", ";".join(map(str, target)), "reach")))
     engine, tracks, log = bake(script)
     track = tracks["Amber"]
     for t in np.arange(0.8, 1.4001, 1 / FPS):
@@ -129,7 +137,7 @@ def test_every_key_of_a_sequence_is_met_though_the_next_one_begins_between_frame
     engine, tracks, _ = bake(sequence(keys), seconds=2.0)
     track = tracks["Amber"]
     index = track.morph_names.index("ExpSmileOpen")
-    held = track.morph_weights[track.frame_at(0.5):track.frame_at(1.5) + 1, index]
+    held = track.morph_weights[track.frame_at(0.5) : track.frame_at(1.5) + 1, index]
     assert held == pytest.approx(0.6, abs=1e-3)
 
 
@@ -140,15 +148,21 @@ def test_exp3_runs_ahead_of_the_unwarped_sequence_in_its_first_quarter():
     start = hand(engine, plain["Amber"], 0.0)
     goal = np.array([-0.25, -0.3, 0.4])
     for t in (0.1, 0.2, 0.25):
-        progress = [np.linalg.norm(hand(engine, tr["Amber"], t) - start) / np.linalg.norm(goal - start)
-                    for tr in (plain, warped)]
+        progress = [
+            np.linalg.norm(hand(engine, tr["Amber"], t) - start) / np.linalg.norm(goal - start)
+            for tr in (plain, warped)
+        ]
         assert progress[1] > progress[0] + 0.02, (t, progress)
     assert np.linalg.norm(hand(engine, warped["Amber"], 1.0) - goal) < 0.01  # still on time
 
 
 def test_fades_start_from_the_current_pose_and_return_to_the_underlying_one():
-    engine, tracks, _ = bake(sequence(key("+600", 600, position("rarm", "rhand", "-0.25;-0.3;0.4")),
-                                      extra="  FADE_IN:300\n  FADE_OUT:400\n"), seconds=2.0)
+    engine, tracks, _ = bake(
+        sequence(
+            key("+600", 600, position("rarm", "rhand", "-0.25;-0.3;0.4")), extra="  FADE_IN:300\n  FADE_OUT:400\n"
+        ),
+        seconds=2.0,
+    )
     track = tracks["Amber"]
     rest = engine.instance("Amber").character.rest_pose().rotation
     assert np.allclose(track.local_rotation[0], rest, atol=1e-6)
@@ -162,23 +176,27 @@ def largest_step(track) -> float:
 
 
 def test_asap_overrides_its_groups_leaves_the_others_and_hands_back_smoothly():
-    base = sequence(key("+500", 3000, position("rarm", "rhand", "-0.2;-0.3;0.3"),
-                        position("larm", "lhand", "0.2;-0.3;0.3")))
+    base = sequence(
+        key("+500", 3000, position("rarm", "rhand", "-0.2;-0.3;0.3"), position("larm", "lhand", "0.2;-0.3;0.3"))
+    )
     engine = still_engine()
     engine.submit(base, "base.embr")
     first = engine.bake(1.0, FPS)["Amber"]
-    interrupt = sequence(key("+400", 400, position("rarm", "rhand", "-0.35;-0.1;0.55")), start="asap",
-                         extra="  FADE_IN:200\n  FADE_OUT:300\n")
+    interrupt = sequence(
+        key("+400", 400, position("rarm", "rhand", "-0.35;-0.1;0.55")),
+        start="asap",
+        extra="  FADE_IN:200\n  FADE_OUT:300\n",
+    )
     engine.submit(interrupt, "asap.embr")
     second = engine.bake(2.0, FPS)["Amber"]
     character = engine.instance("Amber").character
-    r, l = character.joint("rhand"), character.joint("lhand")
+    right, left = character.joint("rhand"), character.joint("lhand")
     at = second.time[0]
     during = second.frame_at(at + 0.45)  # after the fade-in and the key, before the fade-out
-    assert np.linalg.norm(second.world_position[during, r] - [-0.35, -0.1, 0.55]) < 0.01
-    assert np.linalg.norm(second.world_position[during, l] - [0.2, -0.3, 0.3]) < 0.01  # untouched
+    assert np.linalg.norm(second.world_position[during, right] - [-0.35, -0.1, 0.55]) < 0.01
+    assert np.linalg.norm(second.world_position[during, left] - [0.2, -0.3, 0.3]) < 0.01  # untouched
     after = second.frame_at(at + 1.6)
-    assert np.linalg.norm(second.world_position[after, r] - [-0.2, -0.3, 0.3]) < 0.01  # handed back
+    assert np.linalg.norm(second.world_position[after, right] - [-0.2, -0.3, 0.3]) < 0.01  # handed back
     assert largest_step(second) < 8.0 and largest_step(first) < 8.0
 
 
@@ -188,19 +206,23 @@ def test_a_hand_target_holds_while_another_sequence_bends_the_spine():
     engine, tracks, _ = bake(hold, bend, seconds=3.0)
     track = tracks["Amber"]
     spine = engine.instance("Amber").character.joint("spine4")
-    assert np.linalg.norm(track.world_position[track.frame_at(1.8), spine] -
-                          track.world_position[0, spine]) > 0.03  # the spine did bend
+    assert (
+        np.linalg.norm(track.world_position[track.frame_at(1.8), spine] - track.world_position[0, spine]) > 0.03
+    )  # the spine did bend
     for t in np.arange(0.5, 3.0, 0.1):
         assert np.linalg.norm(hand(engine, track, t) - [-0.2, -0.3, 0.35]) < 0.01, t
 
 
 # -- rejection, feedback, reset, determinism ---------------------------------------------------------
 
+
 def test_a_rejected_script_changes_nothing_in_a_running_engine():
     good = sequence(key("+500", 500, position("rarm", "rhand", "-0.2;-0.3;0.35"), morph("ExpSmileOpen", 0.5)))
-    bad = [sequence(key("+300", 0, morph("ExpSmileOpn", 1.0))),
-           sequence(key("+300", 0, position("rarms", "rhand", "0;0;0"))),
-           good + sequence(key("+300", 0, position("rarm", "rhand", "0;0;0")), character="Bob")]
+    bad = [
+        sequence(key("+300", 0, morph("ExpSmileOpn", 1.0))),
+        sequence(key("+300", 0, position("rarms", "rhand", "0;0;0"))),
+        good + sequence(key("+300", 0, position("rarm", "rhand", "0;0;0")), character="Bob"),
+    ]
     clean, _, _ = bake(good, seconds=0.2)
     expected = clean.bake(1.5, FPS)["Amber"]
     for text in bad:
@@ -225,19 +247,25 @@ def test_errors_name_the_closest_name_and_every_problem_at_once():
 
 
 def test_a_constraint_kind_without_its_actuator_names_the_distribution():
-    kernel = Kernel(Config.load(overrides=[("plugins.disable", ["embr-actuator-skeletal"], "test")],
-                                use_working_directory=False, environ={}))
+    kernel = Kernel(
+        Config.load(
+            overrides=[("plugins.disable", ["embr-actuator-skeletal"], "test")], use_working_directory=False, environ={}
+        )
+    )
     engine = Engine(kernel)
     with pytest.raises(ScriptError, match="install embr-actuator-skeletal"):
         engine.submit(sequence(key("+300", 0, position("rarm", "rhand", "0;0;0"))), "s.embr")
 
 
 def test_feedback_reports_every_key_pose_within_a_frame_on_every_constraint_kind():
-    look = ("    BEGIN LOOK_AT_CONSTRAINT\n      BODY_GROUP:headNeck\n      TARGET:0.5;-1;0.8\n"
-            "      FEEDBACK_ID:look\n    END\n")
+    look = (
+        "    BEGIN LOOK_AT_CONSTRAINT\n      BODY_GROUP:headNeck\n      TARGET:0.5;-1;0.8\n"
+        "      FEEDBACK_ID:look\n    END\n"
+    )
     shader = "    BEGIN SHADER\n      SHADER_KEY:blushing\n      SHADER_VALUE:1\n      FEEDBACK_ID:blush\n    END\n"
-    text = "TIME_RESET\n" + sequence(key("+333", 0, look) + key("+777", 100, shader) +
-                                     key("+1001", 0, morph("ExpSmileOpen", 0.3, "smile")))
+    text = "TIME_RESET\n" + sequence(
+        key("+333", 0, look) + key("+777", 100, shader) + key("+1001", 0, morph("ExpSmileOpen", 0.3, "smile"))
+    )
     _, _, log = bake(text)
     keys = [e for e in log.events if e.kind == "key"]
     assert [e.feedback_ids for e in keys] == [("look",), ("blush",), ("smile",)]
@@ -275,11 +303,16 @@ def test_the_same_script_and_seed_bake_the_same_track_bit_for_bit():
 
 
 def test_two_instances_each_have_their_own_scheduler():
-    scene = [InstanceSpec("Amber", "default", ("Alfonse",)), InstanceSpec("Bea", "default", (),
-                                                                         Placement((1.0, 0.0, 0.0), 30.0))]
+    scene = [
+        InstanceSpec("Amber", "default", ("Alfonse",)),
+        InstanceSpec("Bea", "default", (), Placement((1.0, 0.0, 0.0), 30.0)),
+    ]
     engine = still_engine(scene=scene)
-    engine.submit(sequence(key("+500", 0, morph("ExpSmileOpen", 1.0)), character="Bea") +
-                  sequence(key("+500", 0, position("larm", "lhand", "0.2;-0.3;0.35")), character="Alfonse"), "two")
+    engine.submit(
+        sequence(key("+500", 0, morph("ExpSmileOpen", 1.0)), character="Bea")
+        + sequence(key("+500", 0, position("larm", "lhand", "0.2;-0.3;0.35")), character="Alfonse"),
+        "two",
+    )
     tracks = engine.bake(1.0, FPS)
     amber, bea = tracks["Amber"], tracks["Bea"]
     smile = amber.morph_names.index("ExpSmileOpen")
@@ -302,8 +335,10 @@ def test_scripts_may_arrive_while_frames_are_made():
 
 
 def test_an_animation_plays_its_clip_time_scaled_to_its_time_point():
-    text = ("BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN ANIMATION\n    TIME_POINT:+2000\n"
-            "    ANIMATION_CLIP:idle2\n    BODY_GROUP:all\n  END\nEND\n")
+    text = (
+        "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN ANIMATION\n    TIME_POINT:+2000\n"
+        "    ANIMATION_CLIP:idle2\n    BODY_GROUP:all\n  END\nEND\n"
+    )
     engine, tracks, _ = bake(text, seconds=2.5)
     track = tracks["Amber"]
     character = engine.instance("Amber").character
@@ -321,8 +356,10 @@ def test_an_animation_plays_its_clip_time_scaled_to_its_time_point():
 
 @pytest.mark.parametrize("method", ["linear", "slerp", "squad"])
 def test_every_interpolation_method_meets_the_keys_on_time(method):
-    keys = "".join(key(f"+{t}", 0, position("rarm", "rhand", target)) for t, target in
-                   ((500, "-0.2;-0.3;0.3"), (1000, "-0.3;-0.2;0.5"), (1500, "-0.2;-0.3;0.22")))
+    keys = "".join(
+        key(f"+{t}", 0, position("rarm", "rhand", target))
+        for t, target in ((500, "-0.2;-0.3;0.3"), (1000, "-0.3;-0.2;0.5"), (1500, "-0.2;-0.3;0.22"))
+    )
     engine, tracks, _ = bake(sequence(keys, extra=f"  INTERPOLATION:{method}\n"), seconds=1.6)
     for t, target in ((0.5, (-0.2, -0.3, 0.3)), (1.0, (-0.3, -0.2, 0.5)), (1.5, (-0.2, -0.3, 0.22))):
         assert np.linalg.norm(hand(engine, tracks["Amber"], t) - target) < 0.01, (method, t)
@@ -330,8 +367,10 @@ def test_every_interpolation_method_meets_the_keys_on_time(method):
 
 def test_a_scene_of_two_instances_comes_from_embr_toml(tmp_path):
     config = tmp_path / "embr.toml"
-    config.write_text('[scene.Amber]\ncharacter = "default"\n\n[scene.Max]\ncharacter = "default"\n'
-                      'position = [1.2, 0.0, 0.0]\nheading = -20\n')
+    config.write_text(
+        '[scene.Amber]\ncharacter = "default"\n\n[scene.Max]\ncharacter = "default"\n'
+        "position = [1.2, 0.0, 0.0]\nheading = -20\n"
+    )
     engine = Engine(Kernel(Config.load(config, environ={})))
     assert sorted(engine.instances) == ["Amber", "Max"]
     assert engine.instance("Max").spec.placement.position == (1.2, 0.0, 0.0)

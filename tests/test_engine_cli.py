@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from embr_kernel import Kernel
-from embr_kernel.engine import Engine, read_events
 from embr_kernel.core.errors import ScriptError
+from embr_kernel.engine import Engine, read_events
 from embr_kernel.output.track import Placement, PoseTrack
 
 from .conftest import embr_env, run_embr
@@ -80,6 +80,7 @@ def test_embr_demo_waves_points_nods_smiles_and_blushes(tmp_path):
     assert len(keys) >= 10 and all(0 <= e.actual - e.scheduled <= 1 / 30 + 1e-9 for e in keys)
     # the same performance, baked: the hand is above the shoulder while it waves
     from embr_character_default import DEMO
+
     engine = Engine()
     engine.submit(DEMO.read_text(), str(DEMO))
     track = engine.bake(fps=30)["Amber"]
@@ -87,23 +88,28 @@ def test_embr_demo_waves_points_nods_smiles_and_blushes(tmp_path):
     wave = [e.actual for e in events if e.feedback_ids and e.feedback_ids[0].startswith("wave")]
     for t in wave:
         f = track.frame_at(t)
-        assert track.world_position[f, character.joint("rhand")][2] > \
-            track.world_position[f, character.joint("rhumerus")][2] + 0.05
+        assert (
+            track.world_position[f, character.joint("rhand")][2]
+            > track.world_position[f, character.joint("rhumerus")][2] + 0.05
+        )
     # and the cheeks are redder in the frames of the blush than before it
     blush = next(e.actual for e in events if "blush" in e.feedback_ids)
     frames = _frames(tmp_path / "demo.mp4", [int(round((blush - 2.0) * 30)), int(round((blush + 0.5) * 30))])
     from embr_kernel import Kernel
     from embr_kernel.output.camera import Camera
+
     kernel = Kernel()
     camera = Camera.parse(kernel.config["camera"], [(character, Placement())])
     redness = []
-    for image, t in zip(frames, (blush - 2.0, blush + 0.5)):
+    for image, t in zip(frames, (blush - 2.0, blush + 0.5), strict=True):
         f = track.frame_at(t)
-        cheeks = [track.world_position[f, character.joint(eye)] + [side * 0.012, -0.01, -0.035]
-                  for eye, side in (("leye", 1), ("reye", -1))]
+        cheeks = [
+            track.world_position[f, character.joint(eye)] + [side * 0.012, -0.01, -0.035]
+            for eye, side in (("leye", 1), ("reye", -1))
+        ]
         values = []
         for column, row in camera.project(np.array(cheeks), (image.shape[1], image.shape[0])):
-            patch = image[int(row) - 2:int(row) + 3, int(column) - 2:int(column) + 3].astype(float)  # 5×5
+            patch = image[int(row) - 2 : int(row) + 3, int(column) - 2 : int(column) + 3].astype(float)  # 5×5
             values.append(np.mean(patch[..., 0] - patch[..., 1]))
         redness.append(np.mean(values))
     assert redness[1] > redness[0] + 5, redness
@@ -111,6 +117,7 @@ def test_embr_demo_waves_points_nods_smiles_and_blushes(tmp_path):
 
 def _frames(video: Path, indices):
     import imageio_ffmpeg
+
     reader = imageio_ffmpeg.read_frames(str(video))
     meta = next(reader)
     width, height = meta["size"]

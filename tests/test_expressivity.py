@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from embr_kernel import Config, Kernel
-from embr_kernel.core import description as d
-from embr_kernel.engine import Engine, EventLog
 from embr_kernel.contracts.expressivity import bind
+from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError
+from embr_kernel.engine import Engine, EventLog
 
 from .conftest import run_embr
 
@@ -36,10 +36,14 @@ def nucleus(nid: int = 1, **values) -> str:
 
 def key(at: int, group: str, target, hold: int = 0, nid: int | None = None, feedback: str = "") -> str:
     joint = "rhand" if group == "rarm" else "lhand"
-    return (f"  BEGIN K_POSE\n    TIME_POINT:+{at}\n    HOLD:{hold}\n" + (f"    NUCLEUS:{nid}\n" if nid else "") +
-            f"    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:{group}\n      JOINT:{joint}\n"
-            f"      TARGET:{';'.join(f'{v:g}' for v in target)}\n" +
-            (f"      FEEDBACK_ID:{feedback}\n" if feedback else "") + "    END\n  END\n")
+    return (
+        f"  BEGIN K_POSE\n    TIME_POINT:+{at}\n    HOLD:{hold}\n"
+        + (f"    NUCLEUS:{nid}\n" if nid else "")
+        + f"    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:{group}\n      JOINT:{joint}\n"
+        f"      TARGET:{';'.join(f'{v:g}' for v in target)}\n"
+        + (f"      FEEDBACK_ID:{feedback}\n" if feedback else "")
+        + "    END\n  END\n"
+    )
 
 
 def sequence(*keys: str) -> str:
@@ -48,8 +52,11 @@ def sequence(*keys: str) -> str:
 
 def gesture(nid: int | None = 1) -> str:
     """Right hand: to START by 0.5 s, the stroke to STROKE by 1.1 s (held 300 ms), back by 1.9 s."""
-    return sequence(key(500, "rarm", START, feedback="start"), key(1100, "rarm", STROKE, 300, nid, "stroke"),
-                    key(1900, "rarm", RETRACT, feedback="retract"))
+    return sequence(
+        key(500, "rarm", START, feedback="start"),
+        key(1100, "rarm", STROKE, 300, nid, "stroke"),
+        key(1900, "rarm", RETRACT, feedback="retract"),
+    )
 
 
 def bake(text: str, seconds=None, eng: Engine | None = None):
@@ -76,6 +83,7 @@ def at(track, positions, t):
 
 # -- neutrality ------------------------------------------------------------------------------------
 
+
 def test_all_four_at_zero_give_the_same_track_as_no_nucleus():
     _, plain, _ = bake(gesture(None))
     _, zero, _ = bake(nucleus(1, SPATIAL_EXT=0, TEMPORAL_EXT=0, POWER=0, FLUIDITY=0) + gesture(1))
@@ -83,6 +91,7 @@ def test_all_four_at_zero_give_the_same_track_as_no_nucleus():
 
 
 # -- temporal extent -------------------------------------------------------------------------------
+
 
 def test_temporal_extent_lengthens_or_shortens_the_nucleus_by_the_formula():
     d = 0.6  # the stroke: 0.5 → 1.1 s
@@ -98,9 +107,15 @@ def test_temporal_extent_lengthens_or_shortens_the_nucleus_by_the_formula():
 
 def test_a_bihanded_nucleus_over_two_sequences_keeps_both_hands_in_sync():
     left = [np.array([0.25, -0.25, 0.25]), np.array([0.15, -0.4, 0.45])]
-    text = nucleus(3, TEMPORAL_EXT=0.8, POWER=0.5) + gesture(3) + sequence(
-        key(500, "larm", left[0], feedback="l-start"), key(1100, "larm", left[1], 300, 3, "l-stroke"),
-        key(1900, "larm", RETRACT * [-1, 1, 1], feedback="l-retract"))
+    text = (
+        nucleus(3, TEMPORAL_EXT=0.8, POWER=0.5)
+        + gesture(3)
+        + sequence(
+            key(500, "larm", left[0], feedback="l-start"),
+            key(1100, "larm", left[1], 300, 3, "l-stroke"),
+            key(1900, "larm", RETRACT * [-1, 1, 1], feedback="l-retract"),
+        )
+    )
     eng, track, keys = bake(text)
     assert keys["stroke"] == keys["l-stroke"] and keys["retract"] == keys["l-retract"]
     assert keys["stroke"] > 1.4
@@ -111,6 +126,7 @@ def test_a_bihanded_nucleus_over_two_sequences_keeps_both_hands_in_sync():
 
 # -- spatial extent --------------------------------------------------------------------------------
 
+
 def test_spatial_extent_scales_the_hands_bounding_box_about_its_centre_keeping_the_shape():
     right = [np.array([-0.2, -0.3, 0.3]), np.array([-0.12, -0.38, 0.4])]
     left = [np.array([0.22, -0.3, 0.28]), np.array([0.1, -0.35, 0.38])]
@@ -118,21 +134,31 @@ def test_spatial_extent_scales_the_hands_bounding_box_about_its_centre_keeping_t
     def text(p):
         head = nucleus(1, SPATIAL_EXT=p) if p is not None else ""
         nid = 1 if p is not None else None
-        return head + sequence(key(600, "rarm", right[0], 0, nid, "r1"), key(1200, "rarm", right[1], 200, nid, "r2")) + \
-            sequence(key(600, "larm", left[0], 0, nid, "l1"), key(1200, "larm", left[1], 200, nid, "l2"))
+        return (
+            head
+            + sequence(key(600, "rarm", right[0], 0, nid, "r1"), key(1200, "rarm", right[1], 200, nid, "r2"))
+            + sequence(key(600, "larm", left[0], 0, nid, "l1"), key(1200, "larm", left[1], 200, nid, "l2"))
+        )
 
     def points(p):
         eng, track, keys = bake(text(p))
         r, l_ = wrist(eng, track), wrist(eng, track, "lhand")
-        return np.array([at(track, r, keys["r1"]), at(track, r, keys["r2"]), at(track, l_, keys["l1"]),
-                         at(track, l_, keys["l2"])])
+        return np.array(
+            [at(track, r, keys["r1"]), at(track, r, keys["r2"]), at(track, l_, keys["l1"]), at(track, l_, keys["l2"])]
+        )
 
     original, scaled = points(None), points(1.0)
-    box = lambda p: (p.max(0) - p.min(0), (p.max(0) + p.min(0)) / 2)
+
+    def box(p):
+        return p.max(0) - p.min(0), (p.max(0) + p.min(0)) / 2
+
     (size, centre), (size2, centre2) = box(original), box(scaled)
     assert np.allclose(size2, size * 1.8, atol=0.01)  # 1 + Scale_morph (0.8)
     assert np.allclose(centre2, centre, atol=0.01)
-    pairs = lambda p: np.array([np.linalg.norm(p[i] - p[j]) for i in range(4) for j in range(i + 1, 4)])
+
+    def pairs(p):
+        return np.array([np.linalg.norm(p[i] - p[j]) for i in range(4) for j in range(i + 1, 4)])
+
     assert np.allclose(pairs(scaled) / pairs(original), 1.8, atol=0.05)  # the same shape
     small = points(-1.0)
     assert np.allclose(box(small)[0], size * 0.2, atol=0.01)
@@ -148,6 +174,7 @@ def test_a_single_pose_nucleus_scales_about_the_gesture_space_centre():
 
 
 # -- power -----------------------------------------------------------------------------------------
+
 
 def test_power_adds_a_wind_up_a_hold_a_faster_stroke_and_an_overshoot():
     eng, track, keys = bake(nucleus(1, POWER=1) + gesture())
@@ -183,7 +210,8 @@ def test_power_is_continuous_in_p():
 
 def test_a_nucleus_on_the_last_pose_works():
     text = nucleus(1, POWER=1, SPATIAL_EXT=0.3, TEMPORAL_EXT=1, FLUIDITY=-1) + sequence(
-        key(500, "rarm", START), key(1100, "rarm", STROKE, 0, 1, "last"))
+        key(500, "rarm", START), key(1100, "rarm", STROKE, 0, 1, "last")
+    )
     eng, track, keys = bake(text)
     assert keys["last"] > 1.1  # power and temporal extent made it later
     scaled = STROKE + (STROKE - [0, -0.22, 0.28]) * 0.8 * 0.3  # one key point: about the gesture centre
@@ -191,6 +219,7 @@ def test_a_nucleus_on_the_last_pose_works():
 
 
 # -- fluidity --------------------------------------------------------------------------------------
+
 
 def test_negative_fluidity_adds_rests_and_positive_removes_pauses():
     _, _, plain = bake(gesture(None))
@@ -202,6 +231,7 @@ def test_negative_fluidity_adds_rests_and_positive_removes_pauses():
 
 # -- definitions, personality, API, inspection -----------------------------------------------------
 
+
 def test_an_undefined_nucleus_is_an_error_and_nothing_runs(tmp_path):
     eng = engine()
     with pytest.raises(ScriptError, match="NUCLEUS:7 is not defined"):
@@ -210,7 +240,9 @@ def test_an_undefined_nucleus_is_an_error_and_nothing_runs(tmp_path):
     path = tmp_path / "undefined.embr"
     path.write_text(gesture(7))
     result = run_embr("check", str(path))
-    assert result.returncode == 1 and "undefined.embr:14:" in result.stderr and "NUCLEUS:7 is not defined" in result.stderr
+    assert (
+        result.returncode == 1 and "undefined.embr:14:" in result.stderr and "NUCLEUS:7 is not defined" in result.stderr
+    )
 
 
 def test_a_redefinition_replaces_the_nucleus_and_time_reset_clears_it():
@@ -233,8 +265,10 @@ def test_a_nucleus_from_an_earlier_script_binds_later_key_poses():
 
 def test_the_characters_personality_is_added_and_clamped(tmp_path):
     config = tmp_path / "embr.toml"
-    config.write_text('[scene.Amber]\ncharacter = "default"\npersonality = [0.0, 0.0, 0.6, 0.0]\n'
-                      + "".join(f"\n[behaviours.{n}]\nenabled = false\n" for n in MOVING))
+    config.write_text(
+        '[scene.Amber]\ncharacter = "default"\npersonality = [0.0, 0.0, 0.6, 0.0]\n'
+        + "".join(f"\n[behaviours.{n}]\nenabled = false\n" for n in MOVING)
+    )
     eng = Engine(Kernel(Config.load(config, environ={})))
     _, _, keys = bake(nucleus(1, POWER=0.7) + gesture(), eng=eng)
     _, _, full = bake(nucleus(1, POWER=1) + gesture())
@@ -268,6 +302,7 @@ def test_embr_expressivity_shows_the_keys_before_and_after(tmp_path):
 
 def test_the_nucleus_keys_carry_the_spline_parameters_of_power_and_fluidity():
     from embr_kernel.contracts import expressivity
+
     language = Kernel().frontends.get("embrscript")
     sequence_ = language.parse(gesture(1), "g.embr").sequences[0]
     _, keys = expressivity.timeline(sequence_, 0.0, 0.0)
@@ -281,8 +316,9 @@ def test_the_nucleus_keys_carry_the_spline_parameters_of_power_and_fluidity():
 
 
 def test_per_key_spline_parameters_match_uniform_ones_when_equal():
-    from embr_kernel.core import quaternion
     from embr_kernel import RotationKeys
+    from embr_kernel.core import quaternion
+
     rng = np.random.default_rng(1)
     q = quaternion.normalize(rng.normal(size=(5, 3, 4)))
     times = [0.0, 0.2, 0.5, 0.7, 1.0]

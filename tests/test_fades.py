@@ -16,8 +16,11 @@ MOVING = ("breathing", "idle", "saccades", "gaze")  # off: the scripted motion i
 
 
 def still_engine() -> Engine:
-    config = Config.load(use_working_directory=False, environ={},
-                         overrides=[(f"behaviours.{name}.enabled", False, "test") for name in MOVING])
+    config = Config.load(
+        use_working_directory=False,
+        environ={},
+        overrides=[(f"behaviours.{name}.enabled", False, "test") for name in MOVING],
+    )
     return Engine(Kernel(config))
 
 
@@ -35,9 +38,12 @@ def right_hand(target: str) -> str:
 
 def test_keys_at_a_faded_sequences_first_and_last_time_points_are_reached_then_it_fades_back():
     first, last = (-0.22, -0.28, 0.3), (-0.3, -0.2, 0.45)
-    script = ("BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  FADE_IN:300\n  FADE_OUT:400\n" +
-              key("+100", 0, smile(0.8), right_hand(";".join(map(str, first)))) +  # before FADE_IN would be over
-              key("+600", 200, smile(0.3), right_hand(";".join(map(str, last)))) + "END\n")
+    script = (
+        "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  FADE_IN:300\n  FADE_OUT:400\n"
+        + key("+100", 0, smile(0.8), right_hand(";".join(map(str, first))))  # before FADE_IN would be over
+        + key("+600", 200, smile(0.3), right_hand(";".join(map(str, last))))
+        + "END\n"
+    )
     engine = still_engine()
     log = EventLog()
     engine.subscribe(log)
@@ -63,9 +69,11 @@ def test_keys_at_a_faded_sequences_first_and_last_time_points_are_reached_then_i
 
 #: The corpus scripts that end with FADE_OUT:200 and a key at their last time point, with what the
 #: last key's hands aim at (left out: tree's left hand, across the body beyond the arm's reach).
-ENDINGS = {"circle": {"rhand": (-0.025, -0.3, 0.7), "lhand": (0.025, -0.3, 0.7)},
-           "tree": {"rhand": (-0.25, -0.25, 0.5)},
-           "testInverseKinematics": {"rhand": (-0.3, 0.0, 0.5), "lhand": (0.3, 0.0, 0.5)}}
+ENDINGS = {
+    "circle": {"rhand": (-0.025, -0.3, 0.7), "lhand": (0.025, -0.3, 0.7)},
+    "tree": {"rhand": (-0.25, -0.25, 0.5)},
+    "testInverseKinematics": {"rhand": (-0.3, 0.0, 0.5), "lhand": (0.3, 0.0, 0.5)},
+}
 
 
 @pytest.mark.parametrize("name", sorted(ENDINGS))
@@ -77,7 +85,7 @@ def test_corpus_scripts_fading_out_after_their_last_key_reach_it(shared, name):
     engine.submit(path.read_text(), str(path))
     track = engine.bake(None, 30.0)["Amber"]
     last = max(e.scheduled for e in log.events if e.kind == "key")
-    end, = [e.scheduled for e in log.events if e.kind == "sequence-end"]
+    (end,) = [e.scheduled for e in log.events if e.kind == "sequence-end"]
     assert end == pytest.approx(last + 0.2)
     character = engine.instance("Amber").character
     for joint, target in ENDINGS[name].items():

@@ -11,8 +11,16 @@ from fuzz.readers import READERS
 
 #: cases per reader in the suite (a reader's cost per case differs: the BML ones solve and compile);
 #: EMBR_FUZZ_SCALE multiplies them (e.g. 40 for about 2,000 cases of the cheap readers)
-SHORT = {"embrscript": 60, "bml": 25, "bml-pre-1.0": 15, "bml-json": 60, "character-xml": 40, "toml": 200,
-         "bvh": 60, "gltf": 60}
+SHORT = {
+    "embrscript": 60,
+    "bml": 25,
+    "bml-pre-1.0": 15,
+    "bml-json": 60,
+    "character-xml": 40,
+    "toml": 200,
+    "bvh": 60,
+    "gltf": 60,
+}
 SCALE = float(os.environ.get("EMBR_FUZZ_SCALE", "1"))
 
 

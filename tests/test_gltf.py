@@ -14,7 +14,9 @@ THREE = chain_skeleton(["root", "spine", "head"], [-1, 0, 1], [[0, 0, 0.9], [0, 
 
 
 def test_a_tiny_skinned_character_round_trips(tmp_path):
-    mesh = write_avatar(tmp_path / "tiny.glb", THREE, {"smile": (2, (0.0, -0.01, 0.0)), "blink": (1, (0.0, 0.0, -0.005))})
+    mesh = write_avatar(
+        tmp_path / "tiny.glb", THREE, {"smile": (2, (0.0, -0.01, 0.0)), "blink": (1, (0.0, 0.0, -0.005))}
+    )
     skeleton, read, warnings = read_gltf(tmp_path / "tiny.glb")
     assert skeleton.joint_names == ("root", "spine", "head") and list(skeleton.parents) == [-1, 0, 1]
     assert np.allclose(skeleton.rest_world()[0], THREE.rest_world()[0], atol=1e-6)
@@ -47,7 +49,7 @@ def test_broken_files_give_clear_errors(tmp_path):
         read_gltf(tmp_path / "junk.glb")
     write_avatar(tmp_path / "tiny.glb", THREE)
     gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))
-    gltf.accessors[gltf.meshes[0].primitives[0].attributes.POSITION].count = 10 ** 6
+    gltf.accessors[gltf.meshes[0].primitives[0].attributes.POSITION].count = 10**6
     gltf.save_binary(str(tmp_path / "broken.glb"))
     with pytest.raises(AssetError, match="broken.glb: accessor .* reads past the end of its buffer"):
         read_gltf(tmp_path / "broken.glb")
@@ -63,8 +65,9 @@ def test_more_than_four_influences_keep_the_largest(tmp_path):
     for array, kind, attribute in ((extra_j, 5123, "JOINTS_1"), (extra_w, 5126, "WEIGHTS_1")):
         gltf.bufferViews.append(pygltflib.BufferView(buffer=0, byteOffset=len(blob), byteLength=array.nbytes))
         blob.extend(array.tobytes())
-        gltf.accessors.append(pygltflib.Accessor(bufferView=len(gltf.bufferViews) - 1, componentType=kind,
-                                                 count=count, type="VEC4"))
+        gltf.accessors.append(
+            pygltflib.Accessor(bufferView=len(gltf.bufferViews) - 1, componentType=kind, count=count, type="VEC4")
+        )
         setattr(gltf.meshes[0].primitives[0].attributes, attribute, len(gltf.accessors) - 1)
     gltf.buffers[0].byteLength = len(blob)
     gltf.set_binary_blob(bytes(blob))
@@ -75,7 +78,7 @@ def test_more_than_four_influences_keep_the_largest(tmp_path):
 
 
 def mixamo_avatar(tmp_path, skip=None):
-    names, parents, offsets = zip(*MIXAMO)
+    names, parents, offsets = zip(*MIXAMO, strict=True)
     write_avatar(tmp_path / "mixy.glb", chain_skeleton(list(names), list(parents), list(offsets)))
     (tmp_path / "mixy.xml").write_text(mixamo_configuration("mixy.glb", skip))
     return tmp_path / "mixy.xml"

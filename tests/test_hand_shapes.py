@@ -5,14 +5,16 @@ import numpy as np
 import pytest
 
 from embr_kernel import Kernel
-from embr_kernel.core import quaternion
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.retarget import joint_mapping, retarget
+from embr_kernel.core import quaternion
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 
-ASL = ("1CL 2CL 3CL 4CL 5aCL 5bCL A ACL B BCL C CCL CbCL D E F FCL G H I ICL ILYCL J K L M N O P Q R SCL T TCL "
-       "U V VaCL VbCL W X Y YCL Z").split()
+ASL = (
+    "1CL 2CL 3CL 4CL 5aCL 5bCL A ACL B BCL C CCL CbCL D E F FCL G H I ICL ILYCL J K L M N O P Q R SCL T TCL "
+    "U V VaCL VbCL W X Y YCL Z"
+).split()
 DGS = "A B C D E F G H I J K L M N O P Q R SCH T U V W X Y Z".split()
 OTHERS = "claw fist index open-relaxed open-spread open-straight purse ring".split()
 ORIGINAL = [f"hands_ASL_{n}" for n in ASL] + [f"hands_DGS_{n}" for n in DGS] + [f"hands_{n}" for n in OTHERS]
@@ -63,7 +65,8 @@ def test_every_shape_of_the_original_and_thumb_up_is_a_stored_pose_of_both_hands
         pose = amber.pose(name)
         assert pose.source == "embr-character-default"  # the package's table, not a BVH read at run time
         assert {amber.joint(j) for j in finger_joints("Left") + finger_joints("Right")} <= set(
-            amber.skeleton.indices(pose.joint_names)), name
+            amber.skeleton.indices(pose.joint_names)
+        ), name
     assert sum(name.startswith("hands_") for name in amber.poses) == 78
 
 
@@ -79,8 +82,7 @@ def corpus(amber, shared):
     """The original's BVHs retargeted onto the character: local rotations (77, J, 4)."""
     bvhs = [read_bvh(shared / "corpus/embr/bvh" / f"{name}.bvh") for name in ORIGINAL]
     source = bvhs[0].skeleton()
-    return retarget(source, np.concatenate([b.local_rotation()[:1] for b in bvhs]), amber,
-                    joint_mapping(source, amber))
+    return retarget(source, np.concatenate([b.local_rotation()[:1] for b in bvhs]), amber, joint_mapping(source, amber))
 
 
 @pytest.mark.parametrize("side", ["Left", "Right"])
@@ -115,8 +117,10 @@ def test_the_fist_closes(amber):
 
 
 def test_open_spread_spreads_the_fingers_in_the_palms_plane(amber):
-    straight, spread = (hand_points(amber, with_shapes(amber, [amber.pose(n)]))[1][0]
-                        for n in ("hands_open-straight", "hands_open-spread"))
+    straight, spread = (
+        hand_points(amber, with_shapes(amber, [amber.pose(n)]))[1][0]
+        for n in ("hands_open-straight", "hands_open-spread")
+    )
     fan = angles(spread[1] * [1, 1, 0], spread[4] * [1, 1, 0])
     assert fan > angles(straight[1] * [1, 1, 0], straight[4] * [1, 1, 0]) + 10
     assert np.all(np.abs(np.degrees(np.arcsin(spread[1:, 2] / np.linalg.norm(spread[1:], axis=1)))) < 25)

@@ -14,8 +14,8 @@ from embr_kernel.core import quaternion
 kinematics = pytest.importorskip("embr_kinematics", reason="embr-kinematics is not installed")
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 
-from embr_kinematics import ArmSolver, LegSolver  # noqa: E402
-from embr_kinematics.model import ALL  # noqa: E402
+from embr_kinematics import ArmSolver, LegSolver
+from embr_kinematics.model import ALL
 
 Y_AXIS = np.array([0.0, 1.0, 0.0])
 FLEXION = np.radians([15.0, 100.0])  # a shoulder range that leaves the hanging rest pose out
@@ -46,13 +46,13 @@ def poses_within_limits(solver, count: int, rng) -> np.ndarray:
     rest = solver.character.rest_pose().rotation
     rotation = np.broadcast_to(rest, (count, *rest.shape)).copy()
     angles = rng.uniform(m.low, m.high, size=(count, *m.low.shape))
-    rotation[:, m.path[m.offset:]] = quaternion.from_matrix(m.local_from_angles(ALL, angles))
+    rotation[:, m.path[m.offset :]] = quaternion.from_matrix(m.local_from_angles(ALL, angles))
     return rotation
 
 
 def inside(solver, rotation) -> bool:
     m = solver.model
-    angles = m.angles_from_local(ALL, m.path_locals(rotation)[:, m.offset:])
+    angles = m.angles_from_local(ALL, m.path_locals(rotation)[:, m.offset :])
     return bool(np.all(angles >= m.low - 1e-6) and np.all(angles <= m.high + 1e-6))
 
 
@@ -82,6 +82,7 @@ def test_the_clamped_analytic_step_alone_would_miss_what_the_refinement_meets(am
     rest = character.rest_pose().rotation[None]
     target = m.world(m.path_locals(rest))[1][:, solver.wrist] + [0.0, -0.03, 0.0]  # 3 cm before the rest hand
     from embr_kinematics.arm import _Targets
+
     clamped = solver._analytic(_Targets(rest, target, int(m.path[solver.wrist]), np.zeros((1, 3)), None, (), None))
     assert clamped.position_error[0] > 0.03
     assert solver.solve(rest, target).position_error[0] < 1e-3
@@ -113,8 +114,10 @@ def test_a_re_solve_starts_from_the_last_solution(amber):
     first = solver.solve(rest, target)
     again = solver.solve(rest, target + [0.0, 0.0, 0.005], warm=first)  # the body moved 5 mm
     assert again.position_error[0] < 1e-3 and inside(solver, again.rotation)
+
     def angles(result):
-        return m.angles_from_local(ALL, m.path_locals(result.rotation)[:, m.offset:])
+        return m.angles_from_local(ALL, m.path_locals(result.rotation)[:, m.offset :])
+
     assert np.abs(angles(again) - angles(first)).max() < np.radians(5)  # the same solution, not another
 
 
@@ -126,8 +129,9 @@ def test_a_leg_whose_knee_range_excludes_the_rest_pose_still_plants_its_foot(amb
     free = np.flatnonzero(chain.limits.free[knee])
     lower = chain.limits.lower.copy()
     lower[knee, free] = np.maximum(lower[knee, free], np.minimum(chain.limits.upper[knee, free], np.radians(8)))
-    character = attrs.evolve(amber, chains=dict(amber.chains, lleg=attrs.evolve(
-        chain, limits=attrs.evolve(chain.limits, lower=lower))))
+    character = attrs.evolve(
+        amber, chains=dict(amber.chains, lleg=attrs.evolve(chain, limits=attrs.evolve(chain.limits, lower=lower)))
+    )
     solver = LegSolver(character, "lleg")
     m = solver.model
     rest = character.rest_pose()
@@ -145,19 +149,24 @@ def test_a_resting_arm_outside_its_range_moves_into_it_without_a_jump(amber):
     the arm from the pose shown, continuously, into the range."""
     from embr_kernel.engine import Engine
     from embr_kernel.engine.scene import InstanceSpec
+
     character = narrowed(amber)
+
     def engine():
         made = Engine(scene=[InstanceSpec("Amber", "narrowed")], characters={"narrowed": character}, seed=1)
         for behaviour in made.behaviours("Amber"):
             made.enable_behaviour(behaviour, False)
         return made
+
     still = engine().bake(duration=0.0, fps=50)["Amber"]  # the first frame without the script
     rest = still.world_position[0, character.joint("rhand")]
     engine = engine()
     target = rest + [0.0, -0.03, 0.0]
-    engine.submit("BEGIN K_POSE_SEQUENCE\n CHARACTER:Amber\n START:asap\n BEGIN K_POSE\n  TIME_POINT:+800\n"
-                  "  HOLD:200\n  BEGIN POSITION_CONSTRAINT\n   BODY_GROUP:rarm\n"
-                  f"   TARGET:{target[0]:.4f};{target[1]:.4f};{target[2]:.4f}\n   JOINT:rhand\n  END\n END\nEND\n")
+    engine.submit(
+        "BEGIN K_POSE_SEQUENCE\n CHARACTER:Amber\n START:asap\n BEGIN K_POSE\n  TIME_POINT:+800\n"
+        "  HOLD:200\n  BEGIN POSITION_CONSTRAINT\n   BODY_GROUP:rarm\n"
+        f"   TARGET:{target[0]:.4f};{target[1]:.4f};{target[2]:.4f}\n   JOINT:rhand\n  END\n END\nEND\n"
+    )
     track = engine.bake(duration=1.2, fps=50)["Amber"]
     hand = track.world_position[:, character.joint("rhand")]
     assert np.linalg.norm(hand[0] - rest) < 1e-3  # the first frame shows the pose as it was
@@ -169,14 +178,17 @@ def test_the_feedback_of_a_key_pose_carries_its_residual(amber):
     """As the original's ``error value``: what the limits or the reach left unmet at the key."""
     from embr_kernel.engine import Engine
     from embr_kernel.engine.feedback import EventLog
+
     engine = Engine(seed=1)
     log = EventLog()
     engine.subscribe(log)
-    engine.submit("BEGIN K_POSE_SEQUENCE\n CHARACTER:Amber\n START:asap\n"
-                  " BEGIN K_POSE\n  TIME_POINT:+400\n  BEGIN POSITION_CONSTRAINT\n   BODY_GROUP:rarm\n"
-                  "   TARGET:-0.25;-0.3;0.3\n   JOINT:rhand\n   FEEDBACK_ID:near\n  END\n END\n"
-                  " BEGIN K_POSE\n  TIME_POINT:+800\n  BEGIN POSITION_CONSTRAINT\n   BODY_GROUP:rarm\n"
-                  "   TARGET:-0.3;-0.2;-0.4\n   JOINT:rhand\n   FEEDBACK_ID:far\n  END\n END\nEND\n")
+    engine.submit(
+        "BEGIN K_POSE_SEQUENCE\n CHARACTER:Amber\n START:asap\n"
+        " BEGIN K_POSE\n  TIME_POINT:+400\n  BEGIN POSITION_CONSTRAINT\n   BODY_GROUP:rarm\n"
+        "   TARGET:-0.25;-0.3;0.3\n   JOINT:rhand\n   FEEDBACK_ID:near\n  END\n END\n"
+        " BEGIN K_POSE\n  TIME_POINT:+800\n  BEGIN POSITION_CONSTRAINT\n   BODY_GROUP:rarm\n"
+        "   TARGET:-0.3;-0.2;-0.4\n   JOINT:rhand\n   FEEDBACK_ID:far\n  END\n END\nEND\n"
+    )
     engine.bake(fps=50)
     keys = {e.feedback_ids[0]: e for e in log.events if e.kind == "key"}
     assert keys["near"].error < 0.005

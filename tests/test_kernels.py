@@ -22,8 +22,13 @@ def test_forward_kinematics_matches_the_matrix_form_for_poses_and_batches():
     assert np.allclose(position, matrices[..., :3, 3])
     assert np.allclose(quaternion.to_matrix(world), matrices[..., :3, :3])
     numpy_position, numpy_world = np.empty_like(position), np.empty_like(world)
-    kernels._fk_numpy(skeleton.parents, rotation, np.broadcast_to(skeleton.rest_translation, position.shape),
-                      numpy_position, numpy_world)
+    kernels._fk_numpy(
+        skeleton.parents,
+        rotation,
+        np.broadcast_to(skeleton.rest_translation, position.shape),
+        numpy_position,
+        numpy_world,
+    )
     assert np.allclose(numpy_position, position) and np.allclose(numpy_world, world)
     single, _ = kernels.forward_kinematics(skeleton.parents, rotation[0], skeleton.rest_translation)
     assert np.allclose(single, position[0])
@@ -61,7 +66,7 @@ def test_small_array_quaternion_loops_match_the_vectorised_forms(monkeypatch):
     fast = quaternion.multiply(a, b), quaternion.rotate(a, v), quaternion.slerp(a, b, t), quaternion.slerp(a, b, 0.3)
     monkeypatch.setattr(kernels, "BACKEND", "numpy")  # the vectorised numpy forms
     slow = quaternion.multiply(a, b), quaternion.rotate(a, v), quaternion.slerp(a, b, t), quaternion.slerp(a, b, 0.3)
-    for x, y in zip(fast, slow):
+    for x, y in zip(fast, slow, strict=True):
         assert np.allclose(x, y)
 
 
@@ -71,7 +76,7 @@ def test_layer_offsets_are_post_multiplied_in_order_with_weights(monkeypatch):
     offsets = quaternion.normalize(rng.normal(size=(4, 4)))
     indices, weights = np.array([1, 3, 1, 5]), np.array([1.0, 0.5, 0.25, 0.0])
     expected = rotation.copy()
-    for j, q, w in zip(indices, offsets, weights):
+    for j, q, w in zip(indices, offsets, weights, strict=True):
         expected[j] = quaternion.multiply(expected[j], quaternion.slerp([0, 0, 0, 1.0], q, w))
     compiled = rotation.copy()
     kernels.post_multiply(compiled, indices, offsets, weights)

@@ -12,9 +12,8 @@ from .conftest import run_embr
 kinematics = pytest.importorskip("embr_kinematics", reason="embr-kinematics is not installed")
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 
-from embr_kinematics import (ArmSolver, AxisTask, ChainSolver, LegSolver, LookAtSolver,  # noqa: E402
-                             PositionTask, solver_for)
-from embr_kinematics.model import ALL, ChainModel  # noqa: E402
+from embr_kinematics import ArmSolver, AxisTask, ChainSolver, LegSolver, LookAtSolver, PositionTask, solver_for
+from embr_kinematics.model import ALL, ChainModel
 
 Y_AXIS = np.array([0.0, 1.0, 0.0])
 
@@ -41,7 +40,7 @@ def flexion(amber, at, side):
 
 
 def within_limits(model: ChainModel, rotation) -> bool:
-    angles = model.angles_from_local(ALL, model.path_locals(rotation)[:, model.offset:])
+    angles = model.angles_from_local(ALL, model.path_locals(rotation)[:, model.offset :])
     return bool(np.all(angles >= model.low - 1e-6) and np.all(angles <= model.high + 1e-6))
 
 
@@ -55,8 +54,9 @@ def test_the_configuration_assigns_each_chain_its_solver(amber):
     assert isinstance(solver_for(attrs.evolve(amber, chains=chains), "rarm"), ChainSolver)
 
 
-@pytest.mark.parametrize("side, target", [("r", (-0.25, 0, 0)), ("l", (0.25, 0, 0)),
-                                          ("r", (-0.2, -0.03, 0.02)), ("l", (0.2, -0.03, 0.02))])
+@pytest.mark.parametrize(
+    "side, target", [("r", (-0.25, 0, 0)), ("l", (0.25, 0, 0)), ("r", (-0.2, -0.03, 0.02)), ("l", (0.2, -0.03, 0.02))]
+)
 def test_the_corpus_rest_targets_hang_the_hands_at_the_sides(amber, rest, side, target):
     solver = ArmSolver(amber, f"{side}arm")
     result = solver.solve(rest, np.array([target]))
@@ -101,14 +101,16 @@ def test_normal_yaxis_on_the_hand_is_the_forearm_to_fingers_axis(amber, rest):
         hand = amber.joint(f"{side}hand")
         world_rotation = amber.skeleton.world(rest[0])[1][hand]
         from embr_kernel.core import quaternion
+
         frame = quaternion.to_matrix(quaternion.multiply(world_rotation, amber.embr_frame(hand)))
         fingers = at[amber.skeleton.joint_names.index(f"finger3-1.{suffix}")] - at[hand]
         assert np.dot(frame[:, 1], fingers / np.linalg.norm(fingers)) > np.cos(np.radians(10))
         # and an orientation constraint on it points the fingers where it says
         forward = np.array([[0.0, -1.0, 0.0]])
         sign = 1 if side == "l" else -1
-        result = ArmSolver(amber, f"{side}arm").solve(rest, np.array([[sign * 0.2, -0.3, 0.3]]),
-                                                     orientations=[(Y_AXIS, forward)])
+        result = ArmSolver(amber, f"{side}arm").solve(
+            rest, np.array([[sign * 0.2, -0.3, 0.3]]), orientations=[(Y_AXIS, forward)]
+        )
         moved = positions(amber, result.rotation)
         fingers = moved[amber.skeleton.joint_names.index(f"finger3-1.{suffix}")] - moved[hand]
         assert np.degrees(result.orientation_error[0]) < 2
@@ -136,6 +138,7 @@ def test_an_offset_point_of_the_hand_reaches_the_target(amber, rest):
     result = ArmSolver(amber, "rarm").solve(rest, target, offset=offset)
     hand = amber.joint("rhand")
     from embr_kernel.core import quaternion
+
     _, world_rotation = amber.skeleton.world(result.rotation[0])
     frame = quaternion.to_matrix(quaternion.multiply(world_rotation[hand], amber.embr_frame(hand)))
     point = positions(amber, result.rotation)[hand] + frame @ offset[0]
@@ -161,10 +164,14 @@ def test_solutions_never_leave_the_limits_and_unmet_targets_say_so(amber, rest):
     rng = np.random.default_rng(5)
     targets = rng.uniform([-0.8, -0.8, -0.6], [0.8, 0.8, 1.2], size=(300, 3))
     arm = ArmSolver(amber, "rarm")
-    result = arm.solve(np.repeat(rest, 300, 0), targets, swivel=rng.uniform(-180, 180, 300),
-                       orientations=[(Y_AXIS, rng.normal(size=(300, 3)))])
+    result = arm.solve(
+        np.repeat(rest, 300, 0),
+        targets,
+        swivel=rng.uniform(-180, 180, 300),
+        orientations=[(Y_AXIS, rng.normal(size=(300, 3)))],
+    )
     assert within_limits(arm.model, result.rotation) and not np.isnan(result.rotation).any()
-    reached = np.array([positions(amber, result.rotation[i:i + 1])[amber.joint("rhand")] for i in range(300)])
+    reached = np.array([positions(amber, result.rotation[i : i + 1])[amber.joint("rhand")] for i in range(300)])
     assert np.allclose(result.position_error, np.linalg.norm(reached - targets, axis=1), atol=1e-6)
     spine = ChainSolver(amber, "spine")
     solved = spine.solve(np.repeat(rest, 300, 0), [PositionTask(amber.joint("spine4"), targets)])
@@ -178,7 +185,7 @@ def test_batches_solve_each_target_as_it_would_alone(amber, rest):
     arm = ArmSolver(amber, "rarm")
     batched = arm.solve(np.repeat(rest, 20, 0), targets, swivel=swivel)
     for i in (0, 7, 19):
-        alone = arm.solve(rest, targets[i:i + 1], swivel=swivel[i:i + 1])
+        alone = arm.solve(rest, targets[i : i + 1], swivel=swivel[i : i + 1])
         assert np.allclose(alone.rotation[0], batched.rotation[i], atol=1e-9)
 
 
@@ -206,6 +213,7 @@ def test_planted_feet_stay_put_while_the_pelvis_lowers(amber, rest):
     _, world_rotation = amber.skeleton.world(rest[0])
     translation[0, root, 2] -= 0.06  # a dip in the knees
     from embr_kernel.core import quaternion
+
     rotation = rest
     for side in ("lleg", "rleg"):
         solver = LegSolver(amber, side)
@@ -222,8 +230,13 @@ def test_planted_feet_stay_put_while_the_pelvis_lowers(amber, rest):
 def test_embr_ik_solves_from_the_command_line(embr):
     result = run_embr("ik", "rarm=-0.25;0;0", "spine=0.02;-0.05;0.4", "eyes=0.3;-1;0.7")
     assert result.returncode == 0, result.stderr
-    assert "rarm: position error" in result.stdout and "spine: error" in result.stdout and "eyes: looks" in result.stdout
-    for bad_input, expected in (("rarm=nowhere", "expected x;y;z"), ("rarm", "expected GROUP=x;y;z"),
-                                ("tail=0;0;0", "'tail' is not a kinematic chain")):
+    assert (
+        "rarm: position error" in result.stdout and "spine: error" in result.stdout and "eyes: looks" in result.stdout
+    )
+    for bad_input, expected in (
+        ("rarm=nowhere", "expected x;y;z"),
+        ("rarm", "expected GROUP=x;y;z"),
+        ("tail=0;0;0", "'tail' is not a kinematic chain"),
+    ):
         bad = embr("ik", bad_input)
         assert bad.returncode != 0 and expected in bad.stderr and "Traceback" not in bad.stderr

@@ -78,22 +78,26 @@ class Budget:
 
 # -- times ----------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("key, value, message", [
-    ("time_point", "1e12", "TIME_POINT: at most 86400000 ms (24 h: MAX_TIME_MS), got '1e12'"),
-    ("time_point", "1e308", "TIME_POINT: at most 86400000 ms"),
-    ("time_point", "+86400001", "TIME_POINT: at most 86400000 ms"),
-    ("time_point", "+1e400", "TIME_POINT: expected +N or N (milliseconds, >= 0), got '+1e400'"),
-    ("time_point", "++5", "TIME_POINT: expected +N or N"),
-    ("hold", "1e15", "HOLD: at most 86400000 ms (24 h: MAX_TIME_MS), got '1e15'"),
-    ("hold", "nan", "HOLD: expected a number, got 'nan'"),
-    ("start", "1000000000000", "START: at most 86400000 ms"),
-    ("start", "+inf", "START: expected asap, +N or N (milliseconds, >= 0), got '+inf'"),
-    ("fade_in", "1e308", "FADE_IN: at most 86400000 ms"),
-    ("fade_out", "-5", "FADE_OUT must be >= 0, got -5"),
-    ("warp", "EXP;1e-9", "TIME_WARP: expected EXP;σ or TAN;σ with σ from 0.001 to 1000, got 'EXP;1e-9'"),
-    ("warp", "TAN;1e6", "TIME_WARP: expected EXP;σ or TAN;σ with σ from 0.001 to 1000"),
-    ("warp", "EXP;nan", "TIME_WARP: expected EXP;σ or TAN;σ"),
-])
+
+@pytest.mark.parametrize(
+    "key, value, message",
+    [
+        ("time_point", "1e12", "TIME_POINT: at most 86400000 ms (24 h: MAX_TIME_MS), got '1e12'"),
+        ("time_point", "1e308", "TIME_POINT: at most 86400000 ms"),
+        ("time_point", "+86400001", "TIME_POINT: at most 86400000 ms"),
+        ("time_point", "+1e400", "TIME_POINT: expected +N or N (milliseconds, >= 0), got '+1e400'"),
+        ("time_point", "++5", "TIME_POINT: expected +N or N"),
+        ("hold", "1e15", "HOLD: at most 86400000 ms (24 h: MAX_TIME_MS), got '1e15'"),
+        ("hold", "nan", "HOLD: expected a number, got 'nan'"),
+        ("start", "1000000000000", "START: at most 86400000 ms"),
+        ("start", "+inf", "START: expected asap, +N or N (milliseconds, >= 0), got '+inf'"),
+        ("fade_in", "1e308", "FADE_IN: at most 86400000 ms"),
+        ("fade_out", "-5", "FADE_OUT must be >= 0, got -5"),
+        ("warp", "EXP;1e-9", "TIME_WARP: expected EXP;σ or TAN;σ with σ from 0.001 to 1000, got 'EXP;1e-9'"),
+        ("warp", "TAN;1e6", "TIME_WARP: expected EXP;σ or TAN;σ with σ from 0.001 to 1000"),
+        ("warp", "EXP;nan", "TIME_WARP: expected EXP;σ or TAN;σ"),
+    ],
+)
 def test_far_future_and_non_finite_times_are_located_errors(key, value, message):
     error = only_error(script(**{key: value}))
     assert message in error.message
@@ -102,13 +106,15 @@ def test_far_future_and_non_finite_times_are_located_errors(key, value, message)
 
 
 def test_times_up_to_the_horizon_are_read():
-    read = parse(script(start="86400000", time_point="+86400000", hold="86400000", fade_in="86400000",
-                        warp="TAN;1000"), "s.embr").sequences[0]
+    read = parse(
+        script(start="86400000", time_point="+86400000", hold="86400000", fade_in="86400000", warp="TAN;1000"), "s.embr"
+    ).sequences[0]
     assert read.start == d.Start("absolute", 86_400_000.0) and read.fade_in == 86_400_000.0
     assert read.elements[0].time_point == d.TimePoint(86_400_000.0, True) and read.elements[0].hold == 86_400_000.0
 
 
 # -- numbers --------------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("value", ["1_0", "١٢", "１", "nan", "inf", "-infinity", "0x10", "1e400", "1,5", "5e", ""])
 def test_numbers_follow_the_languages_grammar_not_pythons(value):
@@ -138,6 +144,7 @@ def test_nucleus_ids_are_whole_numbers_within_an_int(value):
 
 # -- line ends ------------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("end", ["\n", "\r\n", "\r"])
 def test_cr_lf_and_crlf_all_end_lines(end):
     text = ("# a comment first: it must not swallow the script\n" + script()).replace("\n", end)
@@ -158,6 +165,7 @@ def test_line_ends_split_between_chunks_are_one_line_end():
 
 # -- error caps and excerpts ----------------------------------------------------------------------
 
+
 def test_16000_bad_tokens_on_one_200_kb_line_cost_linear_memory():
     text = "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n" + "WIGGLE:1 " * 16_000 + "\nEND\n"
     assert 140_000 < len(text) < 200_000
@@ -168,8 +176,9 @@ def test_16000_bad_tokens_on_one_200_kb_line_cost_linear_memory():
     diagnostics = raised.value.diagnostics
     assert len(diagnostics) == d.MAX_ERRORS + 1
     assert str(diagnostics[0]).startswith("s.embr:3:1: error: unknown keyword 'WIGGLE' in K_POSE_SEQUENCE")
-    assert diagnostics[-1].message.startswith("15,900 more errors and warnings, the first of them here, are not shown "
-                                              "(at most 100 per file")
+    assert diagnostics[-1].message.startswith(
+        "15,900 more errors and warnings, the first of them here, are not shown (at most 100 per file"
+    )
     assert diagnostics[-1].location == d.Location("s.embr", 3, 901)
     assert len(shown) < 101 * 400  # each excerpt is at most EXCERPT_CHARS of the line
 
@@ -180,7 +189,7 @@ def test_an_excerpt_is_at_most_200_characters_around_its_column():
     shown = str(d.Diagnostic("error", d.Location("s.embr", 4, column), "a message", line))
     _, excerpt, caret = shown.split("\n")
     assert len(excerpt) <= 4 + 2 + d.EXCERPT_CHARS and excerpt.startswith("    …") and excerpt.endswith("…")
-    assert excerpt[caret.index("^"):].startswith("MORPH_VALUE:x")
+    assert excerpt[caret.index("^") :].startswith("MORPH_VALUE:x")
     short = str(d.Diagnostic("error", d.Location("s.embr", 1, 3), "m", "\tHOLD:-1"))
     assert short.split("\n")[1:] == ["     HOLD:-1", "      ^"]  # short lines unchanged
 
@@ -210,13 +219,16 @@ def test_embr_check_takes_max_errors(tmp_path, embr):
 
 # -- structural limits ----------------------------------------------------------------------------
 
+
 def test_100000_begins_on_one_line_are_a_clear_error():
     with Budget(10, 100):
         diagnostics = diagnostics_of("BEGIN X " * 100_000 + "\n")
     assert len(diagnostics) <= d.MAX_ERRORS + 1
     shown = [str(x).split("\n")[0] for x in diagnostics]
-    assert shown[:2] == ["s.embr:1:1: error: BEGIN X is never closed (expected END)",
-                         "s.embr:1:7: error: unknown element 'X' (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS)"]
+    assert shown[:2] == [
+        "s.embr:1:1: error: BEGIN X is never closed (expected END)",
+        "s.embr:1:7: error: unknown element 'X' (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS)",
+    ]
     assert any("BEGIN X nests deeper than 16 levels (MAX_DEPTH" in x.message for x in diagnostics)
 
 
@@ -249,8 +261,10 @@ def test_a_submission_larger_than_the_limit_is_one_located_error():
     with Budget(10, 200):
         error = only_error(text)
     assert str(error.location) == f"s.embr:16:{limits.MAX_SCRIPT_CHARS - len(script()) + 1}"
-    assert error.message == "the script holds 67,108,865 characters; one submission may hold at most 67,108,864 " \
-                            "(MAX_SCRIPT_CHARS)"
+    assert (
+        error.message == "the script holds 67,108,865 characters; one submission may hold at most 67,108,864 "
+        "(MAX_SCRIPT_CHARS)"
+    )
 
 
 def test_an_incremental_element_larger_than_the_limit_is_rejected_and_skipped(monkeypatch):
@@ -260,23 +274,32 @@ def test_an_incremental_element_larger_than_the_limit_is_rejected_and_skipped(mo
     events = parser.feed(padded + script()) + parser.finish()
     assert [type(e) for e in events] == [embrscript.Rejected, embrscript.Accepted]
     (error,) = events[0].diagnostics
-    assert re.fullmatch(r"net:\d+:1: error: BEGIN K_POSE_SEQUENCE at line 1 holds more than 1,000 characters "
-                        r"\(MAX_SCRIPT_CHARS\); it is rejected", str(error))
+    assert re.fullmatch(
+        r"net:\d+:1: error: BEGIN K_POSE_SEQUENCE at line 1 holds more than 1,000 characters "
+        r"\(MAX_SCRIPT_CHARS\); it is rejected",
+        str(error),
+    )
 
 
 # -- ids ------------------------------------------------------------------------------------------
 
+
 def test_a_redefined_nucleus_is_a_located_warning_and_replaces_it_for_what_follows():
-    text = ("BEGIN NUCLEUS\n  NUCLEUS_ID:3\n  POWER:1\nEND\nBEGIN NUCLEUS\n  NUCLEUS_ID:3\n  POWER:-1\nEND\n"
-            "TIME_RESET\nBEGIN NUCLEUS\n  NUCLEUS_ID:3\nEND\n")
+    text = (
+        "BEGIN NUCLEUS\n  NUCLEUS_ID:3\n  POWER:1\nEND\nBEGIN NUCLEUS\n  NUCLEUS_ID:3\n  POWER:-1\nEND\n"
+        "TIME_RESET\nBEGIN NUCLEUS\n  NUCLEUS_ID:3\nEND\n"
+    )
     read = parse(text, "s.embr")
     (warning,) = read.warnings
-    assert str(warning).startswith("s.embr:6:14: warning: NUCLEUS_ID:3 is already defined (at s.embr:1:1); "
-                                   "this definition replaces it for what follows")
+    assert str(warning).startswith(
+        "s.embr:6:14: warning: NUCLEUS_ID:3 is already defined (at s.embr:1:1); "
+        "this definition replaces it for what follows"
+    )
     assert [item.power for item in read.items if isinstance(item, d.Nucleus)] == [1.0, -1.0, 0.0]
 
 
 # -- memory ---------------------------------------------------------------------------------------
+
 
 def test_memory_for_reading_is_linear_in_the_input():
     peaks = []

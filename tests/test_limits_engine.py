@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from embr_kernel import Config, Kernel
-from embr_kernel.core import description as d
 from embr_kernel.cli import main
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import EmbrError, ScriptError, UnknownNameError, UsageError
 from embr_kernel.engine import Engine, EventLog
 from embr_kernel.engine.baking import MAX_BAKE_KEY
-from embr_kernel.core.errors import EmbrError, ScriptError, UnknownNameError, UsageError
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
@@ -31,8 +31,10 @@ BUDGET_BYTES = 50 * 2**20
 
 def script(time_point: str = "+500", hold: int = 0, start: str = "0", extra: str = "") -> str:
     """One sequence of one key pose on line ``4 + extra lines``, column 1."""
-    return (f"BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:{start}\n{extra}BEGIN K_POSE\nTIME_POINT:{time_point}\n"
-            f"HOLD:{hold}\nBEGIN MORPH_TARGET\nMORPH_KEY:ExpSmileOpen\nMORPH_VALUE:0.5\nEND\nEND\nEND\n")
+    return (
+        f"BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:{start}\n{extra}BEGIN K_POSE\nTIME_POINT:{time_point}\n"
+        f"HOLD:{hold}\nBEGIN MORPH_TARGET\nMORPH_KEY:ExpSmileOpen\nMORPH_VALUE:0.5\nEND\nEND\nEND\n"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -104,15 +106,19 @@ def test_a_far_marker_is_named_and_a_subscriber_cannot_stretch_a_bake_past_the_h
         engine.bake(fps=30)
     engine.unmark([late])
     engine.submit(script("+200"), "near.embr")
-    engine.subscribe(lambda e: engine.mark(engine.time + 60.0, ("again",), location="later.bml:9:2")
-                     if e.kind == "sequence-end" else None)
+    engine.subscribe(
+        lambda e: (
+            engine.mark(engine.time + 60.0, ("again",), location="later.bml:9:2") if e.kind == "sequence-end" else None
+        )
+    )
     with Bounded(), pytest.raises(ScriptError, match=r"later\.bml:9:2: error: this marker is due 6\d\.\d+ s"):
         engine.bake(fps=30)
     assert engine.time < 1.0  # refused on the frame it was scheduled
 
 
-def test_the_command_line_refuses_a_far_script_with_the_default_horizon_and_bakes_a_duration(tmp_path, monkeypatch,
-                                                                                             capsys):
+def test_the_command_line_refuses_a_far_script_with_the_default_horizon_and_bakes_a_duration(
+    tmp_path, monkeypatch, capsys
+):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "far.embr").write_text(script("+10000000"))  # 10,000 s: past the default 3,600 s
     with Bounded(500 * 2**20), pytest.raises(SystemExit) as exited:  # a command's whole budget (issue 18)
@@ -139,8 +145,12 @@ def test_a_live_engine_holds_a_far_sequence_as_three_pending_items(engine):
 @pytest.mark.parametrize("time_point, hold", [(math.inf, 0.0), (500.0, math.inf), (math.nan, 0.0)])
 def test_a_description_with_times_past_any_float_is_a_located_error(engine, time_point, hold):
     """What a front-end's reader would refuse, from a front-end that does not: the factory refuses it too."""
-    key = d.KeyPose(d.TimePoint(time_point, relative=True), (d.MorphTarget("ExpSmileOpen", 0.5),), hold=hold,
-                    location=d.Location("inf.embr", 5, 1))
+    key = d.KeyPose(
+        d.TimePoint(time_point, relative=True),
+        (d.MorphTarget("ExpSmileOpen", 0.5),),
+        hold=hold,
+        location=d.Location("inf.embr", 5, 1),
+    )
     description = d.Script((d.Sequence("Amber", elements=(key,), location=d.Location("inf.embr", 2, 1)),), "inf.embr")
     with Bounded(), pytest.raises(ScriptError, match=r"inf\.embr:2:1: error: this sequence's times add up past"):
         engine.submit_description(description)
@@ -200,10 +210,22 @@ MISUSE = [  # (call, error, what the message says)
 def state(engine: Engine) -> tuple:
     """What a call could change, comparable."""
     scheduler = engine.instance("Amber").scheduler
-    poses = [p.rotation.tobytes() + p.morph.tobytes() + p.autonomous.tobytes()
-             for p in (scheduler.held, scheduler.scripted, scheduler.shown)]
-    return (engine.time, engine.offset, engine.sequences(), engine.scheduled(), engine.behaviours(),
-            engine.busy_until(), len(engine._subscribers), len(scheduler.segments), list(scheduler.events), poses)
+    poses = [
+        p.rotation.tobytes() + p.morph.tobytes() + p.autonomous.tobytes()
+        for p in (scheduler.held, scheduler.scripted, scheduler.shown)
+    ]
+    return (
+        engine.time,
+        engine.offset,
+        engine.sequences(),
+        engine.scheduled(),
+        engine.behaviours(),
+        engine.busy_until(),
+        len(engine._subscribers),
+        len(scheduler.segments),
+        list(scheduler.events),
+        poses,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -227,11 +249,17 @@ def test_every_public_method_refuses_bad_arguments_and_changes_nothing(busy, cal
     assert state(busy) == before
 
 
-@pytest.mark.parametrize("arguments, message", [
-    ({"seed": -1}, "seed must be an integer ≥ 0"), ({"seed": "1"}, "seed must be an integer"),
-    ({"seed": True}, "seed must be an integer"), ({"scene": "Amber"}, "scene must be a sequence of InstanceSpec"),
-    ({"scene": [1]}, "scene must hold InstanceSpec"), ({"characters": {"x": 1}}, "characters must map names"),
-])
+@pytest.mark.parametrize(
+    "arguments, message",
+    [
+        ({"seed": -1}, "seed must be an integer ≥ 0"),
+        ({"seed": "1"}, "seed must be an integer"),
+        ({"seed": True}, "seed must be an integer"),
+        ({"scene": "Amber"}, "scene must be a sequence of InstanceSpec"),
+        ({"scene": [1]}, "scene must hold InstanceSpec"),
+        ({"characters": {"x": 1}}, "characters must map names"),
+    ],
+)
 def test_an_engine_refuses_bad_construction(kernel, arguments, message):
     with pytest.raises(UsageError, match=message):
         Engine(kernel, **arguments)
@@ -247,6 +275,7 @@ def test_a_usage_error_is_also_a_type_and_a_value_error(busy):
 
 
 # -- subscribers ------------------------------------------------------------------------------------
+
 
 def test_a_raising_subscriber_never_leaves_a_submit_half_applied(engine):
     engine.submit(script("+800"), "first.embr")
@@ -272,6 +301,7 @@ def test_a_raising_subscriber_never_leaves_a_submit_half_applied(engine):
 
 # -- the pending heap -------------------------------------------------------------------------------
 
+
 def test_events_at_one_time_come_in_time_then_handle_order(engine):
     heard = EventLog()
     engine.subscribe(heard)
@@ -280,8 +310,12 @@ def test_events_at_one_time_come_in_time_then_handle_order(engine):
     engine.unmark([marks[1]])
     engine.bake(fps=20)
     at_one = [(e.kind, e.sequence, e.feedback_ids) for e in heard.events if e.scheduled == 1.0]
-    assert at_one == [("mark", None, ("m0",)), ("mark", None, ("m2",)),
-                      ("sequence-start", 0, ()), ("sequence-start", 1, ())]
+    assert at_one == [
+        ("mark", None, ("m0",)),
+        ("mark", None, ("m2",)),
+        ("sequence-start", 0, ()),
+        ("sequence-start", 1, ()),
+    ]
     order = [(e.scheduled, e.sequence) for e in heard.events if e.kind in ("sequence-start", "key", "sequence-end")]
     assert order == sorted(order)
 
@@ -301,6 +335,7 @@ def test_ten_thousand_pending_items_are_set_and_delivered_quickly(engine):
 
 # -- threads and memory -----------------------------------------------------------------------------
 
+
 def test_four_threads_submit_step_and_read_at_once(engine):
     problems: list[BaseException] = []
     done = threading.Event()
@@ -311,6 +346,7 @@ def test_four_threads_submit_step_and_read_at_once(engine):
                 work()
             except BaseException as error:  # noqa: BLE001 - any failure fails the test
                 problems.append(error)
+
         return threading.Thread(target=run)
 
     def submitter():

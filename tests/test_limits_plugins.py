@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from embr_kernel import Channel, Config, Kernel
-from embr_kernel.core import kernels
 from embr_kernel.contracts.blending import entries_problem
-from embr_kernel.engine import Engine, EventLog
+from embr_kernel.core import kernels
 from embr_kernel.core.errors import PluginWarning, ScriptError
+from embr_kernel.engine import Engine, EventLog
 from embr_kernel.plugin_system.plugins import PluginExit, plugin_code
 
 from .conftest import run_embr
@@ -29,13 +29,18 @@ SECONDS = 1.0
 #: Wall-clock seconds any one case may take (the issue's bound for hostile input).
 BOUND = 10.0
 
-SMILE = ("BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN K_POSE\n    TIME_POINT:+400\n    HOLD:200\n"
-         "    BEGIN MORPH_TARGET\n      MORPH_KEY:ExpSmileOpen\n      MORPH_VALUE:0.8\n    END\n  END\nEND\n")
+SMILE = (
+    "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN K_POSE\n    TIME_POINT:+400\n    HOLD:200\n"
+    "    BEGIN MORPH_TARGET\n      MORPH_KEY:ExpSmileOpen\n      MORPH_VALUE:0.8\n    END\n  END\nEND\n"
+)
 
 
 def kernel(*overrides: tuple[str, object], **environ: str) -> Kernel:
-    return Kernel(Config.load(use_working_directory=False, environ=environ,
-                              overrides=[(key, value, "test") for key, value in overrides]))
+    return Kernel(
+        Config.load(
+            use_working_directory=False, environ=environ, overrides=[(key, value, "test") for key, value in overrides]
+        )
+    )
 
 
 def bake(engine: Engine, *scripts: str):
@@ -50,8 +55,15 @@ def bake(engine: Engine, *scripts: str):
 
 
 def assert_finite(track) -> None:
-    for values in (track.local_rotation, track.local_translation, track.world_position, track.world_rotation,
-                   track.morph_weights, track.shader_values, track.autonomous_values):
+    for values in (
+        track.local_rotation,
+        track.local_translation,
+        track.world_position,
+        track.world_rotation,
+        track.morph_weights,
+        track.shader_values,
+        track.autonomous_values,
+    ):
         assert np.isfinite(values).all()
     assert (np.linalg.norm(track.local_rotation, axis=-1) > 0.5).all()
 
@@ -87,15 +99,23 @@ BAD_LAYERS = {
     "none": ("None", "update returned NoneType None, not a sequence of Layer"),
     "string": ("'abc'", "update returned str 'abc', not a sequence of Layer"),
     "item": ("[42]", "update returned int 42 as item 0, not a Layer"),
-    "index": ("[Layer(Channel.ROTATION, [frame.pose.layout.size(Channel.ROTATION)], [[0, 0, 0, 1]])]",
-              "layer 0 has rotation index {joints}, outside 0..{last}"),
+    "index": (
+        "[Layer(Channel.ROTATION, [frame.pose.layout.size(Channel.ROTATION)], [[0, 0, 0, 1]])]",
+        "layer 0 has rotation index {joints}, outside 0..{last}",
+    ),
     "negative index": ("[Layer(Channel.MORPH, [-1], [0.5])]", "layer 0 has morph index -1, outside 0..{morphs}"),
-    "nan": ("[Layer(Channel.MORPH, [0, 1], [0.1, float('nan')])]",
-            "layer 0 has a non-finite value nan for morph entry 1"),
-    "inf": ("[Layer(Channel.TRANSLATION, [2], [[0, float('inf'), 0]])]",
-            "layer 0 has a non-finite value [0.0, inf, 0.0] for translation entry 2"),
-    "zero quaternion": ("[Layer(Channel.ROTATION, [3], [[0, 0, 0, 0]])]",
-                        "layer 0 has a zero quaternion [0.0, 0.0, 0.0, 0.0] for rotation entry 3"),
+    "nan": (
+        "[Layer(Channel.MORPH, [0, 1], [0.1, float('nan')])]",
+        "layer 0 has a non-finite value nan for morph entry 1",
+    ),
+    "inf": (
+        "[Layer(Channel.TRANSLATION, [2], [[0, float('inf'), 0]])]",
+        "layer 0 has a non-finite value [0.0, inf, 0.0] for translation entry 2",
+    ),
+    "zero quaternion": (
+        "[Layer(Channel.ROTATION, [3], [[0, 0, 0, 0]])]",
+        "layer 0 has a zero quaternion [0.0, 0.0, 0.0, 0.0] for rotation entry 3",
+    ),
     "weight": ("[Layer(Channel.MORPH, [0], [0.1], weight=float('nan'))]", "layer 0 has weight nan, outside [0, 1]"),
 }
 
@@ -114,8 +134,9 @@ def test_a_behaviour_returning_a_wrong_value_is_stopped_once_and_the_bake_comple
     (warning,) = [w for w in warnings if "'bad'" in w]
     joints = len(track.joint_names)
     problem = expected.format(joints=joints, last=joints - 1, morphs=len(track.morph_names) - 1)
-    assert warning == (f"behaviour 'bad' failed and was stopped: {problem}; "
-                       "from plugin 'embr-bad-behaviour' (embr-bad-behaviour 2.0)")
+    assert warning == (
+        f"behaviour 'bad' failed and was stopped: {problem}; from plugin 'embr-bad-behaviour' (embr-bad-behaviour 2.0)"
+    )
 
 
 # -- actuators ------------------------------------------------------------------------------------
@@ -145,12 +166,20 @@ ACTUATOR = """
 BAD_SAMPLES = {
     "nan": ("MORPH", [0], "np.array([np.nan])", "a non-finite value nan for morph entry 0"),
     "inf": ("MORPH", [0, 1], "np.array([0.0, np.inf])", "a non-finite value inf for morph entry 1"),
-    "zero quaternion": ("ROTATION", [2], "np.zeros((1, 4))", "a zero quaternion [0.0, 0.0, 0.0, 0.0] for rotation "
-                                                              "entry 2"),
-    "shape": ("MORPH", [0], "np.zeros(3)", "raised ValueError('morph contribution has values of shape (3,), "
-                                           "expected (1,)')"),
+    "zero quaternion": (
+        "ROTATION",
+        [2],
+        "np.zeros((1, 4))",
+        "a zero quaternion [0.0, 0.0, 0.0, 0.0] for rotation entry 2",
+    ),
+    "shape": (
+        "MORPH",
+        [0],
+        "np.zeros(3)",
+        "raised ValueError('morph contribution has values of shape (3,), expected (1,)')",
+    ),
     "string": ("MORPH", [0], "'abc'", "raised ValueError(\"could not convert string to float: 'abc'\")"),
-    "index": ("MORPH", [10 ** 6], "np.zeros(1)", "morph index 1000000, outside 0..{last}"),
+    "index": ("MORPH", [10**6], "np.zeros(1)", "morph index 1000000, outside 0..{last}"),
     "raises": ("MORPH", [0], "1 / 0", "raised ZeroDivisionError('division by zero')"),
 }
 
@@ -166,19 +195,23 @@ def test_an_actuator_handing_over_unfit_values_is_refused_once_and_nothing_reach
     assert track.frames == int(SECONDS * FPS) + 1 and took < BOUND
     assert_finite(track)
     (warning,) = [w for w in warnings if "actuator" in w]
-    assert warning == (f"{channel.lower()} actuator Bad failed: {expected.format(last=len(track.morph_names) - 1)}; "
-                       "its segments are dropped; from plugin 'embr-bad-actuator' (embr-bad-actuator 1.0)")
+    assert warning == (
+        f"{channel.lower()} actuator Bad failed: {expected.format(last=len(track.morph_names) - 1)}; "
+        "its segments are dropped; from plugin 'embr-bad-actuator' (embr-bad-actuator 1.0)"
+    )
 
 
 def test_an_actuator_missing_a_declared_attribute_is_refused_when_the_script_is_planned(fake_site):
-    fake_site.add("embr-bad-actuator", ACTUATOR.format(channel="MORPH", indices=[0], result="np.zeros(1)",
-                                                       depth="deepness"))  # a misspelled attribute
+    fake_site.add(
+        "embr-bad-actuator", ACTUATOR.format(channel="MORPH", indices=[0], result="np.zeros(1)", depth="deepness")
+    )  # a misspelled attribute
     engine = Engine(kernel(EMBR_DISABLE_PLUGINS="embr-actuator-morph"))
     with pytest.raises(ScriptError) as caught:
         engine.submit(SMILE, "smile.embr")
     assert str(caught.value).splitlines()[0] == (
         "smile.embr:7:5: error: actuator 'morph' made a Bad that is not an Actuator: it declares no integer depth (0 "
-        "for one that is not kinematic); from plugin 'embr-bad-actuator' (embr-bad-actuator 1.0)")
+        "for one that is not kinematic); from plugin 'embr-bad-actuator' (embr-bad-actuator 1.0)"
+    )
     assert engine.sequences() == 0
 
 
@@ -199,9 +232,11 @@ POLICY = """
         register(Bad())
 """
 
-REACH = ("BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN K_POSE\n    TIME_POINT:+400\n    HOLD:200\n"
-         "    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:rarm\n      JOINT:rhand\n      TARGET:-0.2;-0.3;0.35\n"
-         "    END\n  END\nEND\n")
+REACH = (
+    "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:0\n  BEGIN K_POSE\n    TIME_POINT:+400\n    HOLD:200\n"
+    "    BEGIN POSITION_CONSTRAINT\n      BODY_GROUP:rarm\n      JOINT:rhand\n      TARGET:-0.2;-0.3;0.35\n"
+    "    END\n  END\nEND\n"
+)
 
 #: (channel, what blend returns, what the warning says of it).
 BAD_BLENDS = {
@@ -209,8 +244,11 @@ BAD_BLENDS = {
     "shape": ("morph", "base[:1]", "returned shape (1,), expected ({size},)"),
     "string": ("morph", "'abc'", "returned str 'abc', not an array of numbers"),
     "raises": ("morph", "1 / 0", "raised ZeroDivisionError('division by zero')"),
-    "zero quaternion": ("rotation", "np.zeros_like(base)", "returned a zero quaternion [0.0, 0.0, 0.0, 0.0] for "
-                                                           "rotation entry 0"),
+    "zero quaternion": (
+        "rotation",
+        "np.zeros_like(base)",
+        "returned a zero quaternion [0.0, 0.0, 0.0, 0.0] for rotation entry 0",
+    ),
 }
 
 
@@ -231,8 +269,10 @@ def test_a_blend_policy_returning_unfit_values_is_replaced_by_priority_for_the_r
     assert_finite(track)
     (warning,) = [w for w in warnings if "blend policy" in w]
     size = len(track.morph_names)
-    assert warning == (f"blend policy 'bad' failed on channel {channel} and was replaced by 'priority' for this "
-                       f"run: {expected.format(size=size)}; from plugin 'embr-bad-policy' (embr-bad-policy 1.0)")
+    assert warning == (
+        f"blend policy 'bad' failed on channel {channel} and was replaced by 'priority' for this "
+        f"run: {expected.format(size=size)}; from plugin 'embr-bad-policy' (embr-bad-policy 1.0)"
+    )
     for name in ("local_rotation", "morph_weights"):
         assert np.array_equal(getattr(track, name), getattr(priority_baseline(script), name))
 
@@ -271,8 +311,9 @@ def test_a_front_end_whose_claims_fails_is_skipped_with_a_warning_and_submits_wo
         with pytest.warns(PluginWarning) as caught:
             engine.submit(SMILE, "smile.embr")
         (warning,) = [str(w.message) for w in caught]
-        assert warning == (f"front-end 'grumpy' was skipped: {expected}; from plugin 'embr-grumpy-frontend' "
-                           "(embr-grumpy-frontend)")
+        assert warning == (
+            f"front-end 'grumpy' was skipped: {expected}; from plugin 'embr-grumpy-frontend' (embr-grumpy-frontend)"
+        )
     assert engine.sequences() == 2
 
 
@@ -324,9 +365,11 @@ def test_sys_exit_and_keyboard_interrupt_in_a_plugin_fail_that_plugin_only(fake_
     handler = signal.getsignal(signal.SIGINT)
     k = kernel()
     failed = {f["name"]: (f["stage"], f["error"]) for f in k.report()["failed"]}
-    assert failed == {"embr-exits": ("import", "SystemExit: 3"),
-                      "embr-interrupts": ("import", "KeyboardInterrupt"),
-                      "embr-exits-registering": ("register_behaviours", "SystemExit: no behaviours today")}
+    assert failed == {
+        "embr-exits": ("import", "SystemExit: 3"),
+        "embr-interrupts": ("import", "KeyboardInterrupt"),
+        "embr-exits-registering": ("register_behaviours", "SystemExit: no behaviours today"),
+    }
     assert "fine" in k.blend_policies  # the plugin beside them loaded
     if importlib.util.find_spec("embr_autonomous_blinking") is not None:
         assert "blinking" in k.behaviours
@@ -364,13 +407,23 @@ def test_a_real_ctrl_c_while_a_plugin_loads_still_stops_the_program(fake_site):
 # -- the check itself -----------------------------------------------------------------------------
 
 CHECKED = [  # (channel, indices or None, values, size, the problem)
-    (Channel.ROTATION, [5, 6], [[0, 0, 0, 1], [0, 0, 0, 1e-7]], 9, "a zero quaternion [0.0, 0.0, 0.0, 1e-07] for "
-                                                                    "rotation entry 6"),
+    (
+        Channel.ROTATION,
+        [5, 6],
+        [[0, 0, 0, 1], [0, 0, 0, 1e-7]],
+        9,
+        "a zero quaternion [0.0, 0.0, 0.0, 1e-07] for rotation entry 6",
+    ),
     (Channel.ROTATION, [5], [[-np.inf, 0, 0, 1]], 9, "a non-finite value [-inf, 0.0, 0.0, 1.0] for rotation entry 5"),
     (Channel.ROTATION, [5], [[1e200, 0, 0, 1e200]], 9, None),  # huge, but a direction
     (Channel.ROTATION, None, np.zeros((0, 4)), 0, None),
-    (Channel.TRANSLATION, None, [[0, 0, 1e308], [0, np.nan, 0]], 2, "a non-finite value [0.0, nan, 0.0] for "
-                                                                    "translation entry 1"),
+    (
+        Channel.TRANSLATION,
+        None,
+        [[0, 0, 1e308], [0, np.nan, 0]],
+        2,
+        "a non-finite value [0.0, nan, 0.0] for translation entry 1",
+    ),
     (Channel.MORPH, [1, -1], [0.5, 0.5], 5, "morph index -1, outside 0..4"),
     (Channel.MORPH, [1, 5], [0.5, np.nan], 5, "morph index 5, outside 0..4"),
     (Channel.MORPH, [4, 3], [0.0, np.inf], 5, "a non-finite value inf for morph entry 3"),

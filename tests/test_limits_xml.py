@@ -17,7 +17,7 @@ from embr_kernel.assets.embr_config import parse_config
 from embr_kernel.core.errors import AssetError, ScriptError
 
 bml = pytest.importorskip("embr_frontend_bml", reason="embr-frontend-bml is not installed")
-from embr_frontend_bml import parser, upgrade  # noqa: E402
+from embr_frontend_bml import parser, upgrade
 
 NS = "http://www.bml-initiative.org/bml/bml-1.0"
 HEAD = f'<bml xmlns="{NS}" xmlns:x="urn:x" id="b1">'
@@ -42,7 +42,7 @@ class Bounded:
         if self.memory:
             peak = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
-            assert peak < 500 * 2 ** 20, f"peak {peak / 2 ** 20:.0f} MB"
+            assert peak < 500 * 2**20, f"peak {peak / 2**20:.0f} MB"
         assert seconds < 10, f"took {seconds:.1f} s"
 
 
@@ -63,9 +63,12 @@ def diagnostics(text: str, severity: str = "error") -> list[str]:
 
 # -- entities: decided on the parsed document ----------------------------------------------------
 
+
 def test_the_attlist_bypass_is_refused_in_bml_and_pre_1_0_bml():
-    for body in (f'<bml xmlns="{NS}" id="b" q="&e;"><head id="h" lexeme="NOD"/></bml>',
-                 '<bml id="b"><head id="h" type="nod"/>&e;</bml>'):
+    for body in (
+        f'<bml xmlns="{NS}" id="b" q="&e;"><head id="h" lexeme="NOD"/></bml>',
+        '<bml id="b"><head id="h" type="nod"/>&e;</bml>',
+    ):
         message = refused(BYPASS.format(root="bml") + body)
         assert message.startswith("x.bml:2:1: [PARSING_FAILURE] the document declares entities (<!ENTITY e")
 
@@ -76,15 +79,23 @@ def test_the_attlist_bypass_is_refused_in_character_xml():
         parse_config(data, "c.xml")
 
 
-@pytest.mark.parametrize("doctype, line", [
-    ('<!DOCTYPE bml [<!ENTITY % p "<!ENTITY e \'x\'>"> %p;]>', "1:16"),  # a parameter entity
-    ('<!DOCTYPE bml [<!ENTITY x SYSTEM "file:///etc/passwd">]>', "1:16"),  # XXE
-    ('<!DOCTYPE bml [<!ENTITY a "1"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">'
-     + "".join(f'<!ENTITY c{i} "{"&b;" * 10}">' for i in range(8)) + ']>', "1:16"),  # billion laughs
-])
+@pytest.mark.parametrize(
+    "doctype, line",
+    [
+        ("<!DOCTYPE bml [<!ENTITY % p \"<!ENTITY e 'x'>\"> %p;]>", "1:16"),  # a parameter entity
+        ('<!DOCTYPE bml [<!ENTITY x SYSTEM "file:///etc/passwd">]>', "1:16"),  # XXE
+        (
+            '<!DOCTYPE bml [<!ENTITY a "1"><!ENTITY b "&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;">'
+            + "".join(f'<!ENTITY c{i} "{"&b;" * 10}">' for i in range(8))
+            + "]>",
+            "1:16",
+        ),  # billion laughs
+    ],
+)
 def test_entity_declarations_are_refused_wherever_they_hide(doctype, line):
     assert refused(doctype + f'<bml xmlns="{NS}" id="b"><head id="h" lexeme="NOD"/></bml>').startswith(
-        f"x.bml:{line}: [PARSING_FAILURE] the document declares entities")
+        f"x.bml:{line}: [PARSING_FAILURE] the document declares entities"
+    )
 
 
 def test_an_undeclared_entity_behind_an_external_dtd_is_refused_and_nothing_is_fetched():
@@ -94,20 +105,33 @@ def test_an_undeclared_entity_behind_an_external_dtd_is_refused_and_nothing_is_f
 
 # -- encodings ------------------------------------------------------------------------------------
 
+
 def test_utf16_with_a_bom_or_a_declaration_is_read_as_xml_specifies():
     text = '<?xml version="1.0" encoding="UTF-16"?>\n<characters><character name="Ämber"/></characters>'
-    for data in (codecs.BOM_UTF16_LE + text.encode("utf-16-le"), codecs.BOM_UTF16_BE + text.encode("utf-16-be"),
-                 text.encode("utf-16-be"), codecs.BOM_UTF8 + text.replace("UTF-16", "UTF-8").encode()):
+    for data in (
+        codecs.BOM_UTF16_LE + text.encode("utf-16-le"),
+        codecs.BOM_UTF16_BE + text.encode("utf-16-be"),
+        text.encode("utf-16-be"),
+        codecs.BOM_UTF8 + text.replace("UTF-16", "UTF-8").encode(),
+    ):
         assert safe_xml.parse(data, "c.xml").root[0].get("name") == "Ämber"
 
 
-@pytest.mark.parametrize("data, error", [
-    (b'<a>\n  ok \xff</a>', "c.xml:2:6: invalid UTF-8 at byte 9 (invalid start byte)"),
-    (b'<?xml version="1.0" encoding="Shift_JIS"?><a/>', 'c.xml:1:31: encoding="Shift_JIS" is not read'),
-    (b'<?xml version="1.0" encoding="UTF-16"?><a/>', 'c.xml:1:1: encoding="UTF-16" in a document that is not UTF-16'),
-    (codecs.BOM_UTF16_LE + '<?xml version="1.0" encoding="UTF-8"?><a/>'.encode("utf-16-le"),
-     "c.xml:1:1: the byte-order mark says UTF-16-LE"),
-])
+@pytest.mark.parametrize(
+    "data, error",
+    [
+        (b"<a>\n  ok \xff</a>", "c.xml:2:6: invalid UTF-8 at byte 9 (invalid start byte)"),
+        (b'<?xml version="1.0" encoding="Shift_JIS"?><a/>', 'c.xml:1:31: encoding="Shift_JIS" is not read'),
+        (
+            b'<?xml version="1.0" encoding="UTF-16"?><a/>',
+            'c.xml:1:1: encoding="UTF-16" in a document that is not UTF-16',
+        ),
+        (
+            codecs.BOM_UTF16_LE + '<?xml version="1.0" encoding="UTF-8"?><a/>'.encode("utf-16-le"),
+            "c.xml:1:1: the byte-order mark says UTF-16-LE",
+        ),
+    ],
+)
 def test_other_encodings_and_bytes_that_do_not_decode_are_located_errors(data, error):
     with pytest.raises(safe_xml.XMLError) as caught:
         safe_xml.parse(data, "c.xml")
@@ -116,13 +140,20 @@ def test_other_encodings_and_bytes_that_do_not_decode_are_located_errors(data, e
 
 # -- broken XML: no recovery on any path ----------------------------------------------------------
 
-@pytest.mark.parametrize("text, error", [
-    (f'<bml xmlns="{NS}" id="b">\n<head id="h" lexeme="NOD"/', "x.bml:2:26: [PARSING_FAILURE] not well-formed XML"),
-    ('<bml id="b"><head id="h" type="nod"/', "x.bml:1:36: [PARSING_FAILURE] not well-formed XML"),  # pre-1.0
-    ('<bml id="b" xmlns="http://www.bml-ini', "x.bml:1:38: [PARSING_FAILURE] not well-formed XML"),  # lost namespace
-    ('<act><bml>\n<head type="nod"/>\x00</bml></act>', "x.bml:2:19: [PARSING_FAILURE] not well-formed XML"),
-    ('<bml', "x.bml:1:5: [PARSING_FAILURE] not well-formed XML"),
-])
+
+@pytest.mark.parametrize(
+    "text, error",
+    [
+        (f'<bml xmlns="{NS}" id="b">\n<head id="h" lexeme="NOD"/', "x.bml:2:26: [PARSING_FAILURE] not well-formed XML"),
+        ('<bml id="b"><head id="h" type="nod"/', "x.bml:1:36: [PARSING_FAILURE] not well-formed XML"),  # pre-1.0
+        (
+            '<bml id="b" xmlns="http://www.bml-ini',
+            "x.bml:1:38: [PARSING_FAILURE] not well-formed XML",
+        ),  # lost namespace
+        ('<act><bml>\n<head type="nod"/>\x00</bml></act>', "x.bml:2:19: [PARSING_FAILURE] not well-formed XML"),
+        ("<bml", "x.bml:1:5: [PARSING_FAILURE] not well-formed XML"),
+    ],
+)
 def test_truncated_files_and_nul_bytes_are_located_errors_on_every_path(text, error):
     assert refused(text).startswith(error)
 
@@ -137,18 +168,25 @@ def test_an_empty_document_is_a_located_error_in_every_xml_reader():
 
 
 def test_nesting_100000_deep_is_a_located_error():
-    assert refused("<bml>" + "<x>" * 100_000 + "</x>" * 100_000 + "</bml>") == \
-        "x.bml:1:773: [PARSING_FAILURE] not well-formed XML: Excessive depth in document: 256"
+    assert (
+        refused("<bml>" + "<x>" * 100_000 + "</x>" * 100_000 + "</bml>")
+        == "x.bml:1:773: [PARSING_FAILURE] not well-formed XML: Excessive depth in document: 256"
+    )
     deep = f'<bml xmlns="{NS}" id="b">\n' + "<x>\n" * 40 + "</x>" * 40 + "</bml>"
-    assert refused(deep) == f"x.bml:{parser.MAX_DEPTH + 1}:1: [PARSING_FAILURE] elements nested more than " \
+    assert (
+        refused(deep) == f"x.bml:{parser.MAX_DEPTH + 1}:1: [PARSING_FAILURE] elements nested more than "
         f"{parser.MAX_DEPTH} deep"
+    )
 
 
 def test_size_is_checked_before_parsing_on_both_paths():
     for head in (f'<bml xmlns="{NS}" id="b">', '<bml id="b">'):
         big = head + "<head id='h' type='nod'/>" * 400_000 + "</bml>"  # 9.6 MB
-        assert refused(big, memory=True) == f"x.bml:1:1: [PARSING_FAILURE] the document is {len(big):,} bytes: more than the " \
+        assert (
+            refused(big, memory=True)
+            == f"x.bml:1:1: [PARSING_FAILURE] the document is {len(big):,} bytes: more than the "
             f"{parser.MAX_BYTES:,} read"
+        )
 
 
 def test_a_7_mb_attribute_in_a_pre_1_0_file_is_refused_at_once():
@@ -158,56 +196,77 @@ def test_a_7_mb_attribute_in_a_pre_1_0_file_is_refused_at_once():
 
 # -- BML's structural limits ----------------------------------------------------------------------
 
+
 def test_more_behaviours_than_the_limit_are_refused():
     text = HEAD + "".join(f'<head id="h{i}" lexeme="NOD"/>' for i in range(parser.MAX_BEHAVIOURS + 1)) + "</bml>"
     column = text.index(f'<head id="h{parser.MAX_BEHAVIOURS}"') + 1
-    assert refused(text) == f"x.bml:1:{column}: [PARSING_FAILURE] more than {parser.MAX_BEHAVIOURS:,} behaviours " \
+    assert (
+        refused(text) == f"x.bml:1:{column}: [PARSING_FAILURE] more than {parser.MAX_BEHAVIOURS:,} behaviours "
         "in one document"
+    )
 
 
 def test_a_speech_of_50000_syncs_is_refused():
     words = "".join(f'w <sync id="s{i}"/>' for i in range(50_000))
     text = HEAD + f'\n<speech id="sp"><text>{words}</text></speech></bml>'
-    assert refused(text) == f"x.bml:2:1: [PARSING_FAILURE] this speech has 50,000 <sync> marks: more than the " \
+    assert (
+        refused(text) == f"x.bml:2:1: [PARSING_FAILURE] this speech has 50,000 <sync> marks: more than the "
         f"{parser.MAX_SPEECH_SYNCS:,} of one speech"
+    )
 
 
 def test_too_many_attributes_and_too_long_ones_are_refused():
     many = HEAD + '<head id="h" lexeme="NOD" ' + " ".join(f'x:a{i}="1"' for i in range(100)) + "/></bml>"
-    assert refused(many) == f"x.bml:1:{len(HEAD) + 1}: [PARSING_FAILURE] <head> has 102 attributes: more than the " \
+    assert (
+        refused(many) == f"x.bml:1:{len(HEAD) + 1}: [PARSING_FAILURE] <head> has 102 attributes: more than the "
         f"{parser.MAX_ATTRIBUTES} of one element"
+    )
     long = HEAD + '<head id="h" lexeme="NOD" x:a="' + "y" * (parser.MAX_ATTRIBUTE_CHARS + 1) + '"/></bml>'
-    assert refused(long) == f"x.bml:1:{len(HEAD) + 27}: [PARSING_FAILURE] attribute 'x:a' is " \
+    assert (
+        refused(long) == f"x.bml:1:{len(HEAD) + 27}: [PARSING_FAILURE] attribute 'x:a' is "
         f"{parser.MAX_ATTRIBUTE_CHARS + 1:,} characters long: more than the {parser.MAX_ATTRIBUTE_CHARS:,} read"
+    )
 
 
 def test_json_bml_nested_100000_deep_is_a_located_error():
-    assert refused("[" * 100_000 + "]" * 100_000, "x.json", memory=True) == \
-        f"x.json:1:{upgrade.MAX_JSON_DEPTH + 1}: [PARSING_FAILURE] JSON BML nested more than " \
+    assert (
+        refused("[" * 100_000 + "]" * 100_000, "x.json", memory=True)
+        == f"x.json:1:{upgrade.MAX_JSON_DEPTH + 1}: [PARSING_FAILURE] JSON BML nested more than "
         f"{upgrade.MAX_JSON_DEPTH} deep"
+    )
     shallow = json.dumps([{"type": "head", "id": "h", "lexeme": "NOD", "x": [[["ok"]]], "y": '"[[[['}])
     assert bml.read(shallow, "x.json")[0][0].behaviours[0].id == "h"
 
 
-@pytest.mark.parametrize("attribute, error", [
-    ('repetition="1000000000"', 'repetition="1000000000": a number from 0 to 100 is expected'),
-    ('repetition="-3"', 'repetition="-3": a number from 0 to 100 is expected'),
-    ('amount="nan"', 'amount="nan": a number from -1 to 1 is expected'),
-    ('amount="1_0"', 'amount="1_0": a number from -1 to 1 is expected'),
-    ('amount="\u0660.\u0665"', 'amount="\u0660.\u0665": a number from -1 to 1 is expected'),  # Arabic-Indic digits
-    ('amount="' + "1" * 5000 + '"', 'amount="' + "1" * 40 + '": a number from -1 to 1 is expected'),
-    ('start="1e308"', 'start="1e308": a time from 0 to 86400 s is expected'),
-    ('start="\u0663"', 'start="\u0663": a time from 0 to 86400 s is expected'),
-    ('start="99999999"', 'start="99999999": a time from 0 to 86400 s is expected'),
-    ('start="h0:end + 1e9"', 'start="h0:end + 1e9": expected a time in seconds'),
-    ('start="h0:end + 99999999"', 'start="h0:end + 99999999": an offset of at most 86400 s is expected'),
-])
+@pytest.mark.parametrize(
+    "attribute, error",
+    [
+        ('repetition="1000000000"', 'repetition="1000000000": a number from 0 to 100 is expected'),
+        ('repetition="-3"', 'repetition="-3": a number from 0 to 100 is expected'),
+        ('amount="nan"', 'amount="nan": a number from -1 to 1 is expected'),
+        ('amount="1_0"', 'amount="1_0": a number from -1 to 1 is expected'),
+        ('amount="\u0660.\u0665"', 'amount="\u0660.\u0665": a number from -1 to 1 is expected'),  # Arabic-Indic digits
+        ('amount="' + "1" * 5000 + '"', 'amount="' + "1" * 40 + '": a number from -1 to 1 is expected'),
+        ('start="1e308"', 'start="1e308": a time from 0 to 86400 s is expected'),
+        ('start="\u0663"', 'start="\u0663": a time from 0 to 86400 s is expected'),
+        ('start="99999999"', 'start="99999999": a time from 0 to 86400 s is expected'),
+        ('start="h0:end + 1e9"', 'start="h0:end + 1e9": expected a time in seconds'),
+        ('start="h0:end + 99999999"', 'start="h0:end + 99999999": an offset of at most 86400 s is expected'),
+    ],
+)
 def test_numbers_follow_a_plain_grammar_and_a_range(attribute, error):
     text = f'{HEAD}<head id="h0" lexeme="NOD"/>\n<head id="h" lexeme="NOD" {attribute}/></bml>'
     column = text.split("\n")[1].index(attribute) + 1
-    assert diagnostics(text) == [f"x.bml:2:{column}: [PARSING_FAILURE] {error}" + (
-        " (ASCII digits, sign, point, exponent): not used" if "number from" in error else
-        " or [block:]behaviour:sync[:n][+-offset]" if "expected a time in" in error else "")]
+    assert diagnostics(text) == [
+        f"x.bml:2:{column}: [PARSING_FAILURE] {error}"
+        + (
+            " (ASCII digits, sign, point, exponent): not used"
+            if "number from" in error
+            else " or [block:]behaviour:sync[:n][+-offset]"
+            if "expected a time in" in error
+            else ""
+        )
+    ]
 
 
 def test_a_refused_number_never_reaches_the_compiler():
@@ -216,21 +275,26 @@ def test_a_refused_number_never_reaches_the_compiler():
 
 
 def test_a_constraint_on_a_missing_behaviour_is_a_located_warning():
-    text = (f'{HEAD}<head id="h1" lexeme="NOD"/>\n<constraint id="c"><synchronize><sync ref="h1:start"/>'
-            '<sync ref="ghost:start"/></synchronize></constraint></bml>')
+    text = (
+        f'{HEAD}<head id="h1" lexeme="NOD"/>\n<constraint id="c"><synchronize><sync ref="h1:start"/>'
+        '<sync ref="ghost:start"/></synchronize></constraint></bml>'
+    )
     _, found = bml.solve_text(text, "x.bml")
     assert [f"{x.location}: {x.severity}: {x.message}" for x in found] == [
         "x.bml:2:61: warning: [IMPOSSIBLE_TO_SCHEDULE] <synchronize> on 'ghost:start' is left out: no behaviour "
-        "'ghost' in block 'b1'"]
+        "'ghost' in block 'b1'"
+    ]
 
 
 def test_two_blocks_with_one_id_are_a_located_error():
     block = f'<bml xmlns="{NS}" id="b1"><head id="h" lexeme="NOD"/></bml>'
     assert diagnostics(f"<all>\n{block}\n{block}\n</all>") == [
-        "x.bml:3:1: [PARSING_FAILURE] block id 'b1' is used twice (first on line 2): each block needs its own id"]
+        "x.bml:3:1: [PARSING_FAILURE] block id 'b1' is used twice (first on line 2): each block needs its own id"
+    ]
 
 
 # -- linear time --------------------------------------------------------------------------------------
+
 
 def _seconds(make, size: int) -> float:
     """The least of three readings (a loaded machine only ever adds time), the collector held off."""
@@ -250,16 +314,26 @@ def _seconds(make, size: int) -> float:
     return best
 
 
-@pytest.mark.parametrize("make", [
-    # a long attribute run: many attributes on one line (each one a located warning)
-    lambda n: HEAD + "".join(f'<head id="h{i}" lexeme="NOD" x:a="1" x:b="2" x:c="3" x:d="4"/>'
-                             for i in range(n // 70)) + "</bml>",
-    # long whitespace runs inside sync references (the quadratic one before)
-    lambda n: HEAD + '<head id="h" lexeme="NOD"/>' + "".join(
-        f'<head id="g{i}" lexeme="NOD" start="h:end{" " * 900}+ 1"/>' for i in range(n // 960)) + "</bml>",
-    # one line of 1 MB with an attribute run in one element: refused, after a linear scan
-    lambda n: HEAD + '<head id="h" lexeme="NOD" ' + " ".join(f'x:a{i}="1"' for i in range(n // 12)) + "/></bml>",
-])
+@pytest.mark.parametrize(
+    "make",
+    [
+        # a long attribute run: many attributes on one line (each one a located warning)
+        lambda n: (
+            HEAD
+            + "".join(f'<head id="h{i}" lexeme="NOD" x:a="1" x:b="2" x:c="3" x:d="4"/>' for i in range(n // 70))
+            + "</bml>"
+        ),
+        # long whitespace runs inside sync references (the quadratic one before)
+        lambda n: (
+            HEAD
+            + '<head id="h" lexeme="NOD"/>'
+            + "".join(f'<head id="g{i}" lexeme="NOD" start="h:end{" " * 900}+ 1"/>' for i in range(n // 960))
+            + "</bml>"
+        ),
+        # one line of 1 MB with an attribute run in one element: refused, after a linear scan
+        lambda n: HEAD + '<head id="h" lexeme="NOD" ' + " ".join(f'x:a{i}="1"' for i in range(n // 12)) + "/></bml>",
+    ],
+)
 def test_reading_time_grows_linearly_up_to_1_mb(make):
     # four times the input: linear is 4× the time, quadratic 16×
     small, large = _seconds(make, 250_000), _seconds(make, 1_000_000)
@@ -275,8 +349,10 @@ def test_bml_diagnostics_are_capped_per_file():
     assert warned[-1].message.startswith("289 more errors and warnings, the first of them here")
     assert len(bml.parse(block, "x.bml").warnings) == 101
     conflict = '<constraint><synchronize ref="g1:stroke"><sync ref="h151:stroke"/></synchronize></constraint>'
-    refusing = block.replace("</bml>", '<gesture id="g1" lexeme="BEAT"/><head id="h151" lexeme="NOD" '
-                             f'start="g1:end+0.2"/>{conflict * 30}</bml>')  # more conflicts than allowed: refused
+    refusing = block.replace(
+        "</bml>",
+        f'<gesture id="g1" lexeme="BEAT"/><head id="h151" lexeme="NOD" start="g1:end+0.2"/>{conflict * 30}</bml>',
+    )  # more conflicts than allowed: refused
     with pytest.raises(ScriptError) as caught:
         bml.parse(refusing, "x.bml", max_errors=10)
     assert len(caught.value.diagnostics) == 11 and caught.value.diagnostics[-1].severity == "error"
@@ -291,11 +367,12 @@ def test_diagnostics_on_a_1_mb_line_keep_only_their_excerpts():
     first = next(x for x in found if x.text)
     shown = str(first).split("\n")
     assert shown[2].index("^") - 4 == first.caret and len(shown[1]) <= 4 + 202
-    assert shown[1][4 + first.caret:].startswith("x:a=")
+    assert shown[1][4 + first.caret :].startswith("x:a=")
 
 
 @pytest.mark.parametrize("target", ["1_0 2", "\u0661 2", "nan 0", "1e400 0", "0x1 0"])
 def test_a_locomotion_target_takes_the_languages_numbers_only(target):
     script = bml.parse(f'<bml xmlns="{NS}" id="b1"><locomotion id="w1" target="{target}"/></bml>', "x.bml")
     assert [x.message.split("'")[0] for x in script.warnings if "NO_SUCH_TARGET" in x.message] == [
-        "[NO_SUCH_TARGET] locomotion "]
+        "[NO_SUCH_TARGET] locomotion "
+    ]

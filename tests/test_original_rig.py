@@ -11,21 +11,34 @@ from embr_kernel.assets.bvh import read_bvh, read_skeleton
 from embr_kernel.assets.embr_config import parse_config
 from embr_kernel.assets.loader import ORIGINAL_MORPHS, load_character
 from embr_kernel.cli import main
-from embr_kernel.plugin_system.config import Config
+from embr_kernel.core.errors import AssetError, ScriptError
 from embr_kernel.engine import Engine
 from embr_kernel.engine.scene import scene_from_config
-from embr_kernel.core.errors import AssetError, ScriptError
-from embr_kernel.plugin_system.kernel import Kernel
 from embr_kernel.output.track import PoseTrack, Scene
+from embr_kernel.plugin_system.config import Config
+from embr_kernel.plugin_system.kernel import Kernel
 
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = "../shared/corpus/embr/config/macBuild-characterConfiguration.xml"
 NEUTRAL = "../shared/corpus/embr/bvh/poseNeutral.bvh"
-THE_COMMAND = ["bake", "../shared/corpus/embr/scripts/Amber/index.embr", "--character", CONFIG,
-               "--skeleton", NEUTRAL, "--poses", "../shared/corpus/embr/bvh", "-o", "index.npz", "--fps", "50",
-               "--seed", "1"]
+THE_COMMAND = [
+    "bake",
+    "../shared/corpus/embr/scripts/Amber/index.embr",
+    "--character",
+    CONFIG,
+    "--skeleton",
+    NEUTRAL,
+    "--poses",
+    "../shared/corpus/embr/bvh",
+    "-o",
+    "index.npz",
+    "--fps",
+    "50",
+    "--seed",
+    "1",
+]
 
 TWO_JOINTS = """HIERARCHY
 ROOT root
@@ -154,15 +167,21 @@ def test_a_configuration_may_name_its_skeleton_and_declare_morphs_without_a_mesh
     (spec,) = parse_config(path.read_bytes(), str(path), tmp_path)
     assert spec.skeleton == (bvh, 1, 3)
     # one folder as both poses and clips
-    path.write_text(TINY.format(skeleton='<embr:skeleton file="tiny.bvh"/>\n    <embr:poses directory="."/>'
-                                         '<embr:clips directory="."/>'))
+    path.write_text(
+        TINY.format(
+            skeleton='<embr:skeleton file="tiny.bvh"/>\n    <embr:poses directory="."/><embr:clips directory="."/>'
+        )
+    )
     both = load_character(path)
     assert both.pose("tiny").joint_names == ("root", "arm") and both.clip("tiny").duration == pytest.approx(0.04)
     # relative to the configuration, as every path in it
     far = tmp_path / "configs"
     far.mkdir()
-    (far / "neutral.xml").write_text(TINY.format(
-        skeleton=f'<embr:skeleton file="{os.path.relpath(shared / "corpus/embr/bvh/poseNeutral.bvh", far)}"/>'))
+    (far / "neutral.xml").write_text(
+        TINY.format(
+            skeleton=f'<embr:skeleton file="{os.path.relpath(shared / "corpus/embr/bvh/poseNeutral.bvh", far)}"/>'
+        )
+    )
     assert len(load_character(far / "neutral.xml").skeleton) == 71
 
 
@@ -170,8 +189,17 @@ def test_skeleton_option_takes_a_frame(tmp_path, capsys):
     (tmp_path / "tiny.bvh").write_text(TWO_JOINTS)
     (tmp_path / "tiny.xml").write_text(TINY.format(skeleton=""))
     (tmp_path / "smile.embr").write_text(SMILE)
-    code, out, err = embr(capsys, "bake", str(tmp_path / "smile.embr"), "--character", str(tmp_path / "tiny.xml"),
-                          "--skeleton", f"{tmp_path / 'tiny.bvh'}:1", "-o", str(tmp_path / "smile.npz"))
+    code, out, err = embr(
+        capsys,
+        "bake",
+        str(tmp_path / "smile.embr"),
+        "--character",
+        str(tmp_path / "tiny.xml"),
+        "--skeleton",
+        f"{tmp_path / 'tiny.bvh'}:1",
+        "-o",
+        str(tmp_path / "smile.npz"),
+    )
     assert code == 0, err
     track = PoseTrack.load(tmp_path / "smile.npz")
     assert track.character == "Tiny" and track.morph_names == ("smile",)
@@ -190,8 +218,9 @@ def test_poses_folders_give_each_file_as_a_pose_and_a_clip(repo):
     fist = read_bvh(repo / "../shared/corpus/embr/bvh/hands_fist.bvh")
     pose, clip = character.pose("hands_fist"), character.clip("hands_fist")
     finger = list(fist.joint_names).index("2Dist.Right")
-    assert np.allclose(np.abs(pose.rotation[list(pose.joint_names).index("2Dist.Right")] @
-                              fist.local_rotation()[0, finger]), 1.0)
+    assert np.allclose(
+        np.abs(pose.rotation[list(pose.joint_names).index("2Dist.Right")] @ fist.local_rotation()[0, finger]), 1.0
+    )
     assert clip.duration == pytest.approx(0.04) and len(clip.joint_names) == 71
 
 
@@ -205,9 +234,11 @@ def test_a_skeleton_only_original_configuration_has_the_original_amber_s_channel
 
 def test_a_configured_character_runs_its_own_behaviours_and_the_plugins_embr_toml_enables(repo, tmp_path):
     toml = tmp_path / "embr.toml"
-    toml.write_text(f'[scene.Amber]\ncharacter = "{os.path.relpath(ROOT / CONFIG, tmp_path)}"\n'
-                    f'skeleton = "{os.path.relpath(ROOT / NEUTRAL, tmp_path)}:0"\n\n'
-                    "[behaviours.breathing]\nenabled = true\n")
+    toml.write_text(
+        f'[scene.Amber]\ncharacter = "{os.path.relpath(ROOT / CONFIG, tmp_path)}"\n'
+        f'skeleton = "{os.path.relpath(ROOT / NEUTRAL, tmp_path)}:0"\n\n'
+        "[behaviours.breathing]\nenabled = true\n"
+    )
     engine = Engine(Kernel(Config.load(toml)))
     assert list(engine.instances) == ["Amber"]  # the table's character of the configuration
     running = engine.behaviours("Amber")
@@ -231,19 +262,26 @@ def test_every_corpus_script_plans_on_the_original_rig_but_for_names_its_data_la
             pytest.fail(f"{path.name} does not parse:\n{error}")
         for error in engine.plan(script).errors:
             name = error.message.split("'")[1] if "'" in error.message else ""
-            assert error.message.startswith(("unknown pose", "unknown clip")) and name in lacking, \
+            assert error.message.startswith(("unknown pose", "unknown clip")) and name in lacking, (
                 f"{path.name}: {error.message}"
+            )
 
 
-@pytest.mark.parametrize("change, where, message", [
-    (["--character", "../shared/corpus/embr/config/none.xml"], "none.xml", "cannot read"),
-    (["--skeleton", "../shared/corpus/embr/bvh/none.bvh"], "none.bvh", "cannot read"),
-    (["--skeleton", f"{NEUTRAL}:5"], "poseNeutral.bvh", "frame 5 is out of range: the file has 2 frames"),
-    (["--skeleton", "../shared/corpus/embr/bvh/endian.bvh"], "macBuild-characterConfiguration.xml:10",
-     "unknown joint 'leye' in joint group 'leye': the skeleton of ../shared/corpus/embr/bvh/endian.bvh has no "
-     "such joint"),
-    (["--poses", "../shared/corpus/embr/none"], "none", "not a folder"),
-])
+@pytest.mark.parametrize(
+    "change, where, message",
+    [
+        (["--character", "../shared/corpus/embr/config/none.xml"], "none.xml", "cannot read"),
+        (["--skeleton", "../shared/corpus/embr/bvh/none.bvh"], "none.bvh", "cannot read"),
+        (["--skeleton", f"{NEUTRAL}:5"], "poseNeutral.bvh", "frame 5 is out of range: the file has 2 frames"),
+        (
+            ["--skeleton", "../shared/corpus/embr/bvh/endian.bvh"],
+            "macBuild-characterConfiguration.xml:10",
+            "unknown joint 'leye' in joint group 'leye': the skeleton of ../shared/corpus/embr/bvh/endian.bvh has no "
+            "such joint",
+        ),
+        (["--poses", "../shared/corpus/embr/none"], "none", "not a folder"),
+    ],
+)
 def test_bad_rigs_are_refused_located_with_exit_code_2(repo, tmp_path, capsys, change, where, message):
     args = THE_COMMAND[:-5] + [str(tmp_path / "index.npz"), *THE_COMMAND[-4:]]
     option = args.index(change[0])
@@ -253,20 +291,28 @@ def test_bad_rigs_are_refused_located_with_exit_code_2(repo, tmp_path, capsys, c
     assert not (tmp_path / "index.npz").exists()
 
 
-@pytest.mark.parametrize("skeleton, text, line, message", [
-    ('<embr:skeleton file="tiny.bvh" frame="2"/>', TINY, 3, '<embr:skeleton frame="2">: tiny.bvh has 2 frames'),
-    ('<embr:skeleton file="gone.bvh"/>', TINY, 3, "skeleton file"),
-    ("", TINY.replace("</characters>", '  <character name="Tiny"/>\n</characters>'), 6,
-     "character 'Tiny' is defined twice (first on line 2)"),
-])
+@pytest.mark.parametrize(
+    "skeleton, text, line, message",
+    [
+        ('<embr:skeleton file="tiny.bvh" frame="2"/>', TINY, 3, '<embr:skeleton frame="2">: tiny.bvh has 2 frames'),
+        ('<embr:skeleton file="gone.bvh"/>', TINY, 3, "skeleton file"),
+        (
+            "",
+            TINY.replace("</characters>", '  <character name="Tiny"/>\n</characters>'),
+            6,
+            "character 'Tiny' is defined twice (first on line 2)",
+        ),
+    ],
+)
 def test_bad_configurations_are_refused_located(tmp_path, capsys, skeleton, text, line, message):
     (tmp_path / "tiny.bvh").write_text(TWO_JOINTS)
     (tmp_path / "tiny.xml").write_text(text.format(skeleton=skeleton))
     with pytest.raises(AssetError, match=f"tiny.xml:{line}: ") as error:
         load_character(tmp_path / "tiny.xml", skeleton=read_skeleton(tmp_path / "tiny.bvh"))
     assert message in str(error.value)
-    code, _, err = embr(capsys, "character", "check", str(tmp_path / "tiny.xml"), "--skeleton",
-                        f"{tmp_path / 'tiny.bvh'}:1")
+    code, _, err = embr(
+        capsys, "character", "check", str(tmp_path / "tiny.xml"), "--skeleton", f"{tmp_path / 'tiny.bvh'}:1"
+    )
     assert code == 2 and f"tiny.xml:{line}: " in err and "Traceback" not in err
 
 

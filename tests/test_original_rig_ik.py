@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from embr_kernel import Kernel
-from embr_kernel.core import quaternion
 from embr_kernel.core import description as d
+from embr_kernel.core import quaternion
 
 pytest.importorskip("embr_kinematics", reason="embr-kinematics is not installed")
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")
 pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
 
-from embr_kinematics import ChainSolver, PositionTask  # noqa: E402
+from embr_kinematics import ChainSolver, PositionTask
 
 STEP = 0.2  # seconds between frames, besides the key times themselves (sampled exactly)
 STARTS = 6  # starts of the independent reachability solve
@@ -40,9 +40,14 @@ def perform(corpus) -> dict[str, list]:
     from embr_kernel.engine import Engine
     from embr_kernel.engine.feedback import EventLog
     from embr_kernel.engine.scene import scene_from_config
+
     kernel = Kernel()
-    specs = scene_from_config(kernel, str(corpus / "config/macBuild-characterConfiguration.xml"),
-                              str(corpus / "bvh/poseNeutral.bvh"), [str(corpus / "bvh")])
+    specs = scene_from_config(
+        kernel,
+        str(corpus / "config/macBuild-characterConfiguration.xml"),
+        str(corpus / "bvh/poseNeutral.bvh"),
+        [str(corpus / "bvh")],
+    )
     amber = [s for s in specs if s.name == "Amber"]
     loaded = {"Amber": amber[0].load(kernel)}  # read once, performed anew for each script
     rng = np.random.default_rng(1)
@@ -75,7 +80,8 @@ def perform(corpus) -> dict[str, list]:
         reach = _reachable(character, keys, rng)
         results[path.relative_to(corpus / "scripts").as_posix()] = [
             (location, c, _miss(character, c, rotation, translation), distance)
-            for (location, c, rotation, translation), distance in zip(keys, reach)]
+            for (location, c, rotation, translation), distance in zip(keys, reach, strict=True)
+        ]
     return results
 
 
@@ -102,11 +108,18 @@ def _reachable(character, keys, rng) -> list[float]:
         for joint, chosen in tasks.items():
             part = [picked[i] for i in chosen]
             starts = rng.uniform(m.low, m.high, size=(len(part), *m.low.shape))
-            task = PositionTask(character.joint(joint), np.array([c.target for _, c, _, _ in part], float),
-                                np.array([c.offset for _, c, _, _ in part], float))
-            solved = solver.solve(np.array([r for _, _, r, _ in part]), [task], warm=starts,
-                                  translation=np.array([t for _, _, _, t in part]))
-            for i, error in zip(chosen, solved.error):
+            task = PositionTask(
+                character.joint(joint),
+                np.array([c.target for _, c, _, _ in part], float),
+                np.array([c.offset for _, c, _, _ in part], float),
+            )
+            solved = solver.solve(
+                np.array([r for _, _, r, _ in part]),
+                [task],
+                warm=starts,
+                translation=np.array([t for _, _, _, t in part]),
+            )
+            for i, error in zip(chosen, solved.error, strict=True):
                 k = rows[i // STARTS]
                 least[k] = min(least[k], float(error))
     return least
@@ -114,7 +127,7 @@ def _reachable(character, keys, rng) -> list[float]:
 
 def test_every_reachable_position_key_is_met_at_its_time_point(performed):
     checked, missed = 0, []
-    for script, keys in performed.items():
+    for keys in performed.values():
         for location, c, miss, reach in keys:
             if reach < 2e-3:
                 checked += 1
@@ -124,9 +137,14 @@ def test_every_reachable_position_key_is_met_at_its_time_point(performed):
     assert not missed, "\n".join(missed)
 
 
-@pytest.mark.parametrize("script, target", [("Amber/circle.embr", (-0.025, -0.3, 0.7)),
-                                            ("Amber/calm.embr", (-0.2, -0.15, 0.2)),
-                                            ("Amber/calm.embr", (0.2, -0.15, 0.2))])
+@pytest.mark.parametrize(
+    "script, target",
+    [
+        ("Amber/circle.embr", (-0.025, -0.3, 0.7)),
+        ("Amber/calm.embr", (-0.2, -0.15, 0.2)),
+        ("Amber/calm.embr", (0.2, -0.15, 0.2)),
+    ],
+)
 def test_the_keys_that_clamped_limits_missed_are_met(performed, script, target):
     found = [(miss, reach) for _, c, miss, reach in performed[script] if np.allclose(c.target, target)]
     assert found and all(miss < 0.01 for miss, _ in found), found

@@ -109,7 +109,9 @@ def test_plugin_failing_on_import_is_listed_and_the_rest_works(fake_site):
 
 
 def test_plugin_failing_while_registering_is_withdrawn_whole(fake_site):
-    fake_site.add("half", """
+    fake_site.add(
+        "half",
+        """
         import embr_kernel as embr
         from embr_kernel.contracts.blending import PriorityOverride
         import attrs
@@ -121,7 +123,8 @@ def test_plugin_failing_while_registering_is_withdrawn_whole(fake_site):
         @embr.hookimpl
         def register_renderers(register):
             raise RuntimeError("no GPU here")
-    """)
+    """,
+    )
     k = kernel()
     assert "mine" not in k.blend_policies  # what it registered before failing is gone
     (failure,) = k.report()["failed"]
@@ -129,20 +132,26 @@ def test_plugin_failing_while_registering_is_withdrawn_whole(fake_site):
 
 
 def test_malformed_implementations_and_unknown_hooks_fail_the_plugin(fake_site):
-    fake_site.add("nameless", """
+    fake_site.add(
+        "nameless",
+        """
         import embr_kernel as embr
 
         @embr.hookimpl
         def register_renderers(register):
             register(object())
-    """)
-    fake_site.add("typo", """
+    """,
+    )
+    fake_site.add(
+        "typo",
+        """
         import embr_kernel as embr
 
         @embr.hookimpl
         def register_renderer(register):
             pass
-    """)
+    """,
+    )
     failed = {f["name"]: f for f in kernel().report()["failed"]}
     assert "lacks name, capabilities, open" in failed["nameless"]["error"]
     assert "unknown hook register_renderer" in failed["typo"]["error"]

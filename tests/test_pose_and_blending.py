@@ -5,12 +5,16 @@ import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
 from embr_kernel import Channel, Contribution, Pose, PoseLayout, UnknownNameError, blend_pose
-from embr_kernel.core import quaternion
 from embr_kernel.contracts.blending import PriorityOverride, WeightedBlend
+from embr_kernel.core import quaternion
 from embr_kernel.core.conventions import FORWARD, LEFT, UP
 
-LAYOUT = PoseLayout(["pelvis", "spine", "head"], morph_names=["ModBlinkLeft", "ExpSmileOpen"],
-                    shader_names=["blushing"], autonomous_names=["breathingFrequency"])
+LAYOUT = PoseLayout(
+    ["pelvis", "spine", "head"],
+    morph_names=["ModBlinkLeft", "ExpSmileOpen"],
+    shader_names=["blushing"],
+    autonomous_names=["breathingFrequency"],
+)
 
 
 def test_conventions_are_right_handed_agent_space():
@@ -99,8 +103,11 @@ def test_weighted_blend_of_rotations_is_unit_and_sign_safe():
 def test_blend_pose_uses_each_channels_policy_and_leaves_base_alone():
     base = Pose.rest(LAYOUT)
     policies = {c: PriorityOverride() for c in Channel} | {Channel.MORPH: WeightedBlend()}
-    out = blend_pose(base, [Contribution(Channel.MORPH, [1], [0.8], weight=0.5),
-                            Contribution(Channel.SHADER, [0], [1.0], weight=0.25)], policies)
+    out = blend_pose(
+        base,
+        [Contribution(Channel.MORPH, [1], [0.8], weight=0.5), Contribution(Channel.SHADER, [0], [1.0], weight=0.25)],
+        policies,
+    )
     assert np.isclose(out.named(Channel.MORPH)["ExpSmileOpen"], 0.4)
     assert np.isclose(out.named(Channel.SHADER)["blushing"], 0.25)
     assert base.morph.sum() == 0 and base.shader.sum() == 0

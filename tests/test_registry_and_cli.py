@@ -87,11 +87,17 @@ def test_a_name_beats_an_alias(fake_site):
 
 def test_unknown_names_list_the_available_and_hint_the_distribution():
     registry = Registry(KINDS[4], hints={"blinking": "embr-autonomous-blinking"})
-    with pytest.raises(UnknownNameError, match=r"unknown behaviour 'blinking'; no behaviour is installed; "
-                                               r"install it with: pip install embr-autonomous-blinking"):
+    with pytest.raises(
+        UnknownNameError,
+        match=r"unknown behaviour 'blinking'; no behaviour is installed; "
+        r"install it with: pip install embr-autonomous-blinking",
+    ):
         registry.get("blinking")
-    with pytest.raises(UnknownNameError, match=r"unknown blend policy 'prority' \(did you mean 'priority'\?\); "
-                                               r"available: priority, weighted"):
+    with pytest.raises(
+        UnknownNameError,
+        match=r"unknown blend policy 'prority' \(did you mean 'priority'\?\); "
+        r"available: priority, weighted",
+    ):
         kernel().blend_policies.get("prority")
 
 
@@ -116,8 +122,7 @@ def test_plugin_commands_run_and_errors_stay_one_line(fake_site):
     assert "greet" in run_embr("--help", env=env).stdout
     result = run_embr("explode", env=env)
     assert result.returncode == 1
-    assert result.stderr == ("embr: internal error: ZeroDivisionError: oops "
-                             "(run with --debug for the traceback)\n")
+    assert result.stderr == ("embr: internal error: ZeroDivisionError: oops (run with --debug for the traceback)\n")
     assert "Traceback" in run_embr("--debug", "explode", env=env).stderr
     report = json.loads(run_embr("plugins", "--json", env=env).stdout)
     greeter = next(p for p in report["plugins"] if p["name"] == "greeter")
@@ -142,7 +147,8 @@ def test_an_installed_character_named_amber_wins_over_the_default_alias(fake_sit
     k = kernel()
     assert k.characters.get("Amber").load() == "Amber"
     assert k.characters.resolve("Alfonse").distribution == "embr-character-default"
-    assert any("character 'Amber': amber-character wins over embr-character-default (alias)" in n
-               for n in k.report()["notes"])
+    assert any(
+        "character 'Amber': amber-character wins over embr-character-default (alias)" in n for n in k.report()["notes"]
+    )
     listed = run_embr("character", "list", env=fake_site.env()).stdout
     assert "Amber (taken by another character)" in listed

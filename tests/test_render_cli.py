@@ -17,20 +17,34 @@ pytest.importorskip("embr_renderer_moderngl", reason="embr-renderer-moderngl is 
 
 
 def test_snapshot_writes_a_picture(tmp_path):
-    result = run_embr("snapshot", "--size", "160x120", "--pose", "hands_fist", "--morph", "ExpSmileOpen=0.5",
-                      "--shader", "blushing=1", "-o", str(tmp_path / "rest.png"))
+    result = run_embr(
+        "snapshot",
+        "--size",
+        "160x120",
+        "--pose",
+        "hands_fist",
+        "--morph",
+        "ExpSmileOpen=0.5",
+        "--shader",
+        "blushing=1",
+        "-o",
+        str(tmp_path / "rest.png"),
+    )
     assert result.returncode == 0, result.stderr
     image = np.asarray(Image.open(tmp_path / "rest.png"))
     assert image.shape == (120, 160, 3) and image.std() > 10
 
 
-@pytest.mark.parametrize("args, message", [
-    (["--morph", "ExpSmileOpn=1"], "unknown morph 'ExpSmileOpn' (did you mean 'ExpSmileOpen'?)"),
-    (["--pose", "hands_fst"], "unknown pose 'hands_fst' (did you mean 'hands_fist'?)"),
-    (["--size", "big"], "size 'big': expected WIDTHxHEIGHT"),
-    (["--camera", "sideways"], "camera 'sideways': expected one of upper, full, face or x,y,z@tx,ty,tz"),
-    (["--renderer", "ogre"], "unknown renderer 'ogre'"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--morph", "ExpSmileOpn=1"], "unknown morph 'ExpSmileOpn' (did you mean 'ExpSmileOpen'?)"),
+        (["--pose", "hands_fst"], "unknown pose 'hands_fst' (did you mean 'hands_fist'?)"),
+        (["--size", "big"], "size 'big': expected WIDTHxHEIGHT"),
+        (["--camera", "sideways"], "camera 'sideways': expected one of upper, full, face or x,y,z@tx,ty,tz"),
+        (["--renderer", "ogre"], "unknown renderer 'ogre'"),
+    ],
+)
 def test_snapshot_errors_are_one_line(tmp_path, args, message, embr):
     result = embr("snapshot", *args, "-o", str(tmp_path / "x.png"))
     assert result.returncode != 0 and message in result.stderr and "Traceback" not in result.stderr
@@ -42,11 +56,13 @@ def tracks(tmp_path_factory, shared):
     """shrug.npz (from a BVH) and moods.npz (two poses, 0.5 s each at 12 fps: 13 frames), made once
     by ``embr track`` in its own process; the tests render them."""
     folder = tmp_path_factory.mktemp("tracks")
-    result = run_embr("track", "from-bvh", str(shared / "corpus/embr/bvh/shrug.bvh"), "--fps", "10",
-                      "-o", str(folder / "shrug.npz"))
+    result = run_embr(
+        "track", "from-bvh", str(shared / "corpus/embr/bvh/shrug.bvh"), "--fps", "10", "-o", str(folder / "shrug.npz")
+    )
     assert result.returncode == 0, result.stderr
-    result = run_embr("track", "from-pose", "joy", "fear", "--seconds", "0.5", "--fps", "12",
-                      "-o", str(folder / "moods.npz"))
+    result = run_embr(
+        "track", "from-pose", "joy", "fear", "--seconds", "0.5", "--fps", "12", "-o", str(folder / "moods.npz")
+    )
     assert result.returncode == 0, result.stderr
     return folder
 
@@ -61,6 +77,7 @@ def test_render_writes_a_playable_mp4_with_the_right_frames(tmp_path, tracks, mo
     assert result.returncode == 0, result.stderr
     assert "13 frames" in result.stdout and "at 12 fps" in result.stdout
     import imageio_ffmpeg
+
     frames = imageio_ffmpeg.read_frames(str(tmp_path / "moods.mp4"))
     meta = next(frames)
     assert meta["fps"] == 12 and meta["size"] == (160, 120) and sum(1 for _ in frames) == 13
@@ -83,8 +100,10 @@ def test_without_pyvista_moderngl_still_works_and_pyvista_is_a_clear_error(tmp_p
     assert embr("snapshot", "--size", "64x48", "-o", str(tmp_path / "a.png"), env=env).returncode == 0
     result = embr("snapshot", "--renderer", "pyvista", "-o", str(tmp_path / "b.png"), env=env)
     assert result.returncode == 2
-    assert result.stderr.strip() == ("embr: error: unknown renderer 'pyvista'; available: moderngl; install it with: "
-                                     "pip install embr-renderer-pyvista")
+    assert result.stderr.strip() == (
+        "embr: error: unknown renderer 'pyvista'; available: moderngl; install it with: "
+        "pip install embr-renderer-pyvista"
+    )
 
 
 def test_a_track_of_another_character_is_refused(tmp_path, moods, embr):
@@ -105,14 +124,18 @@ def test_view_without_a_display_says_so(moods, embr):
 @pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install xvfb)")
 def test_view_opens_a_window_under_xvfb(moods):
     number = 100 + os.getpid() % 800  # per process: two suites at once must not share one
-    server = subprocess.Popen(["Xvfb", f":{number}", "-screen", "0", "800x600x24", "-nolisten", "tcp"],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    server = subprocess.Popen(
+        ["Xvfb", f":{number}", "-screen", "0", "800x600x24", "-nolisten", "tcp"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         ready = time.monotonic() + 10
         while not Path(f"/tmp/.X11-unix/X{number}").exists() and time.monotonic() < ready:
             time.sleep(0.05)  # the server listens once its socket is there
-        result = run_embr("view", str(moods), "--seconds", "1.5", "--size", "320x240",
-                          env=embr_env(DISPLAY=f":{number}"))
+        result = run_embr(
+            "view", str(moods), "--seconds", "1.5", "--size", "320x240", env=embr_env(DISPLAY=f":{number}")
+        )
         assert result.returncode == 0, result.stderr
         assert result.stdout.startswith("shown ") and int(result.stdout.split()[1]) >= 3
     finally:

@@ -44,8 +44,10 @@ def test_the_rest_pose_draws_a_lit_detailed_figure(amber, renderer):
     columns = np.flatnonzero(inside[torso].any(0))
     middle = (columns[0] + columns[-1]) // 2
     lum = luminance(image)
-    left, right = lum[torso, columns[0]:middle][inside[torso, columns[0]:middle]], \
-        lum[torso, middle:columns[-1]][inside[torso, middle:columns[-1]]]
+    left, right = (
+        lum[torso, columns[0] : middle][inside[torso, columns[0] : middle]],
+        lum[torso, middle : columns[-1]][inside[torso, middle : columns[-1]]],
+    )
     assert abs(left.mean() - right.mean()) > 4  # the key light comes from one side
 
 
@@ -59,8 +61,7 @@ def shader_pose(amber, name, value):
 def test_blushing_reddens_the_cheeks(amber, renderer):
     if not renderer_available(renderer):
         pytest.skip(f"embr-renderer-{renderer} is not installed")
-    plain, blush = draw(renderer, amber, [shader_pose(amber, "blushing", 0), shader_pose(amber, "blushing", 1)],
-                        "face")
+    plain, blush = draw(renderer, amber, [shader_pose(amber, "blushing", 0), shader_pose(amber, "blushing", 1)], "face")
     cheeks = amber.mesh.positions[amber.mesh.masks["cheeks"] > 0.6]
     rows, columns = region(camera(amber, "face"), cheeks, pad=0)
 
@@ -92,7 +93,8 @@ def test_a_smile_changes_the_mouth(amber, renderer):
     smile.morph[amber.morph("ExpSmileOpen")] = 1.0
     plain, smiling = draw(renderer, amber, [amber.rest_pose(), smile], "face")
     moved = amber.morph_matrix()[amber.morph("ExpSmileOpen")] @ amber.mesh.morph_deltas.reshape(
-        len(amber.mesh.morph_names), -1)
+        len(amber.mesh.morph_names), -1
+    )
     mouth = amber.mesh.positions[np.linalg.norm(moved.reshape(-1, 3), axis=1) > 0.003]
     rows, columns = region(camera(amber, "face"), mouth)
     changed = np.abs(smiling[rows, columns].astype(float) - plain[rows, columns]).sum(-1) > 30
@@ -124,6 +126,7 @@ def test_a_character_brings_its_own_shader_effect(tmp_path):
     from embr_kernel.assets.loader import load_character
 
     from .avatars import chain_skeleton, write_avatar
+
     skeleton = chain_skeleton(["root", "spine", "head"], [-1, 0, 1], [[0, 0, 0.9], [0, 0, 0.3], [0, 0, 0.4]])
     write_avatar(tmp_path / "tiny.glb", skeleton)
     (tmp_path / "green.glsl").write_text("colour = mix(colour, vec3(0.0, 1.0, 0.0), clamp(value * mask, 0.0, 1.0));")
@@ -131,7 +134,8 @@ def test_a_character_brings_its_own_shader_effect(tmp_path):
         '<characters xmlns:embr="urn:embr-python:character:1"><character name="Tiny"><upVector>Z</upVector>'
         '<embr:avatar file="tiny.glb"/><shaders><shaderParameters>'
         '<shaderParameter name="greening" initialValue="0" embr:region="cheeks" embr:glsl="green.glsl"/>'
-        "</shaderParameters></shaders></character></characters>")
+        "</shaderParameters></shaders></character></characters>"
+    )
     tiny = load_character(tmp_path / "tiny.xml")
     view = Camera((0.3, -2.5, 1.6), (0.0, 0.0, 1.6), fov=40)
     plain, green = tiny.bind_pose(), tiny.bind_pose()

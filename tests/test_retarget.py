@@ -76,12 +76,17 @@ def test_a_configured_mocap_folder_with_reference_pose(tmp_path):
     config = (Path(importlib.util.find_spec("embr_character_default").origin).parent / "data/character.xml").read_text()
     maps = "".join(f'<embr:map from="{a}" to="{b}"/>' for a, b in MAPPING.items())
     avatar = Path(importlib.util.find_spec("embr_character_default").origin).parent / "data/default.glb"
-    config = config.replace('<embr:avatar file="default.glb"/>', f'<embr:avatar file="{avatar}"/>'
-                            f'<embr:clips directory="mocap" frames="rest" up="Y" scale="0.01" reference="tpose">'
-                            f"{maps}</embr:clips>")
+    config = config.replace(
+        '<embr:avatar file="default.glb"/>',
+        f'<embr:avatar file="{avatar}"/>'
+        f'<embr:clips directory="mocap" frames="rest" up="Y" scale="0.01" reference="tpose">'
+        f"{maps}</embr:clips>",
+    )
     (tmp_path / "mine.xml").write_text(config)
     from embr_character_default import _clips, _poses
+
     from embr_kernel.assets.loader import load_character
+
     character = load_character(tmp_path / "mine.xml", extra_poses=_poses(), extra_clips=_clips())
     clip = character.clip("swing")
     rotation = character.rest_pose().rotation
@@ -99,8 +104,10 @@ def load_builder():
 
 def fake_wheel(path, licence_text):
     with zipfile.ZipFile(path, "w") as wheel:
-        wheel.writestr("anny-0.6.2.dist-info/METADATA", "Name: anny\n**data/faceunits01**: by Mika Suominen, "
-                                                         "licensed under the CC0 1.0 Universal License.\n")
+        wheel.writestr(
+            "anny-0.6.2.dist-info/METADATA",
+            "Name: anny\n**data/faceunits01**: by Mika Suominen, licensed under the CC0 1.0 Universal License.\n",
+        )
         wheel.writestr("anny/data/mpfb2/LICENSE.md", licence_text)
         wheel.writestr("anny/data/mpfb2/rigs/standard/rig.default.json", "{}")
         wheel.writestr("anny/data/mpfb2/textures/other.jpg", b"")

@@ -21,6 +21,7 @@ NS = 'xmlns="http://www.bml-initiative.org/bml/bml-1.0"'
 def engine():
     from embr_kernel import Config, Kernel
     from embr_kernel.engine import Engine
+
     off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
     return Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
 
@@ -49,11 +50,13 @@ def root_script(*keys) -> str:
 def heading_of(rotation, rest_rotation) -> float:
     from embr_kernel.core import quaternion
     from embr_kernel.core.conventions import FORWARD
+
     f = quaternion.rotate(quaternion.multiply(rotation, quaternion.conjugate(rest_rotation)), FORWARD)
     return math.degrees(math.atan2(f[0], -f[1]))
 
 
 # -- EMBRScript ------------------------------------------------------------------------------------
+
 
 def test_root_constraint_reads_formats_and_round_trips():
     text = root_script((1000, "TARGET:0;-1.5;0\nHEADING:90\nLEAN:10\nGAIT:walk\nFEEDBACK_ID:there"))
@@ -118,8 +121,10 @@ def test_arms_keep_their_agent_space_target_while_the_body_walks():
     made = engine()
     character = made.instances["Amber"].character
     text = root_script((2000, "TARGET:0.3;-0.4;0\nGAIT:WALK"))
-    text += ("BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:+0\nBEGIN K_POSE\nTIME_POINT:+2000\n"
-             "BEGIN POSITION_CONSTRAINT\nBODY_GROUP:rarm\nJOINT:rhand\nTARGET:0.1;-0.75;0.35\nEND\nEND\nEND\n")
+    text += (
+        "BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:+0\nBEGIN K_POSE\nTIME_POINT:+2000\n"
+        "BEGIN POSITION_CONSTRAINT\nBODY_GROUP:rarm\nJOINT:rhand\nTARGET:0.1;-0.75;0.35\nEND\nEND\nEND\n"
+    )
     made.submit(text, "walk_and_reach.embr")
     track = frames(made, 2.0)
     assert track[-1][4][character.joint("rhand")] == pytest.approx([0.1, -0.75, 0.35], abs=0.01)
@@ -139,8 +144,9 @@ def realizer():
 
 
 def synced(messages) -> dict[str, float]:
-    return {m.get("id"): float(m.get("globalTime")) for m in messages
-            if etree.QName(m).localname == "syncPointProgress"}
+    return {
+        m.get("id"): float(m.get("globalTime")) for m in messages if etree.QName(m).localname == "syncPointProgress"
+    }
 
 
 def test_locomotion_walks_to_the_point_and_reports_its_syncs_when_reached():
@@ -173,8 +179,7 @@ def test_locomotion_manners_and_targets():
 
 
 def test_a_gesture_after_a_walk_is_made_where_the_body_then_stands():
-    text = (f'<bml {NS} id="b1"><locomotion id="w1" target="0 -2"/>'
-            '<gesture id="g1" lexeme="BEAT" start="w1:end"/></bml>')
+    text = f'<bml {NS} id="b1"><locomotion id="w1" target="0 -2"/><gesture id="g1" lexeme="BEAT" start="w1:end"/></bml>'
     script = bml.parse(text)
     beat = bml.default_lexicon().find("gesture", "BEAT")
     home = [c for k in beat.keys for c in k.constraints if isinstance(c, d.PositionConstraint)][0].target
@@ -186,8 +191,11 @@ def test_posture_sits_with_arms_crossed_then_stands_again():
     made, realized, messages = realizer()
     character = made.instances["Amber"].character
     rest = character.rest_pose()
-    realized.submit(f'<bml {NS} id="b1"><posture id="p1" start="0" ready="1" relax="2" end="3">'
-                    '<stance type="SITTING"/><pose part="ARMS" lexeme="ARMS_CROSSED"/></posture></bml>', "sit.xml")
+    realized.submit(
+        f'<bml {NS} id="b1"><posture id="p1" start="0" ready="1" relax="2" end="3">'
+        '<stance type="SITTING"/><pose part="ARMS" lexeme="ARMS_CROSSED"/></posture></bml>',
+        "sit.xml",
+    )
     track = frames(made, 3.2)
     reported = synced(messages)
     assert reported["b1:p1:ready"] == pytest.approx(1.0, abs=1.5 / FPS)
@@ -196,6 +204,7 @@ def test_posture_sits_with_arms_crossed_then_stands_again():
     assert seated[1] - rest.translation[0] == pytest.approx(stance.target, abs=2e-3)
     from embr_frontend_bml.body import Body
     from embr_frontend_bml.locomotion import Ground
+
     crossed = Body.of(character).fit(bml.default_lexicon().find("pose", "ARMS_CROSSED").constraints)  # its arms
     target = next(c for c in crossed if isinstance(c, d.PositionConstraint) and c.body_group == "rarm").target
     sitting = Ground(stance.target[0], stance.target[1], 0.0, stance.target[2], stance.lean)
@@ -208,8 +217,9 @@ def test_posture_sits_with_arms_crossed_then_stands_again():
 def test_posture_shift_stays_and_lying_is_warned_about():
     made, realized, _ = realizer()
     rest = made.instances["Amber"].character.rest_pose()
-    realized.submit(f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="CROUCHING"/>'
-                    '</postureShift></bml>')
+    realized.submit(
+        f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="CROUCHING"/></postureShift></bml>'
+    )
     track = frames(made, 2.0)
     crouch = bml.default_lexicon().find("stance", "CROUCHING").target
     assert track[-1][1] - rest.translation[0] == pytest.approx(crouch, abs=2e-3)
@@ -236,6 +246,7 @@ def test_head_direction_shift_turns_the_head_and_keeps_it_there():
     _, world = character.skeleton.world(pose.rotation, pose.translation)
     from embr_kernel.core import quaternion
     from embr_kernel.core.conventions import FORWARD
+
     bind = character.rest_pose()
     _, rest_world = character.skeleton.world(bind.rotation, bind.translation)
     joint = character.joint("head")
@@ -249,7 +260,10 @@ def roots(script):
 
 def test_a_second_walk_is_timed_from_where_the_first_arrives():
     from embr_frontend_bml import locomotion
-    text = f'<bml {NS} id="b1"><locomotion id="w1" target="0 -3"/><locomotion id="w2" start="w1:end" target="0 0"/></bml>'
+
+    text = (
+        f'<bml {NS} id="b1"><locomotion id="w1" target="0 -3"/><locomotion id="w2" start="w1:end" target="0 0"/></bml>'
+    )
     (solved,), _ = bml.solve_text(text, "two.xml")
     turn = solved.time("w2", "ready") - solved.time("w2", "start")
     walk = solved.time("w2", "relax") - solved.time("w2", "ready")
@@ -259,11 +273,16 @@ def test_a_second_walk_is_timed_from_where_the_first_arrives():
 
 def test_stances_do_not_pile_up_and_standing_up_takes_time():
     from embr_frontend_bml import locomotion
-    text = (f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="SITTING"/></postureShift>'
-            '<postureShift id="s2" start="s1:end" end="2"><stance type="STANDING"/></postureShift></bml>')
+
+    text = (
+        f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="SITTING"/></postureShift>'
+        '<postureShift id="s2" start="s1:end" end="2"><stance type="STANDING"/></postureShift></bml>'
+    )
     assert roots(bml.parse(text))[-1].target == pytest.approx((0.0, 0.0, 0.0))
-    text = (f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="SITTING"/></postureShift>'
-            '<locomotion id="w1" start="s1:end" target="0 -2"/></bml>')
+    text = (
+        f'<bml {NS} id="b1"><postureShift id="s1" start="0" end="1"><stance type="SITTING"/></postureShift>'
+        '<locomotion id="w1" start="s1:end" target="0 -2"/></bml>'
+    )
     (solved,), _ = bml.solve_text(text, "rise.xml")
     sitting = bml.default_lexicon().find("stance", "SITTING").target
     assert solved.time("w1", "ready") - solved.time("w1", "start") >= abs(sitting[2]) / locomotion.RISE_SPEED - 1e-6
@@ -272,8 +291,10 @@ def test_stances_do_not_pile_up_and_standing_up_takes_time():
 
 
 def test_a_gesture_during_a_posture_is_made_for_the_stance():
-    text = (f'<bml {NS} id="b1"><posture id="p1" start="0" ready="1" relax="4" end="5"><stance type="CROUCHING"/>'
-            '</posture><gesture id="g1" lexeme="BEAT" start="2"/></bml>')
+    text = (
+        f'<bml {NS} id="b1"><posture id="p1" start="0" ready="1" relax="4" end="5"><stance type="CROUCHING"/>'
+        '</posture><gesture id="g1" lexeme="BEAT" start="2"/></bml>'
+    )
     hands = [c.target for _, _, c in bml.parse(text).constraints() if isinstance(c, d.PositionConstraint)]
     beat = bml.default_lexicon().find("gesture", "BEAT")
     home = [c for k in beat.keys for c in k.constraints if isinstance(c, d.PositionConstraint)][0].target
@@ -298,10 +319,13 @@ def test_root_motion_limits_and_posture_problems_are_reported():
     assert "within 1000 m" in str(error.value)
     script = bml.parse(f'<bml {NS} id="b1"><locomotion id="w1" target="1e6 0"/></bml>')
     assert any("[NO_SUCH_TARGET]" in w.message and "at most 1000 m" in w.message for w in script.warnings)
-    script = bml.parse(f'<bml {NS} id="b1"><posture id="p1"><stance type="SITTING"/>'
-                       '<pose part="ARMS" lexeme="ARMS_KNOTTED"/></posture></bml>')
-    assert any("[CANNOT_CREATE_BEHAVIOR] posture 'p1'" in w.message and "ARMS_KNOTTED" in w.message
-               for w in script.warnings)
+    script = bml.parse(
+        f'<bml {NS} id="b1"><posture id="p1"><stance type="SITTING"/>'
+        '<pose part="ARMS" lexeme="ARMS_KNOTTED"/></posture></bml>'
+    )
+    assert any(
+        "[CANNOT_CREATE_BEHAVIOR] posture 'p1'" in w.message and "ARMS_KNOTTED" in w.message for w in script.warnings
+    )
     assert roots(script)  # the stance is still realized
     script = bml.parse(f'<bml {NS} id="b1"><posture id="p1"><pose part="TAIL" lexeme="ARMS_CROSSED"/></posture></bml>')
     assert any(w.severity == "error" and 'part="TAIL" is not one of ARMS' in w.message for w in script.warnings)

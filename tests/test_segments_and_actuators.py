@@ -9,8 +9,12 @@ from embr_kernel import Channel, Kernel, Parameter, Pose, PoseLayout, Segment, U
 
 morph_plugin = pytest.importorskip("embr_actuator_morph", reason="embr-actuator-morph is not installed")
 
-LAYOUT = PoseLayout(["root"], morph_names=["ExpSmileOpen", "ModBlinkLeft"], shader_names=["blushing"],
-                    autonomous_names=["breathingFrequency"])
+LAYOUT = PoseLayout(
+    ["root"],
+    morph_names=["ExpSmileOpen", "ModBlinkLeft"],
+    shader_names=["blushing"],
+    autonomous_names=["breathingFrequency"],
+)
 
 
 def test_segment_progress_hold_and_fades():
@@ -64,18 +68,22 @@ def test_shader_actuator_is_unclamped_unless_declared():
 
 
 def test_autonomous_parameter_actuator_clamps_to_the_declared_range():
-    plugin = pytest.importorskip("embr_actuator_autonomous_parameter",
-                                 reason="embr-actuator-autonomous-parameter is not installed")
+    plugin = pytest.importorskip(
+        "embr_actuator_autonomous_parameter", reason="embr-actuator-autonomous-parameter is not installed"
+    )
     declared = [Parameter("breathingFrequency", 0.35, 0.0, 3.0, unit="Hz")]
     actuator = plugin.ramp(LAYOUT, {"breathingFrequency": 5.0}, declared)
     assert actuator.channel is Channel.AUTONOMOUS and np.allclose(actuator.targets, [3.0])
 
 
-@pytest.mark.parametrize("name, module, kinds", [
-    ("morph", "embr_actuator_morph", ("MORPH_TARGET",)),
-    ("shader", "embr_actuator_shader", ("SHADER",)),
-    ("autonomous-parameter", "embr_actuator_autonomous_parameter", ("AUTONOMOUS_BEHAVIOR",)),
-])
+@pytest.mark.parametrize(
+    "name, module, kinds",
+    [
+        ("morph", "embr_actuator_morph", ("MORPH_TARGET",)),
+        ("shader", "embr_actuator_shader", ("SHADER",)),
+        ("autonomous-parameter", "embr_actuator_autonomous_parameter", ("AUTONOMOUS_BEHAVIOR",)),
+    ],
+)
 def test_actuator_types_name_the_constraint_kinds_they_realise(name, module, kinds):
     pytest.importorskip(module, reason=f"{module} is not installed")
     assert Kernel().actuators.get(name).constraint_kinds == kinds

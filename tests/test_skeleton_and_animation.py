@@ -12,8 +12,12 @@ from embr_kernel.core.skeleton import Skeleton
 def random_skeleton(joints=12, seed=0):
     rng = np.random.default_rng(seed)
     parents = [-1] + [int(rng.integers(0, i)) for i in range(1, joints)]
-    return Skeleton([f"j{i}" for i in range(joints)], parents, Rotation.random(joints, random_state=seed).as_quat(),
-                    rng.normal(size=(joints, 3)))
+    return Skeleton(
+        [f"j{i}" for i in range(joints)],
+        parents,
+        Rotation.random(joints, random_state=seed).as_quat(),
+        rng.normal(size=(joints, 3)),
+    )
 
 
 def fk_reference(skeleton, rotation):
@@ -58,8 +62,9 @@ def test_local_from_world_inverts_world():
 def test_skeleton_order_and_lookups():
     with pytest.raises(ValueError, match="parents first"):
         Skeleton(["a", "b"], [1, -1], np.tile([0, 0, 0, 1.0], (2, 1)), np.zeros((2, 3)))
-    skeleton = Skeleton(["root", "spine", "arm", "hand", "leg"], [-1, 0, 1, 2, 0],
-                        np.tile([0, 0, 0, 1.0], (5, 1)), np.zeros((5, 3)))
+    skeleton = Skeleton(
+        ["root", "spine", "arm", "hand", "leg"], [-1, 0, 1, 2, 0], np.tile([0, 0, 0, 1.0], (5, 1)), np.zeros((5, 3))
+    )
     assert skeleton.chain(1, 3) == [1, 2, 3]
     assert list(skeleton.descendants(1)) == [1, 2, 3]
     with pytest.raises(ValueError, match="is not below"):

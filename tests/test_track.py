@@ -39,15 +39,44 @@ def test_frames_are_chosen_at_or_before_a_time(amber):
 
 def test_loading_reports_what_does_not_match(amber, tmp_path):
     track = PoseTrack.still(amber, amber.rest_pose())
-    other = PoseTrack(track.time, ("a", "b"), np.array([-1, 0]), np.zeros((1, 2, 4)), np.zeros((1, 2, 3)),
-                      np.zeros((1, 2, 3)), np.zeros((1, 2, 4)), (), np.zeros((1, 0)), (), np.zeros((1, 0)), (),
-                      np.zeros((1, 0)), "X", "x")
+    other = PoseTrack(
+        track.time,
+        ("a", "b"),
+        np.array([-1, 0]),
+        np.zeros((1, 2, 4)),
+        np.zeros((1, 2, 3)),
+        np.zeros((1, 2, 3)),
+        np.zeros((1, 2, 4)),
+        (),
+        np.zeros((1, 0)),
+        (),
+        np.zeros((1, 0)),
+        (),
+        np.zeros((1, 0)),
+        "X",
+        "x",
+    )
     problems = other.check(amber)
-    assert any(p.startswith("joints differ from character 'default': missing ") and "unknown a, b" in p
-               for p in problems)
+    assert any(
+        p.startswith("joints differ from character 'default': missing ") and "unknown a, b" in p for p in problems
+    )
     with pytest.raises(ValueError, match=r"local_rotation has shape \(1, 2, 4\), expected \(1, 3, 4\)"):
-        PoseTrack(track.time, ("a", "b", "c"), np.array([-1, 0, 1]), np.zeros((1, 2, 4)), *([np.zeros((1, 3, 3))] * 2),
-                  np.zeros((1, 3, 4)), (), np.zeros((1, 0)), (), np.zeros((1, 0)), (), np.zeros((1, 0)), "X", "x")
+        PoseTrack(
+            track.time,
+            ("a", "b", "c"),
+            np.array([-1, 0, 1]),
+            np.zeros((1, 2, 4)),
+            *([np.zeros((1, 3, 3))] * 2),
+            np.zeros((1, 3, 4)),
+            (),
+            np.zeros((1, 0)),
+            (),
+            np.zeros((1, 0)),
+            (),
+            np.zeros((1, 0)),
+            "X",
+            "x",
+        )
 
 
 def test_bad_files_are_refused_with_reasons(tmp_path):

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import ast
 import sys
-from collections import Counter, defaultdict
+from collections import Counter
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,15 +57,23 @@ def subpackage(module: str) -> str:
 
 
 def main() -> None:
-    files = [p for p in ROOT.glob("src/**/*.py")] + [p for p in ROOT.glob("plugins/**/*.py")] + \
-        [p for p in ROOT.glob("characters/**/*.py")]
+    files = (
+        [p for p in ROOT.glob("src/**/*.py")]
+        + [p for p in ROOT.glob("plugins/**/*.py")]
+        + [p for p in ROOT.glob("characters/**/*.py")]
+    )
     files = [p for p in files if ".venv" not in p.parts and "build" not in p.parts]
     lines = {p: len(p.read_text(encoding="utf-8").splitlines()) for p in files}
     by_package = Counter()
     for p, n in lines.items():
         rel = p.relative_to(ROOT).parts
-        key = "/".join(rel[:3]) if rel[0] == "src" and len(rel) > 3 else \
-            "src/embr_kernel (top level)" if rel[0] == "src" else "/".join(rel[:3])
+        key = (
+            "/".join(rel[:3])
+            if rel[0] == "src" and len(rel) > 3
+            else "src/embr_kernel (top level)"
+            if rel[0] == "src"
+            else "/".join(rel[:3])
+        )
         by_package[key] += n
     print("lines per package")
     for key, n in sorted(by_package.items()):
@@ -78,13 +86,19 @@ def main() -> None:
     for p in files:
         for node in ast.walk(ast.parse(p.read_text(encoding="utf-8"))):
             if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                functions.append((node.end_lineno - node.lineno + 1, f"{p.relative_to(ROOT)}:{node.lineno} {node.name}"))
+                functions.append(
+                    (node.end_lineno - node.lineno + 1, f"{p.relative_to(ROOT)}:{node.lineno} {node.name}")
+                )
     print("\nlongest functions")
     for n, where in sorted(functions, reverse=True)[:8]:
         print(f"  {n:>6}  {where}")
     graph = kernel_graph()
-    edges = Counter((subpackage(a), subpackage(b)) for a, targets in graph.items() for b in targets
-                    if subpackage(a) != subpackage(b))
+    edges = Counter(
+        (subpackage(a), subpackage(b))
+        for a, targets in graph.items()
+        for b in targets
+        if subpackage(a) != subpackage(b)
+    )
     print(f"\nimports between the kernel's subpackages: {len(edges)} pairs, {sum(edges.values())} module edges")
     for (a, b), n in sorted(edges.items()):
         print(f"  {a:>16} → {b:<16} {n}")

@@ -16,15 +16,22 @@ from pathlib import Path
 import numpy as np
 
 CORPUS = Path(__file__).resolve().parents[2] / "shared" / "corpus" / "embr" / "scripts"
-FIELDS = ("local_rotation", "local_translation", "world_position", "morph_weights", "shader_values",
-          "autonomous_values")
+FIELDS = (
+    "local_rotation",
+    "local_translation",
+    "world_position",
+    "morph_weights",
+    "shader_values",
+    "autonomous_values",
+)
 TOLERANCE = 1e-6
 
 
 def bake(folder: Path) -> None:
     from embr_kernel import Config, Kernel
-    from embr_kernel.engine import Engine
     from embr_kernel.core.errors import EmbrError
+    from embr_kernel.engine import Engine
+
     folder.mkdir(parents=True, exist_ok=True)
     kernel = Kernel(Config.load(use_working_directory=False, environ={}))
     for path in sorted(CORPUS.rglob("*.embr")):

@@ -9,10 +9,10 @@ way. Run from the repository: ``python docs/images/hands.py``.
 from pathlib import Path
 
 import numpy as np
-from PIL import Image, ImageDraw
-
 from embr_character_default.hands import SHAPES
 from embr_character_default.posing import local_rotations
+from PIL import Image, ImageDraw
+
 from embr_kernel import Config, Kernel
 from embr_kernel.core import quaternion
 from embr_kernel.output.renderer import Camera, SceneCharacter
@@ -36,8 +36,9 @@ def main() -> None:
     centre = positions[hand] + frame @ [0.0, 0.075, -0.01]
     view = frame @ (VIEW / np.linalg.norm(VIEW))
     camera = Camera(centre + 0.4 * view, centre, up=frame[:, 1], fov=30.0)
-    session = kernel.renderers.get("moderngl").open([SceneCharacter("Amber", character)], TILE,
-                                                    kernel.options("renderer", "moderngl"))
+    session = kernel.renderers.get("moderngl").open(
+        [SceneCharacter("Amber", character)], TILE, kernel.options("renderer", "moderngl")
+    )
     rows = -(-len(SHAPES) // COLUMNS)
     sheet = Image.new("RGB", (TILE[0] * COLUMNS, (TILE[1] + LABEL) * rows), "white")
     draw = ImageDraw.Draw(sheet)

@@ -67,8 +67,16 @@ def frames(kernel: Kernel, power: float) -> list[np.ndarray]:
 
 
 def main() -> None:
-    kernel = Kernel(Config.load(use_working_directory=False, environ={}, overrides=[
-        (f"behaviours.{n}.enabled", False, "docs") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]))
+    kernel = Kernel(
+        Config.load(
+            use_working_directory=False,
+            environ={},
+            overrides=[
+                (f"behaviours.{n}.enabled", False, "docs")
+                for n in ("breathing", "idle", "saccades", "gaze", "blinking")
+            ],
+        )
+    )
     rows = [(power, frames(kernel, power)) for power in (-1.0, 0.0, 1.0)]
     label = 70
     sheet = Image.new("RGB", (label + SIZE[0] * 5, SIZE[1] * len(rows)), "white")

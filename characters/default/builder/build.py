@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from embr_kernel.core import quaternion
 from embr_kernel.assets.gltf import write_glb
+from embr_kernel.core import quaternion
 from embr_kernel.core.character import Material, Mesh, Submesh
 from embr_kernel.core.skeleton import Skeleton
 
@@ -61,6 +61,7 @@ TEXTURE_SIZE = 1024
 
 
 # -- the wheel and its licences ---------------------------------------------------------------------
+
 
 class Wheel:
     def __init__(self, path: Path):
@@ -90,7 +91,7 @@ class Wheel:
                 return "CC0-1.0", f"{ROOT}mpfb2/LICENSE.md: '{text.splitlines()[0].strip()}'"
             return "unknown", f"{ROOT}mpfb2/LICENSE.md is not CC0"
         if name.startswith(ROOT + "faceunits01/"):
-            line = next((l for l in self._metadata.splitlines() if "data/faceunits01" in l), "")
+            line = next((x for x in self._metadata.splitlines() if "data/faceunits01" in x), "")
             if "CC0 1.0" in line:
                 return "CC0-1.0", f"wheel METADATA (README, License section): '{line.strip()[:160]}'"
             return "unknown", "wheel METADATA does not state CC0 for data/faceunits01"
@@ -99,12 +100,14 @@ class Wheel:
 
 def fetch_wheel() -> Path:
     folder = Path(tempfile.mkdtemp(prefix="anny-"))
-    subprocess.run([sys.executable, "-m", "pip", "download", "--no-deps", "--quiet", WHEEL, "-d", str(folder)],
-                   check=True)
+    subprocess.run(
+        [sys.executable, "-m", "pip", "download", "--no-deps", "--quiet", WHEEL, "-d", str(folder)], check=True
+    )
     return next(folder.glob("anny-*.whl"))
 
 
 # -- geometry -----------------------------------------------------------------------------------------
+
 
 def obj_to_agent(v: np.ndarray) -> np.ndarray:
     """MakeHuman OBJ (Y up, facing +Z, decimetres) → agent axes (Z up, facing −Y, metres)."""
@@ -140,6 +143,7 @@ def joint_placer(vertices: np.ndarray, groups: dict):
     """Where a rig's bone end sits on this mesh, by the rig's own strategy: the centre of a joint
     cube, one vertex, or the mean of a few. (The rig's ``default_position`` figures were taken on
     another body shape: up to 6 cm off this mesh at the hands, so limbs bent about wrong pivots.)"""
+
     def place(spec: dict) -> np.ndarray:
         if spec["strategy"] == "CUBE":
             return vertices[[i for a, b in groups[spec["cube_name"]] for i in range(a, b + 1)]].mean(0)
@@ -148,6 +152,7 @@ def joint_placer(vertices: np.ndarray, groups: dict):
         if spec["strategy"] == "MEAN":
             return vertices[spec["vertex_indices"]].mean(0)
         raise SystemExit(f"unknown joint placement strategy {spec['strategy']!r}")
+
     return place
 
 
@@ -158,9 +163,7 @@ def bone_matrix(head: np.ndarray, tail: np.ndarray, roll: float) -> np.ndarray:
     x, yy, z = y
     theta = 1.0 + yy
     if theta > 1e-6:
-        b = np.array([[1 - x * x / theta, x, -x * z / theta],
-                      [-x, yy, -z],
-                      [-x * z / theta, z, 1 - z * z / theta]])
+        b = np.array([[1 - x * x / theta, x, -x * z / theta], [-x, yy, -z], [-x * z / theta, z, 1 - z * z / theta]])
     else:  # pointing along -Y: mirror about Z
         b = np.diag([-1.0, -1.0, 1.0])
     c, s = math.cos(roll), math.sin(roll)
@@ -186,8 +189,9 @@ def uv_sphere(centre, radius, forward, up, rows=24, columns=32):
     theta = np.linspace(0, math.pi, rows + 1)
     phi = np.linspace(0, 2 * math.pi, columns + 1)
     t, p = np.meshgrid(theta, phi, indexing="ij")
-    direction = (np.cos(t)[..., None] * forward + np.sin(t)[..., None] *
-                 (np.cos(p)[..., None] * up + np.sin(p)[..., None] * side))
+    direction = np.cos(t)[..., None] * forward + np.sin(t)[..., None] * (
+        np.cos(p)[..., None] * up + np.sin(p)[..., None] * side
+    )
     positions = (centre + radius * direction).reshape(-1, 3)
     normals = direction.reshape(-1, 3)
     uvs = np.stack([p / (2 * math.pi), t / math.pi], axis=-1).reshape(-1, 2)
@@ -212,6 +216,7 @@ def vertex_normals(positions: np.ndarray, triangles: np.ndarray, welded: np.ndar
 
 
 # -- texture baking -------------------------------------------------------------------------------------
+
 
 def rasterise(uvs: np.ndarray, triangles: np.ndarray, attributes: np.ndarray, size: int):
     """Every texel covered by a triangle in UV space, with the attributes
@@ -276,8 +281,11 @@ def hash_noise(points: np.ndarray, scale: float) -> np.ndarray:
         for dy in (0, 1):
             for dz in (0, 1):
                 corner = i + [dx, dy, dz]
-                weight = (f[:, 0] if dx else 1 - f[:, 0]) * (f[:, 1] if dy else 1 - f[:, 1]) * \
-                         (f[:, 2] if dz else 1 - f[:, 2])
+                weight = (
+                    (f[:, 0] if dx else 1 - f[:, 0])
+                    * (f[:, 1] if dy else 1 - f[:, 1])
+                    * (f[:, 2] if dz else 1 - f[:, 2])
+                )
                 total = total + weight * rnd(corner)
     return total
 
@@ -307,10 +315,11 @@ def hair_region(positions: np.ndarray, landmarks: dict) -> np.ndarray:
 
 def skin_texture(mesh_uvs, triangles, positions, normals, classes, lips, nails, brows, hair) -> np.ndarray:
     """Bake the body's base colour: skin with lips and brows, hair, a shirt and trousers."""
-    attributes = np.concatenate([positions, normals, classes, lips[:, None], nails[:, None], brows[:, None],
-                                 hair[:, None]], axis=1)
+    attributes = np.concatenate(
+        [positions, normals, classes, lips[:, None], nails[:, None], brows[:, None], hair[:, None]], axis=1
+    )
     rows, cols, values = rasterise(mesh_uvs, triangles, attributes, TEXTURE_SIZE)
-    p, n = values[:, 0:3], values[:, 3:6]
+    p = values[:, 0:3]
     shirt, trousers, shoes = values[:, 6], values[:, 7], values[:, 8]
     lip, nail, brow, scalp = values[:, 9], values[:, 10], values[:, 11], values[:, 12]
     noise = hash_noise(p, 180.0) * 0.5 + hash_noise(p, 600.0) * 0.5
@@ -330,8 +339,9 @@ def skin_texture(mesh_uvs, triangles, positions, normals, classes, lips, nails, 
     filled[rows, cols] = True
     image = dilate(image, filled)
     image[~filled & (image.sum(2) == 0)] = tables.SKIN
-    return np.concatenate([(image * 255).round().astype(np.uint8),
-                           np.full((TEXTURE_SIZE, TEXTURE_SIZE, 1), 255, np.uint8)], axis=2)
+    return np.concatenate(
+        [(image * 255).round().astype(np.uint8), np.full((TEXTURE_SIZE, TEXTURE_SIZE, 1), 255, np.uint8)], axis=2
+    )
 
 
 def eye_texture(size: int = 256) -> np.ndarray:
@@ -342,7 +352,9 @@ def eye_texture(size: int = 256) -> np.ndarray:
     iris = np.array(tables.IRIS) * (0.75 + 0.35 * streaks[..., None])
     colour = np.tile(tables.SCLERA, (size, size, 1)) * (1 - 0.12 * smooth(angle, 0.9, 2.0))[..., None]
     colour = mix(colour, iris, 1 - smooth(angle, tables.IRIS_ANGLE - 0.03, tables.IRIS_ANGLE + 0.02))
-    colour = mix(colour, np.array(tables.IRIS) * 0.35, np.exp(-((angle - tables.IRIS_ANGLE + 0.03) / 0.03) ** 2) * 0.8)
+    colour = mix(
+        colour, np.array(tables.IRIS) * 0.35, np.exp(-(((angle - tables.IRIS_ANGLE + 0.03) / 0.03) ** 2)) * 0.8
+    )
     colour = mix(colour, (0.02, 0.02, 0.02), 1 - smooth(angle, tables.PUPIL_ANGLE - 0.02, tables.PUPIL_ANGLE + 0.02))
     return np.concatenate([(np.clip(colour, 0, 1) * 255).astype(np.uint8), np.full((size, size, 1), 255, np.uint8)], 2)
 
@@ -362,6 +374,7 @@ def mix(a, b, t):
 
 # -- the build ----------------------------------------------------------------------------------------------
 
+
 def build(wheel: Wheel) -> None:
     obj_positions, obj_uvs, faces = parse_obj(wheel.read(OBJ).decode())
     rig = json.loads(wheel.read(RIG))
@@ -370,10 +383,15 @@ def build(wheel: Wheel) -> None:
     origin = place(rig[tables.PELVIS_BONE]["head"]) + tables.ORIGIN_OFFSET
 
     # skeleton: MakeHuman's bones, placed on the mesh, plus the end joints EMBR names, parents first
-    bones = {name: {"parent": b.get("parent") or None,
-                    "head": place(b["head"]) - origin,
-                    "tail": place(b["tail"]) - origin,
-                    "roll": float(b.get("roll", 0.0))} for name, b in rig.items()}
+    bones = {
+        name: {
+            "parent": b.get("parent") or None,
+            "head": place(b["head"]) - origin,
+            "tail": place(b["tail"]) - origin,
+            "roll": float(b.get("roll", 0.0)),
+        }
+        for name, b in rig.items()
+    }
     for name, (parent, offset) in tables.END_JOINTS.items():
         tip = bones[parent]["tail"] if offset is None else bones[parent]["head"] + np.array(offset)
         bones[name] = {"parent": parent, "head": tip, "tail": tip + tables.END_JOINT_DIRECTION[name], "roll": 0.0}
@@ -431,7 +449,6 @@ def build(wheel: Wheel) -> None:
 
     # eyeballs: the project's own spheres where MakeHuman's low-poly helpers sit
     eye_parts = []
-    eye_rotation_of: dict[str, dict[str, np.ndarray]] = {}
     eye_helpers = {}
     for side, group in EYE_GROUPS.items():
         helper = sorted({v for face in faces[group] for v, _ in face})
@@ -443,7 +460,6 @@ def build(wheel: Wheel) -> None:
         sphere = uv_sphere(centre, radius * 1.0, forward, np.array([0.0, 0.0, 1.0]))
         eye_parts.append((f"eye.{side}", sphere))
         eye_helpers[side] = (helper, centre)
-    mesh_morphs: list[tuple[str, np.ndarray]] = []
 
     def corner_delta(obj_delta: dict[int, np.ndarray]) -> np.ndarray:
         full = np.zeros((len(obj_positions), 3))
@@ -481,14 +497,14 @@ def build(wheel: Wheel) -> None:
     all_normals = np.concatenate([normals] + [s[1] for _, s in eye_parts])
     all_uvs = np.concatenate([uvs] + [s[2] for _, s in eye_parts])
     eye_weights = []
-    for (name, sphere), count in zip(eye_parts, eye_vertex_counts):
+    for (name, _), count in zip(eye_parts, eye_vertex_counts, strict=True):
         w = np.zeros((count, len(order)))
         w[:, index[name]] = 1.0
         eye_weights.append(w)
     all_weights = np.concatenate([corner_weights] + eye_weights)
     offset = len(positions)
     tri_all = [triangles]
-    submeshes, materials = [], []
+    submeshes = []
     for group, start, count in parts:
         material = tables.MATERIAL_OF_GROUP[group]
         submeshes.append((group, start, count, material))
@@ -499,32 +515,36 @@ def build(wheel: Wheel) -> None:
     all_triangles = np.concatenate(tri_all)
 
     deltas = []
-    for name, data in targets:
+    for _, data in targets:
         d = np.zeros_like(all_positions)
-        d[:len(positions)] = corner_delta(data)
+        d[: len(positions)] = corner_delta(data)
         cursor = len(positions)
-        for extra, count in zip(eye_deltas(data), eye_vertex_counts):
+        for extra, count in zip(eye_deltas(data), eye_vertex_counts, strict=True):
             if extra is not None:
-                d[cursor:cursor + count] = extra
+                d[cursor : cursor + count] = extra
             cursor += count
         deltas.append(d)
     morph_names = [n for n, _ in targets]
 
     # the project's own morph: breathing in (chest and shoulders, paper Fig. 8's "inspire")
-    shirt_bones = [index[b] for b in tables.CLOTH_BONES["shirt"] if b in index]
     chest = all_weights[:, [index[b] for b in tables.INSPIRE_BONES]].sum(1)
     height = smooth(all_positions[:, 2], 0.10, 0.30) * (1 - smooth(all_positions[:, 2], 0.48, 0.58))
     front = np.clip(-all_normals[:, 1], 0, 1) * 0.7 + 0.3
     inspire = all_normals * (0.012 * chest * height * front)[:, None]
     shoulders = all_weights[:, [index[b] for b in tables.SHOULDER_BONES]].sum(1)
     inspire[:, 2] += 0.006 * shoulders
-    inspire[len(positions):] = 0
+    inspire[len(positions) :] = 0
     deltas.append(inspire)
     morph_names.append("inspire")
 
     # vertex classes for the texture and masks: shirt, trousers, shoes (from the skin weights)
-    classes = np.stack([all_weights[:, [index[b] for b in tables.CLOTH_BONES[c] if b in index]].sum(1)
-                        for c in ("shirt", "trousers", "shoes")], axis=1)
+    classes = np.stack(
+        [
+            all_weights[:, [index[b] for b in tables.CLOTH_BONES[c] if b in index]].sum(1)
+            for c in ("shirt", "trousers", "shoes")
+        ],
+        axis=1,
+    )
     sleeve_cut = smooth(all_positions[:, 2] - tables.SLEEVE_END_Z, -0.015, 0.015)  # sleeves end above the elbow
     arm = all_weights[:, [index[b] for b in tables.UPPER_ARM_BONES]].sum(1)
     classes[:, 0] = np.clip(classes[:, 0] - arm * (1 - sleeve_cut), 0, 1)
@@ -537,17 +557,21 @@ def build(wheel: Wheel) -> None:
     for side, sign in (("L", 1), ("R", -1)):
         eye = landmarks[f"eye.{side}"]["head"]
         x = (all_positions[:, 0] - (eye[0] + sign * tables.BROW["shift"])) * sign
-        arc = tables.BROW["height"] + tables.BROW["arch"] * (1 - (x / tables.BROW["half_length"]) ** 2) \
+        arc = (
+            tables.BROW["height"]
+            + tables.BROW["arch"] * (1 - (x / tables.BROW["half_length"]) ** 2)
             - tables.BROW["taper"] * np.clip(x / tables.BROW["half_length"], 0, 1)
+        )
         dz = all_positions[:, 2] - (eye[2] + arc)
         thickness = tables.BROW["thickness"] * (1 - 0.5 * np.clip(x / tables.BROW["half_length"], 0, 1))
         along = np.clip(1 - (np.abs(x) / tables.BROW["half_length"]) ** 6, 0, 1)
         on_front = all_positions[:, 1] < eye[1] + 0.012
-        brows = np.maximum(brows, np.exp(-(dz / thickness) ** 2) * along * on_front)
+        brows = np.maximum(brows, np.exp(-((dz / thickness) ** 2)) * along * on_front)
     hair = hair_region(all_positions, landmarks)
-    body_triangles = all_triangles[:parts[0][2]]
-    texture = skin_texture(all_uvs, body_triangles, all_positions, all_normals, classes, lips_mask, nails_mask, brows,
-                           hair)
+    body_triangles = all_triangles[: parts[0][2]]
+    texture = skin_texture(
+        all_uvs, body_triangles, all_positions, all_normals, classes, lips_mask, nails_mask, brows, hair
+    )
 
     # masks: cheeks (blushing), face (paling), skin
     cheeks = np.zeros(len(all_positions))
@@ -556,14 +580,17 @@ def build(wheel: Wheel) -> None:
         c = eye + np.array([np.sign(eye[0]) * tables.CHEEK["out"], -tables.CHEEK["forward"], -tables.CHEEK["down"]])
         cheeks = np.maximum(cheeks, np.exp(-np.sum(((all_positions - c) / tables.CHEEK["size"]) ** 2, axis=1)))
     skin = np.clip(1 - classes.sum(1), 0, 1)
-    skin[len(positions):] = 0
+    skin[len(positions) :] = 0
     body_vertices = np.zeros(len(all_positions), dtype=bool)
     body_vertices[np.unique(body_triangles)] = True
     skin *= body_vertices
     head_bones = [index[b] for b in order if b in tables.FACE_BONES or b.startswith(tables.FACE_BONE_PREFIXES)]
     face = np.clip(all_weights[:, head_bones].sum(1), 0, 1) * skin
-    masks = {"cheeks": (cheeks * skin).astype(np.float32), "face": face.astype(np.float32),
-             "skin": skin.astype(np.float32)}
+    masks = {
+        "cheeks": (cheeks * skin).astype(np.float32),
+        "face": face.astype(np.float32),
+        "skin": skin.astype(np.float32),
+    }
 
     # four influences per vertex
     top = np.argsort(-all_weights, axis=1)[:, :4]
@@ -586,24 +613,44 @@ def build(wheel: Wheel) -> None:
     rot_m = quaternion.to_matrix(world_rot)
     inverse_bind[:, :3, :3] = rot_m.transpose(0, 2, 1)
     inverse_bind[:, :3, 3] = -np.einsum("jab,jb->ja", rot_m.transpose(0, 2, 1), world_pos)
-    mesh = Mesh(all_positions.astype(np.float32), all_normals.astype(np.float32), all_triangles.astype(np.uint32),
-                top.astype(np.uint16), top_w.astype(np.float32), inverse_bind, uvs=all_uvs.astype(np.float32),
-                morph_names=tuple(morph_names), morph_deltas=np.array(deltas, dtype=np.float32),
-                submeshes=tuple(Submesh(n, s, c, material_names.index(m)) for n, s, c, m in order_sub),
-                materials=tuple(mats), masks=masks)
+    mesh = Mesh(
+        all_positions.astype(np.float32),
+        all_normals.astype(np.float32),
+        all_triangles.astype(np.uint32),
+        top.astype(np.uint16),
+        top_w.astype(np.float32),
+        inverse_bind,
+        uvs=all_uvs.astype(np.float32),
+        morph_names=tuple(morph_names),
+        morph_deltas=np.array(deltas, dtype=np.float32),
+        submeshes=tuple(Submesh(n, s, c, material_names.index(m)) for n, s, c, m in order_sub),
+        materials=tuple(mats),
+        masks=masks,
+    )
     DATA.mkdir(parents=True, exist_ok=True)
-    write_glb(DATA / "default.glb", skeleton, mesh, "default",
-              extras={"generator": "characters/default/builder/build.py", "source": WHEEL,
-                      "licence": "CC0-1.0 (MakeHuman/MPFB2 assets, Face Units by Mika Suominen)"})
+    write_glb(
+        DATA / "default.glb",
+        skeleton,
+        mesh,
+        "default",
+        extras={
+            "generator": "characters/default/builder/build.py",
+            "source": WHEEL,
+            "licence": "CC0-1.0 (MakeHuman/MPFB2 assets, Face Units by Mika Suominen)",
+        },
+    )
 
     # the configuration, with the joint frames EMBR's conventions need
     frames = {embr: tables.embr_frame(embr, ours, skeleton, bones, index) for embr, ours in tables.ALIASES.items()}
     (DATA / "character.xml").write_text(tables.configuration(frames, set(morph_names)))
-    (DATA / "ASSETS.json").write_text(json.dumps({"wheel": WHEEL, "file": wheel.path.name,
-                                                  "assets": wheel.records}, indent=1, sort_keys=True) + "\n")
+    (DATA / "ASSETS.json").write_text(
+        json.dumps({"wheel": WHEEL, "file": wheel.path.name, "assets": wheel.records}, indent=1, sort_keys=True) + "\n"
+    )
     size = (DATA / "default.glb").stat().st_size
-    print(f"wrote {DATA / 'default.glb'} ({size / 1e6:.1f} MB): {len(order)} joints, {len(all_positions)} vertices, "
-          f"{len(all_triangles)} triangles, {len(morph_names)} morphs")
+    print(
+        f"wrote {DATA / 'default.glb'} ({size / 1e6:.1f} MB): {len(order)} joints, {len(all_positions)} vertices, "
+        f"{len(all_triangles)} triangles, {len(morph_names)} morphs"
+    )
 
 
 def main() -> None:

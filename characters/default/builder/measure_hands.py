@@ -18,12 +18,11 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import numpy as np
 from scipy.spatial.transform import Rotation
 
-from embr_kernel.core import quaternion
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.retarget import joint_mapping, retarget
+from embr_kernel.core import quaternion
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import AssetError
 
@@ -50,32 +49,38 @@ def measure(character: Character, path: Path) -> dict[str, tuple[float, float, f
         j = character.joint(f"{name}.Left")
         c = character.embr_frame(j)
         # local = bind · C · delta · C⁻¹ (as embr_character_default.posing writes it), so:
-        delta = quaternion.multiply(quaternion.multiply(quaternion.conjugate(c), quaternion.multiply(
-            quaternion.conjugate(bind[j]), local[j])), c)
+        delta = quaternion.multiply(
+            quaternion.multiply(quaternion.conjugate(c), quaternion.multiply(quaternion.conjugate(bind[j]), local[j])),
+            c,
+        )
         angles[name] = tuple(float(a) for a in Rotation.from_quat(delta).as_euler("XYZ", degrees=True))
     return angles
 
 
 def module(shapes: dict[str, dict[str, tuple[float, float, float]]]) -> str:
-    lines = ['"""The hand shapes of the default character: the original EMBR\'s 77 (ASL and DGS finger spelling',
-             "and classifiers, and the shapes its sample scripts use) and the project's ``hands_thumbUp``.",
-             "",
-             "Written by characters/default/builder/measure_hands.py from the original's hand-shape BVHs (edit",
-             "that, not this file). Each shape gives the left hand's finger joints (``JOINTS``, ``.Left``",
-             "implied), one row per finger, as rotations in degrees about each joint's EMBR-convention axes",
-             "(intrinsic X, Y, Z) over the bind pose; −X curls a finger toward the palm.",
-             '"""',
-             "",
-             "Angles = tuple[float, float, float]",
-             "",
-             'JOINTS = tuple(f"{n}{p}" for n in range(1, 6) for p in ("Cp", "Mcp", "Prox", "Dist"))',
-             "",
-             "SHAPES: dict[str, tuple[Angles, ...]] = {"]
+    lines = [
+        '"""The hand shapes of the default character: the original EMBR\'s 77 (ASL and DGS finger spelling',
+        "and classifiers, and the shapes its sample scripts use) and the project's ``hands_thumbUp``.",
+        "",
+        "Written by characters/default/builder/measure_hands.py from the original's hand-shape BVHs (edit",
+        "that, not this file). Each shape gives the left hand's finger joints (``JOINTS``, ``.Left``",
+        "implied), one row per finger, as rotations in degrees about each joint's EMBR-convention axes",
+        "(intrinsic X, Y, Z) over the bind pose; −X curls a finger toward the palm.",
+        '"""',
+        "",
+        "Angles = tuple[float, float, float]",
+        "",
+        'JOINTS = tuple(f"{n}{p}" for n in range(1, 6) for p in ("Cp", "Mcp", "Prox", "Dist"))',
+        "",
+        "SHAPES: dict[str, tuple[Angles, ...]] = {",
+    ]
     for name, angles in shapes.items():
         lines.append(f"    {name!r}: (")
         for finger in range(5):
-            row = ", ".join(f"({', '.join(f'{round(a, 1) + 0.0:.1f}' for a in angles[j])})"
-                            for j in JOINTS[4 * finger:4 * finger + 4])
+            row = ", ".join(
+                f"({', '.join(f'{round(a, 1) + 0.0:.1f}' for a in angles[j])})"
+                for j in JOINTS[4 * finger : 4 * finger + 4]
+            )
             lines.append(f"        {row},")
         lines.append("    ),")
     lines += ["}", ""]

@@ -16,10 +16,10 @@ from pathlib import Path
 import attrs
 import numpy as np
 
+from embr_kernel.assets.files import read_bytes
 from embr_kernel.core import quaternion
 from embr_kernel.core.animation import Clip, StoredPose
 from embr_kernel.core.errors import AssetError, FileError
-from embr_kernel.assets.files import read_bytes
 from embr_kernel.core.skeleton import Skeleton
 
 _ROTATIONS = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
@@ -49,13 +49,16 @@ class Bvh:
         which retargeting with ``frames="rest"`` compares against); ``frame=k``: that frame's local
         rotations and translations, e.g. the original Amber's rest pose (poseNeutral, frame 0)."""
         if frame is None:
-            return Skeleton(self.joint_names, self.parents,
-                            np.tile([0.0, 0.0, 0.0, 1.0], (len(self.joint_names), 1)), self.offsets)
+            return Skeleton(
+                self.joint_names, self.parents, np.tile([0.0, 0.0, 0.0, 1.0], (len(self.joint_names), 1)), self.offsets
+            )
         if not 0 <= frame < self.frame_count:
-            raise AssetError(self.source, f"frame {frame} is out of range: the file has {self.frame_count} "
-                                          f"frame{'s' if self.frame_count != 1 else ''} (0 to {self.frame_count - 1})")
-        return Skeleton(self.joint_names, self.parents, self.local_rotation()[frame],
-                        self.local_translation()[frame])
+            raise AssetError(
+                self.source,
+                f"frame {frame} is out of range: the file has {self.frame_count} "
+                f"frame{'s' if self.frame_count != 1 else ''} (0 to {self.frame_count - 1})",
+            )
+        return Skeleton(self.joint_names, self.parents, self.local_rotation()[frame], self.local_translation()[frame])
 
     def local_rotation(self) -> np.ndarray:
         """(F, J, 4) local rotations."""
@@ -83,8 +86,14 @@ class Bvh:
 
     def clip(self, name: str | None = None) -> Clip:
         """All frames as a clip in the file's own joint space (root translation kept)."""
-        return Clip(name or Path(self.source).stem, np.arange(self.frame_count) * self.frame_time,
-                    self.joint_names, self.local_rotation(), self.local_translation(), source=self.source)
+        return Clip(
+            name or Path(self.source).stem,
+            np.arange(self.frame_count) * self.frame_time,
+            self.joint_names,
+            self.local_rotation(),
+            self.local_translation(),
+            source=self.source,
+        )
 
     def pose(self, name: str | None = None, frame: int = 0) -> StoredPose:
         return StoredPose(name or Path(self.source).stem, self.joint_names, self.local_rotation()[frame], self.source)
@@ -165,19 +174,34 @@ def parse_bvh(text: str, source: str = "<bvh>", scale: float = 1.0) -> Bvh:
     width = sum(len(c) for c in channels)
     values = reader.numbers(frames * width, f"{frames} frames of {width} values")
     motion = np.array(values, dtype=float).reshape(frames, width)
-    position_columns = [sum(len(c) for c in channels[:j]) + k for j, ch in enumerate(channels)
-                        for k, c in enumerate(ch) if c in _POSITIONS]
+    position_columns = [
+        sum(len(c) for c in channels[:j]) + k
+        for j, ch in enumerate(channels)
+        for k, c in enumerate(ch)
+        if c in _POSITIONS
+    ]
     motion[:, position_columns] *= scale
     warnings = []
     if reader.position < len(tokens):
         extra = len(tokens) - reader.position
-        if all(_is_float(w) for w, _ in tokens[reader.position:]):
-            warnings.append(f"{source}:{tokens[reader.position][1]}: {extra} values after the {frames} "
-                            "frames the header declares are ignored")
+        if all(_is_float(w) for w, _ in tokens[reader.position :]):
+            warnings.append(
+                f"{source}:{tokens[reader.position][1]}: {extra} values after the {frames} "
+                "frames the header declares are ignored"
+            )
         else:
             reader.fail(f"unexpected '{tokens[reader.position][0]}' after the last frame")
-    return Bvh(source, tuple(names), np.array(parents, dtype=np.intp), np.array(offsets, dtype=float),
-               tuple(channels), end_sites, frame_time, motion, tuple(warnings))
+    return Bvh(
+        source,
+        tuple(names),
+        np.array(parents, dtype=np.intp),
+        np.array(offsets, dtype=float),
+        tuple(channels),
+        end_sites,
+        frame_time,
+        motion,
+        tuple(warnings),
+    )
 
 
 class _Reader:
@@ -216,7 +240,7 @@ class _Reader:
         return int(word)
 
     def numbers(self, count: int, expected: str) -> list[float]:
-        words = self.tokens[self.position:self.position + count]
+        words = self.tokens[self.position : self.position + count]
         if len(words) < count:
             self.position = len(self.tokens)
             self.fail(f"the file ends before {expected}")

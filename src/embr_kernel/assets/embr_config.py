@@ -23,7 +23,9 @@ children of ``<character>``::
     <embr:clips directory="mocap" frames="rest" reference="tpose" up="Y" scale="0.01"/>   each BVH file a clip
         (both may hold <embr:map from="LeftWrist" to="lhand"/> to map other skeletons' joint names)
     <embr:compound name="breathing">                   the paper's predicates over clips
-        <embr:sequential><embr:clip name="inspire"/><embr:reverse><embr:clip name="inspire"/></embr:reverse></embr:sequential>
+        <embr:sequential>
+            <embr:clip name="inspire"/><embr:reverse><embr:clip name="inspire"/></embr:reverse>
+        </embr:sequential>
     </embr:compound>
     <embr:rest pose="neutral"/>                        the stored pose the engine returns to
     <embr:setting name="spatial_scale" value="0.8"/>
@@ -47,7 +49,7 @@ from embr_kernel.assets import safe_xml
 from embr_kernel.core.errors import AssetError
 
 NAMESPACE = "urn:embr-python:character:1"
-_E = "{%s}" % NAMESPACE
+_E = f"{{{NAMESPACE}}}"
 #: Largest character configuration read, in bytes.
 MAX_BYTES = 16 * 1024 * 1024
 
@@ -217,8 +219,11 @@ def parse_config(data: bytes, source: str, base: Path = Path(".")) -> list[Chara
         if element.tag != "character":
             reader.unknown(element, "characters")
         elif element.get("name") in first:
-            reader.error(element, f"character '{element.get('name')}' is defined twice (first on line "
-                                  f"{first[element.get('name')]}): each character needs its own name")
+            reader.error(
+                element,
+                f"character '{element.get('name')}' is defined twice (first on line "
+                f"{first[element.get('name')]}): each character needs its own name",
+            )
         elif element.get("name") is not None:
             first[element.get("name")] = element.sourceline
     if not characters and not reader.errors:
@@ -230,7 +235,7 @@ def parse_config(data: bytes, source: str, base: Path = Path(".")) -> list[Chara
 
 
 def _name(tag: str) -> str:
-    return ("embr:" + tag[len(_E):]) if tag.startswith(_E) else tag
+    return ("embr:" + tag[len(_E) :]) if tag.startswith(_E) else tag
 
 
 class _Reader:
@@ -278,9 +283,20 @@ class _Reader:
     def character(self, element) -> CharacterSpec:
         self.warnings = []
         name = self.attr(element, "name") or "?"
-        fields: dict = {"groups": [], "solvers": [], "animations": [], "shaders": [], "autonomous": [],
-                        "behaviours": [], "correlations": [], "aliases": [], "morphs": [], "libraries": [],
-                        "compounds": [], "settings": []}
+        fields: dict = {
+            "groups": [],
+            "solvers": [],
+            "animations": [],
+            "shaders": [],
+            "autonomous": [],
+            "behaviours": [],
+            "correlations": [],
+            "aliases": [],
+            "morphs": [],
+            "libraries": [],
+            "compounds": [],
+            "settings": [],
+        }
         up = "Z"
         avatar = rest = skeleton = None
         for child in element:
@@ -327,16 +343,30 @@ class _Reader:
             elif tag == _E + "rest":
                 rest = (self.attr(child, "pose") or "", child.sourceline)
             elif tag == _E + "setting":
-                fields["settings"].append((self.attr(child, "name") or "?", self.number(child, "value"),
-                                           child.sourceline))
+                fields["settings"].append(
+                    (self.attr(child, "name") or "?", self.number(child, "value"), child.sourceline)
+                )
             else:
                 self.unknown(child, "character")
         if avatar is not None and skeleton is not None:
-            self.errors.append((skeleton[2], "a character takes <embr:avatar> or <embr:skeleton>, not both "
-                                             f"(the avatar on line {avatar[1]} has its own skeleton)"))
-        return CharacterSpec(name, self.source, element.sourceline, up, avatar=avatar, skeleton=skeleton,
-                             rest_pose=rest,
-                             warnings=tuple(self.warnings), **{k: tuple(v) for k, v in fields.items()})
+            self.errors.append(
+                (
+                    skeleton[2],
+                    "a character takes <embr:avatar> or <embr:skeleton>, not both "
+                    f"(the avatar on line {avatar[1]} has its own skeleton)",
+                )
+            )
+        return CharacterSpec(
+            name,
+            self.source,
+            element.sourceline,
+            up,
+            avatar=avatar,
+            skeleton=skeleton,
+            rest_pose=rest,
+            warnings=tuple(self.warnings),
+            **{k: tuple(v) for k, v in fields.items()},
+        )
 
     def skeleton(self, element) -> tuple[Path, int, int]:
         frame = self.attr(element, "frame", "0") or "0"
@@ -364,9 +394,12 @@ class _Reader:
                 if len(ends) != 2:
                     self.error(child, "<correlationMap> needs a <targetJoint> and a <sourceJoint>")
                     continue
-                target, source = (tuple([self.attr(e, "name"), self.attr(e, "type", ""),
-                                         self.number(e, "min"), self.number(e, "max")])
-                                  for e in (ends["targetJoint"], ends["sourceJoint"]))
+                target, source = (
+                    tuple(
+                        [self.attr(e, "name"), self.attr(e, "type", ""), self.number(e, "min"), self.number(e, "max")]
+                    )
+                    for e in (ends["targetJoint"], ends["sourceJoint"])
+                )
                 fields["correlations"].append(CorrelationSpec(target, source, child.sourceline))
             else:
                 self.unknown(child, "kinematics")
@@ -396,46 +429,70 @@ class _Reader:
         if side is not None and side not in ("left", "right"):
             self.warn(element, f"sym='{side}' is neither left nor right; ignored")
             side = None
-        return GroupSpec(self.attr(element, "id") or "?", side, tuple(joints), element.get(_E + "solver"),
-                         element.sourceline)
+        return GroupSpec(
+            self.attr(element, "id") or "?", side, tuple(joints), element.get(_E + "solver"), element.sourceline
+        )
 
     def animation(self, element, fields: dict) -> None:
         motion, resource = element.find("bvhmotion"), element.find("ressource")
         if motion is None or resource is None:
             self.error(element, "<animation> needs <bvhmotion name=…> and <ressource filepath=…>")
             return
-        fields["animations"].append((self.attr(motion, "name") or "?",
-                                     self.base / (self.attr(resource, "filepath") or ""), element.sourceline))
+        fields["animations"].append(
+            (self.attr(motion, "name") or "?", self.base / (self.attr(resource, "filepath") or ""), element.sourceline)
+        )
 
     def shader(self, element, fields: dict) -> None:
-        fields["shaders"].append(ShaderSpec(
-            self.attr(element, "name") or "?", self.number(element, "initialValue", 0.0),
-            self.number(element, _E + "min", None) if element.get(_E + "min") else None,
-            self.number(element, _E + "max", None) if element.get(_E + "max") else None,
-            element.get(_E + "region"), element.sourceline,
-            self.base / element.get(_E + "glsl") if element.get(_E + "glsl") else None))
+        fields["shaders"].append(
+            ShaderSpec(
+                self.attr(element, "name") or "?",
+                self.number(element, "initialValue", 0.0),
+                self.number(element, _E + "min", None) if element.get(_E + "min") else None,
+                self.number(element, _E + "max", None) if element.get(_E + "max") else None,
+                element.get(_E + "region"),
+                element.sourceline,
+                self.base / element.get(_E + "glsl") if element.get(_E + "glsl") else None,
+            )
+        )
 
     def behaviours(self, element, fields: dict) -> None:
         for child in element:
             if child.tag == "autonomousParameters":
                 for parameter in child.iter("autonomousParameter"):
-                    fields["autonomous"].append((self.attr(parameter, "name") or "?",
-                                                 self.number(parameter, "initialValue"), parameter.sourceline))
+                    fields["autonomous"].append(
+                        (
+                            self.attr(parameter, "name") or "?",
+                            self.number(parameter, "initialValue"),
+                            parameter.sourceline,
+                        )
+                    )
             elif child.tag == "autonomousBehavior":
                 morph, skeletal = [], []
                 for actuator in child:
                     if actuator.tag == "actuatorMorphAnimation":
-                        keys = tuple(MorphKeySpec(self.attr(k, "name") or "?", self.number(k, "relativeKey"),
-                                                  self.number(k, "value"), k.sourceline)
-                                     for k in actuator.iter("morphKey"))
+                        keys = tuple(
+                            MorphKeySpec(
+                                self.attr(k, "name") or "?",
+                                self.number(k, "relativeKey"),
+                                self.number(k, "value"),
+                                k.sourceline,
+                            )
+                            for k in actuator.iter("morphKey")
+                        )
                         if not keys:
                             self.error(actuator, "<actuatorMorphAnimation> needs at least one <morphKey>")
                         morph.append(MorphAnimationSpec(self.attr(actuator, "value") or "?", keys, actuator.sourceline))
                     elif actuator.tag == "actuatorSkelAnimation":
                         velocity = (self.attr(actuator, "useVelocity", "False") or "").lower() == "true"
-                        skeletal.append(SkeletalAnimationSpec(
-                            self.attr(actuator, "animation") or "?", self.attr(actuator, "jointGroup") or "?",
-                            velocity, self.attr(actuator, "value") or "?", actuator.sourceline))
+                        skeletal.append(
+                            SkeletalAnimationSpec(
+                                self.attr(actuator, "animation") or "?",
+                                self.attr(actuator, "jointGroup") or "?",
+                                velocity,
+                                self.attr(actuator, "value") or "?",
+                                actuator.sourceline,
+                            )
+                        )
                     else:
                         self.unknown(actuator, "autonomousBehavior")
                 trigger = self.attr(child, "type") or "random"
@@ -445,9 +502,17 @@ class _Reader:
                 duration = self.number(child, _E + "duration", None) if child.get(_E + "duration") else None
                 if duration is not None and duration <= 0:
                     self.error(child, f"embr:duration must be a positive number of milliseconds, not {duration:g}")
-                fields["behaviours"].append(BehaviourSpec(
-                    self.attr(child, "name") or "?", trigger, self.attr(child, "frequency") or "?",
-                    tuple(morph), tuple(skeletal), child.sourceline, duration))
+                fields["behaviours"].append(
+                    BehaviourSpec(
+                        self.attr(child, "name") or "?",
+                        trigger,
+                        self.attr(child, "frequency") or "?",
+                        tuple(morph),
+                        tuple(skeletal),
+                        child.sourceline,
+                        duration,
+                    )
+                )
             else:
                 self.unknown(child, "behaviors")
 
@@ -463,8 +528,9 @@ class _Reader:
                 self.error(element, f"frame must be a quaternion 'x y z w', got '{frame}'")
             else:
                 quat = values
-        fields["aliases"].append(AliasSpec(self.attr(element, "name") or "?", self.attr(element, "joint") or "?",
-                                           quat, element.sourceline))
+        fields["aliases"].append(
+            AliasSpec(self.attr(element, "name") or "?", self.attr(element, "joint") or "?", quat, element.sourceline)
+        )
 
     def morph(self, element, fields: dict) -> None:
         components = []
@@ -473,12 +539,18 @@ class _Reader:
                 components.append((self.attr(mix, "morph") or "?", self.number(mix, "weight", 1.0)))
             else:
                 self.unknown(mix, "embr:morph")
-        fields["morphs"].append(MorphSpec(self.attr(element, "name") or "?", tuple(components),
-                                          self.number(element, "min", 0.0), self.number(element, "max", 1.51),
-                                          element.sourceline))
+        fields["morphs"].append(
+            MorphSpec(
+                self.attr(element, "name") or "?",
+                tuple(components),
+                self.number(element, "min", 0.0),
+                self.number(element, "max", 1.51),
+                element.sourceline,
+            )
+        )
 
     def library(self, element, fields: dict) -> None:
-        kind = element.tag[len(_E):]
+        kind = element.tag[len(_E) :]
         directory, file = element.get("directory"), element.get("file")
         if (directory is None) == (file is None):
             self.error(element, f"<embr:{kind}> needs either directory= or file=")
@@ -495,12 +567,22 @@ class _Reader:
         up = element.get("up", "Z")
         if up not in ("Y", "Z"):
             self.error(element, f"up must be 'Y' or 'Z', got '{up}'")
-        fields["libraries"].append(LibrarySpec(kind, self.base / (directory or file), element.get("name"), frames,
-                                               self.number(element, "scale", 1.0), tuple(mapping),
-                                               element.sourceline, up, element.get("reference")))
+        fields["libraries"].append(
+            LibrarySpec(
+                kind,
+                self.base / (directory or file),
+                element.get("name"),
+                frames,
+                self.number(element, "scale", 1.0),
+                tuple(mapping),
+                element.sourceline,
+                up,
+                element.get("reference"),
+            )
+        )
 
     def compound(self, element) -> tuple:
-        tag = element.tag[len(_E):] if element.tag.startswith(_E) else element.tag
+        tag = element.tag[len(_E) :] if element.tag.startswith(_E) else element.tag
         children = [c for c in element if isinstance(c.tag, str)]
         if tag == "clip":
             return ("clip", self.attr(element, "name") or "?", element.sourceline)
@@ -508,6 +590,9 @@ class _Reader:
             return ("reverse", self.compound(children[0]), element.sourceline)
         if tag in ("sequential", "parallel") and children:
             return (tag, tuple(self.compound(c) for c in children), element.sourceline)
-        self.error(element, f"<{_name(element.tag)}> is not a compound animation part (expected embr:clip, "
-                            "embr:sequential or embr:parallel with children, embr:reverse with one child)")
+        self.error(
+            element,
+            f"<{_name(element.tag)}> is not a compound animation part (expected embr:clip, "
+            "embr:sequential or embr:parallel with children, embr:reverse with one child)",
+        )
         return ("clip", "?", element.sourceline)

@@ -9,24 +9,97 @@ character.
 from __future__ import annotations
 
 REQUIRED = {
-    "joint": ("rhand", "lhand", "rhumerus", "lhumerus", "rradius", "lradius", "rclavicle", "lclavicle", "head",
-              "headEnd", "neck", "spine1", "spine4", "leye", "reye", "leyeEnd", "reyeEnd"),
-    "body group": ("rarm", "larm", "rhand", "lhand", "headNeck", "eyes", "spine", "headThorax", "headAbdomen",
-                   "head", "all"),
+    "joint": (
+        "rhand",
+        "lhand",
+        "rhumerus",
+        "lhumerus",
+        "rradius",
+        "lradius",
+        "rclavicle",
+        "lclavicle",
+        "head",
+        "headEnd",
+        "neck",
+        "spine1",
+        "spine4",
+        "leye",
+        "reye",
+        "leyeEnd",
+        "reyeEnd",
+    ),
+    "body group": (
+        "rarm",
+        "larm",
+        "rhand",
+        "lhand",
+        "headNeck",
+        "eyes",
+        "spine",
+        "headThorax",
+        "headAbdomen",
+        "head",
+        "all",
+    ),
 }
 
 USED = {
     "joint": tuple(f"{n}{p}.{s}" for s in ("Left", "Right") for n in range(1, 6) for p in ("Cp", "Mcp", "Prox", "Dist"))
     + ("root", "spine2", "spine3", "headDir"),
-    "morph": ("ExpSmileClosed", "ExpSmileOpen", "ExpAnger", "ExpDisgust", "ExpFear", "ExpSad", "ModBlinkLeft",
-              "ModBlinkRight", "ModEyeSquintLeft", "ModEyeSquintRight", "ModBrowUpLeft", "ModBrowUpRight",
-              "ModBrowDownLeft", "ModBrowDownRight", "ModBrowInLeft", "ModBrowInRight", "ModLookDown", "inspire",
-              "Phonoh", "Phonbigaah", "Phonaah", "PhonW", "Phonch,J,sh", "PhonB,M,P", "Phoneh", "PhonD,S,T", "Phonee",
-              "Phonth", "Phonooh,Q", "PhonN", "Phoni", "PhonF,V", "PhonK", "PhonR"),
+    "morph": (
+        "ExpSmileClosed",
+        "ExpSmileOpen",
+        "ExpAnger",
+        "ExpDisgust",
+        "ExpFear",
+        "ExpSad",
+        "ModBlinkLeft",
+        "ModBlinkRight",
+        "ModEyeSquintLeft",
+        "ModEyeSquintRight",
+        "ModBrowUpLeft",
+        "ModBrowUpRight",
+        "ModBrowDownLeft",
+        "ModBrowDownRight",
+        "ModBrowInLeft",
+        "ModBrowInRight",
+        "ModLookDown",
+        "inspire",
+        "Phonoh",
+        "Phonbigaah",
+        "Phonaah",
+        "PhonW",
+        "Phonch,J,sh",
+        "PhonB,M,P",
+        "Phoneh",
+        "PhonD,S,T",
+        "Phonee",
+        "Phonth",
+        "Phonooh,Q",
+        "PhonN",
+        "Phoni",
+        "PhonF,V",
+        "PhonK",
+        "PhonR",
+    ),
     "shader parameter": ("blushing",),
     "autonomous parameter": ("breathingFrequency", "breathingAmplitude", "blinkIntensity", "blinkProbability"),
-    "pose": ("hands_open-relaxed", "hands_open-straight", "hands_open-spread", "hands_fist", "hands_index",
-             "hands_purse", "hands_claw", "hands_ring", "hands_thumbUp", "default", "joy", "fear", "shy", "shame2"),
+    "pose": (
+        "hands_open-relaxed",
+        "hands_open-straight",
+        "hands_open-spread",
+        "hands_fist",
+        "hands_index",
+        "hands_purse",
+        "hands_claw",
+        "hands_ring",
+        "hands_thumbUp",
+        "default",
+        "joy",
+        "fear",
+        "shy",
+        "shame2",
+    ),
     "clip": ("idle2", "idle3", "idle4", "idle6", "poseNeutral"),
 }
 
@@ -42,8 +115,10 @@ def missing_names(character) -> dict[str, dict[str, list[str]]]:
         "pose": lambda n: n in character.poses,
         "clip": lambda n: n in character.clips,
     }
-    return {level: {kind: [n for n in names if not have[kind](n)] for kind, names in table.items()}
-            for level, table in (("required", REQUIRED), ("used", USED))}
+    return {
+        level: {kind: [n for n in names if not have[kind](n)] for kind, names in table.items()}
+        for level, table in (("required", REQUIRED), ("used", USED))
+    }
 
 
 def _has(lookup, name: str) -> bool:

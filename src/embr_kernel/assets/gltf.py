@@ -35,6 +35,7 @@ _NORMALIZED_SCALE = {np.int8: 127.0, np.uint8: 255.0, np.int16: 32767.0, np.uint
 
 # -- reading ------------------------------------------------------------------
 
+
 def read_gltf(path: str | Path) -> tuple[Skeleton, Mesh, list[str]]:
     """The skeleton of the first skin, every mesh it deforms merged into one
     :class:`Mesh`, and warnings about what was adapted."""
@@ -67,14 +68,17 @@ def _check_document(path: Path, source: str) -> None:
     import struct
 
     from embr_kernel.assets.files import read_bytes
+
     data = read_bytes(path)
     if data[:4] == b"glTF":
         length = struct.unpack_from("<I", data, 12)[0] if len(data) >= 20 else 0
-        data = data[20:20 + length]
+        data = data[20 : 20 + length]
     try:
         root = json.loads(data)
     except (ValueError, RecursionError) as error:
-        raise AssetError(source, f"not a readable glTF 2.0 file: its JSON does not parse ({str(error)[:120]})") from None
+        raise AssetError(
+            source, f"not a readable glTF 2.0 file: its JSON does not parse ({str(error)[:120]})"
+        ) from None
     if not isinstance(root, dict):
         raise AssetError(source, f"not a readable glTF 2.0 file: its JSON is a {type(root).__name__}, not an object")
 
@@ -143,17 +147,22 @@ class _GltfReader:
             sparse = accessor.sparse
             idx_data, idx_start, _ = self.view_bytes(sparse.indices.bufferView)
             idx_type = _COMPONENTS[sparse.indices.componentType]
-            indices = np.frombuffer(idx_data, dtype=idx_type, count=sparse.count,
-                                    offset=idx_start + (sparse.indices.byteOffset or 0))
+            indices = np.frombuffer(
+                idx_data, dtype=idx_type, count=sparse.count, offset=idx_start + (sparse.indices.byteOffset or 0)
+            )
             val_data, val_start, _ = self.view_bytes(sparse.values.bufferView)
-            replacement = np.frombuffer(val_data, dtype=dtype, count=sparse.count * width,
-                                        offset=val_start + (sparse.values.byteOffset or 0)).reshape(-1, width)
+            replacement = np.frombuffer(
+                val_data, dtype=dtype, count=sparse.count * width, offset=val_start + (sparse.values.byteOffset or 0)
+            ).reshape(-1, width)
             if indices.size and indices.max() >= count:
                 self.fail(f"accessor {index}: a sparse index is out of range")
             values = values.copy()
             values[indices.astype(np.intp)] = replacement
-        values = values.astype(np.float64) / _NORMALIZED_SCALE[dtype] if accessor.normalized and dtype in \
-            _NORMALIZED_SCALE else values
+        values = (
+            values.astype(np.float64) / _NORMALIZED_SCALE[dtype]
+            if accessor.normalized and dtype in _NORMALIZED_SCALE
+            else values
+        )
         return values[:, 0] if width == 1 else values
 
     # nodes
@@ -278,17 +287,19 @@ class _GltfReader:
         offsets = np.cumsum([0] + [len(p["positions"]) for p in parts])
         vertex_count = offsets[-1]
         deltas = np.zeros((len(morph_names), vertex_count, 3), np.float32)
-        for part, start in zip(parts, offsets):
+        for part, start in zip(parts, offsets, strict=True):
             for name, delta in part["targets"].items():
-                deltas[morph_names.index(name), start:start + len(delta)] = delta
+                deltas[morph_names.index(name), start : start + len(delta)] = delta
         all_indices, submeshes, cursor = [], [], 0
         for label, part_index, indices, material in triangles:
             all_indices.append(indices + offsets[part_index])
             submeshes.append(Submesh(label, cursor, len(indices), material))
             cursor += len(indices)
         mask_names = sorted({m for p in parts for m in p["masks"]})
-        masks = {m: np.concatenate([p["masks"].get(m, np.zeros(len(p["positions"]), np.float32)) for p in parts])
-                 for m in mask_names}
+        masks = {
+            m: np.concatenate([p["masks"].get(m, np.zeros(len(p["positions"]), np.float32)) for p in parts])
+            for m in mask_names
+        }
         has_uv, has_color = all(p["uvs"] is not None for p in parts), any(p["colors"] is not None for p in parts)
         return Mesh(
             positions=np.concatenate([p["positions"] for p in parts]).astype(np.float32),
@@ -298,11 +309,20 @@ class _GltfReader:
             weights=np.concatenate([p["weights"] for p in parts]).astype(np.float32),
             inverse_bind=inverse_bind,
             uvs=np.concatenate([p["uvs"] for p in parts]).astype(np.float32) if has_uv else None,
-            colors=np.concatenate([p["colors"] if p["colors"] is not None else
-                                   np.ones((len(p["positions"]), 4), np.float32) for p in parts])
-            if has_color else None,
-            morph_names=tuple(morph_names), morph_deltas=deltas, submeshes=tuple(submeshes),
-            materials=tuple(materials), masks=masks)
+            colors=np.concatenate(
+                [
+                    p["colors"] if p["colors"] is not None else np.ones((len(p["positions"]), 4), np.float32)
+                    for p in parts
+                ]
+            )
+            if has_color
+            else None,
+            morph_names=tuple(morph_names),
+            morph_deltas=deltas,
+            submeshes=tuple(submeshes),
+            materials=tuple(materials),
+            masks=masks,
+        )
 
     def targets(self, primitive, names: list[str], mesh_name: str | None, morph_names: list[str]) -> dict:
         targets = {}
@@ -316,8 +336,9 @@ class _GltfReader:
         return targets
 
     def triangles(self, primitive, name: str, count: int) -> np.ndarray:
-        indices = self.accessor(primitive.indices).astype(np.int64) if primitive.indices is not None else \
-            np.arange(count)
+        indices = (
+            self.accessor(primitive.indices).astype(np.int64) if primitive.indices is not None else np.arange(count)
+        )
         if len(indices) % 3 or (len(indices) and (indices.max() >= count or indices.min() < 0)):
             self.fail(f"primitive '{name}': triangle indices are out of range or not a multiple of 3")
         return indices.reshape(-1, 3)
@@ -328,22 +349,33 @@ class _GltfReader:
             self.fail(f"mesh '{name}' has a primitive without POSITION")
         positions = self.accessor(attributes.POSITION) @ GLTF_TO_AGENT.T
         count = len(positions)
-        normals = self.accessor(attributes.NORMAL) @ GLTF_TO_AGENT.T if attributes.NORMAL is not None else \
-            np.zeros((count, 3))
+        normals = (
+            self.accessor(attributes.NORMAL) @ GLTF_TO_AGENT.T
+            if attributes.NORMAL is not None
+            else np.zeros((count, 3))
+        )
         joint_sets = [a for a in ("JOINTS_0", "JOINTS_1") if getattr(attributes, a, None) is not None]
         if not joint_sets or attributes.WEIGHTS_0 is None:
             self.fail(f"mesh '{name}' is not skinned (no JOINTS_0 / WEIGHTS_0)")
         joints = np.concatenate([self.accessor(getattr(attributes, a)) for a in joint_sets], axis=1).astype(np.int64)
-        weights = np.concatenate([self.accessor(getattr(attributes, w)) for w in ("WEIGHTS_0", "WEIGHTS_1")
-                                  if getattr(attributes, w, None) is not None], axis=1)
+        weights = np.concatenate(
+            [
+                self.accessor(getattr(attributes, w))
+                for w in ("WEIGHTS_0", "WEIGHTS_1")
+                if getattr(attributes, w, None) is not None
+            ],
+            axis=1,
+        )
         if joints.shape != weights.shape or joints.shape[0] != count:
             self.fail(f"mesh '{name}': JOINTS and WEIGHTS do not match")
         if joints.size and (joints.max() >= len(order) or joints.min() < 0):
             self.fail(f"mesh '{name}': a vertex names a joint outside the skin")
         if joints.shape[1] > 4:
             if np.any(np.sort(weights, axis=1)[:, :-4] > 0):
-                warnings.append(f"{self.source}: warning: mesh '{name}' has vertices with more than 4 influences; "
-                                "kept the 4 largest and renormalised")
+                warnings.append(
+                    f"{self.source}: warning: mesh '{name}' has vertices with more than 4 influences; "
+                    "kept the 4 largest and renormalised"
+                )
             top = np.argsort(-weights, axis=1)[:, :4]
             joints = np.take_along_axis(joints, top, axis=1)
             weights = np.take_along_axis(weights, top, axis=1)
@@ -359,9 +391,17 @@ class _GltfReader:
         extra = attributes.__dict__ if hasattr(attributes, "__dict__") else {}
         for key, accessor in extra.items():
             if key.startswith("_MASK_") and accessor is not None:
-                masks[key[len("_MASK_"):].lower()] = self.accessor(accessor).astype(np.float32)
-        return {"name": name, "positions": positions, "normals": normals, "joints": order[joints], "weights": weights,
-                "uvs": uvs, "colors": colors, "masks": masks}
+                masks[key[len("_MASK_") :].lower()] = self.accessor(accessor).astype(np.float32)
+        return {
+            "name": name,
+            "positions": positions,
+            "normals": normals,
+            "joints": order[joints],
+            "weights": weights,
+            "uvs": uvs,
+            "colors": colors,
+            "masks": masks,
+        }
 
     def material(self, index: int | None) -> Material:
         if index is None:
@@ -377,10 +417,11 @@ class _GltfReader:
 
     def image(self, index: int) -> np.ndarray:
         from PIL import Image
+
         image = self.gltf.images[index]
         if image.bufferView is not None:
             data, start, _ = self.view_bytes(image.bufferView)
-            raw = data[start:start + self.gltf.bufferViews[image.bufferView].byteLength]
+            raw = data[start : start + self.gltf.bufferViews[image.bufferView].byteLength]
         elif image.uri and image.uri.startswith("data:"):
             raw = base64.b64decode(image.uri.split(",", 1)[1])
         elif image.uri:
@@ -395,8 +436,10 @@ class _GltfReader:
 
 # -- writing ------------------------------------------------------------------
 
-def write_glb(path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "character",
-              extras: dict | None = None) -> None:
+
+def write_glb(
+    path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "character", extras: dict | None = None
+) -> None:
     """Write a skinned, morphing character (agent space) as GLB; morph targets
     are stored as sparse accessors (only the vertices each one moves)."""
     writer = _GltfWriter()
@@ -410,15 +453,20 @@ def write_glb(path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "cha
             rotation = quaternion.multiply(to_gltf, rotation)
             translation = AGENT_TO_GLTF @ translation
         rotation = np.clip(quaternion.normalize(rotation), -1.0, 1.0)
-        gltf.nodes.append(pygltflib.Node(name=joint_name, rotation=[float(v) for v in rotation],
-                                         translation=[float(v) for v in translation]))
+        gltf.nodes.append(
+            pygltflib.Node(
+                name=joint_name, rotation=[float(v) for v in rotation], translation=[float(v) for v in translation]
+            )
+        )
     for j, parent in enumerate(skeleton.parents):
         if parent >= 0:
             gltf.nodes[parent].children.append(j)
     ibm = np.array([m @ _G4 for m in mesh.inverse_bind])  # glTF space → joint space
-    skin = pygltflib.Skin(joints=list(range(len(skeleton))), inverseBindMatrices=writer.add(
-        ibm.transpose(0, 2, 1).reshape(-1, 16).astype(np.float32), "MAT4"),
-        skeleton=int(np.flatnonzero(skeleton.parents < 0)[0]))
+    skin = pygltflib.Skin(
+        joints=list(range(len(skeleton))),
+        inverseBindMatrices=writer.add(ibm.transpose(0, 2, 1).reshape(-1, 16).astype(np.float32), "MAT4"),
+        skeleton=int(np.flatnonzero(skeleton.parents < 0)[0]),
+    )
     gltf.skins.append(skin)
 
     positions = (mesh.positions @ AGENT_TO_GLTF.T).astype(np.float32)
@@ -426,7 +474,8 @@ def write_glb(path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "cha
         POSITION=writer.add(positions, "VEC3", bounds=True),
         NORMAL=writer.add((mesh.normals @ AGENT_TO_GLTF.T).astype(np.float32), "VEC3"),
         JOINTS_0=writer.add(np.where(mesh.weights > 0, mesh.joints, 0).astype(np.uint16), "VEC4"),
-        WEIGHTS_0=writer.add(mesh.weights.astype(np.float32), "VEC4"))
+        WEIGHTS_0=writer.add(mesh.weights.astype(np.float32), "VEC4"),
+    )
     if mesh.uvs is not None:
         attributes.TEXCOORD_0 = writer.add(mesh.uvs.astype(np.float32), "VEC2")
     if mesh.colors is not None:
@@ -439,22 +488,41 @@ def write_glb(path: str | Path, skeleton: Skeleton, mesh: Mesh, name: str = "cha
         moved = np.flatnonzero(np.any(np.abs(delta) > 1e-7, axis=1)).astype(np.uint32)
         targets.append({"POSITION": writer.add_sparse(delta, moved)})
     for material in mesh.materials:
-        pbr = pygltflib.PbrMetallicRoughness(baseColorFactor=[float(c) for c in material.base_color],
-                                             metallicFactor=0.0, roughnessFactor=float(material.roughness))
+        pbr = pygltflib.PbrMetallicRoughness(
+            baseColorFactor=[float(c) for c in material.base_color],
+            metallicFactor=0.0,
+            roughnessFactor=float(material.roughness),
+        )
         if material.texture is not None:
             pbr.baseColorTexture = pygltflib.TextureInfo(index=writer.add_texture(material.texture))
-        gltf.materials.append(pygltflib.Material(name=material.name, pbrMetallicRoughness=pbr,
-                                                 alphaMode="BLEND" if material.base_color[3] < 1 else "OPAQUE"))
+        gltf.materials.append(
+            pygltflib.Material(
+                name=material.name,
+                pbrMetallicRoughness=pbr,
+                alphaMode="BLEND" if material.base_color[3] < 1 else "OPAQUE",
+            )
+        )
     submeshes = mesh.submeshes or (Submesh("mesh", 0, len(mesh.indices), 0),)
     primitives = []
     for sub in submeshes:
-        indices = mesh.indices[sub.start:sub.start + sub.count].astype(np.uint32).reshape(-1)
-        primitives.append(pygltflib.Primitive(
-            attributes=attributes, indices=writer.add(indices, "SCALAR", target=34963),
-            material=sub.material if mesh.materials else None, targets=targets or None, extras={"name": sub.name}))
-    gltf.meshes.append(pygltflib.Mesh(name=name, primitives=primitives,
-                                      extras={"targetNames": list(mesh.morph_names)},
-                                      weights=[0.0] * len(mesh.morph_names) or None))
+        indices = mesh.indices[sub.start : sub.start + sub.count].astype(np.uint32).reshape(-1)
+        primitives.append(
+            pygltflib.Primitive(
+                attributes=attributes,
+                indices=writer.add(indices, "SCALAR", target=34963),
+                material=sub.material if mesh.materials else None,
+                targets=targets or None,
+                extras={"name": sub.name},
+            )
+        )
+    gltf.meshes.append(
+        pygltflib.Mesh(
+            name=name,
+            primitives=primitives,
+            extras={"targetNames": list(mesh.morph_names)},
+            weights=[0.0] * len(mesh.morph_names) or None,
+        )
+    )
     gltf.nodes.append(pygltflib.Node(name=name, mesh=0, skin=0))
     roots = [int(r) for r in np.flatnonzero(skeleton.parents < 0)] + [len(gltf.nodes) - 1]
     gltf.scenes.append(pygltflib.Scene(name=name, nodes=roots))
@@ -472,14 +540,19 @@ class _GltfWriter:
     def _view(self, data: bytes, target: int | None = None) -> int:
         while len(self.blob) % 4:
             self.blob.append(0)
-        self.gltf.bufferViews.append(pygltflib.BufferView(buffer=0, byteOffset=len(self.blob),
-                                                          byteLength=len(data), target=target))
+        self.gltf.bufferViews.append(
+            pygltflib.BufferView(buffer=0, byteOffset=len(self.blob), byteLength=len(data), target=target)
+        )
         self.blob.extend(data)
         return len(self.gltf.bufferViews) - 1
 
     def add(self, array: np.ndarray, kind: str, bounds: bool = False, target: int | None = 34962) -> int:
-        component = {np.dtype(np.float32): 5126, np.dtype(np.uint16): 5123, np.dtype(np.uint32): 5125,
-                     np.dtype(np.uint8): 5121}[array.dtype]
+        component = {
+            np.dtype(np.float32): 5126,
+            np.dtype(np.uint16): 5123,
+            np.dtype(np.uint32): 5125,
+            np.dtype(np.uint8): 5121,
+        }[array.dtype]
         view = self._view(np.ascontiguousarray(array).tobytes(), target if kind != "MAT4" else None)
         flat = array.reshape(len(array), -1)
         accessor = pygltflib.Accessor(bufferView=view, componentType=component, count=len(array), type=kind)
@@ -489,19 +562,28 @@ class _GltfWriter:
         return len(self.gltf.accessors) - 1
 
     def add_sparse(self, values: np.ndarray, moved: np.ndarray) -> int:
-        accessor = pygltflib.Accessor(componentType=5126, count=len(values), type="VEC3", byteOffset=None,
-                                      min=values.min(axis=0).tolist() if len(values) else [0, 0, 0],
-                                      max=values.max(axis=0).tolist() if len(values) else [0, 0, 0])
+        accessor = pygltflib.Accessor(
+            componentType=5126,
+            count=len(values),
+            type="VEC3",
+            byteOffset=None,
+            min=values.min(axis=0).tolist() if len(values) else [0, 0, 0],
+            max=values.max(axis=0).tolist() if len(values) else [0, 0, 0],
+        )
         if len(moved):
             accessor.sparse = pygltflib.Sparse(
                 count=len(moved),
                 indices=pygltflib.AccessorSparseIndices(bufferView=self._view(moved.tobytes()), componentType=5125),
-                values=pygltflib.AccessorSparseValues(bufferView=self._view(np.ascontiguousarray(values[moved]).tobytes())))
+                values=pygltflib.AccessorSparseValues(
+                    bufferView=self._view(np.ascontiguousarray(values[moved]).tobytes())
+                ),
+            )
         self.gltf.accessors.append(accessor)
         return len(self.gltf.accessors) - 1
 
     def add_texture(self, image: np.ndarray) -> int:
         from PIL import Image
+
         out = io.BytesIO()
         Image.fromarray(image).save(out, format="PNG", optimize=True)
         self.gltf.images.append(pygltflib.Image(bufferView=self._view(out.getvalue()), mimeType="image/png"))

@@ -18,6 +18,10 @@ from pathlib import Path
 import attrs
 import numpy as np
 
+from embr_kernel.assets.bvh import read_bvh
+from embr_kernel.assets.embr_config import CharacterSpec, GroupSpec, LibrarySpec, read_config
+from embr_kernel.assets.gltf import read_gltf
+from embr_kernel.assets.retarget import clip_from_bvh, pose_from_bvh
 from embr_kernel.core import animation
 from embr_kernel.core.animation import Clip, Library
 from embr_kernel.core.character import (
@@ -34,10 +38,6 @@ from embr_kernel.core.character import (
 )
 from embr_kernel.core.errors import AssetError, did_you_mean
 from embr_kernel.core.skeleton import Skeleton
-from embr_kernel.assets.bvh import read_bvh
-from embr_kernel.assets.embr_config import CharacterSpec, GroupSpec, LibrarySpec, read_config
-from embr_kernel.assets.gltf import read_gltf
-from embr_kernel.assets.retarget import clip_from_bvh, pose_from_bvh
 
 _LEGACY_FINGER = re.compile(r"^([lr])([1-5])(Mcp|Prox|Dist)$")
 
@@ -59,13 +59,46 @@ _SOLVER_RANK = {"analytic-arm": 0, "analytic-leg": 1, "look-at": 2, "ccd": 3, "i
 #: ``inspire``): what a skeleton-only configuration that declares no morph accepts, so that the
 #: original scripts run on the original rig.
 ORIGINAL_MORPHS = (
-    "ExpSmileClosed", "ExpAnger", "ExpDisgust", "ExpFear", "ExpSad", "ExpSurprise", "ExpSmileOpen",
-    "ModBlinkLeft", "ModBlinkRight", "ModBrowDownLeft", "ModBrowDownRight", "ModBrowInLeft", "ModBrowInRight",
-    "ModBrowUpLeft", "ModBrowUpRight", "ModEarsOut", "ModEyeSquintLeft", "ModEyeSquintRight", "ModLookDown",
-    "ModLookLeft", "ModLookRight", "ModLookUp",
-    "Phonaah", "PhonB,M,P", "Phonbigaah", "Phonch,J,sh", "PhonD,S,T", "Phonee", "Phoneh", "PhonF,V", "Phoni",
-    "PhonK", "PhonN", "Phonoh", "Phonooh,Q", "PhonR", "Phonth", "PhonW",
-    "inspire")
+    "ExpSmileClosed",
+    "ExpAnger",
+    "ExpDisgust",
+    "ExpFear",
+    "ExpSad",
+    "ExpSurprise",
+    "ExpSmileOpen",
+    "ModBlinkLeft",
+    "ModBlinkRight",
+    "ModBrowDownLeft",
+    "ModBrowDownRight",
+    "ModBrowInLeft",
+    "ModBrowInRight",
+    "ModBrowUpLeft",
+    "ModBrowUpRight",
+    "ModEarsOut",
+    "ModEyeSquintLeft",
+    "ModEyeSquintRight",
+    "ModLookDown",
+    "ModLookLeft",
+    "ModLookRight",
+    "ModLookUp",
+    "Phonaah",
+    "PhonB,M,P",
+    "Phonbigaah",
+    "Phonch,J,sh",
+    "PhonD,S,T",
+    "Phonee",
+    "Phoneh",
+    "PhonF,V",
+    "Phoni",
+    "PhonK",
+    "PhonN",
+    "Phonoh",
+    "Phonooh,Q",
+    "PhonR",
+    "Phonth",
+    "PhonW",
+    "inspire",
+)
 #: The shader parameter of the original Amber, for a skeleton-only configuration that declares none.
 ORIGINAL_SHADERS = ("blushing",)
 
@@ -75,11 +108,15 @@ def is_configuration(reference: str) -> bool:
     return reference.lower().endswith(".xml") or Path(reference).is_file()
 
 
-def load_character(path: str | Path, name: str | None = None, skeleton: Skeleton | None = None,
-                   extra_poses: Mapping[str, Callable[[Character], object]] | None = None,
-                   extra_clips: Mapping[str, Callable[[Character], object]] | None = None,
-                   libraries: Iterable[tuple[str, Path]] = (),
-                   skeleton_source: str = "the given skeleton") -> Character:
+def load_character(
+    path: str | Path,
+    name: str | None = None,
+    skeleton: Skeleton | None = None,
+    extra_poses: Mapping[str, Callable[[Character], object]] | None = None,
+    extra_clips: Mapping[str, Callable[[Character], object]] | None = None,
+    libraries: Iterable[tuple[str, Path]] = (),
+    skeleton_source: str = "the given skeleton",
+) -> Character:
     """The character ``name`` (default: the first) of configuration ``path``.
 
     Its avatar (``<embr:avatar>``) gives skeleton and mesh, ``<embr:skeleton>`` a skeleton only;
@@ -94,17 +131,27 @@ def load_character(path: str | Path, name: str | None = None, skeleton: Skeleton
     else:
         spec = next((s for s in specs if s.name == name), None)
         if spec is None:
-            raise AssetError(str(path), f"no character '{name}'{did_you_mean(name, [s.name for s in specs])}; "
-                                        f"the file defines {', '.join(s.name for s in specs)}")
+            raise AssetError(
+                str(path),
+                f"no character '{name}'{did_you_mean(name, [s.name for s in specs])}; "
+                f"the file defines {', '.join(s.name for s in specs)}",
+            )
     added = tuple(LibrarySpec(kind, Path(folder), None, "embr", 1.0, (), 0) for kind, folder in libraries)
     if added:
         spec = attrs.evolve(spec, libraries=spec.libraries + added)
-    return build_character(spec, skeleton, extra_poses=extra_poses, extra_clips=extra_clips,
-                           skeleton_source=skeleton_source)
+    return build_character(
+        spec, skeleton, extra_poses=extra_poses, extra_clips=extra_clips, skeleton_source=skeleton_source
+    )
 
 
-def build_character(spec: CharacterSpec, skeleton: Skeleton | None = None, mesh: Mesh | None = None,
-                    extra_poses=None, extra_clips=None, skeleton_source: str = "the given skeleton") -> Character:
+def build_character(
+    spec: CharacterSpec,
+    skeleton: Skeleton | None = None,
+    mesh: Mesh | None = None,
+    extra_poses=None,
+    extra_clips=None,
+    skeleton_source: str = "the given skeleton",
+) -> Character:
     """The character of ``spec``: on its avatar, its ``<embr:skeleton>``, or else ``skeleton``."""
     builder = _Builder(spec)
     if spec.avatar is not None:
@@ -118,8 +165,12 @@ def build_character(spec: CharacterSpec, skeleton: Skeleton | None = None, mesh:
         skeleton = _configured_skeleton(spec)
         skeleton_source = f"the skeleton of {spec.skeleton[0].name}"
     elif skeleton is None:
-        raise AssetError(spec.source, f"character '{spec.name}' has no <embr:avatar> or <embr:skeleton> and no "
-                                      "skeleton was given (--skeleton FILE.bvh[:FRAME])", spec.line)
+        raise AssetError(
+            spec.source,
+            f"character '{spec.name}' has no <embr:avatar> or <embr:skeleton> and no "
+            "skeleton was given (--skeleton FILE.bvh[:FRAME])",
+            spec.line,
+        )
     builder.skeleton_source = skeleton_source
     return builder.build(skeleton, mesh, extra_poses or {}, extra_clips or {})
 
@@ -130,8 +181,12 @@ def _configured_skeleton(spec: CharacterSpec) -> Skeleton:
         raise AssetError(spec.source, f"skeleton file {path} does not exist", line)
     bvh = read_bvh(path)
     if frame >= bvh.frame_count:
-        raise AssetError(spec.source, f"<embr:skeleton frame=\"{frame}\">: {path.name} has {bvh.frame_count} "
-                                      f"frame{'s' if bvh.frame_count != 1 else ''} (0 to {bvh.frame_count - 1})", line)
+        raise AssetError(
+            spec.source,
+            f'<embr:skeleton frame="{frame}">: {path.name} has {bvh.frame_count} '
+            f"frame{'s' if bvh.frame_count != 1 else ''} (0 to {bvh.frame_count - 1})",
+            line,
+        )
     return bvh.skeleton(frame)
 
 
@@ -155,15 +210,19 @@ def with_bvh_folders(character: Character, folders: Iterable[Path]) -> Character
     return _with_entries(character, entries, replace=True)
 
 
-def with_builders(character: Character, poses: Mapping[str, Callable[[Character], object]],
-                  clips: Mapping[str, Callable[[Character], object]]) -> Character:
+def with_builders(
+    character: Character,
+    poses: Mapping[str, Callable[[Character], object]],
+    clips: Mapping[str, Callable[[Character], object]],
+) -> Character:
     """``character`` with the stored poses and clips of ``poses`` / ``clips`` (name → builder of a
     character) that it lacks, built on first use for this character."""
     return _with_entries(character, {"poses": poses, "clips": clips}, replace=False)
 
 
-def _with_entries(character: Character, entries: Mapping[str, Mapping[str, Callable[[Character], object]]],
-                  replace: bool) -> Character:
+def _with_entries(
+    character: Character, entries: Mapping[str, Mapping[str, Callable[[Character], object]]], replace: bool
+) -> Character:
     """``character`` with library entries (``"poses"`` / ``"clips"`` → name → builder of a
     character) built on first use for the new character; ``replace``: an entry replaces one of its
     name, else only names the character lacks are added."""
@@ -181,8 +240,9 @@ def _with_entries(character: Character, entries: Mapping[str, Mapping[str, Calla
     return result
 
 
-def _bvh_entry(path: Path, name: str, kind: str, source: str, line: int | None,
-               library: LibrarySpec | None = None) -> Callable[[Character], object]:
+def _bvh_entry(
+    path: Path, name: str, kind: str, source: str, line: int | None, library: LibrarySpec | None = None
+) -> Callable[[Character], object]:
     """The loader of one pose or clip from a BVH file, retargeted when first used."""
     frames, up, scale = (library.frames, library.up, library.scale) if library else ("embr", "Z", 1.0)
     mapping = dict(library.mapping) if library else {}
@@ -197,6 +257,7 @@ def _bvh_entry(path: Path, name: str, kind: str, source: str, line: int | None,
         reference = character.reference_rotation(reference_name) if reference_name is not None else None
         convert = pose_from_bvh if kind == "pose" else clip_from_bvh
         return convert(bvh, character, name, mapping, frames, up, base=base, reference=reference)
+
     return load
 
 
@@ -218,8 +279,10 @@ class _Builder:
         for alias in spec.aliases:
             if alias.joint not in skeleton._index:
                 close = did_you_mean(alias.joint, skeleton.joint_names)
-                self.problem(alias.line, f"alias '{alias.name}' names joint '{alias.joint}', which "
-                                         f"{self.skeleton_source} lacks{close}")
+                self.problem(
+                    alias.line,
+                    f"alias '{alias.name}' names joint '{alias.joint}', which {self.skeleton_source} lacks{close}",
+                )
                 continue
             aliases[alias.name] = alias.joint
             if alias.frame is not None:
@@ -244,8 +307,9 @@ class _Builder:
         if "eyes" not in groups:
             eyes = [j for g in ("leye", "reye") if g in groups for j in groups[g].joints]
             if not eyes:
-                eyes = [skeleton._index[aliases.get(n, n)] for n in ("leye", "reye")
-                        if aliases.get(n, n) in skeleton._index]
+                eyes = [
+                    skeleton._index[aliases.get(n, n)] for n in ("leye", "reye") if aliases.get(n, n) in skeleton._index
+                ]
             if eyes:
                 groups["eyes"] = BodyGroup("eyes", tuple(sorted(set(eyes))))
 
@@ -282,9 +346,26 @@ class _Builder:
         if self.problems:
             (line, message), *more = sorted(self.problems)
             raise AssetError(spec.source, message, line, more)
-        character = Character(spec.name, skeleton, aliases, frames, groups, limits, chains, morphs, shaders,
-                              autonomous, behaviours, poses, clips, rest, mesh, settings, spec.source,
-                              tuple(self.warnings))
+        character = Character(
+            spec.name,
+            skeleton,
+            aliases,
+            frames,
+            groups,
+            limits,
+            chains,
+            morphs,
+            shaders,
+            autonomous,
+            behaviours,
+            poses,
+            clips,
+            rest,
+            mesh,
+            settings,
+            spec.source,
+            tuple(self.warnings),
+        )
         character_box.append(character)
         return character
 
@@ -296,12 +377,16 @@ class _Builder:
             modern = legacy_name(name)
             index = self.skeleton._index.get(self.aliases.get(modern, modern))
             if index is not None:
-                self.warnings.append(f"{self.spec.source}:{line}: warning: '{name}' (the older Amber rig's name) "
-                                     f"read as '{modern}'")
+                self.warnings.append(
+                    f"{self.spec.source}:{line}: warning: '{name}' (the older Amber rig's name) read as '{modern}'"
+                )
         if index is None:
             candidates = [*self.skeleton.joint_names, *self.aliases]
-            self.problem(line, f"unknown joint '{name}' in {where}{did_you_mean(name, candidates)}: "
-                               f"{self.skeleton_source} has no such joint")
+            self.problem(
+                line,
+                f"unknown joint '{name}' in {where}{did_you_mean(name, candidates)}: "
+                f"{self.skeleton_source} has no such joint",
+            )
         return index
 
     def group(self, group: GroupSpec):
@@ -321,7 +406,10 @@ class _Builder:
             return None
         order = np.argsort(indices, kind="stable")
         joints = np.array(indices)[order]
-        pick = (lambda rows: np.array(rows).reshape(-1, 3)[order])
+
+        def pick(rows):
+            return np.array(rows).reshape(-1, 3)[order]
+
         limit = DofLimits(joints, pick(lower), pick(upper), pick(gain), pick(free).astype(bool))
         return BodyGroup(group.name, tuple(int(j) for j in joints), group.side), limit
 
@@ -329,15 +417,21 @@ class _Builder:
         """One warning per character naming every DOF whose range leaves out the rest pose (0): the
         limits bound IK solutions, so such an arm is shown at rest until a key moves it into the
         range (see docs/characters.md)."""
-        outside = [(joint.name, dof) for group in self.spec.groups for joint in group.joints for dof in joint.dofs
-                   if dof.lower > 0 or dof.upper < 0]
+        outside = [
+            (joint.name, dof)
+            for group in self.spec.groups
+            for joint in group.joints
+            for dof in joint.dofs
+            if dof.lower > 0 or dof.upper < 0
+        ]
         if not outside:
             return
         seen = list(dict.fromkeys(f"{name} {dof.axis}axis {dof.lower:g}..{dof.upper:g}°" for name, dof in outside))
         self.warnings.append(
             f"{self.spec.source}:{outside[0][1].line}: warning: character '{self.spec.name}': the limits of "
             f"{', '.join(seen)} leave out the rest pose; IK solutions keep to them and the rest pose is shown "
-            f"as it is (the arm moves from it into the range when a key asks)")
+            f"as it is (the arm moves from it into the range when a key asks)"
+        )
 
     def solvers(self) -> dict[str, tuple[str | None, bool]]:
         chosen: dict[str, tuple[str | None, bool]] = {}
@@ -385,12 +479,15 @@ class _Builder:
     def path_limits(self, path: list[int], limit: DofLimits) -> DofLimits:
         """Limits along the whole path; joints the group does not list are locked."""
         count = len(path)
-        lower, upper, gain, free = np.zeros((count, 3)), np.zeros((count, 3)), np.ones((count, 3)), \
-            np.zeros((count, 3), dtype=bool)
+        lower, upper, gain, free = (
+            np.zeros((count, 3)),
+            np.zeros((count, 3)),
+            np.ones((count, 3)),
+            np.zeros((count, 3), dtype=bool),
+        )
         for row, joint in enumerate(limit.joints):
             k = path.index(int(joint))
-            lower[k], upper[k], gain[k], free[k] = limit.lower[row], limit.upper[row], limit.gain[row], \
-                limit.free[row]
+            lower[k], upper[k], gain[k], free[k] = limit.lower[row], limit.upper[row], limit.gain[row], limit.free[row]
         return DofLimits(np.array(path), lower, upper, gain, free)
 
     # -- morphs, shaders, behaviours ------------------------------------------
@@ -404,11 +501,17 @@ class _Builder:
             components = []
             for mesh_morph, weight in morph.components:
                 if mesh is None:
-                    self.problem(morph.line, f"morph '{morph.name}' mixes '{mesh_morph}', but the character has "
-                                             "no mesh: without one, declare the channel alone (<embr:morph name=…/>)")
+                    self.problem(
+                        morph.line,
+                        f"morph '{morph.name}' mixes '{mesh_morph}', but the character has "
+                        "no mesh: without one, declare the channel alone (<embr:morph name=…/>)",
+                    )
                 elif mesh_morph not in index:
-                    self.problem(morph.line, f"morph '{morph.name}' mixes '{mesh_morph}', which the avatar "
-                                             f"lacks{did_you_mean(mesh_morph, mesh_names)}")
+                    self.problem(
+                        morph.line,
+                        f"morph '{morph.name}' mixes '{mesh_morph}', which the avatar "
+                        f"lacks{did_you_mean(mesh_morph, mesh_names)}",
+                    )
                 else:
                     components.append((index[mesh_morph], weight))
             logical.append(LogicalMorph(morph.name, tuple(components), morph.minimum, morph.maximum))
@@ -423,43 +526,74 @@ class _Builder:
         result = []
         for shader in self.spec.shaders:
             if shader.region is not None and mesh is not None and shader.region not in masks:
-                self.problem(shader.line, f"shader parameter '{shader.name}': region '{shader.region}' is not a "
-                                          f"mask of the avatar{did_you_mean(shader.region, masks)}")
+                self.problem(
+                    shader.line,
+                    f"shader parameter '{shader.name}': region '{shader.region}' is not a "
+                    f"mask of the avatar{did_you_mean(shader.region, masks)}",
+                )
             glsl = None
             if shader.glsl is not None:
                 try:
                     glsl = shader.glsl.read_text()
                 except OSError as error:
-                    self.problem(shader.line, f"shader parameter '{shader.name}': cannot read {shader.glsl}: "
-                                              f"{error.strerror}")
-            result.append(ShaderParameter(shader.name, shader.initial,
-                                          -math.inf if shader.minimum is None else shader.minimum,
-                                          math.inf if shader.maximum is None else shader.maximum, shader.region,
-                                          glsl))
+                    self.problem(
+                        shader.line, f"shader parameter '{shader.name}': cannot read {shader.glsl}: {error.strerror}"
+                    )
+            result.append(
+                ShaderParameter(
+                    shader.name,
+                    shader.initial,
+                    -math.inf if shader.minimum is None else shader.minimum,
+                    math.inf if shader.maximum is None else shader.maximum,
+                    shader.region,
+                    glsl,
+                )
+            )
         return tuple(result)
 
     def behaviours(self, morph_names: set[str], parameters: Mapping[str, float]) -> tuple[BehaviourDefinition, ...]:
         result = []
         for b in self.spec.behaviours:
             if b.trigger != "event" and b.frequency not in parameters:
-                self.problem(b.line, f"behaviour '{b.name}': frequency parameter '{b.frequency}' is not an "
-                                     f"autonomousParameter{did_you_mean(b.frequency, parameters)}")
+                self.problem(
+                    b.line,
+                    f"behaviour '{b.name}': frequency parameter '{b.frequency}' is not an "
+                    f"autonomousParameter{did_you_mean(b.frequency, parameters)}",
+                )
             morph = []
             for animation_spec in b.morph_animations:
                 if animation_spec.weight not in parameters:
-                    self.problem(animation_spec.line, f"behaviour '{b.name}': weight parameter "
-                                 f"'{animation_spec.weight}' is not an autonomousParameter"
-                                 f"{did_you_mean(animation_spec.weight, parameters)}")
+                    self.problem(
+                        animation_spec.line,
+                        f"behaviour '{b.name}': weight parameter "
+                        f"'{animation_spec.weight}' is not an autonomousParameter"
+                        f"{did_you_mean(animation_spec.weight, parameters)}",
+                    )
                 for key in animation_spec.keys:
                     if key.morph not in morph_names and morph_names:
-                        self.problem(key.line, f"behaviour '{b.name}': unknown morph '{key.morph}'"
-                                               f"{did_you_mean(key.morph, morph_names)}")
-                morph.append(MorphKeyAnimation(animation_spec.weight, tuple((k.morph, k.time, k.value)
-                                                                            for k in animation_spec.keys)))
-            skeletal = tuple(SkeletalAnimation(s.clip, s.group, s.weight, s.use_velocity)
-                             for s in b.skeletal_animations)
-            result.append(BehaviourDefinition(b.name, b.trigger, b.frequency, tuple(morph), skeletal,
-                                              None if b.duration is None else b.duration / 1000.0, b.line))
+                        self.problem(
+                            key.line,
+                            f"behaviour '{b.name}': unknown morph '{key.morph}'{did_you_mean(key.morph, morph_names)}",
+                        )
+                morph.append(
+                    MorphKeyAnimation(
+                        animation_spec.weight, tuple((k.morph, k.time, k.value) for k in animation_spec.keys)
+                    )
+                )
+            skeletal = tuple(
+                SkeletalAnimation(s.clip, s.group, s.weight, s.use_velocity) for s in b.skeletal_animations
+            )
+            result.append(
+                BehaviourDefinition(
+                    b.name,
+                    b.trigger,
+                    b.frequency,
+                    tuple(morph),
+                    skeletal,
+                    None if b.duration is None else b.duration / 1000.0,
+                    b.line,
+                )
+            )
         return tuple(result)
 
     # -- libraries ------------------------------------------------------------

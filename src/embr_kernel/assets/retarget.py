@@ -24,12 +24,12 @@ from collections.abc import Mapping
 
 import numpy as np
 
+from embr_kernel.assets.bvh import Bvh
+from embr_kernel.assets.gltf import GLTF_TO_AGENT
 from embr_kernel.core import quaternion
 from embr_kernel.core.animation import Clip, StoredPose
 from embr_kernel.core.character import Character
 from embr_kernel.core.skeleton import Skeleton
-from embr_kernel.assets.bvh import Bvh
-from embr_kernel.assets.gltf import GLTF_TO_AGENT
 
 _Y_UP = quaternion.from_matrix(GLTF_TO_AGENT)
 
@@ -53,9 +53,16 @@ def joint_mapping(source: Skeleton, character: Character, explicit: Mapping[str,
     return mapping
 
 
-def retarget(source: Skeleton, rotation: np.ndarray, character: Character, mapping: Mapping[int, int],
-             frames: str = "embr", up: str = "Z", base: np.ndarray | None = None,
-             reference: np.ndarray | None = None) -> np.ndarray:
+def retarget(
+    source: Skeleton,
+    rotation: np.ndarray,
+    character: Character,
+    mapping: Mapping[int, int],
+    frames: str = "embr",
+    up: str = "Z",
+    base: np.ndarray | None = None,
+    reference: np.ndarray | None = None,
+) -> np.ndarray:
     """Character local rotations (F, J, 4) for source local rotations
     (F, Js, 4). Unmapped character joints keep ``base`` (default: the
     character's rest pose); with ``frames="rest"``, ``reference`` is the
@@ -72,8 +79,9 @@ def retarget(source: Skeleton, rotation: np.ndarray, character: Character, mappi
         rest_world = source.world(source.rest_rotation)[1]
         if up == "Y":
             rest_world = quaternion.multiply(_Y_UP, rest_world)
-        offset = {t: quaternion.multiply(quaternion.conjugate(rest_world[s]), reference_world[t])
-                  for s, t in mapping.items()}
+        offset = {
+            t: quaternion.multiply(quaternion.conjugate(rest_world[s]), reference_world[t]) for s, t in mapping.items()
+        }
     else:
         raise ValueError(f"frames must be 'embr' or 'rest', got {frames!r}")
     by_target = {t: s for s, t in mapping.items()}
@@ -85,42 +93,65 @@ def retarget(source: Skeleton, rotation: np.ndarray, character: Character, mappi
         parent = skeleton.parents[j]
         if j in by_target:
             world[:, j] = quaternion.multiply(source_world[:, by_target[j]], offset[j])
-            local[:, j] = world[:, j] if parent < 0 else quaternion.multiply(
-                quaternion.conjugate(world[:, parent]), world[:, j])
+            local[:, j] = (
+                world[:, j] if parent < 0 else quaternion.multiply(quaternion.conjugate(world[:, parent]), world[:, j])
+            )
         else:
             local[:, j] = base[j]
             world[:, j] = local[:, j] if parent < 0 else quaternion.multiply(world[:, parent], local[:, j])
     return quaternion.normalize(local)
 
 
-def pose_from_bvh(bvh: Bvh, character: Character, name: str, explicit: Mapping[str, str] = (),
-                  frames: str = "embr", up: str = "Z", frame: int = 0, base: np.ndarray | None = None,
-                  reference: np.ndarray | None = None) -> StoredPose:
+def pose_from_bvh(
+    bvh: Bvh,
+    character: Character,
+    name: str,
+    explicit: Mapping[str, str] = (),
+    frames: str = "embr",
+    up: str = "Z",
+    frame: int = 0,
+    base: np.ndarray | None = None,
+    reference: np.ndarray | None = None,
+) -> StoredPose:
     """One frame of ``bvh`` as a stored pose of the character's mapped joints."""
     source = bvh.skeleton()
     mapping = joint_mapping(source, character, explicit)
-    local = retarget(source, bvh.local_rotation()[frame:frame + 1], character, mapping, frames, up, base,
-                     reference)[0]
+    local = retarget(source, bvh.local_rotation()[frame : frame + 1], character, mapping, frames, up, base, reference)[
+        0
+    ]
     targets = sorted(mapping.values())
     return StoredPose(name, [character.skeleton.joint_names[t] for t in targets], local[targets], bvh.source)
 
 
-def clip_from_bvh(bvh: Bvh, character: Character, name: str, explicit: Mapping[str, str] = (),
-                  frames: str = "embr", up: str = "Z", base: np.ndarray | None = None,
-                  reference: np.ndarray | None = None) -> Clip:
+def clip_from_bvh(
+    bvh: Bvh,
+    character: Character,
+    name: str,
+    explicit: Mapping[str, str] = (),
+    frames: str = "embr",
+    up: str = "Z",
+    base: np.ndarray | None = None,
+    reference: np.ndarray | None = None,
+) -> Clip:
     """All frames of ``bvh`` as a clip of the character's mapped joints, with
     the root's displacement (relative to the first frame) in agent space."""
     source = bvh.skeleton()
     mapping = joint_mapping(source, character, explicit)
     local = retarget(source, bvh.local_rotation(), character, mapping, frames, up, base, reference)
     targets = sorted(mapping.values())
-    translation = np.broadcast_to(character.skeleton.rest_translation[targets],
-                                  (bvh.frame_count, len(targets), 3)).copy()
+    translation = np.broadcast_to(
+        character.skeleton.rest_translation[targets], (bvh.frame_count, len(targets), 3)
+    ).copy()
     for column, t in enumerate(targets):
         s = next(s for s, tt in mapping.items() if tt == t)
         if character.skeleton.parents[t] < 0 and source.parents[s] < 0:
             moved = bvh.local_translation()[:, s] - bvh.local_translation()[0, s]
             translation[:, column] += moved @ (GLTF_TO_AGENT.T if up == "Y" else np.eye(3))
-    return Clip(name, np.arange(bvh.frame_count) * bvh.frame_time,
-                [character.skeleton.joint_names[t] for t in targets], local[:, targets], translation,
-                source=bvh.source)
+    return Clip(
+        name,
+        np.arange(bvh.frame_count) * bvh.frame_time,
+        [character.skeleton.joint_names[t] for t in targets],
+        local[:, targets],
+        translation,
+        source=bvh.source,
+    )

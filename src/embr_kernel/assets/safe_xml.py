@@ -34,8 +34,16 @@ MAX_DEPTH = 256
 ENCODINGS = ("utf-8", "utf-16", "utf-16-le", "utf-16-be", "ascii", "iso8859-1")
 
 _BOMS = ((codecs.BOM_UTF8, "utf-8"), (codecs.BOM_UTF16_LE, "utf-16-le"), (codecs.BOM_UTF16_BE, "utf-16-be"))
-_OPTIONS = dict(resolve_entities=False, load_dtd=False, no_network=True, dtd_validation=False, huge_tree=False,
-                remove_comments=True, remove_pis=True, encoding="utf-8")
+_OPTIONS = dict(
+    resolve_entities=False,
+    load_dtd=False,
+    no_network=True,
+    dtd_validation=False,
+    huge_tree=False,
+    remove_comments=True,
+    remove_pis=True,
+    encoding="utf-8",
+)
 
 
 class XMLError(AssetError):
@@ -76,14 +84,21 @@ def decode(data: bytes, source: str) -> str:
     try:
         return codecs.decode(data[skip:], encoding)
     except UnicodeDecodeError as error:
-        text = codecs.decode(data[skip:skip + error.start], encoding)
+        text = codecs.decode(data[skip : skip + error.start], encoding)
         line, column = _position(text, len(text))
-        raise XMLError(source, f"invalid {encoding.upper()} at byte {skip + error.start} ({error.reason})",
-                       line, column) from None
+        raise XMLError(
+            source, f"invalid {encoding.upper()} at byte {skip + error.start} ({error.reason})", line, column
+        ) from None
 
 
-def parse(document: str | bytes, source: str, *, max_bytes: int = MAX_BYTES, max_depth: int = MAX_DEPTH,
-          undeclared_prefixes: bool = False) -> Document:
+def parse(
+    document: str | bytes,
+    source: str,
+    *,
+    max_bytes: int = MAX_BYTES,
+    max_depth: int = MAX_DEPTH,
+    undeclared_prefixes: bool = False,
+) -> Document:
     """``document`` parsed safely. ``undeclared_prefixes``: read a document whose only problems are
     undeclared namespace prefixes (each one returned, located) instead of refusing it."""
     if len(document) > max_bytes:
@@ -105,10 +120,12 @@ def _encoding(data: bytes, source: str) -> tuple[str, int]:
     """The codec and the byte-order mark's length."""
     for bom, encoding in _BOMS:
         if data.startswith(bom):
-            declared = _declared(codecs.decode(data[len(bom):len(bom) + 400], encoding, errors="replace"))
+            declared = _declared(codecs.decode(data[len(bom) : len(bom) + 400], encoding, errors="replace"))
             if declared and _codec(declared).split("-")[:2] != encoding.split("-")[:2]:
-                raise XMLError(source, f"the byte-order mark says {encoding.upper()} but the declaration says "
-                                       f"encoding=\"{declared}\"")
+                raise XMLError(
+                    source,
+                    f'the byte-order mark says {encoding.upper()} but the declaration says encoding="{declared}"',
+                )
             return encoding, len(bom)
     if data.startswith(b"\x3c\x00\x3f\x00"):
         return "utf-16-le", 0
@@ -120,11 +137,13 @@ def _encoding(data: bytes, source: str) -> tuple[str, int]:
     name = _codec(declared)
     if name not in ENCODINGS:
         column = data[:400].decode("latin-1").find(declared) + 1
-        raise XMLError(source, f"encoding=\"{declared}\" is not read (read: UTF-8, UTF-16, US-ASCII, ISO-8859-1)",
-                       1, column)
+        raise XMLError(
+            source, f'encoding="{declared}" is not read (read: UTF-8, UTF-16, US-ASCII, ISO-8859-1)', 1, column
+        )
     if name.startswith("utf-16"):
-        raise XMLError(source, "encoding=\"UTF-16\" in a document that is not UTF-16 (no byte-order mark, "
-                               "single-byte '<?xml')")
+        raise XMLError(
+            source, "encoding=\"UTF-16\" in a document that is not UTF-16 (no byte-order mark, single-byte '<?xml')"
+        )
     return name, 0
 
 
@@ -140,11 +159,11 @@ def _declared(head: str) -> str | None:
     """The ``encoding`` of an XML declaration at the very start of ``head`` (a linear scan)."""
     if not head.startswith("<?xml"):
         return None
-    declaration = head[:head.find("?>")] if "?>" in head else head
+    declaration = head[: head.find("?>")] if "?>" in head else head
     at = declaration.find("encoding")
     if at < 0:
         return None
-    rest = declaration[at + len("encoding"):].lstrip(" \t\r\n")
+    rest = declaration[at + len("encoding") :].lstrip(" \t\r\n")
     if not rest.startswith("="):
         return None
     rest = rest[1:].lstrip(" \t\r\n")
@@ -160,7 +179,9 @@ def _position(text: str, offset: int) -> tuple[int, int]:
     return before.count("\n") + 1, offset - max(text.rfind("\n", 0, offset), text.rfind("\r", 0, offset))
 
 
-def _parsed(data: bytes, text: str, source: str, undeclared_prefixes: bool) -> tuple[etree._Element, tuple[Problem, ...]]:
+def _parsed(
+    data: bytes, text: str, source: str, undeclared_prefixes: bool
+) -> tuple[etree._Element, tuple[Problem, ...]]:
     strict = etree.XMLParser(**_OPTIONS)
     try:
         return etree.fromstring(data, strict), ()
@@ -195,20 +216,26 @@ def _refuse_entities(root: etree._Element | None, text: str, source: str) -> Non
     declared = next(iter(dtd.entities()), None) if dtd is not None else None
     if declared is not None:
         line, column = _position(text, _declaration(text, declared.name))
-        raise XMLError(source, f"the document declares entities (<!ENTITY {declared.name} …>): refused, entity "
-                               "expansion is a known attack (XXE, 'billion laughs')", line, column)
+        raise XMLError(
+            source,
+            f"the document declares entities (<!ENTITY {declared.name} …>): refused, entity "
+            "expansion is a known attack (XXE, 'billion laughs')",
+            line,
+            column,
+        )
     reference = next(root.iter(etree.Entity), None)
     if reference is not None:
-        raise XMLError(source, f"the document refers to the undeclared entity {reference.text}: refused",
-                       reference.sourceline or 1)
+        raise XMLError(
+            source, f"the document refers to the undeclared entity {reference.text}: refused", reference.sourceline or 1
+        )
 
 
 def _declaration(text: str, name: str) -> int:
     """Where ``<!ENTITY [%] name`` is written (the first ``<!ENTITY`` if not found)."""
     first = at = text.find("<!ENTITY")
     while at >= 0:
-        rest = text[at + 8:at + 8 + len(name) + 64].lstrip(" \t\r\n%").lstrip(" \t\r\n")
-        if rest.startswith(name) and rest[len(name):len(name) + 1] in (" ", "\t", "\r", "\n", "\"", "'"):
+        rest = text[at + 8 : at + 8 + len(name) + 64].lstrip(" \t\r\n%").lstrip(" \t\r\n")
+        if rest.startswith(name) and rest[len(name) : len(name) + 1] in (" ", "\t", "\r", "\n", '"', "'"):
             return at
         at = text.find("<!ENTITY", at + 8)
     return max(first, 0)

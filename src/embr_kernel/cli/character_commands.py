@@ -6,8 +6,8 @@ import json
 
 import click
 
-from embr_kernel.cli.main import current_kernel
 from embr_kernel.assets.embr_names import missing_names
+from embr_kernel.cli.main import current_kernel
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 
@@ -15,17 +15,23 @@ def _load(name: str, skeleton: str | None = None):
     """A registered character by name or alias, or a configuration file's first character
     (on the skeleton of a BVH frame when the configuration names none)."""
     from embr_kernel.assets.loader import is_configuration
+
     if is_configuration(name):
         from embr_kernel.assets.bvh import read_skeleton
         from embr_kernel.assets.loader import load_character
-        return load_character(name, skeleton=read_skeleton(skeleton) if skeleton else None,
-                              skeleton_source=f"the skeleton of {skeleton}")
+
+        return load_character(
+            name, skeleton=read_skeleton(skeleton) if skeleton else None, skeleton_source=f"the skeleton of {skeleton}"
+        )
     return current_kernel().character(name)
 
 
-_SKELETON = click.option("--skeleton", metavar="FILE.bvh[:FRAME]",
-                         help="For a configuration without <embr:avatar> or <embr:skeleton>: the BVH frame "
-                              "(default 0) whose pose is the rest pose.")
+_SKELETON = click.option(
+    "--skeleton",
+    metavar="FILE.bvh[:FRAME]",
+    help="For a configuration without <embr:avatar> or <embr:skeleton>: the BVH frame "
+    "(default 0) whose pose is the rest pose.",
+)
 
 
 @click.group("character")
@@ -66,15 +72,26 @@ def info_command(name: str, skeleton: str | None, as_json: bool) -> None:
         click.echo(json.dumps(described, indent=2))
         return
     click.echo(f"{described['name']}  ({described['source']})")
-    for key in ("joints", "groups", "chains", "morphs", "shaders", "autonomous_parameters", "poses", "clips",
-                "joint_aliases"):
+    for key in (
+        "joints",
+        "groups",
+        "chains",
+        "morphs",
+        "shaders",
+        "autonomous_parameters",
+        "poses",
+        "clips",
+        "joint_aliases",
+    ):
         values = described[key]
         listed = ", ".join(values) if not isinstance(values, dict) else ", ".join(values)
         click.echo(f"  {key.replace('_', ' ')} ({len(values)}): {listed}")
     if described["mesh"]:
         mesh = described["mesh"]
-        click.echo(f"  mesh: {mesh['vertices']} vertices, {mesh['triangles']} triangles, materials "
-                   f"{', '.join(mesh['materials'])}, masks {', '.join(mesh['masks'])}")
+        click.echo(
+            f"  mesh: {mesh['vertices']} vertices, {mesh['triangles']} triangles, materials "
+            f"{', '.join(mesh['materials'])}, masks {', '.join(mesh['masks'])}"
+        )
     click.echo(f"  rest pose: {described['rest_pose'] or 'the bind pose'}")
 
 

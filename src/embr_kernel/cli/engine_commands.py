@@ -10,11 +10,10 @@ import click
 
 from embr_kernel.assets import files
 from embr_kernel.cli.main import Checked, OutputPath, current_kernel
-from embr_kernel.plugin_system.config import FPS_RANGE, MAX_INTEGER_DIGITS, MAX_SECONDS, Number
-from embr_kernel.cli.render_commands import character_options
+from embr_kernel.cli.render_commands import character_options, render_options
 from embr_kernel.core.errors import ConfigError, FileError, ScriptError
+from embr_kernel.plugin_system.config import FPS_RANGE, MAX_INTEGER_DIGITS, MAX_SECONDS, Number
 from embr_kernel.plugin_system.hookspecs import hookimpl
-from embr_kernel.cli.render_commands import render_options
 
 #: Seconds on the command line: ``--duration``, ``--seconds``, ``FILE@SECONDS``.
 SECONDS = Number(0.0, MAX_SECONDS, unit=" s")
@@ -26,12 +25,12 @@ def start_engine(character: str | None = None, seed: int = 0, skeleton: str | No
     drive it; ``skeleton`` and ``poses`` as the global options (:func:`scene_from_config`)."""
     from embr_kernel.engine import Engine
     from embr_kernel.engine.scene import scene_from_config
+
     kernel = current_kernel()
     return Engine(kernel, scene_from_config(kernel, character, skeleton, poses), seed)
 
 
-def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0, later=(), skeleton=None,
-              poses=()):
+def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0, later=(), skeleton=None, poses=()):
     """(engine, Scene, EventLog, extra) of a script baked from time 0 — and of the ``later``
     scripts, ``(path, seconds)``, each submitted when the clock reaches its time. A front-end that
     offers ``session(engine)`` (BML: composition among blocks) gets the scripts through it.
@@ -41,6 +40,7 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     from embr_kernel.engine.baking import SETTLE
     from embr_kernel.engine.feedback import Event
     from embr_kernel.output.track import PoseTrack, Scene
+
     engine = start_engine(character, seed, skeleton, poses)
     log = EventLog()
     engine.subscribe(log)
@@ -51,6 +51,7 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     def submit(source: Path):
         nonlocal first
         from embr_kernel.cli.script_commands import read_text
+
         text, _ = read_text(source)
         language = engine._frontend(text, str(source), None)
         if language.name not in sessions:
@@ -137,8 +138,13 @@ def _summary(log) -> str:
     front-end said where) go to standard error first."""
     keys = [e for e in log.events if e.kind == "key"]
     late = max((e.actual - e.scheduled for e in keys), default=0.0)
-    warnings = list(dict.fromkeys(f"{e.location}: warning: {e.message}" if e.location else e.message
-                                  for e in log.events if e.kind == "warning"))
+    warnings = list(
+        dict.fromkeys(
+            f"{e.location}: warning: {e.message}" if e.location else e.message
+            for e in log.events
+            if e.kind == "warning"
+        )
+    )
     for message in warnings:
         click.echo(message, err=True)
     told = f"; {len(warnings)} warning{'s' * (len(warnings) != 1)}" if warnings else ""
@@ -146,15 +152,30 @@ def _summary(log) -> str:
 
 
 def _bake_options(function):
-    for option in reversed([
-        click.option("--fps", type=Checked(Number(*FPS_RANGE)), help="Frames per second (default: embr.toml's fps)."),
-        click.option("--duration", type=Checked(SECONDS), metavar="S",
-                     help="Seconds to bake (default: until every sequence ends, plus 0.5 s)."),
-        character_options("The character that plays the scene's instance: an installed one, or a character "
-                          "configuration (one instance per character it defines)."),
-        click.option("--seed", type=Checked(Number(0, 10 ** MAX_INTEGER_DIGITS - 1, integer=True), "integer"),
-                     default=0, show_default=True, help="Seed of the autonomous behaviours."),
-    ]):
+    for option in reversed(
+        [
+            click.option(
+                "--fps", type=Checked(Number(*FPS_RANGE)), help="Frames per second (default: embr.toml's fps)."
+            ),
+            click.option(
+                "--duration",
+                type=Checked(SECONDS),
+                metavar="S",
+                help="Seconds to bake (default: until every sequence ends, plus 0.5 s).",
+            ),
+            character_options(
+                "The character that plays the scene's instance: an installed one, or a character "
+                "configuration (one instance per character it defines)."
+            ),
+            click.option(
+                "--seed",
+                type=Checked(Number(0, 10**MAX_INTEGER_DIGITS - 1, integer=True), "integer"),
+                default=0,
+                show_default=True,
+                help="Seed of the autonomous behaviours.",
+            ),
+        ]
+    ):
         function = option(function)
     return function
 
@@ -174,20 +195,34 @@ def feedback_writer(target: str | None):
     def write(text: str) -> None:
         stream.write(text.rstrip("\n") + "\n")
         stream.flush()
+
     return write
 
 
-def perform_live(path: Path, character=None, seed: int = 0, seconds=None, renderer=None, size=None,
-                 camera=None, feedback=None, skeleton=None, poses=()) -> None:
+def perform_live(
+    path: Path,
+    character=None,
+    seed: int = 0,
+    seconds=None,
+    renderer=None,
+    size=None,
+    camera=None,
+    feedback=None,
+    skeleton=None,
+    poses=(),
+) -> None:
     """Perform a script in a window, in real time, until it closes; ``feedback``: a writer that
     gets each feedback message as it happens (the front-end's own, such as BML's XML, else the
     engine's events as JSON lines)."""
     from embr_kernel.cli.render_commands import show_live
     from embr_kernel.cli.script_commands import read_text
     from embr_kernel.output.renderer import SceneCharacter
+
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise ConfigError("no display to open a window on: give -o out.mp4 to render a video "
-                          "(or run under a virtual display such as Xvfb)")
+        raise ConfigError(
+            "no display to open a window on: give -o out.mp4 to render a video "
+            "(or run under a virtual display such as Xvfb)"
+        )
     engine = start_engine(character, seed, skeleton, poses)
     text = read_text(path)[0]
     language = engine._frontend(text, str(path), None)
@@ -202,17 +237,38 @@ def perform_live(path: Path, character=None, seed: int = 0, seconds=None, render
     else:
         engine.submit(text, str(path), language.name)
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
-    show_live(characters, lambda t: list(engine.advance(max(t, engine.time)).values()), engine.busy_until() + 0.5,
-              loop=False, seconds=seconds, renderer=renderer, size=size, camera=camera)
+    show_live(
+        characters,
+        lambda t: list(engine.advance(max(t, engine.time)).values()),
+        engine.busy_until() + 0.5,
+        loop=False,
+        seconds=seconds,
+        renderer=renderer,
+        size=size,
+        camera=camera,
+    )
 
 
-def perform_to_file(path: Path, output: Path, fps=None, duration=None, character=None, seed: int = 0,
-                    renderer=None, size=None, camera=None, feedback=None, skeleton=None, poses=()) -> None:
+def perform_to_file(
+    path: Path,
+    output: Path,
+    fps=None,
+    duration=None,
+    character=None,
+    seed: int = 0,
+    renderer=None,
+    size=None,
+    camera=None,
+    feedback=None,
+    skeleton=None,
+    poses=(),
+) -> None:
     """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it;
     ``feedback``: a writer that also gets every feedback message (as :func:`perform_live`)."""
     from embr_kernel.cli.render_commands import render_scene
     from embr_kernel.output.renderer import SceneCharacter
     from embr_kernel.output.video import kind_of
+
     check_outputs(output, kind_of(output) == "frames")
     engine, scene, log, extra = bake_file(path, fps, duration, character, seed, skeleton=skeleton, poses=poses)
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
@@ -221,6 +277,7 @@ def perform_to_file(path: Path, output: Path, fps=None, duration=None, character
         bml_feedback = next((text for suffix, text in extra if suffix == ".bmlfeedback.xml"), None)
         if bml_feedback is not None:
             from lxml import etree
+
             for message in etree.fromstring(bml_feedback.encode("utf-8")):
                 feedback(etree.tostring(message, encoding="unicode").strip())
         else:
@@ -232,8 +289,9 @@ def perform_to_file(path: Path, output: Path, fps=None, duration=None, character
 @click.command("bake")
 @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.argument("later", nargs=-1, metavar="[MORE[@SECONDS]]...")
-@click.option("-o", "--output", type=OutputPath(), required=True,
-              help="track.npz (a folder for a scene of several characters).")
+@click.option(
+    "-o", "--output", type=OutputPath(), required=True, help="track.npz (a folder for a scene of several characters)."
+)
 @_bake_options
 def bake(script, later, output, fps, duration, character, skeleton, poses, seed):
     """Perform a script offline into a pose track, with its feedback as JSON lines beside it;
@@ -242,8 +300,7 @@ def bake(script, later, output, fps, duration, character, skeleton, poses, seed)
     files.check_input(script)
     folder = not output.suffix or output.is_dir()  # a scene folder (also where several instances play)
     check_outputs(output, folder)
-    _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later), skeleton,
-                                     poses)
+    _, scene, log, extra = bake_file(script, fps, duration, character, seed, parse_later(later), skeleton, poses)
     if len(scene.tracks) == 1 and not folder:
         scene.tracks[0].save(output)
         written = str(output)
@@ -251,8 +308,10 @@ def bake(script, later, output, fps, duration, character, skeleton, poses, seed)
         scene.save(output)
         written = f"{output}/ (a scene: {', '.join(f'{t.character}.npz' for t in scene.tracks)})"
     track = scene.tracks[0]
-    click.echo(f"wrote {written}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
-               f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}")
+    click.echo(
+        f"wrote {written}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "
+        f"{_summary(log)}; feedback in {write_feedback(log, extra, output)}"
+    )
 
 
 @click.command("expressivity")
@@ -263,6 +322,7 @@ def expressivity(script, character, skeleton, poses):
     before and after (keys the transformation adds are marked)."""
     engine = start_engine(character, skeleton=skeleton, poses=poses)
     from embr_kernel.cli.script_commands import read_text
+
     text = read_text(script)[0]
     language = engine._frontend(text, str(script), None)
     planned = engine.plan(language.parse(text, str(script)))
@@ -273,8 +333,10 @@ def expressivity(script, character, skeleton, poses):
     nuclei = {op[1].id: op[1] for op in planned.operations if op[0] == "nucleus"} | engine.nuclei
     for nucleus in sorted({c.nucleus for c in planned.expressivity}):
         n = nuclei[nucleus]
-        click.echo(f"NUCLEUS {nucleus}: spatial {n.spatial:g}, temporal {n.temporal:g}, power {n.power:g}, "
-                   f"fluidity {n.fluidity:g}")
+        click.echo(
+            f"NUCLEUS {nucleus}: spatial {n.spatial:g}, temporal {n.temporal:g}, power {n.power:g}, "
+            f"fluidity {n.fluidity:g}"
+        )
         for change in (c for c in planned.expressivity if c.nucleus == nucleus):
             after = _describe(change.after)
             if change.before is None:
@@ -290,43 +352,49 @@ def behaviours(character, skeleton, poses):
     engine = start_engine(character, skeleton=skeleton, poses=poses)
     types = engine.kernel.behaviours
     for name, instance in engine.instances.items():
-        values = dict(zip(instance.character.layout.autonomous_names, instance.scheduler.held.autonomous))
+        values = dict(zip(instance.character.layout.autonomous_names, instance.scheduler.held.autonomous, strict=True))
         click.echo(f"{name} ({instance.spec.character}):")
         for behaviour, enabled in engine.behaviours(name).items():
             own = {b.name: b for b in instance.character.behaviours}.get(behaviour)
             if own is not None:
                 weights = sorted({a.weight for a in (*own.morph_animations, *own.skeletal_animations)})
-                origin = (f"the character's configuration, {own.trigger} ({own.frequency}); "
-                          + ", ".join(f"{w} = {values[w]:g}" for w in weights if w in values))
+                origin = f"the character's configuration, {own.trigger} ({own.frequency}); " + ", ".join(
+                    f"{w} = {values[w]:g}" for w in weights if w in values
+                )
             else:
                 origin = f"plugin {types.resolve(behaviour).distribution}"
             click.echo(f"  {behaviour}{'' if enabled else ' (disabled)'}: {origin}")
             for p in types.get(behaviour).parameters if own is None else ():
                 unit = f" {p.unit}" if p.unit else ""
-                click.echo(f"    {p.name} = {values[p.name]:g}{unit}  [{p.minimum:g}, {p.maximum:g}]"
-                           f"{'  ' + p.description if p.description else ''}")
+                click.echo(
+                    f"    {p.name} = {values[p.name]:g}{unit}  [{p.minimum:g}, {p.maximum:g}]"
+                    f"{'  ' + p.description if p.description else ''}"
+                )
         click.echo(f"  idleIntensity = {values['idleIntensity']:g}  [0, 1]  scales every behaviour")
 
 
 @click.command("run")
 @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-@click.option("-o", "--output", type=OutputPath(),
-              help="out.mp4, .gif, .png or a folder of PNGs; without it, live in a window.")
+@click.option(
+    "-o", "--output", type=OutputPath(), help="out.mp4, .gif, .png or a folder of PNGs; without it, live in a window."
+)
 @click.option("--seconds", type=Checked(SECONDS), help="Live: close the window after this long.")
-@click.option("--feedback", metavar="PATH|-", help="Also write every feedback message there ('-': standard "
-              "output), as it happens when live: the front-end's own (BML's XML) or the events as JSON lines.")
+@click.option(
+    "--feedback",
+    metavar="PATH|-",
+    help="Also write every feedback message there ('-': standard "
+    "output), as it happens when live: the front-end's own (BML's XML) or the events as JSON lines.",
+)
 @_bake_options
 @render_options
-def run(script, output, seconds, feedback, fps, duration, character, skeleton, poses, seed, renderer, size,
-        camera):
+def run(script, output, seconds, feedback, fps, duration, character, skeleton, poses, seed, renderer, size, camera):
     """Perform a script: render it to a video (with a progress bar), or show it live."""
     files.check_input(script)
     writer = feedback_writer(feedback)
     if output is None:
         perform_live(script, character, seed, seconds, renderer, size, camera, writer, skeleton, poses)
     else:
-        perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera, writer,
-                        skeleton, poses)
+        perform_to_file(script, output, fps, duration, character, seed, renderer, size, camera, writer, skeleton, poses)
 
 
 @hookimpl

@@ -21,9 +21,9 @@ from typing import Any
 import attrs
 import click
 
+from embr_kernel.core.errors import ConfigError, EmbrError, FileError
 from embr_kernel.core.version import __version__
 from embr_kernel.plugin_system.config import Config, parse_value
-from embr_kernel.core.errors import ConfigError, EmbrError, FileError
 from embr_kernel.plugin_system.kernel import Kernel
 
 
@@ -134,20 +134,37 @@ class EmbrGroup(click.Group):
 
 
 @click.group(cls=EmbrGroup, context_settings={"help_option_names": ["-h", "--help"]})
-@click.version_option(__version__, "--version", prog_name="embr",
-                      message="%(prog)s %(version)s (embr-kernel)")
-@click.option("--config", type=click.Path(dir_okay=False, exists=True, path_type=Path),
-              help="Configuration file (default: ./embr.toml when present).")
+@click.version_option(__version__, "--version", prog_name="embr", message="%(prog)s %(version)s (embr-kernel)")
+@click.option(
+    "--config",
+    type=click.Path(dir_okay=False, exists=True, path_type=Path),
+    help="Configuration file (default: ./embr.toml when present).",
+)
 @click.option("--renderer", metavar="NAME", help="Renderer to use (overrides embr.toml).")
-@click.option("--character", metavar="NAME|FILE.xml",
-              help="Character to use (overrides embr.toml): an installed one, or a character configuration "
-                   "(one instance per character it defines).")
-@click.option("--skeleton", metavar="FILE.bvh[:FRAME]",
-              help="The skeleton of a configured character that names none: that BVH frame is its rest pose.")
-@click.option("--poses", multiple=True, metavar="DIR",
-              help="A folder of BVH files, each added to the characters as a stored pose and a clip (repeatable).")
-@click.option("--set", "settings", multiple=True, metavar="KEY=VALUE",
-              help="Override any configuration key, e.g. --set blending.morph=weighted.")
+@click.option(
+    "--character",
+    metavar="NAME|FILE.xml",
+    help="Character to use (overrides embr.toml): an installed one, or a character configuration "
+    "(one instance per character it defines).",
+)
+@click.option(
+    "--skeleton",
+    metavar="FILE.bvh[:FRAME]",
+    help="The skeleton of a configured character that names none: that BVH frame is its rest pose.",
+)
+@click.option(
+    "--poses",
+    multiple=True,
+    metavar="DIR",
+    help="A folder of BVH files, each added to the characters as a stored pose and a clip (repeatable).",
+)
+@click.option(
+    "--set",
+    "settings",
+    multiple=True,
+    metavar="KEY=VALUE",
+    help="Override any configuration key, e.g. --set blending.morph=weighted.",
+)
 @click.option("--debug", is_flag=True, help="Show tracebacks of errors.")
 @click.pass_context
 def cli(ctx: click.Context, **params: Any) -> None:
@@ -171,8 +188,10 @@ def plugins_command(ctx: click.Context, as_json: bool) -> None:
         click.echo(json.dumps(report, indent=2))
         return
     loaded = len(report["plugins"])
-    click.echo(f"{loaded} plugin{'s' if loaded != 1 else ''} loaded, {len(report['failed'])} failed, "
-               f"{len(report['skipped'])} skipped")
+    click.echo(
+        f"{loaded} plugin{'s' if loaded != 1 else ''} loaded, {len(report['failed'])} failed, "
+        f"{len(report['skipped'])} skipped"
+    )
     for p in report["plugins"]:
         origin = "built-in, " if p["builtin"] else ""
         click.echo(f"\n  {p['name']}  ({origin}{p['distribution']} {p['version']})")
@@ -181,11 +200,18 @@ def plugins_command(ctx: click.Context, as_json: bool) -> None:
         if p["commands"]:
             click.echo(f"    commands: {', '.join(p['commands'])}")
         click.echo(f"    hooks: {', '.join(p['hooks']) or '-'}")
-    sections = [("Failed", [f"{f['name']}  ({f['distribution']} {f['version']}) at {f['stage']}: {f['error']}"
-                            for f in report["failed"]]),
-                ("Skipped", [f"{s['name']}  ({s['distribution']}): {s['reason']}" for s in report["skipped"]]),
-                ("Not found (named in plugins.load)", report["not_found"]),
-                ("Notes", report["notes"])]
+    sections = [
+        (
+            "Failed",
+            [
+                f"{f['name']}  ({f['distribution']} {f['version']}) at {f['stage']}: {f['error']}"
+                for f in report["failed"]
+            ],
+        ),
+        ("Skipped", [f"{s['name']}  ({s['distribution']}): {s['reason']}" for s in report["skipped"]]),
+        ("Not found (named in plugins.load)", report["not_found"]),
+        ("Notes", report["notes"]),
+    ]
     for title, lines in sections:
         if lines:
             click.echo(f"\n{title}:")
@@ -203,9 +229,16 @@ def config_command(ctx: click.Context, as_json: bool) -> None:
     rows = [(key, s.value, s.source) for key, s in kernel.config.items()] + kernel.option_defaults()
     ignored = kernel.ignored_option_tables()
     if as_json:
-        click.echo(json.dumps({"file": str(kernel.config.path) if kernel.config.path else None,
-                               "settings": {k: {"value": v, "source": s} for k, v, s in rows},
-                               "ignored_tables": ignored}, indent=2))
+        click.echo(
+            json.dumps(
+                {
+                    "file": str(kernel.config.path) if kernel.config.path else None,
+                    "settings": {k: {"value": v, "source": s} for k, v, s in rows},
+                    "ignored_tables": ignored,
+                },
+                indent=2,
+            )
+        )
         return
     click.echo(f"# configuration file: {kernel.config.path or 'none'}")
     width = max(len(k) + len(_toml(v)) for k, v, _ in rows) + 3
@@ -244,8 +277,9 @@ def main(argv: list[str] | None = None) -> None:
     except Exception as error:  # never a bare traceback for the user
         if debug:
             traceback.print_exc()
-        click.echo(f"embr: internal error: {type(error).__name__}: {error} "
-                   "(run with --debug for the traceback)", err=True)
+        click.echo(
+            f"embr: internal error: {type(error).__name__}: {error} (run with --debug for the traceback)", err=True
+        )
         code = 1
     finally:
         warnings.showwarning = previous

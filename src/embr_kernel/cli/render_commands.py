@@ -9,15 +9,14 @@ from pathlib import Path
 import click
 
 from embr_kernel.assets import files
-from embr_kernel.output.camera import Camera
 from embr_kernel.cli.main import Checked, OutputPath, current_kernel
-from embr_kernel.plugin_system.config import FPS_RANGE, MAX_SECONDS, Number, frame_size, parse_number
 from embr_kernel.core.errors import ConfigError, EmbrError
-from embr_kernel.plugin_system.hookspecs import hookimpl
 from embr_kernel.core.pose import Channel
+from embr_kernel.output.camera import Camera
 from embr_kernel.output.renderer import SceneCharacter
 from embr_kernel.output.track import PoseTrack, Scene
-
+from embr_kernel.plugin_system.config import FPS_RANGE, MAX_SECONDS, Number, frame_size, parse_number
+from embr_kernel.plugin_system.hookspecs import hookimpl
 
 #: ``--fps`` of the commands that draw or make tracks.
 FPS = Checked(Number(*FPS_RANGE))
@@ -43,17 +42,28 @@ def open_session(renderer: str | None, characters, size, window=False):
 
 def character_options(help_text: str):
     """The --character, --skeleton and --poses options of every command that makes characters."""
+
     def decorate(function):
-        for option in reversed([
-            click.option("--character", metavar="NAME|FILE.xml", help=help_text),
-            click.option("--skeleton", metavar="FILE.bvh[:FRAME]",
-                         help="The skeleton of a configured character that names none: that BVH frame "
-                              "(default 0) is its rest pose."),
-            click.option("--poses", multiple=True, metavar="DIR",
-                         help="A folder of BVH files, each added as a stored pose and a clip (repeatable)."),
-        ]):
+        for option in reversed(
+            [
+                click.option("--character", metavar="NAME|FILE.xml", help=help_text),
+                click.option(
+                    "--skeleton",
+                    metavar="FILE.bvh[:FRAME]",
+                    help="The skeleton of a configured character that names none: that BVH frame "
+                    "(default 0) is its rest pose.",
+                ),
+                click.option(
+                    "--poses",
+                    multiple=True,
+                    metavar="DIR",
+                    help="A folder of BVH files, each added as a stored pose and a clip (repeatable).",
+                ),
+            ]
+        ):
             function = option(function)
         return function
+
     return decorate
 
 
@@ -62,9 +72,11 @@ def _scene_characters(scene: Scene, character=None, skeleton=None, poses=()):
     embr.toml) make from a configuration is drawn on that configuration's character, any other on
     the installed character of its type."""
     from embr_kernel.engine.scene import scene_from_config
+
     kernel = current_kernel()
-    configured = {s.name: s for s in scene_from_config(kernel, character, skeleton, poses)
-                  if s.configuration is not None}
+    configured = {
+        s.name: s for s in scene_from_config(kernel, character, skeleton, poses) if s.configuration is not None
+    }
     characters = []
     for track in scene.tracks:
         spec = configured.get(track.character)
@@ -74,8 +86,14 @@ def _scene_characters(scene: Scene, character=None, skeleton=None, poses=()):
             character = kernel.character(track.character_type)
         problems = track.check(character)
         if problems:
-            hint = "" if spec is not None else (" (a track baked on a character configuration is drawn with the "
-                                                "same --character FILE.xml and --skeleton)")
+            hint = (
+                ""
+                if spec is not None
+                else (
+                    " (a track baked on a character configuration is drawn with the "
+                    "same --character FILE.xml and --skeleton)"
+                )
+            )
             raise EmbrError(f"track of '{track.character}': " + "; ".join(problems) + hint)
         characters.append(SceneCharacter(track.character, character, scene.placement(track.character)))
     return characters
@@ -87,24 +105,30 @@ def camera_for(text: str | None, characters) -> Camera:
 
 def render_options(function):
     """The --renderer, --size and --camera options of every command that draws."""
-    for option in reversed([
-        click.option("--renderer", metavar="NAME", help="Renderer (default: embr.toml's renderer)."),
-        click.option("--size", metavar="WxH", type=Checked(frame_size, "size", keep_text=True),
-                     help="Frame size (default: embr.toml's size, 640x480)."),
-        click.option("--camera", metavar="PRESET|x,y,z@tx,ty,tz", help="upper, full, face, or position@target."),
-    ]):
+    for option in reversed(
+        [
+            click.option("--renderer", metavar="NAME", help="Renderer (default: embr.toml's renderer)."),
+            click.option(
+                "--size",
+                metavar="WxH",
+                type=Checked(frame_size, "size", keep_text=True),
+                help="Frame size (default: embr.toml's size, 640x480).",
+            ),
+            click.option("--camera", metavar="PRESET|x,y,z@tx,ty,tz", help="upper, full, face, or position@target."),
+        ]
+    ):
         function = option(function)
     return function
 
 
-def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None, camera=None,
-                 characters=None) -> None:
+def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None, camera=None, characters=None) -> None:
     """Render every frame of ``scene`` to ``output`` (MP4, GIF, PNG or a folder), with a progress bar;
     ``characters``: the scene's (SceneCharacters), when the caller has them."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from embr_kernel.output.player import render_offline, scene_source
     from embr_kernel.output.video import FrameWriter
+
     kernel = current_kernel()
     characters = characters if characters is not None else _scene_characters(scene)
     pixels = frame_size(size or kernel.config["size"])
@@ -112,21 +136,38 @@ def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None,
     session = open_session(renderer, characters, pixels)
     try:
         source = scene_source(scene, [c.character.layout for c in characters])
-        with FrameWriter(output, pixels, rate) as writer, Progress(
-                TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total} frames"),
-                TimeRemainingColumn(), transient=True) as progress:
+        with (
+            FrameWriter(output, pixels, rate) as writer,
+            Progress(
+                TextColumn("rendering"),
+                BarColumn(),
+                TextColumn("{task.completed}/{task.total} frames"),
+                TimeRemainingColumn(),
+                transient=True,
+            ) as progress,
+        ):
             task = progress.add_task("render", total=max(1, int(round(scene.duration * rate)) + 1))
-            stats = render_offline(session, source, camera_for(camera, characters), scene.duration, rate, writer,
-                                   lambda done, total: progress.update(task, completed=done))
+            stats = render_offline(
+                session,
+                source,
+                camera_for(camera, characters),
+                scene.duration,
+                rate,
+                writer,
+                lambda done, total: progress.update(task, completed=done),
+            )
     finally:
         session.close()
-    click.echo(f"wrote {output}: {stats.frames} frames, {stats.frames / rate:.2f} s at {rate:g} fps "
-               f"(rendered at {stats.fps:.1f} fps)")
+    click.echo(
+        f"wrote {output}: {stats.frames} frames, {stats.frames / rate:.2f} s at {rate:g} fps "
+        f"(rendered at {stats.fps:.1f} fps)"
+    )
 
 
 def draw_still(character: SceneCharacter, pose, output: Path, renderer=None, size=None, camera=None) -> None:
     """Draw one pose of one character to a PNG."""
     from PIL import Image
+
     width, height = frame_size(size or current_kernel().config["size"])
     session = open_session(renderer, [character], (width, height))
     try:
@@ -138,15 +179,24 @@ def draw_still(character: SceneCharacter, pose, output: Path, renderer=None, siz
     click.echo(f"wrote {output} ({width}x{height})")
 
 
-def show_live(characters, source, duration: float, loop: bool = True, seconds=None, renderer=None, size=None,
-              camera=None) -> None:
+def show_live(
+    characters, source, duration: float, loop: bool = True, seconds=None, renderer=None, size=None, camera=None
+) -> None:
     """Play ``source`` (t → poses of ``characters``) in a window until it closes (or ``seconds``)."""
     from embr_kernel.output.player import play_live
+
     session = open_session(renderer, characters, frame_size(size or current_kernel().config["size"]), window=True)
     placed = [(c.character, c.placement) for c in characters]
     try:
-        stats = play_live(session, source, camera_for(camera, characters), duration,
-                          lambda p: Camera.preset(p, placed), loop=loop, max_seconds=seconds)
+        stats = play_live(
+            session,
+            source,
+            camera_for(camera, characters),
+            duration,
+            lambda p: Camera.preset(p, placed),
+            loop=loop,
+            max_seconds=seconds,
+        )
     finally:
         session.close()
     click.echo(f"shown {stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.1f} fps)")
@@ -162,6 +212,7 @@ def show_live(characters, source, duration: float, loop: bool = True, seconds=No
 def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, size, camera, output):
     """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
     from embr_kernel.engine.scene import character_instances
+
     files.check_output(output)
     kernel = current_kernel()
     spec = character_instances(kernel, character, skeleton, poses)[0]
@@ -169,8 +220,10 @@ def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, 
     pose = loaded.rest_pose()
     for name in pose_names:
         loaded.apply(pose, loaded.pose(name))
-    for channel, values in ((Channel.MORPH, parse_assignments(morphs, "morph")),
-                            (Channel.SHADER, parse_assignments(shaders, "shader"))):
+    for channel, values in (
+        (Channel.MORPH, parse_assignments(morphs, "morph")),
+        (Channel.SHADER, parse_assignments(shaders, "shader")),
+    ):
         if values:
             pose[channel][loaded.layout.indices(channel, values)] = list(values.values())
     draw_still(SceneCharacter(spec.name, loaded), pose, output, renderer, size, camera)
@@ -178,15 +231,22 @@ def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, 
 
 @click.command("render")
 @click.argument("track", type=click.Path(exists=True, path_type=Path))
-@click.option("-o", "--output", type=OutputPath(), required=True,
-              help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.")
+@click.option(
+    "-o",
+    "--output",
+    type=OutputPath(),
+    required=True,
+    help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.",
+)
 @click.option("--fps", type=FPS, help="Frames per second (default: the track's).")
 @render_options
-@character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
-                   "where it names none).")
+@character_options(
+    "For tracks baked on a character configuration: that FILE.xml (with --skeleton where it names none)."
+)
 def render(track, output, fps, renderer, size, camera, character, skeleton, poses):
     """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
     from embr_kernel.output.video import kind_of
+
     files.check_output(output, folder=kind_of(output) == "frames")
     scene = Scene.load(track)
     render_scene(scene, output, fps, renderer, size, camera, _scene_characters(scene, character, skeleton, poses))
@@ -194,18 +254,30 @@ def render(track, output, fps, renderer, size, camera, character, skeleton, pose
 
 @click.command("view")
 @click.argument("track", type=click.Path(exists=True, path_type=Path))
-@click.option("--seconds", type=Checked(Number(0.0, MAX_SECONDS, unit=" s")),
-              help="Close after this long (default: when the window closes).")
+@click.option(
+    "--seconds",
+    type=Checked(Number(0.0, MAX_SECONDS, unit=" s")),
+    help="Close after this long (default: when the window closes).",
+)
 @render_options
-@character_options("For tracks baked on a character configuration: that FILE.xml (with --skeleton "
-                   "where it names none).")
+@character_options(
+    "For tracks baked on a character configuration: that FILE.xml (with --skeleton where it names none)."
+)
 def view(track, seconds, renderer, size, camera, character, skeleton, poses):
     """Play a pose track in a window (space pauses, 1/2/3 camera presets, drag orbits, q closes)."""
     from embr_kernel.output.player import scene_source
+
     scene = Scene.load(track)
     characters = _scene_characters(scene, character, skeleton, poses)
-    show_live(characters, scene_source(scene, [c.character.layout for c in characters]), scene.duration,
-              seconds=seconds, renderer=renderer, size=size, camera=camera)
+    show_live(
+        characters,
+        scene_source(scene, [c.character.layout for c in characters]),
+        scene.duration,
+        seconds=seconds,
+        renderer=renderer,
+        size=size,
+        camera=camera,
+    )
 
 
 @click.group("track")
@@ -217,19 +289,27 @@ def track_group():
 @click.argument("bvh", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=OutputPath(), required=True, help="The .npz to write.")
 @click.option("--character", metavar="NAME", help="Character to retarget onto (default: embr.toml's).")
-@click.option("--frames", type=click.Choice(["embr", "rest"]), default="embr", show_default=True,
-              help="embr: the BVH follows the original's joint frames; rest: its rest pose matches --reference.")
-@click.option("--reference", metavar="POSE", help="With --frames rest: the character's pose matching the "
-                                                   "BVH's rest pose: a stored pose (tpose) or bind.")
+@click.option(
+    "--frames",
+    type=click.Choice(["embr", "rest"]),
+    default="embr",
+    show_default=True,
+    help="embr: the BVH follows the original's joint frames; rest: its rest pose matches --reference.",
+)
+@click.option(
+    "--reference",
+    metavar="POSE",
+    help="With --frames rest: the character's pose matching the BVH's rest pose: a stored pose (tpose) or bind.",
+)
 @click.option("--up", type=click.Choice(["Z", "Y"]), default="Z", show_default=True, help="The BVH's up axis.")
-@click.option("--scale", type=Checked(Number(1e-6, 1e6)), default=1.0, show_default=True,
-              help="BVH units → metres.")
+@click.option("--scale", type=Checked(Number(1e-6, 1e6)), default=1.0, show_default=True, help="BVH units → metres.")
 @click.option("--map", "maps", multiple=True, metavar="BVH=EMBR", help="Map a BVH joint onto an EMBR name.")
 @click.option("--fps", type=FPS, help="Resample to this rate (default: the BVH's).")
 def from_bvh(bvh, output, character, frames, reference, up, scale, maps, fps):
     """A pose track of a BVH clip retargeted onto a character."""
     from embr_kernel.assets.bvh import read_bvh
     from embr_kernel.assets.retarget import clip_from_bvh
+
     files.check_output(output)
     kernel = current_kernel()
     loaded = kernel.character(character)
@@ -241,22 +321,25 @@ def from_bvh(bvh, output, character, frames, reference, up, scale, maps, fps):
     clip = clip_from_bvh(read, loaded, bvh.stem, mapping, frames, up, reference=base)
     track = PoseTrack.from_clip(loaded, clip, fps or 1.0 / read.frame_time, character or kernel.config["character"])
     track.save(output)
-    click.echo(f"wrote {output}: {track.frames} frames, {track.duration:.2f} s, {len(clip.joint_names)} joints "
-               f"from {bvh.name}")
+    click.echo(
+        f"wrote {output}: {track.frames} frames, {track.duration:.2f} s, {len(clip.joint_names)} joints from {bvh.name}"
+    )
 
 
 @track_group.command("from-pose")
 @click.argument("poses", nargs=-1)
 @click.option("-o", "--output", type=OutputPath(), required=True)
 @click.option("--character", metavar="NAME")
-@click.option("--seconds", type=Checked(Number(0.0, 3600.0, unit=" s")), default=1.0, show_default=True,
-              help="Seconds per pose.")
+@click.option(
+    "--seconds", type=Checked(Number(0.0, 3600.0, unit=" s")), default=1.0, show_default=True, help="Seconds per pose."
+)
 @click.option("--fps", type=FPS, default=30.0, show_default=True)
 def from_pose(poses, output, character, seconds, fps):
     """A track that moves through stored poses (each blended in over SECONDS) from the rest pose."""
     import numpy as np
 
     from embr_kernel.core import quaternion
+
     files.check_output(output)
     kernel = current_kernel()
     loaded = kernel.character(character)
@@ -267,7 +350,7 @@ def from_pose(poses, output, character, seconds, fps):
         keys.append(rotation)
     frames = []
     steps = max(1, int(round(seconds * fps)))
-    for a, b in zip(keys, keys[1:] or keys):
+    for a, b in zip(keys, keys[1:] or keys, strict=False):
         for i in range(steps):
             pose = loaded.rest_pose()
             pose.rotation = quaternion.slerp(a, b, 0.5 - 0.5 * np.cos(np.pi * i / steps))
@@ -293,16 +376,27 @@ def info(track, as_json):
             problems = t.check(kernel.character(t.character_type))
         except EmbrError as error:
             problems = [str(error)]
-        rows.append({"character": t.character, "type": t.character_type, "frames": t.frames,
-                     "seconds": round(t.duration, 3), "fps": round(t.fps, 3), "joints": len(t.joint_names),
-                     "morphs": len(t.morph_names), "problems": problems})
+        rows.append(
+            {
+                "character": t.character,
+                "type": t.character_type,
+                "frames": t.frames,
+                "seconds": round(t.duration, 3),
+                "fps": round(t.fps, 3),
+                "joints": len(t.joint_names),
+                "morphs": len(t.morph_names),
+                "problems": problems,
+            }
+        )
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return
     for row in rows:
-        click.echo(f"{row['character']} ({row['type']}): {row['frames']} frames, {row['seconds']} s at "
-                   f"{row['fps']} fps, {row['joints']} joints, {row['morphs']} morphs"
-                   + "".join(f"\n  problem: {p}" for p in row["problems"]))
+        click.echo(
+            f"{row['character']} ({row['type']}): {row['frames']} frames, {row['seconds']} s at "
+            f"{row['fps']} fps, {row['joints']} joints, {row['morphs']} morphs"
+            + "".join(f"\n  problem: {p}" for p in row["problems"])
+        )
 
 
 @hookimpl

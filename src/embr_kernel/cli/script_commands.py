@@ -10,13 +10,13 @@ from pathlib import Path
 
 import click
 
-from embr_kernel.core import description as d
-from embr_kernel.cli.main import current_kernel
-from embr_kernel.core.errors import ScriptError
 from embr_kernel.assets.files import MAX_INPUT_BYTES, read_bytes
+from embr_kernel.cli.main import current_kernel
 from embr_kernel.contracts.frontend import choose_frontend
-from embr_kernel.plugin_system.hookspecs import hookimpl
 from embr_kernel.contracts.resolve import check_names, check_nuclei
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import ScriptError
+from embr_kernel.plugin_system.hookspecs import hookimpl
 
 
 def frontend_for(kernel, path: Path, text: str, name: str | None):
@@ -42,13 +42,17 @@ def read_text(path: Path) -> tuple[str, list[d.Diagnostic]]:
     data = read_bytes(path, MAX_INPUT_BYTES)
     if _other_xml_encoding(data):  # UTF-16 or a declared encoding: decoded as XML specifies
         from embr_kernel.assets.safe_xml import decode
+
         return decode(data, str(path)), []
     try:
         return data.decode("utf-8"), []
     except UnicodeDecodeError as error:
-        line = data[:error.start].count(b"\n") + 1
-        return data.decode("utf-8", errors="replace"), [d.Diagnostic(
-            "warning", d.Location(str(path), line), f"invalid UTF-8 (byte {error.start}); read with replacements")]
+        line = data[: error.start].count(b"\n") + 1
+        return data.decode("utf-8", errors="replace"), [
+            d.Diagnostic(
+                "warning", d.Location(str(path), line), f"invalid UTF-8 (byte {error.start}); read with replacements"
+            )
+        ]
 
 
 def _other_xml_encoding(data: bytes) -> bool:
@@ -85,8 +89,13 @@ def summarise(script: d.Script, counts: collections.Counter, by_type: collection
 @click.option("--character", metavar="NAME", help="Also check every name against this character.")
 @click.option("--frontend", metavar="NAME", help="Read the files as this language (default: by content).")
 @click.option("--strict", is_flag=True, help="Warnings count as errors.")
-@click.option("--max-errors", type=click.IntRange(1, 1_000_000), default=d.MAX_ERRORS, show_default=True,
-              help="Report at most this many errors and warnings per file, then how many more.")
+@click.option(
+    "--max-errors",
+    type=click.IntRange(1, 1_000_000),
+    default=d.MAX_ERRORS,
+    show_default=True,
+    help="Report at most this many errors and warnings per file, then how many more.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def check(paths, character, frontend, strict, max_errors, as_json):
     """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
@@ -107,11 +116,15 @@ def check(paths, character, frontend, strict, max_errors, as_json):
             diagnostics += list(script.warnings) + check_nuclei(script)
             summarise(script, counts, by_type)
             if loaded is not None:
+
                 def character_for(name, loaded=loaded):
                     return loaded
-                diagnostics += check_names(script, character_for,
-                                           [p.name for b in kernel.behaviours.implementations().values()
-                                            for p in b.parameters])
+
+                diagnostics += check_names(
+                    script,
+                    character_for,
+                    [p.name for b in kernel.behaviours.implementations().values() for p in b.parameters],
+                )
         except ScriptError as error:
             diagnostics += error.diagnostics
         counts["files"] += 1
@@ -121,20 +134,47 @@ def check(paths, character, frontend, strict, max_errors, as_json):
     warnings = sum(1 for _, _, ds in report for x in ds if x.severity == "warning")
     failed = errors > 0 or (strict and warnings > 0)
     if as_json:
-        click.echo(json.dumps({
-            "files": [{"path": str(p), "frontend": f, "diagnostics": [
-                {"severity": x.severity, "line": x.location.line, "column": x.location.column,
-                 "message": x.message} for x in ds]} for p, f, ds in report],
-            "summary": dict(counts), "frontends": dict(languages), "by_type": dict(by_type), "errors": errors, "warnings": warnings, "ok": not failed}, indent=2))
+        click.echo(
+            json.dumps(
+                {
+                    "files": [
+                        {
+                            "path": str(p),
+                            "frontend": f,
+                            "diagnostics": [
+                                {
+                                    "severity": x.severity,
+                                    "line": x.location.line,
+                                    "column": x.location.column,
+                                    "message": x.message,
+                                }
+                                for x in ds
+                            ],
+                        }
+                        for p, f, ds in report
+                    ],
+                    "summary": dict(counts),
+                    "frontends": dict(languages),
+                    "by_type": dict(by_type),
+                    "errors": errors,
+                    "warnings": warnings,
+                    "ok": not failed,
+                },
+                indent=2,
+            )
+        )
     else:
         for _, _, diagnostics in report:
             for x in diagnostics:
                 click.echo(str(x), err=x.severity == "error")
-        kinds = ", ".join(f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences",
-                                                                                 "key poses", "animations"))
-        click.echo(f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
-                   f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
-                   f"{errors} errors, {warnings} warnings")
+        kinds = ", ".join(
+            f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences", "key poses", "animations")
+        )
+        click.echo(
+            f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
+            f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
+            f"{errors} errors, {warnings} warnings"
+        )
         if len(languages) > 1 or by_type:
             click.echo("by front-end: " + ", ".join(f"{n} {name}" for name, n in sorted(languages.items())))
         if by_type:

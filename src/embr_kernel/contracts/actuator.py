@@ -128,10 +128,15 @@ class ScalarRamp:
     _start: np.ndarray | None = attrs.field(default=None, init=False)
 
     @classmethod
-    def towards(cls, channel: Channel, layout: PoseLayout, targets: Mapping[str, float],
-                ranges: Mapping[str, tuple[float, float]] | None = None,
-                default_range: tuple[float, float] = (-math.inf, math.inf),
-                warp: Callable[[float], float] | None = None) -> ScalarRamp:
+    def towards(
+        cls,
+        channel: Channel,
+        layout: PoseLayout,
+        targets: Mapping[str, float],
+        ranges: Mapping[str, tuple[float, float]] | None = None,
+        default_range: tuple[float, float] = (-math.inf, math.inf),
+        warp: Callable[[float], float] | None = None,
+    ) -> ScalarRamp:
         """A ramp to named ``targets``, each clamped to its range (``-inf``/``inf`` ends: open).
 
         Unknown names raise :class:`~embr_kernel.core.errors.UnknownNameError`."""
@@ -144,13 +149,23 @@ class ScalarRamp:
     depth = 0
 
     @classmethod
-    def for_request(cls, request: ActuatorRequest, channel: Channel, kind: type, name_field: str,
-                    ranges: Mapping[str, tuple[float, float]] | None = None,
-                    default_range: tuple[float, float] = (-math.inf, math.inf)) -> ScalarRamp:
+    def for_request(
+        cls,
+        request: ActuatorRequest,
+        channel: Channel,
+        kind: type,
+        name_field: str,
+        ranges: Mapping[str, tuple[float, float]] | None = None,
+        default_range: tuple[float, float] = (-math.inf, math.inf),
+    ) -> ScalarRamp:
         """The ramp of a key pose's targets of constraint class ``kind`` (named by its field
         ``name_field``, valued by ``value``; later ones win), with the key's time warp."""
-        targets = {getattr(c, name_field): float(c.value) for key in request.keys for c in key.constraints
-                   if isinstance(c, kind)}
+        targets = {
+            getattr(c, name_field): float(c.value)
+            for key in request.keys
+            for c in key.constraints
+            if isinstance(c, kind)
+        }
         return cls.towards(channel, request.character.layout, targets, ranges, default_range, request.keys[-1].warp)
 
     def begin(self, pose: Pose) -> None:

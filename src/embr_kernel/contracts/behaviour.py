@@ -35,8 +35,8 @@ from typing import Any, Protocol, runtime_checkable
 import attrs
 import numpy as np
 
-from embr_kernel.core import kernels, quaternion
 from embr_kernel.contracts.blending import entries_problem
+from embr_kernel.core import kernels, quaternion
 from embr_kernel.core.conventions import FORWARD
 from embr_kernel.core.errors import UnknownNameError
 from embr_kernel.core.pose import Channel, Pose, PoseLayout
@@ -58,16 +58,18 @@ class Parameter:
 
     def __attrs_post_init__(self) -> None:
         if not self.minimum <= self.default <= self.maximum:
-            raise ValueError(f"parameter {self.name}: default {self.default} is outside "
-                             f"[{self.minimum}, {self.maximum}]")
+            raise ValueError(
+                f"parameter {self.name}: default {self.default} is outside [{self.minimum}, {self.maximum}]"
+            )
 
     def clamp(self, value: float) -> float:
         return min(max(value, self.minimum), self.maximum)
 
 
 #: The kernel's own parameter, which scales every behaviour of a character ("stillness" at 0).
-IDLE_INTENSITY = Parameter("idleIntensity", 1.0, 0.0, 1.0,
-                           description="scales every autonomous behaviour; 0 is a perfectly still character")
+IDLE_INTENSITY = Parameter(
+    "idleIntensity", 1.0, 0.0, 1.0, description="scales every autonomous behaviour; 0 is a perfectly still character"
+)
 
 
 def _indices(value) -> np.ndarray:
@@ -202,9 +204,13 @@ def axis_angle(axis, angle) -> np.ndarray:
     return np.concatenate([np.asarray(axis, dtype=float) * np.sin(angle / 2), np.cos(angle / 2)], axis=-1)
 
 
-def apply_layers(pose: Pose, layers: Sequence[tuple[Layer, float]], driven: Mapping[Channel, np.ndarray],
-                 ranges: Mapping[Channel, tuple[np.ndarray, np.ndarray]],
-                 solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
+def apply_layers(
+    pose: Pose,
+    layers: Sequence[tuple[Layer, float]],
+    driven: Mapping[Channel, np.ndarray],
+    ranges: Mapping[Channel, tuple[np.ndarray, np.ndarray]],
+    solved: Mapping[Channel, np.ndarray] | None = None,
+) -> Pose:
     """``pose`` with each ``(layer, scale)`` laid on top (the scale: idle intensity × enable weight);
     scalar channels are kept within ``ranges`` (the character's morph and shader ranges). Entries
     in ``solved`` (weights of IK solutions that already saw the layers) take them only in part."""
@@ -223,7 +229,7 @@ def apply_layers(pose: Pose, layers: Sequence[tuple[Layer, float]], driven: Mapp
         else:
             result[layer.channel][layer.indices] += layer.values * weight
     if turns:
-        indices, values, weights = (np.concatenate(parts) for parts in zip(*turns))
+        indices, values, weights = (np.concatenate(parts) for parts in zip(*turns, strict=True))
         kernels.post_multiply(result.rotation, indices, values, weights)
     for channel, (low, high) in ranges.items():
         np.clip(result[channel], low, high, out=result[channel])

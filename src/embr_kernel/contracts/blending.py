@@ -71,8 +71,7 @@ class BlendPolicy(Protocol):
     name: str
     description: str
 
-    def blend(self, base: np.ndarray, contributions: Sequence[Contribution],
-              channel: Channel) -> np.ndarray:
+    def blend(self, base: np.ndarray, contributions: Sequence[Contribution], channel: Channel) -> np.ndarray:
         """Return a new array shaped like ``base``; never modify ``base``."""
         ...
 
@@ -127,8 +126,9 @@ def entries_problem(channel: Channel, indices: np.ndarray | None, values: np.nda
     channel, which numpy would wrap around or refuse mid-frame, a NaN or infinity, a zero quaternion
     — or None: the check at every plugin boundary, one compiled call where all is well."""
     rotation = channel is Channel.ROTATION
-    k = kernels.first_unfit(values, _ALL if indices is None else indices, size,
-                            MIN_QUATERNION_NORM if rotation else 0.0)
+    k = kernels.first_unfit(
+        values, _ALL if indices is None else indices, size, MIN_QUATERNION_NORM if rotation else 0.0
+    )
     if k < 0:
         return None
     if indices is not None and not 0 <= indices[k] < size:
@@ -154,8 +154,7 @@ def blend_problem(result: object, base: np.ndarray, channel: Channel) -> str | N
     return f"returned {problem}" if problem else None
 
 
-def blend_pose(base: Pose, contributions: Iterable[Contribution],
-               policies: Mapping[Channel, BlendPolicy]) -> Pose:
+def blend_pose(base: Pose, contributions: Iterable[Contribution], policies: Mapping[Channel, BlendPolicy]) -> Pose:
     """A new pose: ``base`` with every channel's contributions folded in by
     that channel's policy. Channels nobody contributes to are copied."""
     by_channel: dict[Channel, list[Contribution]] = {}

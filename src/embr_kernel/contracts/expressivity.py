@@ -84,7 +84,8 @@ class TimedKey:
 def timeline(sequence: d.Sequence, now: float, offset: float) -> tuple[float, list[TimedKey]]:
     """The sequence's start and its elements' times by the original's timing model (factory.py)."""
     start = {"asap": now, "relative": now + sequence.start.value / 1000.0}.get(
-        sequence.start.kind, offset + sequence.start.value / 1000.0)
+        sequence.start.kind, offset + sequence.start.value / 1000.0
+    )
     keys, last = [], start
     for element in sequence.elements:
         tp = element.time_point
@@ -113,7 +114,7 @@ class Quality:
 
     @classmethod
     def of(cls, nucleus: d.Nucleus, personality: Iterable[float] = (0.0, 0.0, 0.0, 0.0)) -> Quality:
-        values = [getattr(nucleus, q) + p for q, p in zip(QUALITIES, personality)]
+        values = [getattr(nucleus, q) + p for q, p in zip(QUALITIES, personality, strict=True)]
         return cls(*(min(max(v, -1.0), 1.0) for v in values))
 
     @property
@@ -171,20 +172,29 @@ def apply(bound: list[Bound], nuclei: Mapping[int, d.Nucleus]) -> tuple[list[lis
         for i in members:
             for n, key in enumerate(result[i]):
                 if _nucleus_of(key) == nucleus_id or _belongs(result[i], n, nucleus_id):
-                    before = None if key.original is None else \
-                        (key.original[0], key.original[1], _targets(key.original[2]))
-                    changes.append(Change(nucleus_id, bound[i].instance, n, key.added, before,
-                                          (key.stop, key.hold, _targets(key.element))))
+                    before = (
+                        None if key.original is None else (key.original[0], key.original[1], _targets(key.original[2]))
+                    )
+                    changes.append(
+                        Change(
+                            nucleus_id,
+                            bound[i].instance,
+                            n,
+                            key.added,
+                            before,
+                            (key.stop, key.hold, _targets(key.element)),
+                        )
+                    )
     return result, changes
 
 
 # -- the four qualities ---------------------------------------------------------------------------------
 
+
 def _spatial(timelines: list[list[TimedKey]], nucleus: int, p: float, bound: Bound) -> None:
     if p == 0.0:
         return
-    points = [c.target for keys in timelines for k in keys if _nucleus_of(k) == nucleus
-              for c in _positions(k)]
+    points = [c.target for keys in timelines for k in keys if _nucleus_of(k) == nucleus for c in _positions(k)]
     if not points:
         return
     points = np.array(points, dtype=float)
@@ -205,38 +215,61 @@ def _power(keys: list[TimedKey], nucleus: int, p: float, position_of) -> list[Ti
     speed = 1.0 + 0.2 * p
     out = list(keys)
     for n in members:  # the nucleus motion, sped up (p > 0) or slowed (p < 0); tension = bias = p
-        out[n] = attrs.evolve(out[n], duration=max(out[n].duration / speed, SHORTEST),
-                              tcb=_with_tcb(out[n].tcb, p, None, p))
+        out[n] = attrs.evolve(
+            out[n], duration=max(out[n].duration / speed, SHORTEST), tcb=_with_tcb(out[n].tcb, p, None, p)
+        )
     if p < 0.0:
         return _retime(out)
     stroke = keys[first]
-    starts = {(c.body_group, c.joint): np.asarray(_previous_target(keys, first, c, position_of), dtype=float)
-              for c in _positions(stroke)}
+    starts = {
+        (c.body_group, c.joint): np.asarray(_previous_target(keys, first, c, position_of), dtype=float)
+        for c in _positions(stroke)
+    }
     if not starts:  # no hand targets: only the timing and the spline change
         return _retime(out)
     # overshoot: the last nucleus key runs on past its target, a settle key comes back to it
     end_key, beyond = out[last], {}
     for c in _positions(end_key):
-        origin = starts[(c.body_group, c.joint)] if last == first else \
-            np.asarray(_previous_target(keys, last, c, position_of), dtype=float)
+        origin = (
+            starts[(c.body_group, c.joint)]
+            if last == first
+            else np.asarray(_previous_target(keys, last, c, position_of), dtype=float)
+        )
         travel = np.asarray(c.target, dtype=float) - origin
         length = float(np.linalg.norm(travel))
         if length > 1e-6:
             beyond[(c.body_group, c.joint)] = travel / length * p * max(OVERSHOOT * length, OVERSHOOT_LEAST)
     if beyond:
-        settle = attrs.evolve(end_key, element=_skeletal_only(end_key.element), added="settle", duration=SETTLE,
-                              hold=max(end_key.hold - SETTLE, 0.0), gap=0.0, original=None)
-        out[last] = _moved(attrs.evolve(end_key, hold=0.0),
-                           lambda c: np.asarray(c.target) + beyond.get((c.body_group, c.joint), 0.0))
+        settle = attrs.evolve(
+            end_key,
+            element=_skeletal_only(end_key.element),
+            added="settle",
+            duration=SETTLE,
+            hold=max(end_key.hold - SETTLE, 0.0),
+            gap=0.0,
+            original=None,
+        )
+        out[last] = _moved(
+            attrs.evolve(end_key, hold=0.0), lambda c: np.asarray(c.target) + beyond.get((c.body_group, c.joint), 0.0)
+        )
         out.insert(last + 1, settle)
 
     def back(c):  # the preparation pose: against the stroke, by 0.1·p of its length
         start = starts[(c.body_group, c.joint)]
         return start - 0.1 * p * (np.asarray(c.target, dtype=float) - start)
 
-    preparation = _moved(attrs.evolve(stroke, element=_skeletal_only(stroke.element), added="preparation",
-                                      duration=max(PREPARATION_TIME * p * stroke.duration, SHORTEST),
-                                      hold=PREPARATION_HOLD * p, tcb=(p, 0.0, p), original=None), back)
+    preparation = _moved(
+        attrs.evolve(
+            stroke,
+            element=_skeletal_only(stroke.element),
+            added="preparation",
+            duration=max(PREPARATION_TIME * p * stroke.duration, SHORTEST),
+            hold=PREPARATION_HOLD * p,
+            tcb=(p, 0.0, p),
+            original=None,
+        ),
+        back,
+    )
     out[first] = attrs.evolve(out[first], gap=0.0)
     out.insert(first, preparation)
     return _retime(out)
@@ -246,6 +279,7 @@ def _fluidity(keys: list[TimedKey], nucleus: int, p: float) -> list[TimedKey]:
     def change(k: TimedKey) -> TimedKey:
         hold = max(k.hold - 0.3 * p, 0.0) if p > 0 else k.hold - 0.3 * p
         return attrs.evolve(k, hold=hold, tcb=_with_tcb(k.tcb, None, max(-p, 0.0), None))
+
     return _each(keys, nucleus, p, change)
 
 
@@ -253,6 +287,7 @@ def _temporal(keys: list[TimedKey], nucleus: int, p: float) -> list[TimedKey]:
     def change(k: TimedKey) -> TimedKey:
         duration = max(k.duration + 1.5 * p * math.log1p(k.duration), min(SHORTEST, k.duration))
         return attrs.evolve(k, duration=duration, hold=max(k.hold + 1.5 * p * math.log1p(k.hold), 0.0))
+
     return _each(keys, nucleus, p, change)
 
 
@@ -260,11 +295,13 @@ def _each(keys: list[TimedKey], nucleus: int, p: float, change) -> list[TimedKey
     """``change`` applied to every key of the nucleus (and the ones power added to it), laid out again."""
     if p == 0.0:
         return keys
-    return _retime([change(k) if _nucleus_of(k) == nucleus or _belongs(keys, n, nucleus) else k
-                    for n, k in enumerate(keys)])
+    return _retime(
+        [change(k) if _nucleus_of(k) == nucleus or _belongs(keys, n, nucleus) else k for n, k in enumerate(keys)]
+    )
 
 
 # -- timelines ---------------------------------------------------------------------------------------------
+
 
 def _retime(keys: list[TimedKey]) -> list[TimedKey]:
     """The keys laid out again with their (changed) durations and holds: each one's motion begins
@@ -287,8 +324,11 @@ def _belongs(keys: list[TimedKey], n: int, nucleus: int) -> bool:
     """An added key belongs to the nucleus of the nearest script key after (preparation) or before (settle)."""
     if keys[n].added is None:
         return False
-    neighbour = next((k for k in keys[n + 1:] if k.added is None), None) if keys[n].added == "preparation" else \
-        next((k for k in reversed(keys[:n]) if k.added is None), None)
+    neighbour = (
+        next((k for k in keys[n + 1 :] if k.added is None), None)
+        if keys[n].added == "preparation"
+        else next((k for k in reversed(keys[:n]) if k.added is None), None)
+    )
     return neighbour is not None and _nucleus_of(neighbour) == nucleus
 
 
@@ -298,21 +338,30 @@ def _positions(key: TimedKey) -> list[d.PositionConstraint]:
 
 def _targets(element) -> tuple:
     """(group, target) of an element's POSITION_CONSTRAINTs, for ``embr expressivity``."""
-    return tuple((c.body_group, tuple(round(float(x), 4) for x in c.target))
-                 for c in getattr(element, "constraints", ()) if isinstance(c, d.PositionConstraint))
+    return tuple(
+        (c.body_group, tuple(round(float(x), 4) for x in c.target))
+        for c in getattr(element, "constraints", ())
+        if isinstance(c, d.PositionConstraint)
+    )
 
 
 def _moved(key: TimedKey, target_of) -> TimedKey:
-    constraints = tuple(attrs.evolve(c, target=tuple(float(x) for x in target_of(c)))
-                        if isinstance(c, d.PositionConstraint) else c for c in key.element.constraints)
+    constraints = tuple(
+        attrs.evolve(c, target=tuple(float(x) for x in target_of(c))) if isinstance(c, d.PositionConstraint) else c
+        for c in key.element.constraints
+    )
     return attrs.evolve(key, element=attrs.evolve(key.element, constraints=constraints))
 
 
 def _skeletal_only(element: d.KeyPose) -> d.KeyPose:
     """The key pose's joint constraints, without feedback ids (an added key reports nothing) or scalars."""
-    kept = tuple(attrs.evolve(c, feedback_id=None) for c in element.constraints
-                 if isinstance(c, (d.PositionConstraint, d.OrientationConstraint, d.SwivelConstraint,
-                                   d.LookAtConstraint, d.PoseTarget)))
+    kept = tuple(
+        attrs.evolve(c, feedback_id=None)
+        for c in element.constraints
+        if isinstance(
+            c, (d.PositionConstraint, d.OrientationConstraint, d.SwivelConstraint, d.LookAtConstraint, d.PoseTarget)
+        )
+    )
     return attrs.evolve(element, constraints=kept, hold=0.0)
 
 
@@ -341,8 +390,10 @@ def bind(script: d.Script, keys: Iterable[tuple[int, int]], nucleus: d.Nucleus) 
     for item in script.items:
         if isinstance(item, d.Sequence):
             if number in chosen:
-                elements = tuple(attrs.evolve(el, nucleus=nucleus.id) if i in chosen[number] and
-                                 isinstance(el, d.KeyPose) else el for i, el in enumerate(item.elements))
+                elements = tuple(
+                    attrs.evolve(el, nucleus=nucleus.id) if i in chosen[number] and isinstance(el, d.KeyPose) else el
+                    for i, el in enumerate(item.elements)
+                )
                 item = attrs.evolve(item, elements=elements)
             number += 1
         items.append(item)

@@ -40,8 +40,7 @@ class Frontend(Protocol):
     # ``outputs()`` gives more files of the run, ``[(suffix, bytes), …]`` (BML: speech audio).
 
 
-def choose_frontend(frontends, source: str, text: str, name: str | None = None,
-                    default: str | None = None) -> Frontend:
+def choose_frontend(frontends, source: str, text: str, name: str | None = None, default: str | None = None) -> Frontend:
     """The front-end named, else the one claiming ``text``, else the one whose extensions
     ``source`` has, else ``default`` if installed; an error when none or several qualify."""
     if name:
@@ -57,8 +56,10 @@ def choose_frontend(frontends, source: str, text: str, name: str | None = None,
     if not candidates:
         hint = "; install embr-frontend-embrscript" if not installed else ""
         raise EmbrError(f"{source}: no front-end reads this (installed: {', '.join(installed) or 'none'}){hint}")
-    raise EmbrError(f"{source}: more than one front-end claims it ({', '.join(f.name for f in candidates)}); "
-                    "pick one with --frontend")
+    raise EmbrError(
+        f"{source}: more than one front-end claims it ({', '.join(f.name for f in candidates)}); "
+        "pick one with --frontend"
+    )
 
 
 def _claims(frontends, name: str, frontend: Frontend, text: str) -> bool | None:
@@ -73,8 +74,9 @@ def _claims(frontends, name: str, frontend: Frontend, text: str) -> bool | None:
             return bool(answer)
         problem = f"returned {type(answer).__name__} {answer!r:.60}, not True or False"
     entry = frontends.resolve(name)
-    message = (f"front-end '{name}' was skipped: its claims() {problem}; from plugin '{entry.plugin}' "
-               f"({entry.distribution})")
+    message = (
+        f"front-end '{name}' was skipped: its claims() {problem}; from plugin '{entry.plugin}' ({entry.distribution})"
+    )
     code = getattr(getattr(frontend.claims, "__func__", None), "__code__", None)
     if code is None:
         warnings.warn(message, PluginWarning, stacklevel=3)

@@ -37,8 +37,14 @@ METHODS = ("linear", "slerp", "squad")
 
 
 class RotationKeys:
-    def __init__(self, times, rotations, method: str | None = None,
-                 tcb: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0), warps=None):
+    def __init__(
+        self,
+        times,
+        rotations,
+        method: str | None = None,
+        tcb: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
+        warps=None,
+    ):
         """``tcb``: tension, continuity and bias for every key, or (K, 3), one triple per key;
         ``warps``: per interval (K − 1), a time warp of its normalised time τ, or None."""
         times = np.asarray(times, dtype=float)

@@ -16,12 +16,16 @@ from embr_kernel.core.errors import did_you_mean
 
 
 def _unknown(kind: str, name: str, candidates: Iterable[str], location) -> d.Diagnostic:
-    return d.Diagnostic("error", location or d.Location("<script>", 0), f"unknown {kind} '{name}'"
-                        f"{did_you_mean(name, list(candidates))} on this character")
+    return d.Diagnostic(
+        "error",
+        location or d.Location("<script>", 0),
+        f"unknown {kind} '{name}'{did_you_mean(name, list(candidates))} on this character",
+    )
 
 
-def check_names(script: d.Script, character_for: Callable[[str], Character],
-                parameters: Iterable[str] = ()) -> list[d.Diagnostic]:
+def check_names(
+    script: d.Script, character_for: Callable[[str], Character], parameters: Iterable[str] = ()
+) -> list[d.Diagnostic]:
     """Errors for every unresolvable name. ``character_for(name)`` gives the character a
     sequence's CHARACTER names (raising LookupError for an unknown one); ``parameters`` are
     autonomous parameters the installed behaviours declare, beyond the character's own."""
@@ -36,9 +40,9 @@ def check_names(script: d.Script, character_for: Callable[[str], Character],
         layout = character.layout
         autonomous = set(layout.autonomous_names) | parameters
 
-        def group(name, location):
-            if name not in character.groups:
-                problems.append(_unknown("body group", name, character.groups, location))
+        def group(name, location):  # called only within this iteration: its character is this one's
+            if name not in character.groups:  # noqa: B023 - see above
+                problems.append(_unknown("body group", name, character.groups, location))  # noqa: B023 - see above
 
         for element in sequence.elements:
             if isinstance(element, d.Animation):
@@ -54,8 +58,11 @@ def check_names(script: d.Script, character_for: Callable[[str], Character],
                     try:
                         character.joint(c.joint)
                     except LookupError:
-                        problems.append(_unknown("joint", c.joint, [*character.joint_aliases,
-                                                                    *character.skeleton.joint_names], where))
+                        problems.append(
+                            _unknown(
+                                "joint", c.joint, [*character.joint_aliases, *character.skeleton.joint_names], where
+                            )
+                        )
                 if isinstance(c, d.PoseTarget) and c.pose not in character.poses:
                     problems.append(_unknown("pose", c.pose, character.poses, where))
                 elif isinstance(c, d.MorphTarget) and c.morph not in layout.morph_names:
@@ -81,8 +88,14 @@ def check_nuclei(script: d.Script, defined: Iterable[int] = ()) -> list[d.Diagno
                 nucleus = getattr(element, "nucleus", None)
                 if nucleus is not None and nucleus not in known:
                     where = sorted(known)
-                    problems.append(d.Diagnostic(
-                        "error", element.location or d.Location(script.source, 0),
-                        f"NUCLEUS:{nucleus} is not defined; define it first with BEGIN NUCLEUS NUCLEUS_ID:{nucleus} "
-                        f"… END (since the last TIME_RESET)" + (f"; defined: {', '.join(map(str, where))}" if where else "")))
+                    problems.append(
+                        d.Diagnostic(
+                            "error",
+                            element.location or d.Location(script.source, 0),
+                            f"NUCLEUS:{nucleus} is not defined; define it "
+                            f"first with BEGIN NUCLEUS NUCLEUS_ID:{nucleus} "
+                            f"… END (since the last TIME_RESET)"
+                            + (f"; defined: {', '.join(map(str, where))}" if where else ""),
+                        )
+                    )
     return problems

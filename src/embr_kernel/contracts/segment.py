@@ -71,5 +71,6 @@ class Segment:
         if weight <= 0.0:
             return []
         u = self.progress(t)
-        return [Contribution(a.channel, a.indices, a.sample(u, pose), weight, self.priority, order)
-                for a in self.actuators]
+        return [
+            Contribution(a.channel, a.indices, a.sample(u, pose), weight, self.priority, order) for a in self.actuators
+        ]

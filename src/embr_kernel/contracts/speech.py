@@ -18,14 +18,69 @@ from typing import Protocol, runtime_checkable
 import attrs
 
 #: The phoneme symbols plans use (ARPAbet-like, stress-free).
-PHONEMES = ("AA", "AE", "AH", "AO", "AW", "AY", "B", "CH", "D", "DH", "EH", "ER", "EY", "F", "G", "HH", "IH",
-            "IY", "JH", "K", "L", "M", "N", "NG", "OW", "OY", "P", "R", "S", "SH", "T", "TH", "UH", "UW", "V", "W",
-            "Y", "Z", "ZH", "sil")
+PHONEMES = (
+    "AA",
+    "AE",
+    "AH",
+    "AO",
+    "AW",
+    "AY",
+    "B",
+    "CH",
+    "D",
+    "DH",
+    "EH",
+    "ER",
+    "EY",
+    "F",
+    "G",
+    "HH",
+    "IH",
+    "IY",
+    "JH",
+    "K",
+    "L",
+    "M",
+    "N",
+    "NG",
+    "OW",
+    "OY",
+    "P",
+    "R",
+    "S",
+    "SH",
+    "T",
+    "TH",
+    "UH",
+    "UW",
+    "V",
+    "W",
+    "Y",
+    "Z",
+    "ZH",
+    "sil",
+)
 LETTER_TIME, WORD_TIME = 0.06, 0.08  # seconds per letter and per word (about 2.5 words a second)
 PAUSES = {",": 0.2, ";": 0.25, ":": 0.25, ".": 0.35, "!": 0.35, "?": 0.35}
-VISEME_OF_LETTER = {"a": "Phonaah", "e": "Phoneh", "i": "Phoni", "y": "Phoni", "o": "Phonoh", "u": "Phonoh",
-                    "w": "PhonW", "r": "PhonR", "n": "PhonN", "d": "PhonN", "t": "PhonN", "l": "PhonN",
-                    "s": "PhonN", "k": "PhonK", "g": "PhonK", "c": "PhonK", "q": "PhonK"}
+VISEME_OF_LETTER = {
+    "a": "Phonaah",
+    "e": "Phoneh",
+    "i": "Phoni",
+    "y": "Phoni",
+    "o": "Phonoh",
+    "u": "Phonoh",
+    "w": "PhonW",
+    "r": "PhonR",
+    "n": "PhonN",
+    "d": "PhonN",
+    "t": "PhonN",
+    "l": "PhonN",
+    "s": "PhonN",
+    "k": "PhonK",
+    "g": "PhonK",
+    "c": "PhonK",
+    "q": "PhonK",
+}
 
 
 @attrs.frozen
@@ -66,8 +121,7 @@ class SpeechPlan:
 class SpeechPlanner(Protocol):
     name: str
 
-    def plan(self, request: SpeechRequest) -> SpeechPlan:
-        ...
+    def plan(self, request: SpeechRequest) -> SpeechPlan: ...
 
 
 def estimate(request: SpeechRequest) -> SpeechPlan:
@@ -82,8 +136,9 @@ def estimate(request: SpeechRequest) -> SpeechPlan:
             words.append(Word((found.start(), found.end()), start, start + length))
             vowels = [i for i, c in enumerate(letters) if c in "aeiouy"] or [len(letters) // 2]
             for i in vowels:
-                visemes.append(Viseme(VISEME_OF_LETTER.get(letters[i], "Phonaah"),
-                                      start + length * (i + 0.5) / len(letters)))
+                visemes.append(
+                    Viseme(VISEME_OF_LETTER.get(letters[i], "Phonaah"), start + length * (i + 0.5) / len(letters))
+                )
             t = start + length
         t += max((PAUSES.get(c, 0.0) for c in token if not c.isalnum()), default=0.0)
     marks = []

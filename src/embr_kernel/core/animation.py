@@ -73,8 +73,14 @@ class Clip:
 def reverse(clip: Clip, name: str | None = None) -> Clip:
     """The clip played backwards."""
     translation = None if clip.translation is None else clip.translation[::-1]
-    return attrs.evolve(clip, name=name or f"reverse({clip.name})", times=clip.duration - clip.times[::-1],
-                        rotation=clip.rotation[::-1], translation=translation, morph=clip.morph[::-1])
+    return attrs.evolve(
+        clip,
+        name=name or f"reverse({clip.name})",
+        times=clip.duration - clip.times[::-1],
+        rotation=clip.rotation[::-1],
+        translation=translation,
+        morph=clip.morph[::-1],
+    )
 
 
 def sequential(clips: Sequence[Clip], name: str | None = None) -> Clip:
@@ -85,13 +91,20 @@ def sequential(clips: Sequence[Clip], name: str | None = None) -> Clip:
             raise ValueError(f"sequential: {c.name} drives other joints or morphs than {first.name}")
     offsets = np.cumsum([0.0] + [c.duration for c in clips[:-1]])
     skip = [slice(None)] + [slice(1, None)] * (len(clips) - 1)  # a later clip's first sample is the previous end
-    times = [c.times[s] + offset for c, s, offset in zip(clips, skip, offsets)]
+    times = [c.times[s] + offset for c, s, offset in zip(clips, skip, offsets, strict=True)]
     translations = [c.translation for c in clips]
     return Clip(
-        name or "sequential(" + ", ".join(c.name for c in clips) + ")", np.concatenate(times), first.joint_names,
-        np.concatenate([c.rotation[s] for c, s in zip(clips, skip)]),
-        None if any(t is None for t in translations) else np.concatenate([t[s] for t, s in zip(translations, skip)]),
-        first.morph_names, np.concatenate([c.morph[s] for c, s in zip(clips, skip)]), first.source)
+        name or "sequential(" + ", ".join(c.name for c in clips) + ")",
+        np.concatenate(times),
+        first.joint_names,
+        np.concatenate([c.rotation[s] for c, s in zip(clips, skip, strict=True)]),
+        None
+        if any(t is None for t in translations)
+        else np.concatenate([t[s] for t, s in zip(translations, skip, strict=True)]),
+        first.morph_names,
+        np.concatenate([c.morph[s] for c, s in zip(clips, skip, strict=True)]),
+        first.source,
+    )
 
 
 def parallel(clips: Sequence[Clip], name: str | None = None) -> Clip:
@@ -103,12 +116,19 @@ def parallel(clips: Sequence[Clip], name: str | None = None) -> Clip:
         raise ValueError("parallel: the clips must drive different joints and morphs")
     times = np.unique(np.concatenate([c.times for c in clips]))
     samples = [[c.sample(t) for t in times] for c in clips]
-    rotation = np.concatenate([np.stack([s[0] for s in per]) for per in samples], axis=1) if joints else \
-        np.zeros((len(times), 0, 4))
-    morph = np.concatenate([np.stack([s[2] for s in per]) for per in samples], axis=1) if morphs else \
-        np.zeros((len(times), 0))
-    return Clip(name or "parallel(" + ", ".join(c.name for c in clips) + ")", times, joints, rotation, None,
-                morphs, morph)
+    rotation = (
+        np.concatenate([np.stack([s[0] for s in per]) for per in samples], axis=1)
+        if joints
+        else np.zeros((len(times), 0, 4))
+    )
+    morph = (
+        np.concatenate([np.stack([s[2] for s in per]) for per in samples], axis=1)
+        if morphs
+        else np.zeros((len(times), 0))
+    )
+    return Clip(
+        name or "parallel(" + ", ".join(c.name for c in clips) + ")", times, joints, rotation, None, morphs, morph
+    )
 
 
 class Library(Mapping[str, object]):

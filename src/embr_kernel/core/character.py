@@ -108,7 +108,7 @@ class ShaderParameter:
     maximum: float = 1.0
     #: Name of the per-vertex mask (``Mesh.masks``) the effect is confined to, or None for the whole skin.
     region: str | None = None
-    #: The character's own effect: GLSL operating on ``colour``, ``value`` and ``mask`` (see embr_kernel.output.shading).
+    #: The character's own effect: GLSL on ``colour``, ``value`` and ``mask`` (see embr_kernel.output.shading).
     glsl: str | None = None
 
 
@@ -209,9 +209,16 @@ class Character:
     layout: PoseLayout = attrs.field(init=False)
 
     def __attrs_post_init__(self) -> None:
-        object.__setattr__(self, "layout", PoseLayout(
-            self.skeleton.joint_names, [m.name for m in self.morphs], [s.name for s in self.shaders],
-            list(self.autonomous_defaults)))
+        object.__setattr__(
+            self,
+            "layout",
+            PoseLayout(
+                self.skeleton.joint_names,
+                [m.name for m in self.morphs],
+                [s.name for s in self.shaders],
+                list(self.autonomous_defaults),
+            ),
+        )
 
     # -- names ----------------------------------------------------------------
     def joint(self, name: str) -> int:
@@ -251,9 +258,14 @@ class Character:
 
     # -- poses ----------------------------------------------------------------
     def bind_pose(self) -> Pose:
-        pose = Pose.rest(self.layout, self.skeleton.rest_translation, {
-            Channel.SHADER: {s.name: s.default for s in self.shaders},
-            Channel.AUTONOMOUS: dict(self.autonomous_defaults)})
+        pose = Pose.rest(
+            self.layout,
+            self.skeleton.rest_translation,
+            {
+                Channel.SHADER: {s.name: s.default for s in self.shaders},
+                Channel.AUTONOMOUS: dict(self.autonomous_defaults),
+            },
+        )
         pose.rotation[:] = self.skeleton.rest_rotation
         return pose
 
@@ -304,20 +316,35 @@ class Character:
             "joints": list(self.skeleton.joint_names),
             "joint_aliases": dict(self.joint_aliases),
             "groups": {n: [self.skeleton.joint_names[j] for j in g.joints] for n, g in self.groups.items()},
-            "chains": {n: {"joints": [self.skeleton.joint_names[j] for j in c.joints], "solver": c.solver,
-                           "swivel": c.swivel} for n, c in self.chains.items()},
-            "morphs": {m.name: {"range": [m.minimum, m.maximum],
-                                "components": {self.mesh.morph_names[i]: w for i, w in m.components}
-                                if self.mesh is not None else {}} for m in self.morphs},
+            "chains": {
+                n: {"joints": [self.skeleton.joint_names[j] for j in c.joints], "solver": c.solver, "swivel": c.swivel}
+                for n, c in self.chains.items()
+            },
+            "morphs": {
+                m.name: {
+                    "range": [m.minimum, m.maximum],
+                    "components": {self.mesh.morph_names[i]: w for i, w in m.components}
+                    if self.mesh is not None
+                    else {},
+                }
+                for m in self.morphs
+            },
             "mesh_morphs": list(self.mesh.morph_names) if self.mesh is not None else [],
-            "shaders": {s.name: {"default": s.default, "range": [s.minimum, s.maximum], "region": s.region}
-                        for s in self.shaders},
+            "shaders": {
+                s.name: {"default": s.default, "range": [s.minimum, s.maximum], "region": s.region}
+                for s in self.shaders
+            },
             "autonomous_parameters": dict(self.autonomous_defaults),
             "behaviours": [b.name for b in self.behaviours],
             "poses": list(self.poses),
             "clips": list(self.clips),
             "rest_pose": self.rest_pose_name,
-            "mesh": None if self.mesh is None else {
-                "vertices": self.mesh.vertex_count, "triangles": len(self.mesh.indices),
-                "materials": [m.name for m in self.mesh.materials], "masks": sorted(self.mesh.masks)},
+            "mesh": None
+            if self.mesh is None
+            else {
+                "vertices": self.mesh.vertex_count,
+                "triangles": len(self.mesh.indices),
+                "materials": [m.name for m in self.mesh.materials],
+                "masks": sorted(self.mesh.masks),
+            },
         }

@@ -30,6 +30,7 @@ def loop(namespace: dict, name: str, calls: tuple[str, ...] = ()):
             _compiled[key] = None
         else:
             import numba
+
             for helper in HELPERS:  # the loops call these: compiled inline into them
                 if helper in namespace:
                     if helper not in _inline:
@@ -43,15 +44,19 @@ def loop(namespace: dict, name: str, calls: tuple[str, ...] = ()):
 
 # -- scalar quaternion helpers (compiled inline into the loops) ----------------------------------------------
 
+
 def qmul(ax, ay, az, aw, bx, by, bz, bw):
-    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
 
 
 def qrot(x, y, z, w, vx, vy, vz):
     tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
     return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz, vz + w * tz + x * ty - y * tx)
-
 
 
 def slerp1(ax, ay, az, aw, bx, by, bz, bw, t, shortest):
@@ -72,16 +77,17 @@ def slerp1(ax, ay, az, aw, bx, by, bz, bw, t, shortest):
     return x / norm, y / norm, z / norm, w / norm
 
 
-
 _PLAIN = {"qmul": qmul, "qrot": qrot, "slerp1": slerp1}  # their Python forms, compiled once each
 
 
 # -- quaternion products of small arrays (numpy's per-call overhead dominates below ~100 rows) ---------
 
+
 def _multiply_loop(a, b, out):
     for k in range(a.shape[0]):
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = qmul(a[k, 0], a[k, 1], a[k, 2], a[k, 3],
-                                                           b[k, 0], b[k, 1], b[k, 2], b[k, 3])
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = qmul(
+            a[k, 0], a[k, 1], a[k, 2], a[k, 3], b[k, 0], b[k, 1], b[k, 2], b[k, 3]
+        )
 
 
 def _rotate_loop(q, v, out):
@@ -111,8 +117,9 @@ def rows_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray | None:
 
 def _slerp_loop(a, b, t, shortest, out):
     for k in range(a.shape[0]):
-        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = slerp1(a[k, 0], a[k, 1], a[k, 2], a[k, 3], b[k, 0], b[k, 1],
-                                                             b[k, 2], b[k, 3], t[k], shortest)
+        out[k, 0], out[k, 1], out[k, 2], out[k, 3] = slerp1(
+            a[k, 0], a[k, 1], a[k, 2], a[k, 3], b[k, 0], b[k, 1], b[k, 2], b[k, 3], t[k], shortest
+        )
 
 
 def rows_slerp(a: np.ndarray, b: np.ndarray, t: np.ndarray, shortest: bool) -> np.ndarray | None:

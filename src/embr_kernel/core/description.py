@@ -10,8 +10,6 @@ the formatter's output.
 
 from __future__ import annotations
 
-from typing import Union
-
 import attrs
 
 Vector = tuple[float, float, float]
@@ -88,8 +86,7 @@ def _excerpt(line: str, column: int) -> tuple[str, int]:
     return excerpt, column - start + (1 if start else 0)
 
 
-def capped(diagnostics: list[Diagnostic], max_errors: int = MAX_ERRORS,
-           severity: str = "warning") -> list[Diagnostic]:
+def capped(diagnostics: list[Diagnostic], max_errors: int = MAX_ERRORS, severity: str = "warning") -> list[Diagnostic]:
     """The first ``max_errors`` of ``diagnostics`` (in file order), then one line saying how many
     more there were (``severity``: that of the whole, "error" where the file is refused)."""
     if max_errors < 1:
@@ -104,11 +101,16 @@ def capped(diagnostics: list[Diagnostic], max_errors: int = MAX_ERRORS,
 def omitted(count: int, limit: int, location: Location, severity: str) -> Diagnostic:
     """The one line that stands for the ``count`` diagnostics a front-end left out over its cap of
     ``limit``, at the first of them."""
-    return Diagnostic(severity, location, f"{count:,} more errors and warnings, the first of them here, are not "
-                                          f"shown (at most {limit:,} per file; embr check --max-errors N shows more)")
+    return Diagnostic(
+        severity,
+        location,
+        f"{count:,} more errors and warnings, the first of them here, are not "
+        f"shown (at most {limit:,} per file; embr check --max-errors N shows more)",
+    )
 
 
 # -- times ------------------------------------------------------------------------------------
+
 
 @attrs.frozen
 class Start:
@@ -135,6 +137,7 @@ class TimeWarp:
 
 
 # -- constraints ------------------------------------------------------------------------------
+
 
 @attrs.frozen
 class PositionConstraint:
@@ -238,11 +241,21 @@ class RootConstraint:
 
 GAITS = ("WALK", "RUN")
 
-Constraint = Union[PositionConstraint, OrientationConstraint, SwivelConstraint, LookAtConstraint, PoseTarget,
-                   MorphTarget, ShaderTarget, AutonomousTarget, RootConstraint]
+Constraint = (
+    PositionConstraint
+    | OrientationConstraint
+    | SwivelConstraint
+    | LookAtConstraint
+    | PoseTarget
+    | MorphTarget
+    | ShaderTarget
+    | AutonomousTarget
+    | RootConstraint
+)
 
 
 # -- structure ----------------------------------------------------------------------------------
+
 
 @attrs.frozen
 class KeyPose:
@@ -268,7 +281,7 @@ class Animation:
 class Sequence:
     character: str
     start: Start = Start("absolute", 0.0)
-    elements: tuple[Union[KeyPose, Animation], ...] = ()
+    elements: tuple[KeyPose | Animation, ...] = ()
     fade_in: float = 0.0
     fade_out: float = 0.0
     time_warp: TimeWarp | None = None
@@ -299,7 +312,7 @@ class FeedbackMessage:
     location: Location | None = _located()
 
 
-Item = Union[TimeReset, Nucleus, Sequence, FeedbackMessage]
+Item = TimeReset | Nucleus | Sequence | FeedbackMessage
 
 
 @attrs.frozen
@@ -327,10 +340,16 @@ class Script:
 
 #: The EMBRScript keyword of each constraint kind (what actuator types declare they realise).
 KINDS: dict[type, str] = {
-    PositionConstraint: "POSITION_CONSTRAINT", OrientationConstraint: "ORIENTATION_CONSTRAINT",
-    SwivelConstraint: "SWIVEL_CONSTRAINT", LookAtConstraint: "LOOK_AT_CONSTRAINT", PoseTarget: "POSE_TARGET",
-    MorphTarget: "MORPH_TARGET", ShaderTarget: "SHADER", AutonomousTarget: "AUTONOMOUS_BEHAVIOR",
-    RootConstraint: "ROOT_CONSTRAINT", Animation: "ANIMATION",
+    PositionConstraint: "POSITION_CONSTRAINT",
+    OrientationConstraint: "ORIENTATION_CONSTRAINT",
+    SwivelConstraint: "SWIVEL_CONSTRAINT",
+    LookAtConstraint: "LOOK_AT_CONSTRAINT",
+    PoseTarget: "POSE_TARGET",
+    MorphTarget: "MORPH_TARGET",
+    ShaderTarget: "SHADER",
+    AutonomousTarget: "AUTONOMOUS_BEHAVIOR",
+    RootConstraint: "ROOT_CONSTRAINT",
+    Animation: "ANIMATION",
 }
 
 

@@ -45,8 +45,9 @@ class UnknownNameError(EmbrError, LookupError):
     def __init__(self, kind: str, name: str, available: Iterable[str], hint: str = ""):
         self.kind, self.name = kind, name
         self.available = sorted(available)
-        super().__init__(f"unknown {kind} '{name}'{did_you_mean(name, self.available)}; "
-                         f"{listing(self.available, kind)}{hint}")
+        super().__init__(
+            f"unknown {kind} '{name}'{did_you_mean(name, self.available)}; {listing(self.available, kind)}{hint}"
+        )
 
 
 class NameConflictError(EmbrError):
@@ -60,7 +61,8 @@ class NameConflictError(EmbrError):
         kind_key = kind.replace(" ", "_")
         super().__init__(
             f"{kind} '{name}' is registered by {' and '.join(self.distributions)}; choose one in "
-            f"embr.toml: [plugins.choose.{kind_key}] {name} = \"{self.distributions[0]}\"")
+            f'embr.toml: [plugins.choose.{kind_key}] {name} = "{self.distributions[0]}"'
+        )
 
 
 def did_you_mean(name: str, candidates: Iterable[str]) -> str:
@@ -87,8 +89,7 @@ class AssetError(EmbrError):
 
     exit_code = 2
 
-    def __init__(self, source: str, message: str, line: int | None = None,
-                 more: Iterable[tuple[int | None, str]] = ()):
+    def __init__(self, source: str, message: str, line: int | None = None, more: Iterable[tuple[int | None, str]] = ()):
         self.source = source
         self.problems = [(line, message), *more]
         self.line = line
@@ -107,6 +108,9 @@ class ScriptError(EmbrError):
 
 def shown(value: Any, limit: int = 60) -> str:
     """``repr(value)``, shortened to ``limit`` characters for a one-line message."""
-    text = repr(value) if not isinstance(value, int) or abs(value) < 10 ** MAX_INTEGER_DIGITS else \
-        f"an integer of more than {MAX_INTEGER_DIGITS} digits"
-    return text if len(text) <= limit else f"{text[:limit - 1]}… ({len(text)} characters)"
+    text = (
+        repr(value)
+        if not isinstance(value, int) or abs(value) < 10**MAX_INTEGER_DIGITS
+        else f"an integer of more than {MAX_INTEGER_DIGITS} digits"
+    )
+    return text if len(text) <= limit else f"{text[: limit - 1]}… ({len(text)} characters)"

@@ -44,15 +44,13 @@ def _fk_loop(parents, rotation, translation, position, world):
             position[frame, j, 2] = position[frame, p, 2] + oz
 
 
-
 def forward_kinematics(parents: np.ndarray, rotation: np.ndarray, translation: np.ndarray):
     """World positions (..., J, 3) and rotations (..., J, 4) from local rotations (..., J, 4) and
     translations (broadcast to (..., J, 3)); ``parents`` (J,) with parents before children."""
     rotation = np.asarray(rotation, dtype=np.float64)
     shape = rotation.shape[:-1]
     flat = np.ascontiguousarray(rotation.reshape(-1, shape[-1], 4))
-    moved = np.ascontiguousarray(np.broadcast_to(translation, shape + (3,)).reshape(-1, shape[-1], 3),
-                                 dtype=np.float64)
+    moved = np.ascontiguousarray(np.broadcast_to(translation, shape + (3,)).reshape(-1, shape[-1], 3), dtype=np.float64)
     position = np.empty(flat.shape[:-1] + (3,))
     world = np.empty_like(flat)
     compiled = _kernel("_fk_loop")
@@ -74,6 +72,7 @@ def _fk_numpy(parents, rotation, translation, position, world):
 
 # -- sampling keyed tracks and blending layers -----------------------------------------------------------
 
+
 def _core_loop(parents, times, keys, weights, translation, t, position, world, local):
     layers, count, joints = keys.shape[0], keys.shape[1], keys.shape[2]
     i = 0
@@ -86,8 +85,12 @@ def _core_loop(parents, times, keys, weights, translation, t, position, world, l
         sx = sy = sz = sw = 0.0
         for layer in range(layers):
             x0, y0, z0, w0 = keys[layer, i, j, 0], keys[layer, i, j, 1], keys[layer, i, j, 2], keys[layer, i, j, 3]
-            x1, y1, z1, w1 = (keys[layer, i + 1, j, 0], keys[layer, i + 1, j, 1], keys[layer, i + 1, j, 2],
-                              keys[layer, i + 1, j, 3])
+            x1, y1, z1, w1 = (
+                keys[layer, i + 1, j, 0],
+                keys[layer, i + 1, j, 1],
+                keys[layer, i + 1, j, 2],
+                keys[layer, i + 1, j, 3],
+            )
             if x0 * x1 + y0 * y1 + z0 * z1 + w0 * w1 < 0.0:
                 x1, y1, z1, w1 = -x1, -y1, -z1, -w1
             x, y, z, w = x0 + (x1 - x0) * a, y0 + (y1 - y0) * a, z0 + (z1 - z0) * a, w0 + (w1 - w0) * a
@@ -120,8 +123,17 @@ class CoreFrame:
     def __call__(self, t: float):
         compiled = _kernel("_core_loop")
         if compiled is not None:
-            compiled(self.parents, self.times, self.keys, self.weights, self.translation, float(t),
-                           self.position, self.world, self.local)
+            compiled(
+                self.parents,
+                self.times,
+                self.keys,
+                self.weights,
+                self.translation,
+                float(t),
+                self.position,
+                self.world,
+                self.local,
+            )
             return self.position[0], self.world[0]
         return self._numpy(t)
 
@@ -138,6 +150,7 @@ class CoreFrame:
 
 # -- key-pose interpolation between two keys ---------------------------------------------------------------
 
+
 def _between_loop(q0, q1, a, b, tau, method, out):
     for j in range(q0.shape[0]):
         if method == 0:  # linear
@@ -147,11 +160,9 @@ def _between_loop(q0, q1, a, b, tau, method, out):
             norm = (x * x + y * y + z * z + w * w) ** 0.5
             out[j, 0], out[j, 1], out[j, 2], out[j, 3] = x / norm, y / norm, z / norm, w / norm
             continue
-        x, y, z, w = slerp1(q0[j, 0], q0[j, 1], q0[j, 2], q0[j, 3], q1[j, 0], q1[j, 1], q1[j, 2], q1[j, 3], tau,
-                             True)
+        x, y, z, w = slerp1(q0[j, 0], q0[j, 1], q0[j, 2], q0[j, 3], q1[j, 0], q1[j, 1], q1[j, 2], q1[j, 3], tau, True)
         if method == 2:  # squad: the inner interpolations along the arcs as given
-            bx, by, bz, bw = slerp1(a[j, 0], a[j, 1], a[j, 2], a[j, 3], b[j, 0], b[j, 1], b[j, 2], b[j, 3], tau,
-                                     False)
+            bx, by, bz, bw = slerp1(a[j, 0], a[j, 1], a[j, 2], a[j, 3], b[j, 0], b[j, 1], b[j, 2], b[j, 3], tau, False)
             x, y, z, w = slerp1(x, y, z, w, bx, by, bz, bw, 2.0 * tau * (1.0 - tau), False)
         out[j, 0], out[j, 1], out[j, 2], out[j, 3] = x, y, z, w
 
@@ -166,8 +177,7 @@ def between_keys(q0, q1, a, b, tau: float, method: str) -> np.ndarray:
     compiled = _kernel("_between_loop")
     if compiled is not None:
         out = np.empty_like(q0)
-        compiled(q0, q1, a if a is not None else q0, b if b is not None else q1, float(tau),
-                          METHOD_CODES[method], out)
+        compiled(q0, q1, a if a is not None else q0, b if b is not None else q1, float(tau), METHOD_CODES[method], out)
         return out
     if method == "linear":
         return quaternion.normalize((1.0 - tau) * q0 + tau * q1)
@@ -180,6 +190,7 @@ def between_keys(q0, q1, a, b, tau: float, method: str) -> np.ndarray:
 
 # -- behaviours' rotation layers -----------------------------------------------------------------------
 
+
 def _offset_loop(rotation, indices, offsets, weights):
     for k in range(indices.shape[0]):
         j = indices[k]
@@ -187,7 +198,8 @@ def _offset_loop(rotation, indices, offsets, weights):
         if weights[k] < 1.0:
             x, y, z, w = slerp1(0.0, 0.0, 0.0, 1.0, x, y, z, w, weights[k], True)
         rotation[j, 0], rotation[j, 1], rotation[j, 2], rotation[j, 3] = qmul(
-            rotation[j, 0], rotation[j, 1], rotation[j, 2], rotation[j, 3], x, y, z, w)
+            rotation[j, 0], rotation[j, 1], rotation[j, 2], rotation[j, 3], x, y, z, w
+        )
 
 
 def post_multiply(rotation: np.ndarray, indices: np.ndarray, offsets: np.ndarray, weights: np.ndarray) -> None:
@@ -195,8 +207,12 @@ def post_multiply(rotation: np.ndarray, indices: np.ndarray, offsets: np.ndarray
     (entries listed twice are turned twice, in order)."""
     compiled = _kernel("_offset_loop")
     if compiled is not None:
-        compiled(rotation, np.ascontiguousarray(indices, dtype=np.intp), np.ascontiguousarray(offsets, dtype=float),
-                 np.ascontiguousarray(weights, dtype=float))
+        compiled(
+            rotation,
+            np.ascontiguousarray(indices, dtype=np.intp),
+            np.ascontiguousarray(offsets, dtype=float),
+            np.ascontiguousarray(weights, dtype=float),
+        )
         return
     identity = np.broadcast_to([0.0, 0.0, 0.0, 1.0], offsets.shape)
     scaled = offsets if np.all(weights >= 1.0) else quaternion.slerp(identity, offsets, np.minimum(weights, 1.0))
@@ -208,6 +224,7 @@ def post_multiply(rotation: np.ndarray, indices: np.ndarray, offsets: np.ndarray
 
 
 # -- the plugin boundary's check of what a plugin hands over (per contribution and layer, every frame) --
+
 
 def _unfit_loop(values, width, indices, size, min_norm2):
     for k in range(indices.shape[0]):
@@ -246,5 +263,3 @@ def first_unfit(values: np.ndarray, indices: np.ndarray, size: int, min_norm: fl
         with np.errstate(over="ignore"):  # a huge finite row is long enough
             fit &= np.einsum("ij,ij->i", rows, rows) >= min_norm * min_norm
     return -1 if fit.all() else int(np.argmin(fit))
-
-

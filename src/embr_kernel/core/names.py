@@ -18,6 +18,8 @@ def check_instance_name(name: Any, where: str) -> str:
     """``name`` if it is an instance name (an identifier of at most MAX_NAME_LENGTH characters:
     it names the instance's track file); a ConfigError naming ``where`` otherwise."""
     if not isinstance(name, str) or len(name) > MAX_NAME_LENGTH or not INSTANCE_NAME.fullmatch(name):
-        raise ConfigError(f"{where}: the scene instance name {shown(name)} is not an identifier (letters, digits "
-                          f"and _, not starting with a digit, at most {MAX_NAME_LENGTH} characters)")
+        raise ConfigError(
+            f"{where}: the scene instance name {shown(name)} is not an identifier (letters, digits "
+            f"and _, not starting with a digit, at most {MAX_NAME_LENGTH} characters)"
+        )
     return name

@@ -55,8 +55,12 @@ _NAMES_FIELD = {
     Channel.AUTONOMOUS: "autonomous_names",
 }
 
-_ENTRY_KIND = {"joint_names": "joint", "morph_names": "morph", "shader_names": "shader parameter",
-               "autonomous_names": "autonomous parameter"}
+_ENTRY_KIND = {
+    "joint_names": "joint",
+    "morph_names": "morph",
+    "shader_names": "shader parameter",
+    "autonomous_names": "autonomous parameter",
+}
 
 
 def _names(values: Iterable[str]) -> tuple[str, ...]:
@@ -114,8 +118,12 @@ class Pose:
                 raise ValueError(f"pose {channel.value} has shape {array.shape}, expected {expected}")
 
     @classmethod
-    def rest(cls, layout: PoseLayout, translation: np.ndarray | None = None,
-             values: Mapping[Channel, Mapping[str, float]] | None = None) -> Pose:
+    def rest(
+        cls,
+        layout: PoseLayout,
+        translation: np.ndarray | None = None,
+        values: Mapping[Channel, Mapping[str, float]] | None = None,
+    ) -> Pose:
         """Identity rotations, the given (or zero) translations, zero scalars,
         then any named scalar ``values`` (e.g. parameter defaults)."""
         joints = len(layout.joint_names)
@@ -148,4 +156,4 @@ class Pose:
     def named(self, channel: Channel) -> dict[str, float]:
         """A scalar channel as ``{name: value}`` (for display and JSON)."""
         names = getattr(self.layout, channel.names_field)
-        return dict(zip(names, self[channel].tolist()))
+        return dict(zip(names, self[channel].tolist(), strict=True))

@@ -38,8 +38,13 @@ def slerp(a: np.ndarray, b: np.ndarray, t: float | np.ndarray, shortest: bool = 
     broadcasts against ``a[..., :1]``."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     t = np.asarray(t, dtype=float)
-    if a.ndim == 2 and a.shape == b.shape and len(a) <= _COMPILED_ROWS and compiled.BACKEND == "numba" and \
-            t.shape in ((), (len(a),)):
+    if (
+        a.ndim == 2
+        and a.shape == b.shape
+        and len(a) <= _COMPILED_ROWS
+        and compiled.BACKEND == "numba"
+        and t.shape in ((), (len(a),))
+    ):
         return compiled.rows_slerp(a, b, np.broadcast_to(t, (len(a),)), shortest)
     if t.ndim:
         t = t[..., None]
@@ -118,6 +123,7 @@ def heading_and_lean(turn: np.ndarray, rest: np.ndarray) -> tuple[float, float]:
     and tilted forward, in radians, read off where it puts the character's forward direction: a
     root's rotation as ROOT_CONSTRAINT's HEADING and LEAN state it."""
     from embr_kernel.core.conventions import FORWARD
+
     f = rotate(multiply(turn, conjugate(rest)), FORWARD)
     return float(np.arctan2(f[0], -f[1])), float(np.arctan2(-f[2], np.hypot(f[0], f[1])))
 
@@ -138,9 +144,18 @@ def between(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 def _matrix_to_outer() -> tuple[np.ndarray, np.ndarray]:
     """The affine map from a rotation matrix (9) to 4 q qᵀ (16), the inverse of the one below:
     its diagonal holds 4 q_k², its rows 4 q_k · q."""
-    rows = {(0, 0): "+00-11-22", (1, 1): "-00+11-22", (2, 2): "-00-11+22", (3, 3): "+00+11+22",
-            (0, 1): "+01+10", (0, 2): "+02+20", (1, 2): "+12+21",
-            (0, 3): "+21-12", (1, 3): "+02-20", (2, 3): "+10-01"}
+    rows = {
+        (0, 0): "+00-11-22",
+        (1, 1): "-00+11-22",
+        (2, 2): "-00-11+22",
+        (3, 3): "+00+11+22",
+        (0, 1): "+01+10",
+        (0, 2): "+02+20",
+        (1, 2): "+12+21",
+        (0, 3): "+21-12",
+        (1, 3): "+02-20",
+        (2, 3): "+10-01",
+    }
     mapping, constant = np.zeros((9, 16)), np.zeros(16)
     for (i, j), terms in rows.items():
         for at in range(0, len(terms), 3):
@@ -171,9 +186,17 @@ def from_matrix(m: np.ndarray) -> np.ndarray:
 def _outer_to_matrix() -> np.ndarray:
     """The linear map from a quaternion's outer product q qᵀ (16) to its rotation matrix minus
     the identity (9): every entry of the matrix is ±2 q_i q_j summed, so one matmul makes them all."""
-    terms = {(0, 0): [(-1, 1, 1), (-1, 2, 2)], (1, 1): [(-1, 0, 0), (-1, 2, 2)], (2, 2): [(-1, 0, 0), (-1, 1, 1)],
-             (0, 1): [(1, 0, 1), (-1, 2, 3)], (1, 0): [(1, 0, 1), (1, 2, 3)], (0, 2): [(1, 0, 2), (1, 1, 3)],
-             (2, 0): [(1, 0, 2), (-1, 1, 3)], (1, 2): [(1, 1, 2), (-1, 0, 3)], (2, 1): [(1, 1, 2), (1, 0, 3)]}
+    terms = {
+        (0, 0): [(-1, 1, 1), (-1, 2, 2)],
+        (1, 1): [(-1, 0, 0), (-1, 2, 2)],
+        (2, 2): [(-1, 0, 0), (-1, 1, 1)],
+        (0, 1): [(1, 0, 1), (-1, 2, 3)],
+        (1, 0): [(1, 0, 1), (1, 2, 3)],
+        (0, 2): [(1, 0, 2), (1, 1, 3)],
+        (2, 0): [(1, 0, 2), (-1, 1, 3)],
+        (1, 2): [(1, 1, 2), (-1, 0, 3)],
+        (2, 1): [(1, 1, 2), (1, 0, 3)],
+    }
     mapping = np.zeros((16, 9))
     for (row, column), products in terms.items():
         for sign, i, j in products:
@@ -198,5 +221,8 @@ def from_euler(order: str, angles: np.ndarray, degrees: bool = True) -> np.ndarr
     angles = np.asarray(angles, dtype=float)
     from scipy.spatial.transform import Rotation  # imported here: it costs a third of a second
 
-    return Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=degrees).as_quat().reshape(
-        angles.shape[:-1] + (4,))
+    return (
+        Rotation.from_euler(order, angles.reshape(-1, len(order)), degrees=degrees)
+        .as_quat()
+        .reshape(angles.shape[:-1] + (4,))
+    )

@@ -18,7 +18,6 @@ import numpy as np
 from embr_kernel.core import kernels, quaternion
 from embr_kernel.core.errors import UnknownNameError
 
-
 _CHUNK = 32  # frames per forward-kinematics step on long tracks
 
 
@@ -85,8 +84,12 @@ class Skeleton:
         batch = rotation.shape[:-2]
         if len(batch) == 1 and batch[0] > _CHUNK:  # long tracks: chunks that stay in cache
             translation = np.broadcast_to(translation, rotation.shape[:-1] + (3,))
-            return np.concatenate([self.world_matrices(rotation[i:i + _CHUNK], translation[i:i + _CHUNK])
-                                   for i in range(0, batch[0], _CHUNK)])
+            return np.concatenate(
+                [
+                    self.world_matrices(rotation[i : i + _CHUNK], translation[i : i + _CHUNK])
+                    for i in range(0, batch[0], _CHUNK)
+                ]
+            )
         count = len(self.joint_names)
         transform = np.zeros(batch + (count + 1, 4, 4))
         transform[..., :count, :3, :3] = quaternion.to_matrix(rotation)
@@ -101,7 +104,8 @@ class Skeleton:
         """World (agent-space) positions (..., J, 3) and rotations (..., J, 4, w ≥ 0)."""
         if kernels.BACKEND == "numba":  # a compiled loop over joints: a few µs per pose
             position, world = kernels.forward_kinematics(
-                self.parents, rotation, self.rest_translation if translation is None else translation)
+                self.parents, rotation, self.rest_translation if translation is None else translation
+            )
             return position, np.where(world[..., 3:] < 0, -world, world)
         world = self.world_matrices(rotation, translation)
         return world[..., :3, 3].copy(), quaternion.from_matrix(world[..., :3, :3])
@@ -115,7 +119,8 @@ class Skeleton:
         has_parent = self.parents >= 0
         parents = self.parents[has_parent]
         local[..., has_parent, :] = quaternion.multiply(
-            quaternion.conjugate(world_rotation[..., parents, :]), world_rotation[..., has_parent, :])
+            quaternion.conjugate(world_rotation[..., parents, :]), world_rotation[..., has_parent, :]
+        )
         return local
 
     def descendants(self, joint: int) -> np.ndarray:

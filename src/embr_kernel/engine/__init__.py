@@ -11,11 +11,20 @@ places instances, :mod:`.configured` runs a character configuration's own behavi
 Layer 6 of 7: imports the layers below it.
 """
 
+from embr_kernel.contracts.interpolation import RotationKeys
 from embr_kernel.engine.engine import Engine, Instance
 from embr_kernel.engine.feedback import Event, EventLog, FeedbackListener, read_events
-from embr_kernel.contracts.interpolation import RotationKeys
 from embr_kernel.engine.scene import InstanceSpec
 from embr_kernel.engine.timewarp import TimeWarp
 
-__all__ = ["Engine", "Event", "EventLog", "FeedbackListener", "Instance", "InstanceSpec", "RotationKeys",
-           "TimeWarp", "read_events"]
+__all__ = [
+    "Engine",
+    "Event",
+    "EventLog",
+    "FeedbackListener",
+    "Instance",
+    "InstanceSpec",
+    "RotationKeys",
+    "TimeWarp",
+    "read_events",
+]

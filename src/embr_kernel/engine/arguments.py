@@ -25,8 +25,13 @@ def number(value, what: str, low: float | None = None, high: float | None = None
     if not math.isfinite(number):
         raise UsageError(f"{what} must be a finite number, got {shown(value)}")
     if (low is not None and number < low) or (high is not None and number > high):
-        bounds = f"from {low:g} to {high:g}" if low is not None and high is not None else \
-            f"at least {low:g}" if low is not None else f"at most {high:g}"
+        bounds = (
+            f"from {low:g} to {high:g}"
+            if low is not None and high is not None
+            else f"at least {low:g}"
+            if low is not None
+            else f"at most {high:g}"
+        )
         raise UsageError(f"{what} must be {bounds}, got {number:g}")
     return number
 

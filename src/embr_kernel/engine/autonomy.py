@@ -18,10 +18,12 @@ from embr_kernel.engine.scene import InstanceSpec
 from embr_kernel.plugin_system.kernel import Kernel
 
 
-def start_behaviours(kernel: Kernel, seed: int, instance: str,
-                     character: Character) -> tuple[dict, Character, list[str]]:
+def start_behaviours(
+    kernel: Kernel, seed: int, instance: str, character: Character
+) -> tuple[dict, Character, list[str]]:
     """The instance's running behaviours by name, its character with every behaviour parameter
     in its pose layout (the character's own initial values win), and what could not be run."""
+
     def rng_for(name: str) -> np.random.Generator:
         return np.random.default_rng([seed, zlib.crc32(instance.encode()), zlib.crc32(name.encode())])
 
@@ -45,6 +47,7 @@ def start_behaviours(kernel: Kernel, seed: int, instance: str,
         notes += configured.notes
     return running, character, notes
 
+
 def disabled_behaviours(kernel: Kernel, spec: InstanceSpec, behaviours: Mapping) -> list[str]:
     instance = spec.name
     scene = kernel.config.scene().get(instance, {})
@@ -52,10 +55,11 @@ def disabled_behaviours(kernel: Kernel, spec: InstanceSpec, behaviours: Mapping)
     unknown = sorted(off - set(behaviours) - set(kernel.behaviours.names()))
     off |= set(spec.disabled_behaviours) & set(behaviours)
     if unknown:
-        raise ConfigError(f"[scene.{instance}] disabled_behaviours: unknown behaviour "
-                          f"'{unknown[0]}'{did_you_mean(unknown[0], behaviours)}")
+        raise ConfigError(
+            f"[scene.{instance}] disabled_behaviours: unknown behaviour "
+            f"'{unknown[0]}'{did_you_mean(unknown[0], behaviours)}"
+        )
     for name in behaviours:
         if name in kernel.behaviours and not kernel.options("behaviour", name)["enabled"]:
             off.add(name)
     return sorted(off)
-

@@ -36,17 +36,28 @@ def check_bake(engine, duration: float | None = None, since: float | None = None
         if end - since <= limit:
             return
         where, what, at = _furthest(engine, since + limit, end)
-        raise ScriptError([d.Diagnostic("error", where, (
-            f"{what} {at - since:.6g} s after the bake's start, past [engine] max_bake_seconds = {limit:g} "
-            f"({engine.kernel.config.source(MAX_BAKE_KEY)}): bake a part of it with a duration "
-            f"(embr bake --duration SECONDS) or raise the limit"))])
+        raise ScriptError(
+            [
+                d.Diagnostic(
+                    "error",
+                    where,
+                    (
+                        f"{what} {at - since:.6g} s after the bake's start, past [engine] max_bake_seconds = {limit:g} "
+                        f"({engine.kernel.config.source(MAX_BAKE_KEY)}): bake a part of it with a duration "
+                        f"(embr bake --duration SECONDS) or raise the limit"
+                    ),
+                )
+            ]
+        )
+
 
 def _furthest(engine, horizon: float, end: float) -> tuple[d.Location, str, float]:
     """What keeps the engine busy past ``horizon``: the pending item that lies furthest (for a
     sequence, its start or the key pose whose hold reaches furthest, where beyond), what it is
     and its time."""
-    items = [entry[3] for entry in engine._pending
-             if entry[3].kind in ("mark", "sequence-start", "key", "sequence-end")]
+    items = [
+        entry[3] for entry in engine._pending if entry[3].kind in ("mark", "sequence-start", "key", "sequence-end")
+    ]
     last = max(items, key=lambda e: e.scheduled + e.hold, default=None)
     if last is None or last.scheduled + last.hold <= horizon:  # a sequence stopped with a long fade
         return d.Location("<engine>", 0), "an interrupted sequence fades out until", end
@@ -62,8 +73,10 @@ def _furthest(engine, horizon: float, end: float) -> tuple[d.Location, str, floa
         return location(key.location), what, key.scheduled + key.hold
     return location(last.location), "this sequence ends", last.scheduled
 
-def bake(engine, duration: float | None = None, fps: float | None = None,
-         log: EventLog | None = None) -> dict[str, PoseTrack]:
+
+def bake(
+    engine, duration: float | None = None, fps: float | None = None, log: EventLog | None = None
+) -> dict[str, PoseTrack]:
     """Frames at a fixed step from now for ``duration`` seconds (default: until every sequence has
     ended, plus half a second — also what a subscriber schedules meanwhile, such as a front-end's
     block that waited for another — refused by :func:`check_bake` beyond ``[engine]
@@ -94,6 +107,7 @@ def bake(engine, duration: float | None = None, fps: float | None = None,
     finally:
         if unsubscribe:
             unsubscribe()
-    return {name: PoseTrack.from_poses(engine.instances[name].character, np.array(times), poses, name)
-            for name, poses in frames.items()}
-
+    return {
+        name: PoseTrack.from_poses(engine.instances[name].character, np.array(times), poses, name)
+        for name, poses in frames.items()
+    }

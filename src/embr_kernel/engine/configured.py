@@ -32,8 +32,8 @@ from collections.abc import Mapping, Sequence
 import attrs
 import numpy as np
 
-from embr_kernel.core import quaternion
 from embr_kernel.contracts.behaviour import BehaviourFrame, Layer
+from embr_kernel.core import quaternion
 from embr_kernel.core.character import BehaviourDefinition, Character
 from embr_kernel.core.errors import EmbrError
 from embr_kernel.core.pose import Channel
@@ -50,7 +50,7 @@ class _MorphPart:
 
     def layer(self, cursor: float, parameters: Mapping[str, float]) -> Layer:
         alpha = parameters.get(self.weight, 1.0)
-        values = np.array([np.interp(cursor, t, v) for t, v in zip(self.times, self.values)]) * alpha
+        values = np.array([np.interp(cursor, t, v) for t, v in zip(self.times, self.values, strict=True)]) * alpha
         return Layer(Channel.MORPH, self.indices, values, yields=True)
 
 
@@ -80,13 +80,19 @@ class ConfiguredBehaviour:
             for morph, at, value in animation.keys:
                 by_morph.setdefault(morph, []).append((at, value))
             known = [m for m in by_morph if m in character.layout.morph_names]
-            self.notes += [f"behaviour '{definition.name}': the character has no morph '{m}'"
-                           for m in by_morph if m not in known]
+            self.notes += [
+                f"behaviour '{definition.name}': the character has no morph '{m}'" for m in by_morph if m not in known
+            ]
             if known:
                 keys = [sorted(by_morph[m]) for m in known]
-                self.parts.append(_MorphPart(animation.weight, character.layout.indices(Channel.MORPH, known),
-                                             [np.array([k[0] for k in ks]) for ks in keys],
-                                             [np.array([k[1] for k in ks]) for ks in keys]))
+                self.parts.append(
+                    _MorphPart(
+                        animation.weight,
+                        character.layout.indices(Channel.MORPH, known),
+                        [np.array([k[0] for k in ks]) for ks in keys],
+                        [np.array([k[1] for k in ks]) for ks in keys],
+                    )
+                )
         durations = []
         for animation in definition.skeletal_animations:
             part = self._skeletal(animation, character)
@@ -119,8 +125,9 @@ class ConfiguredBehaviour:
                 joints.append(joint)
                 columns.append(column)
         if not joints:
-            self.notes.append(f"behaviour '{name}': clip '{animation.clip}' moves no joint of group "
-                              f"'{animation.group}'")
+            self.notes.append(
+                f"behaviour '{name}': clip '{animation.clip}' moves no joint of group '{animation.group}'"
+            )
             return None
         first = quaternion.conjugate(clip.rotation[0][columns])
         return _SkeletalPart(animation.weight, clip, np.array(joints), np.array(columns), first)

@@ -28,6 +28,7 @@ import attrs
 import numpy as np
 
 from embr_kernel.contracts.behaviour import IDLE_INTENSITY
+from embr_kernel.contracts.expressivity import personality_of
 from embr_kernel.contracts.frontend import choose_frontend
 from embr_kernel.contracts.segment import Segment
 from embr_kernel.core import description as d
@@ -37,7 +38,6 @@ from embr_kernel.core.pose import Pose
 from embr_kernel.engine import arguments as check
 from embr_kernel.engine.autonomy import disabled_behaviours, start_behaviours
 from embr_kernel.engine.baking import MAX_BAKE_KEY, bake, check_bake
-from embr_kernel.contracts.expressivity import personality_of
 from embr_kernel.engine.factory import plan
 from embr_kernel.engine.feedback import Event, EventLog, Subscriber
 from embr_kernel.engine.scene import InstanceSpec, scene_from_config
@@ -90,8 +90,13 @@ class Engine:
     errors), having changed nothing.
     """
 
-    def __init__(self, kernel: Kernel | None = None, scene: Sequence[InstanceSpec] | None = None, seed: int = 0,
-                 characters: Mapping[str, Character] | None = None):
+    def __init__(
+        self,
+        kernel: Kernel | None = None,
+        scene: Sequence[InstanceSpec] | None = None,
+        seed: int = 0,
+        characters: Mapping[str, Character] | None = None,
+    ):
         """``scene``: the instances (default: embr.toml's); ``characters``: character objects the
         application loaded itself (e.g. ``load_character("ben.xml", skeleton=…)``), by the name an
         instance's ``character`` gives, used instead of the installed character packages;
@@ -103,8 +108,9 @@ class Engine:
         scene = list(scene) if scene is not None else None
         if scene is not None and not all(isinstance(spec, InstanceSpec) for spec in scene):
             raise UsageError(f"scene must hold InstanceSpec objects, got {shown(scene)}")
-        if characters is not None and not (isinstance(characters, Mapping) and
-                                           all(isinstance(c, Character) for c in characters.values())):
+        if characters is not None and not (
+            isinstance(characters, Mapping) and all(isinstance(c, Character) for c in characters.values())
+        ):
             raise UsageError(f"characters must map names to Character objects, got {shown(characters)}")
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
             raise UsageError(f"seed must be an integer ≥ 0, got {shown(seed)}")
@@ -132,8 +138,13 @@ class Engine:
             given = (characters or {}).get(spec.character)
             character = given if given is not None else spec.load(self.kernel)
             behaviours, character, notes = start_behaviours(self.kernel, self.seed, spec.name, character)
-            scheduler = Scheduler(character.rest_pose(), behaviours, policies, character,
-                                  disabled_behaviours(self.kernel, spec, behaviours))
+            scheduler = Scheduler(
+                character.rest_pose(),
+                behaviours,
+                policies,
+                character,
+                disabled_behaviours(self.kernel, spec, behaviours),
+            )
             self.instances[spec.name] = Instance(spec, character, scheduler)
             for name in spec.names:
                 self._names[name] = spec.name
@@ -177,8 +188,9 @@ class Engine:
         with self._lock:
             unknown = [n for n in given if not 0 <= n < self._sequences]
             if unknown:
-                raise UsageError(f"unknown sequence {unknown[0]}: the engine has scheduled "
-                                 f"{self._sequences} (numbered from 0)")
+                raise UsageError(
+                    f"unknown sequence {unknown[0]}: the engine has scheduled {self._sequences} (numbered from 0)"
+                )
             wanted = set(given)
             live = sorted({n for _, n, _, _ in self._pending if n in wanted})
             owner = {n: e.character for _, n, _, e in self._pending if n in wanted}
@@ -189,8 +201,7 @@ class Engine:
                 self._emit(Event("interrupted", self.time, self.time, owner.get(number), number))
             return live
 
-    def mark(self, at: float, feedback_ids: Iterable[str], instance: str | None = None,
-             location: str = "") -> int:
+    def mark(self, at: float, feedback_ids: Iterable[str], instance: str | None = None, location: str = "") -> int:
         """A marker: a ``mark`` event with ``feedback_ids`` (a sequence of strings) on the first
         frame at or after engine time ``at`` (as a key pose's, with no motion: what a front-end
         reports that nothing moves for, such as a BML wait). Returns a handle for :meth:`unmark`."""
@@ -263,15 +274,18 @@ class Engine:
         try:
             return self.instances[self._names[name]]
         except KeyError:
-            raise UnknownNameError("character", name, self._names,
-                                   " in this scene (configure instances with [scene.<name>] in embr.toml)") from None
+            raise UnknownNameError(
+                "character", name, self._names, " in this scene (configure instances with [scene.<name>] in embr.toml)"
+            ) from None
 
     def submit(self, text: str, source: str = "<script>", frontend: str | None = None) -> d.Script:
         """Read ``text`` (``source`` names it in locations; ``frontend``: a front-end's name, default
         the one that claims the text) and schedule it from now. Raises :class:`ScriptError` (every
         error, located) and changes nothing if the script has any error or names anything the
         scene's characters or the installed plugins lack."""
-        check.text(text, "text", hint=" (decode the file's bytes first)" if isinstance(text, (bytes, bytearray)) else "")
+        check.text(
+            text, "text", hint=" (decode the file's bytes first)" if isinstance(text, (bytes, bytearray)) else ""
+        )
         check.text(source, "source (the script's name in locations)")
         if frontend is not None:
             check.text(frontend, "frontend")
@@ -294,8 +308,9 @@ class Engine:
                 raise ScriptError(list(planned.errors) + list(planned.warnings))
             operations = [self._prepared(operation) for operation in planned.operations]  # may raise: nothing changed
             for warning in [*script.warnings, *planned.warnings]:
-                self._emit(Event("warning", self.time, self.time, message=warning.message,
-                                 location=str(warning.location)))
+                self._emit(
+                    Event("warning", self.time, self.time, message=warning.message, location=str(warning.location))
+                )
             for operation in operations:
                 self._apply(operation)
             return script
@@ -312,11 +327,22 @@ class Engine:
         with self._lock:
             if self._planning is None:  # the kernel's plugins are loaded once: read them once
                 behaviours = self.kernel.behaviours.implementations().values()
-                self._planning = (self.kernel.actuators.implementations(),
-                                  (IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)))
+                self._planning = (
+                    self.kernel.actuators.implementations(),
+                    (IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)),
+                )
             actuators, parameters = self._planning
-            return plan(script, self.time, self.offset, character_for, actuators, parameters, self.nuclei,
-                        lambda name: self.instances[name].scheduler.scripted, self._personality)
+            return plan(
+                script,
+                self.time,
+                self.offset,
+                character_for,
+                actuators,
+                parameters,
+                self.nuclei,
+                lambda name: self.instances[name].scheduler.scripted,
+                self._personality,
+            )
 
     def _frontend(self, text: str, source: str, name: str | None):
         return choose_frontend(self.kernel.frontends, source, text, name, default="embrscript")
@@ -324,16 +350,25 @@ class Engine:
     def _reject(self, diagnostics: Iterable[d.Diagnostic]) -> None:
         errors = [x for x in diagnostics if x.severity == "error"]
         first = errors[0].location if errors else ""
-        self._emit(Event("rejected", self.time, self.time, message="; ".join(
-            f"{x.location}: {x.message}" for x in errors), location=str(first)))
+        self._emit(
+            Event(
+                "rejected",
+                self.time,
+                self.time,
+                message="; ".join(f"{x.location}: {x.message}" for x in errors),
+                location=str(first),
+            )
+        )
 
     def _prepared(self, operation: tuple) -> tuple:
         """An operation ready to apply: a sequence with its segments built (what may still fail)."""
         if operation[0] != "sequence":
             return operation
         planned = operation[1]
-        segments = [Segment(p.actuators, p.start, p.reach, p.end - p.reach, p.fade_in, p.fade_out, p.priority,
-                            p.body_group) for p in planned.segments]
+        segments = [
+            Segment(p.actuators, p.start, p.reach, p.end - p.reach, p.fade_in, p.fade_out, p.priority, p.body_group)
+            for p in planned.segments
+        ]
         return ("sequence", planned, segments)
 
     def _apply(self, operation: tuple) -> None:
@@ -341,7 +376,9 @@ class Engine:
         if kind == "reset":
             self.offset = operation[1]
             self.nuclei.clear()
-            cancelled = [(instance.name, n) for instance in self.instances.values() for n in instance.scheduler.cancel()]
+            cancelled = [
+                (instance.name, n) for instance in self.instances.values() for n in instance.scheduler.cancel()
+            ]
             self._drop({n for _, n, _, e in self._pending if e.kind == "sequence-end"})
             for name, number in cancelled:  # after: what a subscriber schedules on hearing it stays
                 self._emit(Event("cancelled", self.time, self.time, name, number))
@@ -358,13 +395,32 @@ class Engine:
         scheduler = self.instances[planned.instance].scheduler
         for segment in segments:
             scheduler.add(segment, number, number)
-        self._push(planned.start, number, Event(
-            "sequence-start", planned.start, planned.start, planned.instance, number, location=planned.location))
+        self._push(
+            planned.start,
+            number,
+            Event("sequence-start", planned.start, planned.start, planned.instance, number, location=planned.location),
+        )
         for index, key in enumerate(planned.keys):
-            self._push(key.time, number, Event("key", key.time, key.time, planned.instance, number, index,
-                                               key.feedback_ids, location=key.location, hold=key.hold))
-        self._push(planned.end, number, Event(
-            "sequence-end", planned.end, planned.end, planned.instance, number, location=planned.location))
+            self._push(
+                key.time,
+                number,
+                Event(
+                    "key",
+                    key.time,
+                    key.time,
+                    planned.instance,
+                    number,
+                    index,
+                    key.feedback_ids,
+                    location=key.location,
+                    hold=key.hold,
+                ),
+            )
+        self._push(
+            planned.end,
+            number,
+            Event("sequence-end", planned.end, planned.end, planned.instance, number, location=planned.location),
+        )
 
     def _push(self, at: float, handle: int, event: Event) -> None:
         heapq.heappush(self._pending, (at, handle, next(self._arrival), event))
@@ -412,8 +468,11 @@ class Engine:
     def busy_until(self) -> float:
         """When the last scheduled sequence ends or the last marker is due (the current time if none)."""
         with self._lock:
-            return max([self.time] + [i.scheduler.busy_until() for i in self.instances.values()] +
-                       [t for t, _, _, e in self._pending if e.kind == "mark"])
+            return max(
+                [self.time]
+                + [i.scheduler.busy_until() for i in self.instances.values()]
+                + [t for t, _, _, e in self._pending if e.kind == "mark"]
+            )
 
     def check_bake(self, duration: float | None = None, since: float | None = None) -> None:
         """Refuse a bake from engine time ``since`` (default now) that could not end in bounded time
@@ -421,8 +480,9 @@ class Engine:
         ``[engine] max_bake_seconds``, else a located :class:`ScriptError` suggesting a duration)."""
         check_bake(self, duration, since)
 
-    def bake(self, duration: float | None = None, fps: float | None = None,
-             log: EventLog | None = None) -> dict[str, PoseTrack]:
+    def bake(
+        self, duration: float | None = None, fps: float | None = None, log: EventLog | None = None
+    ) -> dict[str, PoseTrack]:
         """Frames at a fixed step from now for ``duration`` seconds (default: until every sequence has
         ended, plus half a second, within ``[engine] max_bake_seconds``): one track per instance
         (:func:`.baking.bake`). Deterministic for a given seed."""
@@ -441,6 +501,7 @@ class Engine:
             with self._lock:
                 if subscriber in self._subscribers:
                     self._subscribers.remove(subscriber)
+
         return unsubscribe
 
     def _emit(self, event: Event) -> None:
@@ -451,8 +512,9 @@ class Engine:
             try:
                 subscriber(event)
             except Exception as error:  # the caller's bug: reported; the engine's change stays whole
-                warnings.warn(f"feedback subscriber {shown(subscriber)} failed on a '{event.kind}' event: "
-                              f"{error!r}", stacklevel=2)
+                warnings.warn(
+                    f"feedback subscriber {shown(subscriber)} failed on a '{event.kind}' event: {error!r}", stacklevel=2
+                )
         for name, listener in self._listeners:
             try:
                 listener.receive(event)

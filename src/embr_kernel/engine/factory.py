@@ -33,22 +33,23 @@ import math
 from collections.abc import Callable, Iterable, Mapping
 
 import attrs
-
 import numpy as np
 
-from embr_kernel.core import description as d
+from embr_kernel.contracts import expressivity
 from embr_kernel.contracts.actuator import Actuator, ActuatorRequest, ActuatorType, KeyTarget, actuator_problem
+from embr_kernel.contracts.resolve import check_names, check_nuclei
+from embr_kernel.core import description as d
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import EmbrError
+from embr_kernel.core.pose import Channel, Pose
+from embr_kernel.engine.timewarp import TimeWarp
 from embr_kernel.plugin_system.kinds import ACTUATOR_OF_KIND, KNOWN_DISTRIBUTIONS
 from embr_kernel.plugin_system.plugins import owner_of
-from embr_kernel.core.pose import Channel, Pose
-from embr_kernel.contracts.resolve import check_names, check_nuclei
-from embr_kernel.contracts import expressivity
-from embr_kernel.engine.timewarp import TimeWarp
+
 ASAP_PRIORITY, KINEMATIC_PRIORITY = 10, 1
-IK_KINDS = frozenset({"POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT",
-                      "ROOT_CONSTRAINT"})
+IK_KINDS = frozenset(
+    {"POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT", "ROOT_CONSTRAINT"}
+)
 
 
 @attrs.frozen(eq=False)
@@ -94,10 +95,17 @@ class Plan:
     expressivity: tuple = ()
 
 
-def plan(script: d.Script, now: float, offset: float, character_for: Callable[[str], tuple[str, Character]],
-         actuators: Mapping[str, ActuatorType], parameters: Iterable = (),
-         nuclei: Mapping[int, d.Nucleus] | None = None, pose_of: Callable[[str], Pose] | None = None,
-         personality: Callable[[str], tuple] | None = None) -> Plan:
+def plan(
+    script: d.Script,
+    now: float,
+    offset: float,
+    character_for: Callable[[str], tuple[str, Character]],
+    actuators: Mapping[str, ActuatorType],
+    parameters: Iterable = (),
+    nuclei: Mapping[int, d.Nucleus] | None = None,
+    pose_of: Callable[[str], Pose] | None = None,
+    personality: Callable[[str], tuple] | None = None,
+) -> Plan:
     """Plan ``script`` arriving at engine time ``now`` with the script clock's zero at ``offset``
     (the last TIME_RESET). ``character_for(name)`` gives (instance name, character) or raises
     LookupError; ``actuators``: the installed actuator types by name; ``parameters``: the running
@@ -140,8 +148,18 @@ def plan(script: d.Script, now: float, offset: float, character_for: Callable[[s
             result.append(operation)
             continue
         sequence, instance, character, start, _ = timed[operation[1]]
-        planned = _sequence(sequence, instance, character, start, keys_of[operation[1]], by_kind, parameters,
-                            errors, warnings, script.source)
+        planned = _sequence(
+            sequence,
+            instance,
+            character,
+            start,
+            keys_of[operation[1]],
+            by_kind,
+            parameters,
+            errors,
+            warnings,
+            script.source,
+        )
         if planned is not None:
             result.append(("sequence", planned))
     return Plan(tuple(result), tuple(errors), tuple(warnings), tuple(changes))
@@ -153,19 +171,26 @@ def _expressive(timelines, timed, pose_of, personality) -> tuple[list[list[expre
     if not any(k.element.nucleus is not None for keys in timelines for k in keys if isinstance(k.element, d.KeyPose)):
         return timelines, []
     bound = []
-    for keys, (sequence, instance, character, _, _) in zip(timelines, timed):
-        bound.append(expressivity.Bound(instance, keys, _position_finder(instance, character, pose_of),
-                                        character.settings.get("spatial_scale", 0.8),
-                                        tuple(character.settings.get(f"gesture_centre_{a}", v)
-                                              for a, v in zip("xyz", expressivity.GESTURE_CENTRE)),
-                                        personality(instance) if personality else
-                                        expressivity.personality_of(character)))
+    for keys, (_, instance, character, _, _) in zip(timelines, timed, strict=True):
+        bound.append(
+            expressivity.Bound(
+                instance,
+                keys,
+                _position_finder(instance, character, pose_of),
+                character.settings.get("spatial_scale", 0.8),
+                tuple(
+                    character.settings.get(f"gesture_centre_{a}", v)
+                    for a, v in zip("xyz", expressivity.GESTURE_CENTRE, strict=True)
+                ),
+                personality(instance) if personality else expressivity.personality_of(character),
+            )
+        )
     result, changes = list(timelines), []
     for nuclei in _distinct([t[4] for t in timed]):  # sequences that see the same definitions go together
         chosen = [i for i, t in enumerate(timed) if t[4] == nuclei]
         transformed, changed = expressivity.apply([bound[i] for i in chosen], nuclei)
         changes += changed
-        for i, keys in zip(chosen, transformed):
+        for i, keys in zip(chosen, transformed, strict=True):
             result[i] = keys
     return result, changes
 
@@ -186,6 +211,7 @@ def _position_finder(instance: str, character: Character, pose_of):
             pose = pose_of(instance) if pose_of else character.rest_pose()
             cache.append(character.skeleton.world(pose.rotation, pose.translation)[0])
         return cache[0][character.joint(joint)]
+
     return position_of
 
 
@@ -200,30 +226,57 @@ def _missing_actuators(script: d.Script, by_kind: Mapping[str, ActuatorType]) ->
                     name = ACTUATOR_OF_KIND.get(kind)
                     distribution = KNOWN_DISTRIBUTIONS.get(("actuator", name)) if name else None
                     hint = f"; install {distribution}" if distribution else ""
-                    problems.append(d.Diagnostic("error", c.location or d.Location(script.source, 0),
-                                                 f"no installed actuator realises {kind}{hint}"))
+                    problems.append(
+                        d.Diagnostic(
+                            "error",
+                            c.location or d.Location(script.source, 0),
+                            f"no installed actuator realises {kind}{hint}",
+                        )
+                    )
     return problems
 
 
-def _sequence(sequence: d.Sequence, instance: str, character: Character, start: float,
-              timeline: list[expressivity.TimedKey], by_kind: Mapping[str, ActuatorType], parameters,
-              errors: list, warnings: list, source: str) -> PlannedSequence | None:
+def _sequence(
+    sequence: d.Sequence,
+    instance: str,
+    character: Character,
+    start: float,
+    timeline: list[expressivity.TimedKey],
+    by_kind: Mapping[str, ActuatorType],
+    parameters,
+    errors: list,
+    warnings: list,
+    source: str,
+) -> PlannedSequence | None:
     spans = [(k.element, k.begin, k.stop, k.hold, k) for k in timeline]
     if not spans:
         return None
     fade_in, fade_out = sequence.fade_in / 1000.0, sequence.fade_out / 1000.0
     end = max(stop + hold for _, _, stop, hold, _ in spans) + fade_out  # the fade-out follows the last hold
     if not all(math.isfinite(x) for x in (start, end, *(t for span in spans for t in span[1:4]))):
-        errors.append(d.Diagnostic("error", sequence.location or d.Location(source, 0),
-                                   "this sequence's times add up past any representable time (an infinite or "
-                                   "undefined time point, hold or fade)"))
+        errors.append(
+            d.Diagnostic(
+                "error",
+                sequence.location or d.Location(source, 0),
+                "this sequence's times add up past any representable time (an infinite or "
+                "undefined time point, hold or fade)",
+            )
+        )
         return None
     asap = sequence.start.kind == "asap"
     warp = TimeWarp.of(sequence.time_warp)
     segments: list[PlannedSegment] = []
 
-    def build(actuator: ActuatorType, request: ActuatorRequest, begin: float, first: float, reach: float,
-              kinematic: bool, group: str, location) -> None:
+    def build(
+        actuator: ActuatorType,
+        request: ActuatorRequest,
+        begin: float,
+        first: float,
+        reach: float,
+        kinematic: bool,
+        group: str,
+        location,
+    ) -> None:
         """A segment from ``begin`` whose first key is at ``first`` and last at ``reach``."""
         try:
             made = tuple(actuator.create(request))
@@ -233,22 +286,41 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
         for one in made:
             problem = actuator_problem(one)
             if problem:
-                errors.append(d.Diagnostic("error", location or d.Location(source, 0), (
-                    f"actuator '{actuator.name}' made a {type(one).__name__} that is not an Actuator: {problem}; "
-                    f"from {owner_of(one)}")))
+                errors.append(
+                    d.Diagnostic(
+                        "error",
+                        location or d.Location(source, 0),
+                        (
+                            f"actuator '{actuator.name}' made a {type(one).__name__} "
+                            f"that is not an Actuator: {problem}; "
+                            f"from {owner_of(one)}"
+                        ),
+                    )
+                )
                 return
         priority = (ASAP_PRIORITY if asap else 0) + (KINEMATIC_PRIORITY if kinematic else 0)
-        segments.append(PlannedSegment(instance, made, begin, max(reach, begin), end,
-                                       min(fade_in, max(first - begin, 0.0)), fade_out, priority, group))
+        segments.append(
+            PlannedSegment(
+                instance,
+                made,
+                begin,
+                max(reach, begin),
+                end,
+                min(fade_in, max(first - begin, 0.0)),
+                fade_out,
+                priority,
+                group,
+            )
+        )
 
     # one segment per (rotation actuator, body group) over the whole sequence
     tracks: dict[tuple[str, str], tuple[ActuatorType, list]] = {}  # (actuator name, group) → its key poses
     for element, begin, stop, hold, timed_key in spans:
         if isinstance(element, d.Animation):
-            request = ActuatorRequest(character, (KeyTarget(1.0, (element,), warp=warp),), element.body_group,
-                                      details={"clip": element.clip})
-            build(by_kind["ANIMATION"], request, begin, stop, stop, False, element.body_group,
-                  element.location)
+            request = ActuatorRequest(
+                character, (KeyTarget(1.0, (element,), warp=warp),), element.body_group, details={"clip": element.clip}
+            )
+            build(by_kind["ANIMATION"], request, begin, stop, stop, False, element.body_group, element.location)
             continue
         scalar: dict[str, tuple[ActuatorType, list]] = {}
         for c in element.constraints:
@@ -261,8 +333,11 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
             else:
                 scalar.setdefault(actuator.name, (actuator, []))[1].append(c)
         for actuator, constraints in scalar.values():
-            request = ActuatorRequest(character, (KeyTarget(1.0, tuple(constraints), warp=_warp(constraints, warp)),),
-                                      details={"parameters": parameters})
+            request = ActuatorRequest(
+                character,
+                (KeyTarget(1.0, tuple(constraints), warp=_warp(constraints, warp)),),
+                details={"parameters": parameters},
+            )
             build(actuator, request, begin, stop, stop, False, "all", constraints[0].location)
     for (_, group), (actuator, track) in tracks.items():
         first = track[0][1]
@@ -272,9 +347,14 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
         for element, _, stop, hold, constraints, tcb in track:
             at = (stop - first) / span
             if keys and at <= previous + 1e-9:
-                warnings.append(d.Diagnostic("warning", element.location or d.Location(source, 0),
-                                             f"this key pose is not after the previous one for body group "
-                                             f"'{group}'; it is left out of that group's motion"))
+                warnings.append(
+                    d.Diagnostic(
+                        "warning",
+                        element.location or d.Location(source, 0),
+                        f"this key pose is not after the previous one for body group "
+                        f"'{group}'; it is left out of that group's motion",
+                    )
+                )
                 continue
             until = min((stop + hold - first) / span, 1.0)
             keys.append(KeyTarget(at, tuple(constraints), until if until > at else None, _warp(constraints, warp), tcb))
@@ -282,9 +362,16 @@ def _sequence(sequence: d.Sequence, instance: str, character: Character, start: 
         kinematic = any(d.kind_of(c) in IK_KINDS for k in keys for c in k.constraints)
         request = ActuatorRequest(character, tuple(keys), group, sequence.interpolation)
         build(actuator, request, first, track[0][2], reach, kinematic, group, track[0][4][0].location)
-    keys = tuple(PlannedKey(stop, hold, tuple(c.feedback_id for c in element.constraints if c.feedback_id),
-                            str(element.location or source))
-                 for element, _, stop, hold, k in spans if isinstance(element, d.KeyPose) and k.added is None)
+    keys = tuple(
+        PlannedKey(
+            stop,
+            hold,
+            tuple(c.feedback_id for c in element.constraints if c.feedback_id),
+            str(element.location or source),
+        )
+        for element, _, stop, hold, k in spans
+        if isinstance(element, d.KeyPose) and k.added is None
+    )
     return PlannedSequence(instance, start, end, tuple(segments), keys, str(sequence.location or source))
 
 
@@ -292,4 +379,3 @@ def _warp(constraints, sequence_warp: TimeWarp | None) -> TimeWarp | None:
     """The warp of the motion into a key: its first constraint's own TIME_WARP, else the sequence's."""
     own = next((c.time_warp for c in constraints if c.time_warp is not None), None)
     return TimeWarp.of(own) if own is not None else sequence_warp
-

@@ -30,10 +30,10 @@ from embr_kernel.assets.bvh import read_skeleton
 from embr_kernel.assets.embr_config import CharacterSpec, read_config
 from embr_kernel.assets.loader import is_configuration, load_character, with_builders, with_bvh_folders
 from embr_kernel.core.character import Character
-from embr_kernel.core.names import check_instance_name
-from embr_kernel.plugin_system.config import KERNEL_KEYS
 from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
+from embr_kernel.core.names import check_instance_name
 from embr_kernel.output.track import Placement
+from embr_kernel.plugin_system.config import KERNEL_KEYS
 
 #: How far apart the instances of a configuration of several characters stand (metres).
 SPACING = 1.4
@@ -65,8 +65,9 @@ class InstanceSpec:
             character = kernel.character(self.character)
         else:
             skeleton = read_skeleton(self.skeleton) if self.skeleton else None
-            character = load_character(self.configuration, self.character, skeleton,
-                                       skeleton_source=f"the skeleton of {self.skeleton}")
+            character = load_character(
+                self.configuration, self.character, skeleton, skeleton_source=f"the skeleton of {self.skeleton}"
+            )
             character = _borrowed(kernel, self.character, character)
         return with_bvh_folders(character, self.poses)
 
@@ -82,8 +83,9 @@ def _borrowed(kernel, name: str, character: Character) -> Character:
     return with_builders(character, *builders()) if builders else character
 
 
-def scene_from_config(kernel, character: str | None = None, skeleton: str | None = None,
-                      poses: Iterable[str | Path] = ()) -> list[InstanceSpec]:
+def scene_from_config(
+    kernel, character: str | None = None, skeleton: str | None = None, poses: Iterable[str | Path] = ()
+) -> list[InstanceSpec]:
     """The configured instances (every character checked to exist). ``character``, ``skeleton``
     and ``poses`` are a command's own options: ``character`` (an installed name or a
     configuration file) replaces the character of a one-instance scene, ``skeleton`` the
@@ -91,8 +93,10 @@ def scene_from_config(kernel, character: str | None = None, skeleton: str | None
     config = kernel.config
     tables = config.scene()
     if character and len(tables) > 1:
-        raise ConfigError("--character picks the character of a one-instance scene; this scene has "
-                          f"{', '.join(tables)} (set each in [scene.<name>])")
+        raise ConfigError(
+            "--character picks the character of a one-instance scene; this scene has "
+            f"{', '.join(tables)} (set each in [scene.<name>])"
+        )
     if character or not tables:
         name, options = next(iter(tables.items())) if tables else (None, {})
         return character_instances(kernel, character, skeleton, poses, name, options)
@@ -111,9 +115,14 @@ def scene_from_config(kernel, character: str | None = None, skeleton: str | None
     return specs
 
 
-def character_instances(kernel, reference: str | None = None, skeleton: str | None = None,
-                        poses: Iterable[str | Path] = (), name: str | None = None,
-                        options: Mapping[str, Any] | None = None) -> list[InstanceSpec]:
+def character_instances(
+    kernel,
+    reference: str | None = None,
+    skeleton: str | None = None,
+    poses: Iterable[str | Path] = (),
+    name: str | None = None,
+    options: Mapping[str, Any] | None = None,
+) -> list[InstanceSpec]:
     """The instances one character (default: embr.toml's ``character``) makes on its own: an
     installed character's one (named ``name``, by default embr.toml's ``character`` or ``Amber``),
     or one per character of a configuration file, the first also answering to ``name``.
@@ -126,17 +135,29 @@ def character_instances(kernel, reference: str | None = None, skeleton: str | No
     return _instances(kernel, name, options or {}, reference, False, {name}, skeleton, poses)
 
 
-def _instances(kernel, name: str, options: Mapping[str, Any], reference: str, from_table: bool, given: set[str],
-               skeleton: str | None, poses: Iterable[str | Path]) -> list[InstanceSpec]:
+def _instances(
+    kernel,
+    name: str,
+    options: Mapping[str, Any],
+    reference: str,
+    from_table: bool,
+    given: set[str],
+    skeleton: str | None,
+    poses: Iterable[str | Path],
+) -> list[InstanceSpec]:
     config = kernel.config
     check_instance_name(name, "scene")
-    placement = Placement(tuple(float(v) for v in options.get("position", (0, 0, 0))),
-                          float(options.get("heading", 0.0)))
+    placement = Placement(
+        tuple(float(v) for v in options.get("position", (0, 0, 0))), float(options.get("heading", 0.0))
+    )
     if skeleton is None:
         key = f"scene.{name}.skeleton" if "skeleton" in options else "skeleton"
         skeleton = _path(config, key, options.get("skeleton", config["skeleton"]))
-    folders = [*(_path(config, "poses", p) for p in config["poses"]),
-               *(_path(config, f"scene.{name}.poses", p) for p in options.get("poses", ())), *poses]
+    folders = [
+        *(_path(config, "poses", p) for p in config["poses"]),
+        *(_path(config, f"scene.{name}.poses", p) for p in options.get("poses", ())),
+        *poses,
+    ]
     common = dict(skeleton=skeleton, poses=tuple(Path(p) for p in folders))
     if is_configuration(reference):
         return _configured(kernel, name, Path(reference), options, placement, from_table, common)
@@ -150,8 +171,9 @@ def _instances(kernel, name: str, options: Mapping[str, Any], reference: str, fr
     return [InstanceSpec(name, reference, tuple(aliases), placement, **common)]
 
 
-def _configured(kernel, name: str, path: Path, options: Mapping[str, Any], placement: Placement,
-                from_table: bool, common: dict) -> list[InstanceSpec]:
+def _configured(
+    kernel, name: str, path: Path, options: Mapping[str, Any], placement: Placement, from_table: bool, common: dict
+) -> list[InstanceSpec]:
     """The instances of configuration ``path``: for a ``[scene.<name>]`` table, its character
     ``name`` (or its only one); otherwise one per character, the first also answering to ``name``."""
     characters = read_config(path)
@@ -161,27 +183,49 @@ def _configured(kernel, name: str, path: Path, options: Mapping[str, Any], place
         chosen = [c for c in characters if c.name == name] or (characters if len(characters) == 1 else [])
         if not chosen:
             names = [c.name for c in characters]
-            raise ConfigError(f"scene instance '{name}': {path} defines {', '.join(names)}; name the instance "
-                              f"after one of them{did_you_mean(name, names)}")
-        return [InstanceSpec(name, chosen[0].name, tuple(options.get("aliases", ())), placement, path,
-                             disabled_behaviours=_plugins_off(kernel, chosen[0]), **common)]
+            raise ConfigError(
+                f"scene instance '{name}': {path} defines {', '.join(names)}; name the instance "
+                f"after one of them{did_you_mean(name, names)}"
+            )
+        return [
+            InstanceSpec(
+                name,
+                chosen[0].name,
+                tuple(options.get("aliases", ())),
+                placement,
+                path,
+                disabled_behaviours=_plugins_off(kernel, chosen[0]),
+                **common,
+            )
+        ]
     names = {c.name for c in characters}
     extra = tuple(n for n in (name, *options.get("aliases", ())) if n not in names)
     count = len(characters)
-    return [InstanceSpec(c.name, c.name, extra if k == 0 else (),
-                         Placement((SPACING * ((count - 1) / 2 - k) + placement.position[0], *placement.position[1:]),
-                                   placement.heading),
-                         path, disabled_behaviours=_plugins_off(kernel, c), **common)
-            for k, c in enumerate(characters)]
+    return [
+        InstanceSpec(
+            c.name,
+            c.name,
+            extra if k == 0 else (),
+            Placement(
+                (SPACING * ((count - 1) / 2 - k) + placement.position[0], *placement.position[1:]), placement.heading
+            ),
+            path,
+            disabled_behaviours=_plugins_off(kernel, c),
+            **common,
+        )
+        for k, c in enumerate(characters)
+    ]
 
 
 def _plugins_off(kernel, spec: CharacterSpec) -> tuple[str, ...]:
     """The behaviour plugins a configured character goes without: those embr.toml does not enable
     (its own behaviours, even one named like a plugin's, run)."""
     own = {b.name for b in spec.behaviours}
-    enabled = {name for name in kernel.behaviours.implementations()
-               if (setting := kernel.config.options("behaviours", name).get("enabled")) is not None
-               and setting.value is True}
+    enabled = {
+        name
+        for name in kernel.behaviours.implementations()
+        if (setting := kernel.config.options("behaviours", name).get("enabled")) is not None and setting.value is True
+    }
     return tuple(sorted(set(kernel.behaviours.implementations()) - own - enabled))
 
 

@@ -34,14 +34,26 @@ import attrs
 import numpy as np
 
 from embr_kernel.contracts.behaviour import (
-    ENABLE_FADE, IDLE_INTENSITY, Behaviour, BehaviourFrame, apply_layers, layers_problem,
+    ENABLE_FADE,
+    IDLE_INTENSITY,
+    Behaviour,
+    BehaviourFrame,
+    apply_layers,
+    layers_problem,
 )
 from embr_kernel.contracts.blending import (
-    BlendPolicy, Contribution, PriorityOverride, WeightedBlend, blend_pose, blend_problem, entries_problem, mix,
+    BlendPolicy,
+    Contribution,
+    PriorityOverride,
+    WeightedBlend,
+    blend_pose,
+    blend_problem,
+    entries_problem,
+    mix,
 )
-from embr_kernel.plugin_system.plugins import owner_of
-from embr_kernel.core.pose import Channel, Pose
 from embr_kernel.contracts.segment import Segment
+from embr_kernel.core.pose import Channel, Pose
+from embr_kernel.plugin_system.plugins import owner_of
 
 
 @attrs.define(eq=False)
@@ -70,16 +82,28 @@ class RunningBehaviour:
 
 
 class Scheduler:
-    def __init__(self, rest: Pose, behaviours: Mapping[str, Behaviour], policies: Mapping[Channel, BlendPolicy],
-                 character=None, disabled: Sequence[str] = ()):
+    def __init__(
+        self,
+        rest: Pose,
+        behaviours: Mapping[str, Behaviour],
+        policies: Mapping[Channel, BlendPolicy],
+        character=None,
+        disabled: Sequence[str] = (),
+    ):
         self.held = rest.copy()  # the underlying pose: rest plus what ended segments left
         self.scripted = rest.copy()  # the last frame's pose before behaviours
         self.shown = rest.copy()  # the last frame's pose
         self.character = character
-        self.behaviours = {name: RunningBehaviour(name, b, name not in disabled, float(name not in disabled))
-                           for name, b in behaviours.items()}
-        self.policies = {channel: policy if type(policy) in (PriorityOverride, WeightedBlend)  # the built-ins
-                         else _CheckedPolicy(policy, self) for channel, policy in policies.items()}
+        self.behaviours = {
+            name: RunningBehaviour(name, b, name not in disabled, float(name not in disabled))
+            for name, b in behaviours.items()
+        }
+        self.policies = {
+            channel: policy
+            if type(policy) in (PriorityOverride, WeightedBlend)  # the built-ins
+            else _CheckedPolicy(policy, self)
+            for channel, policy in policies.items()
+        }
         self.segments: list[Running] = []
         self.events: list[str] = []  # named events for the behaviours' next frame
         self.failures: list[str] = []  # plugins stopped at the boundary, one line each (the engine reports them)
@@ -92,10 +116,14 @@ class Scheduler:
         self.dt, self.parameters, self.idle = 0.0, {}, 1.0
         self.ranges = {}
         if character is not None:
-            self.ranges[Channel.MORPH] = (np.array([m.minimum for m in character.morphs]),
-                                          np.array([m.maximum for m in character.morphs]))
-            self.ranges[Channel.SHADER] = (np.array([p.minimum for p in character.shaders]),
-                                           np.array([p.maximum for p in character.shaders]))
+            self.ranges[Channel.MORPH] = (
+                np.array([m.minimum for m in character.morphs]),
+                np.array([m.maximum for m in character.morphs]),
+            )
+            self.ranges[Channel.SHADER] = (
+                np.array([p.minimum for p in character.shaders]),
+                np.array([p.maximum for p in character.shaders]),
+            )
 
     def add(self, segment: Segment, sequence: int, order: int) -> None:
         self.segments.append(Running(segment, sequence, order))
@@ -113,8 +141,9 @@ class Scheduler:
                 continue
             u = (at - segment.start) / (segment.reach - segment.start) if segment.reach > segment.start else 1.0
             try:
-                found += [float(r) for a in segment.actuators if hasattr(a, "residual") and
-                          (r := a.residual(u)) is not None]
+                found += [
+                    float(r) for a in segment.actuators if hasattr(a, "residual") and (r := a.residual(u)) is not None
+                ]
             except Exception as error:  # a plugin's bug: that segment stops, the character goes on
                 self._refuse(running, f"residual() raised {error!r}")
         found = [r for r in found if np.isfinite(r)]
@@ -165,8 +194,7 @@ class Scheduler:
                 made = _faded(running, t, self._contributions(running, t, working))
                 solved += made
                 for c in made:
-                    working[c.channel][c.indices] = mix(working[c.channel][c.indices], c.values, c.weight,
-                                                         c.channel)
+                    working[c.channel][c.indices] = mix(working[c.channel][c.indices], c.values, c.weight, c.channel)
             pose = blend_pose(self.held, contributions + solved, self.policies)
             self.scripted = pose
             # the solves saw the layered body: where they drive a joint, its layer is already in
@@ -207,8 +235,14 @@ class Scheduler:
         boundary: where an actuator raises or hands over values unfit for the pose, the segment stops."""
         try:
             made = running.segment.contributions(t, pose, running.order)
-            problem = next((p for c in made if (p := entries_problem(
-                c.channel, c.indices, c.values, pose.layout.size(c.channel)))), None)
+            problem = next(
+                (
+                    p
+                    for c in made
+                    if (p := entries_problem(c.channel, c.indices, c.values, pose.layout.size(c.channel)))
+                ),
+                None,
+            )
         except Exception as error:  # a plugin's bug (Contribution refuses a wrong shape, weight)
             problem = f"raised {error!r}"
         if problem is None:
@@ -223,8 +257,10 @@ class Scheduler:
         channel = getattr(getattr(actuator, "channel", None), "value", "unknown-channel")
         if (type(actuator), channel) not in self._refused:
             self._refused.add((type(actuator), channel))
-            self.failures.append(f"{channel} actuator {type(actuator).__name__} failed: {problem}; "
-                                 f"its segments are dropped; from {owner_of(actuator)}")
+            self.failures.append(
+                f"{channel} actuator {type(actuator).__name__} failed: {problem}; "
+                f"its segments are dropped; from {owner_of(actuator)}"
+            )
 
     def _lay(self, pose: Pose, layers: list, solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
         if not layers:
@@ -235,7 +271,7 @@ class Scheduler:
         """The layers of the behaviours that move the body, on the blended scripted ``pose``."""
         self.dt = 0.0 if self.time is None else max(t - self.time, 0.0)
         self.time = t
-        self.parameters = dict(zip(pose.layout.autonomous_names, pose.autonomous.tolist()))
+        self.parameters = dict(zip(pose.layout.autonomous_names, pose.autonomous.tolist(), strict=True))
         self.idle = IDLE_INTENSITY.clamp(self.parameters.get(IDLE_INTENSITY.name, IDLE_INTENSITY.default))
         self._driven = _driven(pose, contributions)
         self._events, self.events = tuple(self.events), []
@@ -258,8 +294,9 @@ class Scheduler:
         running = [r for r in self.behaviours.values() if getattr(r.behaviour, "stage", "body") == stage]
         if not running:
             return []
-        frame = BehaviourFrame(self.time, self.dt, self.parameters, pose, previous, self.character, self._events,
-                               self._driven)
+        frame = BehaviourFrame(
+            self.time, self.dt, self.parameters, pose, previous, self.character, self._events, self._driven
+        )
         layers = []
         for r in running:
             try:
@@ -268,8 +305,9 @@ class Scheduler:
             except Exception as error:  # a plugin's bug: that behaviour stops, the character goes on
                 problem = repr(error)
             if problem is not None:
-                self.failures.append(f"behaviour '{r.name}' failed and was stopped: {problem}; "
-                                     f"from {owner_of(r.behaviour)}")
+                self.failures.append(
+                    f"behaviour '{r.name}' failed and was stopped: {problem}; from {owner_of(r.behaviour)}"
+                )
                 del self.behaviours[r.name]
                 continue
             scale = self.idle * r.weight
@@ -282,8 +320,13 @@ class Scheduler:
         pose's ramp of the same morphs) stop once ``new`` is fully in: they would only be hidden."""
         covered = {(a.channel, int(i)) for a in new.segment.actuators for i in np.asarray(a.indices)}
         for old in self.segments:
-            if old is new or not old.begun or old.sequence != new.sequence or \
-                    old.segment.priority != new.segment.priority or old.superseded_at is not None:
+            if (
+                old is new
+                or not old.begun
+                or old.sequence != new.sequence
+                or old.segment.priority != new.segment.priority
+                or old.superseded_at is not None
+            ):
                 continue
             if all((a.channel, int(i)) in covered for a in old.segment.actuators for i in np.asarray(a.indices)):
                 old.superseded_at = new.segment.start + new.segment.fade_in
@@ -322,7 +365,8 @@ class _CheckedPolicy:
             self.stopped = True
             self.scheduler.failures.append(
                 f"blend policy '{self.name}' failed on channel {channel.value} and was replaced by 'priority' "
-                f"for this run: {problem}; from {owner_of(self.policy)}")
+                f"for this run: {problem}; from {owner_of(self.policy)}"
+            )
         return _PRIORITY.blend(base, contributions, channel)
 
 

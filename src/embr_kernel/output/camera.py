@@ -52,8 +52,9 @@ class Camera:
         """Camera → clip space (4×4, OpenGL)."""
         f = 1.0 / np.tan(np.radians(self.fov) / 2.0)
         n, far = self.near, self.far
-        return np.array([[f / aspect, 0, 0, 0], [0, f, 0, 0],
-                         [0, 0, (far + n) / (n - far), 2 * far * n / (n - far)], [0, 0, -1, 0]])
+        return np.array(
+            [[f / aspect, 0, 0, 0], [0, f, 0, 0], [0, 0, (far + n) / (n - far), 2 * far * n / (n - far)], [0, 0, -1, 0]]
+        )
 
     def project(self, points: np.ndarray, size: tuple[int, int]) -> np.ndarray:
         """Pixel coordinates (column, row; row 0 at the top) of world points (N, 3)."""
@@ -104,8 +105,11 @@ class Camera:
             tops.append(top)
             hips.append(world[_find(character, "spine1", 0), 2])
             eyes = [_find(character, n, None) for n in ("leye", "reye")]
-            faces.append(world[[e for e in eyes if e is not None]].mean(0) if None not in eyes else
-                         world[_find(character, "head", int(np.argmax(world[:, 2])))])
+            faces.append(
+                world[[e for e in eyes if e is not None]].mean(0)
+                if None not in eyes
+                else world[_find(character, "head", int(np.argmax(world[:, 2])))]
+            )
             headings.append(placement.heading)
         allpoints = np.concatenate(points)
         if name == "full":

@@ -21,22 +21,30 @@ from embr_kernel.core.character import Character, Material, Mesh, Submesh
 from embr_kernel.core.conventions import FORWARD, UP
 
 #: The materials, in drawing order: a slate mannequin, darker joints, a lighter head, the face.
-MATERIALS = (Material("figure", (0.56, 0.62, 0.72, 1.0), roughness=0.55),
-             Material("figure joints", (0.42, 0.47, 0.56, 1.0), roughness=0.55),
-             Material("figure head", (0.86, 0.78, 0.70, 1.0), roughness=0.6),
-             Material("figure eyes", (0.95, 0.95, 0.93, 1.0), roughness=0.3),
-             Material("figure pupils", (0.05, 0.05, 0.07, 1.0), roughness=0.3),
-             Material("figure nose", (0.88, 0.40, 0.22, 1.0), roughness=0.5))
+MATERIALS = (
+    Material("figure", (0.56, 0.62, 0.72, 1.0), roughness=0.55),
+    Material("figure joints", (0.42, 0.47, 0.56, 1.0), roughness=0.55),
+    Material("figure head", (0.86, 0.78, 0.70, 1.0), roughness=0.6),
+    Material("figure eyes", (0.95, 0.95, 0.93, 1.0), roughness=0.3),
+    Material("figure pupils", (0.05, 0.05, 0.07, 1.0), roughness=0.3),
+    Material("figure nose", (0.88, 0.40, 0.22, 1.0), roughness=0.5),
+)
 BODY, JOINTS, HEAD, EYES, PUPILS, NOSE = range(len(MATERIALS))
 
 #: The torso's radius as a fraction of its length (spine1 to neck).
 TORSO_RADIUS = 0.16
 _TORSO = ("spine1", "spine2", "spine3", "spine4", "neck")
 #: The radius of the bone that ends at an EMBR-named joint, in torso radii.
-BONE_RADIUS = {**{name: 1.0 for name in _TORSO}, "head": 0.5,
-               **{f"{s}{bone}": r for s in "lr" for bone, r in (("humerus", 0.45), ("radius", 0.45), ("hand", 0.4))},
-               **{f"{bone}.{s}": r for s in ("Left", "Right")
-                  for bone, r in (("hip", 1.0), ("femur", 0.7), ("tibia", 0.75), ("foot", 0.6))}}
+BONE_RADIUS = {
+    **{name: 1.0 for name in _TORSO},
+    "head": 0.5,
+    **{f"{s}{bone}": r for s in "lr" for bone, r in (("humerus", 0.45), ("radius", 0.45), ("hand", 0.4))},
+    **{
+        f"{bone}.{s}": r
+        for s in ("Left", "Right")
+        for bone, r in (("hip", 1.0), ("femur", 0.7), ("tibia", 0.75), ("foot", 0.6))
+    },
+}
 #: Any other bone: this fraction of its length, within these bounds (torso radii).
 LIMB_RADIUS, LIMB_BOUNDS = 0.13, (0.1, 0.8)
 #: Bones beyond a hand: this fraction of their length, at most this many torso radii.
@@ -64,7 +72,7 @@ def figure_mesh(character: Character, rings: int = 6, segments: int = 16) -> Mes
     parts = [_bones_and_joints(character, world[:, :3, 3], head, torso)]
     if head is not None:
         parts.append(_head(character, world, head, torso))
-    origin, frame, scale, length, joint, material = (np.concatenate(a) for a in zip(*parts))
+    origin, frame, scale, length, joint, material = (np.concatenate(a) for a in zip(*parts, strict=True))
     order = np.argsort(material, kind="stable")  # one run of triangles per material
     origin, frame, scale, length, joint, material = (a[order] for a in (origin, frame, scale, length, joint, material))
 
@@ -81,11 +89,22 @@ def figure_mesh(character: Character, rings: int = 6, segments: int = 16) -> Mes
     weights = np.zeros((count, 4), np.float32)
     weights[:, 0] = 1.0
     runs = np.searchsorted(material, np.arange(len(MATERIALS) + 1)) * len(triangles)
-    submeshes = tuple(Submesh(m.name, int(runs[k]), int(runs[k + 1] - runs[k]), k)
-                      for k, m in enumerate(MATERIALS) if runs[k + 1] > runs[k])
-    return Mesh(positions.reshape(-1, 3).astype(np.float32), normals.reshape(-1, 3).astype(np.float32),
-                indices.astype(np.uint32), joints, weights, np.linalg.inv(world), submeshes=submeshes,
-                materials=MATERIALS, masks={"skin": np.repeat(material == HEAD, per).astype(np.float32)})
+    submeshes = tuple(
+        Submesh(m.name, int(runs[k]), int(runs[k + 1] - runs[k]), k)
+        for k, m in enumerate(MATERIALS)
+        if runs[k + 1] > runs[k]
+    )
+    return Mesh(
+        positions.reshape(-1, 3).astype(np.float32),
+        normals.reshape(-1, 3).astype(np.float32),
+        indices.astype(np.uint32),
+        joints,
+        weights,
+        np.linalg.inv(world),
+        submeshes=submeshes,
+        materials=MATERIALS,
+        masks={"skin": np.repeat(material == HEAD, per).astype(np.float32)},
+    )
 
 
 def _capsule(rings: int, segments: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -94,8 +113,14 @@ def _capsule(rings: int, segments: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     capsule of length L along +Z; L = 0 leaves the sphere."""
     latitude = np.concatenate([np.linspace(-np.pi / 2, 0, rings + 1)[1:], np.linspace(0, np.pi / 2, rings + 1)[:-1]])
     longitude = np.linspace(0, 2 * np.pi, segments, endpoint=False)
-    ring = np.stack([np.cos(latitude)[:, None] * np.cos(longitude), np.cos(latitude)[:, None] * np.sin(longitude),
-                     np.repeat(np.sin(latitude)[:, None], segments, axis=1)], axis=-1).reshape(-1, 3)
+    ring = np.stack(
+        [
+            np.cos(latitude)[:, None] * np.cos(longitude),
+            np.cos(latitude)[:, None] * np.sin(longitude),
+            np.repeat(np.sin(latitude)[:, None], segments, axis=1),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
     points = np.concatenate([[[0.0, 0.0, -1.0]], ring, [[0.0, 0.0, 1.0]]])
     top = np.concatenate([[0.0], np.repeat(np.arange(2 * rings) >= rings, segments), [1.0]])
     here, east = np.arange(segments), (np.arange(segments) + 1) % segments
@@ -103,10 +128,14 @@ def _capsule(rings: int, segments: int) -> tuple[np.ndarray, np.ndarray, np.ndar
     a, b = row + here, row + east
     c, d = b + segments, a + segments
     last = 1 + segments * (2 * rings - 1)
-    triangles = np.concatenate([
-        np.stack([np.zeros(segments, int), 1 + east, 1 + here], axis=1),
-        np.stack([a, b, c], axis=-1).reshape(-1, 3), np.stack([a, c, d], axis=-1).reshape(-1, 3),
-        np.stack([last + here, last + east, np.full(segments, len(points) - 1)], axis=1)])
+    triangles = np.concatenate(
+        [
+            np.stack([np.zeros(segments, int), 1 + east, 1 + here], axis=1),
+            np.stack([a, b, c], axis=-1).reshape(-1, 3),
+            np.stack([a, c, d], axis=-1).reshape(-1, 3),
+            np.stack([last + here, last + east, np.full(segments, len(points) - 1)], axis=1),
+        ]
+    )
     return points, top, triangles
 
 
@@ -137,12 +166,14 @@ def _bones_and_joints(character: Character, position: np.ndarray, head: int | No
     np.maximum.at(sphere, child, radius)
     joint = np.flatnonzero(~inside | (np.arange(len(parents)) == head))
     sphere = JOINT_SCALE * sphere[joint]
-    return (np.concatenate([position[parent], position[joint]]),
-            np.concatenate([_frames(axis / length[:, None]), np.tile(np.eye(3), (len(joint), 1, 1))]),
-            np.concatenate([np.repeat(radius[:, None], 3, axis=1), np.repeat(sphere[:, None], 3, axis=1)]),
-            np.concatenate([length, np.zeros(len(joint))]),
-            np.concatenate([parent, joint]),
-            np.concatenate([np.full(len(parent), BODY), np.full(len(joint), JOINTS)]))
+    return (
+        np.concatenate([position[parent], position[joint]]),
+        np.concatenate([_frames(axis / length[:, None]), np.tile(np.eye(3), (len(joint), 1, 1))]),
+        np.concatenate([np.repeat(radius[:, None], 3, axis=1), np.repeat(sphere[:, None], 3, axis=1)]),
+        np.concatenate([length, np.zeros(len(joint))]),
+        np.concatenate([parent, joint]),
+        np.concatenate([np.full(len(parent), BODY), np.full(len(joint), JOINTS)]),
+    )
 
 
 def _head(character: Character, world: np.ndarray, head: int, torso: float):
@@ -162,18 +193,35 @@ def _head(character: Character, world: np.ndarray, head: int, torso: float):
         middle = position[head] + size * (EYES_ABOVE * up + EYES_AHEAD * gaze)
         eyes = []
     frame = np.stack([np.cross(gaze, up), gaze, up], axis=1)
-    parts = [(middle + size * (HEAD_ABOVE * up - HEAD_BEHIND * gaze), frame, size * np.array(HEAD_AXES), 0.0,
-              head, HEAD)]
+    parts = [
+        (middle + size * (HEAD_ABOVE * up - HEAD_BEHIND * gaze), frame, size * np.array(HEAD_AXES), 0.0, head, HEAD)
+    ]
     radius = EYE_RADIUS * size
-    for eye, end_name in zip(eyes, ("leyeEnd", "reyeEnd")):
+    for eye, end_name in zip(eyes, ("leyeEnd", "reyeEnd"), strict=True):
         looks = _find(character, end_name)
         direction = _embr_y(character, world, looks) if looks is not None else gaze
-        parts += [(position[eye], frame, np.full(3, radius), 0.0, eye, EYES),
-                  (position[eye] + PUPIL_AHEAD * radius * direction, frame, np.full(3, PUPIL_RADIUS * radius), 0.0,
-                   eye, PUPILS)]
-    parts.append((middle - NOSE_BELOW * size * up, _frames(gaze[None])[0], np.full(3, NOSE_RADIUS * size),
-                  NOSE_LENGTH * size, end if end is not None else head, NOSE))
-    return tuple(np.array(column) for column in zip(*parts))
+        parts += [
+            (position[eye], frame, np.full(3, radius), 0.0, eye, EYES),
+            (
+                position[eye] + PUPIL_AHEAD * radius * direction,
+                frame,
+                np.full(3, PUPIL_RADIUS * radius),
+                0.0,
+                eye,
+                PUPILS,
+            ),
+        ]
+    parts.append(
+        (
+            middle - NOSE_BELOW * size * up,
+            _frames(gaze[None])[0],
+            np.full(3, NOSE_RADIUS * size),
+            NOSE_LENGTH * size,
+            end if end is not None else head,
+            NOSE,
+        )
+    )
+    return tuple(np.array(column) for column in zip(*parts, strict=True))
 
 
 def _torso_radius(character: Character, position: np.ndarray) -> float:

@@ -12,8 +12,8 @@ from collections.abc import Callable, Sequence
 
 import attrs
 
-from embr_kernel.output.camera import PRESETS, Camera
 from embr_kernel.core.pose import Pose
+from embr_kernel.output.camera import PRESETS, Camera
 from embr_kernel.output.renderer import RendererSession
 from embr_kernel.output.track import Scene
 
@@ -22,8 +22,10 @@ PoseSource = Callable[[float], Sequence[Pose]]
 
 def scene_source(scene: Scene, layouts) -> PoseSource:
     """Poses of every track at ``t`` (the frame at or before it)."""
+
     def poses(t: float) -> list[Pose]:
-        return [track.pose(track.frame_at(t), layout) for track, layout in zip(scene.tracks, layouts)]
+        return [track.pose(track.frame_at(t), layout) for track, layout in zip(scene.tracks, layouts, strict=True)]
+
     return poses
 
 
@@ -37,8 +39,15 @@ class RenderStats:
         return self.frames / self.seconds if self.seconds > 0 else 0.0
 
 
-def render_offline(session: RendererSession, source: PoseSource, camera: Camera, duration: float, fps: float,
-                   writer, progress: Callable[[int, int], None] | None = None) -> RenderStats:
+def render_offline(
+    session: RendererSession,
+    source: PoseSource,
+    camera: Camera,
+    duration: float,
+    fps: float,
+    writer,
+    progress: Callable[[int, int], None] | None = None,
+) -> RenderStats:
     """Draw frames at ``fps`` from 0 to ``duration`` seconds into ``writer``."""
     count = max(1, int(round(duration * fps)) + 1)
     stats = RenderStats()
@@ -52,9 +61,16 @@ def render_offline(session: RendererSession, source: PoseSource, camera: Camera,
     return stats
 
 
-def play_live(session: RendererSession, source: PoseSource, camera: Camera, duration: float,
-              presets: Callable[[str], Camera], loop: bool = True, clock=time.perf_counter,
-              max_seconds: float | None = None) -> RenderStats:
+def play_live(
+    session: RendererSession,
+    source: PoseSource,
+    camera: Camera,
+    duration: float,
+    presets: Callable[[str], Camera],
+    loop: bool = True,
+    clock=time.perf_counter,
+    max_seconds: float | None = None,
+) -> RenderStats:
     """Show ``source`` in real time until the window closes (or ``max_seconds``).
     Keys: space pauses, 1/2/3 pick the camera presets, q or escape close;
     dragging orbits, scrolling zooms."""
@@ -80,8 +96,8 @@ def play_live(session: RendererSession, source: PoseSource, camera: Camera, dura
             elif event.kind == "drag":
                 camera = camera.orbit(-event.dx * 0.3, event.dy * 0.3)
             elif event.kind == "scroll":
-                camera = camera.zoom(0.9 ** event.dy)
-        t = ((paused_at if paused_at is not None else now) - start - offset)
+                camera = camera.zoom(0.9**event.dy)
+        t = (paused_at if paused_at is not None else now) - start - offset
         if loop and duration > 0:
             t %= duration
         session.draw(source(min(t, duration)), camera, overlay=f"{frame_ms:5.1f} ms")

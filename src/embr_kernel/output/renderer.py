@@ -22,9 +22,9 @@ from typing import Any, Protocol, runtime_checkable
 import attrs
 import numpy as np
 
-from embr_kernel.output.camera import Camera
 from embr_kernel.core.character import Character
 from embr_kernel.core.pose import Pose
+from embr_kernel.output.camera import Camera
 from embr_kernel.output.track import Placement
 
 OFFSCREEN, WINDOW, SHADER_PARAMETERS, SHADER_SNIPPETS = "offscreen", "window", "shader-parameters", "shader-snippets"
@@ -73,8 +73,13 @@ class RendererType(Protocol):
     name: str
     capabilities: frozenset[str]
 
-    def open(self, characters: Sequence[SceneCharacter], size: tuple[int, int], options: Mapping[str, Any],
-             window: bool = False) -> RendererSession:
+    def open(
+        self,
+        characters: Sequence[SceneCharacter],
+        size: tuple[int, int],
+        options: Mapping[str, Any],
+        window: bool = False,
+    ) -> RendererSession:
         """Prepare to draw ``characters`` at ``size`` (width, height); raise the
         project's error (e.g. no display for a window) if it cannot."""
         ...

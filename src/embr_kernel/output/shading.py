@@ -26,9 +26,11 @@ LUMINANCE = (0.299, 0.587, 0.114)
 
 GLSL = {
     "blushing": f"colour = mix(colour, colour * vec3{BLUSH_TINT}, clamp({BLUSH_STRENGTH} * value * mask, 0.0, 1.0));",
-    "paling": (f"{{ float l = dot(colour, vec3{LUMINANCE}); "
-               f"colour = mix(colour, mix(vec3(l), vec3(1.0, 0.98, 0.96), 0.3), "
-               f"clamp({PALE_STRENGTH} * value * mask, 0.0, 1.0)); }}"),
+    "paling": (
+        f"{{ float l = dot(colour, vec3{LUMINANCE}); "
+        f"colour = mix(colour, mix(vec3(l), vec3(1.0, 0.98, 0.96), 0.3), "
+        f"clamp({PALE_STRENGTH} * value * mask, 0.0, 1.0)); }}"
+    ),
 }
 
 

@@ -10,8 +10,9 @@ from embr_kernel.core.character import Character, Mesh
 from embr_kernel.core.pose import Pose
 
 
-def joint_matrices(character: Character, pose: Pose, placement: np.ndarray | None = None,
-                   mesh: Mesh | None = None) -> np.ndarray:
+def joint_matrices(
+    character: Character, pose: Pose, placement: np.ndarray | None = None, mesh: Mesh | None = None
+) -> np.ndarray:
     """(J, 4, 4): bind space → world, per joint (FK · inverse bind; then the placement), for
     ``mesh`` (default: the character's own)."""
     world = character.skeleton.world_matrices(pose.rotation, pose.translation)

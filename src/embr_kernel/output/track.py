@@ -39,8 +39,8 @@ import numpy as np
 
 from embr_kernel.assets import files
 from embr_kernel.core.character import Character
-from embr_kernel.core.names import check_instance_name
 from embr_kernel.core.errors import AssetError
+from embr_kernel.core.names import check_instance_name
 from embr_kernel.core.pose import Channel, Pose, PoseLayout
 
 FORMAT = "embr-pose-track"
@@ -50,8 +50,13 @@ SCENE_FILE = "scene.json"
 MAX_TRACK_BYTES = 2 * 2**30
 
 _ARRAYS = {  # name → (trailing shape from the track's sizes)
-    "local_rotation": ("J", 4), "local_translation": ("J", 3), "world_position": ("J", 3),
-    "world_rotation": ("J", 4), "morph_weights": ("M",), "shader_values": ("S",), "autonomous_values": ("A",),
+    "local_rotation": ("J", 4),
+    "local_translation": ("J", 3),
+    "world_position": ("J", 3),
+    "world_rotation": ("J", 4),
+    "morph_weights": ("M",),
+    "shader_values": ("S",),
+    "autonomous_values": ("A",),
 }
 
 
@@ -97,8 +102,12 @@ class PoseTrack:
             raise ValueError("; ".join(problems))
 
     def _shape_problems(self) -> list[str]:
-        sizes = {"J": len(self.joint_names), "M": len(self.morph_names), "S": len(self.shader_names),
-                 "A": len(self.autonomous_names)}
+        sizes = {
+            "J": len(self.joint_names),
+            "M": len(self.morph_names),
+            "S": len(self.shader_names),
+            "A": len(self.autonomous_names),
+        }
         frames = len(self.time)
         problems = []
         if self.parents.shape != (sizes["J"],):
@@ -113,22 +122,36 @@ class PoseTrack:
 
     # -- building -------------------------------------------------------------------------------
     @classmethod
-    def from_poses(cls, character: Character, times: Sequence[float], poses: Sequence[Pose],
-                   instance: str | None = None) -> PoseTrack:
+    def from_poses(
+        cls, character: Character, times: Sequence[float], poses: Sequence[Pose], instance: str | None = None
+    ) -> PoseTrack:
         """A track of ``poses`` (the character's layout) at ``times`` seconds."""
         rotation = np.stack([p.rotation for p in poses])
         translation = np.stack([p.translation for p in poses])
         position, world = character.skeleton.world(rotation, translation)
         layout = character.layout
-        return cls(np.asarray(times, dtype=float), layout.joint_names, character.skeleton.parents.copy(),
-                   rotation, translation, position, world, layout.morph_names,
-                   np.stack([p.morph for p in poses]), layout.shader_names, np.stack([p.shader for p in poses]),
-                   layout.autonomous_names, np.stack([p.autonomous for p in poses]),
-                   instance or character.name, character.name)
+        return cls(
+            np.asarray(times, dtype=float),
+            layout.joint_names,
+            character.skeleton.parents.copy(),
+            rotation,
+            translation,
+            position,
+            world,
+            layout.morph_names,
+            np.stack([p.morph for p in poses]),
+            layout.shader_names,
+            np.stack([p.shader for p in poses]),
+            layout.autonomous_names,
+            np.stack([p.autonomous for p in poses]),
+            instance or character.name,
+            character.name,
+        )
 
     @classmethod
-    def still(cls, character: Character, pose: Pose, seconds: float = 0.0, fps: float = 30.0,
-              instance: str | None = None) -> PoseTrack:
+    def still(
+        cls, character: Character, pose: Pose, seconds: float = 0.0, fps: float = 30.0, instance: str | None = None
+    ) -> PoseTrack:
         frames = max(1, int(round(seconds * fps)) + 1)
         return cls.from_poses(character, np.arange(frames) / fps, [pose] * frames, instance)
 
@@ -174,26 +197,39 @@ class PoseTrack:
         layout = layout or PoseLayout(self.joint_names, self.morph_names, self.shader_names, self.autonomous_names)
         autonomous = self.autonomous_values[frame].copy()
         if tuple(layout.autonomous_names) != tuple(self.autonomous_names):
-            ours = dict(zip(self.autonomous_names, autonomous.tolist()))
+            ours = dict(zip(self.autonomous_names, autonomous.tolist(), strict=True))
             autonomous = np.array([ours.get(n, 0.0) for n in layout.autonomous_names])
-        return Pose(layout, self.local_rotation[frame].copy(), self.local_translation[frame].copy(),
-                    self.morph_weights[frame].copy(), self.shader_values[frame].copy(), autonomous)
+        return Pose(
+            layout,
+            self.local_rotation[frame].copy(),
+            self.local_translation[frame].copy(),
+            self.morph_weights[frame].copy(),
+            self.shader_values[frame].copy(),
+            autonomous,
+        )
 
     def check(self, character: Character) -> list[str]:
         """What does not match ``character`` for drawing it: joint, morph and shader names (the
         autonomous parameters are the running behaviours', whichever the engine had)."""
         layout = character.layout
         problems = []
-        for label, ours, theirs in (("joints", self.joint_names, layout.joint_names),
-                                    ("morphs", self.morph_names, layout.morph_names),
-                                    ("shader parameters", self.shader_names, layout.shader_names)):
+        for label, ours, theirs in (
+            ("joints", self.joint_names, layout.joint_names),
+            ("morphs", self.morph_names, layout.morph_names),
+            ("shader parameters", self.shader_names, layout.shader_names),
+        ):
             if tuple(ours) != tuple(theirs):
                 missing = sorted(set(theirs) - set(ours))
                 extra = sorted(set(ours) - set(theirs))
-                detail = "; ".join(part for part in (
-                    f"missing {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}" if missing else "",
-                    f"unknown {', '.join(extra[:6])}{' …' if len(extra) > 6 else ''}" if extra else "",
-                    "same names, other order" if not missing and not extra else "") if part)
+                detail = "; ".join(
+                    part
+                    for part in (
+                        f"missing {', '.join(missing[:6])}{' …' if len(missing) > 6 else ''}" if missing else "",
+                        f"unknown {', '.join(extra[:6])}{' …' if len(extra) > 6 else ''}" if extra else "",
+                        "same names, other order" if not missing and not extra else "",
+                    )
+                    if part
+                )
                 problems.append(f"{label} differ from character '{character.name}': {detail}")
         if tuple(self.parents) != tuple(character.skeleton.parents):
             problems.append(f"the hierarchy differs from character '{character.name}'")
@@ -203,12 +239,20 @@ class PoseTrack:
     def save(self, path: str | Path) -> None:
         """Write the track to ``path`` (whatever its suffix), whole or not at all."""
         arrays = {name: getattr(self, name) for name in ("time", "parents", *_ARRAYS)}
-        names = {name: np.array(getattr(self, name), dtype=str) for name in
-                 ("joint_names", "morph_names", "shader_names", "autonomous_names")}
+        names = {
+            name: np.array(getattr(self, name), dtype=str)
+            for name in ("joint_names", "morph_names", "shader_names", "autonomous_names")
+        }
         with files.replacing(path) as temporary, open(temporary, "wb") as file:
-            np.savez_compressed(file, **arrays, **names, character=np.array(self.character),
-                                character_type=np.array(self.character_type), format=np.array(FORMAT),
-                                version=np.array(VERSION))
+            np.savez_compressed(
+                file,
+                **arrays,
+                **names,
+                character=np.array(self.character),
+                character_type=np.array(self.character_type),
+                format=np.array(FORMAT),
+                version=np.array(VERSION),
+            )
 
     @classmethod
     def load(cls, path: str | Path) -> PoseTrack:
@@ -219,8 +263,9 @@ class PoseTrack:
             with zipfile.ZipFile(path) as archive:
                 size = sum(member.file_size for member in archive.infolist())
             if size > MAX_TRACK_BYTES:
-                raise AssetError(str(path), f"its arrays take {size} bytes uncompressed, more than the limit of "
-                                            f"{MAX_TRACK_BYTES}")
+                raise AssetError(
+                    str(path), f"its arrays take {size} bytes uncompressed, more than the limit of {MAX_TRACK_BYTES}"
+                )
             data = np.load(path, allow_pickle=False)
         except (OSError, ValueError, zipfile.BadZipFile) as error:
             raise AssetError(str(path), f"not a pose track (.npz): {error}") from None
@@ -228,21 +273,39 @@ class PoseTrack:
             if "format" not in data or str(data["format"]) != FORMAT:
                 raise AssetError(str(path), f"not an {FORMAT} file (no 'format' entry saying so)")
             if int(data["version"]) > VERSION:
-                raise AssetError(str(path), f"format version {int(data['version'])} is newer than this "
-                                            f"version of embr reads ({VERSION})")
-            needed = ["time", "parents", "joint_names", "morph_names", "shader_names", "autonomous_names",
-                      "character", "character_type", *_ARRAYS]
+                raise AssetError(
+                    str(path),
+                    f"format version {int(data['version'])} is newer than this version of embr reads ({VERSION})",
+                )
+            needed = [
+                "time",
+                "parents",
+                "joint_names",
+                "morph_names",
+                "shader_names",
+                "autonomous_names",
+                "character",
+                "character_type",
+                *_ARRAYS,
+            ]
             missing = [n for n in needed if n not in data]
             if missing:
                 raise AssetError(str(path), f"the track lacks {', '.join(missing)}")
             try:
-                return cls(data["time"], tuple(data["joint_names"].tolist()), data["parents"],
-                           *(data[n] for n in ("local_rotation", "local_translation", "world_position",
-                                               "world_rotation")),
-                           tuple(data["morph_names"].tolist()), data["morph_weights"],
-                           tuple(data["shader_names"].tolist()), data["shader_values"],
-                           tuple(data["autonomous_names"].tolist()), data["autonomous_values"],
-                           str(data["character"]), str(data["character_type"]))
+                return cls(
+                    data["time"],
+                    tuple(data["joint_names"].tolist()),
+                    data["parents"],
+                    *(data[n] for n in ("local_rotation", "local_translation", "world_position", "world_rotation")),
+                    tuple(data["morph_names"].tolist()),
+                    data["morph_weights"],
+                    tuple(data["shader_names"].tolist()),
+                    data["shader_values"],
+                    tuple(data["autonomous_names"].tolist()),
+                    data["autonomous_values"],
+                    str(data["character"]),
+                    str(data["character_type"]),
+                )
             except ValueError as error:
                 raise AssetError(str(path), f"malformed track: {error}") from None
 
@@ -277,10 +340,12 @@ class Scene:
             file = f"{track.character}.npz"
             track.save(directory / file)
             p = self.placement(track.character)
-            entries.append({"instance": track.character, "track": file, "position": list(p.position),
-                            "heading": p.heading})
-        files.write_text(directory / SCENE_FILE, json.dumps({"format": "embr-scene", "version": 1,
-                                                             "characters": entries}, indent=2))
+            entries.append(
+                {"instance": track.character, "track": file, "position": list(p.position), "heading": p.heading}
+            )
+        files.write_text(
+            directory / SCENE_FILE, json.dumps({"format": "embr-scene", "version": 1, "characters": entries}, indent=2)
+        )
 
     @classmethod
     def load(cls, path: str | Path) -> Scene:
@@ -310,8 +375,9 @@ def _inside(folder: Path, name: object, manifest: Path) -> Path:
         raise AssetError(str(manifest), f"a track must be a file name, got {name!r}")
     path = folder / name
     if Path(name).is_absolute() or not path.resolve().is_relative_to(folder.resolve()):
-        raise AssetError(str(manifest), f"the track '{name}' lies outside the scene's folder; only files "
-                                        "inside it are read")
+        raise AssetError(
+            str(manifest), f"the track '{name}' lies outside the scene's folder; only files inside it are read"
+        )
     return path
 
 
@@ -319,8 +385,11 @@ def _placement(entry: Mapping, manifest: Path) -> Placement:
     """An entry's placement: three finite coordinates and a finite heading."""
     position, heading = entry.get("position", (0, 0, 0)), entry.get("heading", 0.0)
     numbers = [*position, heading] if isinstance(position, (list, tuple)) and len(position) == 3 else []
-    if not numbers or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-                              for x in numbers):
-        raise AssetError(str(manifest), f"instance {entry.get('instance')!r}: position must be three finite "
-                                        "numbers and heading a finite number")
+    if not numbers or not all(
+        isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in numbers
+    ):
+        raise AssetError(
+            str(manifest),
+            f"instance {entry.get('instance')!r}: position must be three finite numbers and heading a finite number",
+        )
     return Placement(tuple(float(x) for x in position), float(heading))

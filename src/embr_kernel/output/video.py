@@ -54,9 +54,16 @@ class FrameWriter:
         self._target = self._files.enter_context(files.replacing(self.path))
         if self.kind == "video":
             try:
-                self._ffmpeg = imageio_ffmpeg.write_frames(str(self._target), size, fps=fps, codec="libx264",
-                                                           pix_fmt_out="yuv420p", quality=8, macro_block_size=1,
-                                                           output_params=["-movflags", "+faststart"])
+                self._ffmpeg = imageio_ffmpeg.write_frames(
+                    str(self._target),
+                    size,
+                    fps=fps,
+                    codec="libx264",
+                    pix_fmt_out="yuv420p",
+                    quality=8,
+                    macro_block_size=1,
+                    output_params=["-movflags", "+faststart"],
+                )
                 self._ffmpeg.send(None)
             except BaseException as error:
                 self.__exit__(type(error), error, error.__traceback__)
@@ -64,6 +71,7 @@ class FrameWriter:
 
     def add(self, frame: np.ndarray) -> None:
         from PIL import Image
+
         frame = np.ascontiguousarray(frame, dtype=np.uint8)
         if frame.shape != (self.size[1], self.size[0], 3):
             raise ValueError(f"frame of shape {frame.shape}, expected {(self.size[1], self.size[0], 3)}")
@@ -83,8 +91,15 @@ class FrameWriter:
             self._ffmpeg.close()
             self._ffmpeg = None
         if self._gif:
-            self._gif[0].save(self._target, format="GIF", save_all=True, append_images=self._gif[1:], loop=0,
-                              duration=max(20, int(round(1000 / self.fps))), optimize=False)
+            self._gif[0].save(
+                self._target,
+                format="GIF",
+                save_all=True,
+                append_images=self._gif[1:],
+                loop=0,
+                duration=max(20, int(round(1000 / self.fps))),
+                optimize=False,
+            )
             self._gif = []
         self._files.close()
 

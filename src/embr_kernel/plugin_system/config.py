@@ -60,13 +60,12 @@ from typing import Any
 
 import attrs
 
-from embr_kernel.core.errors import ConfigError, did_you_mean
 from embr_kernel.assets.files import read_bytes
-from embr_kernel.plugin_system.kinds import BY_KEY, BY_TABLE
-from embr_kernel.core.errors import shown
+from embr_kernel.core.errors import ConfigError, did_you_mean, shown
 from embr_kernel.core.names import check_instance_name
 from embr_kernel.core.numbers import INTEGER, MAX_INTEGER_DIGITS, NUMBER
 from embr_kernel.core.pose import Channel
+from embr_kernel.plugin_system.kinds import BY_KEY, BY_TABLE
 
 CONFIG_FILENAME = "embr.toml"
 
@@ -124,15 +123,16 @@ class Number:
             value = parse_number(value, what, self.integer)
         if not self.holds(value):
             kind = "an integer" if self.integer else "a number"
-            raise ConfigError(f"{what} must be {kind} from {self.low:g} to {self.high:g}{self.unit}, "
-                              f"got {shown(value)}")
+            raise ConfigError(
+                f"{what} must be {kind} from {self.low:g} to {self.high:g}{self.unit}, got {shown(value)}"
+            )
         return value
 
     def holds(self, value: Any) -> bool:
         """Whether ``value`` (a number, not text) is one of these."""
         if isinstance(value, bool) or not isinstance(value, int if self.integer else (int, float)):
             return False
-        if isinstance(value, int) and abs(value) >= 10 ** MAX_INTEGER_DIGITS:
+        if isinstance(value, int) and abs(value) >= 10**MAX_INTEGER_DIGITS:
             return False
         return math.isfinite(value) and self.low <= value <= self.high
 
@@ -141,10 +141,14 @@ def frame_size(text: Any, what: str = "size") -> tuple[int, int]:
     """``WIDTHxHEIGHT`` (each within FRAME_SIZE_RANGE) as (width, height); a ConfigError naming ``what``."""
     low, high = FRAME_SIZE_RANGE
     parts = text.lower().split("x") if isinstance(text, str) else []
-    if len(parts) != 2 or not all(INTEGER.fullmatch(p.strip()) and len(p.strip()) <= 5 for p in parts) or \
-            not all(low <= int(p) <= high for p in parts):
-        raise ConfigError(f"{what} {shown(text)}: expected WIDTHxHEIGHT, e.g. 640x480, from {low} to {high} "
-                          "pixels each")
+    if (
+        len(parts) != 2
+        or not all(INTEGER.fullmatch(p.strip()) and len(p.strip()) <= 5 for p in parts)
+        or not all(low <= int(p) <= high for p in parts)
+    ):
+        raise ConfigError(
+            f"{what} {shown(text)}: expected WIDTHxHEIGHT, e.g. 640x480, from {low} to {high} pixels each"
+        )
     return int(parts[0]), int(parts[1])
 
 
@@ -159,17 +163,24 @@ class Key:
 
 KERNEL_KEYS: dict[str, Key] = {
     "renderer": Key("moderngl", str, "renderer that draws the characters"),
-    "character": Key("Amber", str, "character (instance name) a script drives when none is configured, or a "
-                                   "character configuration file (one instance per character it defines)"),
+    "character": Key(
+        "Amber",
+        str,
+        "character (instance name) a script drives when none is configured, or a "
+        "character configuration file (one instance per character it defines)",
+    ),
     "skeleton": Key(None, str, "FILE.bvh[:FRAME]: the rest pose of a configured character without a skeleton"),
     "poses": Key([], list, "folders of BVH files added to every character as stored poses and clips"),
     "camera": Key("upper", str, "camera: upper, full, face, or x,y,z@tx,ty,tz"),
     "size": Key("640x480", str, "frame size, WIDTHxHEIGHT", frame_size),
     "fps": Key(30.0, float, "frames per second of renders and bakes", Number(*FPS_RANGE)),
-    "engine.max_bake_seconds": Key(3600.0, float, "longest bake without a duration (seconds): a script ending "
-                                                  "later needs --duration", Number(1.0, MAX_SECONDS, unit=" s")),
-    **{f"blending.{c.value}": Key("priority", str, f"blend policy for the {c.value} channel")
-       for c in Channel},
+    "engine.max_bake_seconds": Key(
+        3600.0,
+        float,
+        "longest bake without a duration (seconds): a script ending later needs --duration",
+        Number(1.0, MAX_SECONDS, unit=" s"),
+    ),
+    **{f"blending.{c.value}": Key("priority", str, f"blend policy for the {c.value} channel") for c in Channel},
     "plugins.load": Key(None, list, "load only these plugins (all when unset)"),
     "plugins.disable": Key([], list, "plugins not to load"),
     "plugins.strict": Key(False, bool, "a plugin that fails to load is an error"),
@@ -193,13 +204,19 @@ SCENE_OPTIONS = {
     "skeleton": (lambda v: isinstance(v, str), "a BVH file, FILE.bvh[:FRAME]"),
     "poses": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v), "a list of folders"),
     "aliases": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v), "a list of names"),
-    "position": (lambda v: isinstance(v, list) and len(v) == 3 and all(_PLACE.holds(x) for x in v),
-                 f"[x, y, z] in metres, each from {-SCENE_EXTENT_M:g} to {SCENE_EXTENT_M:g}"),
+    "position": (
+        lambda v: isinstance(v, list) and len(v) == 3 and all(_PLACE.holds(x) for x in v),
+        f"[x, y, z] in metres, each from {-SCENE_EXTENT_M:g} to {SCENE_EXTENT_M:g}",
+    ),
     "heading": (_HEADING.holds, "degrees, a number from -360 to 360"),
-    "disabled_behaviours": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
-                            "a list of behaviour names"),
-    "personality": (lambda v: isinstance(v, list) and len(v) == 4 and all(_PERSONALITY.holds(x) for x in v),
-                    "[spatial, temporal, power, fluidity], each in -1..1"),
+    "disabled_behaviours": (
+        lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
+        "a list of behaviour names",
+    ),
+    "personality": (
+        lambda v: isinstance(v, list) and len(v) == 4 and all(_PERSONALITY.holds(x) for x in v),
+        "[spatial, temporal, power, fluidity], each in -1..1",
+    ),
 }
 
 
@@ -219,8 +236,14 @@ class Config:
         return cls.load(use_working_directory=False, environ={})
 
     @classmethod
-    def load(cls, path: Path | str | None = None, *, overrides: Iterable[tuple[str, Any, str]] = (),
-             environ: Mapping[str, str] | None = None, use_working_directory: bool = True) -> Config:
+    def load(
+        cls,
+        path: Path | str | None = None,
+        *,
+        overrides: Iterable[tuple[str, Any, str]] = (),
+        environ: Mapping[str, str] | None = None,
+        use_working_directory: bool = True,
+    ) -> Config:
         """Defaults, then the file, the environment and ``overrides``
         (``(dotted key, value, source)``)."""
         settings = {tuple(k.split(".")): Setting(key.default, "default") for k, key in KERNEL_KEYS.items()}
@@ -289,7 +312,7 @@ def _read_file(path: Path) -> dict[Path_, Setting]:
         raise ConfigError(f"{location}: invalid TOML: {message}") from None
     except RecursionError:  # inline tables or arrays nested past the interpreter's stack
         raise ConfigError(f"{path}: tables or arrays nested more than {MAX_CONFIG_DEPTH} deep") from None
-    except ValueError as error:  # an integer past the interpreter's digit limit
+    except ValueError:  # an integer past the interpreter's digit limit
         raise ConfigError(f"{path}: an integer of thousands of digits (at most {MAX_INTEGER_DIGITS})") from None
     _check_depth(data, path)
     lines = _lines(text)
@@ -350,13 +373,23 @@ def _check(path: Path_, value: Any, source: str) -> None:
     _check_numbers(key, value, source)
     if key in KERNEL_KEYS:
         expected, check = KERNEL_KEYS[key].type, KERNEL_KEYS[key].check
-        ok = (expected is list and isinstance(value, list) and all(isinstance(v, str) for v in value)) or (
-            expected is not list and isinstance(value, expected) and not (isinstance(value, bool) and expected
-                                                                          is not bool)) or (
-            expected is float and isinstance(value, int) and not isinstance(value, bool))
+        ok = (
+            (expected is list and isinstance(value, list) and all(isinstance(v, str) for v in value))
+            or (
+                expected is not list
+                and isinstance(value, expected)
+                and not (isinstance(value, bool) and expected is not bool)
+            )
+            or (expected is float and isinstance(value, int) and not isinstance(value, bool))
+        )
         if not ok:
-            wanted = {str: "a string", bool: "true or false", list: "a list of strings", float: "a number",
-                      int: "an integer"}[expected]
+            wanted = {
+                str: "a string",
+                bool: "true or false",
+                list: "a list of strings",
+                float: "a number",
+                int: "an integer",
+            }[expected]
             raise ConfigError(f"{source}: {key} must be {wanted}, got {shown(value)}")
         if check is not None:
             check(value, f"{source}: {key}")
@@ -366,8 +399,10 @@ def _check(path: Path_, value: Any, source: str) -> None:
     if path[0] == "scene" and len(path) == 3:
         check_instance_name(path[1], source)
         if path[2] not in SCENE_OPTIONS:
-            raise ConfigError(f"{source}: unknown scene option '{path[2]}'{did_you_mean(path[2], SCENE_OPTIONS)}; "
-                              f"[scene.<instance>] takes {', '.join(SCENE_OPTIONS)}")
+            raise ConfigError(
+                f"{source}: unknown scene option '{path[2]}'{did_you_mean(path[2], SCENE_OPTIONS)}; "
+                f"[scene.<instance>] takes {', '.join(SCENE_OPTIONS)}"
+            )
         check, expected = SCENE_OPTIONS[path[2]]
         if not check(value):
             raise ConfigError(f"{source}: {key} must be {expected}, got {shown(value)}")
@@ -376,9 +411,11 @@ def _check(path: Path_, value: Any, source: str) -> None:
         if isinstance(value, str):
             return
         raise ConfigError(f"{source}: {key} must name a distribution (a string), got {shown(value)}")
-    raise ConfigError(f"{source}: unknown key '{key}'{_suggestion(path)}; valid keys: "
-                      f"{', '.join(KERNEL_KEYS)}, {', '.join(_PATTERNS)} "
-                      f"(<table>: {', '.join(BY_TABLE)}; <kind>: {', '.join(BY_KEY)})")
+    raise ConfigError(
+        f"{source}: unknown key '{key}'{_suggestion(path)}; valid keys: "
+        f"{', '.join(KERNEL_KEYS)}, {', '.join(_PATTERNS)} "
+        f"(<table>: {', '.join(BY_TABLE)}; <kind>: {', '.join(BY_KEY)})"
+    )
 
 
 def _check_numbers(key: str, value: Any, source: str) -> None:
@@ -390,7 +427,7 @@ def _check_numbers(key: str, value: Any, source: str) -> None:
             stack.extend(item.values() if isinstance(item, dict) else item)
         elif isinstance(item, float) and not math.isfinite(item):
             raise ConfigError(f"{source}: {key} must be a finite number, got {item!r}")
-        elif isinstance(item, int) and not isinstance(item, bool) and abs(item) >= 10 ** MAX_INTEGER_DIGITS:
+        elif isinstance(item, int) and not isinstance(item, bool) and abs(item) >= 10**MAX_INTEGER_DIGITS:
             raise ConfigError(f"{source}: {key}: an integer has at most {MAX_INTEGER_DIGITS} digits")
 
 

@@ -16,15 +16,15 @@ import click
 from embr_kernel.contracts.actuator import ActuatorType
 from embr_kernel.contracts.behaviour import BehaviourType
 from embr_kernel.contracts.blending import BlendPolicy
-from embr_kernel.core.character import CharacterPackage
-from embr_kernel.plugin_system.config import Config, Setting
-from embr_kernel.core.errors import ConfigError, EmbrError, did_you_mean
 from embr_kernel.contracts.frontend import Frontend
+from embr_kernel.core.character import CharacterPackage
+from embr_kernel.core.errors import ConfigError, EmbrError, did_you_mean
+from embr_kernel.core.pose import Channel
+from embr_kernel.output.renderer import RendererType
+from embr_kernel.plugin_system.config import Config, Setting
 from embr_kernel.plugin_system.kinds import BY_KEY, BY_TABLE, KINDS, KNOWN_DISTRIBUTIONS
 from embr_kernel.plugin_system.plugins import LoadedPlugins, PluginInfo, load_plugins, plugin_code
-from embr_kernel.core.pose import Channel
 from embr_kernel.plugin_system.registry import Registry
-from embr_kernel.output.renderer import RendererType
 
 
 class Kernel:
@@ -33,17 +33,23 @@ class Kernel:
         (``EMBR_LOAD_PLUGINS``, …); pass ``Config.load(path)`` to read a file."""
         self.config = config if config is not None else Config.load(use_working_directory=False)
         self.plugins: LoadedPlugins = load_plugins(
-            only=self.config["plugins.load"], disable=self.config["plugins.disable"],
-            strict=self.config["plugins.strict"])
+            only=self.config["plugins.load"],
+            disable=self.config["plugins.disable"],
+            strict=self.config["plugins.strict"],
+        )
         #: Remarks for ``embr plugins`` (left-out commands, …).
         self.notes: list[str] = []
         #: ``embr`` subcommand -> the plugin that added it.
         self.command_owners: dict[str, str] = {}
         self._options_checked = False
         self.registries: dict[str, Registry[Any]] = {
-            kind.key: Registry(kind, self.config.choices(kind.key),
-                               {n: d for (k, n), d in KNOWN_DISTRIBUTIONS.items() if k == kind.kind})
-            for kind in KINDS}
+            kind.key: Registry(
+                kind,
+                self.config.choices(kind.key),
+                {n: d for (k, n), d in KNOWN_DISTRIBUTIONS.items() if k == kind.kind},
+            )
+            for kind in KINDS
+        }
         for kind in KINDS:
             registry = self.registries[kind.key]
             self.call_each(kind.hook, lambda plugin, registry=registry: {"register": _registrar(registry, plugin)})
@@ -136,12 +142,12 @@ class Kernel:
         """Let every plugin add its ``embr`` subcommands to ``cli``; a command
         whose name is taken is left out and noted."""
         staging: dict[str, click.Group] = {}
-        for plugin in self.call_each("register_commands",
-                                     lambda p: {"cli": staging.setdefault(p.name, click.Group(p.name))}):
+        for plugin in self.call_each(
+            "register_commands", lambda p: {"cli": staging.setdefault(p.name, click.Group(p.name))}
+        ):
             for name, command in staging[plugin.name].commands.items():
                 if name in cli.commands:
-                    self.notes.append(f"command '{name}' of {plugin.distribution} is left out: "
-                                              "the name is taken")
+                    self.notes.append(f"command '{name}' of {plugin.distribution} is left out: the name is taken")
                 else:
                     cli.add_command(command, name)
                     self.command_owners[name] = plugin.name
@@ -151,8 +157,12 @@ class Kernel:
         """Raise a ConfigError, located in embr.toml or on the command line, for
         a name no installed plugin answers to or an option no implementation declares."""
         from embr_kernel.assets.loader import is_configuration
-        named = [("renderer", "renderer"), ("character", "character"),
-                 *((f"blending.{c.value}", "blend_policy") for c in Channel)]
+
+        named = [
+            ("renderer", "renderer"),
+            ("character", "character"),
+            *((f"blending.{c.value}", "blend_policy") for c in Channel),
+        ]
         for key, kind_key in named:
             value, source = self.config[key], self.config.source(key)
             if source == "default" and value not in self.registries[kind_key]:
@@ -192,15 +202,16 @@ class Kernel:
                 if entry.alias:
                     continue
                 configured = self.config.options(registry.kind.table, name)
-                rows += [(f"{registry.kind.table}.{name}.{option}", default, f"default of {entry.distribution}")
-                         for option, default in _declared_options(registry.kind.key, entry.value).items()
-                         if option not in configured]
+                rows += [
+                    (f"{registry.kind.table}.{name}.{option}", default, f"default of {entry.distribution}")
+                    for option, default in _declared_options(registry.kind.key, entry.value).items()
+                    if option not in configured
+                ]
         return rows
 
     def ignored_option_tables(self) -> list[str]:
         """``[<table>.<name>]`` tables for implementations that are not installed."""
-        return [f"{t}.{n}" for t, n in sorted(self.config.option_tables())
-                if n not in self.registries[BY_TABLE[t].key]]
+        return [f"{t}.{n}" for t, n in sorted(self.config.option_tables()) if n not in self.registries[BY_TABLE[t].key]]
 
     # -- listing ------------------------------------------------------------
     def report(self) -> dict[str, Any]:
@@ -215,18 +226,29 @@ class Kernel:
             commands.setdefault(plugin_name, []).append(command)
 
         def describe(p: PluginInfo) -> dict[str, Any]:
-            return {"name": p.name, "distribution": p.distribution, "version": p.version,
-                    "module": p.module, "builtin": p.builtin}
+            return {
+                "name": p.name,
+                "distribution": p.distribution,
+                "version": p.version,
+                "module": p.module,
+                "builtin": p.builtin,
+            }
 
         notes = [n for r in self.registries.values() for n in r.notes()] + self.notes
         return {
-            "plugins": [describe(p) | {"hooks": self.plugins.hooks_of(p),
-                                       "registered": registered.get(p.name, {}),
-                                       "commands": sorted(commands.get(p.name, []))}
-                        for p in self.plugins.loaded],
+            "plugins": [
+                describe(p)
+                | {
+                    "hooks": self.plugins.hooks_of(p),
+                    "registered": registered.get(p.name, {}),
+                    "commands": sorted(commands.get(p.name, [])),
+                }
+                for p in self.plugins.loaded
+            ],
             "failed": [describe(f.plugin) | {"stage": f.stage, "error": f.error} for f in self.plugins.failed],
-            "skipped": [{"name": s.name, "distribution": s.distribution, "reason": s.reason}
-                        for s in self.plugins.skipped],
+            "skipped": [
+                {"name": s.name, "distribution": s.distribution, "reason": s.reason} for s in self.plugins.skipped
+            ],
             "not_found": self.plugins.not_found,
             "notes": notes,
         }
@@ -235,14 +257,17 @@ class Kernel:
 def _registrar(registry: Registry[Any], plugin: PluginInfo) -> Callable[[Any], None]:
     def register(implementation: Any) -> None:
         registry.add(implementation, plugin.name, plugin.distribution, plugin.builtin)
+
     return register
 
 
 def _check_option(kind: str, name: str, option: str, setting: Setting, declared: Mapping[str, Any]) -> None:
     if option not in declared:
         valid = ", ".join(sorted(declared)) or "none (it takes no options)"
-        raise ConfigError(f"{setting.source}: unknown option '{option}' for {kind} '{name}'"
-                          f"{did_you_mean(option, declared)}; valid options: {valid}")
+        raise ConfigError(
+            f"{setting.source}: unknown option '{option}' for {kind} '{name}'"
+            f"{did_you_mean(option, declared)}; valid options: {valid}"
+        )
     default = declared[option]
     expected = float if isinstance(default, float) else type(default)
     value = setting.value
@@ -250,8 +275,9 @@ def _check_option(kind: str, name: str, option: str, setting: Setting, declared:
     if expected is float and isinstance(value, int) and not isinstance(value, bool):
         ok = True
     if default is not None and not ok:
-        raise ConfigError(f"{setting.source}: option '{option}' of {kind} '{name}' must be "
-                          f"{expected.__name__}, got {value!r}")
+        raise ConfigError(
+            f"{setting.source}: option '{option}' of {kind} '{name}' must be {expected.__name__}, got {value!r}"
+        )
 
 
 def _declared_options(kind_key: str, implementation) -> dict[str, Any]:

@@ -23,15 +23,19 @@ from typing import Any
 import attrs
 import pluggy
 
+from embr_kernel.core.errors import EmbrError
 from embr_kernel.core.version import __version__
 from embr_kernel.plugin_system import hookspecs
-from embr_kernel.core.errors import EmbrError
 
 ENTRY_POINT_GROUP = "embr"
 KERNEL_DISTRIBUTION = "embr-kernel"
-DEFAULT_PLUGINS = ("embr_kernel.plugin_system.blend_policies", "embr_kernel.cli.character_commands",
-                   "embr_kernel.cli.render_commands", "embr_kernel.cli.script_commands",
-                   "embr_kernel.cli.engine_commands")
+DEFAULT_PLUGINS = (
+    "embr_kernel.plugin_system.blend_policies",
+    "embr_kernel.cli.character_commands",
+    "embr_kernel.cli.render_commands",
+    "embr_kernel.cli.script_commands",
+    "embr_kernel.cli.engine_commands",
+)
 
 
 @attrs.frozen
@@ -80,8 +84,9 @@ class LoadedPlugins:
         described = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
         failure = PluginFailure(plugin, stage, described, traceback.format_exc())
         if self.strict:
-            raise EmbrError(f"plugin {plugin.name} ({plugin.distribution}) failed at {stage}: "
-                            f"{failure.error}") from error
+            raise EmbrError(
+                f"plugin {plugin.name} ({plugin.distribution}) failed at {stage}: {failure.error}"
+            ) from error
         self.failed.append(failure)
         if plugin in self.loaded:
             self.loaded.remove(plugin)
@@ -90,8 +95,9 @@ class LoadedPlugins:
             self.manager.unregister(module)
 
 
-def load_plugins(only: Collection[str] | None = None, disable: Collection[str] = (),
-                 strict: bool = False) -> LoadedPlugins:
+def load_plugins(
+    only: Collection[str] | None = None, disable: Collection[str] = (), strict: bool = False
+) -> LoadedPlugins:
     """The built-ins, then every ``embr`` entry point allowed by ``only``
     (``None``: all) and not in ``disable``."""
     manager = pluggy.PluginManager("embr")
@@ -103,15 +109,17 @@ def load_plugins(only: Collection[str] | None = None, disable: Collection[str] =
     seen: set[str] = set()
     for entry_point in sorted(_entry_points(), key=lambda ep: ep.name):
         dist = entry_point.dist
-        info = PluginInfo(entry_point.name, dist.name if dist else "?", dist.version if dist else "?",
-                          entry_point.value, False)
+        info = PluginInfo(
+            entry_point.name, dist.name if dist else "?", dist.version if dist else "?", entry_point.value, False
+        )
         if only is not None and entry_point.name not in only:
             plugins.skipped.append(SkippedPlugin(info.name, info.distribution, "not in plugins.load"))
         elif entry_point.name in disable:
             plugins.skipped.append(SkippedPlugin(info.name, info.distribution, "in plugins.disable"))
         elif entry_point.name in seen:
-            plugins.skipped.append(SkippedPlugin(info.name, info.distribution,
-                                                 "another distribution has a plugin of that name"))
+            plugins.skipped.append(
+                SkippedPlugin(info.name, info.distribution, "another distribution has a plugin of that name")
+            )
         else:
             seen.add(entry_point.name)
             _register(plugins, info, entry_point.load)
@@ -171,8 +179,9 @@ def owner_of(implementation: object) -> str:
     for entry_point in _entry_points():
         if entry_point.module.partition(".")[0] == package:
             dist = entry_point.dist
-            return f"plugin '{entry_point.name}' ({dist.name} {dist.version})" if dist else \
-                f"plugin '{entry_point.name}'"
+            return (
+                f"plugin '{entry_point.name}' ({dist.name} {dist.version})" if dist else f"plugin '{entry_point.name}'"
+            )
     return f"module '{module}'"
 
 
@@ -186,12 +195,12 @@ def _register(plugins: LoadedPlugins, info: PluginInfo, load: Callable[[], Any])
     try:
         with plugin_code():
             plugins.manager.register(module, name=info.name)
-        unknown = [caller.name for caller in plugins.manager.get_hookcallers(module) or []
-                   if caller.spec is None]
+        unknown = [caller.name for caller in plugins.manager.get_hookcallers(module) or [] if caller.spec is None]
         if unknown:
             known = ", ".join(sorted(n for n, c in vars(plugins.manager.hook).items() if c.spec))
             raise pluggy.PluginValidationError(
-                module, f"implements unknown hook {', '.join(unknown)}; known hooks: {known}")
+                module, f"implements unknown hook {', '.join(unknown)}; known hooks: {known}"
+            )
     except Exception as error:  # includes pluggy's validation of hook signatures
         plugins.loaded.append(info)
         plugins.fail(info, "hooks", error)

@@ -53,8 +53,9 @@ class RegistryKind:
 
 
 class Registry(Generic[T]):
-    def __init__(self, kind: RegistryKind, choices: Mapping[str, str] | None = None,
-                 hints: Mapping[str, str] | None = None):
+    def __init__(
+        self, kind: RegistryKind, choices: Mapping[str, str] | None = None, hints: Mapping[str, str] | None = None
+    ):
         self.kind = kind
         self.choices = dict(choices or {})  # name -> distribution picked by configuration
         self.hints = dict(hints or {})  # name -> distribution that would provide it
@@ -67,12 +68,11 @@ class Registry(Generic[T]):
         if missing:
             raise TypeError(f"{self.kind.kind} {value!r} lacks {', '.join(missing)}")
         names = [(value.name, False)] + [(a, True) for a in getattr(value, "aliases", ())]
-        for name, alias in names:
+        for name, _ in names:
             if not isinstance(name, str) or not _NAME.match(name):
                 raise TypeError(f"{self.kind.kind} name {name!r} is not a plain name")
         for name, alias in names:
-            self._entries.setdefault(name, []).append(
-                Entry(name, value, plugin, distribution, builtin, alias))
+            self._entries.setdefault(name, []).append(Entry(name, value, plugin, distribution, builtin, alias))
 
     def withdraw(self, plugin: str) -> None:
         """Remove everything ``plugin`` registered (it failed later on)."""
@@ -85,8 +85,9 @@ class Registry(Generic[T]):
         entries = self._entries.get(name)
         if not entries:
             hint = self.hints.get(name)
-            raise UnknownNameError(self.kind.kind, name, self.names(),
-                                   f"; install it with: pip install {hint}" if hint else "")
+            raise UnknownNameError(
+                self.kind.kind, name, self.names(), f"; install it with: pip install {hint}" if hint else ""
+            )
         named = [e for e in entries if not e.alias]
         entries = named or entries
         chosen = self.choices.get(name)
@@ -94,8 +95,10 @@ class Registry(Generic[T]):
             for e in entries:
                 if e.distribution == chosen:
                     return e
-            raise ConfigError(f"plugins.choose.{self.kind.key}.{name} picks '{chosen}', but "
-                              f"{self.kind.kind} '{name}' comes from {_dists(entries)}")
+            raise ConfigError(
+                f"plugins.choose.{self.kind.key}.{name} picks '{chosen}', but "
+                f"{self.kind.kind} '{name}' comes from {_dists(entries)}"
+            )
         installed = [e for e in entries if not e.builtin]
         if len({e.distribution for e in installed}) > 1:
             raise NameConflictError(self.kind.kind, name, {e.distribution for e in installed})
@@ -144,5 +147,8 @@ class Registry(Generic[T]):
 
 
 def _dists(entries: list[Entry[Any]]) -> str:
-    return " and ".join(sorted({e.distribution + (" (built-in)" if e.builtin else "")
-                                + (" (alias)" if e.alias else "") for e in entries}))
+    return " and ".join(
+        sorted(
+            {e.distribution + (" (built-in)" if e.builtin else "") + (" (alias)" if e.alias else "") for e in entries}
+        )
+    )

@@ -72,14 +72,21 @@ def register_commands(cli):
     import click
 
     @cli.command("demo")
-    @click.option("-o", "--output", type=click.Path(path_type=Path), default=Path("demo.mp4"), show_default=True,
-                  help="The video to write (.mp4, .gif, or a folder of PNGs).")
+    @click.option(
+        "-o",
+        "--output",
+        type=click.Path(path_type=Path),
+        default=Path("demo.mp4"),
+        show_default=True,
+        help="The video to write (.mp4, .gif, or a folder of PNGs).",
+    )
     @click.option("--live", is_flag=True, help="Show it in a window instead.")
     @click.option("--script", is_flag=True, help="Print the demo script (EMBRScript) and stop.")
     def demo(output, live, script):
         """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
         rendered to demo.mp4 with its feedback log beside it."""
         from embr_kernel.cli import perform_live, perform_to_file
+
         if script:
             click.echo(DEMO.read_text(), nl=False)
         elif live:

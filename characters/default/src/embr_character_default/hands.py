@@ -17,7 +17,7 @@ __all__ = ["JOINTS", "SHAPES", "hand_shape", "table"]
 
 def table(name: str) -> dict[str, tuple[float, float, float]]:
     """A shape as EMBR-frame rotations (degrees) of the left hand's finger joints."""
-    return {f"{joint}.Left": angles for joint, angles in zip(JOINTS, SHAPES[name])}
+    return {f"{joint}.Left": angles for joint, angles in zip(JOINTS, SHAPES[name], strict=True)}
 
 
 def hand_shape(character: Character, name: str) -> StoredPose:

@@ -19,23 +19,37 @@ from .postures import NEUTRAL, neutral_rotations
 KEYS = {
     "poseNeutral": [(0.0, {}), (0.04, {})],
     # a slow weight shift with the head following
-    "idle2": [(0.0, {}),
-              (2.0, {"spine1": (0, 0, 3), "spine3": (0, 2, -2), "neck": (0, 4, 0), "head": (2, 6, 2)}),
-              (4.0, {}),
-              (6.0, {"spine1": (0, 0, -3), "spine3": (0, -2, 2), "neck": (0, -4, 0), "head": (2, -6, -2)}),
-              (8.0, {})],
+    "idle2": [
+        (0.0, {}),
+        (2.0, {"spine1": (0, 0, 3), "spine3": (0, 2, -2), "neck": (0, 4, 0), "head": (2, 6, 2)}),
+        (4.0, {}),
+        (6.0, {"spine1": (0, 0, -3), "spine3": (0, -2, 2), "neck": (0, -4, 0), "head": (2, -6, -2)}),
+        (8.0, {}),
+    ],
     # looking around
-    "idle3": [(0.0, {}), (1.5, {"neck": (0, 12, 0), "head": (-2, 18, 0)}), (3.0, {"neck": (0, 12, 0), "head": (-2, 18, 0)}),
-              (4.5, {"neck": (0, -10, 0), "head": (4, -16, 2)}), (6.0, {"neck": (0, -10, 0), "head": (4, -16, 2)}),
-              (7.5, {})],
+    "idle3": [
+        (0.0, {}),
+        (1.5, {"neck": (0, 12, 0), "head": (-2, 18, 0)}),
+        (3.0, {"neck": (0, 12, 0), "head": (-2, 18, 0)}),
+        (4.5, {"neck": (0, -10, 0), "head": (4, -16, 2)}),
+        (6.0, {"neck": (0, -10, 0), "head": (4, -16, 2)}),
+        (7.5, {}),
+    ],
     # a small shrug and settle
-    "idle4": [(0.0, {}), (1.0, both_sides({"lclavicle": (12, 0, 0), "lhumerus": (0, 6, 0)}) | {"head": (-3, 0, 4)}),
-              (1.8, both_sides({"lclavicle": (12, 0, 0), "lhumerus": (0, 6, 0)}) | {"head": (-3, 0, 4)}),
-              (3.0, {}), (5.0, {})],
+    "idle4": [
+        (0.0, {}),
+        (1.0, both_sides({"lclavicle": (12, 0, 0), "lhumerus": (0, 6, 0)}) | {"head": (-3, 0, 4)}),
+        (1.8, both_sides({"lclavicle": (12, 0, 0), "lhumerus": (0, 6, 0)}) | {"head": (-3, 0, 4)}),
+        (3.0, {}),
+        (5.0, {}),
+    ],
     # hands brought together in front, then let go
-    "idle6": [(0.0, {}), (1.5, both_sides({"lhumerus": (-4, 20, -18), "lradius": (0, -40, -60)})),
-              (4.5, both_sides({"lhumerus": (-4, 22, -20), "lradius": (0, -40, -62)}) | {"head": (4, 0, 0)}),
-              (6.0, {})],
+    "idle6": [
+        (0.0, {}),
+        (1.5, both_sides({"lhumerus": (-4, 20, -18), "lradius": (0, -40, -60)})),
+        (4.5, both_sides({"lhumerus": (-4, 22, -20), "lradius": (0, -40, -62)}) | {"head": (4, 0, 0)}),
+        (6.0, {}),
+    ],
 }
 
 
@@ -50,8 +64,13 @@ def idle_clip(character: Character, name: str) -> Clip:
         for j, q in local_rotations(character, table, neutral).items():
             rotation[j] = q
         frames.append(rotation[joints])
-    return Clip(name, [t for t, _ in keys], [character.skeleton.joint_names[j] for j in joints],
-                np.array(frames), source="embr-character-default")
+    return Clip(
+        name,
+        [t for t, _ in keys],
+        [character.skeleton.joint_names[j] for j in joints],
+        np.array(frames),
+        source="embr-character-default",
+    )
 
 
 def inspire_clip(character: Character, name: str = "inspire") -> Clip:

@@ -25,8 +25,15 @@ Table = Mapping[str, tuple[float, float, float]]
 
 def mirror(table: Table) -> dict[str, tuple[float, float, float]]:
     """A left-side table for the right side (and the other way round)."""
-    swaps = ((".Left", ".Right"), ("lclavicle", "rclavicle"), ("lhumerus", "rhumerus"), ("lradius", "rradius"),
-             ("lhand", "rhand"), ("leye", "reye"), ("hip.Left", "hip.Right"))
+    swaps = (
+        (".Left", ".Right"),
+        ("lclavicle", "rclavicle"),
+        ("lhumerus", "rhumerus"),
+        ("lradius", "rradius"),
+        ("lhand", "rhand"),
+        ("leye", "reye"),
+        ("hip.Left", "hip.Right"),
+    )
     out = {}
     for joint, (x, y, z) in table.items():
         other = joint
@@ -55,7 +62,7 @@ def local_rotations(character: Character, table: Table, base: np.ndarray) -> dic
     delta = quaternion.from_euler("XYZ", np.array(list(table.values()), dtype=float))
     local_delta = quaternion.multiply(quaternion.multiply(c, delta), quaternion.conjugate(c))
     rotations = quaternion.normalize(quaternion.multiply(base[joints], local_delta))
-    return dict(zip(joints, rotations))
+    return dict(zip(joints, rotations, strict=True))
 
 
 def stored_pose(character: Character, name: str, table: Table, base: np.ndarray | None = None) -> StoredPose:
@@ -63,5 +70,9 @@ def stored_pose(character: Character, name: str, table: Table, base: np.ndarray 
     base = character.skeleton.rest_rotation if base is None else base
     rotations = local_rotations(character, table, base)
     joints = sorted(rotations)
-    return StoredPose(name, [character.skeleton.joint_names[j] for j in joints],
-                      np.array([rotations[j] for j in joints]), "embr-character-default")
+    return StoredPose(
+        name,
+        [character.skeleton.joint_names[j] for j in joints],
+        np.array([rotations[j] for j in joints]),
+        "embr-character-default",
+    )

@@ -17,8 +17,16 @@ from .posing import both_sides, local_rotations, stored_pose
 #: From the avatar's A-pose (bind pose) to standing with the arms down, palms toward the thighs,
 #: fingers relaxed, feet under the hips.
 NEUTRAL = {
-    **both_sides({"lclavicle": (-4, 0, 0), "lhumerus": (-37, 0, 0), "lradius": (0, 0, 33), "lhand": (0, 0, 0),
-                  "femur.Left": (-6, 0, 0), "foot.Left": (6, 0, 0)}),
+    **both_sides(
+        {
+            "lclavicle": (-4, 0, 0),
+            "lhumerus": (-37, 0, 0),
+            "lradius": (0, 0, 33),
+            "lhand": (0, 0, 0),
+            "femur.Left": (-6, 0, 0),
+            "foot.Left": (6, 0, 0),
+        }
+    ),
     **both_sides(hands.table("hands_open-relaxed")),
 }
 
@@ -28,18 +36,38 @@ TPOSE = both_sides({"lclavicle": (-8, 0, 0), "lhumerus": (56, 0, 0), "lradius": 
 
 POSTURES = {
     "default": {},
-    "joy": {"spine3": (-4, 0, 0), "spine4": (-4, 0, 0), "neck": (-4, 0, 0), "head": (-8, 0, 0),
-            **both_sides({"lclavicle": (6, 0, 0), "lhumerus": (22, 0, -15), "lradius": (0, -30, -35),
-                          "lhand": (10, 0, 0)})},
-    "fear": {"spine2": (6, 0, 0), "spine3": (6, 0, 0), "neck": (-12, 0, 0), "head": (10, 0, 0),
-             **both_sides({"lclavicle": (18, 0, -6), "lhumerus": (-4, 20, -35), "lradius": (0, -40, -110),
-                           "lhand": (-20, 0, 0)})},
-    "shy": {"spine4": (4, 0, 0), "neck": (12, 0, 6), "head": (18, -8, 10),
-            **both_sides({"lclavicle": (8, 0, -8), "lhumerus": (-8, 25, -25), "lradius": (0, -30, -55),
-                          "lhand": (-10, 0, 0)})},
-    "shame2": {"spine2": (6, 0, 0), "spine3": (8, 0, 0), "spine4": (6, 0, 0), "neck": (18, 0, 0),
-               "head": (25, 0, 0),
-               **both_sides({"lclavicle": (-6, 0, -10), "lhumerus": (-6, 15, -12), "lradius": (0, 0, -15)})},
+    "joy": {
+        "spine3": (-4, 0, 0),
+        "spine4": (-4, 0, 0),
+        "neck": (-4, 0, 0),
+        "head": (-8, 0, 0),
+        **both_sides({"lclavicle": (6, 0, 0), "lhumerus": (22, 0, -15), "lradius": (0, -30, -35), "lhand": (10, 0, 0)}),
+    },
+    "fear": {
+        "spine2": (6, 0, 0),
+        "spine3": (6, 0, 0),
+        "neck": (-12, 0, 0),
+        "head": (10, 0, 0),
+        **both_sides(
+            {"lclavicle": (18, 0, -6), "lhumerus": (-4, 20, -35), "lradius": (0, -40, -110), "lhand": (-20, 0, 0)}
+        ),
+    },
+    "shy": {
+        "spine4": (4, 0, 0),
+        "neck": (12, 0, 6),
+        "head": (18, -8, 10),
+        **both_sides(
+            {"lclavicle": (8, 0, -8), "lhumerus": (-8, 25, -25), "lradius": (0, -30, -55), "lhand": (-10, 0, 0)}
+        ),
+    },
+    "shame2": {
+        "spine2": (6, 0, 0),
+        "spine3": (8, 0, 0),
+        "spine4": (6, 0, 0),
+        "neck": (18, 0, 0),
+        "head": (25, 0, 0),
+        **both_sides({"lclavicle": (-6, 0, -10), "lhumerus": (-6, 15, -12), "lradius": (0, 0, -15)}),
+    },
 }
 
 

@@ -27,8 +27,12 @@ def create(request: ActuatorRequest) -> list[ScalarRamp]:
 
 
 AUTONOMOUS_PARAMETER = embr.ActuatorType(
-    name="autonomous-parameter", channel=Channel.AUTONOMOUS, constraint_kinds=("AUTONOMOUS_BEHAVIOR",),
-    create=create, description="linear ramp of autonomous-behaviour parameters, clamped to their ranges")
+    name="autonomous-parameter",
+    channel=Channel.AUTONOMOUS,
+    constraint_kinds=("AUTONOMOUS_BEHAVIOR",),
+    create=create,
+    description="linear ramp of autonomous-behaviour parameters, clamped to their ranges",
+)
 
 
 @embr.hookimpl

@@ -45,28 +45,40 @@ def create(request: ActuatorRequest) -> list[ClipChannel]:
     group = set(character.group(request.body_group).joints) if request.body_group else None
     names = character.skeleton.joint_names
     warp = request.keys[-1].warp
-    pairs = [(names.index(n), i) for i, n in enumerate(clip.joint_names)
-             if n in names and (group is None or names.index(n) in group)]
+    pairs = [
+        (names.index(n), i)
+        for i, n in enumerate(clip.joint_names)
+        if n in names and (group is None or names.index(n) in group)
+    ]
     made = []
     if pairs:
-        joints, columns = (np.array(v) for v in zip(*pairs))
+        joints, columns = (np.array(v) for v in zip(*pairs, strict=True))
         made.append(ClipChannel(clip, Channel.ROTATION, joints, columns, warp))
         if clip.translation is not None:
             made.append(ClipChannel(clip, Channel.TRANSLATION, joints, columns, warp))
-    morphs = [(character.layout.morph_names.index(n), i) for i, n in enumerate(clip.morph_names)
-              if n in character.layout.morph_names]
+    morphs = [
+        (character.layout.morph_names.index(n), i)
+        for i, n in enumerate(clip.morph_names)
+        if n in character.layout.morph_names
+    ]
     if morphs:
-        indices, columns = (np.array(v) for v in zip(*morphs))
+        indices, columns = (np.array(v) for v in zip(*morphs, strict=True))
         made.append(ClipChannel(clip, Channel.MORPH, indices, columns, warp))
     if not made:
-        raise EmbrError(f"clip '{clip.name}' moves nothing of body group '{request.body_group}' "
-                        f"(its joints: {', '.join(clip.joint_names[:6]) or 'none'}…)")
+        raise EmbrError(
+            f"clip '{clip.name}' moves nothing of body group '{request.body_group}' "
+            f"(its joints: {', '.join(clip.joint_names[:6]) or 'none'}…)"
+        )
     return made
 
 
 CLIP = embr.ActuatorType(
-    name="clip", channel=Channel.ROTATION, constraint_kinds=("ANIMATION",), create=create,
-    description="plays a clip on a body group, time-scaled to its TIME_POINT")
+    name="clip",
+    channel=Channel.ROTATION,
+    constraint_kinds=("ANIMATION",),
+    create=create,
+    description="plays a clip on a body group, time-scaled to its TIME_POINT",
+)
 
 
 @embr.hookimpl

@@ -18,10 +18,28 @@ from .iterative import LEVER, AxisTask, ChainSolution, ChainSolver, PositionTask
 from .lookat import LookAtSolution, LookAtSolver
 from .model import ChainModel
 
-__all__ = ["LEVER", "ArmSolution", "ArmSolver", "AxisTask", "ChainModel", "ChainSolution", "ChainSolver", "LegSolver",
-           "LookAtSolution", "LookAtSolver", "PositionTask", "solver_for"]
+__all__ = [
+    "LEVER",
+    "ArmSolution",
+    "ArmSolver",
+    "AxisTask",
+    "ChainModel",
+    "ChainSolution",
+    "ChainSolver",
+    "LegSolver",
+    "LookAtSolution",
+    "LookAtSolver",
+    "PositionTask",
+    "solver_for",
+]
 
-_SOLVERS = {"analytic-arm": ArmSolver, "analytic-leg": LegSolver, "iterative": ChainSolver, "ccd": ChainSolver, "look-at": LookAtSolver}
+_SOLVERS = {
+    "analytic-arm": ArmSolver,
+    "analytic-leg": LegSolver,
+    "iterative": ChainSolver,
+    "ccd": ChainSolver,
+    "look-at": LookAtSolver,
+}
 
 
 def solver_for(character, group: str):

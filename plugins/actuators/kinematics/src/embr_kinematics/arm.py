@@ -62,9 +62,10 @@ class ArmSolution:
     #: (B,) whether the limited refinement made the solution (the analytic step alone missed).
     refined: np.ndarray | None = None
 
-    def take(self, rows: np.ndarray) -> "ArmSolution":
-        return ArmSolution(*(None if (value := getattr(self, f.name)) is None else value[rows]
-                             for f in attrs.fields(ArmSolution)))
+    def take(self, rows: np.ndarray) -> ArmSolution:
+        return ArmSolution(
+            *(None if (value := getattr(self, f.name)) is None else value[rows] for f in attrs.fields(ArmSolution))
+        )
 
     @property
     def error(self) -> np.ndarray:
@@ -105,11 +106,16 @@ class _Targets:
     orientations: tuple[tuple[np.ndarray, np.ndarray], ...]  # (wrist axis (B, 3), world direction (B, 3))
     translation: np.ndarray | None  # (B, J, 3)
 
-    def take(self, rows: np.ndarray) -> "_Targets":
-        return _Targets(self.rotation[rows], self.target[rows], self.joint, self.offset[rows],
-                        None if self.swivel is None else self.swivel[rows],
-                        tuple((n[rows], d[rows]) for n, d in self.orientations),
-                        None if self.translation is None else self.translation[rows])
+    def take(self, rows: np.ndarray) -> _Targets:
+        return _Targets(
+            self.rotation[rows],
+            self.target[rows],
+            self.joint,
+            self.offset[rows],
+            None if self.swivel is None else self.swivel[rows],
+            tuple((n[rows], d[rows]) for n, d in self.orientations),
+            None if self.translation is None else self.translation[rows],
+        )
 
 
 def _missed(solution: ArmSolution) -> np.ndarray:
@@ -148,15 +154,17 @@ class ArmSolver:
         self.model = ChainModel(character, chain)
         self.character = character
         self.shoulder, self.elbow, self.wrist = (self.model.index(j) for j in listed[-3:])
-        self.k = {name: self.model.index(j) - self.model.offset
-                  for name, j in zip(("shoulder", "elbow", "wrist"), listed[-3:])}
+        self.k = {
+            name: self.model.index(j) - self.model.offset
+            for name, j in zip(("shoulder", "elbow", "wrist"), listed[-3:], strict=False)
+        }
         self._group = group
         self._refiner: ChainSolver | None = None
         self._spread: np.ndarray | None = None
         self.side = -1.0 if chain.swivel and self._is_right(group, character) else 1.0
         #: The skeleton joints a solve changes: the group's chain (the analytic solve turns shoulder
         #: to wrist and keeps the clavicle as it is; the limited refinement may turn it too).
-        self.driven = self.model.path[self.model.offset:]
+        self.driven = self.model.path[self.model.offset :]
         spine = self._spine = (character.joint("spine1"), character.joint("spine4"))
         on_path = [np.flatnonzero(self.model.path == j) for j in spine]
         self._up_on_path = tuple(int(i[0]) for i in on_path) if all(len(i) for i in on_path) else None
@@ -174,10 +182,17 @@ class ArmSolver:
         side = character.group(group).side
         return side == "right" if side else group.startswith("r")
 
-    def solve(self, rotation: np.ndarray, target: np.ndarray, joint: int | None = None,
-              offset: np.ndarray | None = None, swivel: np.ndarray | None = None,
-              orientations: Sequence[tuple[np.ndarray, np.ndarray]] = (),
-              translation: np.ndarray | None = None, warm: ArmSolution | None = None) -> ArmSolution:
+    def solve(
+        self,
+        rotation: np.ndarray,
+        target: np.ndarray,
+        joint: int | None = None,
+        offset: np.ndarray | None = None,
+        swivel: np.ndarray | None = None,
+        orientations: Sequence[tuple[np.ndarray, np.ndarray]] = (),
+        translation: np.ndarray | None = None,
+        warm: ArmSolution | None = None,
+    ) -> ArmSolution:
         """Solve B targets on B current poses.
 
         ``rotation`` (B, J, 4) local rotations of the whole skeleton (the current pose);
@@ -190,13 +205,17 @@ class ArmSolver:
         rotation = np.asarray(rotation, dtype=float)
         batch = len(rotation)
         wanted = _Targets(
-            rotation, np.broadcast_to(np.asarray(target, dtype=float), (batch, 3)),
+            rotation,
+            np.broadcast_to(np.asarray(target, dtype=float), (batch, 3)),
             self.model.path[self.wrist] if joint is None else int(joint),
             np.zeros((batch, 3)) if offset is None else np.broadcast_to(np.asarray(offset, float), (batch, 3)),
             None if swivel is None else np.broadcast_to(np.asarray(swivel, float), (batch,)),
-            tuple((np.broadcast_to(np.asarray(n, float), (batch, 3)), np.broadcast_to(np.asarray(d, float), (batch, 3)))
-                  for n, d in orientations),
-            None if translation is None else np.asarray(translation, float))
+            tuple(
+                (np.broadcast_to(np.asarray(n, float), (batch, 3)), np.broadcast_to(np.asarray(d, float), (batch, 3)))
+                for n, d in orientations
+            ),
+            None if translation is None else np.asarray(translation, float),
+        )
         solution = self._analytic(wanted)
         if warm is not None:  # a re-solve: what was refined refines on from there
             missed = np.flatnonzero(_missed(solution) & warm.refined)
@@ -207,7 +226,7 @@ class ArmSolver:
             part = wanted.take(missed)
             if len(missed):
                 m = self.model
-                start = m.angles_from_local(ALL, m.path_locals(solution.rotation[missed])[:, m.offset:])
+                start = m.angles_from_local(ALL, m.path_locals(solution.rotation[missed])[:, m.offset :])
                 refined = self._search(part, self._refine(part, solution.rotation[missed], start))
         if not len(missed):
             return solution
@@ -217,8 +236,13 @@ class ArmSolver:
     def _analytic(self, wanted: _Targets, with_angles: bool = False) -> ArmSolution:
         """The analytic step; ``with_angles``: also its DOF angles (a refinement's start)."""
         m = self.model
-        rotation, target, offset, swivel, orientations = (wanted.rotation, wanted.target, wanted.offset,
-                                                          wanted.swivel, wanted.orientations)
+        rotation, target, offset, swivel, orientations = (
+            wanted.rotation,
+            wanted.target,
+            wanted.offset,
+            wanted.swivel,
+            wanted.orientations,
+        )
         batch = len(rotation)
         joint_p = m.index(wanted.joint)
         locals_ = m.path_locals(rotation)
@@ -244,10 +268,16 @@ class ArmSolver:
             if orientations:
                 locals_ = self._orient(locals_, orientations, translation, fixed)
         out = np.array(rotation)
-        out[:, m.path[self.shoulder:]] = quaternion.from_matrix(locals_[:, self.shoulder:])
-        angles = m.angles_from_local(ALL, locals_[:, m.offset:]) if with_angles else None
-        return ArmSolution(out, miss, self._misaligned(world, orientations), self.swivel_of(position, up), angles,
-                           np.zeros(batch, bool))
+        out[:, m.path[self.shoulder :]] = quaternion.from_matrix(locals_[:, self.shoulder :])
+        angles = m.angles_from_local(ALL, locals_[:, m.offset :]) if with_angles else None
+        return ArmSolution(
+            out,
+            miss,
+            self._misaligned(world, orientations),
+            self.swivel_of(position, up),
+            angles,
+            np.zeros(batch, bool),
+        )
 
     def _misaligned(self, world, orientations) -> np.ndarray:
         """(B,) radians: the largest angle between a constrained wrist axis and its direction."""
@@ -259,8 +289,9 @@ class ArmSolver:
             errors = np.maximum(errors, np.arccos(np.clip(cos, -1, 1)))
         return errors
 
-    def _refine(self, wanted: _Targets, rotation: np.ndarray, start: np.ndarray,
-                iterations: int | None = None) -> ArmSolution:
+    def _refine(
+        self, wanted: _Targets, rotation: np.ndarray, start: np.ndarray, iterations: int | None = None
+    ) -> ArmSolution:
         """The limited iterative solve of every free DOF of the group from DOF angles ``start``."""
         m = self.model
         wrist = int(m.path[self.wrist])
@@ -272,9 +303,14 @@ class ArmSolver:
         joint_p = m.index(wanted.joint)
         reached = position[:, joint_p] + (m.embr_world(world, joint_p) @ wanted.offset[..., None])[..., 0]
         up = self._up(solved.rotation, (world, position), wanted.translation)
-        return ArmSolution(solved.rotation, np.linalg.norm(reached - wanted.target, axis=-1),
-                           self._misaligned(world, wanted.orientations), self.swivel_of(position, up), solved.angles,
-                           np.ones(len(solved.angles), bool))
+        return ArmSolution(
+            solved.rotation,
+            np.linalg.norm(reached - wanted.target, axis=-1),
+            self._misaligned(world, wanted.orientations),
+            self.swivel_of(position, up),
+            solved.angles,
+            np.ones(len(solved.angles), bool),
+        )
 
     def _search(self, wanted: _Targets, refined: ArmSolution) -> ArmSolution:
         """Where the refined solution still misses: refine again from other starts, all in one
@@ -288,12 +324,13 @@ class ArmSolver:
         count = len(missed)
         base = part.swivel if part.swivel is not None else refined.swivel[missed]
         turned = part.take(np.tile(np.arange(count), len(SEARCH)))
-        turned = self._analytic(attrs.evolve(turned, swivel=np.repeat(SEARCH, count) + np.tile(base, len(SEARCH))),
-                                with_angles=True)
+        turned = self._analytic(
+            attrs.evolve(turned, swivel=np.repeat(SEARCH, count) + np.tile(base, len(SEARCH))), with_angles=True
+        )
         spread = self.spread
         starts = np.concatenate([turned.angles, np.repeat(spread, count, axis=0)])
         rows = np.concatenate([np.tile(np.arange(count), len(SEARCH)), np.tile(np.arange(count), len(spread))])
-        rotation = np.concatenate([turned.rotation, part.rotation[rows[len(turned.angles):]]])
+        rotation = np.concatenate([turned.rotation, part.rotation[rows[len(turned.angles) :]]])
         found = self._refine(part.take(rows), rotation, starts)
         tries = len(SEARCH) + len(spread)
         score = np.concatenate([_score(refined)[missed, None], _score(found).reshape(tries, count).T], axis=1)
@@ -349,7 +386,7 @@ class ArmSolver:
         c = np.sum(upper * cross(hinge, across), -1)
         l1, l2 = np.linalg.norm(upper, axis=-1), np.linalg.norm(fore, axis=-1)
         distance = np.linalg.norm(reach, axis=-1)
-        wanted = ((distance ** 2 - l1 ** 2 - l2 ** 2) / 2 - a)
+        wanted = (distance**2 - l1**2 - l2**2) / 2 - a
         amplitude = np.hypot(b, c)
         base = np.arctan2(c, b)
         spread = np.arccos(np.clip(wanted / np.maximum(amplitude, 1e-12), -1.0, 1.0))
@@ -367,8 +404,8 @@ class ArmSolver:
         l1, distance = np.linalg.norm(upper, axis=-1), np.linalg.norm(arm, axis=-1)
         l2 = np.linalg.norm(position[:, w] - position[:, e], axis=-1)
         axis = normalised(reach, normalised(arm))
-        along = (l1 ** 2 - l2 ** 2 + distance ** 2) / (2 * np.maximum(distance, 1e-9))
-        radius = np.sqrt(np.maximum(l1 ** 2 - along ** 2, 0.0))
+        along = (l1**2 - l2**2 + distance**2) / (2 * np.maximum(distance, 1e-9))
+        radius = np.sqrt(np.maximum(l1**2 - along**2, 0.0))
         now = normalised(arm)
         radial_now = normalised(upper - np.sum(upper * now, -1, keepdims=True) * now)
         if pole is not None:  # bend toward a direction (a knee forward)
@@ -401,8 +438,13 @@ class ArmSolver:
     def _oriented(self, hand, orientations):
         """The wrist's EMBR frame (B, 3, 3) turned to meet the orientation constraints."""
         batch = len(hand)
-        pairs = [(np.einsum("bij,bj->bi", hand, np.broadcast_to(np.asarray(n, float), (batch, 3))),
-                  normalised(np.broadcast_to(np.asarray(dv, float), (batch, 3)))) for n, dv in orientations]
+        pairs = [
+            (
+                np.einsum("bij,bj->bi", hand, np.broadcast_to(np.asarray(n, float), (batch, 3))),
+                normalised(np.broadcast_to(np.asarray(dv, float), (batch, 3))),
+            )
+            for n, dv in orientations
+        ]
         if len(pairs) == 1:
             return between(pairs[0][0], pairs[0][1]) @ hand
         (a1, d1), (a2, d2) = pairs[:2]
@@ -473,8 +515,14 @@ class LegSolver(ArmSolver):
     """Two-bone leg IK (hip, knee, ankle: the last three joints of the leg group) with the knee bent
     forward and the foot kept as it is in the world: a planted foot while the body above it moves."""
 
-    def solve_planted(self, rotation: np.ndarray, ankle: np.ndarray, foot_world: np.ndarray,
-                      translation: np.ndarray | None = None, pole: np.ndarray | None = None) -> ArmSolution:
+    def solve_planted(
+        self,
+        rotation: np.ndarray,
+        ankle: np.ndarray,
+        foot_world: np.ndarray,
+        translation: np.ndarray | None = None,
+        pole: np.ndarray | None = None,
+    ) -> ArmSolution:
         """Put the ankle at ``ankle`` (B, 3) with the foot's world rotation ``foot_world`` (B, 3, 3);
         the knee bends toward ``pole`` (B, 3; default: the root's forward)."""
         m = self.model
@@ -492,19 +540,31 @@ class LegSolver(ArmSolver):
         locals_[:, self.wrist] = m.local_from_angles(k, m.clamp(k, m.angles_from_local(k, local)))
         world, position = self._fk(locals_, path_translation, fixed)
         out = np.array(rotation)
-        out[:, m.path[self.shoulder:]] = quaternion.from_matrix(locals_[:, self.shoulder:])
+        out[:, m.path[self.shoulder :]] = quaternion.from_matrix(locals_[:, self.shoulder :])
         batch = len(out)
         frame = foot_world @ m.frames[self.wrist]  # the foot's wanted EMBR frame
         axes = tuple((np.broadcast_to(np.eye(3)[a], (batch, 3)), frame[:, :, a]) for a in (1, 2))
-        solution = ArmSolution(out, np.linalg.norm(position[:, self.wrist] - ankle, axis=-1),
-                               self._misaligned(world, axes), np.zeros(batch),
-                               m.angles_from_local(ALL, locals_[:, m.offset:]), np.zeros(batch, bool))
+        solution = ArmSolution(
+            out,
+            np.linalg.norm(position[:, self.wrist] - ankle, axis=-1),
+            self._misaligned(world, axes),
+            np.zeros(batch),
+            m.angles_from_local(ALL, locals_[:, m.offset :]),
+            np.zeros(batch, bool),
+        )
         missed = np.flatnonzero(_missed(solution))
         if not len(missed):
             return solution
         # a limit cut the analytic solution short: refine within the limits, keep the better
-        wanted = _Targets(rotation, np.asarray(ankle, float), int(m.path[self.wrist]), np.zeros((batch, 3)),
-                          None, axes, None if translation is None else np.asarray(translation, float))
+        wanted = _Targets(
+            rotation,
+            np.asarray(ankle, float),
+            int(m.path[self.wrist]),
+            np.zeros((batch, 3)),
+            None,
+            axes,
+            None if translation is None else np.asarray(translation, float),
+        )
         refined = self._refine(wanted.take(missed), out[missed], solution.angles[missed])
         better = _score(refined) < _score(solution)[missed]
         return _merged(solution, missed[better], attrs.evolve(refined.take(better), swivel=np.zeros(better.sum())))

@@ -56,8 +56,9 @@ class ChainSolution:
 
 
 class ChainSolver:
-    def __init__(self, character: Character, group: str, iterations: int = 24, tolerance: float = 1e-4,
-                 damping: float = 0.02):
+    def __init__(
+        self, character: Character, group: str, iterations: int = 24, tolerance: float = 1e-4, damping: float = 0.02
+    ):
         self.model = ChainModel(character, character.chains[group])
         self.iterations, self.tolerance, self.damping = iterations, tolerance, damping
         m = self.model
@@ -66,11 +67,16 @@ class ChainSolver:
         self.weights = gains / gains.max() if len(gains) else gains
         self.dof_path = m.offset + self.dof_joint  # each DOF's pivot on the path
         self.dof_lower, self.dof_upper = m.lower[m.free], m.upper[m.free]
-        self.driven = m.path[m.offset:]  # the skeleton joints a solve changes
+        self.driven = m.path[m.offset :]  # the skeleton joints a solve changes
 
-    def solve(self, rotation: np.ndarray, tasks: Sequence[PositionTask | AxisTask],
-              warm: np.ndarray | None = None, translation: np.ndarray | None = None,
-              iterations: int | None = None) -> ChainSolution:
+    def solve(
+        self,
+        rotation: np.ndarray,
+        tasks: Sequence[PositionTask | AxisTask],
+        warm: np.ndarray | None = None,
+        translation: np.ndarray | None = None,
+        iterations: int | None = None,
+    ) -> ChainSolution:
         """Meet ``tasks`` on B current poses (local rotations (B, J, 4)); ``warm``: the previous
         frame's angles (B, n, 3); ``iterations``: this solve's budget (default: the solver's).
         A target that cannot be met stops the solve once its error no longer changes (the
@@ -83,7 +89,7 @@ class ChainSolver:
         path_translation = None if translation is None else np.asarray(translation, float)[:, m.path]
         fixed = m.world(locals_, path_translation)  # the joints above the chain do not move
         tasks = [self._prepared(task, batch) for task in tasks]
-        start = m.angles_from_local(ALL, locals_[:, m.offset:]) if warm is None else np.asarray(warm, dtype=float)
+        start = m.angles_from_local(ALL, locals_[:, m.offset :]) if warm is None else np.asarray(warm, dtype=float)
         angles = m.clamp(ALL, start)
         as_is = warm is None and np.max(np.abs(angles - start), initial=0.0) < 1e-9  # the current pose: first guess
         step = np.zeros_like(angles)
@@ -95,7 +101,7 @@ class ChainSolver:
                 world, position = fixed
                 as_is = False
             else:
-                locals_[:, m.offset:] = m.local_from_angles(ALL, angles, trig)
+                locals_[:, m.offset :] = m.local_from_angles(ALL, angles, trig)
                 world, position = m.world(locals_, path_translation, prefix=fixed, start=m.offset)
             residual, ends = self._residual(world, position, tasks)
             error = np.max(np.linalg.norm(residual.reshape(batch, -1, 3), axis=-1), axis=-1, initial=0.0)
@@ -108,12 +114,12 @@ class ChainSolver:
             jacobian = self._jacobian(world, position, trig, tasks, ends)
             jw = jacobian * self._weights(angles, jacobian, residual)
             damping = np.clip(error, 1e-4, self.damping)[:, None, None]  # Levenberg: less as it closes in
-            system = jw @ np.swapaxes(jacobian, 1, 2) + damping ** 2 * np.eye(jacobian.shape[1])
+            system = jw @ np.swapaxes(jacobian, 1, 2) + damping**2 * np.eye(jacobian.shape[1])
             delta = (np.swapaxes(jw, 1, 2) @ np.linalg.solve(system, _clamped(residual, batch)[..., None]))[..., 0]
             step[:, self.dof_joint, self.dof_axis] = delta * active[:, None]
             angles = m.clamp(ALL, angles + step)
         out = np.array(rotation)
-        out[:, m.path[m.offset:]] = quaternion.from_matrix(locals_[:, m.offset:])
+        out[:, m.path[m.offset :]] = quaternion.from_matrix(locals_[:, m.offset :])
         return ChainSolution(out, angles, error, iteration)
 
     def _weights(self, angles, jacobian, residual):
@@ -131,8 +137,13 @@ class ChainSolver:
         mask = None if np.all(self.dof_path <= p) else (self.dof_path <= p).astype(float)[:, None]
         if isinstance(task, PositionTask):
             offset = np.zeros(3) if task.offset is None else np.asarray(task.offset, float)
-            return p, "position", np.broadcast_to(np.asarray(task.target, float), (batch, 3)), \
-                np.broadcast_to(offset, (batch, 3)), mask
+            return (
+                p,
+                "position",
+                np.broadcast_to(np.asarray(task.target, float), (batch, 3)),
+                np.broadcast_to(offset, (batch, 3)),
+                mask,
+            )
         goal = np.broadcast_to(np.asarray(task.direction, float), (batch, 3))
         goal = goal / np.maximum(np.linalg.norm(goal, axis=-1, keepdims=True), 1e-12)
         return p, "axis", goal, np.broadcast_to(np.asarray(task.normal, float), (batch, 3)), mask
@@ -151,13 +162,16 @@ class ChainSolver:
     def _jacobian(self, world, position, trig, tasks, ends):
         """(B, 3·tasks, D): how each task's point or axis moves per radian of each free DOF."""
         m = self.model
-        parents = world[:, m.offset - 1:-1] if m.offset else \
-            np.concatenate([np.broadcast_to(np.eye(3), (len(world), 1, 3, 3)), world[:, :-1]], axis=1)
-        axes = parents @ m.rest_frames[m.offset:] @ dof_axes(trig)  # (B, n, 3, xyz): world DOF axes
+        parents = (
+            world[:, m.offset - 1 : -1]
+            if m.offset
+            else np.concatenate([np.broadcast_to(np.eye(3), (len(world), 1, 3, 3)), world[:, :-1]], axis=1)
+        )
+        axes = parents @ m.rest_frames[m.offset :] @ dof_axes(trig)  # (B, n, 3, xyz): world DOF axes
         axes = np.swapaxes(axes, -1, -2)[:, self.dof_joint, self.dof_axis]  # (B, D, 3)
         pivots = position[:, self.dof_path]
         columns = []
-        for (p, kind, _, _, mask), end in zip(tasks, ends):
+        for (_, kind, _, _, mask), end in zip(tasks, ends, strict=True):
             if kind == "position":
                 moved = cross(axes, end[:, None] - pivots)
             else:

@@ -48,7 +48,7 @@ class LookAtSolver:
             names = [g for g in ("leye", "reye") if g in character.chains] if chain is None else [group]
             self.eye_models = [ChainModel(character, character.chains[g]) for g in names]
             self.model = None
-            self.driven = np.concatenate([m.path[m.offset:] for m in self.eye_models]) if names else np.zeros(0, int)
+            self.driven = np.concatenate([m.path[m.offset :] for m in self.eye_models]) if names else np.zeros(0, int)
         else:
             self.model = ChainModel(character, chain)
             m = self.model
@@ -56,7 +56,7 @@ class LookAtSolver:
             gains = np.array([m.gain[k][m.free[k]].mean() for k in self.movers])
             remaining = np.cumsum(gains[::-1])[::-1]
             self.fractions = gains / remaining  # the last is 1: it takes what is left
-            self.driven = m.path[m.offset:]
+            self.driven = m.path[m.offset :]
 
     def solve(self, rotation: np.ndarray, target: np.ndarray, translation: np.ndarray | None = None) -> LookAtSolution:
         rotation = np.array(rotation, dtype=float)
@@ -76,7 +76,7 @@ class LookAtSolver:
         path_translation = None if translation is None else np.asarray(translation, float)[:, m.path]
         lever = len(m.path) - 1
         for _ in range(self.passes):
-            for k, fraction in zip(movers, fractions):
+            for k, fraction in zip(movers, fractions, strict=True):
                 p = m.offset + k
                 world, position = m.world(locals_, path_translation)
                 gaze = m.embr_world(world, lever)[:, :, 1]
@@ -87,11 +87,17 @@ class LookAtSolver:
                 locals_[:, p] = m.local_from_angles(k, m.clamp(k, m.angles_from_local(k, local)))
         error = self._error(m, locals_, target, path_translation)
         out = rotation.copy()
-        out[:, m.path[m.offset:]] = quaternion.from_matrix(locals_[:, m.offset:])
+        out[:, m.path[m.offset :]] = quaternion.from_matrix(locals_[:, m.offset :])
         missed = np.flatnonzero(error > ALIGNED)
         if len(missed):
-            out[missed], error[missed] = self._refine(m, out[missed], locals_[missed], target[missed], error[missed],
-                                                      None if translation is None else np.asarray(translation)[missed])
+            out[missed], error[missed] = self._refine(
+                m,
+                out[missed],
+                locals_[missed],
+                target[missed],
+                error[missed],
+                None if translation is None else np.asarray(translation)[missed],
+            )
         return out, error
 
     def _error(self, m: ChainModel, locals_, target, path_translation) -> np.ndarray:
@@ -110,7 +116,7 @@ class LookAtSolver:
             self._refiners[group] = ChainSolver(self.character, group, iterations=32, tolerance=1e-4)
         solver = self._refiners[group]
         lever = int(m.path[-1])
-        angles = m.angles_from_local(ALL, locals_[:, m.offset:])
+        angles = m.angles_from_local(ALL, locals_[:, m.offset :])
         solved, now = rotation, locals_
         path_translation = None if translation is None else translation[:, m.path]
         for _ in range(2):

@@ -108,8 +108,11 @@ class ChainModel:
         self.character, self.chain = character, chain
         self.joints = np.array(chain.joints)
         top = chain.joints[0]
-        self.ancestors = np.array(skeleton.chain(int(np.flatnonzero(skeleton.parents < 0)[0]), top)[:-1]) \
-            if skeleton.parents[top] >= 0 else np.array([], dtype=int)
+        self.ancestors = (
+            np.array(skeleton.chain(int(np.flatnonzero(skeleton.parents < 0)[0]), top)[:-1])
+            if skeleton.parents[top] >= 0
+            else np.array([], dtype=int)
+        )
         self.path = np.concatenate([self.ancestors, self.joints]).astype(int)  # root … end effector
         self.parents_in_path = np.array([-1] + list(range(len(self.path) - 1)))
         rest = character.rest_pose()
@@ -163,8 +166,13 @@ class ChainModel:
         return np.clip(angles, self.low[k], self.high[k])
 
     # -- forward kinematics along the path ----------------------------------------------------------
-    def world(self, local: np.ndarray, translation: np.ndarray | None = None,
-              prefix: tuple[np.ndarray, np.ndarray] | None = None, start: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    def world(
+        self,
+        local: np.ndarray,
+        translation: np.ndarray | None = None,
+        prefix: tuple[np.ndarray, np.ndarray] | None = None,
+        start: int = 1,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """World rotations (B, P, 3, 3) and positions (B, P, 3) along the path from local
         rotation matrices (B, P, 3, 3). ``prefix``: a previous result whose entries before
         ``start`` still hold (the joints above the ones that changed)."""
@@ -182,8 +190,8 @@ class ChainModel:
         for p in range(start, len(self.path)):
             rotation[:, p] = rotation[:, p - 1] @ local[:, p]
         # each bone's offset turned by its parent's world rotation, summed down the path
-        steps = (rotation[:, start - 1:-1] @ translation[..., start:, :, None])[..., 0]
-        position[:, start:] = position[:, start - 1:start] + np.cumsum(steps, axis=1)
+        steps = (rotation[:, start - 1 : -1] @ translation[..., start:, :, None])[..., 0]
+        position[:, start:] = position[:, start - 1 : start] + np.cumsum(steps, axis=1)
         return rotation, position
 
     def path_locals(self, rotation: np.ndarray) -> np.ndarray:

@@ -28,15 +28,19 @@ def _constraint(text: str) -> tuple[str, np.ndarray]:
     return group, _vector(target)
 
 
-def solve_on(character, rotation: np.ndarray, group: str, goal: np.ndarray, swivel=None, orientation=None,
-             point: bool = False):
+def solve_on(
+    character, rotation: np.ndarray, group: str, goal: np.ndarray, swivel=None, orientation=None, point: bool = False
+):
     """Solve one target for ``group`` on local rotations (1, J, 4); returns (rotation, report)."""
     from embr_kernel.core.description import AXES, DEFAULT_NORMAL
 
     from . import ArmSolver, LookAtSolver, PositionTask, solver_for
+
     if group not in character.chains and group != "eyes":
-        raise ConfigError(f"'{group}' is not a kinematic chain of character '{character.name}' "
-                          f"(chains: {', '.join(sorted(character.chains))})")
+        raise ConfigError(
+            f"'{group}' is not a kinematic chain of character '{character.name}' "
+            f"(chains: {', '.join(sorted(character.chains))})"
+        )
     solver = solver_for(character, group)
     if isinstance(solver, ArmSolver):
         orientations = []
@@ -53,14 +57,17 @@ def solve_on(character, rotation: np.ndarray, group: str, goal: np.ndarray, swiv
         elif orientation is not None:
             normal, direction = orientation
             orientations = [(np.array(AXES.get(normal, DEFAULT_NORMAL)), direction[None])]
-        result = solver.solve(rotation, goal[None], swivel=None if swivel is None else np.array([swivel]),
-                              orientations=orientations)
-        report = (f"position error {result.position_error[0] * 1000:.2f} mm, swivel {result.swivel[0]:.1f}°"
-                  + (f", orientation error {np.degrees(result.orientation_error[0]):.2f}°" if orientations else ""))
+        result = solver.solve(
+            rotation, goal[None], swivel=None if swivel is None else np.array([swivel]), orientations=orientations
+        )
+        report = f"position error {result.position_error[0] * 1000:.2f} mm, swivel {result.swivel[0]:.1f}°" + (
+            f", orientation error {np.degrees(result.orientation_error[0]):.2f}°" if orientations else ""
+        )
         return result.rotation, report
     if isinstance(solver, LookAtSolver) or group.startswith("head"):
         result = (solver if isinstance(solver, LookAtSolver) else LookAtSolver(character, group)).solve(
-            rotation, goal[None])
+            rotation, goal[None]
+        )
         return result.rotation, f"looks {np.degrees(result.error[0]):.2f}° off the target"
     result = solver.solve(rotation, [PositionTask(character.chains[group].end_effector, goal[None])])
     return result.rotation, f"error {result.error[0] * 1000:.2f} mm after {result.iterations} iterations"
@@ -96,5 +103,6 @@ def register_commands(cli):
         if output:
             from embr_kernel.cli import draw_still
             from embr_kernel.output.renderer import SceneCharacter
+
             pose.rotation = rotation[0]
             draw_still(SceneCharacter(loaded.name, loaded), pose, output, camera=camera)

@@ -14,8 +14,9 @@ from embr_kernel.core.character import DEFAULT_MORPH_RANGE
 from embr_kernel.core.description import MorphTarget
 
 
-def ramp(layout: PoseLayout, targets: Mapping[str, float],
-         ranges: Mapping[str, tuple[float, float]] | None = None) -> ScalarRamp:
+def ramp(
+    layout: PoseLayout, targets: Mapping[str, float], ranges: Mapping[str, tuple[float, float]] | None = None
+) -> ScalarRamp:
     """A ramp of the named morph weights from their current values to ``targets``."""
     return ScalarRamp.towards(Channel.MORPH, layout, targets, ranges, DEFAULT_MORPH_RANGE)
 
@@ -28,13 +29,20 @@ def _ranges(character) -> dict[str, tuple[float, float]]:
 
 def create(request: ActuatorRequest) -> list[ScalarRamp]:
     """The ramp of a key pose's MORPH_TARGETs, in the character's morph ranges."""
-    return [ScalarRamp.for_request(request, Channel.MORPH, MorphTarget, "morph", _ranges(request.character),
-                                   DEFAULT_MORPH_RANGE)]
+    return [
+        ScalarRamp.for_request(
+            request, Channel.MORPH, MorphTarget, "morph", _ranges(request.character), DEFAULT_MORPH_RANGE
+        )
+    ]
 
 
 MORPH = embr.ActuatorType(
-    name="morph", channel=Channel.MORPH, constraint_kinds=("MORPH_TARGET",), create=create,
-    description="linear ramp of morph-target weights, clamped to each morph's range")
+    name="morph",
+    channel=Channel.MORPH,
+    constraint_kinds=("MORPH_TARGET",),
+    create=create,
+    description="linear ramp of morph-target weights, clamped to each morph's range",
+)
 
 
 @embr.hookimpl

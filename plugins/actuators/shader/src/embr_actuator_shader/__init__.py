@@ -13,8 +13,9 @@ from embr_kernel.contracts.actuator import ActuatorRequest
 from embr_kernel.core.description import ShaderTarget
 
 
-def ramp(layout: PoseLayout, targets: Mapping[str, float],
-         ranges: Mapping[str, tuple[float, float]] | None = None) -> ScalarRamp:
+def ramp(
+    layout: PoseLayout, targets: Mapping[str, float], ranges: Mapping[str, tuple[float, float]] | None = None
+) -> ScalarRamp:
     """A ramp of the named shader parameters from their current values to ``targets``."""
     return ScalarRamp.towards(Channel.SHADER, layout, targets, ranges)
 
@@ -26,8 +27,12 @@ def create(request: ActuatorRequest) -> list[ScalarRamp]:
 
 
 SHADER = embr.ActuatorType(
-    name="shader", channel=Channel.SHADER, constraint_kinds=("SHADER",), create=create,
-    description="linear ramp of shader parameters, clamped to declared ranges")
+    name="shader",
+    channel=Channel.SHADER,
+    constraint_kinds=("SHADER",),
+    create=create,
+    description="linear ramp of shader parameters, clamped to declared ranges",
+)
 
 
 @embr.hookimpl

@@ -16,16 +16,24 @@ The keys are then interpolated from the group's pose at activation: TCB squad, s
 from __future__ import annotations
 
 import numpy as np
+from embr_kinematics import (
+    LEVER,
+    ArmSolution,
+    ArmSolver,
+    AxisTask,
+    ChainSolution,
+    ChainSolver,
+    LookAtSolver,
+    PositionTask,
+    solver_for,
+)
 
 import embr_kernel as embr
-from embr_kernel import Channel, Pose
-from embr_kernel.core import quaternion
-from embr_kernel.core import description as d
+from embr_kernel import Channel, Pose, RotationKeys
 from embr_kernel.contracts.actuator import ActuatorRequest, KeyTarget
-from embr_kernel import RotationKeys
+from embr_kernel.core import description as d
+from embr_kernel.core import quaternion
 from embr_kernel.core.errors import EmbrError
-from embr_kinematics import (LEVER, ArmSolution, ArmSolver, AxisTask, ChainSolution, ChainSolver, LookAtSolver,
-                             PositionTask, solver_for)
 
 from . import root
 
@@ -53,8 +61,11 @@ class KeyPoses:
             for c in key.constraints:
                 if isinstance(c, d.PoseTarget):
                     stored = character.pose(c.pose)
-                    pairs = [(j, r) for j, r in zip(skeleton.indices(stored.joint_names), stored.rotation)
-                             if j in group_joints]
+                    pairs = [
+                        (j, r)
+                        for j, r in zip(skeleton.indices(stored.joint_names), stored.rotation, strict=True)
+                        if j in group_joints
+                    ]
                     if pairs:
                         joints = np.array([j for j, _ in pairs])
                         rotations = quaternion.slerp(rest[joints], np.array([r for _, r in pairs]), c.influence)
@@ -96,8 +107,10 @@ class KeyPoses:
             return
         joint = self.character.joint(name)
         if joint not in solver.model.path:
-            raise EmbrError(f"joint '{name}' is not on body group '{self.group}' (its chain: "
-                            f"{', '.join(self.character.skeleton.joint_names[j] for j in solver.model.joints)})")
+            raise EmbrError(
+                f"joint '{name}' is not on body group '{self.group}' (its chain: "
+                f"{', '.join(self.character.skeleton.joint_names[j] for j in solver.model.joints)})"
+            )
 
     def _solver(self, name: str, make) -> None:
         if name not in self.solvers:
@@ -121,7 +134,7 @@ class KeyPoses:
 
     def residual(self, u: float) -> float | None:
         """What the last solve left unmet at the key reached at progress ``u`` (None: no key there)."""
-        errors = [e for key, e in zip(self.key_targets, self.errors) if abs(key.at - u) < 1e-6]
+        errors = [e for key, e in zip(self.key_targets, self.errors, strict=True) if abs(key.at - u) < 1e-6]
         return float(max(errors)) if errors else None
 
     # -- solving ------------------------------------------------------------------------------------
@@ -132,8 +145,10 @@ class KeyPoses:
         if self._seen is None:
             return True
         rotation, root = self._seen
-        return bool(np.abs(pose.rotation[self.watched] - rotation).max(initial=0.0) > MOVED or
-                    np.abs(pose.translation[0] - root).max() > MOVED)
+        return bool(
+            np.abs(pose.rotation[self.watched] - rotation).max(initial=0.0) > MOVED
+            or np.abs(pose.translation[0] - root).max() > MOVED
+        )
 
     def _solve(self, pose: Pose) -> None:
         """Every key's rotations on ``pose`` (batched per kind of constraint set), then the spline."""
@@ -151,7 +166,7 @@ class KeyPoses:
         if "eyes" in self.solvers:
             self._look(self.solvers["eyes"], rotation, translation)
         times, values, warps, tcb = [0.0], [self._start], [], [self.tcb]
-        for key, solved in zip(self.key_targets, rotation[:, self.indices]):
+        for key, solved in zip(self.key_targets, rotation[:, self.indices], strict=True):
             times.append(key.at)
             values.append(solved)
             warps.append(key.warp)
@@ -206,8 +221,16 @@ class KeyPoses:
         for i in range(signature[2]):
             chosen = [[c for c in k.constraints if isinstance(c, d.OrientationConstraint)][i] for k in keys]
             orientations.append((np.array(chosen[0].normal), np.array([c.direction for c in chosen])))
-        return solver.solve(rotation, target, joint=joint, offset=offset, swivel=swivel, orientations=orientations,
-                            translation=translation, warm=self._warm.get(signature))
+        return solver.solve(
+            rotation,
+            target,
+            joint=joint,
+            offset=offset,
+            swivel=swivel,
+            orientations=orientations,
+            translation=translation,
+            warm=self._warm.get(signature),
+        )
 
     def _chain(self, solver: ChainSolver, keys, rotation, translation) -> ChainSolution | None:
         character = self.character
@@ -216,11 +239,17 @@ class KeyPoses:
         for i, c in enumerate(listed[0]):
             values = [constraints[i] for constraints in listed]
             if isinstance(c, d.PositionConstraint):
-                tasks.append(PositionTask(character.joint(c.joint), np.array([v.target for v in values]),
-                                          np.array([v.offset for v in values])))
+                tasks.append(
+                    PositionTask(
+                        character.joint(c.joint),
+                        np.array([v.target for v in values]),
+                        np.array([v.offset for v in values]),
+                    )
+                )
             elif isinstance(c, d.OrientationConstraint):
-                tasks.append(AxisTask(character.joint(c.joint), np.array(c.normal),
-                                      np.array([v.direction for v in values])))
+                tasks.append(
+                    AxisTask(character.joint(c.joint), np.array(c.normal), np.array([v.direction for v in values]))
+                )
         return solver.solve(rotation, tasks, translation=translation) if tasks else None
 
 
@@ -229,8 +258,9 @@ def _first(key: KeyTarget, kind):
 
 
 def _ik(key: KeyTarget) -> list:
-    return [c for c in key.constraints if isinstance(c, (d.PositionConstraint, d.OrientationConstraint,
-                                                          d.SwivelConstraint))]
+    return [
+        c for c in key.constraints if isinstance(c, (d.PositionConstraint, d.OrientationConstraint, d.SwivelConstraint))
+    ]
 
 
 def _signature(key: KeyTarget) -> tuple | None:
@@ -240,8 +270,12 @@ def _signature(key: KeyTarget) -> tuple | None:
         return None
     position = _first(key, d.PositionConstraint)
     orientations = [c for c in ik if isinstance(c, d.OrientationConstraint)]
-    return (position.joint if position else None, _first(key, d.SwivelConstraint) is not None, len(orientations),
-            tuple((type(c).__name__, getattr(c, "joint", None), getattr(c, "normal", None)) for c in ik))
+    return (
+        position.joint if position else None,
+        _first(key, d.SwivelConstraint) is not None,
+        len(orientations),
+        tuple((type(c).__name__, getattr(c, "joint", None), getattr(c, "normal", None)) for c in ik),
+    )
 
 
 def create(request: ActuatorRequest) -> list[KeyPoses]:
@@ -249,17 +283,28 @@ def create(request: ActuatorRequest) -> list[KeyPoses]:
 
 
 SKELETAL = embr.ActuatorType(
-    name="skeletal", channel=Channel.ROTATION,
-    constraint_kinds=("POSITION_CONSTRAINT", "ORIENTATION_CONSTRAINT", "SWIVEL_CONSTRAINT", "LOOK_AT_CONSTRAINT",
-                      "POSE_TARGET"),
+    name="skeletal",
+    channel=Channel.ROTATION,
+    constraint_kinds=(
+        "POSITION_CONSTRAINT",
+        "ORIENTATION_CONSTRAINT",
+        "SWIVEL_CONSTRAINT",
+        "LOOK_AT_CONSTRAINT",
+        "POSE_TARGET",
+    ),
     create=create,
-    description="a body group's key poses (IK, look-at, stored poses) solved on the current pose, interpolated")
+    description="a body group's key poses (IK, look-at, stored poses) solved on the current pose, interpolated",
+)
 
 
 ROOT = embr.ActuatorType(
-    name="root", channel=Channel.ROTATION, constraint_kinds=("ROOT_CONSTRAINT",), create=root.create,
+    name="root",
+    channel=Channel.ROTATION,
+    constraint_kinds=("ROOT_CONSTRAINT",),
+    create=root.create,
     description="where the whole body stands (ROOT_CONSTRAINT): the pelvis moved, turned, leant; the legs on "
-                "planted feet, or walking there in procedural steps")
+    "planted feet, or walking there in procedural steps",
+)
 
 
 @embr.hookimpl

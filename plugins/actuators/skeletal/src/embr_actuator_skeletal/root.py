@@ -22,14 +22,14 @@ import math
 
 import attrs
 import numpy as np
+from embr_kinematics import LegSolver
 
 from embr_kernel import Channel, Pose
-from embr_kernel.core import quaternion
-from embr_kernel.core import description as d
 from embr_kernel.contracts.actuator import ActuatorRequest
+from embr_kernel.core import description as d
+from embr_kernel.core import quaternion
 from embr_kernel.core.conventions import FORWARD, LEFT, UP
 from embr_kernel.core.errors import EmbrError
-from embr_kinematics import LegSolver
 
 STEP = {"WALK": 0.5, "RUN": 0.8}  # metres between successive placements of the two feet
 LIFT = {"WALK": 0.07, "RUN": 0.14}  # how high a swinging foot rises, metres
@@ -49,8 +49,11 @@ class Place:
 
     def toward(self, other: Place, s: float) -> Place:
         turn = math.remainder(other.heading - self.heading, math.tau)
-        return Place(self.offset + (other.offset - self.offset) * s, self.heading + turn * s,
-                     self.lean + (other.lean - self.lean) * s)
+        return Place(
+            self.offset + (other.offset - self.offset) * s,
+            self.heading + turn * s,
+            self.lean + (other.lean - self.lean) * s,
+        )
 
 
 def _turn(axis: np.ndarray, angle: float) -> np.ndarray:
@@ -108,14 +111,20 @@ class RootPlan:
         self.keys = []
         for key in request.keys:
             c = [c for c in key.constraints if isinstance(c, d.RootConstraint)][-1]
-            if not all(math.isfinite(v) for v in (*c.target, c.heading, c.lean)) or \
-                    math.hypot(c.target[0], c.target[1]) > FARTHEST or abs(c.target[2]) > 2.0:
-                raise EmbrError(f"ROOT_CONSTRAINT TARGET {c.target}: the root stays within {FARTHEST:g} m of its rest "
-                                "place on the floor and 2 m of its height")
+            if (
+                not all(math.isfinite(v) for v in (*c.target, c.heading, c.lean))
+                or math.hypot(c.target[0], c.target[1]) > FARTHEST
+                or abs(c.target[2]) > 2.0
+            ):
+                raise EmbrError(
+                    f"ROOT_CONSTRAINT TARGET {c.target}: the root stays within {FARTHEST:g} m of its rest "
+                    "place on the floor and 2 m of its height"
+                )
             place = Place(np.array(c.target, dtype=float), math.radians(c.heading), math.radians(c.lean))
             self.keys.append((key.at, key.held_until, place, c.gait, key.warp))
-        self.legs = [LegSolver(character, g) for g, chain in sorted(character.chains.items())
-                     if chain.solver == "analytic-leg"]
+        self.legs = [
+            LegSolver(character, g) for g, chain in sorted(character.chains.items()) if chain.solver == "analytic-leg"
+        ]
         rest = character.rest_pose()
         self.rest_translation = rest.translation[self.root].copy()
         self.rest_rotation = rest.rotation[self.root].copy()
@@ -126,7 +135,7 @@ class RootPlan:
         #: each foot at the rest pose: ankle relative to the root's floor point, and its world rotation
         self.home = [(position[a] - floor, world[a]) for a in self.ankles]
         self.length = []
-        for leg, hip, ankle in zip(self.legs, self.hips, self.ankles):
+        for leg, hip, ankle in zip(self.legs, self.hips, self.ankles, strict=True):
             knee = leg.model.path[leg.elbow]
             length = np.linalg.norm(position[hip] - position[knee]) + np.linalg.norm(position[knee] - position[ankle])
             self.length.append(max(REACH, np.linalg.norm(position[hip] - position[ankle]) / length) * length)
@@ -146,8 +155,9 @@ class RootPlan:
         position, world = skeleton.world(pose.rotation, pose.translation)
         feet = [(position[a].copy(), world[a].copy()) for a in self.ankles]
         root_rotation = self._rotation(start)
-        self.hip_offsets = [quaternion.rotate(quaternion.conjugate(root_rotation), position[h] - position[self.root])
-                            for h in self.hips]
+        self.hip_offsets = [
+            quaternion.rotate(quaternion.conjugate(root_rotation), position[h] - position[self.root]) for h in self.hips
+        ]
         self.start, self.planted, self.intervals, self.steps = start, feet, [], []
         previous, at = start, 0.0
         for key_at, until, place, gait, warp in self.keys:
@@ -177,8 +187,9 @@ class RootPlan:
         count = gaps + 1  # the last brings the trailing foot beside the other
         span = (interval.end - interval.begin) / count
         sides = [float(np.dot(home[0], LEFT)) for home in self.home]
-        turning_left = math.remainder(goal.heading - source.heading, math.tau) > 0 and distance < 0.5 * STEP[
-            interval.gait]
+        turning_left = (
+            math.remainder(goal.heading - source.heading, math.tau) > 0 and distance < 0.5 * STEP[interval.gait]
+        )
         foot = int(np.argmax(sides) if turning_left else np.argmin(sides))
         feet = list(feet)
         for k in range(count):
@@ -233,9 +244,10 @@ class RootPlan:
             moved = pose.translation.copy()
             local[self.root], moved[self.root] = rotation, translation
             knees = quaternion.rotate(_heading(place.heading), FORWARD)[None]  # forward, level: not leant
-            for leg, (ankle, foot) in zip(self.legs, feet):
-                local = leg.solve_planted(local[None], ankle[None], quaternion.to_matrix(foot)[None],
-                                          moved[None], knees).rotation[0]
+            for leg, (ankle, foot) in zip(self.legs, feet, strict=True):
+                local = leg.solve_planted(
+                    local[None], ankle[None], quaternion.to_matrix(foot)[None], moved[None], knees
+                ).rotation[0]
             rotations = local[self.driven]
         else:
             rotations = rotation[None]
@@ -245,10 +257,10 @@ class RootPlan:
     def _dip(self, translation: np.ndarray, rotation: np.ndarray, feet: list) -> float:
         """How far the pelvis must come down for every leg to reach its foot."""
         dip = 0.0
-        for offset, length, (ankle, _) in zip(self.hip_offsets, self.length, feet):
+        for offset, length, (ankle, _) in zip(self.hip_offsets, self.length, feet, strict=True):
             v = translation + quaternion.rotate(rotation, offset) - ankle
             if np.linalg.norm(v) > length:
-                height = math.sqrt(max(length ** 2 - float(v[0] ** 2 + v[1] ** 2), 0.0))
+                height = math.sqrt(max(length**2 - float(v[0] ** 2 + v[1] ** 2), 0.0))
                 dip = max(dip, float(v[2]) - height)
         return dip
 

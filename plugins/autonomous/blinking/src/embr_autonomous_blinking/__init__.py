@@ -60,8 +60,13 @@ class Blink:
 class Blinking:
     name: str = "blinking"
     parameters: tuple[Parameter, ...] = (
-        Parameter("blinkProbability", 4000.0, 0.0, unit="ms",
-                  description="longest gap between blinks; gaps are uniform in [0, this]"),
+        Parameter(
+            "blinkProbability",
+            4000.0,
+            0.0,
+            unit="ms",
+            description="longest gap between blinks; gaps are uniform in [0, this]",
+        ),
         Parameter("blinkIntensity", 1.0, 0.0, 1.0, description="how far the lids close"),
     )
 

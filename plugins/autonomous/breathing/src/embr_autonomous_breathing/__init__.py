@@ -68,13 +68,14 @@ class Breathing:
         Parameter("breathingFrequency", 0.35, 0.0, 3.0, unit="Hz", description="breaths per second"),
         Parameter("breathingAmplitude", 0.1, 0.0, 2.0, description="depth: 0.1 quiet, 1 heaving"),
     )
-    options: Mapping[str, str] = attrs.field(factory=lambda: {"spine": "spine", "shoulders": "shoulders",
-                                                              "neck": "headNeck"})
+    options: Mapping[str, str] = attrs.field(
+        factory=lambda: {"spine": "spine", "shoulders": "shoulders", "neck": "headNeck"}
+    )
 
     def create(self, character, rng: np.random.Generator, options: Mapping) -> Breath:
         joints, axes, gains = [], [], []
         spine = list(character.group(options["spine"]).joints) if options["spine"] in character.groups else []
-        upper = spine[len(spine) // 2:]  # the groups list joints from the pelvis up
+        upper = spine[len(spine) // 2 :]  # the groups list joints from the pelvis up
         for joint in upper:
             joints.append(joint)
             axes.append(rest_axes(character, [joint], LEFT)[0])
@@ -91,11 +92,18 @@ class Breathing:
                 joints.append(clavicle)
                 axes.append(rest_axes(character, [clavicle], FORWARD)[0])
                 gains.append(side * SHOULDERS)
-        morph = character.layout.indices(Channel.MORPH, [MORPH_NAME]) \
-            if MORPH_NAME in character.layout.morph_names else np.zeros(0, int)
+        morph = (
+            character.layout.indices(Channel.MORPH, [MORPH_NAME])
+            if MORPH_NAME in character.layout.morph_names
+            else np.zeros(0, int)
+        )
         if not joints and not len(morph):
-            raise UnknownNameError("body group", options["spine"], character.groups,
-                                   f" (breathing needs a spine or shoulders group, or an '{MORPH_NAME}' morph)")
+            raise UnknownNameError(
+                "body group",
+                options["spine"],
+                character.groups,
+                f" (breathing needs a spine or shoulders group, or an '{MORPH_NAME}' morph)",
+            )
         return Breath(np.array(joints, dtype=int), np.array(axes).reshape(-1, 3), np.array(gains), morph)
 
 

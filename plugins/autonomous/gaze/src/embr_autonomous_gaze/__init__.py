@@ -25,8 +25,8 @@ import numpy as np
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter
-from embr_kernel.core import quaternion
 from embr_kernel.contracts.behaviour import BehaviourFrame, Layer, eyes, world_offsets
+from embr_kernel.core import quaternion
 
 DEFAULT_DISTANCE = 1.5  # metres ahead when the eyes are parallel
 NEAREST, FARTHEST = 0.1, 10.0  # vergence distances taken as a fixation
@@ -66,23 +66,23 @@ class Reflexes:
         position, world = frame.world()
         p, w = position[self.joints], world[self.joints]
         gaze = quaternion.rotate(w, self.axes)
-        held = self.held if self.held is not None else IDENTITY[:len(self.joints)]
+        held = self.held if self.held is not None else IDENTITY[: len(self.joints)]
         moved = np.abs(frame.pose.rotation[self.joints] - frame.previous.rotation[self.joints]).max() > STILL
         if self.fixation is None or moved:
             self.fixation = vergence(p, gaze)  # the script points the eyes: pursuit, or a new fixation
             keep = np.exp(-frame.dt / RELEASE) if frame.dt > 0 else 1.0
-            offset = quaternion.slerp(IDENTITY[:len(held)], held, keep)
+            offset = quaternion.slerp(IDENTITY[: len(held)], held, keep)
         else:
             wanted = self.fixation - p
             wanted /= np.linalg.norm(wanted, axis=-1, keepdims=True)
             turn = quaternion.between(gaze, wanted)  # agent space, per eye
             if 2.0 * np.arccos(min(np.abs(turn[:, 3]).min(), 1.0)) > RANGE:  # the quick phase: re-centre
                 self.fixation = vergence(p, gaze)
-                target = IDENTITY[:len(held)]
+                target = IDENTITY[: len(held)]
             else:
                 gain = min(max(frame.parameters["vorGain"], 0.0), 1.0)
                 if gain < 1.0:
-                    turn = quaternion.slerp(IDENTITY[:len(turn)], turn, gain)
+                    turn = quaternion.slerp(IDENTITY[: len(turn)], turn, gain)
                 target = world_offsets(w, turn)
             offset = _towards(held, target, QUICK * frame.dt)
         self.held = offset

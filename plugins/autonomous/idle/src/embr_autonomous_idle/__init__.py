@@ -20,13 +20,13 @@ from collections.abc import Mapping
 
 import attrs
 import numpy as np
+from embr_kinematics import LegSolver
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter, UnknownNameError
-from embr_kernel.core import quaternion
 from embr_kernel.contracts.behaviour import BehaviourFrame, Layer, axis_angle, rest_axes
+from embr_kernel.core import quaternion
 from embr_kernel.core.conventions import FORWARD, LEFT, UP
-from embr_kinematics import LegSolver
 
 LEG_STEP = 0.5  # seconds between leg solves
 SHIFT_PERIOD, SWAY_PERIOD = 4.0, 2.5  # seconds between the noise's random values
@@ -58,7 +58,7 @@ class SmoothNoise:
             more = self.rng.uniform(-1.0, 1.0, (max(i + 4 - len(self.knots), 16), self.channels))
             self.knots = more if not len(self.knots) else np.concatenate([self.knots, more])
         u = x - i
-        return np.array([1.0, u, u * u, u * u * u]) @ CATMULL_ROM @ self.knots[i:i + 4]
+        return np.array([1.0, u, u * u, u * u * u]) @ CATMULL_ROM @ self.knots[i : i + 4]
 
 
 @attrs.define(eq=False)
@@ -109,8 +109,12 @@ class Idle:
     def _sway(self, sway: np.ndarray) -> Layer:
         """Yaw, pitch and roll shared out over the spine; yaw and pitch over neck and head."""
         spine, head = len(self.spine), max(len(self.head), 1)
-        angles = np.concatenate([np.tile([sway[0], 0.5 * sway[1], 0.5 * sway[2]], (spine, 1)) / max(spine, 1),
-                                 np.tile([1.5 * sway[3], sway[4], 0.0], (len(self.head), 1)) / head])
+        angles = np.concatenate(
+            [
+                np.tile([sway[0], 0.5 * sway[1], 0.5 * sway[2]], (spine, 1)) / max(spine, 1),
+                np.tile([1.5 * sway[3], sway[4], 0.0], (len(self.head), 1)) / head,
+            ]
+        )
         turns = axis_angle(self.sway_axes, angles)  # (K, 3, 4): about up, left, forward
         rotation = quaternion.multiply(quaternion.multiply(turns[:, 0], turns[:, 1]), turns[:, 2])
         return Layer(Channel.ROTATION, self.sway_joints, rotation)
@@ -123,8 +127,11 @@ class Idle:
         step = int((frame.time - self.origin) // LEG_STEP)
         if self.solved is None or step != self.solved[0]:
             at = self.origin + step * LEG_STEP
-            before = self.solved[2] if self.solved is not None and step == self.solved[0] + 1 else \
-                self._solve(frame, at, shift_cm)
+            before = (
+                self.solved[2]
+                if self.solved is not None and step == self.solved[0] + 1
+                else self._solve(frame, at, shift_cm)
+            )
             self.solved = (step, before, self._solve(frame, at + LEG_STEP, shift_cm))
         step, before, after = self.solved
         return quaternion.slerp(before, after, (frame.time - self.origin) / LEG_STEP - step)
@@ -138,8 +145,9 @@ class Idle:
         rotation[self.root] = quaternion.multiply(rotation[self.root], axis_angle(self.root_forward, roll))
         for leg in self.legs:
             ankle = leg.model.path[leg.wrist]
-            solved = leg.solve_planted(rotation[None], position[ankle][None],
-                                       quaternion.to_matrix(world[ankle])[None], translation[None])
+            solved = leg.solve_planted(
+                rotation[None], position[ankle][None], quaternion.to_matrix(world[ankle])[None], translation[None]
+            )
             rotation = solved.rotation[0]
         original = frame.pose.rotation[self.leg_joints]
         return quaternion.multiply(quaternion.conjugate(original), rotation[self.leg_joints])
@@ -152,28 +160,45 @@ class IdleMotion:
         Parameter("weightShift", 1.5, 0.0, 10.0, unit="cm", description="how far the hips drift over a foot"),
         Parameter("swayAmplitude", 1.0, 0.0, 10.0, unit="°", description="spine and head sway"),
     )
-    options: Mapping[str, object] = attrs.field(factory=lambda: {
-        "legs": ["lleg", "rleg"], "spine": "spine", "neck": "headNeck"})
+    options: Mapping[str, object] = attrs.field(
+        factory=lambda: {"legs": ["lleg", "rleg"], "spine": "spine", "neck": "headNeck"}
+    )
 
     def create(self, character, rng: np.random.Generator, options: Mapping) -> Idle:
         skeleton = character.skeleton
         root = int(np.flatnonzero(skeleton.parents < 0)[0])
         legs = [LegSolver(character, g) for g in options["legs"] if g in character.chains]
         if not legs and options["spine"] not in character.groups:
-            raise UnknownNameError("body group", options["spine"], character.groups,
-                                   " (idle motion needs leg chains or a spine group)")
-        spine = np.array(character.group(options["spine"]).joints if options["spine"] in character.groups else [],
-                         dtype=int)
-        head = np.array(character.group(options["neck"]).joints[:2] if options["neck"] in character.groups else [],
-                        dtype=int)
+            raise UnknownNameError(
+                "body group", options["spine"], character.groups, " (idle motion needs leg chains or a spine group)"
+            )
+        spine = np.array(
+            character.group(options["spine"]).joints if options["spine"] in character.groups else [], dtype=int
+        )
+        head = np.array(
+            character.group(options["neck"]).joints[:2] if options["neck"] in character.groups else [], dtype=int
+        )
 
         def axes(joints: np.ndarray) -> np.ndarray:
-            return np.stack([rest_axes(character, joints, a) for a in (UP, LEFT, FORWARD)], axis=1) \
-                if len(joints) else np.zeros((0, 3, 3))
+            return (
+                np.stack([rest_axes(character, joints, a) for a in (UP, LEFT, FORWARD)], axis=1)
+                if len(joints)
+                else np.zeros((0, 3, 3))
+            )
 
-        return Idle(root, spine, axes(spine), head, axes(head), rest_axes(character, [root], FORWARD)[0], legs,
-                    *(SmoothNoise(g, n, period) for g, n, period in zip(rng.spawn(2), (1, 5),
-                                                                         (SHIFT_PERIOD, SWAY_PERIOD))))
+        return Idle(
+            root,
+            spine,
+            axes(spine),
+            head,
+            axes(head),
+            rest_axes(character, [root], FORWARD)[0],
+            legs,
+            *(
+                SmoothNoise(g, n, period)
+                for g, n, period in zip(rng.spawn(2), (1, 5), (SHIFT_PERIOD, SWAY_PERIOD), strict=True)
+            ),
+        )
 
 
 @embr.hookimpl

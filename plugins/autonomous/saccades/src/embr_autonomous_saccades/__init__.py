@@ -30,15 +30,23 @@ import numpy as np
 
 import embr_kernel as embr
 from embr_kernel import Channel, Parameter
-from embr_kernel.core import quaternion
 from embr_kernel.contracts.behaviour import BehaviourFrame, Layer, axis_angle, eyes, rest_axes
+from embr_kernel.core import quaternion
 from embr_kernel.core.conventions import LEFT, UP
 
 MAX_AMPLITUDE = 15.0  # degrees
 INTERVAL_SHAPE = 4.0
 #: (direction in degrees, counter-clockwise from the character's left as seen by it; weight)
-DIRECTIONS = ((0.0, 0.25), (45.0, 0.05), (90.0, 0.15), (135.0, 0.05), (180.0, 0.25), (225.0, 0.05),
-              (270.0, 0.15), (315.0, 0.05))
+DIRECTIONS = (
+    (0.0, 0.25),
+    (45.0, 0.05),
+    (90.0, 0.15),
+    (135.0, 0.05),
+    (180.0, 0.25),
+    (225.0, 0.05),
+    (270.0, 0.15),
+    (315.0, 0.05),
+)
 MOVING = np.radians(2.0)  # scripted eye speed (rad/s) above which a look-at is moving the eyes
 
 
@@ -113,21 +121,26 @@ class Saccades:
         yaw, pitch = np.radians(offset)
         turn = quaternion.multiply(axis_angle(self.up, yaw), axis_angle(self.left, -pitch))  # in the head's frame
         local = frame.pose.rotation[self.joints]  # the eyes' rotations in the head: turn them in its frame
-        return [Layer(Channel.ROTATION, self.joints,
-                      quaternion.multiply(quaternion.multiply(quaternion.conjugate(local), turn), local))]
+        return [
+            Layer(
+                Channel.ROTATION,
+                self.joints,
+                quaternion.multiply(quaternion.multiply(quaternion.conjugate(local), turn), local),
+            )
+        ]
 
     def _start(self, t: float, p: Mapping[str, float]) -> None:
         if self.offset.any():  # back to the primary gaze
             end = np.zeros(2)
         else:
             a = amplitude(self.rng, p["saccadeAmplitude"])
-            angles, weights = zip(*DIRECTIONS)
+            angles, weights = zip(*DIRECTIONS, strict=True)
             direction = np.radians(self.rng.choice(angles, p=np.array(weights)))
             end = a * np.array([np.cos(direction), np.sin(direction)])
         saccade = Saccade(t, self.offset.copy(), end, duration(float(np.linalg.norm(end - self.offset))))
         self.current = saccade
         self.history.append(saccade)
-        del self.history[:-self.keep]
+        del self.history[: -self.keep]
 
     def _interval(self, p: Mapping[str, float]) -> float:
         mean = max(p["saccadeInterval"], 1.0) / 1000.0

@@ -32,7 +32,18 @@ from .realizer import BMLRealizer
 from .solver import binding
 from .timing import BlockFailed, Schedule, schedule
 
-__all__ = ["BMLRealizer", "Bml", "Block", "Lexicon", "Schedule", "compile_block", "parse", "read", "schedule", "solve_text"]
+__all__ = [
+    "BMLRealizer",
+    "Bml",
+    "Block",
+    "Lexicon",
+    "Schedule",
+    "compile_block",
+    "parse",
+    "read",
+    "schedule",
+    "solve_text",
+]
 
 #: Whom a block without a ``characterId`` is for where there is no scene (``parse``): the name the
 #: original's scripts use, which the default character answers to.
@@ -41,12 +52,14 @@ _CLAIM = re.compile(r"<bml\b[^>]*xmlns(:\w+)?\s*=\s*[\"']" + re.escape(BML))
 _OLDER = re.compile(r"^\s*(<\?xml[^>]*\?>\s*)?(<!--.*?-->\s*)*<(act|fml-apml|bml)\b", re.S)
 
 
-def solve_text(text: str, source: str, lexicon: Lexicon | None = None,
-               planner=None) -> tuple[list[Schedule], list[d.Diagnostic]]:
+def solve_text(
+    text: str, source: str, lexicon: Lexicon | None = None, planner=None
+) -> tuple[list[Schedule], list[d.Diagnostic]]:
     """Every block of ``text`` solved; raises :class:`ScriptError` if the XML is broken or a
     block's required parts cannot be met. ``planner``: a speech planner's ``plan`` (default: the
     text estimate, ``embr_kernel.contracts.speech.estimate``)."""
     from embr_kernel.contracts.speech import estimate
+
     lexicon = lexicon or default_lexicon()
     blocks, diagnostics = read(text, source)
     schedules = []
@@ -60,8 +73,9 @@ def solve_text(text: str, source: str, lexicon: Lexicon | None = None,
     return schedules, diagnostics
 
 
-def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, planner=None,
-          max_errors: int = d.MAX_ERRORS) -> d.Script:
+def parse(
+    text: str, source: str = "<bml>", lexicon: Lexicon | None = None, planner=None, max_errors: int = d.MAX_ERRORS
+) -> d.Script:
     """The motion description of every block in ``text``; its diagnostics are the script's warnings
     (a behaviour that breaks the standard is reported as an error and left out; the rest runs).
     At most ``max_errors`` diagnostics are kept, then one says how many more there were. Without a
@@ -75,31 +89,50 @@ def parse(text: str, source: str = "<bml>", lexicon: Lexicon | None = None, plan
     items: list = []
     elements = handlers()
     for solved in schedules:
-        script, problems = compile_block(CompileContext(solved, lexicon, solved.block.character or DEFAULT_INSTANCE,
-                                                        REFERENCE, elements=elements))
+        script, problems = compile_block(
+            CompileContext(solved, lexicon, solved.block.character or DEFAULT_INSTANCE, REFERENCE, elements=elements)
+        )
         items += script.items
         diagnostics += problems
         for b in solved.realized:
             handler = elements.get(b.kind)
             if getattr(handler, "act", None) is not None and not _keys_of(handler, b, solved):
-                diagnostics.append(d.Diagnostic("warning", b.location or d.Location(source, 1), (
-                    f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] '{b.id}' acts on running blocks: it needs "
-                    "embr_frontend_bml.BMLRealizer; read alone, it does nothing")))
+                diagnostics.append(
+                    d.Diagnostic(
+                        "warning",
+                        b.location or d.Location(source, 1),
+                        (
+                            f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] '{b.id}' acts on running blocks: it needs "
+                            "embr_frontend_bml.BMLRealizer; read alone, it does nothing"
+                        ),
+                    )
+                )
         for name in COMPOSING:
             if name in solved.block.extensions:
-                diagnostics.append(d.Diagnostic("warning", solved.block.location or d.Location(source, 1), (
-                    f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] bmla:{name.split('}')[1]} schedules a block among others: "
-                    "it needs embr_frontend_bml.BMLRealizer; read alone, the block starts now")))
+                diagnostics.append(
+                    d.Diagnostic(
+                        "warning",
+                        solved.block.location or d.Location(source, 1),
+                        (
+                            "[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] "
+                            f"bmla:{name.split('}')[1]} schedules a block among others: "
+                            "it needs embr_frontend_bml.BMLRealizer; read alone, the block starts now"
+                        ),
+                    )
+                )
     counts = Counter({"bml blocks": len(schedules)})
     for solved in schedules:
         counts.update(f"<{_shown(b.kind)}>" for b in solved.block.behaviours)
-    return attrs.evolve(d.Script(tuple(items), source=source), warnings=tuple(d.capped(diagnostics, max_errors)),
-                        counts=tuple(sorted(counts.items())))
+    return attrs.evolve(
+        d.Script(tuple(items), source=source),
+        warnings=tuple(d.capped(diagnostics, max_errors)),
+        counts=tuple(sorted(counts.items())),
+    )
 
 
 def _shown(kind: str) -> str:
     namespace, _, tag = kind[1:].partition("}") if kind.startswith("{") else ("", "", kind)
-    return f"{ {BMLA: 'bmla', BMLT: 'bmlt', PROJECT: 'embr'}.get(namespace, namespace)}:{tag}" if namespace else tag
+    return f"{ {BMLA: 'bmla', BMLT: 'bmlt', PROJECT: 'embr'}.get(namespace, namespace) }:{tag}" if namespace else tag
 
 
 def _keys_of(handler, b, solved) -> list:
@@ -113,8 +146,9 @@ def _keys_of(handler, b, solved) -> list:
 def configured_lexicon(kernel) -> Lexicon:
     """The built-in lexicon with the plugins' lexicon files (:mod:`.extensions`), then those of
     ``[frontends.bml] lexicons`` (later entries win)."""
-    files = lexicon_files(kernel.extensions_of("bml")) + \
-        [Path(f) for f in kernel.options("frontend", "bml").get("lexicons", [])]
+    files = lexicon_files(kernel.extensions_of("bml")) + [
+        Path(f) for f in kernel.options("frontend", "bml").get("lexicons", [])
+    ]
     return Lexicon(files) if files else default_lexicon()
 
 
@@ -167,12 +201,23 @@ def register_commands(cli):
         schedules, diagnostics = solve_text(path.read_text(encoding="utf-8", errors="replace"), str(path))
         for x in diagnostics:
             click.echo(str(x), err=True)
-        report = [{"block": s.block.id,
-                   "syncs": {f"{b}:{sync}": round(t, 4) for (b, sync), t in s.times.items()},
-                   "dropped": dict(s.dropped),
-                   "binding": list(dict.fromkeys(c.why for c in binding(s.differences, {
-                       f"{b}:{sync}": t for (b, sync), t in s.times.items()} | {"@block": 0.0}) if c.owner is not None))}
-                  for s in schedules]
+        report = [
+            {
+                "block": s.block.id,
+                "syncs": {f"{b}:{sync}": round(t, 4) for (b, sync), t in s.times.items()},
+                "dropped": dict(s.dropped),
+                "binding": list(
+                    dict.fromkeys(
+                        c.why
+                        for c in binding(
+                            s.differences, {f"{b}:{sync}": t for (b, sync), t in s.times.items()} | {"@block": 0.0}
+                        )
+                        if c.owner is not None
+                    )
+                ),
+            }
+            for s in schedules
+        ]
         if as_json:
             click.echo(json.dumps(report, indent=2))
             return
@@ -190,6 +235,7 @@ def register_commands(cli):
     def compile_(path):
         """Print the canonical EMBRScript a BML file compiles to."""
         from embr_frontend_embrscript import format_script
+
         script = parse(path.read_text(encoding="utf-8", errors="replace"), str(path))
         for x in script.warnings:
             click.echo(str(x), err=True)
@@ -201,6 +247,7 @@ def register_commands(cli):
         """Print a pre-1.0 (EMBOTS, SmartBody, Greta) or JSON BML file as BML 1.0, with a located
         warning per construct upgraded or left out."""
         from .upgrade import needed, upgrade
+
         text = path.read_text(encoding="utf-8", errors="replace")
         if not needed(text):
             click.echo(f"{path}: already BML 1.0", err=True)
@@ -216,6 +263,7 @@ def register_commands(cli):
     def support(as_markdown):
         """What of BML 1.0 is parsed and realized."""
         from .support import ROWS, markdown
+
         if as_markdown:
             click.echo(markdown(), nl=False)
             return
@@ -230,11 +278,19 @@ def register_commands(cli):
     def lexicon_list():
         """Every entry, with its aliases."""
         from embr_kernel.cli import current_kernel
+
         lexicon = configured_lexicon(current_kernel())
-        for kind, table in (("gesture", lexicon.gestures), ("head", lexicon.heads), ("face", lexicon.faces),
-                            ("stance", lexicon.stances), ("pose", lexicon.poses)):
+        for kind, table in (
+            ("gesture", lexicon.gestures),
+            ("head", lexicon.heads),
+            ("face", lexicon.faces),
+            ("stance", lexicon.stances),
+            ("pose", lexicon.poses),
+        ):
             for name in sorted(table):
-                aliases = sorted(a for (k, a), n in lexicon.names.items() if k == kind and n == name and a != name.lower())
+                aliases = sorted(
+                    a for (k, a), n in lexicon.names.items() if k == kind and n == name and a != name.lower()
+                )
                 click.echo(f"{kind:8} {name}" + (f"  ({', '.join(aliases)})" if aliases else ""))
         click.echo(f"au       {', '.join(sorted(lexicon.units, key=int))}")
         click.echo(f"files: {', '.join(str(f) for f in lexicon.files)}")
@@ -244,16 +300,23 @@ def register_commands(cli):
     def lexicon_show(name):
         """One entry (gesture, head, face, stance or pose lexeme) as the lexicon holds it."""
         from embr_frontend_embrscript import format_script
+
         from embr_kernel.cli import current_kernel
         from embr_kernel.core.errors import EmbrError
+
         lexicon = configured_lexicon(current_kernel())
+
         def constraints(listed) -> None:
             key = d.KeyPose(d.TimePoint(100, True), tuple(listed))
             pose = d.Script((d.Sequence(DEFAULT_INSTANCE, elements=(key,)),))
             lines = format_script(pose).splitlines()
             first = next(i for i, line in enumerate(lines) if "TIME_POINT" in line) + 1
-            click.echo("\n".join("    " + line.strip() if line.strip().startswith(("BEGIN", "END")) else
-                                 "      " + line.strip() for line in lines[first:-2]))
+            click.echo(
+                "\n".join(
+                    "    " + line.strip() if line.strip().startswith(("BEGIN", "END")) else "      " + line.strip()
+                    for line in lines[first:-2]
+                )
+            )
 
         for kind in ("gesture", "head", "face", "stance", "pose"):
             try:
@@ -288,6 +351,7 @@ def register_commands(cli):
         """Every entry's body groups, joints, poses and morphs against a character."""
         from embr_kernel.cli import current_kernel
         from embr_kernel.contracts.resolve import check_names
+
         kernel = current_kernel()
         loaded = kernel.character(character)
         lexicon = configured_lexicon(kernel)
@@ -295,8 +359,16 @@ def register_commands(cli):
         for name, entry in sorted(lexicon.gestures.items()):
             for mode in ("RIGHT_HAND", "LEFT_HAND"):
                 keys = entry.for_hands(mode)
-                script = d.Script((d.Sequence(DEFAULT_INSTANCE, elements=tuple(
-                    d.KeyPose(d.TimePoint(100 * (n + 1), True), k.constraints) for n, k in enumerate(keys))),))
+                script = d.Script(
+                    (
+                        d.Sequence(
+                            DEFAULT_INSTANCE,
+                            elements=tuple(
+                                d.KeyPose(d.TimePoint(100 * (n + 1), True), k.constraints) for n, k in enumerate(keys)
+                            ),
+                        ),
+                    )
+                )
                 for x in check_names(script, lambda _: loaded):
                     click.echo(f"gesture {name} ({mode}): {x.message}", err=True)
                     problems += 1
@@ -313,8 +385,10 @@ def register_commands(cli):
                     if morph not in morphs:
                         click.echo(f"{label} {name}: no morph '{morph}' on {loaded.name}", err=True)
                         problems += 1
-        click.echo(f"{len(lexicon.gestures)} gestures, {len(lexicon.heads)} head movements, {len(lexicon.faces)} "
-                   f"faces, {len(lexicon.units)} action units, {len(lexicon.stances)} stances, {len(lexicon.poses)} "
-                   f"pose parts checked on {loaded.name}: {problems} problems")
+        click.echo(
+            f"{len(lexicon.gestures)} gestures, {len(lexicon.heads)} head movements, {len(lexicon.faces)} "
+            f"faces, {len(lexicon.units)} action units, {len(lexicon.stances)} stances, {len(lexicon.poses)} "
+            f"pose parts checked on {loaded.name}: {problems} problems"
+        )
         if problems:
             raise SystemExit(1)

@@ -16,13 +16,14 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Iterable, Mapping
+from itertools import pairwise
 
 import attrs
 import numpy as np
 
+from embr_kernel.contracts.speech import VISEME_OF_LETTER
 from embr_kernel.core import description as d
 from embr_kernel.core.character import DEFAULT_MORPH_RANGE
-from embr_kernel.contracts.speech import VISEME_OF_LETTER
 
 from .locomotion import LEG, Ground
 
@@ -74,7 +75,7 @@ class Body:
         direction from its eyes."""
         if self.eyes == REFERENCE.eyes:
             return tuple(target)
-        return tuple(round(t + e - r, 6) for t, e, r in zip(target, self.eyes, REFERENCE.eyes))
+        return tuple(round(t + e - r, 6) for t, e, r in zip(target, self.eyes, REFERENCE.eyes, strict=True))
 
     def fit(self, constraints: Iterable) -> tuple:
         """The lexicon's constraints moved to this body: hand targets about the shoulder by the arm
@@ -85,7 +86,9 @@ class Body:
             if isinstance(c, d.PositionConstraint) and c.body_group in ("rarm", "larm") and not same_arms:
                 side = 1.0 if c.body_group == "rarm" else -1.0
                 old, new = REFERENCE.shoulder(side), self.shoulder(side)
-                c = attrs.evolve(c, target=tuple(n + (t - o) * self.ratio for t, o, n in zip(c.target, old, new)))
+                c = attrs.evolve(
+                    c, target=tuple(n + (t - o) * self.ratio for t, o, n in zip(c.target, old, new, strict=True))
+                )
             elif isinstance(c, d.LookAtConstraint):
                 c = attrs.evolve(c, target=self.look(c.target))
             fitted.append(c)
@@ -98,8 +101,7 @@ class Body:
 
 #: The body the built-in lexicon is written for (the default character's proportions when the
 #: lexicon was made): what the hand targets, head and gaze targets and stances assume.
-REFERENCE = Body(eyes=(0.0, 0.0, 0.73), shoulders=((-0.168, 0.044, 0.491), (0.168, 0.044, 0.491)), arm=0.481,
-                 leg=LEG)
+REFERENCE = Body(eyes=(0.0, 0.0, 0.73), shoulders=((-0.168, 0.044, 0.491), (0.168, 0.044, 0.491)), arm=0.481, leg=LEG)
 
 
 @functools.lru_cache(maxsize=32)
@@ -118,7 +120,7 @@ def _measured(character) -> Body:
         return tuple(float(x) for x in p)
 
     def length(joints) -> float:  # along the limb, joint to joint
-        return float(sum(math.dist(a, b) for a, b in zip(joints, joints[1:]))) if joints else 0.0
+        return float(sum(math.dist(a, b) for a, b in pairwise(joints))) if joints else 0.0
 
     eyes = at("leye", "reye")
     right, left = at("rhumerus", "rradius", "rhand"), at("lhumerus", "lradius", "lhand")
@@ -130,9 +132,13 @@ def _measured(character) -> Body:
         shoulders = ((x, y, z), point(left[0]) if left else (-x, y, z))
     root = int(np.flatnonzero(character.skeleton.parents < 0)[0])
     names = {m.name for m in character.morphs}
-    return Body(eyes=tuple(round(x, 6) for x in point(np.mean(eyes, axis=0))) if eyes else REFERENCE.eyes,
-                shoulders=shoulders, arm=arm if arm > 1e-3 else REFERENCE.arm,
-                leg=leg if leg > 1e-3 else REFERENCE.leg, ground=Ground(pivot=point(rest.translation[root])),
-                morphs={m.name: (m.minimum, m.maximum) for m in character.morphs},
-                viseme=next((v for v in (REST_VISEME, *VISEME_OF_LETTER.values()) if v in names), None),
-                rest_pose=character.rest_pose_name or REST_POSE)
+    return Body(
+        eyes=tuple(round(x, 6) for x in point(np.mean(eyes, axis=0))) if eyes else REFERENCE.eyes,
+        shoulders=shoulders,
+        arm=arm if arm > 1e-3 else REFERENCE.arm,
+        leg=leg if leg > 1e-3 else REFERENCE.leg,
+        ground=Ground(pivot=point(rest.translation[root])),
+        morphs={m.name: (m.minimum, m.maximum) for m in character.morphs},
+        viseme=next((v for v in (REST_VISEME, *VISEME_OF_LETTER.values()) if v in names), None),
+        rest_pose=character.rest_pose_name or REST_POSE,
+    )

@@ -14,6 +14,7 @@ its syncs land on their solved times, and the sequences.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from itertools import pairwise
 
 import attrs
 
@@ -32,8 +33,20 @@ from .context import Attention, CompileContext
 from .lexicon import Lexicon
 from .model import PROJECT, Behaviour
 
-__all__ = ["Attention", "Body", "CompileContext", "attention", "channels", "compile_block", "dynamic",
-           "expressive_syncs", "expressivity_of", "face_change", "gaze_point", "head_change"]
+__all__ = [
+    "Attention",
+    "Body",
+    "CompileContext",
+    "attention",
+    "channels",
+    "compile_block",
+    "dynamic",
+    "expressive_syncs",
+    "expressivity_of",
+    "face_change",
+    "gaze_point",
+    "head_change",
+]
 
 
 def compile_block(context: CompileContext, compiled: dict | None = None) -> tuple[d.Script, list[d.Diagnostic]]:
@@ -76,8 +89,9 @@ def compile_block(context: CompileContext, compiled: dict | None = None) -> tupl
         greta = next((a for tag, a in b.children if tag == "description" and a.get("type") == "gretabml"), {})
         for quality_name, meaning in (("OPN.value", "openness"), ("TEN.value", "tension")):
             if _number(greta.get(quality_name)) != 0.0:
-                warn(b, f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {quality_name} ({meaning}) has no EMBR realization: "
-                     "left out")
+                warn(
+                    b, f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {quality_name} ({meaning}) has no EMBR realization: left out"
+                )
         quality = expressivity_of(b, context.lexicon)
         if quality is not None and b.kind == "gesture":
             nucleus = d.Nucleus(NUCLEUS_BASE + len(sequences), *quality)
@@ -99,7 +113,9 @@ def channels(kind: str, constraints) -> set[str]:
     if kind in CHANNEL_OF_KIND:
         return {CHANNEL_OF_KIND[kind]}
     if kind in ("gesture", "pointing"):
-        return {CHANNEL_OF_GROUP[c.body_group] for c in constraints if getattr(c, "body_group", None) in CHANNEL_OF_GROUP}
+        return {
+            CHANNEL_OF_GROUP[c.body_group] for c in constraints if getattr(c, "body_group", None) in CHANNEL_OF_GROUP
+        }
     return set()
 
 
@@ -127,28 +143,48 @@ def _share_channels(made: list, diagnostics: list, block, cut: dict | None = Non
     warned = set()
     for channel, listed in users.items():
         listed.sort()
-        for (_, n), (start, m) in zip(listed, listed[1:]):
+        for (_, n), (start, m) in pairwise(listed):
             (first, early, _), (later, late, _) = made[n], made[m]
             end = early.get("end", start)
             if start < end - 1e-6:
-                keys[n] = [(t, sync, tuple(c for c in cs if not _on(channel, c)) if t > start + 1e-6 else cs)
-                           for t, sync, cs in keys[n]]
+                keys[n] = [
+                    (t, sync, tuple(c for c in cs if not _on(channel, c)) if t > start + 1e-6 else cs)
+                    for t, sync, cs in keys[n]
+                ]
                 if cut is not None:
                     cut[first.id] = min(cut.get(first.id, start), start)
                 if (n, m) not in warned:
                     warned.add((n, m))
-                    diagnostics.append(d.Diagnostic("warning", first.location or block.location, (
-                        f"[IMPOSSIBLE_TO_SCHEDULE] {later.kind} '{later.id}' takes {channel} from {first.kind} "
-                        f"'{first.id}' at {max(start, 0.0):.3f} s: '{first.id}' stops there (the later one wins)"),
-                        subject=f"{block.id}:{first.id}"))
-            elif "relax" in early and "ready" in late and \
-                    start - early["relax"] < (end - early["relax"]) + (late["ready"] - start):
+                    diagnostics.append(
+                        d.Diagnostic(
+                            "warning",
+                            first.location or block.location,
+                            (
+                                f"[IMPOSSIBLE_TO_SCHEDULE] {later.kind} '{later.id}' takes {channel} from {first.kind} "
+                                f"'{first.id}' at {max(start, 0.0):.3f} s: "
+                                f"'{first.id}' stops there (the later one wins)"
+                            ),
+                            subject=f"{block.id}:{first.id}",
+                        )
+                    )
+            elif (
+                "relax" in early
+                and "ready" in late
+                and start - early["relax"] < (end - early["relax"]) + (late["ready"] - start)
+            ):
                 relaxed = next((cs for t, sync, cs in keys[n] if sync == "relax"), None)
                 if relaxed is not None:  # hold the relax pose on this channel: no rest in between
-                    keys[n] = [(t, sync, tuple(c for c in cs if not _on(channel, c)) +
-                                tuple(c for c in relaxed if _on(channel, c)) if sync == "end" else cs)
-                               for t, sync, cs in keys[n]]
-    return [(b, times, k) for (b, times, _), k in zip(made, keys)]
+                    keys[n] = [
+                        (
+                            t,
+                            sync,
+                            tuple(c for c in cs if not _on(channel, c)) + tuple(c for c in relaxed if _on(channel, c))
+                            if sync == "end"
+                            else cs,
+                        )
+                        for t, sync, cs in keys[n]
+                    ]
+    return [(b, times, k) for (b, times, _), k in zip(made, keys, strict=True)]
 
 
 def _number(text) -> float:
@@ -166,8 +202,13 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
     …) over a Greta ``<description type="gretabml">`` over the lexicon entry's defaults; None if all 0.
     A behaviour realized by an inline EMBRScript description takes the project's attributes only."""
     scripted = inline.description_of(b) is not None
-    greta = {} if scripted else next((attrs_ for tag, attrs_ in b.children if tag == "description" and
-                                      attrs_.get("type") == "gretabml"), {})
+    greta = (
+        {}
+        if scripted
+        else next(
+            (attrs_ for tag, attrs_ in b.children if tag == "description" and attrs_.get("type") == "gretabml"), {}
+        )
+    )
     defaults = {}
     if b.kind == "gesture" and not scripted:
         try:
@@ -175,7 +216,7 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
         except LookupError:
             pass
     values = []
-    for (short, element), name in zip(QUALITIES, ("spatial", "temporal", "power", "fluidity")):
+    for (short, element), name in zip(QUALITIES, ("spatial", "temporal", "power", "fluidity"), strict=True):
         given = b.attributes.get(f"{{{PROJECT}}}{short}", greta.get(element))
         values.append(_number(given) if given not in (None, "") else float(defaults.get(name, 0.0)))
     return tuple(values) if any(values) else None
@@ -184,19 +225,29 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
 def _transformed(sequence: d.Sequence, nucleus: d.Nucleus, points: list[float]) -> list[float]:
     """Where the engine's expressivity puts each key pose of ``sequence`` (ms from its start) when
     their time points are ``points`` (ms): the nucleus's temporal effects, as the engine applies them."""
-    elements = tuple(attrs.evolve(e, time_point=d.TimePoint(p, True)) for e, p in zip(sequence.elements, points))
-    _, before = expressivity.timeline(attrs.evolve(sequence, start=d.Start("relative", 0.0), elements=elements),
-                                      0.0, 0.0)
-    (after,), _ = expressivity.apply([expressivity.Bound("", before, lambda group, joint: (0.0, 0.0, 0.0))],
-                                     {nucleus.id: nucleus})
+    elements = tuple(
+        attrs.evolve(e, time_point=d.TimePoint(p, True)) for e, p in zip(sequence.elements, points, strict=True)
+    )
+    _, before = expressivity.timeline(
+        attrs.evolve(sequence, start=d.Start("relative", 0.0), elements=elements), 0.0, 0.0
+    )
+    (after,), _ = expressivity.apply(
+        [expressivity.Bound("", before, lambda group, joint: (0.0, 0.0, 0.0))], {nucleus.id: nucleus}
+    )
     return [k.stop * 1000.0 for k in after if k.added is None]
 
 
 def _bound(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.Sequence, int | None]:
     """``sequence`` with its stroke key pose (the one carrying ``stroke_id``) bound to ``nucleus``,
     and that key's index (None, and the sequence as it was, if no key carries it)."""
-    index = next((i for i, k in enumerate(sequence.elements) if any(
-        c.feedback_id == stroke_id for c in getattr(k, "constraints", ()))), None)
+    index = next(
+        (
+            i
+            for i, k in enumerate(sequence.elements)
+            if any(c.feedback_id == stroke_id for c in getattr(k, "constraints", ()))
+        ),
+        None,
+    )
     if index is None:
         return sequence, None
     elements = list(sequence.elements)
@@ -226,28 +277,37 @@ def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tup
     else:
         for _ in range(20):  # the stroke lands later the later it is placed: bisect (to 0.01 ms)
             middle = (low + high) / 2.0
-            low, high = (middle, high) if _transformed(bound, nucleus, placed(middle))[index] < wanted[index] else \
-                (low, middle)
+            low, high = (
+                (middle, high) if _transformed(bound, nucleus, placed(middle))[index] < wanted[index] else (low, middle)
+            )
     points = placed(high)
     for _ in range(3):  # what follows the stroke: each onto its own solved time
         landed = _transformed(bound, nucleus, points)
         shift = landed[index] - wanted[index]
-        points[index + 1:] = [p - (got - w - shift) for p, got, w in zip(points[index + 1:], landed[index + 1:],
-                                                                          wanted[index + 1:])]
-        if any(b <= a for a, b in zip(points[index:], points[index + 1:])):
+        points[index + 1 :] = [
+            p - (got - w - shift)
+            for p, got, w in zip(points[index + 1 :], landed[index + 1 :], wanted[index + 1 :], strict=True)
+        ]
+        if any(b <= a for a, b in zip(points[index:], points[index + 1 :], strict=True)):
             points = placed(high)
             break
     landed = _transformed(bound, nucleus, points)
     early = max(landed[index] - wanted[index], 0.0)
-    elements = [attrs.evolve(e, time_point=d.TimePoint(round(p, 3), True)) for e, p in zip(elements, points)]
+    elements = [
+        attrs.evolve(e, time_point=d.TimePoint(round(p, 3), True)) for e, p in zip(elements, points, strict=True)
+    ]
     start, note = sequence.start.value - early, None
-    late = max((got - early - w for got, w in zip(landed[index + 1:], wanted[index + 1:])), default=0.0)
+    late = max((got - early - w for got, w in zip(landed[index + 1 :], wanted[index + 1 :], strict=True)), default=0.0)
     if start < -0.5:
-        note = (f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {-start:.0f} ms before the "
-                "block starts: its stroke is late by that much")
+        note = (
+            f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {-start:.0f} ms before the "
+            "block starts: its stroke is late by that much"
+        )
     elif late > 1000.0 / 60.0:
-        note = (f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {late:.0f} ms more after the "
-                "stroke than the block leaves: what follows it is late by up to that much")
+        note = (
+            f"[IMPOSSIBLE_TO_SCHEDULE] the expressivity of '{stroke_id}' needs {late:.0f} ms more after the "
+            "stroke than the block leaves: what follows it is late by up to that much"
+        )
     start = max(start, 0.0)
     return attrs.evolve(bound, elements=tuple(elements), start=d.Start("relative", round(start, 3))), note
 
@@ -269,7 +329,7 @@ def expressive_syncs(b: Behaviour, syncs: Mapping[str, float], lexicon: Lexicon)
     elements = bound.elements
     landed = _transformed(bound, nucleus, [e.time_point.value for e in elements])
     made = dict(syncs)
-    for element, at in zip(elements, landed):
+    for element, at in zip(elements, landed, strict=True):
         for c in element.constraints:
             if c.feedback_id:
                 made[c.feedback_id.rsplit(":", 1)[1]] = at / 1000.0
@@ -297,8 +357,11 @@ def _sequence(block_id: str, b: Behaviour, character: str, start: float, keys) -
     for time, constraints, feedback in merged:
         if not constraints:
             continue
-        tagged = [attrs.evolve(constraints[0], feedback_id=feedback[0])] + list(constraints[1:]) if feedback else \
-            list(constraints)
+        tagged = (
+            [attrs.evolve(constraints[0], feedback_id=feedback[0])] + list(constraints[1:])
+            if feedback
+            else list(constraints)
+        )
         tagged += [attrs.evolve(constraints[0], feedback_id=f) for f in feedback[1:]]
         at = max(round((time - start) * 1000.0, 3), 1.0)
         if elements and at <= elements[-1].time_point.value:
@@ -310,5 +373,9 @@ def _sequence(block_id: str, b: Behaviour, character: str, start: float, keys) -
 
 
 def _same_kind(c, others) -> bool:
-    return any(type(o) is type(c) and getattr(o, "body_group", None) == getattr(c, "body_group", None) and
-               getattr(o, "morph", None) == getattr(c, "morph", None) for o in others)
+    return any(
+        type(o) is type(c)
+        and getattr(o, "body_group", None) == getattr(c, "body_group", None)
+        and getattr(o, "morph", None) == getattr(c, "morph", None)
+        for o in others
+    )

@@ -27,6 +27,10 @@ class Attention:
     head: Point | None = None
 
 
+#: Looking straight ahead (no gaze or head direction set yet).
+AHEAD = Attention()
+
+
 @attrs.frozen
 class CompileContext:
     """A block to compile and whom for. ``instance``: the scene's name of the character (each
@@ -43,7 +47,7 @@ class CompileContext:
     targets: Mapping[str, Point] = TARGETS
     elements: Mapping[str, object] = attrs.field(factory=handlers)
     tracking: bool = False
-    looking: Attention = Attention()
+    looking: Attention = AHEAD
 
 
 @attrs.frozen

@@ -66,21 +66,24 @@ def _number(b: Behaviour, name: str, default: float | None = None) -> float:
     value = b.attributes.get(name)
     if value in (None, ""):
         if default is None:
-            raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] <{_short(b)} id=\"{b.id}\"> needs {name}")
+            raise LookupError(f'[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] <{_short(b)} id="{b.id}"> needs {name}')
         return default
     number = plain_number(str(value).strip())
     if number is None:
-        raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {name}=\"{str(value)[:40]}\" of '{b.id}' is not a number "
-                          "(ASCII digits, sign, point, exponent)")
+        raise LookupError(
+            f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] {name}=\"{str(value)[:40]}\" of '{b.id}' is not a number "
+            "(ASCII digits, sign, point, exponent)"
+        )
     return number
 
 
 def _short(b: Behaviour) -> str:
     namespace, _, tag = b.kind[1:].partition("}")
-    return f"{ {BMLA: 'bmla', BMLT: 'bmlt'}.get(namespace, namespace)}:{tag}"
+    return f"{ {BMLA: 'bmla', BMLT: 'bmlt'}.get(namespace, namespace) }:{tag}"
 
 
 # -- BMLT emitters: the autonomous behaviours' parameters -------------------------------------------
+
 
 def _blink_emitter(b: Behaviour, times):
     """``avgwaitingtime`` (s between blinks) → ``blinkProbability`` (the mean interval, ms)."""
@@ -96,26 +99,39 @@ def _breathing_emitter(b: Behaviour, times):
 
 # -- BMLA: interrupt, activate, parametervaluechange ------------------------------------------------
 
+
 def _interrupt(b: Behaviour, realizer, block_id: str) -> None:
     """``<bmla:interrupt target include exclude>``: the target blocks, or only their behaviours
     ``include`` less ``exclude`` (ids the target does not have: one warning naming them)."""
     include, exclude = ids(b.attributes.get("include")) or None, ids(b.attributes.get("exclude")) or None
     for target in ids(b.attributes.get("target")):
         if target not in realizer.blocks:
-            realizer.warn(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] interrupt '{b.id}': no block '{target}' is known: "
-                          "nothing to interrupt", b.location, f"{block_id}:{b.id}")
+            realizer.warn(
+                f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] interrupt '{b.id}': no block '{target}' is known: "
+                "nothing to interrupt",
+                b.location,
+                f"{block_id}:{b.id}",
+            )
             continue
         unknown = realizer.interrupt(target, include, exclude)
         if unknown:
-            realizer.warn(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] interrupt '{b.id}': block '{target}' has no behaviour "
-                          f"{', '.join(repr(u) for u in unknown)}: left alone", b.location, f"{block_id}:{b.id}")
+            realizer.warn(
+                f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] interrupt '{b.id}': block '{target}' has no behaviour "
+                f"{', '.join(repr(u) for u in unknown)}: left alone",
+                b.location,
+                f"{block_id}:{b.id}",
+            )
 
 
 def _activate(b: Behaviour, realizer, block_id: str) -> None:
     for target in ids(b.attributes.get("target")):
         if target not in realizer.blocks:
-            realizer.warn(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] activate '{b.id}': no block '{target}' is known: "
-                          "nothing to activate", b.location, f"{block_id}:{b.id}")
+            realizer.warn(
+                f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] activate '{b.id}': no block '{target}' is known: "
+                "nothing to activate",
+                b.location,
+                f"{block_id}:{b.id}",
+            )
         realizer.activate(target)
 
 
@@ -126,14 +142,15 @@ def trajectory(b: Behaviour) -> tuple[str, float, float | None]:
         raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}' needs a <bmla:trajectory>")
     kind = (found.get("type") or "linear").lower()
     if kind not in ("linear", "instant"):
-        raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] trajectory type=\"{kind}\" of '{b.id}': "
-                          "linear or instant")
+        raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] trajectory type=\"{kind}\" of '{b.id}': linear or instant")
     target = plain_number(str(found.get("targetValue", "")).strip())
     given = found.get("initialValue")
     initial = plain_number(str(given).strip()) if given not in (None, "") else None
     if target is None or (given not in (None, "") and initial is None):
-        raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] trajectory of '{b.id}' needs a numeric "
-                          "targetValue (and initialValue, where given)")
+        raise LookupError(
+            f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] trajectory of '{b.id}' needs a numeric "
+            "targetValue (and initialValue, where given)"
+        )
     return kind, target, initial
 
 
@@ -159,14 +176,33 @@ def _change_amount(b: Behaviour, realizer, block_id: str) -> None:
 
 
 BUILT_IN = (
-    Element("bmlt-blinkemitter", f"{{{BMLT}}}blinkemitter", keys=_blink_emitter,
-            notes="avgwaitingtime → blinkProbability (range: the blinking behaviour's own spread)"),
-    Element("bmlt-breathingemitter", f"{{{BMLT}}}breathingemitter", keys=_breathing_emitter,
-            notes="avgwaitingtime → breathingFrequency"),
-    Element("bmla-interrupt", f"{{{BMLA}}}interrupt", act=_interrupt,
-            notes="interrupts `target` (or its behaviours `include` less `exclude`) at its start"),
-    Element("bmla-activate", f"{{{BMLA}}}activate", act=_activate, notes="activates a preplanned `target` at its start"),
-    Element("bmla-parametervaluechange", f"{{{BMLA}}}parametervaluechange", keys=_parameter_change,
-            act=_change_amount, nominal={"end": 1.0},
-            notes="a declared parameter, or `amount` of a running face behaviour, along its trajectory"),
+    Element(
+        "bmlt-blinkemitter",
+        f"{{{BMLT}}}blinkemitter",
+        keys=_blink_emitter,
+        notes="avgwaitingtime → blinkProbability (range: the blinking behaviour's own spread)",
+    ),
+    Element(
+        "bmlt-breathingemitter",
+        f"{{{BMLT}}}breathingemitter",
+        keys=_breathing_emitter,
+        notes="avgwaitingtime → breathingFrequency",
+    ),
+    Element(
+        "bmla-interrupt",
+        f"{{{BMLA}}}interrupt",
+        act=_interrupt,
+        notes="interrupts `target` (or its behaviours `include` less `exclude`) at its start",
+    ),
+    Element(
+        "bmla-activate", f"{{{BMLA}}}activate", act=_activate, notes="activates a preplanned `target` at its start"
+    ),
+    Element(
+        "bmla-parametervaluechange",
+        f"{{{BMLA}}}parametervaluechange",
+        keys=_parameter_change,
+        act=_change_amount,
+        nominal={"end": 1.0},
+        notes="a declared parameter, or `amount` of a running face behaviour, along its trajectory",
+    ),
 )

@@ -36,10 +36,14 @@ def parsed(text: str) -> d.Script:
     """The inline script's description; raises ScriptError with located diagnostics (lines of the
     script text) and LookupError for what an inline script may not hold."""
     from embr_frontend_embrscript import parse
+
     script = parse(text, "<inline EMBRScript>")
     for item in script.items:
-        other = item.__class__.__name__ if not isinstance(item, d.Sequence) else next(
-            (e.__class__.__name__ for e in item.elements if not isinstance(e, d.KeyPose)), None)
+        other = (
+            item.__class__.__name__
+            if not isinstance(item, d.Sequence)
+            else next((e.__class__.__name__ for e in item.elements if not isinstance(e, d.KeyPose)), None)
+        )
         if other:
             raise LookupError(f"inline EMBRScript holds K_POSE_SEQUENCEs of K_POSEs only (found {other})")
     return script
@@ -55,8 +59,9 @@ def _priority(a) -> float:
 def description_of(b) -> str | None:
     """A core behaviour's inline EMBRScript ``<description>``, if that is the highest-priority
     description understood (a higher ``gretabml`` one means the core form, with its qualities)."""
-    understood = [a for tag, a in b.children if tag == "description" and
-                  (a.get("type") or "").strip().lower() in UNDERSTOOD]
+    understood = [
+        a for tag, a in b.children if tag == "description" and (a.get("type") or "").strip().lower() in UNDERSTOOD
+    ]
     if not understood:
         return None
     best = max(understood, key=_priority)  # the first of equals, as written

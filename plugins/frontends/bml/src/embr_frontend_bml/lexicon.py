@@ -50,7 +50,8 @@ class Gesture:
         if mode == "BOTH_HANDS":
             by_sync = {k.sync: k.constraints for k in left}
             return tuple(GestureKey(k.sync, k.constraints + by_sync.get(k.sync, ())) for k in self.keys) + tuple(
-                k for k in left if k.sync not in {r.sync for r in self.keys})
+                k for k in left if k.sync not in {r.sync for r in self.keys}
+            )
         return self.keys
 
 
@@ -140,27 +141,73 @@ class Lexicon:
         except (OSError, tomllib.TOMLDecodeError) as error:
             raise EmbrError(f"{path}: cannot read the lexicon: {error}") from None
         for name, entry in data.get("gesture", {}).items():
-            keys, left = (tuple(GestureKey(k["sync"], _constraints(k["embr"], f"{path}: gesture {name}"))
-                                for k in entry.get(field, ())) for field in ("key", "left"))
-            self._add("gesture", name, entry.get("aliases", ()), Gesture(
-                name, entry.get("hands", "RH"), dict(entry["syncs"]), keys, entry.get("description", ""),
-                dict(entry.get("expressivity", {})), str(path), left, *_limits(entry, f"{path}: gesture {name}")),
-                self.gestures)
+            keys, left = (
+                tuple(
+                    GestureKey(k["sync"], _constraints(k["embr"], f"{path}: gesture {name}"))
+                    for k in entry.get(field, ())
+                )
+                for field in ("key", "left")
+            )
+            self._add(
+                "gesture",
+                name,
+                entry.get("aliases", ()),
+                Gesture(
+                    name,
+                    entry.get("hands", "RH"),
+                    dict(entry["syncs"]),
+                    keys,
+                    entry.get("description", ""),
+                    dict(entry.get("expressivity", {})),
+                    str(path),
+                    left,
+                    *_limits(entry, f"{path}: gesture {name}"),
+                ),
+                self.gestures,
+            )
         for name, entry in data.get("head", {}).items():
-            self._add("head", name, entry.get("aliases", ()), HeadMovement(
-                name, dict(entry["syncs"]), tuple((k["sync"], tuple(k["target"])) for k in entry["keys"]),
-                float(entry.get("period", 0.4)), entry.get("description", ""),
-                *_limits(entry, f"{path}: head {name}")), self.heads)
+            self._add(
+                "head",
+                name,
+                entry.get("aliases", ()),
+                HeadMovement(
+                    name,
+                    dict(entry["syncs"]),
+                    tuple((k["sync"], tuple(k["target"])) for k in entry["keys"]),
+                    float(entry.get("period", 0.4)),
+                    entry.get("description", ""),
+                    *_limits(entry, f"{path}: head {name}"),
+                ),
+                self.heads,
+            )
         for name, entry in data.get("face", {}).items():
             self._add("face", name, entry.get("aliases", ()), Face(name, dict(entry.get("morphs", {}))), self.faces)
         for name, entry in data.get("stance", {}).items():
-            self._add("stance", name, entry.get("aliases", ()), Stance(
-                name, tuple(float(x) for x in entry["target"]), float(entry.get("lean", 0.0)),
-                entry.get("description", "")), self.stances)
+            self._add(
+                "stance",
+                name,
+                entry.get("aliases", ()),
+                Stance(
+                    name,
+                    tuple(float(x) for x in entry["target"]),
+                    float(entry.get("lean", 0.0)),
+                    entry.get("description", ""),
+                ),
+                self.stances,
+            )
         for name, entry in data.get("pose", {}).items():
-            self._add("pose", name, entry.get("aliases", ()), PosePart(
-                name, entry.get("part", "ARMS").upper(), _constraints(entry["embr"], f"{path}: pose {name}"),
-                entry.get("description", "")), self.poses)
+            self._add(
+                "pose",
+                name,
+                entry.get("aliases", ()),
+                PosePart(
+                    name,
+                    entry.get("part", "ARMS").upper(),
+                    _constraints(entry["embr"], f"{path}: pose {name}"),
+                    entry.get("description", ""),
+                ),
+                self.poses,
+            )
         for unit, morphs in data.get("au", {}).items():
             self.units[str(unit)] = Face(f"AU{unit}", dict(morphs))
         if "neutral" in data:
@@ -173,8 +220,13 @@ class Lexicon:
 
     def find(self, kind: str, name: str):
         """The entry of ``kind`` ("gesture", "head", "face", "stance", "pose") named or aliased ``name``."""
-        table = {"gesture": self.gestures, "head": self.heads, "face": self.faces, "stance": self.stances,
-                 "pose": self.poses}[kind]
+        table = {
+            "gesture": self.gestures,
+            "head": self.heads,
+            "face": self.faces,
+            "stance": self.stances,
+            "pose": self.poses,
+        }[kind]
         real = self.names.get((kind, name.lower()))
         if real is None:
             known = [n for k, n in self.names if k == kind]
@@ -188,6 +240,7 @@ def _limits(entry, where: str) -> tuple[dict[str, float], dict[str, float]]:
     import math
 
     from .model import GESTURE_SYNCS
+
     found = []
     for field in ("min", "max"):
         table = entry.get(field, {})
@@ -197,8 +250,10 @@ def _limits(entry, where: str) -> tuple[dict[str, float], dict[str, float]]:
             raise EmbrError(f"{where}: {field} must map syncs to seconds, e.g. {{ stroke = 0.15 }}") from None
         for sync, value in values.items():
             if sync not in GESTURE_SYNCS[1:]:
-                raise EmbrError(f"{where}: {field} names '{sync}'{did_you_mean(sync, list(GESTURE_SYNCS[1:]))}; "
-                                f"a phase is named by the sync it ends at ({', '.join(GESTURE_SYNCS[1:])})")
+                raise EmbrError(
+                    f"{where}: {field} names '{sync}'{did_you_mean(sync, list(GESTURE_SYNCS[1:]))}; "
+                    f"a phase is named by the sync it ends at ({', '.join(GESTURE_SYNCS[1:])})"
+                )
             if not math.isfinite(value) or value < 0:
                 raise EmbrError(f"{where}: {field} {sync} = {value:g}: expected seconds, 0 or more")
         found.append(values)
@@ -210,6 +265,7 @@ def _limits(entry, where: str) -> tuple[dict[str, float], dict[str, float]]:
 
 def _constraints(text: str, where: str) -> tuple:
     from embr_frontend_embrscript import parse
+
     wrapped = "BEGIN K_POSE_SEQUENCE\nCHARACTER:Amber\nSTART:0\nBEGIN K_POSE\nTIME_POINT:+100\n" + text + "END\nEND\n"
     try:
         script = parse(wrapped, where)

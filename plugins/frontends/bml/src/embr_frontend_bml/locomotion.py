@@ -54,6 +54,7 @@ class Ground:
         import numpy as np
 
         from embr_kernel.core import quaternion
+
         rest = character.rest_pose()
         root = int(np.flatnonzero(character.skeleton.parents < 0)[0])
         x, y, z = (float(v) for v in pose.translation[root] - rest.translation[root])
@@ -66,7 +67,10 @@ class Ground:
         now = character.skeleton.world(pose.rotation, pose.translation)[0][feet].mean(0)
         home = character.skeleton.world(rest.rotation, rest.translation)[0][feet].mean(0) - rest.translation[root]
         sx, sy, _ = cls(heading=heading).direction(tuple(home))  # the feet's midpoint, turned as it is
-        spot = (float(now[0]) - sx - float(rest.translation[root][0]), float(now[1]) - sy - float(rest.translation[root][1]))
+        spot = (
+            float(now[0]) - sx - float(rest.translation[root][0]),
+            float(now[1]) - sy - float(rest.translation[root][1]),
+        )
         if math.hypot(spot[0] - x, spot[1] - y) < 1e-4:
             return ground
         back = cls(heading=-heading).direction((x - spot[0], y - spot[1], 0.0))  # in its own frame
@@ -88,8 +92,9 @@ class Ground:
         return (self.x + sx, self.y + sy, self.z)
 
     def root(self, gait: str | None = None) -> d.RootConstraint:
-        return d.RootConstraint(tuple(round(v, 4) for v in self.displacement), round(self.heading, 4),
-                                round(self.lean, 4), gait)
+        return d.RootConstraint(
+            tuple(round(v, 4) for v in self.displacement), round(self.heading, 4), round(self.lean, 4), gait
+        )
 
     def direction(self, v) -> tuple[float, float, float]:
         """A direction given for the body at home, turned and leant as it now stands."""
@@ -103,8 +108,8 @@ class Ground:
         """A point given relative to the body at home (as lexicon targets are) where it now stands."""
         if self.home:
             return tuple(p)
-        moved = self.direction(tuple(a - b for a, b in zip(p, self.pivot)))
-        return tuple(round(c + m + o, 6) for c, m, o in zip(self.pivot, moved, self.displacement))
+        moved = self.direction(tuple(a - b for a, b in zip(p, self.pivot, strict=True)))
+        return tuple(round(c + m + o, 6) for c, m, o in zip(self.pivot, moved, self.displacement, strict=True))
 
     def apply(self, constraints) -> tuple:
         """Body-relative constraints (hand targets, head look-ats) moved to where the body stands."""
@@ -162,8 +167,9 @@ def _moves(b, times, targets, lexicon, ground: Ground, leg: float) -> list[tuple
 def grounds(schedule, targets, lexicon, start: Ground, leg: float) -> tuple[dict[str, Ground], Ground]:
     """Where and how the body stands as each behaviour of a solved block starts, and after it."""
     timeline = Timeline(start)
-    starts = {b.id: schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0
-              for b in schedule.realized}
+    starts = {
+        b.id: schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0 for b in schedule.realized
+    }
     for b in sorted((b for b in schedule.realized if b.kind in MOVERS), key=lambda b: starts[b.id]):
         times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
         for when, ground in _moves(b, times, targets, lexicon, timeline.at(starts[b.id]), leg):
@@ -197,8 +203,10 @@ def destination(b, targets) -> tuple[float, float]:
     if text in targets:
         x, y, _ = targets[text]
         return float(x), float(y)
-    raise LookupError(f"[NO_SUCH_TARGET] locomotion '{b.id}': no target '{text}' (an \"x y\" point in metres, "
-                      f"at most {FARTHEST:g} m away, or one of: {', '.join(sorted(targets))})")
+    raise LookupError(
+        f"[NO_SUCH_TARGET] locomotion '{b.id}': no target '{text}' (an \"x y\" point in metres, "
+        f"at most {FARTHEST:g} m away, or one of: {', '.join(sorted(targets))})"
+    )
 
 
 def gait(b) -> str:
@@ -236,8 +244,11 @@ def locomotion_keys(b, times, targets, ground: Ground):
     walking = gait(b)
     turned = attrs.evolve(ground.standing, heading=heading)
     there = attrs.evolve(turned, x=x, y=y)
-    return [(times["ready"], "ready", (turned.root(walking),)), (times["relax"], "relax", (there.root(walking),)),
-            (times["end"], "end", (there.root(),))]
+    return [
+        (times["ready"], "ready", (turned.root(walking),)),
+        (times["relax"], "relax", (there.root(walking),)),
+        (times["end"], "end", (there.root(),)),
+    ]
 
 
 def stance_type(b) -> str | None:
@@ -258,8 +269,10 @@ def posture_problems(b, lexicon) -> list[str]:
     if any(tag == "stance" for tag, _ in b.children) and not stance:
         problems.append(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}': <stance> has no type: the stance stays")
     elif stance and stance.upper() == "LYING":
-        problems.append(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}': the LYING stance is not realized "
-                        "(no lying-down motion): the stance stays")
+        problems.append(
+            f"[BEHAVIOR_TYPE_NOT_SUPPORTED] {b.kind} '{b.id}': the LYING stance is not realized "
+            "(no lying-down motion): the stance stays"
+        )
     elif stance:
         try:
             lexicon.find("stance", stance)

@@ -32,10 +32,20 @@ READY_SYNCS = ("start", "ready", "relax", "end")
 FACE_SYNCS = ("start", "attackPeak", "relax", "end")
 SPAN_SYNCS = ("start", "end")
 SYNCS = {
-    "gesture": GESTURE_SYNCS, "pointing": GESTURE_SYNCS, "head": GESTURE_SYNCS, "headDirectionShift": GESTURE_SYNCS,
-    "gaze": READY_SYNCS, "gazeShift": SPAN_SYNCS, "faceLexeme": FACE_SYNCS, "faceFacs": FACE_SYNCS,
-    "faceShift": SPAN_SYNCS, "posture": READY_SYNCS, "postureShift": SPAN_SYNCS, "locomotion": READY_SYNCS,
-    "speech": SPAN_SYNCS, "wait": SPAN_SYNCS,
+    "gesture": GESTURE_SYNCS,
+    "pointing": GESTURE_SYNCS,
+    "head": GESTURE_SYNCS,
+    "headDirectionShift": GESTURE_SYNCS,
+    "gaze": READY_SYNCS,
+    "gazeShift": SPAN_SYNCS,
+    "faceLexeme": FACE_SYNCS,
+    "faceFacs": FACE_SYNCS,
+    "faceShift": SPAN_SYNCS,
+    "posture": READY_SYNCS,
+    "postureShift": SPAN_SYNCS,
+    "locomotion": READY_SYNCS,
+    "speech": SPAN_SYNCS,
+    "wait": SPAN_SYNCS,
 }
 
 

@@ -18,15 +18,29 @@ from collections.abc import Mapping
 
 from lxml import etree
 
+from embr_kernel.assets import safe_xml
 from embr_kernel.core import description as d
 from embr_kernel.core import numbers
-from embr_kernel.assets import safe_xml
 from embr_kernel.core.errors import ScriptError, did_you_mean
 
 from . import inline, upgrade
 from .extensions import ids
-from .model import BML, BMLA, BMLT, CORE_EXTENSIONS, KNOWN_NAMESPACES, MAX_BYTES, MAX_DEPTH, PROJECT, SYNCS, Behaviour, \
-    Block, Constraint, Ref, SpeechSync
+from .model import (
+    BML,
+    BMLA,
+    BMLT,
+    CORE_EXTENSIONS,
+    KNOWN_NAMESPACES,
+    MAX_BYTES,
+    MAX_DEPTH,
+    PROJECT,
+    SYNCS,
+    Behaviour,
+    Block,
+    Constraint,
+    Ref,
+    SpeechSync,
+)
 
 #: Most behaviours in one document (all its blocks together): the timing solver's feasibility check
 #: (Bellman–Ford) grows with the square of a chain's length; a chain of this many solves and compiles in
@@ -47,11 +61,17 @@ MAX_SECONDS = 86_400.0
 #: Longest number, in characters.
 MAX_NUMBER_CHARS = 32
 #: Numeric attributes: (lowest, highest) allowed.
-NUMBERS = {"amount": (-1.0, 1.0), "repetition": (0.0, float(MAX_REPETITION)), "offsetAngle": (-360.0, 360.0),
-           **{f"{{{PROJECT}}}{quality}": (-1.0, 1.0) for quality in ("spc", "tmp", "pwr", "fld")}}
+NUMBERS = {
+    "amount": (-1.0, 1.0),
+    "repetition": (0.0, float(MAX_REPETITION)),
+    "offsetAngle": (-360.0, 360.0),
+    **{f"{{{PROJECT}}}{quality}": (-1.0, 1.0) for quality in ("spc", "tmp", "pwr", "fld")},
+}
 #: A Greta ``<description type="gretabml">``'s numbers: (lowest, highest) allowed.
-GRETA_NUMBERS = {**{f"{quality}.value": (-1.0, 1.0) for quality in ("SPC", "TMP", "PWR", "FLD", "OPN", "TEN")},
-                 "REP.value": (0.0, float(MAX_REPETITION))}
+GRETA_NUMBERS = {
+    **{f"{quality}.value": (-1.0, 1.0) for quality in ("SPC", "TMP", "PWR", "FLD", "OPN", "TEN")},
+    "REP.value": (0.0, float(MAX_REPETITION)),
+}
 #: BMLA's scheduling attributes of <bml>: realized by :class:`~.realizer.BMLRealizer`.
 COMPOSING = tuple(f"{{{BMLA}}}{name}" for name in ("interrupt", "appendAfter", "chunkAfter", "onStart", "preplan"))
 _CORE = (BML, CORE_EXTENSIONS)
@@ -64,18 +84,34 @@ ENUMERATIONS = {
     ("pointing", "mode"): ("LEFT_HAND", "RIGHT_HAND", "BOTH_HANDS"),
     ("gaze", "influence"): ("EYES", "NECK", "HEAD", "SHOULDER", "WAIST", "WHOLE"),
     ("gazeShift", "influence"): ("EYES", "NECK", "HEAD", "SHOULDER", "WAIST", "WHOLE"),
-    ("gaze", "offsetDirection"): ("RIGHT", "LEFT", "UP", "DOWN", "UPRIGHT", "UPLEFT", "DOWNLEFT", "DOWNRIGHT",
-                                  "POLAR"),
-    ("gazeShift", "offsetDirection"): ("RIGHT", "LEFT", "UP", "DOWN", "UPRIGHT", "UPLEFT", "DOWNLEFT", "DOWNRIGHT",
-                                       "POLAR"),
+    ("gaze", "offsetDirection"): ("RIGHT", "LEFT", "UP", "DOWN", "UPRIGHT", "UPLEFT", "DOWNLEFT", "DOWNRIGHT", "POLAR"),
+    ("gazeShift", "offsetDirection"): (
+        "RIGHT",
+        "LEFT",
+        "UP",
+        "DOWN",
+        "UPRIGHT",
+        "UPLEFT",
+        "DOWNLEFT",
+        "DOWNRIGHT",
+        "POLAR",
+    ),
     ("faceFacs", "side"): ("LEFT", "RIGHT", "BOTH"),
     ("stance", "type"): ("STANDING", "SITTING", "CROUCHING", "LYING"),
     ("pose", "part"): ("ARMS", "LEFT_ARM", "RIGHT_ARM", "LEGS", "LEFT_LEG", "RIGHT_LEG", "HEAD", "WHOLEBODY"),
     ("bml", "composition"): ("MERGE", "APPEND", "REPLACE"),
 }
-REQUIRED = {"gesture": ("lexeme",), "head": ("lexeme",), "faceLexeme": ("lexeme",), "faceFacs": ("au",),
-            "gaze": ("target",), "gazeShift": ("target",), "pointing": ("target",), "headDirectionShift": (),
-            "locomotion": ("target",)}
+REQUIRED = {
+    "gesture": ("lexeme",),
+    "head": ("lexeme",),
+    "faceLexeme": ("lexeme",),
+    "faceFacs": ("au",),
+    "gaze": ("target",),
+    "gazeShift": ("target",),
+    "pointing": ("target",),
+    "headDirectionShift": (),
+    "locomotion": ("target",),
+}
 
 
 class Reader:
@@ -104,8 +140,15 @@ class Reader:
         return self._original[element]
 
     def report(self, severity: str, kind: str, message: str, line: int, column: int = 1) -> None:
-        self.diagnostics.append(d.Diagnostic(severity, d.Location(self.source, line, column),
-                                             f"[{kind}] {message}", self.line(line), subject=self.subject))
+        self.diagnostics.append(
+            d.Diagnostic(
+                severity,
+                d.Location(self.source, line, column),
+                f"[{kind}] {message}",
+                self.line(line),
+                subject=self.subject,
+            )
+        )
 
     def refuse(self, message: str, line: int, column: int = 1) -> ScriptError:
         """The error that stops the reading: the document is refused as a whole."""
@@ -133,13 +176,16 @@ class Reader:
         return d.Location(self.source, line, column)
 
 
-def read(text: str, source: str, elements: Mapping[str, object] | None = None) -> tuple[list[Block], list[d.Diagnostic]]:
+def read(
+    text: str, source: str, elements: Mapping[str, object] | None = None
+) -> tuple[list[Block], list[d.Diagnostic]]:
     """Every ``<bml>`` block of ``text`` (one, or several under any root) and the diagnostics.
     ``elements``: the extension handlers, ``{"{namespace}tag": handler}`` (default: the built-in
     ones, :mod:`.extensions`): such elements are read as behaviours with sync references.
     Raises :class:`ScriptError` when the XML is not well-formed or a limit is exceeded
     (``PARSING_FAILURE``)."""
     from .extensions import handlers
+
     reader = Reader(text, source)
     reader.elements = handlers() if elements is None else elements
     if upgrade.needed(text):
@@ -156,17 +202,24 @@ def read(text: str, source: str, elements: Mapping[str, object] | None = None) -
         raise reader.refuse(f"no <bml> block (the root is <{_local(root.tag)}>)", root.sourceline)
     foreign = [b for b in blocks if _namespace(b.tag) != BML]
     if foreign:
-        raise reader.refuse(f"this <bml> is not BML 1.0 (its namespace is '{_namespace(foreign[0].tag) or 'none'}', "
-                            f"not {BML}); the pre-1.0 dialects (SmartBody, Greta, EMBOTS) are not read yet",
-                            foreign[0].sourceline)
+        raise reader.refuse(
+            f"this <bml> is not BML 1.0 (its namespace is '{_namespace(foreign[0].tag) or 'none'}', "
+            f"not {BML}); the pre-1.0 dialects (SmartBody, Greta, EMBOTS) are not read yet",
+            foreign[0].sourceline,
+        )
     _check_sizes(root, reader)
     result, first = [], {}
     for element in blocks:
         block = _block(element, reader)
         if block.id in first and block.id != NO_ID:
             reader.subject = block.id
-            reader.report("error", "PARSING_FAILURE", f"block id '{block.id}' is used twice (first on line "
-                          f"{first[block.id]}): each block needs its own id", block.location.line, block.location.column)
+            reader.report(
+                "error",
+                "PARSING_FAILURE",
+                f"block id '{block.id}' is used twice (first on line {first[block.id]}): each block needs its own id",
+                block.location.line,
+                block.location.column,
+            )
             reader.subject = ""
         first.setdefault(block.id, block.location.line)
         result.append(block)
@@ -176,16 +229,26 @@ def read(text: str, source: str, elements: Mapping[str, object] | None = None) -
 def _parse_xml(upgraded: str | None, reader: Reader):
     """The document's root (``upgraded``: the BML 1.0 text an older encoding became, else the reader's own)."""
     try:
-        document = safe_xml.parse(reader.text if upgraded is None else upgraded, reader.source, max_bytes=MAX_BYTES,
-                                  max_depth=MAX_DEPTH, undeclared_prefixes=True)
+        document = safe_xml.parse(
+            reader.text if upgraded is None else upgraded,
+            reader.source,
+            max_bytes=MAX_BYTES,
+            max_depth=MAX_DEPTH,
+            undeclared_prefixes=True,
+        )
     except safe_xml.XMLError as error:
         raise reader.refuse(error.reason, error.line or 1, error.column or 1) from None
     if upgraded is None:
         reader.locator = safe_xml.Locator(document.text, document.root)
     for problem in document.undeclared_prefixes:
         what = _undeclared(problem.message)
-        reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
-                      f"undeclared namespace prefix in {what}: kept, not realized", problem.line, problem.column)
+        reader.report(
+            "warning",
+            "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+            f"undeclared namespace prefix in {what}: kept, not realized",
+            problem.line,
+            problem.column,
+        )
     return document.root
 
 
@@ -202,15 +265,26 @@ def _check_sizes(root, reader: Reader) -> None:
     behaviours = constraint_syncs = 0
     for element in root.iter(etree.Element):
         if len(element.attrib) > MAX_ATTRIBUTES:
-            line, column = reader.locator.tag(element) if reader.locator and reader.locator.tag(element) else \
-                (reader.line_of(element), 1)
-            raise reader.refuse(f"<{_local(element.tag)}> has {len(element.attrib):,} attributes: more than the "
-                                f"{MAX_ATTRIBUTES} of one element", line, column)
+            line, column = (
+                reader.locator.tag(element)
+                if reader.locator and reader.locator.tag(element)
+                else (reader.line_of(element), 1)
+            )
+            raise reader.refuse(
+                f"<{_local(element.tag)}> has {len(element.attrib):,} attributes: more than the "
+                f"{MAX_ATTRIBUTES} of one element",
+                line,
+                column,
+            )
         for name, value in element.attrib.items():
             if len(value) > MAX_ATTRIBUTE_CHARS:
                 column, line = reader.column(element, name)
-                raise reader.refuse(f"attribute '{_pretty(name, element)}' is {len(value):,} characters long: more than "
-                                    f"the {MAX_ATTRIBUTE_CHARS:,} read", line, column)
+                raise reader.refuse(
+                    f"attribute '{_pretty(name, element)}' is {len(value):,} characters long: more than "
+                    f"the {MAX_ATTRIBUTE_CHARS:,} read",
+                    line,
+                    column,
+                )
         tag, parent = _local(element.tag), element.getparent()
         if parent is not None and _local(parent.tag) in ("bml", "required") and tag not in ("constraint", "required"):
             behaviours += 1
@@ -221,14 +295,20 @@ def _check_sizes(root, reader: Reader) -> None:
             marks = sum(1 for c in element if isinstance(c.tag, str) and _local(c.tag) == "sync")
             if marks > MAX_SPEECH_SYNCS:
                 location = reader.at(parent)
-                raise reader.refuse(f"this speech has {marks:,} <sync> marks: more than the {MAX_SPEECH_SYNCS:,} "
-                                    "of one speech", location.line, location.column)
+                raise reader.refuse(
+                    f"this speech has {marks:,} <sync> marks: more than the {MAX_SPEECH_SYNCS:,} of one speech",
+                    location.line,
+                    location.column,
+                )
         elif tag == "sync" and parent is not None and _local(parent.tag) in ("synchronize", "before", "after"):
             constraint_syncs += 1
             if constraint_syncs > MAX_CONSTRAINT_SYNCS:
                 location = reader.at(element)
-                raise reader.refuse(f"more than {MAX_CONSTRAINT_SYNCS:,} constraint syncs in one document",
-                                    location.line, location.column)
+                raise reader.refuse(
+                    f"more than {MAX_CONSTRAINT_SYNCS:,} constraint syncs in one document",
+                    location.line,
+                    location.column,
+                )
 
 
 def _local(tag) -> str:
@@ -250,9 +330,14 @@ def _block(element, reader: Reader) -> Block:
     if older:  # the pre-1.0 APPEND-AFTER(b1,b2) / CHUNK-AFTER(…): BMLA's appendAfter / chunkAfter
         upgraded = f"{{{BMLA}}}{'appendAfter' if older.group(1).upper() == 'APPEND' else 'chunkAfter'}"
         column, line = reader.column(element, "composition")
-        reader.report("warning", "UPGRADED", f"composition=\"{element.get('composition')}\" (before BML 1.0) read as "
-                      f"composition=\"MERGE\" bmla:{upgraded.split('}')[1]}=\"{' '.join(ids(older.group(2)))}\"",
-                      line, column)
+        reader.report(
+            "warning",
+            "UPGRADED",
+            f'composition="{element.get("composition")}" (before BML 1.0) read as '
+            f'composition="MERGE" bmla:{upgraded.split("}")[1]}="{" ".join(ids(older.group(2)))}"',
+            line,
+            column,
+        )
         composition = "MERGE"
     _enumerated(reader, element, "bml", "composition", composition)
     for name, value in element.attrib.items():
@@ -260,8 +345,13 @@ def _block(element, reader: Reader) -> Block:
             extensions[name] = value
             if _namespace(name) != PROJECT and name not in COMPOSING:
                 column, line = reader.column(element, name)
-                reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
-                              f"<bml> attribute '{_pretty(name, element)}' is kept but not realized (yet)", line, column)
+                reader.report(
+                    "warning",
+                    "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                    f"<bml> attribute '{_pretty(name, element)}' is kept but not realized (yet)",
+                    line,
+                    column,
+                )
     if older:
         extensions[upgraded] = " ".join(ids(extensions.get(upgraded)) + ids(older.group(2)))
     behaviours, constraints = [], []
@@ -281,23 +371,32 @@ def _block(element, reader: Reader) -> Block:
                 behaviour = _behaviour(child, tag, reader, required)
                 reader.subject = block_id
                 if behaviour.id in seen:
-                    reader.report("error", "PARSING_FAILURE", f"behaviour id '{behaviour.id}' is used twice "
-                                  f"(first on line {seen[behaviour.id]})", reader.line_of(child))
+                    reader.report(
+                        "error",
+                        "PARSING_FAILURE",
+                        f"behaviour id '{behaviour.id}' is used twice (first on line {seen[behaviour.id]})",
+                        reader.line_of(child),
+                    )
                 else:
                     seen[behaviour.id] = reader.line_of(child)
                     behaviours.append(behaviour)
             elif namespace in _CORE:
                 suggestion = did_you_mean(tag, list(SYNCS) + ["constraint", "required"])
-                reader.report("error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}",
-                              reader.line_of(child))
+                reader.report(
+                    "error", "PARSING_FAILURE", f"<{tag}> is not a BML 1.0 element{suggestion}", reader.line_of(child)
+                )
             elif child.tag == inline.SCRIPT:
                 reader.subject = f"{block_id}:{child.get('id') or '?'}"
                 behaviour = _inline_script(child, reader, required)
                 reader.subject = block_id
                 if behaviour is not None and behaviour.id in seen:
-                    reader.report("error", "PARSING_FAILURE", f"behaviour id '{behaviour.id}' is used twice "
-                                  f"(first on line {seen[behaviour.id]}): this <embr:script> is left out",
-                                  reader.line_of(child))
+                    reader.report(
+                        "error",
+                        "PARSING_FAILURE",
+                        f"behaviour id '{behaviour.id}' is used twice "
+                        f"(first on line {seen[behaviour.id]}): this <embr:script> is left out",
+                        reader.line_of(child),
+                    )
                 elif behaviour is not None:
                     seen[behaviour.id] = reader.line_of(child)
                     behaviours.append(behaviour)
@@ -308,19 +407,38 @@ def _block(element, reader: Reader) -> Block:
                 seen.setdefault(behaviour.id, reader.line_of(child))
                 behaviours.append(behaviour)
             else:
-                known = namespace in KNOWN_NAMESPACES
+                what = "a known extension" if namespace in KNOWN_NAMESPACES else f"namespace {namespace or 'none'}"
                 reader.subject = f"{block_id}:{child.get('id')}" if child.get("id") else block_id
-                reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
-                              f"<{_pretty(child.tag, child)}> ({'a known extension' if known else 'namespace ' + (namespace or 'none')})"
-                              " is kept but not realized", reader.line_of(child))
-                behaviours.append(Behaviour(f"{{{namespace}}}{tag}", child.get("id") or f"_custom{len(behaviours)}",
-                                            dict(child.attrib), {}, required=required, location=reader.at(child)))
+                reader.report(
+                    "warning",
+                    "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
+                    f"<{_pretty(child.tag, child)}> ({what}) is kept but not realized",
+                    reader.line_of(child),
+                )
+                behaviours.append(
+                    Behaviour(
+                        f"{{{namespace}}}{tag}",
+                        child.get("id") or f"_custom{len(behaviours)}",
+                        dict(child.attrib),
+                        {},
+                        required=required,
+                        location=reader.at(child),
+                    )
+                )
                 reader.subject = block_id
 
     visit(element, False)
     reader.subject = ""
-    return Block(block_id, element.get("characterId"), composition, tuple(behaviours), tuple(constraints),
-                 reader.source, reader.at(element), extensions)
+    return Block(
+        block_id,
+        element.get("characterId"),
+        composition,
+        tuple(behaviours),
+        tuple(constraints),
+        reader.source,
+        reader.at(element),
+        extensions,
+    )
 
 
 def _pretty(name: str, element=None) -> str:
@@ -330,7 +448,8 @@ def _pretty(name: str, element=None) -> str:
         return name
     written = {uri: prefix for prefix, uri in (element.nsmap if element is not None else {}).items() if prefix}
     prefix = written.get(namespace) or {BMLA: "bmla", BMLT: "bmlt", CORE_EXTENSIONS: "ext", PROJECT: "embr"}.get(
-        namespace, namespace)
+        namespace, namespace
+    )
     return f"{prefix}:{_local(name)}"
 
 
@@ -338,8 +457,13 @@ def _enumerated(reader: Reader, element, kind: str, attribute: str, value: str |
     allowed = ENUMERATIONS.get((kind, attribute))
     if allowed and value is not None and value.upper() not in allowed:
         column, line = reader.column(element, attribute)
-        reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\" is not one of {', '.join(allowed)}"
-                      f"{did_you_mean(value.upper(), allowed)}", line, column)
+        reader.report(
+            "error",
+            "PARSING_FAILURE",
+            f'{attribute}="{value}" is not one of {", ".join(allowed)}{did_you_mean(value.upper(), allowed)}',
+            line,
+            column,
+        )
 
 
 def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
@@ -356,8 +480,13 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
         if namespace and namespace not in _CORE:
             column, line = reader.column(element, name)
             if namespace != PROJECT and not (kind == "gaze" and name == f"{{{BMLT}}}dynamic"):
-                reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
-                              f"attribute '{_pretty(name, element)}' of <{shown}> is kept but not realized", line, column)
+                reader.report(
+                    "warning",
+                    "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                    f"attribute '{_pretty(name, element)}' of <{shown}> is kept but not realized",
+                    line,
+                    column,
+                )
             attributes[name] = value
             continue
         name = _local(name)
@@ -373,17 +502,31 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
     _numbers(reader, element, attributes, NUMBERS)
     for needed in REQUIRED.get(kind, ()):
         if needed not in attributes:
-            reader.report("error", "PARSING_FAILURE", f"<{kind} id=\"{behaviour_id}\"> needs the attribute {needed}",
-                          reader.line_of(element))
+            reader.report(
+                "error",
+                "PARSING_FAILURE",
+                f'<{kind} id="{behaviour_id}"> needs the attribute {needed}',
+                reader.line_of(element),
+            )
     text, speech_syncs = "", ()
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
-    children = tuple((_local(c.tag), {**dict(c.attrib), **{_local(g.tag): (g.text or "").strip() for g in c
-                                                             if isinstance(g.tag, str)},
-                                      **({"#text": _script_text(c, reader)} if _local(c.tag) == "description" else {})})
-                     for c in element if isinstance(c.tag, str) and _local(c.tag) != "text")
+    children = tuple(
+        (
+            _local(c.tag),
+            {
+                **dict(c.attrib),
+                **{_local(g.tag): (g.text or "").strip() for g in c if isinstance(g.tag, str)},
+                **({"#text": _script_text(c, reader)} if _local(c.tag) == "description" else {}),
+            },
+        )
+        for c in element
+        if isinstance(c.tag, str) and _local(c.tag) != "text"
+    )
     children = tuple((tag, a) for tag, a in children if a.get("#text") is not False)  # a broken script: reported
-    for (tag, values), child in zip(children, (c for c in element if isinstance(c.tag, str) and _local(c.tag) != "text")):
+    for (tag, values), child in zip(
+        children, (c for c in element if isinstance(c.tag, str) and _local(c.tag) != "text"), strict=True
+    ):
         if tag == "description" and values.get("type") == "gretabml":
             _numbers(reader, child, values, GRETA_NUMBERS)
     for child in element:
@@ -391,8 +534,18 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
             for attribute in ("type", "part"):
                 if child.get(attribute) is not None:
                     _enumerated(reader, child, _local(child.tag), attribute, child.get(attribute))
-    return Behaviour(kind, behaviour_id, attributes, refs, text, speech_syncs, children, required, reader.at(element),
-                     tuple(syncs) if handler is not None else ())
+    return Behaviour(
+        kind,
+        behaviour_id,
+        attributes,
+        refs,
+        text,
+        speech_syncs,
+        children,
+        required,
+        reader.at(element),
+        tuple(syncs) if handler is not None else (),
+    )
 
 
 def _numbers(reader: Reader, element, values: dict, ranges: Mapping[str, tuple[float, float]]) -> None:
@@ -404,8 +557,14 @@ def _numbers(reader: Reader, element, values: dict, ranges: Mapping[str, tuple[f
         if number is None or not low <= number <= high:
             column, line = reader.column(element, name)
             shown = _pretty(name, element) if name.startswith("{") else name
-            reader.report("error", "PARSING_FAILURE", f"{shown}=\"{str(values[name])[:40]}\": a number from {low:g} to "
-                          f"{high:g} is expected (ASCII digits, sign, point, exponent): not used", line, column)
+            reader.report(
+                "error",
+                "PARSING_FAILURE",
+                f'{shown}="{str(values[name])[:40]}": a number from {low:g} to '
+                f"{high:g} is expected (ASCII digits, sign, point, exponent): not used",
+                line,
+                column,
+            )
             del values[name]
 
 
@@ -414,8 +573,13 @@ def _inline_errors(error, element, reader: Reader) -> None:
     base = reader.line_of(element)  # the script's first line is the start tag's
     for x in getattr(error, "diagnostics", ()):
         line = base + max(x.location.line, 1) - 1 if x.location else base
-        reader.report(x.severity, "PARSING_FAILURE", f"inline EMBRScript: {x.message}", line,
-                      x.location.column if x.location else 1)
+        reader.report(
+            x.severity,
+            "PARSING_FAILURE",
+            f"inline EMBRScript: {x.message}",
+            line,
+            x.location.column if x.location else 1,
+        )
     if not getattr(error, "diagnostics", ()):
         reader.report("error", "PARSING_FAILURE", f"inline EMBRScript: {error}", reader.line_of(element))
 
@@ -438,8 +602,9 @@ def _script_text(element, reader: Reader):
     text = "".join(element.itertext())
     if (element.get("type") or "").strip().lower() not in inline.TYPES:
         return text
-    script = _read_inline(element, reader, "this inline EMBRScript description has no K_POSE_SEQUENCE: the "
-                                           "behaviour's core form is used")
+    script = _read_inline(
+        element, reader, "this inline EMBRScript description has no K_POSE_SEQUENCE: the behaviour's core form is used"
+    )
     return text if script is not None and script.sequences else False
 
 
@@ -447,8 +612,9 @@ def _inline_script(element, reader: Reader, required: bool) -> Behaviour | None:
     """``<embr:script>``: a behaviour of inline EMBRScript, its syncs its key poses' FEEDBACK_IDs
     (None, reported, if the script is broken)."""
     text = "".join(element.itertext())
-    script = _read_inline(element, reader, "<embr:script> has no K_POSE_SEQUENCE: it moves nothing (its start and "
-                                           "end are still reported)")
+    script = _read_inline(
+        element, reader, "<embr:script> has no K_POSE_SEQUENCE: it moves nothing (its start and end are still reported)"
+    )
     if script is None:
         return None
     syncs = inline.syncs_of(script)
@@ -464,8 +630,14 @@ def _inline_script(element, reader: Reader, required: bool) -> Behaviour | None:
                 refs[name] = ref
         elif name != "id":
             column, line = reader.column(element, name)
-            reader.report("warning", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED", f"attribute '{_pretty(name, element)}' of "
-                          f"<embr:script> is not one of its syncs ({', '.join(syncs)}): ignored", line, column)
+            reader.report(
+                "warning",
+                "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                f"attribute '{_pretty(name, element)}' of "
+                f"<embr:script> is not one of its syncs ({', '.join(syncs)}): ignored",
+                line,
+                column,
+            )
     return Behaviour(inline.SCRIPT, behaviour_id, {}, refs, text, (), (), required, reader.at(element), syncs)
 
 
@@ -481,13 +653,19 @@ def _speech_text(element, reader: Reader) -> tuple[str, tuple[SpeechSync, ...]]:
             if not sync_id:
                 reader.report("error", "PARSING_FAILURE", "<sync> needs an id", reader.line_of(child))
             elif sync_id in seen or sync_id in ("start", "end"):
-                reader.report("error", "PARSING_FAILURE", f"speech sync id '{sync_id}' is used twice", reader.line_of(child))
+                reader.report(
+                    "error", "PARSING_FAILURE", f"speech sync id '{sync_id}' is used twice", reader.line_of(child)
+                )
             else:
                 seen.add(sync_id)
                 syncs.append(SpeechSync(sync_id, len(_plain("".join(parts))), reader.at(child)))
         elif isinstance(child.tag, str):
-            reader.report("warning", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
-                          f"<{_pretty(child.tag)}> inside a speech's text is read as its text", reader.line_of(child))
+            reader.report(
+                "warning",
+                "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
+                f"<{_pretty(child.tag)}> inside a speech's text is read as its text",
+                reader.line_of(child),
+            )
             parts.append(child.xpath("string()"))
         parts.append(child.tail or "")
     return _plain("".join(parts)), tuple(syncs)
@@ -504,8 +682,13 @@ def _constraints(element, reader: Reader, required: bool) -> list[Constraint]:
             continue
         kind = _local(child.tag)
         if kind not in ("synchronize", "before", "after"):
-            reader.report("error", "PARSING_FAILURE", f"<{kind}> in a <constraint>: expected synchronize, before or "
-                          f"after{did_you_mean(kind, ('synchronize', 'before', 'after'))}", reader.line_of(child))
+            reader.report(
+                "error",
+                "PARSING_FAILURE",
+                f"<{kind}> in a <constraint>: expected synchronize, before or "
+                f"after{did_you_mean(kind, ('synchronize', 'before', 'after'))}",
+                reader.line_of(child),
+            )
             continue
         ref = parse_ref(child.get("ref"), reader, child, "ref") if child.get("ref") is not None else None
         if kind != "synchronize" and ref is None:
@@ -525,21 +708,32 @@ def parse_ref(value: str | None, reader: Reader, element, attribute: str) -> Ref
     """``[block:]behaviour:sync[:n][±offset]`` or a number of seconds; None (and an error) if bad."""
     location = reader.at(element, attribute)
     if value is None:
-        reader.report("error", "PARSING_FAILURE", f"<{_local(element.tag)}> needs {attribute}", location.line,
-                      location.column)
+        reader.report(
+            "error", "PARSING_FAILURE", f"<{_local(element.tag)}> needs {attribute}", location.line, location.column
+        )
         return None
     text = value.strip()
     seconds = plain_number(text, exponent=False)
     if seconds is not None or _signed_digits(text):
         if seconds is None or not 0.0 <= seconds <= MAX_SECONDS:
-            reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\": a time from 0 to {MAX_SECONDS:g} s "
-                          "is expected", location.line, location.column)
+            reader.report(
+                "error",
+                "PARSING_FAILURE",
+                f'{attribute}="{value}": a time from 0 to {MAX_SECONDS:g} s is expected',
+                location.line,
+                location.column,
+            )
             return None
         return Ref(None, None, seconds, text=text, location=location)
     body, offset = _split_offset(text)
     if offset is not None and abs(offset) > MAX_SECONDS:
-        reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\": an offset of at most {MAX_SECONDS:g} s "
-                      "is expected", location.line, location.column)
+        reader.report(
+            "error",
+            "PARSING_FAILURE",
+            f'{attribute}="{value}": an offset of at most {MAX_SECONDS:g} s is expected',
+            location.line,
+            location.column,
+        )
         return None
     offset = offset or 0.0
     parts = [p.strip() for p in body.split(":")]
@@ -549,8 +743,13 @@ def parse_ref(value: str | None, reader: Reader, element, attribute: str) -> Ref
     if len(parts) == 3:
         block, parts = parts[0], parts[1:]
     if len(parts) != 2 or not all(_NAME.match(p) for p in parts) or (block is not None and not _NAME.match(block)):
-        reader.report("error", "PARSING_FAILURE", f"{attribute}=\"{value}\": expected a time in seconds or "
-                      "[block:]behaviour:sync[:n][+-offset]", location.line, location.column)
+        reader.report(
+            "error",
+            "PARSING_FAILURE",
+            f'{attribute}="{value}": expected a time in seconds or [block:]behaviour:sync[:n][+-offset]',
+            location.line,
+            location.column,
+        )
         return None
     return Ref(parts[0], parts[1], offset, block, occurrence, text, location)
 
@@ -575,7 +774,7 @@ def _split_offset(text: str) -> tuple[str, float | None]:
     """``(reference, offset)`` of ``behaviour:sync ± seconds``, scanned from the end (linear); the offset
     is None where there is none."""
     number = text.rstrip("0123456789.")
-    digits = text[len(number):]
+    digits = text[len(number) :]
     rest = number.rstrip()
     if not digits or not rest or rest[-1] not in "+-" or plain_number(digits, exponent=False) is None:
         return text, None

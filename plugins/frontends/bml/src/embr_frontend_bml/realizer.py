@@ -39,9 +39,9 @@ from collections.abc import Callable
 import attrs
 from lxml import etree
 
+from embr_kernel.contracts.speech import estimate
 from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError, UsageError
-from embr_kernel.contracts.speech import estimate
 
 from .behaviours.face import face_change
 from .behaviours.gaze import attention, dynamic, gaze_point
@@ -140,7 +140,9 @@ class BMLRealizer:
         ``fade``: seconds an interrupted behaviour's motion takes to fade out."""
         extensions = engine.kernel.extensions_of("bml")
         self.engine, self.fade = engine, fade
-        self.lexicon = lexicon or (Lexicon(lexicon_files(extensions)) if lexicon_files(extensions) else default_lexicon())
+        self.lexicon = lexicon or (
+            Lexicon(lexicon_files(extensions)) if lexicon_files(extensions) else default_lexicon()
+        )
         self.elements = handlers(extensions)
         installed = list(engine.kernel.speech_planners.implementations().values())
         self.planner = planner or (installed[0].plan if installed else estimate)
@@ -195,19 +197,31 @@ class BMLRealizer:
             offset, waits, chunks, notes = self._when(block, character, planned, named)
             body = self._body(character)
             previous = grounds_now.get(character)
-            if previous and self.engine.time + offset >= previous[1] - 1e-6 and (
-                    getattr(self.blocks.get(previous[0]), "running", False) or previous[0] in planned):
+            if (
+                previous
+                and self.engine.time + offset >= previous[1] - 1e-6
+                and (getattr(self.blocks.get(previous[0]), "running", False) or previous[0] in planned)
+            ):
                 body = attrs.evolve(body, ground=previous[2])  # after a block still to finish: where it leaves it
             targets = self.targets.table(character)
             start = self.engine.time + offset
             try:
-                result = schedule(block, self.lexicon, self.planner, self._other_times(start, planned), self.elements,
-                                  targets, body, expressive_syncs)
+                result = schedule(
+                    block,
+                    self.lexicon,
+                    self.planner,
+                    self._other_times(start, planned),
+                    self.elements,
+                    targets,
+                    body,
+                    expressive_syncs,
+                )
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
             looking, compiled = looks_now.get(character, Attention()), {}
-            context = CompileContext(result, self.lexicon, character, body, targets, self.elements, tracking=True,
-                                     looking=looking)
+            context = CompileContext(
+                result, self.lexicon, character, body, targets, self.elements, tracking=True, looking=looking
+            )
             script, problems = compile_block(context, compiled)
             looks_now[character] = attention(result, targets, body.eyes, looking)[1]
             script = self._performers(script, block, diagnostics)
@@ -217,8 +231,19 @@ class BMLRealizer:
                 grounds_now[character] = (block.id, start + length, after)
             diagnostics += list(result.diagnostics) + problems + notes
             syncs = {f"{block.id}:{b}:{s}": start + t for (b, s), t in sorted(result.times.items(), key=lambda i: i[1])}
-            state = BlockState(block.id, character, start, start + length, syncs, result, script, waits, chunks,
-                               _preplanned(block), order=self._accepted + len(planned))
+            state = BlockState(
+                block.id,
+                character,
+                start,
+                start + length,
+                syncs,
+                result,
+                script,
+                waits,
+                chunks,
+                _preplanned(block),
+                order=self._accepted + len(planned),
+            )
             planned[block.id] = state
             ready.append((state, compiled, looking))
         for state, _, _ in ready:  # each checked before anything changes: one that waits cannot be refused later
@@ -242,8 +267,12 @@ class BMLRealizer:
         speaking = next((f"{s.id}:{b.id}" for s, _, _ in ready for b in s.result.realized if b.kind == "speech"), None)
         if self.planner is estimate and not self._estimated and speaking:
             self._estimated = True  # said once: every speech is timed so until a planner is installed
-            self.warn("[SPEECH_ESTIMATED] no speech planner is installed: speech is timed by the text estimate "
-                       "(word lengths from letters, coarse visemes) and has no audio", source, speaking)
+            self.warn(
+                "[SPEECH_ESTIMATED] no speech planner is installed: speech is timed by the text estimate "
+                "(word lengths from letters, coarse visemes) and has no audio",
+                source,
+                speaking,
+            )
         for x in diagnostics:
             self.warn(x.message, x.location, x.subject)
         self._forget()
@@ -255,7 +284,7 @@ class BMLRealizer:
         if len(ended) <= MAX_ENDED_BLOCKS:
             return
         ended.sort(key=lambda x: x.order)
-        for old in ended[:len(ended) - MAX_ENDED_BLOCKS]:
+        for old in ended[: len(ended) - MAX_ENDED_BLOCKS]:
             del self.blocks[old.id]
             self.compiled.pop(old.id, None)
             self._made.pop(old.id, None)
@@ -316,28 +345,45 @@ class BMLRealizer:
         try:
             kind, value, _ = trajectory(b)
             behaviour = self._behaviour_of(target_block, target)
-            if state is None or not state.running or not state.launched or behaviour is None or \
-                    f"{target_block}:{target}:end" not in state.syncs or target in state.cut:
-                raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': no running "
-                                  f"behaviour '{b.attributes.get('target')}'")
+            if (
+                state is None
+                or not state.running
+                or not state.launched
+                or behaviour is None
+                or f"{target_block}:{target}:end" not in state.syncs
+                or target in state.cut
+            ):
+                raise LookupError(
+                    f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': no running "
+                    f"behaviour '{b.attributes.get('target')}'"
+                )
             name = b.attributes.get("paramId") or ""
             if behaviour.kind == "speech" and name in ("volume", "rate", "pitch"):
-                raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId=\"{name}\" of the running speech "
-                                  f"'{b.attributes.get('target')}' is not changed: its audio and timing were planned "
-                                  "whole when it started")
+                raise LookupError(
+                    f'[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId="{name}" of the running speech '
+                    f"'{b.attributes.get('target')}' is not changed: its audio and timing were planned "
+                    "whole when it started"
+                )
             if name != "amount":
-                raise LookupError(f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId=\"{name}\" of a behaviour: only amount "
-                                  "changes a running behaviour")
+                raise LookupError(
+                    f'[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId="{name}" of a behaviour: only amount '
+                    "changes a running behaviour"
+                )
             if behaviour.kind not in ("faceLexeme", "faceFacs", "faceShift", "head"):
-                raise LookupError(f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': amount changes "
-                                  f"a face behaviour or a head movement while it runs (not '{target}')")
+                raise LookupError(
+                    f"[CUSTOM_BEHAVIOUR_NOT_SUPPORTED] parametervaluechange '{b.id}': amount changes "
+                    f"a face behaviour or a head movement while it runs (not '{target}')"
+                )
         except LookupError as problem:
             self.warn(str(problem), b.location, subject)
             return
         now = self.engine.time
         changed = attrs.evolve(behaviour, attributes={**behaviour.attributes, "amount": str(value)})
-        syncs = {s: state.syncs[f"{target_block}:{target}:{s}"] - now for s in behaviour.syncs
-                 if f"{target_block}:{target}:{s}" in state.syncs}
+        syncs = {
+            s: state.syncs[f"{target_block}:{target}:{s}"] - now
+            for s in behaviour.syncs
+            if f"{target_block}:{target}:{s}" in state.syncs
+        }
         own = self.blocks[block_id].syncs if block_id in self.blocks else {}
         ramp_end = 1e-3 if kind == "instant" else max(own.get(f"{block_id}:{b.id}:end", now) - now, 1e-3)
         body = self._body(state.character)
@@ -347,8 +393,11 @@ class BMLRealizer:
         else:
             keys = face_change(changed, syncs, ramp_end, self.lexicon, body)
         if keys:
-            sequence = d.Sequence(state.character, d.Start("relative", 0.0), tuple(
-                d.KeyPose(d.TimePoint(round(max(t, 1e-3) * 1000.0, 3), True), c) for t, c in keys))
+            sequence = d.Sequence(
+                state.character,
+                d.Start("relative", 0.0),
+                tuple(d.KeyPose(d.TimePoint(round(max(t, 1e-3) * 1000.0, 3), True), c) for t, c in keys),
+            )
             self._add(state, target, d.Script((sequence,), source=str(b.location)))
 
     # -- internals ------------------------------------------------------------------------------------
@@ -361,8 +410,10 @@ class BMLRealizer:
                 try:
                     item = attrs.evolve(item, character=self.engine.instance(item.character).name)
                 except LookupError as error:
-                    raise ScriptError(diagnostics + [d.Diagnostic("error", block.location, f"[PARSING_FAILURE] {error}",
-                                                                  subject=block.id)]) from None
+                    raise ScriptError(
+                        diagnostics
+                        + [d.Diagnostic("error", block.location, f"[PARSING_FAILURE] {error}", subject=block.id)]
+                    ) from None
             items.append(item)
         return attrs.evolve(script, items=tuple(items))
 
@@ -377,9 +428,16 @@ class BMLRealizer:
         try:
             return self.engine.instance(block.character).name
         except LookupError as error:
-            raise ScriptError([d.Diagnostic("error", block.location or d.Location(block.source, 1),
-                                            f"[PARSING_FAILURE] characterId=\"{block.character}\": {error}",
-                                            subject=block.id)]) from None
+            raise ScriptError(
+                [
+                    d.Diagnostic(
+                        "error",
+                        block.location or d.Location(block.source, 1),
+                        f'[PARSING_FAILURE] characterId="{block.character}": {error}',
+                        subject=block.id,
+                    )
+                ]
+            ) from None
 
     def _when(self, block, character: str, planned: dict, named: set):
         """When the block is predicted to start (seconds from now); the blocks it waits to end and
@@ -392,17 +450,32 @@ class BMLRealizer:
             interrupting |= {i for i, s in known.items() if s.character == character and not s.preplanned}
         after = _ids(block.extensions.get(f"{{{BMLA}}}appendAfter"))
         chunk = _ids(block.extensions.get(f"{{{BMLA}}}chunkAfter"))
-        for name, meaning in (("appendAfter", "counted as ended"), ("chunkAfter", "counted as ended"),
-                              ("onStart", "nothing to activate"), ("interrupt", "nothing to interrupt")):
+        for name, meaning in (
+            ("appendAfter", "counted as ended"),
+            ("chunkAfter", "counted as ended"),
+            ("onStart", "nothing to activate"),
+            ("interrupt", "nothing to interrupt"),
+        ):
             for target in _ids(block.extensions.get(f"{{{BMLA}}}{name}")):
-                if target in planned or (target in self.blocks and target != block.id) or \
-                        (name == "onStart" and target in named):
+                if (
+                    target in planned
+                    or (target in self.blocks and target != block.id)
+                    or (name == "onStart" and target in named)
+                ):
                     continue  # onStart may name a block later in the same submission: it is known when this starts
-                why = f"block '{target}' comes later in this submission" if target in named else \
-                    f"no block '{target}' is known"
-                notes.append(d.Diagnostic("warning", block.location or d.Location(block.source, 1),
-                                          f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] bmla:{name}: {why}: {meaning}",
-                                          subject=block.id))
+                why = (
+                    f"block '{target}' comes later in this submission"
+                    if target in named
+                    else f"no block '{target}' is known"
+                )
+                notes.append(
+                    d.Diagnostic(
+                        "warning",
+                        block.location or d.Location(block.source, 1),
+                        f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] bmla:{name}: {why}: {meaning}",
+                        subject=block.id,
+                    )
+                )
         waits = {t for t in after if t in known} - interrupting
         chunks = {t for t in chunk if t in known} - interrupting
         if block.composition == "APPEND":
@@ -433,9 +506,13 @@ class BMLRealizer:
                 self._again = False
                 self._waiting = [s for s in self._waiting if s.running and not s.launched]
                 for state in sorted(self._waiting, key=lambda s: s.order):
-                    if state.status == "PENDING" and not state.launched and not state.preplanned and \
-                            all(self._over(w) for w in state.waits) and \
-                            all(self._over(c) or self.blocks[c].status == "SUBSIDING" for c in state.chunks):
+                    if (
+                        state.status == "PENDING"
+                        and not state.launched
+                        and not state.preplanned
+                        and all(self._over(w) for w in state.waits)
+                        and all(self._over(c) or self.blocks[c].status == "SUBSIDING" for c in state.chunks)
+                    ):
                         self._launch(state)
         finally:
             self._releasing = False
@@ -460,8 +537,12 @@ class BMLRealizer:
                 self.interrupt(target)
         if block.composition == "REPLACE":
             for other in list(self.blocks.values()):  # what was accepted (or activated) before it
-                if other.order < state.order and other.character == state.character and other.running and \
-                        not other.preplanned:
+                if (
+                    other.order < state.order
+                    and other.character == state.character
+                    and other.running
+                    and not other.preplanned
+                ):
                     self.interrupt(other.id)
         for target in state.chunks:
             self._join(self.blocks.get(target), state)
@@ -480,7 +561,9 @@ class BMLRealizer:
             if behaviour in state.cut:
                 continue
             if fid not in moving:  # a sync no key pose carries (a wait's, a start …): a marker
-                if not (behaviour in shown or kinds.get(behaviour) == "wait" or kinds.get(behaviour, "").startswith("{")):
+                if not (
+                    behaviour in shown or kinds.get(behaviour) == "wait" or kinds.get(behaviour, "").startswith("{")
+                ):
                     continue
                 self._mark(state, at, fid)
             state.expected.setdefault(behaviour, []).append(fid)
@@ -510,8 +593,11 @@ class BMLRealizer:
         first = self.engine.sequences()
         self.engine.submit_description(script)
         numbers = range(first, self.engine.sequences())
-        owners = {e.sequence: state.behaviour_of(e.feedback_ids[0]) for e in self.engine.scheduled()
-                  if e.kind == "key" and e.feedback_ids and e.sequence in numbers}
+        owners = {
+            e.sequence: state.behaviour_of(e.feedback_ids[0])
+            for e in self.engine.scheduled()
+            if e.kind == "key" and e.feedback_ids and e.sequence in numbers
+        }
         for number in numbers:
             state.sequences[number] = behaviour if behaviour is not None else owners.get(number, "")
             self._by_sequence[number] = state
@@ -519,8 +605,12 @@ class BMLRealizer:
     def _stop(self, state: BlockState, behaviours: set, now: float) -> None:
         """Stop these behaviours of a launched block now: their motion fades out, their markers are
         dropped, and those that had begun report their remaining syncs at once."""
-        numbers = [n for n, owner in state.sequences.items() if n not in state.ended and (owner in behaviours or (
-            owner == "" and behaviours >= {b.id for b in state.result.realized}))]
+        numbers = [
+            n
+            for n, owner in state.sequences.items()
+            if n not in state.ended
+            and (owner in behaviours or (owner == "" and behaviours >= {b.id for b in state.result.realized}))
+        ]
         state.ended |= set(numbers)
         self.engine.stop(numbers, self.fade)
         handles = [h for h, fid in state.marks.items() if state.behaviour_of(fid) in behaviours]
@@ -543,8 +633,11 @@ class BMLRealizer:
         if previous is None or not previous.running or not previous.launched:
             return
         mine = {channel for sequence in state.script.sequences for channel in _channels(state, sequence)}
-        taken = {_owner(sequence) for sequence in previous.script.sequences
-                 if _owner(sequence) not in previous.cut and _channels(previous, sequence) & mine}
+        taken = {
+            _owner(sequence)
+            for sequence in previous.script.sequences
+            if _owner(sequence) not in previous.cut and _channels(previous, sequence) & mine
+        }
         if taken - {""}:
             self._stop(previous, taken - {""}, self.engine.time)
             self._progress(previous, self.engine.time)
@@ -556,7 +649,7 @@ class BMLRealizer:
         for b in result.realized:
             if b.id in state.cut:
                 continue
-            namespace, tag = (b.kind[1:].split("}") if b.kind.startswith("{") else (BML, b.kind))
+            namespace, tag = b.kind[1:].split("}") if b.kind.startswith("{") else (BML, b.kind)
             element = etree.SubElement(prediction, f"{{{namespace}}}{tag}", id=b.id)
             for sync in b.syncs:
                 at = state.syncs.get(f"{state.id}:{b.id}:{sync}")
@@ -570,8 +663,16 @@ class BMLRealizer:
 
     def _begin(self, state: BlockState, at: float) -> None:
         state.status, state.start = "IN_EXEC", at
-        self._send(_element("blockProgress", id=f"{state.id}:start", globalTime=at, characterId=state.character,
-                            bmla_status="IN_EXEC", bmla_posixTime=int(clock.time() * 1000)))
+        self._send(
+            _element(
+                "blockProgress",
+                id=f"{state.id}:start",
+                globalTime=at,
+                characterId=state.character,
+                bmla_status="IN_EXEC",
+                bmla_posixTime=int(clock.time() * 1000),
+            )
+        )
         if state.running:  # (a listener may have interrupted it)
             for target in _ids(state.result.block.extensions.get(f"{{{BMLA}}}onStart")):
                 self.activate(target)
@@ -585,8 +686,16 @@ class BMLRealizer:
         state.open.clear()
         state.tracks.clear()
         state.actions.clear()
-        self._send(_element("blockProgress", id=f"{state.id}:end", globalTime=at, characterId=state.character,
-                            bmla_status=status, bmla_posixTime=int(clock.time() * 1000)))
+        self._send(
+            _element(
+                "blockProgress",
+                id=f"{state.id}:end",
+                globalTime=at,
+                characterId=state.character,
+                bmla_status=status,
+                bmla_posixTime=int(clock.time() * 1000),
+            )
+        )
         self._release()
 
     def _progress(self, state: BlockState, at: float) -> None:
@@ -612,8 +721,9 @@ class BMLRealizer:
             return
         now = self.engine.time
         try:
-            group, point = gaze_point(b, self.targets.table(state.character),
-                                      Body.of(self.engine.instances[state.character].character).eyes)
+            group, point = gaze_point(
+                b, self.targets.table(state.character), Body.of(self.engine.instances[state.character].character).eyes
+            )
         except LookupError:
             return  # the target is gone: it keeps looking where it last was
         if fid.endswith(":relax"):  # return, to the gazeShift default or straight ahead
@@ -623,8 +733,11 @@ class BMLRealizer:
             key = d.KeyPose(d.TimePoint(round(max(end, 0.05) * 1000.0, 3), True), (d.LookAtConstraint(group, ahead),))
         else:
             key = d.KeyPose(d.TimePoint(round(TRACK_STEP * 1000.0, 3), True), (d.LookAtConstraint(group, point),))
-        self._add(state, b.id, d.Script((d.Sequence(state.character, d.Start("relative", 0.0), (key,)),),
-                                        source=str(b.location)))
+        self._add(
+            state,
+            b.id,
+            d.Script((d.Sequence(state.character, d.Start("relative", 0.0), (key,)),), source=str(b.location)),
+        )
 
     def _event(self, event) -> None:
         if event.kind == "mark":
@@ -691,8 +804,9 @@ class BMLRealizer:
             return
         state.reported.add(fid)
         state.syncs[fid] = at
-        self._send(_element("syncPointProgress", id=fid, time=at - state.start, globalTime=at,
-                            characterId=state.character))
+        self._send(
+            _element("syncPointProgress", id=fid, time=at - state.start, globalTime=at, characterId=state.character)
+        )
 
     def _behaviour_of(self, block_id: str, behaviour_id: str):
         state = self.blocks.get(block_id)
@@ -712,23 +826,26 @@ class BMLRealizer:
         if not self.audio:
             return []
         import json
+
         files = [(f".speech-{a.block}-{a.speech}.wav", a.audio) for a in self.audio]
-        listing = [{"file": suffix, "block": a.block, "speech": a.speech, "start": round(a.start, 6),
-                    "character": a.character} for (suffix, _), a in zip(files, self.audio)]
+        listing = [
+            {"file": suffix, "block": a.block, "speech": a.speech, "start": round(a.start, 6), "character": a.character}
+            for (suffix, _), a in zip(files, self.audio, strict=True)
+        ]
         return files + [(".speech.json", json.dumps(listing, indent=1) + "\n")]
 
     def feedback(self) -> tuple[str, str]:
         """Every message sent so far as one document (``OUT.bmlfeedback.xml`` of a bake)."""
         body = "\n".join(f"  {m}" for m in self.sent)
-        return ".bmlfeedback.xml", (f'<?xml version="1.0" encoding="UTF-8"?>\n<feedback xmlns="urn:embr-python:bml:1">'
-                                    f"\n{body}\n</feedback>\n")
+        return ".bmlfeedback.xml", (
+            f'<?xml version="1.0" encoding="UTF-8"?>\n<feedback xmlns="urn:embr-python:bml:1">\n{body}\n</feedback>\n'
+        )
 
     def _send(self, element) -> None:
         text = etree.tostring(element, encoding="unicode")
         self.sent.append(text)
         for listener in list(self._listeners):
             listener(text)
-
 
 
 def _text(value, what: str) -> None:
@@ -760,5 +877,6 @@ def _channels(state: BlockState, sequence: d.Sequence) -> set[tuple[str, str]]:
 
 def _without(script: d.Script, block_id: str, behaviours: set) -> d.Script:
     """``script`` less the sequences of ``behaviours``."""
-    return attrs.evolve(script, items=tuple(i for i in script.items if not (
-        isinstance(i, d.Sequence) and _owner(i) in behaviours)))
+    return attrs.evolve(
+        script, items=tuple(i for i in script.items if not (isinstance(i, d.Sequence) and _owner(i) in behaviours))
+    )

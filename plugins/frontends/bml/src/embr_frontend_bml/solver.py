@@ -92,8 +92,9 @@ def negative_cycle(variables: Sequence[str], differences: Iterable[Difference]) 
     return list(reversed(cycle))
 
 
-def solve(variables: Sequence[str], differences: Sequence[Difference], phases: Sequence[Phase],
-          starts: Iterable[str] = ()) -> dict[str, float]:
+def solve(
+    variables: Sequence[str], differences: Sequence[Difference], phases: Sequence[Phase], starts: Iterable[str] = ()
+) -> dict[str, float]:
     """The optimal times of ``variables`` (which include :data:`ORIGIN`); raises :class:`Infeasible`."""
     from scipy.optimize import linprog
     from scipy.sparse import coo_matrix
@@ -123,11 +124,19 @@ def solve(variables: Sequence[str], differences: Sequence[Difference], phases: S
     for start in starts:
         cost[index[start]] += START_COST
     bounds = [(0.0, 0.0) if v == ORIGIN else (0.0, None) for v in variables] + [(0.0, None)] * (2 * p)
-    result = linprog(cost, A_ub=a_ub if len(differences) else None, b_ub=b_ub if len(differences) else None,
-                     A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs")
+    result = linprog(
+        cost,
+        A_ub=a_ub if len(differences) else None,
+        b_ub=b_ub if len(differences) else None,
+        A_eq=a_eq,
+        b_eq=b_eq,
+        bounds=bounds,
+        method="highs",
+    )
     if result.status != 0:  # feasible by Bellman–Ford, so only x ≥ 0 can make it so
-        raise Infeasible(tuple(c for c in differences if c.earlier == ORIGIN or c.later == ORIGIN) or
-                         tuple(differences[:1]))
+        raise Infeasible(
+            tuple(c for c in differences if c.earlier == ORIGIN or c.later == ORIGIN) or tuple(differences[:1])
+        )
     times = {v: float(result.x[index[v]]) for v in variables}
     return {v: round(t, 9) for v, t in times.items()}
 

@@ -96,5 +96,6 @@ def _point(name, value) -> np.ndarray:
         point = np.zeros(0)
     if point.shape != (3,) or not np.isfinite(point).all():
         from embr_kernel.core.errors import ConfigError
+
         raise ConfigError(f"target '{name}': expected [x, y, z] in metres, got {value!r}")
     return point

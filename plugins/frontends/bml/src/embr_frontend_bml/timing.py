@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Callable, Mapping
+from itertools import pairwise
 
 import attrs
 
-from embr_kernel.core import description as d
 from embr_kernel.contracts.speech import SpeechPlan, SpeechRequest, estimate
+from embr_kernel.core import description as d
 
 from . import inline
 from .body import REFERENCE, Body
@@ -30,7 +31,7 @@ from .extensions import handlers
 from .lexicon import Lexicon
 from .locomotion import Ground, planned_grounds
 from .locomotion import nominal as travel
-from .model import Block, Behaviour, Ref
+from .model import Behaviour, Block, Ref
 from .parser import MAX_REPETITION, plain_number
 from .solver import ORIGIN, Difference, Infeasible, Phase, equal, solve
 from .targets import BUILT_IN as TARGETS
@@ -48,11 +49,16 @@ DEFAULT_SYNCS = {
     "locomotion": {"ready": 0.5, "relax": 2.5, "end": 3.0},
     "wait": {"end": 0.0},
     "pointing": {"ready": 0.35, "strokeStart": 0.4, "stroke": 0.6, "strokeEnd": 0.9, "relax": 1.0, "end": 1.4},
-    "headDirectionShift": {"ready": 0.2, "strokeStart": 0.2, "stroke": 0.4, "strokeEnd": 0.4, "relax": 0.4,
-                           "end": 0.5},
+    "headDirectionShift": {"ready": 0.2, "strokeStart": 0.2, "stroke": 0.4, "strokeEnd": 0.4, "relax": 0.4, "end": 0.5},
 }
-GESTURE_WEIGHTS = {("start", "ready"): SOFT, ("ready", "strokeStart"): CHEAP, ("strokeStart", "stroke"): STIFF,
-                   ("stroke", "strokeEnd"): STIFF, ("strokeEnd", "relax"): CHEAP, ("relax", "end"): SOFT}
+GESTURE_WEIGHTS = {
+    ("start", "ready"): SOFT,
+    ("ready", "strokeStart"): CHEAP,
+    ("strokeStart", "stroke"): STIFF,
+    ("stroke", "strokeEnd"): STIFF,
+    ("strokeEnd", "relax"): CHEAP,
+    ("relax", "end"): SOFT,
+}
 HOLDS = {("ready", "relax"), ("attackPeak", "relax"), ("start", "end")}
 CHEAP_PHASES = {("ready", "strokeStart"), ("strokeEnd", "relax")}
 SHORTEST = 0.5  # a motion phase lasts at least this fraction of its nominal time (hard)
@@ -108,8 +114,9 @@ def period(behaviour: Behaviour, lexicon: Lexicon) -> float:
     return 0.0
 
 
-def nominal(behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPlan], targets=None,
-            ground=None) -> dict[str, float] | str:
+def nominal(
+    behaviour: Behaviour, lexicon: Lexicon, plans: Mapping[str, SpeechPlan], targets=None, ground=None
+) -> dict[str, float] | str:
     """The behaviour's nominal sync times, or why it cannot be made (an unknown lexeme). A
     locomotion's depend on how far it goes and turns from ``ground`` to its target in ``targets``."""
     kind = behaviour.kind
@@ -158,13 +165,17 @@ def _plan(planner, request: SpeechRequest) -> SpeechPlan:
 def plan_speech(block: Block, planner) -> dict[str, SpeechPlan]:
     """Every speech of ``block`` planned before solving — in parallel where there are several (a
     voice may take a while; planners are thread-safe) — and remembered (plans are deterministic)."""
-    requests = {b.id: SpeechRequest(b.text, tuple((s.id, s.offset) for s in b.speech_syncs), character=block.character)
-                for b in block.behaviours if b.kind == "speech"}
+    requests = {
+        b.id: SpeechRequest(b.text, tuple((s.id, s.offset) for s in b.speech_syncs), character=block.character)
+        for b in block.behaviours
+        if b.kind == "speech"
+    }
     if len(requests) < 2 or planner is estimate:
         return {i: _plan(planner, r) for i, r in requests.items()}
     from concurrent.futures import ThreadPoolExecutor
+
     with ThreadPoolExecutor(max_workers=min(8, len(requests))) as pool:
-        return dict(zip(requests, pool.map(lambda r: _plan(planner, r), requests.values())))
+        return dict(zip(requests, pool.map(lambda r: _plan(planner, r), requests.values()), strict=True))
 
 
 def limits(behaviour: Behaviour, lexicon: Lexicon) -> tuple[Mapping[str, float], Mapping[str, float]]:
@@ -178,10 +189,16 @@ def limits(behaviour: Behaviour, lexicon: Lexicon) -> tuple[Mapping[str, float],
     return {}, {}
 
 
-def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
-             other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None,
-             elements: Mapping[str, object] | None = None, targets=None, body: Body = REFERENCE,
-             expressive: Callable[[Behaviour, dict, Lexicon], dict[str, float]] | None = None) -> Schedule:
+def schedule(
+    block: Block,
+    lexicon: Lexicon,
+    planner: Callable[[SpeechRequest], SpeechPlan] = estimate,
+    other_blocks: Mapping[str, Mapping[tuple[str, str], float]] | None = None,
+    elements: Mapping[str, object] | None = None,
+    targets=None,
+    body: Body = REFERENCE,
+    expressive: Callable[[Behaviour, dict, Lexicon], dict[str, float]] | None = None,
+) -> Schedule:
     """Solve ``block``'s timing. Raises :class:`BlockFailed` if its required parts cannot be met.
     ``other_blocks``: ``{block: {(behaviour, sync): seconds from this block's start}}`` for
     ``block:behaviour:sync`` references; ``elements``: the extension handlers (:mod:`.extensions`;
@@ -196,8 +213,9 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
     plain: dict[str, dict[str, float]] = {}  # a gesture's nominal syncs before its expressivity
     dropped: dict[str, str] = {}
     periods = {b.id: (period(b, lexicon), repetition(b)) for b in block.behaviours}  # stroke:n
-    starting = planned_grounds(block.behaviours, TARGETS if targets is None else targets, lexicon, body.ground,
-                               body.leg)  # where each locomotion sets off from
+    starting = planned_grounds(
+        block.behaviours, TARGETS if targets is None else targets, lexicon, body.ground, body.leg
+    )  # where each locomotion sets off from
     for b in block.behaviours:
         if inline.script_of(b) is not None:  # inline EMBRScript: its key poses' times
             syncs[b.id] = inline.nominal(inline.script_of(b), b.syncs)
@@ -221,18 +239,31 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
 
     def problem(b: Behaviour, ref: Ref, message: str) -> None:
         where = ref.location or b.location
-        diagnostics.append(d.Diagnostic("error", where or d.Location(block.source, 0),
-                                        f"[IMPOSSIBLE_TO_SCHEDULE] {message}", subject=f"{block.id}:{b.id}"))
+        diagnostics.append(
+            d.Diagnostic(
+                "error",
+                where or d.Location(block.source, 0),
+                f"[IMPOSSIBLE_TO_SCHEDULE] {message}",
+                subject=f"{block.id}:{b.id}",
+            )
+        )
 
     conflicts = 0
     while True:  # drop what cannot be scheduled, then solve what is left
         active = [b for b in block.behaviours if b.id in syncs and b.id not in dropped]
-        differences, phases = _system(block, active, syncs, problem, dropped, other_blocks or {}, periods, lexicon,
-                                      plain, diagnostics.append)
+        differences, phases = _system(
+            block, active, syncs, problem, dropped, other_blocks or {}, periods, lexicon, plain, diagnostics.append
+        )
         if any(b.required and b.id in dropped for b in block.behaviours):
             failed = [b for b in block.behaviours if b.required and b.id in dropped]
-            _report(diagnostics, block, failed[0], "error", "IMPOSSIBLE_TO_SCHEDULE",
-                    f"required behaviour '{failed[0].id}' cannot be realized ({dropped[failed[0].id]}): the block fails")
+            _report(
+                diagnostics,
+                block,
+                failed[0],
+                "error",
+                "IMPOSSIBLE_TO_SCHEDULE",
+                f"required behaviour '{failed[0].id}' cannot be realized ({dropped[failed[0].id]}): the block fails",
+            )
             raise BlockFailed(diagnostics)
         if len(active) != len([b for b in block.behaviours if b.id in syncs and b.id not in dropped]):
             continue
@@ -244,27 +275,53 @@ def schedule(block: Block, lexicon: Lexicon, planner: Callable[[SpeechRequest], 
             if conflicts > MAX_CONFLICTS:  # each one costs a solve of the whole block: bounded
                 located = [c for c in conflict.cycle if c.location] or list(conflict.cycle)
                 where = _location(max(located, key=lambda c: _order(c, block)), block)
-                diagnostics.append(d.Diagnostic("error", where, (
-                    f"[IMPOSSIBLE_TO_SCHEDULE] more than {MAX_CONFLICTS} timing conflicts in block '{block.id}': "
-                    "the block is refused"), subject=block.id))
+                diagnostics.append(
+                    d.Diagnostic(
+                        "error",
+                        where,
+                        (
+                            f"[IMPOSSIBLE_TO_SCHEDULE] more than {MAX_CONFLICTS} "
+                            f"timing conflicts in block '{block.id}': "
+                            "the block is refused"
+                        ),
+                        subject=block.id,
+                    )
+                )
                 raise BlockFailed(diagnostics) from None
             culprits = [c for c in conflict.cycle if c.owner is not None and not c.required]
             if not culprits:
                 for c in conflict.cycle:
-                    diagnostics.append(d.Diagnostic("error", _location(c, block), f"[IMPOSSIBLE_TO_SCHEDULE] "
-                                                    f"required constraints conflict: {c.why}",
-                                                    subject=_subject(c, block)))
+                    diagnostics.append(
+                        d.Diagnostic(
+                            "error",
+                            _location(c, block),
+                            f"[IMPOSSIBLE_TO_SCHEDULE] required constraints conflict: {c.why}",
+                            subject=_subject(c, block),
+                        )
+                    )
                 raise BlockFailed(diagnostics) from None
             last = max(culprits, key=lambda c: _order(c, block))
             owner = block.behaviour(last.owner)
             why = "; ".join(c.why for c in conflict.cycle if c.owner is not None)
             if owner is None:  # a <constraint> element: give up that constraint alone
-                diagnostics.append(d.Diagnostic("warning", _location(last, block),
-                                                f"[IMPOSSIBLE_TO_SCHEDULE] constraint dropped: {why}", subject=block.id))
+                diagnostics.append(
+                    d.Diagnostic(
+                        "warning",
+                        _location(last, block),
+                        f"[IMPOSSIBLE_TO_SCHEDULE] constraint dropped: {why}",
+                        subject=block.id,
+                    )
+                )
                 dropped[last.owner] = why
                 continue
-            _report(diagnostics, block, owner, "warning", "IMPOSSIBLE_TO_SCHEDULE",
-                    f"'{owner.id}' is dropped: its timing conflicts with the block's ({why})")
+            _report(
+                diagnostics,
+                block,
+                owner,
+                "warning",
+                "IMPOSSIBLE_TO_SCHEDULE",
+                f"'{owner.id}' is dropped: its timing conflicts with the block's ({why})",
+            )
             dropped[owner.id] = why
             continue
         break
@@ -277,14 +334,25 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
 
     def unresolved(constraint, ref: Ref) -> None:  # the constraint is given up, once, with a located warning
         target = block.behaviour(ref.behaviour) if ref.behaviour else None
-        why = (f"no block '{ref.block}' is known (running or finished)" if ref.block is not None else
-               f"no behaviour '{ref.behaviour}' in block '{block.id}'" if target is None else
-               f"'{ref.behaviour}' is dropped" if ref.behaviour in dropped else
-               f"'{ref.behaviour}' makes fewer than {ref.occurrence} strokes" if ref.occurrence > 1 else
-               f"{target.kind} '{target.id}' has no sync '{ref.sync}'")
-        warn(d.Diagnostic("warning", ref.location or constraint.location or block.location or
-                                    d.Location(block.source, 0), f"[IMPOSSIBLE_TO_SCHEDULE] <{constraint.kind}> "
-                                    f"on '{ref}' is left out: {why}", subject=block.id))
+        why = (
+            f"no block '{ref.block}' is known (running or finished)"
+            if ref.block is not None
+            else f"no behaviour '{ref.behaviour}' in block '{block.id}'"
+            if target is None
+            else f"'{ref.behaviour}' is dropped"
+            if ref.behaviour in dropped
+            else f"'{ref.behaviour}' makes fewer than {ref.occurrence} strokes"
+            if ref.occurrence > 1
+            else f"{target.kind} '{target.id}' has no sync '{ref.sync}'"
+        )
+        warn(
+            d.Diagnostic(
+                "warning",
+                ref.location or constraint.location or block.location or d.Location(block.source, 0),
+                f"[IMPOSSIBLE_TO_SCHEDULE] <{constraint.kind}> on '{ref}' is left out: {why}",
+                subject=block.id,
+            )
+        )
 
     phases: list[Phase] = []
     known = {b.id: b for b in active}
@@ -294,34 +362,61 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
         least, most = limits(b, lexicon)
         for s in names:  # no sync before the block's start
             differences.append(Difference(var(b.id, s), ORIGIN, 0.0, f"{b.id}:{s} ≥ 0"))
-        for first, second in zip(order, order[1:]):
-            differences.append(Difference(var(b.id, second), var(b.id, first), 0.0,
-                                          f"{b.id}: {first} ≤ {second}", owner=None))
+        for first, second in pairwise(order):
+            differences.append(
+                Difference(var(b.id, second), var(b.id, first), 0.0, f"{b.id}: {first} ≤ {second}", owner=None)
+            )
             span = syncs[b.id][second] - syncs[b.id][first]
             if b.kind == "speech":  # rigid
                 differences += equal(var(b.id, first), var(b.id, second), span, why=f"{b.id}: speech timing")
             else:
-                hold = (first, second) in HOLDS or (first, second) in CHEAP_PHASES or b.kind == "wait" or b.kind.startswith("{")
+                hold = (
+                    (first, second) in HOLDS
+                    or (first, second) in CHEAP_PHASES
+                    or b.kind == "wait"
+                    or b.kind.startswith("{")
+                )
                 weight = GESTURE_WEIGHTS.get((first, second), CHEAP if hold else SOFT)
                 phases.append(Phase(var(b.id, first), var(b.id, second), span, weight))
                 bare = plain.get(b.id, syncs[b.id])  # half the phase without the nucleus's additions
                 shortest = least.get(second, SHORTEST * min(span, bare[second] - bare[first]) if not hold else 0.0)
                 shortest = min(shortest, most.get(second, shortest))
                 if shortest > 0:  # a motion takes at least half its nominal time (or its entry's min)
-                    differences.append(Difference(var(b.id, second), var(b.id, first), -shortest,
-                                                  f"{b.id}: {first} → {second} ≥ {shortest:.3g} s", owner=b.id))
+                    differences.append(
+                        Difference(
+                            var(b.id, second),
+                            var(b.id, first),
+                            -shortest,
+                            f"{b.id}: {first} → {second} ≥ {shortest:.3g} s",
+                            owner=b.id,
+                        )
+                    )
                 if second in most:  # and at most its entry's max
-                    differences.append(Difference(var(b.id, first), var(b.id, second), most[second],
-                                                  f"{b.id}: {first} → {second} ≤ {most[second]:.3g} s", owner=b.id))
+                    differences.append(
+                        Difference(
+                            var(b.id, first),
+                            var(b.id, second),
+                            most[second],
+                            f"{b.id}: {first} → {second} ≤ {most[second]:.3g} s",
+                            owner=b.id,
+                        )
+                    )
         for sync, ref in b.refs.items():
             target = _resolve(ref, b, known, syncs, dropped, problem, block, other_blocks, periods)
             if target is None:
                 if b.id not in dropped:
-                    dropped[b.id] = f"{sync}=\"{ref}\" cannot be resolved"
+                    dropped[b.id] = f'{sync}="{ref}" cannot be resolved'
                 continue
             anchor, offset = target
-            differences += equal(anchor, var(b.id, sync), offset, why=f"{b.id}:{sync} = {ref}",
-                                 location=str(ref.location or b.location), owner=b.id, required=b.required)
+            differences += equal(
+                anchor,
+                var(b.id, sync),
+                offset,
+                why=f"{b.id}:{sync} = {ref}",
+                location=str(ref.location or b.location),
+                owner=b.id,
+                required=b.required,
+            )
     for number, constraint in enumerate(block.constraints):
         key = f"@constraint{number}"
         if key in dropped:
@@ -339,7 +434,9 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
             continue
         info = dict(location=str(constraint.location), owner=key, required=constraint.required)
         (anchor, offset0), rest = points[0], points[1:]
-        for (point, offset), ref in zip(rest, constraint.syncs if constraint.ref else constraint.syncs[1:]):
+        for (point, offset), ref in zip(
+            rest, constraint.syncs if constraint.ref else constraint.syncs[1:], strict=False
+        ):
             why = f"{constraint.kind}: {ref} vs {constraint.ref or constraint.syncs[0]}"
             if constraint.kind == "synchronize":  # point + offset = anchor + offset0
                 differences += equal(anchor, point, offset0 - offset, why=why, **info)
@@ -373,8 +470,12 @@ def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Bloc
         return found
     if ref.occurrence > 1 and ref.behaviour in known:
         count = periods.get(ref.behaviour, (0.0, 1))[1]
-        problem(b, ref, f"'{ref}': '{ref.behaviour}' makes {count} stroke{'s' if count != 1 else ''} "
-                        f"(repetition), not {ref.occurrence}")
+        problem(
+            b,
+            ref,
+            f"'{ref}': '{ref.behaviour}' makes {count} stroke{'s' if count != 1 else ''} "
+            f"(repetition), not {ref.occurrence}",
+        )
         return None
     if ref.block is not None and ref.block not in other_blocks:
         problem(b, ref, f"'{ref}': no block '{ref.block}' is known (running or finished)")
@@ -384,14 +485,20 @@ def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Bloc
         problem(b, ref, f"'{ref}': no behaviour '{ref.behaviour}' in block '{block.id}'")
     else:
         target = block.behaviour(ref.behaviour)
-        problem(b, ref, f"'{ref}': {target.kind} '{target.id}' has no sync '{ref.sync}' "
-                        f"(its syncs: {', '.join(target.syncs)})")
+        problem(
+            b,
+            ref,
+            f"'{ref}': {target.kind} '{target.id}' has no sync '{ref.sync}' (its syncs: {', '.join(target.syncs)})",
+        )
     return None
 
 
 def _report(diagnostics, block: Block, b: Behaviour, severity: str, kind: str, message: str) -> None:
-    diagnostics.append(d.Diagnostic(severity, b.location or d.Location("<bml>", 0), f"[{kind}] {message}",
-                                    subject=f"{block.id}:{b.id}"))
+    diagnostics.append(
+        d.Diagnostic(
+            severity, b.location or d.Location("<bml>", 0), f"[{kind}] {message}", subject=f"{block.id}:{b.id}"
+        )
+    )
 
 
 def _subject(c: Difference, block: Block) -> str:

@@ -24,16 +24,35 @@ import re
 
 from lxml import etree
 
-from embr_kernel.core import description as d
 from embr_kernel.assets import safe_xml
+from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError
 
 from .model import BML, MAX_BYTES, MAX_DEPTH, PROJECT
 
 GRETA = "http://www.mindmakers.org/projects/BML"
-SIGN_ATTRIBUTES = {"handshape", "locationBodyArm", "distance", "srcContact", "extfidir", "secondExtfidir",
-                   "palmor", "secondPalmor", "dstContact", "motion", "hand", "mainHand", "thumbshape",
-                   "locationBodyHand", "side", "secondHandshape", "shift", "direction", "curve", "nose"}
+SIGN_ATTRIBUTES = {
+    "handshape",
+    "locationBodyArm",
+    "distance",
+    "srcContact",
+    "extfidir",
+    "secondExtfidir",
+    "palmor",
+    "secondPalmor",
+    "dstContact",
+    "motion",
+    "hand",
+    "mainHand",
+    "thumbshape",
+    "locationBodyHand",
+    "side",
+    "secondHandshape",
+    "shift",
+    "direction",
+    "curve",
+    "nose",
+}
 RENAMED = {"stroke_start": "strokeStart", "stroke_end": "strokeEnd", "repeats": "repetition"}
 HEAD_LEXEMES = {"NOD", "SHAKE", "TILT", "TOSS"}
 LINE = f"{{{PROJECT}}}line"  # on an upgraded element: its line in the original file
@@ -54,8 +73,10 @@ class Upgrade:
     def fail(self, line: int, column: int, message: str) -> ScriptError:
         """The refusal of the document: one located ``PARSING_FAILURE`` (after the notes so far)."""
         text = self.lines[line - 1] if 0 < line <= len(self.lines) else ""
-        return ScriptError(self.diagnostics + [d.Diagnostic("error", d.Location(self.source, line, column),
-                                                           f"[PARSING_FAILURE] {message}", text)])
+        return ScriptError(
+            self.diagnostics
+            + [d.Diagnostic("error", d.Location(self.source, line, column), f"[PARSING_FAILURE] {message}", text)]
+        )
 
 
 def needed(text: str) -> bool:
@@ -76,8 +97,13 @@ def upgrade(text: str, source: str) -> tuple[str, list[d.Diagnostic]]:
     for element in root.iter():
         if isinstance(element.tag, str) and _local(element.tag) in ("fml",) and len(element):
             up.note(element.sourceline, "FML has no BML 1.0 equivalent: left out", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
-    dialect = "SmartBody" if _local(root.tag) == "act" else "Greta" if (
-        _local(root.tag) == "fml-apml" or _namespace(blocks[0].tag) == GRETA) else "EMBOTS"
+    dialect = (
+        "SmartBody"
+        if _local(root.tag) == "act"
+        else "Greta"
+        if (_local(root.tag) == "fml-apml" or _namespace(blocks[0].tag) == GRETA)
+        else "EMBOTS"
+    )
     up.note(blocks[0].sourceline, f"pre-1.0 BML ({dialect}): upgraded to BML 1.0")
     out = []
     for number, block in enumerate(blocks):
@@ -95,8 +121,11 @@ def _parse(text: str, up: Upgrade):
     for problem in document.undeclared_prefixes:
         words = problem.message.split()
         what = f"{words[2]}:{words[4]}" if len(words) >= 5 and words[:2] == ["Namespace", "prefix"] else "an element"
-        up.note(problem.line, f"undeclared prefix in '{what}': no BML 1.0 equivalent, left out",
-                "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+        up.note(
+            problem.line,
+            f"undeclared prefix in '{what}': no BML 1.0 equivalent, left out",
+            "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
+        )
     return document.root
 
 
@@ -118,13 +147,15 @@ def _block(block, number: int, up: Upgrade) -> str:
     if re.match(r"^\s*(append|chunk)-after\s*\(", composition):
         new.set("composition", block.get("composition"))  # the parser reads it as BMLA's appendAfter / chunkAfter
     elif composition:
-        new.set("composition", {"blend": "MERGE", "merge": "MERGE", "append": "APPEND",
-                                "replace": "REPLACE"}.get(composition, "MERGE"))
-        up.note(block.sourceline, f"composition=\"{block.get('composition')}\" read as {new.get('composition')}")
+        new.set(
+            "composition",
+            {"blend": "MERGE", "merge": "MERGE", "append": "APPEND", "replace": "REPLACE"}.get(composition, "MERGE"),
+        )
+        up.note(block.sourceline, f'composition="{block.get("composition")}" read as {new.get("composition")}')
     for old, name in (("character", "characterId"), ("agent", "characterId"), ("characterId", "characterId")):
         if block.get(old):
             new.set(name, block.get(old))
-            up.note(block.sourceline, f"{old}=\"{block.get(old)}\" read as characterId")
+            up.note(block.sourceline, f'{old}="{block.get(old)}" read as characterId')
     for child in block:
         if not isinstance(child.tag, str):
             continue
@@ -134,8 +165,25 @@ def _block(block, number: int, up: Upgrade) -> str:
     return etree.tostring(new, encoding="unicode")
 
 
-CORE = {"speech", "gesture", "pointing", "head", "headDirectionShift", "gaze", "gazeShift", "faceLexeme",
-        "faceFacs", "faceShift", "posture", "postureShift", "locomotion", "wait", "face", "constraint", "required"}
+CORE = {
+    "speech",
+    "gesture",
+    "pointing",
+    "head",
+    "headDirectionShift",
+    "gaze",
+    "gazeShift",
+    "faceLexeme",
+    "faceFacs",
+    "faceShift",
+    "posture",
+    "postureShift",
+    "locomotion",
+    "wait",
+    "face",
+    "constraint",
+    "required",
+}
 HANDS = {"_LH": "LEFT_HAND", "_RH": "RIGHT_HAND", "_2H": "BOTH_HANDS"}
 
 
@@ -144,7 +192,11 @@ def _behaviour(element, up: Upgrade):
     if tag not in CORE:
         up.note(line, f"<{tag}> has no BML 1.0 equivalent: left out", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
         return None
-    if ":" in (element.prefix or "") or (element.prefix and element.prefix != "embr") or ":" in element.tag.split("}")[-1]:
+    if (
+        ":" in (element.prefix or "")
+        or (element.prefix and element.prefix != "embr")
+        or ":" in element.tag.split("}")[-1]
+    ):
         up.note(line, f"<{element.prefix}:{tag}> has no BML 1.0 equivalent: left out", "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
         return None
     attributes = {}
@@ -160,11 +212,14 @@ def _behaviour(element, up: Upgrade):
             local = RENAMED[local]
         if local in ("agent", "character"):
             attributes[f"{{{PROJECT}}}character"] = value
-            up.note(line, f"per-behaviour {local}=\"{value}\": kept as embr:character (that character performs it)",
-                    "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+            up.note(
+                line,
+                f'per-behaviour {local}="{value}": kept as embr:character (that character performs it)',
+                "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+            )
             continue
         if local == "wait":
-            up.note(line, f"wait=\"{value}\" has no BML 1.0 equivalent: left out", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+            up.note(line, f'wait="{value}" has no BML 1.0 equivalent: left out', "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
             continue
         for old_sync, new_sync in (("stroke_start", "strokeStart"), ("stroke_end", "strokeEnd")):
             value = re.sub(rf":{old_sync}\b", f":{new_sync}", value)
@@ -172,20 +227,21 @@ def _behaviour(element, up: Upgrade):
     if tag == "face" and attributes.get("type", "").lower() == "facs":
         attributes.pop("type")
         tag = "faceFacs"
-        up.note(line, "<face type=\"facs\"> → <faceFacs>")
+        up.note(line, '<face type="facs"> → <faceFacs>')
     if tag == "gesture" and attributes.get("lexeme", "")[-3:].upper() in HANDS and "mode" not in attributes:
         attributes["mode"] = HANDS[attributes["lexeme"][-3:].upper()]
         attributes["lexeme"] = attributes["lexeme"][:-3]
-        up.note(line, f"lexeme suffix → mode=\"{attributes['mode']}\"")
+        up.note(line, f'lexeme suffix → mode="{attributes["mode"]}"')
     if tag == "face":
-        lexeme = attributes.pop("type", None) or next((c.get("lexeme") for c in element if _local(c.tag) == "lexeme"),
-                                                     None)
+        lexeme = attributes.pop("type", None) or next(
+            (c.get("lexeme") for c in element if _local(c.tag) == "lexeme"), None
+        )
         tag = "faceLexeme"
         attributes["lexeme"] = lexeme or "neutral"
-        up.note(line, f"<face> → <faceLexeme lexeme=\"{attributes['lexeme']}\">")
+        up.note(line, f'<face> → <faceLexeme lexeme="{attributes["lexeme"]}">')
     if tag == "head" and "lexeme" not in attributes and "type" in attributes:
         attributes["lexeme"] = attributes.pop("type").upper()
-        up.note(line, f"<head type> → lexeme=\"{attributes['lexeme']}\"")
+        up.note(line, f'<head type> → lexeme="{attributes["lexeme"]}"')
     if tag == "gesture" and attributes.get("lexeme", "").upper() in HEAD_LEXEMES:
         tag = "head"
         up.note(line, f"gesture lexeme {attributes['lexeme']} → <head>")
@@ -222,13 +278,16 @@ def _speech_text(element, up: Upgrade):
             mark.set("id", child.get("id") or child.get("name") or f"m{child.sourceline}")
             mark.set(LINE, str(child.sourceline))
             if tag != "sync":
-                up.note(child.sourceline, f"<{tag}> → <sync id=\"{mark.get('id')}\">")
+                up.note(child.sourceline, f'<{tag}> → <sync id="{mark.get("id")}">')
             mark.tail = child.tail or ""
             last = mark
         else:
             if tag not in ("description",):
-                up.note(child.sourceline, f"<{tag}> in a speech has no BML 1.0 equivalent: left out",
-                        "CUSTOM_BEHAVIOUR_NOT_SUPPORTED")
+                up.note(
+                    child.sourceline,
+                    f"<{tag}> in a speech has no BML 1.0 equivalent: left out",
+                    "CUSTOM_BEHAVIOUR_NOT_SUPPORTED",
+                )
             if last is not None:
                 last.tail = (last.tail or "") + (child.tail or "")
             else:
@@ -275,14 +334,18 @@ def _from_json(text: str, up: Upgrade) -> str:
             if name in ("type", "id") or not re.fullmatch(r"[A-Za-z_][\w.-]*", str(name)):
                 continue
             if name in SIGN_ATTRIBUTES:
-                up.note(1, f"item {number}: sign-language attribute '{name}' has no BML 1.0 equivalent",
-                        "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")
+                up.note(
+                    1,
+                    f"item {number}: sign-language attribute '{name}' has no BML 1.0 equivalent",
+                    "CUSTOM_ATTRIBUTE_NOT_SUPPORTED",
+                )
                 continue
             _set(element, name, value, number, up)
         if item["type"] == "gesture" and "lexeme" not in item:
             element.set("lexeme", "BEAT")
-            up.note(1, f"item {number}: a gesture without a lexeme (a sign) is shown as a BEAT",
-                    "CANNOT_CREATE_BEHAVIOR")
+            up.note(
+                1, f"item {number}: a gesture without a lexeme (a sign) is shown as a BEAT", "CANNOT_CREATE_BEHAVIOR"
+            )
     return etree.tostring(block, encoding="unicode")
 
 

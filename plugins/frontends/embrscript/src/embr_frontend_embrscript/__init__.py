@@ -57,6 +57,7 @@ def register_commands(cli):
         """Print an EMBRScript file in canonical form (errors: nothing printed, exit 1)."""
         from embr_kernel.assets import files
         from embr_kernel.cli import read_text
+
         if output:
             files.check_output(output)
         text, _ = read_text(path)

@@ -41,21 +41,35 @@ def _feedback(c, lines, pad):
 def _constraint(c, lines, pad):
     inner = pad + "  "
     if isinstance(c, d.PositionConstraint):
-        lines += [f"{pad}BEGIN POSITION_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}", f"{inner}JOINT:{c.joint}",
-                  f"{inner}TARGET:{vector(c.target)}"]
+        lines += [
+            f"{pad}BEGIN POSITION_CONSTRAINT",
+            f"{inner}BODY_GROUP:{c.body_group}",
+            f"{inner}JOINT:{c.joint}",
+            f"{inner}TARGET:{vector(c.target)}",
+        ]
         if any(c.offset):
             lines.append(f"{inner}OFFSET:{vector(c.offset)}")
     elif isinstance(c, d.OrientationConstraint):
-        lines += [f"{pad}BEGIN ORIENTATION_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}", f"{inner}JOINT:{c.joint}",
-                  f"{inner}DIRECTION:{vector(c.direction)}"]
+        lines += [
+            f"{pad}BEGIN ORIENTATION_CONSTRAINT",
+            f"{inner}BODY_GROUP:{c.body_group}",
+            f"{inner}JOINT:{c.joint}",
+            f"{inner}DIRECTION:{vector(c.direction)}",
+        ]
         if c.normal != d.DEFAULT_NORMAL:
             lines.append(f"{inner}NORMAL:{_AXIS_NAMES.get(c.normal, vector(c.normal))}")
     elif isinstance(c, d.SwivelConstraint):
-        lines += [f"{pad}BEGIN SWIVEL_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}",
-                  f"{inner}SWIVEL_ANGLE:{number(c.angle)}"]
+        lines += [
+            f"{pad}BEGIN SWIVEL_CONSTRAINT",
+            f"{inner}BODY_GROUP:{c.body_group}",
+            f"{inner}SWIVEL_ANGLE:{number(c.angle)}",
+        ]
     elif isinstance(c, d.LookAtConstraint):
-        lines += [f"{pad}BEGIN LOOK_AT_CONSTRAINT", f"{inner}BODY_GROUP:{c.body_group}",
-                  f"{inner}TARGET:{vector(c.target)}"]
+        lines += [
+            f"{pad}BEGIN LOOK_AT_CONSTRAINT",
+            f"{inner}BODY_GROUP:{c.body_group}",
+            f"{inner}TARGET:{vector(c.target)}",
+        ]
     elif isinstance(c, d.PoseTarget):
         lines += [f"{pad}BEGIN POSE_TARGET", f"{inner}BODY_GROUP:{c.body_group}", f"{inner}POSE_KEY:{c.pose}"]
         if c.influence != 1.0:
@@ -113,8 +127,12 @@ def format_script(script: d.Script) -> str:
             lines.append(f"FEEDBACK_MESSAGE:{item.text}")
         elif isinstance(item, d.Nucleus):
             lines += ["BEGIN NUCLEUS", f"  NUCLEUS_ID:{item.id}"]
-            for key, value in (("SPATIAL_EXT", item.spatial), ("TEMPORAL_EXT", item.temporal),
-                               ("POWER", item.power), ("FLUIDITY", item.fluidity)):
+            for key, value in (
+                ("SPATIAL_EXT", item.spatial),
+                ("TEMPORAL_EXT", item.temporal),
+                ("POWER", item.power),
+                ("FLUIDITY", item.fluidity),
+            ):
                 if value:
                     lines.append(f"  {key}:{number(value)}")
             lines.append("END")

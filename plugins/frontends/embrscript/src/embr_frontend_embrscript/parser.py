@@ -33,7 +33,7 @@ MAX_TIME_MS = 86_400_000
 #: stays finite).
 WARP_SIGMA = (0.001, 1000.0)
 #: The range of a NUCLEUS id (the original's C ``int``).
-NUCLEUS_IDS = (-2**31, 2**31 - 1)
+NUCLEUS_IDS = (-(2**31), 2**31 - 1)
 #: The most characters a number may have (sign, digits, point, exponent).
 MAX_NUMBER_CHARS = 64
 #: The deepest nesting of BEGIN … END read (the language needs 3); deeper content is skipped.
@@ -63,18 +63,25 @@ CONSTRAINTS = {
 #: Parameters the original read in any constraint (those a kind does not use have no effect).
 CONSTRAINT_KEYS = frozenset(k for keys in CONSTRAINTS.values() for k in keys) | {"TIME_WARP", "FEEDBACK_MESSAGE"}
 KEYS = {
-    "K_POSE_SEQUENCE": frozenset({"CHARACTER", "START", "FADE_IN", "FADE_OUT", "TIME_WARP", "INTERPOLATION",
-                                  "FEEDBACK_MESSAGE"}),
+    "K_POSE_SEQUENCE": frozenset(
+        {"CHARACTER", "START", "FADE_IN", "FADE_OUT", "TIME_WARP", "INTERPOLATION", "FEEDBACK_MESSAGE"}
+    ),
     "K_POSE": frozenset({"TIME_POINT", "HOLD", "NUCLEUS", "FEEDBACK_MESSAGE"}),
     "ANIMATION": frozenset({"TIME_POINT", "HOLD", "ANIMATION_CLIP", "BODY_GROUP", "FEEDBACK_MESSAGE"}),
     "NUCLEUS": frozenset({"NUCLEUS_ID", "SPATIAL_EXT", "TEMPORAL_EXT", "POWER", "FLUIDITY", "FEEDBACK_MESSAGE"}),
     **{name: CONSTRAINT_KEYS for name in CONSTRAINTS},
 }
 #: Where each element may stand.
-PARENTS = {"K_POSE_SEQUENCE": None, "NUCLEUS": None, "K_POSE": "K_POSE_SEQUENCE", "ANIMATION": "K_POSE_SEQUENCE",
-           **{name: "K_POSE" for name in CONSTRAINTS}}
-HOME = {key: element for element, keys in KEYS.items() if element not in CONSTRAINTS for key in keys} | \
-    {key: "a constraint" for key in CONSTRAINT_KEYS}
+PARENTS = {
+    "K_POSE_SEQUENCE": None,
+    "NUCLEUS": None,
+    "K_POSE": "K_POSE_SEQUENCE",
+    "ANIMATION": "K_POSE_SEQUENCE",
+    **{name: "K_POSE" for name in CONSTRAINTS},
+}
+HOME = {key: element for element, keys in KEYS.items() if element not in CONSTRAINTS for key in keys} | {
+    key: "a constraint" for key in CONSTRAINT_KEYS
+}
 ALL_KEYS = frozenset(HOME) | {"FEEDBACK_MESSAGE"}
 INTERPOLATIONS = ("linear", "slerp", "squad")
 WARP_PROFILES = ("EXP", "TAN")
@@ -186,8 +193,9 @@ class IncrementalParser:
         self._partial, self._partial_chars, self._carriage = [], 0, False
         while self._stack:
             element = self._stack[-1]
-            self._error(element.location, element.text,
-                        f"BEGIN {element.name.lstrip('?')} is never closed (expected END)")
+            self._error(
+                element.location, element.text, f"BEGIN {element.name.lstrip('?')} is never closed (expected END)"
+            )
             self._stack.pop()
             if not self._stack:
                 self._flush_rejected(element.location)
@@ -252,8 +260,11 @@ class IncrementalParser:
                 if colon:
                     self._parameter(key, value, self._at(column), raw, column + len(key) + 1)
                 else:
-                    self._error(self._at(column), raw, f"unknown keyword '{token}' (expected BEGIN, END, "
-                                                       "TIME_RESET or KEY:VALUE)")
+                    self._error(
+                        self._at(column),
+                        raw,
+                        f"unknown keyword '{token}' (expected BEGIN, END, TIME_RESET or KEY:VALUE)",
+                    )
                     self._fail_top()
             i += 1
 
@@ -262,8 +273,11 @@ class IncrementalParser:
 
     def _too_long(self, line: int) -> None:
         """Line ``line`` is longer than MAX_LINE_CHARS: reported, not read."""
-        self._error(d.Location(self.source, line, MAX_LINE_CHARS + 1), "",
-                    f"line longer than {MAX_LINE_CHARS:,} characters (MAX_LINE_CHARS); it is not read")
+        self._error(
+            d.Location(self.source, line, MAX_LINE_CHARS + 1),
+            "",
+            f"line longer than {MAX_LINE_CHARS:,} characters (MAX_LINE_CHARS); it is not read",
+        )
         self._fail_top()
         self._flush_strays()
 
@@ -271,8 +285,12 @@ class IncrementalParser:
         """The open top-level element holds more than MAX_SCRIPT_CHARS: rejected now, the rest
         of it skipped."""
         element = self._stack[0]
-        self._error(self._at(1), "", f"BEGIN {element.name} at line {element.location.line} holds more than "
-                                     f"{MAX_SCRIPT_CHARS:,} characters (MAX_SCRIPT_CHARS); it is rejected")
+        self._error(
+            self._at(1),
+            "",
+            f"BEGIN {element.name} at line {element.location.line} holds more than "
+            f"{MAX_SCRIPT_CHARS:,} characters (MAX_SCRIPT_CHARS); it is rejected",
+        )
         self._skipping += len(self._stack)
         self._stack.clear()
         self._flush_rejected(element.location)
@@ -284,8 +302,12 @@ class IncrementalParser:
         parent = self._stack[-1].name if self._stack else None
         name_location = d.Location(self.source, self.line, name_column)
         if len(self._stack) >= MAX_DEPTH:
-            self._error(name_location, raw, f"BEGIN {name} nests deeper than {MAX_DEPTH} levels (MAX_DEPTH; "
-                                            "an END missing before it?); what it holds is skipped")
+            self._error(
+                name_location,
+                raw,
+                f"BEGIN {name} nests deeper than {MAX_DEPTH} levels (MAX_DEPTH; "
+                "an END missing before it?); what it holds is skipped",
+            )
             self._fail_top()
             self._skipping = 1
             return
@@ -453,8 +475,7 @@ class IncrementalParser:
         low, high = NUCLEUS_IDS
         if len(text) <= MAX_NUMBER_CHARS and INTEGER.fullmatch(text) and low <= int(text) <= high:
             return int(text)
-        self._fail(element, location, raw, f"{key}: expected a whole number from {low} to {high}, "
-                                           f"got '{_shown(text)}'")
+        self._fail(element, location, raw, f"{key}: expected a whole number from {low} to {high}, got '{_shown(text)}'")
         return default
 
     def _missing(self, element: _Open, key: str, required: bool) -> bool:
@@ -485,8 +506,12 @@ class IncrementalParser:
             return None
         if len(values) < 3:
             read = tuple(values + [values[-1]] * (3 - len(values)))
-            self._warning(location, raw, f"{key}: {len(values)} component{'s' if len(values) > 1 else ''} "
-                                         f"read as {_vector_text(read)}, as the original did")
+            self._warning(
+                location,
+                raw,
+                f"{key}: {len(values)} component{'s' if len(values) > 1 else ''} "
+                f"read as {_vector_text(read)}, as the original did",
+            )
             return read
         return tuple(values)
 
@@ -552,6 +577,7 @@ def _expected_children(parent: str | None) -> str:
 
 # -- building nodes at END --------------------------------------------------------------------------
 
+
 def _sequence(p: IncrementalParser, e: _Open):
     character = p.name(e, "CHARACTER")
     start = d.Start("absolute", 0.0)
@@ -575,8 +601,7 @@ def _sequence(p: IncrementalParser, e: _Open):
         p._warning(e.location, e.text, "K_POSE_SEQUENCE without K_POSE or ANIMATION does nothing")
     if e.failed:
         return None
-    return d.Sequence(character, start, tuple(e.children), fade_in, fade_out, warp, interpolation,
-                      location=e.location)
+    return d.Sequence(character, start, tuple(e.children), fade_in, fade_out, warp, interpolation, location=e.location)
 
 
 def _time_warp(p: IncrementalParser, e: _Open) -> d.TimeWarp | None:
@@ -588,8 +613,12 @@ def _time_warp(p: IncrementalParser, e: _Open) -> d.TimeWarp | None:
     value = _number(number) if number else 1.0
     low, high = WARP_SIGMA
     if value is None or not low <= value <= high:
-        p._fail(e, location, raw, f"TIME_WARP: expected EXP;σ or TAN;σ with σ from {low:g} to {high:g}, "
-                                  f"got '{_shown(text)}'")
+        p._fail(
+            e,
+            location,
+            raw,
+            f"TIME_WARP: expected EXP;σ or TAN;σ with σ from {low:g} to {high:g}, got '{_shown(text)}'",
+        )
         return None
     if profile not in WARP_PROFILES:
         p._warning(location, raw, f"TIME_WARP profile '{profile}' is neither EXP nor TAN: no warp, as the original")
@@ -621,11 +650,19 @@ def _nucleus(p: IncrementalParser, e: _Open):
         p._fail(e, e.location, e.text, "NUCLEUS needs NUCLEUS_ID")
     elif identifier in p._nuclei:  # the engine lets a redefinition replace it, for what follows
         _, location, raw = p._value(e, "NUCLEUS_ID")
-        p._warning(location, raw, f"NUCLEUS_ID:{identifier} is already defined (at {p._nuclei[identifier]}); "
-                                  "this definition replaces it for what follows")
+        p._warning(
+            location,
+            raw,
+            f"NUCLEUS_ID:{identifier} is already defined (at {p._nuclei[identifier]}); "
+            "this definition replaces it for what follows",
+        )
     values = {}
-    for key, field in (("SPATIAL_EXT", "spatial"), ("TEMPORAL_EXT", "temporal"), ("POWER", "power"),
-                       ("FLUIDITY", "fluidity")):
+    for key, field in (
+        ("SPATIAL_EXT", "spatial"),
+        ("TEMPORAL_EXT", "temporal"),
+        ("POWER", "power"),
+        ("FLUIDITY", "fluidity"),
+    ):
         values[field] = p.number(e, key, 0.0)
         if values[field] is not None and not -1.0 <= values[field] <= 1.0:
             _, location, raw = p._value(e, key)
@@ -644,8 +681,11 @@ def _position(p, e):
     offset = p.vector(e, "OFFSET", required=False) or (0.0, 0.0, 0.0)
     p.ignore(e, CONSTRAINTS[e.name])
     warp = _time_warp(p, e)
-    return None if e.failed else d.PositionConstraint(group, joint, target, offset, _feedback(p, e), time_warp=warp,
-                                                      location=e.location)
+    return (
+        None
+        if e.failed
+        else d.PositionConstraint(group, joint, target, offset, _feedback(p, e), time_warp=warp, location=e.location)
+    )
 
 
 def _orientation(p, e):
@@ -659,8 +699,14 @@ def _orientation(p, e):
         else:
             vector = p.vector(e, "NORMAL")
             if vector is not None and direction is None:
-                notes.append((location, raw, "NORMAL given as a vector without DIRECTION: read as the direction "
-                                             "the joint's default axis (local -Z) points along"))
+                notes.append(
+                    (
+                        location,
+                        raw,
+                        "NORMAL given as a vector without DIRECTION: read as the direction "
+                        "the joint's default axis (local -Z) points along",
+                    )
+                )
                 direction, aimed_by = vector, "NORMAL"
             elif vector is not None:
                 notes.append((location, raw, "NORMAL given as a vector: read as the joint's local axis"))
@@ -673,24 +719,36 @@ def _orientation(p, e):
         return _DROPPED
     for note in notes:
         p._warning(*note)
-    return None if e.failed else d.OrientationConstraint(group, joint, direction, normal, _feedback(p, e),
-                                                         time_warp=warp, location=e.location)
+    return (
+        None
+        if e.failed
+        else d.OrientationConstraint(
+            group, joint, direction, normal, _feedback(p, e), time_warp=warp, location=e.location
+        )
+    )
 
 
-def _aimless(p: IncrementalParser, e: _Open, direction, normal,
-             aimed_by: str) -> tuple[d.Location, str, str] | None:
+def _aimless(p: IncrementalParser, e: _Open, direction, normal, aimed_by: str) -> tuple[d.Location, str, str] | None:
     """Why an orientation constraint aims nothing, located, or None. The original's authoring tools
     wrote ``DIRECTION:0;0;0`` for "no orientation" (0;0;0 is also its default) and its solver then
     moved nothing, so such a constraint is left out with a warning rather than refused."""
-    dropped = "so the constraint is dropped" + (" (its FEEDBACK_ID is not reported)" if "FEEDBACK_ID" in e.params
-                                                 else "")
+    dropped = "so the constraint is dropped" + (
+        " (its FEEDBACK_ID is not reported)" if "FEEDBACK_ID" in e.params else ""
+    )
     if direction is None:
-        return e.location, e.text, "ORIENTATION_CONSTRAINT without DIRECTION: no orientation (the original's " \
-                                   f"default, 0;0;0, which its solver did nothing with), {dropped}"
+        return (
+            e.location,
+            e.text,
+            "ORIENTATION_CONSTRAINT without DIRECTION: no orientation (the original's "
+            f"default, 0;0;0, which its solver did nothing with), {dropped}",
+        )
     if not any(direction):
         _, location, raw = p._value(e, aimed_by)
-        return location, raw, f"{aimed_by} is the zero vector: no orientation (the original's solver did nothing " \
-                              f"with it), {dropped}"
+        return (
+            location,
+            raw,
+            f"{aimed_by} is the zero vector: no orientation (the original's solver did nothing with it), {dropped}",
+        )
     if not any(normal):
         _, location, raw = p._value(e, "NORMAL")
         return location, raw, f"NORMAL is the zero vector: no axis to aim, {dropped}"
@@ -710,16 +768,14 @@ def _swivel(p, e):
         p._fail(e, e.location, e.text, "SWIVEL_CONSTRAINT needs SWIVEL_ANGLE")
     p.ignore(e, [*used, "JOINT"])
     warp = _time_warp(p, e)
-    return None if e.failed else d.SwivelConstraint(group, angle, _feedback(p, e), time_warp=warp,
-                                                    location=e.location)
+    return None if e.failed else d.SwivelConstraint(group, angle, _feedback(p, e), time_warp=warp, location=e.location)
 
 
 def _look_at(p, e):
     group, target = p.name(e, "BODY_GROUP"), p.vector(e, "TARGET")
     p.ignore(e, [*CONSTRAINTS[e.name], "JOINT"])
     warp = _time_warp(p, e)
-    return None if e.failed else d.LookAtConstraint(group, target, _feedback(p, e), time_warp=warp,
-                                                    location=e.location)
+    return None if e.failed else d.LookAtConstraint(group, target, _feedback(p, e), time_warp=warp, location=e.location)
 
 
 def _pose_target(p, e):
@@ -727,8 +783,9 @@ def _pose_target(p, e):
     influence = p.number(e, "INFLUENCE", 1.0)
     p.ignore(e, CONSTRAINTS[e.name])
     warp = _time_warp(p, e)
-    return None if e.failed else d.PoseTarget(group, pose, influence, _feedback(p, e), time_warp=warp,
-                                              location=e.location)
+    return (
+        None if e.failed else d.PoseTarget(group, pose, influence, _feedback(p, e), time_warp=warp, location=e.location)
+    )
 
 
 def _root(p, e):
@@ -742,8 +799,11 @@ def _root(p, e):
             p._fail(e, location, raw, f"GAIT '{text}': expected one of {', '.join(d.GAITS)} (or none: the feet stay)")
     p.ignore(e, CONSTRAINTS[e.name])
     warp = _time_warp(p, e)
-    return None if e.failed else d.RootConstraint(target, heading, lean, gait, _feedback(p, e), time_warp=warp,
-                                                  location=e.location)
+    return (
+        None
+        if e.failed
+        else d.RootConstraint(target, heading, lean, gait, _feedback(p, e), time_warp=warp, location=e.location)
+    )
 
 
 def _scalar(kind, key, value_key):
@@ -755,13 +815,21 @@ def _scalar(kind, key, value_key):
         p.ignore(e, [*CONSTRAINTS[e.name], "BODY_GROUP"])
         warp = _time_warp(p, e)
         return None if e.failed else kind(name, value, _feedback(p, e), time_warp=warp, location=e.location)
+
     return build
 
 
 _BUILDERS = {
-    "K_POSE_SEQUENCE": _sequence, "K_POSE": _key_pose, "ANIMATION": _animation, "NUCLEUS": _nucleus,
-    "POSITION_CONSTRAINT": _position, "ORIENTATION_CONSTRAINT": _orientation, "SWIVEL_CONSTRAINT": _swivel,
-    "LOOK_AT_CONSTRAINT": _look_at, "POSE_TARGET": _pose_target, "ROOT_CONSTRAINT": _root,
+    "K_POSE_SEQUENCE": _sequence,
+    "K_POSE": _key_pose,
+    "ANIMATION": _animation,
+    "NUCLEUS": _nucleus,
+    "POSITION_CONSTRAINT": _position,
+    "ORIENTATION_CONSTRAINT": _orientation,
+    "SWIVEL_CONSTRAINT": _swivel,
+    "LOOK_AT_CONSTRAINT": _look_at,
+    "POSE_TARGET": _pose_target,
+    "ROOT_CONSTRAINT": _root,
     "MORPH_TARGET": _scalar(d.MorphTarget, "MORPH_KEY", "MORPH_VALUE"),
     "SHADER": _scalar(d.ShaderTarget, "SHADER_KEY", "SHADER_VALUE"),
     "AUTONOMOUS_BEHAVIOR": _scalar(d.AutonomousTarget, "BEHAVIOR_KEY", "BEHAVIOR_VALUE"),
@@ -773,9 +841,16 @@ def parse(text: str, source: str = "<script>", max_errors: int = d.MAX_ERRORS) -
     with its diagnostics if any error is found. At most ``max_errors`` diagnostics are kept, then
     one says how many more there were."""
     if len(text) > MAX_SCRIPT_CHARS:
-        raise ScriptError([d.Diagnostic("error", _location_of(text, MAX_SCRIPT_CHARS, source),
-                                        f"the script holds {len(text):,} characters; one submission may hold "
-                                        f"at most {MAX_SCRIPT_CHARS:,} (MAX_SCRIPT_CHARS)")])
+        raise ScriptError(
+            [
+                d.Diagnostic(
+                    "error",
+                    _location_of(text, MAX_SCRIPT_CHARS, source),
+                    f"the script holds {len(text):,} characters; one submission may hold "
+                    f"at most {MAX_SCRIPT_CHARS:,} (MAX_SCRIPT_CHARS)",
+                )
+            ]
+        )
     parser = IncrementalParser(source, max_errors, per_element=False)
     items, diagnostics, rejected = [], [], False
     for event in _events(parser, text):
@@ -787,8 +862,9 @@ def parse(text: str, source: str = "<script>", max_errors: int = d.MAX_ERRORS) -
             rejected = True
     diagnostics.sort(key=lambda x: (x.location.line, x.location.column))
     if parser.omitted:
-        diagnostics.append(d.omitted(parser.omitted, max_errors, parser.first_omitted,
-                                     "error" if rejected else "warning"))
+        diagnostics.append(
+            d.omitted(parser.omitted, max_errors, parser.first_omitted, "error" if rejected else "warning")
+        )
     if rejected:
         raise ScriptError(diagnostics)
     return d.Script(tuple(items), source, tuple(diagnostics))
@@ -798,7 +874,7 @@ def _events(parser: IncrementalParser, text: str):
     """Every event of ``text`` read whole, fed a chunk at a time so that no more than one
     chunk's events are held."""
     for at in range(0, len(text), _CHUNK):
-        yield from parser.feed(text[at:at + _CHUNK])
+        yield from parser.feed(text[at : at + _CHUNK])
     yield from parser.finish()
 
 

@@ -35,6 +35,6 @@ def text_image(text: str, scale: int = 2, colour=(20, 20, 24, 255)) -> np.ndarra
     image[...] = (255, 255, 255, 200)
     for k, glyph in enumerate(glyphs):
         bits = np.array([ch == "#" for ch in glyph]).reshape(_HEIGHT, _WIDTH)
-        region = image[1:1 + _HEIGHT, 1 + k * (_WIDTH + 1):1 + k * (_WIDTH + 1) + _WIDTH]
+        region = image[1 : 1 + _HEIGHT, 1 + k * (_WIDTH + 1) : 1 + k * (_WIDTH + 1) + _WIDTH]
         region[bits] = colour
     return np.repeat(np.repeat(image, scale, axis=0), scale, axis=1)

@@ -8,10 +8,10 @@ from typing import Any
 
 import numpy as np
 
-from embr_kernel.output.camera import Camera
 from embr_kernel.core.errors import EmbrError
-from embr_kernel.output.figure import figure_mesh
 from embr_kernel.core.pose import Pose
+from embr_kernel.output.camera import Camera
+from embr_kernel.output.figure import figure_mesh
 from embr_kernel.output.renderer import BACKGROUND, Event, SceneCharacter
 
 from . import shaders
@@ -20,17 +20,21 @@ from .overlay import text_image
 
 def create_context(window: bool):
     import moderngl
+
     if window:
         return moderngl.create_context()
     errors = []
     for backend in ("egl", None):
         try:
-            return moderngl.create_standalone_context(backend=backend) if backend else \
-                moderngl.create_standalone_context()
+            return (
+                moderngl.create_standalone_context(backend=backend) if backend else moderngl.create_standalone_context()
+            )
         except Exception as error:  # no EGL, no display: try the next
             errors.append(f"{backend or 'default'}: {error}")
-    raise EmbrError("moderngl cannot create an OpenGL context (" + "; ".join(errors) + "); on Debian: "
-                    "apt-get install libegl1 libgl1-mesa-dri")
+    raise EmbrError(
+        "moderngl cannot create an OpenGL context (" + "; ".join(errors) + "); on Debian: "
+        "apt-get install libegl1 libgl1-mesa-dri"
+    )
 
 
 class _GpuCharacter:
@@ -38,6 +42,7 @@ class _GpuCharacter:
 
     def __init__(self, ctx, scene: SceneCharacter):
         import moderngl
+
         self.scene = scene
         character = scene.character
         mesh = self.mesh = character.mesh if character.mesh is not None else figure_mesh(character)
@@ -49,21 +54,25 @@ class _GpuCharacter:
         for slot, (_, parameter) in enumerate(self.effects):
             masks[:, slot] = mesh.masks.get(parameter.region, skin_mask) if parameter.region else skin_mask
         uvs = mesh.uvs if mesh.uvs is not None else np.zeros((mesh.vertex_count, 2), np.float32)
-        vertices = np.concatenate([mesh.positions, mesh.normals, uvs, mesh.joints.astype(np.float32), mesh.weights,
-                                   masks], axis=1).astype("f4")
-        self.program = ctx.program(vertex_shader=shaders.VERTEX,
-                                   fragment_shader=shaders.fragment_shader([shaders.effect_code(p)
-                                                                            for _, p in self.effects]))
+        vertices = np.concatenate(
+            [mesh.positions, mesh.normals, uvs, mesh.joints.astype(np.float32), mesh.weights, masks], axis=1
+        ).astype("f4")
+        self.program = ctx.program(
+            vertex_shader=shaders.VERTEX,
+            fragment_shader=shaders.fragment_shader([shaders.effect_code(p) for _, p in self.effects]),
+        )
         self.vbo = ctx.buffer(vertices.tobytes())
         if len(character.skeleton) > shaders.MAX_JOINTS:
-            raise EmbrError(f"character '{character.name}' has {len(character.skeleton)} joints; the moderngl "
-                            f"renderer draws at most {shaders.MAX_JOINTS}")
+            raise EmbrError(
+                f"character '{character.name}' has {len(character.skeleton)} joints; the moderngl "
+                f"renderer draws at most {shaders.MAX_JOINTS}"
+            )
         rows = -(-mesh.vertex_count // shaders.MORPH_TEXTURE_WIDTH)
         count = max(1, len(mesh.morph_names))
         deltas = np.zeros((count * rows * shaders.MORPH_TEXTURE_WIDTH, 4), np.float32)
         for m in range(len(mesh.morph_names)):
             start = m * rows * shaders.MORPH_TEXTURE_WIDTH
-            deltas[start:start + mesh.vertex_count, :3] = mesh.morph_deltas[m]
+            deltas[start : start + mesh.vertex_count, :3] = mesh.morph_deltas[m]
         self.morph_texture = ctx.texture((shaders.MORPH_TEXTURE_WIDTH, count * rows), 4, deltas.tobytes(), dtype="f4")
         self.morph_texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.morph_rows = rows
@@ -71,12 +80,18 @@ class _GpuCharacter:
         self.parts = []
         for sub in mesh.submeshes:
             material = mesh.materials[sub.material] if mesh.materials else None
-            indices = mesh.indices[sub.start:sub.start + sub.count].astype("u4")
-            vao = ctx.vertex_array(self.program, [(self.vbo, "3f 3f 2f 4f 4f 4f", "position", "normal", "uv", "joints",
-                                                   "weights", "masks")], ctx.buffer(indices.tobytes()),
-                                      skip_errors=True)
-            image = material.texture if material is not None and material.texture is not None else \
-                np.full((1, 1, 4), 255, np.uint8)
+            indices = mesh.indices[sub.start : sub.start + sub.count].astype("u4")
+            vao = ctx.vertex_array(
+                self.program,
+                [(self.vbo, "3f 3f 2f 4f 4f 4f", "position", "normal", "uv", "joints", "weights", "masks")],
+                ctx.buffer(indices.tobytes()),
+                skip_errors=True,
+            )
+            image = (
+                material.texture
+                if material is not None and material.texture is not None
+                else np.full((1, 1, 4), 255, np.uint8)
+            )
             texture = ctx.texture((image.shape[1], image.shape[0]), 4, np.ascontiguousarray(image).tobytes())
             texture.build_mipmaps()
             texture.filter = (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
@@ -87,10 +102,11 @@ class _GpuCharacter:
 
     def draw(self, pose: Pose, view_projection: np.ndarray, eye: np.ndarray) -> None:
         from embr_kernel.output.skinning import joint_matrices
+
         character = self.scene.character
         matrices = joint_matrices(character, pose, self.scene.placement.matrix(), self.mesh)
         weights = pose.morph @ self.morph_matrix if len(pose.morph) else np.zeros(0)
-        active = np.flatnonzero(np.abs(weights) > 1e-5)[:shaders.MAX_MORPHS]
+        active = np.flatnonzero(np.abs(weights) > 1e-5)[: shaders.MAX_MORPHS]
         program = self.program
         set_uniform(program, "view_projection", view_projection.T.astype("f4").tobytes())
         set_uniform(program, "joint_matrices", np.ascontiguousarray(matrices.transpose(0, 2, 1), dtype="f4"))
@@ -100,7 +116,7 @@ class _GpuCharacter:
         if len(active):
             index = np.zeros(shaders.MAX_MORPHS, np.int32)
             weight = np.zeros(shaders.MAX_MORPHS, np.float32)
-            index[:len(active)], weight[:len(active)] = active, weights[active]
+            index[: len(active)], weight[: len(active)] = active, weights[active]
             set_uniform(program, "morph_index", index)
             set_uniform(program, "morph_weight", weight)
         set_uniform(program, "eye", tuple(float(v) for v in eye))
@@ -125,13 +141,19 @@ class _GpuCharacter:
 
 
 class Session:
-    def __init__(self, characters: Sequence[SceneCharacter], size: tuple[int, int], options: Mapping[str, Any],
-                 window: bool = False):
+    def __init__(
+        self,
+        characters: Sequence[SceneCharacter],
+        size: tuple[int, int],
+        options: Mapping[str, Any],
+        window: bool = False,
+    ):
         self.size = (int(size[0]), int(size[1]))
         self.samples = int(options.get("msaa", 4))
         self.window = None
         if window:
             from .window import Window
+
             self.window = Window(self.size, options.get("title", "EMBR"))
         self.ctx = create_context(window)
         self.characters = [_GpuCharacter(self.ctx, c) for c in characters]
@@ -141,12 +163,14 @@ class Session:
     def _framebuffers(self) -> None:
         ctx, size = self.ctx, self.size
         samples = self.samples if self.samples > 1 else 0
-        self.fbo = ctx.framebuffer(ctx.renderbuffer(size, 4, samples=samples),
-                                   ctx.depth_renderbuffer(size, samples=samples))
+        self.fbo = ctx.framebuffer(
+            ctx.renderbuffer(size, 4, samples=samples), ctx.depth_renderbuffer(size, samples=samples)
+        )
         self.resolved = ctx.framebuffer(ctx.renderbuffer(size, 4)) if samples else self.fbo
 
     def draw(self, poses: Sequence[Pose], camera: Camera, overlay: str = "") -> np.ndarray | None:
         import moderngl
+
         if len(poses) != len(self.characters):
             raise ValueError(f"{len(poses)} poses for {len(self.characters)} characters")
         ctx = self.ctx
@@ -156,7 +180,7 @@ class Session:
         ctx.enable(moderngl.CULL_FACE)  # every part of a character is a closed surface seen from outside
         ctx.clear(*BACKGROUND, 1.0)
         view_projection = camera.projection(self.size[0] / self.size[1]) @ camera.view()
-        for gpu, pose in zip(self.characters, poses):
+        for gpu, pose in zip(self.characters, poses, strict=True):
             gpu.draw(pose, view_projection, np.array(camera.position))
         if self.window is not None:
             if self.resolved is not self.fbo:
@@ -174,6 +198,7 @@ class Session:
 
     def _draw_overlay(self, text: str) -> None:
         import moderngl
+
         ctx = self.ctx
         if self._overlay is None:
             program = ctx.program(vertex_shader=shaders.OVERLAY_VERTEX, fragment_shader=shaders.OVERLAY_FRAGMENT)

@@ -9,7 +9,8 @@ MAX_MORPHS = 48  # active (non-zero) morphs per draw
 MAX_JOINTS = 256  # joint matrices are a uniform array (256 mat4 = 4096 components, well within GL's limits)
 MORPH_TEXTURE_WIDTH = 2048
 
-VERTEX = """
+VERTEX = (
+    """
 #version 330
 uniform mat4 view_projection;
 uniform mat4 joint_matrices[MAX_JOINTS];  // skinning matrices: bind space → world
@@ -49,8 +50,10 @@ void main() {
     v_masks = masks;
     gl_Position = view_projection * world;
 }
-""".replace("MAX_MORPHS", str(MAX_MORPHS)).replace("MORPH_TEXTURE_WIDTH", str(MORPH_TEXTURE_WIDTH)).replace(
-    "MAX_JOINTS", str(MAX_JOINTS))
+""".replace("MAX_MORPHS", str(MAX_MORPHS))
+    .replace("MORPH_TEXTURE_WIDTH", str(MORPH_TEXTURE_WIDTH))
+    .replace("MAX_JOINTS", str(MAX_JOINTS))
+)
 
 FRAGMENT = """
 #version 330
@@ -93,7 +96,8 @@ EFFECTS
                + KEY_COLOR * wrap_diffuse(n, KEY_DIRECTION, 0.35)
                + FILL_COLOR * wrap_diffuse(n, FILL_DIRECTION, 0.35)
                + RIM_COLOR * 0.25 * max(dot(n, RIM_DIRECTION), 0.0);
-    float key_specular = dot(n, KEY_DIRECTION) > 0.0 ? pow(max(dot(n, normalize(KEY_DIRECTION + view)), 0.0), shininess) : 0.0;
+    float key_specular = dot(n, KEY_DIRECTION) > 0.0
+        ? pow(max(dot(n, normalize(KEY_DIRECTION + view)), 0.0), shininess) : 0.0;
     vec3 specular = KEY_COLOR * key_specular * specular_strength;
     float facing = 1.0 - max(dot(n, view), 0.0);
     float rim = facing * facing * facing * 0.10;
@@ -123,7 +127,10 @@ OVERLAY_VERTEX = """
 uniform vec4 rectangle;  // x, y, width, height in clip space
 in vec2 corner;
 out vec2 v_uv;
-void main() { v_uv = vec2(corner.x, 1.0 - corner.y); gl_Position = vec4(rectangle.xy + corner * rectangle.zw, 0.0, 1.0); }
+void main() {
+    v_uv = vec2(corner.x, 1.0 - corner.y);
+    gl_Position = vec4(rectangle.xy + corner * rectangle.zw, 0.0, 1.0);
+}
 """
 
 OVERLAY_FRAGMENT = """

@@ -11,9 +11,12 @@ _KEYS = {"1": "1", "2": "2", "3": "3", "SPACE": "space", "ESCAPE": "escape", "Q"
 class Window:
     def __init__(self, size: tuple[int, int], title: str):
         import glfw
+
         if not glfw.init():
-            raise EmbrError("no display: cannot open a window (set DISPLAY, or run under Xvfb: "
-                            "xvfb-run embr view …); offscreen rendering needs none")
+            raise EmbrError(
+                "no display: cannot open a window (set DISPLAY, or run under Xvfb: "
+                "xvfb-run embr view …); offscreen rendering needs none"
+            )
         glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
         glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
         glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)

@@ -20,6 +20,7 @@ class PyvistaRenderer:
 
     def open(self, characters, size, options, window=False):
         from .session import Session
+
         return Session(characters, size, {**self.options, **options}, window)
 
 

@@ -23,9 +23,16 @@ def _still(b: Behaviour, times: Mapping[str, float], context: CompileContext) ->
     return []
 
 
-COMPILERS: dict[str, Compiler] = {**gesture.COMPILERS, **head.COMPILERS, **gaze.COMPILERS, **face.COMPILERS,
-                                  **pointing.COMPILERS, **posture.COMPILERS, **speech.COMPILERS,
-                                  "wait": Compiler(_still)}
+COMPILERS: dict[str, Compiler] = {
+    **gesture.COMPILERS,
+    **head.COMPILERS,
+    **gaze.COMPILERS,
+    **face.COMPILERS,
+    **pointing.COMPILERS,
+    **posture.COMPILERS,
+    **speech.COMPILERS,
+    "wait": Compiler(_still),
+}
 
 
 def registry(elements: Mapping[str, object]) -> dict[str, Compiler]:
@@ -41,8 +48,9 @@ def _extension_keys(handler):
     return lambda b, times, context: made(b, times) if made else []
 
 
-def keys_of(b: Behaviour, times: Mapping[str, float], context: CompileContext,
-            compilers: Mapping[str, Compiler]) -> Keys | None:
+def keys_of(
+    b: Behaviour, times: Mapping[str, float], context: CompileContext, compilers: Mapping[str, Compiler]
+) -> Keys | None:
     """The behaviour's key poses (its inline EMBRScript's, where it has one); None if nothing
     compiles its element."""
     if inline.script_of(b) is not None:  # inline EMBRScript, as written (its targets are the script's)

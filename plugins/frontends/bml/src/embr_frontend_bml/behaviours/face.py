@@ -42,8 +42,10 @@ def _face_morphs(b: Behaviour, lexicon: Lexicon, body: Body) -> tuple[tuple, tup
     if b.kind == "faceFacs":
         unit = lexicon.units.get(str(b.attributes.get("au", "")).strip())
         if unit is None:
-            raise LookupError(f"[CANNOT_CREATE_BEHAVIOR] faceFacs '{b.id}': no action unit "
-                              f"'{b.attributes.get('au')}' (known: {', '.join(sorted(lexicon.units, key=int))})")
+            raise LookupError(
+                f"[CANNOT_CREATE_BEHAVIOR] faceFacs '{b.id}': no action unit "
+                f"'{b.attributes.get('au')}' (known: {', '.join(sorted(lexicon.units, key=int))})"
+            )
         morphs = dict(unit.morphs)
         side = (b.attributes.get("side") or "BOTH").upper()
         if side != "BOTH":
@@ -51,8 +53,10 @@ def _face_morphs(b: Behaviour, lexicon: Lexicon, body: Body) -> tuple[tuple, tup
             morphs = {m: w for m, w in morphs.items() if keep in m or ("Left" not in m and "Right" not in m)}
     else:
         morphs = dict(lexicon.find("face", b.attributes.get("lexeme", "")).morphs)
-    on = tuple(d.MorphTarget(m, min(max(w * amount, body.morph_range(m)[0]), body.morph_range(m)[1]))
-               for m, w in morphs.items())
+    on = tuple(
+        d.MorphTarget(m, min(max(w * amount, body.morph_range(m)[0]), body.morph_range(m)[1]))
+        for m, w in morphs.items()
+    )
     return on, tuple(d.MorphTarget(m, 0.0) for m in morphs)
 
 

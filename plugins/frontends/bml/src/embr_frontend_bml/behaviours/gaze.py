@@ -14,15 +14,29 @@ import attrs
 from embr_kernel.core import description as d
 
 from ..body import Point
-from ..context import Attention, CompileContext, Compiler, Keys
+from ..context import AHEAD, Attention, CompileContext, Compiler, Keys
 from ..locomotion import Timeline
 from ..model import BMLT, Behaviour
 from ..timing import Schedule
 
-INFLUENCE = {"EYES": "eyes", "NECK": "headNeck", "HEAD": "headNeck", "SHOULDER": "headThorax",
-             "WAIST": "headAbdomen", "WHOLE": "headAbdomen"}
-DIRECTIONS = {"RIGHT": (-1, 0), "LEFT": (1, 0), "UP": (0, 1), "DOWN": (0, -1), "UPRIGHT": (-1, 1),
-              "UPLEFT": (1, 1), "DOWNLEFT": (1, -1), "DOWNRIGHT": (-1, -1)}
+INFLUENCE = {
+    "EYES": "eyes",
+    "NECK": "headNeck",
+    "HEAD": "headNeck",
+    "SHOULDER": "headThorax",
+    "WAIST": "headAbdomen",
+    "WHOLE": "headAbdomen",
+}
+DIRECTIONS = {
+    "RIGHT": (-1, 0),
+    "LEFT": (1, 0),
+    "UP": (0, 1),
+    "DOWN": (0, -1),
+    "UPRIGHT": (-1, 1),
+    "UPLEFT": (1, 1),
+    "DOWNLEFT": (1, -1),
+    "DOWNRIGHT": (-1, -1),
+}
 
 
 def gaze(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
@@ -59,8 +73,9 @@ def dynamic(b: Behaviour) -> bool:
     return b.kind == "gaze" and (b.attributes.get(f"{{{BMLT}}}dynamic") or "").strip().lower() == "true"
 
 
-def attention(schedule: Schedule, targets: Mapping[str, Point], eyes: Point,
-              start: Attention = Attention()) -> tuple[dict[str, Attention], Attention]:
+def attention(
+    schedule: Schedule, targets: Mapping[str, Point], eyes: Point, start: Attention = AHEAD
+) -> tuple[dict[str, Attention], Attention]:
     """The defaults as each behaviour of a solved block starts (a gazeShift's from its end, a
     headDirectionShift's from its stroke), and after the block; ``eyes``: the body's."""
     changes = []
@@ -76,8 +91,10 @@ def attention(schedule: Schedule, targets: Mapping[str, Point], eyes: Point,
     for when, owner, field, point in sorted(changes, key=lambda c: c[0]):
         current = attrs.evolve(current, **{field: point})
         timeline.add(when, owner, current)
-    found = {b.id: timeline.at(schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0, b.id)
-             for b in schedule.realized}
+    found = {
+        b.id: timeline.at(schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0, b.id)
+        for b in schedule.realized
+    }
     return found, timeline.at(math.inf)
 
 

@@ -31,8 +31,9 @@ def gesture_keys(b: Behaviour, times: Mapping[str, float], lexicon: Lexicon, bod
     stroke = poses.get("stroke") or ready
     after = poses.get("strokeEnd") or stroke
     groups = sorted({c.body_group for c in stroke if isinstance(c, d.PositionConstraint)})
-    rest = tuple(d.PoseTarget(g, body.rest_pose) for g in groups) + \
-        tuple(d.PoseTarget(HANDS[g], body.rest_pose) for g in groups if g in HANDS)
+    rest = tuple(d.PoseTarget(g, body.rest_pose) for g in groups) + tuple(
+        d.PoseTarget(HANDS[g], body.rest_pose) for g in groups if g in HANDS
+    )
     plan = {"ready": ready, "strokeStart": ready, "stroke": stroke, "strokeEnd": after, "relax": after, "end": rest}
     keys = [(times[s], s, plan[s]) for s in plan if s in times]
     count = repetition(b)

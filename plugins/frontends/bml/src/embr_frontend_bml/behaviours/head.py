@@ -29,30 +29,43 @@ def head_direction(b: Behaviour, times: Mapping[str, float], context: CompileCon
     """The head's new resting direction: turned to the target by the stroke, and kept."""
     name, targets = b.attributes.get("target"), context.targets
     if not name:
-        raise LookupError(f"[BEHAVIOR_TYPE_NOT_SUPPORTED] headDirectionShift '{b.id}' has no target: "
-                          "nothing to turn to")
+        raise LookupError(
+            f"[BEHAVIOR_TYPE_NOT_SUPPORTED] headDirectionShift '{b.id}' has no target: nothing to turn to"
+        )
     if name not in targets:
-        raise LookupError(f"[NO_SUCH_TARGET] headDirectionShift '{b.id}': no target '{name}' "
-                          f"(known: {', '.join(sorted(targets))})")
+        raise LookupError(
+            f"[NO_SUCH_TARGET] headDirectionShift '{b.id}': no target '{name}' (known: {', '.join(sorted(targets))})"
+        )
     looking = (d.LookAtConstraint("headNeck", tuple(targets[name])),)
     return [(times[s], s, looking) for s in ("stroke", "end") if s in times]
 
 
-def head_change(b: Behaviour, syncs: Mapping[str, float], reach: float, amount: float, lexicon: Lexicon,
-                body: Body, facing: Point | None = None) -> list[tuple]:
+def head_change(
+    b: Behaviour,
+    syncs: Mapping[str, float],
+    reach: float,
+    amount: float,
+    lexicon: Lexicon,
+    body: Body,
+    facing: Point | None = None,
+) -> list[tuple]:
     """A running head movement's key poses still to come, its ``amount`` going to ``amount`` over
     ``reach`` seconds from now (``syncs``: seconds from now, negative if passed): ``[(seconds,
     constraints), …]``."""
     before = sorted(_head(b, syncs, lexicon, body, facing), key=lambda k: k[0])
-    after = sorted(_head(attrs.evolve(b, attributes={**b.attributes, "amount": str(amount)}), syncs, lexicon, body,
-                         facing), key=lambda k: k[0])
+    after = sorted(
+        _head(attrs.evolve(b, attributes={**b.attributes, "amount": str(amount)}), syncs, lexicon, body, facing),
+        key=lambda k: k[0],
+    )
     keys = []
-    for (t, _, old), (_, _, new) in zip(before, after):
+    for (t, _, old), (_, _, new) in zip(before, after, strict=True):
         if t <= 1e-3 or (keys and t - keys[-1][0] < 1e-3):
             continue
         w = min(t / max(reach, 1e-3), 1.0)
-        looks = tuple(attrs.evolve(o, target=tuple(a + (z - a) * w for a, z in zip(o.target, n.target)))
-                      for o, n in zip(old, new))
+        looks = tuple(
+            attrs.evolve(o, target=tuple(a + (z - a) * w for a, z in zip(o.target, n.target, strict=True)))
+            for o, n in zip(old, new, strict=True)
+        )
         keys.append((t, looks if facing is not None else body.ground.apply(looks)))
     return keys
 
@@ -67,8 +80,11 @@ def _head(b: Behaviour, times, lexicon: Lexicon, body: Body, facing: Point | Non
     onto = _around(body.look(neutral), facing, body.eyes) if facing is not None else (lambda p: p)
 
     def look(target):
-        return (d.LookAtConstraint("headNeck", onto(body.look(tuple(n + (t - n) * amount
-                                                                    for n, t in zip(neutral, target))))),)
+        return (
+            d.LookAtConstraint(
+                "headNeck", onto(body.look(tuple(n + (t - n) * amount for n, t in zip(neutral, target, strict=True))))
+            ),
+        )
 
     keys = [(times[s], s, look(neutral)) for s in ("ready", "strokeStart") if s in times]
     repetition = max(int(float(b.attributes.get("repetition", 1) or 1)), 1)
@@ -91,15 +107,16 @@ def _head(b: Behaviour, times, lexicon: Lexicon, body: Body, facing: Point | Non
 def _around(neutral: Point, facing: Point, eyes: Point):
     """Points given about ``neutral`` (straight ahead) moved about ``facing``: turned by the yaw
     between the two directions from the eyes and scaled by their distances."""
-    ahead = [n - e for n, e in zip(neutral, eyes)]
-    toward = [f - e for f, e in zip(facing, eyes)]
+    ahead = [n - e for n, e in zip(neutral, eyes, strict=True)]
+    toward = [f - e for f, e in zip(facing, eyes, strict=True)]
     yaw = math.atan2(toward[0], -toward[1]) - math.atan2(ahead[0], -ahead[1])
     scale = math.hypot(*toward) / max(math.hypot(*ahead), 1e-6)
     c, s = math.cos(yaw), math.sin(yaw)
 
     def moved(p):
-        x, y, z = ((a - n) * scale for a, n in zip(p, neutral))
+        x, y, z = ((a - n) * scale for a, n in zip(p, neutral, strict=True))
         return (round(facing[0] + x * c - y * s, 6), round(facing[1] + x * s + y * c, 6), round(facing[2] + z, 6))
+
     return moved
 
 

@@ -20,27 +20,35 @@ BOTH = SIDES["RIGHT_HAND"] + SIDES["LEFT_HAND"]
 def pointing(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
     name, body = b.attributes.get("target", ""), context.body
     if name not in context.targets:
-        raise LookupError(f"[NO_SUCH_TARGET] pointing '{b.id}': no target '{name}' "
-                          f"(known: {', '.join(sorted(context.targets))})")
+        raise LookupError(
+            f"[NO_SUCH_TARGET] pointing '{b.id}': no target '{name}' (known: {', '.join(sorted(context.targets))})"
+        )
     target = context.targets[name]
     stroke, ready, rest = [], [], []
     for arm, hand, side in SIDES.get((b.attributes.get("mode") or "RIGHT_HAND").upper(), BOTH):
         shoulder = body.ground.point(body.shoulder(side))
         reach = REACH * body.ratio
-        direction = [t - s for t, s in zip(target, shoulder)]
+        direction = [t - s for t, s in zip(target, shoulder, strict=True)]
         length = math.sqrt(sum(x * x for x in direction)) or 1.0
-        point = tuple(s + x / length * reach for s, x in zip(shoulder, direction))
-        halfway = tuple(s + x / length * reach * 0.6 for s, x in zip(shoulder, direction))
+        point = tuple(s + x / length * reach for s, x in zip(shoulder, direction, strict=True))
+        halfway = tuple(s + x / length * reach * 0.6 for s, x in zip(shoulder, direction, strict=True))
         along = tuple(round(x / length, 6) for x in direction)  # the index finger (the hand's Y) toward it
-        stroke += [d.PositionConstraint(arm, hand, point), d.OrientationConstraint(arm, hand, along, d.AXES["Yaxis"]),
-                   d.PoseTarget(hand, "hands_index")]
+        stroke += [
+            d.PositionConstraint(arm, hand, point),
+            d.OrientationConstraint(arm, hand, along, d.AXES["Yaxis"]),
+            d.PoseTarget(hand, "hands_index"),
+        ]
         ready += [d.PositionConstraint(arm, hand, halfway), d.PoseTarget(hand, "hands_index")]
         rest += [d.PoseTarget(arm, body.rest_pose), d.PoseTarget(hand, body.rest_pose)]
     eyes = (d.LookAtConstraint("eyes", tuple(target)),)
-    plan = {"ready": tuple(ready), "strokeStart": tuple(ready), "stroke": tuple(stroke) + eyes,
-            "strokeEnd": tuple(stroke),
-            "relax": tuple(stroke) + (d.LookAtConstraint("eyes", body.ground.point(body.ahead)),),
-            "end": tuple(rest)}
+    plan = {
+        "ready": tuple(ready),
+        "strokeStart": tuple(ready),
+        "stroke": tuple(stroke) + eyes,
+        "strokeEnd": tuple(stroke),
+        "relax": tuple(stroke) + (d.LookAtConstraint("eyes", body.ground.point(body.ahead)),),
+        "end": tuple(rest),
+    }
     return [(times[s], s, plan[s]) for s in plan if s in times]
 
 

@@ -38,8 +38,11 @@ def posture(b: Behaviour, times: Mapping[str, float], context: CompileContext) -
         return []
     if b.kind == "postureShift":
         return [(times["end"], "end", tuple(held))]
-    return [(times["ready"], "ready", tuple(held)), (times["relax"], "relax", tuple(held)),
-            (times["end"], "end", tuple(rest))]
+    return [
+        (times["ready"], "ready", tuple(held)),
+        (times["relax"], "relax", tuple(held)),
+        (times["end"], "end", tuple(rest)),
+    ]
 
 
 def _posture_problems(b: Behaviour, context: CompileContext) -> list[str]:
@@ -55,9 +58,14 @@ def _manner(b: Behaviour, context: CompileContext) -> list[str]:
     manner = b.attributes.get("manner") or "WALK"
     if manner.upper() in d.GAITS:
         return []
-    return [f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] locomotion '{b.id}': manner '{manner}' is walked (realized: "
-            f"{', '.join(d.GAITS)})"]
+    return [
+        f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] locomotion '{b.id}': manner '{manner}' is walked (realized: "
+        f"{', '.join(d.GAITS)})"
+    ]
 
 
-COMPILERS = {"posture": Compiler(posture, _posture_problems), "postureShift": Compiler(posture, _posture_problems),
-             "locomotion": Compiler(locomotion, _manner)}
+COMPILERS = {
+    "posture": Compiler(posture, _posture_problems),
+    "postureShift": Compiler(posture, _posture_problems),
+    "locomotion": Compiler(locomotion, _manner),
+}

@@ -42,8 +42,12 @@ def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) ->
 
 def _curve(keys: Keys, t: float, morph: str) -> float:
     """The value the morph ramps have for ``morph`` at ``t`` (linear between its keys, 0 before)."""
-    points = sorted((time, c.value) for time, _, constraints in keys for c in constraints
-                    if isinstance(c, d.MorphTarget) and c.morph == morph)
+    points = sorted(
+        (time, c.value)
+        for time, _, constraints in keys
+        for c in constraints
+        if isinstance(c, d.MorphTarget) and c.morph == morph
+    )
     value, last_t = 0.0, None
     for time, v in points:
         if time >= t:

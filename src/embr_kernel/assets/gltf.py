@@ -287,7 +287,7 @@ class _GltfReader:
         offsets = np.cumsum([0] + [len(p["positions"]) for p in parts])
         vertex_count = offsets[-1]
         deltas = np.zeros((len(morph_names), vertex_count, 3), np.float32)
-        for part, start in zip(parts, offsets, strict=True):
+        for part, start in zip(parts, offsets[:-1], strict=True):
             for name, delta in part["targets"].items():
                 deltas[morph_names.index(name), start : start + len(delta)] = delta
         all_indices, submeshes, cursor = [], [], 0

@@ -197,7 +197,7 @@ def _head(character: Character, world: np.ndarray, head: int, torso: float):
         (middle + size * (HEAD_ABOVE * up - HEAD_BEHIND * gaze), frame, size * np.array(HEAD_AXES), 0.0, head, HEAD)
     ]
     radius = EYE_RADIUS * size
-    for eye, end_name in zip(eyes, ("leyeEnd", "reyeEnd"), strict=True):
+    for eye, end_name in zip(eyes, ("leyeEnd", "reyeEnd"), strict=False):  # no eyes: none drawn
         looks = _find(character, end_name)
         direction = _embr_y(character, world, looks) if looks is not None else gaze
         parts += [

@@ -511,8 +511,9 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
     text, speech_syncs = "", ()
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
-    children = tuple(
+    read = [
         (
+            c,
             _local(c.tag),
             {
                 **dict(c.attrib),
@@ -522,11 +523,10 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
         )
         for c in element
         if isinstance(c.tag, str) and _local(c.tag) != "text"
-    )
-    children = tuple((tag, a) for tag, a in children if a.get("#text") is not False)  # a broken script: reported
-    for (tag, values), child in zip(
-        children, (c for c in element if isinstance(c.tag, str) and _local(c.tag) != "text"), strict=True
-    ):
+    ]
+    read = [(c, tag, a) for c, tag, a in read if a.get("#text") is not False]  # a broken script: reported
+    children = tuple((tag, a) for _, tag, a in read)
+    for child, tag, values in read:
         if tag == "description" and values.get("type") == "gretabml":
             _numbers(reader, child, values, GRETA_NUMBERS)
     for child in element:

@@ -103,7 +103,7 @@ def run(
 
     chosen, report = READERS[reader], Report(reader)
     engines = _Engines() if chosen.script and engine_checks else None
-    _seeds(reader)
+    _warm_up(chosen, _seeds(reader))
     resident = _resident()
     began = time.perf_counter()
     for case in range(first, first + cases):
@@ -155,6 +155,17 @@ def run(
                 report.findings.append(Finding(reader, case, "engine changed", problem, data))
     report.seconds = time.perf_counter() - began
     return report
+
+
+def _warm_up(chosen, seeds: list) -> None:
+    """Read one seed before the timed cases: a reader's first use imports its front-end and loads
+    its lexicon and character, which is not the work a case's input causes."""
+    from embr_kernel.core.errors import EmbrError
+
+    try:
+        chosen.read(seeds[0])
+    except EmbrError:
+        pass
 
 
 def _resident() -> int:

@@ -197,7 +197,7 @@ def _gltf_seeds() -> list[str]:
     import numpy as np
     import pygltflib
 
-    from embr_kernel.assets.gltf import write_glb
+    from embr_kernel.assets.gltf_writer import write_glb
     from embr_kernel.core.character import Mesh
     from embr_kernel.core.skeleton import Skeleton
 

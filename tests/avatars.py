@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from embr_kernel.assets.gltf import write_glb
+from embr_kernel.assets.gltf_writer import write_glb
 from embr_kernel.core.character import Material, Mesh, Submesh
 from embr_kernel.core.skeleton import Skeleton
 

@@ -9,7 +9,8 @@ import pytest
 
 from embr_kernel.assets.bvh import read_bvh, read_skeleton
 from embr_kernel.assets.embr_config import parse_config
-from embr_kernel.assets.loader import ORIGINAL_MORPHS, load_character
+from embr_kernel.assets.embr_names import ORIGINAL_MORPHS
+from embr_kernel.assets.loader import load_character
 from embr_kernel.cli import main
 from embr_kernel.core.errors import AssetError, ScriptError
 from embr_kernel.engine import Engine

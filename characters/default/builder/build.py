@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from embr_kernel.assets.gltf import write_glb
+from embr_kernel.assets.gltf_writer import write_glb
 from embr_kernel.core import quaternion
 from embr_kernel.core.character import Material, Mesh, Submesh
 from embr_kernel.core.skeleton import Skeleton

@@ -42,155 +42,28 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import attrs
 from lxml import etree
 
 from embr_kernel.assets import safe_xml
+from embr_kernel.assets.character_spec import (
+    BehaviourSpec,
+    CharacterSpec,
+    CompoundSpec,
+    CorrelationSpec,
+    DofSpec,
+    GroupJointSpec,
+    GroupSpec,
+    MorphAnimationSpec,
+    MorphKeySpec,
+    ShaderSpec,
+    SkeletalAnimationSpec,
+)
+from embr_kernel.assets.embr_config_extensions import NAMESPACE, ExtensionElements, element_name
 from embr_kernel.core.errors import AssetError
 
-NAMESPACE = "urn:embr-python:character:1"
 _E = f"{{{NAMESPACE}}}"
 #: Largest character configuration read, in bytes.
 MAX_BYTES = 16 * 1024 * 1024
-
-
-@attrs.frozen
-class DofSpec:
-    axis: str  # "X", "Y" or "Z"
-    lower: float  # degrees, relative to rest
-    upper: float
-    gain: float
-    line: int
-
-
-@attrs.frozen
-class GroupJointSpec:
-    name: str
-    dofs: tuple[DofSpec, ...]
-    line: int
-
-
-@attrs.frozen
-class GroupSpec:
-    name: str
-    side: str | None
-    joints: tuple[GroupJointSpec, ...]
-    solver: str | None
-    line: int
-
-
-@attrs.frozen
-class ShaderSpec:
-    name: str
-    initial: float
-    minimum: float | None
-    maximum: float | None
-    region: str | None
-    line: int
-    glsl: Path | None = None
-
-
-@attrs.frozen
-class MorphKeySpec:
-    morph: str
-    time: float
-    value: float
-    line: int
-
-
-@attrs.frozen
-class MorphAnimationSpec:
-    weight: str
-    keys: tuple[MorphKeySpec, ...]
-    line: int
-
-
-@attrs.frozen
-class SkeletalAnimationSpec:
-    clip: str
-    group: str
-    use_velocity: bool
-    weight: str
-    line: int
-
-
-@attrs.frozen
-class BehaviourSpec:
-    name: str
-    trigger: str
-    frequency: str
-    morph_animations: tuple[MorphAnimationSpec, ...]
-    skeletal_animations: tuple[SkeletalAnimationSpec, ...]
-    line: int
-    duration: float | None = None  # embr:duration, ms: how long one run of an event behaviour lasts
-
-
-@attrs.frozen
-class CorrelationSpec:
-    target: tuple[str, str, float, float]  # joint, type, min, max
-    source: tuple[str, str, float, float]
-    line: int
-
-
-@attrs.frozen
-class AliasSpec:
-    name: str
-    joint: str
-    frame: tuple[float, float, float, float] | None
-    line: int
-
-
-@attrs.frozen
-class MorphSpec:
-    name: str
-    components: tuple[tuple[str, float], ...]
-    minimum: float
-    maximum: float
-    line: int
-
-
-@attrs.frozen
-class LibrarySpec:
-    kind: str  # "poses" or "clips"
-    path: Path  # a directory of BVH files, or one file
-    name: str | None  # for a single file
-    frames: str  # "embr": the source skeleton follows the original's joint frames; "rest": its rest pose matches ours
-    scale: float
-    mapping: tuple[tuple[str, str], ...]
-    line: int
-    up: str = "Z"  # the source's up axis: "Z" (EMBR, Blender) or "Y" (most mocap)
-    reference: str | None = None  # frames="rest": the character's stored pose matching the source's rest pose
-
-
-@attrs.frozen
-class CompoundSpec:
-    name: str
-    tree: tuple  # ("clip", name) | ("sequential"|"parallel", (children…)) | ("reverse", child)
-    line: int
-
-
-@attrs.frozen
-class CharacterSpec:
-    name: str
-    source: str
-    line: int
-    up: str = "Z"
-    groups: tuple[GroupSpec, ...] = ()
-    solvers: tuple[tuple[str, str, int], ...] = ()  # (element, group, line)
-    animations: tuple[tuple[str, Path, int], ...] = ()
-    shaders: tuple[ShaderSpec, ...] = ()
-    autonomous: tuple[tuple[str, float, int], ...] = ()
-    behaviours: tuple[BehaviourSpec, ...] = ()
-    correlations: tuple[CorrelationSpec, ...] = ()
-    avatar: tuple[Path, int] | None = None
-    skeleton: tuple[Path, int, int] | None = None  # (BVH file, frame, line): the rest pose without an avatar
-    aliases: tuple[AliasSpec, ...] = ()
-    morphs: tuple[MorphSpec, ...] = ()
-    libraries: tuple[LibrarySpec, ...] = ()
-    compounds: tuple[CompoundSpec, ...] = ()
-    rest_pose: tuple[str, int] | None = None
-    settings: tuple[tuple[str, float, int], ...] = ()
-    warnings: tuple[str, ...] = ()
 
 
 def parse_xml(data: bytes, source: str) -> etree._Element:
@@ -212,7 +85,7 @@ def parse_config(data: bytes, source: str, base: Path = Path(".")) -> list[Chara
     root = parse_xml(data, source)
     reader = _Reader(source, base)
     if root.tag != "characters":
-        reader.error(root, f"expected the root element <characters>, got <{_name(root.tag)}>")
+        reader.error(root, f"expected the root element <characters>, got <{element_name(root.tag)}>")
     characters = [reader.character(e) for e in root if e.tag == "character"]
     first: dict[str, int] = {}
     for element in root:
@@ -234,11 +107,7 @@ def parse_config(data: bytes, source: str, base: Path = Path(".")) -> list[Chara
     return characters
 
 
-def _name(tag: str) -> str:
-    return ("embr:" + tag[len(_E) :]) if tag.startswith(_E) else tag
-
-
-class _Reader:
+class _Reader(ExtensionElements):
     """Turns elements into specs, collecting every error with its line."""
 
     def __init__(self, source: str, base: Path):
@@ -257,15 +126,17 @@ class _Reader:
         if not isinstance(element.tag, str):
             return
         if element.tag.startswith(_E):
-            self.error(element, f"unknown element <{_name(element.tag)}> in <{parent}>")
+            self.error(element, f"unknown element <{element_name(element.tag)}> in <{parent}>")
         else:
-            self.warn(element, f"element <{_name(element.tag)}> in <{parent}> is not part of the schema; ignored")
+            self.warn(
+                element, f"element <{element_name(element.tag)}> in <{parent}> is not part of the schema; ignored"
+            )
 
     def attr(self, element, name: str, default=None, required: bool = True) -> str | None:
         value = element.get(name)
         if value is None:
             if required and default is None:
-                self.error(element, f"<{_name(element.tag)}> needs the attribute {_name(name)}")
+                self.error(element, f"<{element_name(element.tag)}> needs the attribute {element_name(name)}")
             return default
         return value.strip()
 
@@ -276,7 +147,10 @@ class _Reader:
         try:
             return float(text)
         except ValueError:
-            self.error(element, f"attribute {_name(name)} of <{_name(element.tag)}> must be a number, got '{text}'")
+            self.error(
+                element,
+                f"attribute {element_name(name)} of <{element_name(element.tag)}> must be a number, got '{text}'",
+            )
             return default if default is not None else 0.0
 
     # -- elements -----------------------------------------------------------
@@ -367,13 +241,6 @@ class _Reader:
             warnings=tuple(self.warnings),
             **{k: tuple(v) for k, v in fields.items()},
         )
-
-    def skeleton(self, element) -> tuple[Path, int, int]:
-        frame = self.attr(element, "frame", "0") or "0"
-        if not frame.isdigit():
-            self.error(element, f"attribute frame of <embr:skeleton> must be a frame number (0, 1, …), got '{frame}'")
-            frame = "0"
-        return self.base / (self.attr(element, "file") or ""), int(frame), element.sourceline
 
     def kinematics(self, element, fields: dict) -> None:
         for child in element:
@@ -515,84 +382,3 @@ class _Reader:
                 )
             else:
                 self.unknown(child, "behaviors")
-
-    def alias(self, element, fields: dict) -> None:
-        frame = element.get("frame")
-        quat = None
-        if frame is not None:
-            try:
-                values = tuple(float(v) for v in frame.split())
-            except ValueError:
-                values = ()
-            if len(values) != 4:
-                self.error(element, f"frame must be a quaternion 'x y z w', got '{frame}'")
-            else:
-                quat = values
-        fields["aliases"].append(
-            AliasSpec(self.attr(element, "name") or "?", self.attr(element, "joint") or "?", quat, element.sourceline)
-        )
-
-    def morph(self, element, fields: dict) -> None:
-        components = []
-        for mix in element:
-            if mix.tag == _E + "mix":
-                components.append((self.attr(mix, "morph") or "?", self.number(mix, "weight", 1.0)))
-            else:
-                self.unknown(mix, "embr:morph")
-        fields["morphs"].append(
-            MorphSpec(
-                self.attr(element, "name") or "?",
-                tuple(components),
-                self.number(element, "min", 0.0),
-                self.number(element, "max", 1.51),
-                element.sourceline,
-            )
-        )
-
-    def library(self, element, fields: dict) -> None:
-        kind = element.tag[len(_E) :]
-        directory, file = element.get("directory"), element.get("file")
-        if (directory is None) == (file is None):
-            self.error(element, f"<embr:{kind}> needs either directory= or file=")
-            return
-        frames = element.get("frames", "embr")
-        if frames not in ("embr", "rest"):
-            self.error(element, f"frames must be 'embr' or 'rest', got '{frames}'")
-        mapping = []
-        for child in element:
-            if child.tag == _E + "map":
-                mapping.append((self.attr(child, "from") or "?", self.attr(child, "to") or "?"))
-            else:
-                self.unknown(child, f"embr:{kind}")
-        up = element.get("up", "Z")
-        if up not in ("Y", "Z"):
-            self.error(element, f"up must be 'Y' or 'Z', got '{up}'")
-        fields["libraries"].append(
-            LibrarySpec(
-                kind,
-                self.base / (directory or file),
-                element.get("name"),
-                frames,
-                self.number(element, "scale", 1.0),
-                tuple(mapping),
-                element.sourceline,
-                up,
-                element.get("reference"),
-            )
-        )
-
-    def compound(self, element) -> tuple:
-        tag = element.tag[len(_E) :] if element.tag.startswith(_E) else element.tag
-        children = [c for c in element if isinstance(c.tag, str)]
-        if tag == "clip":
-            return ("clip", self.attr(element, "name") or "?", element.sourceline)
-        if tag == "reverse" and len(children) == 1:
-            return ("reverse", self.compound(children[0]), element.sourceline)
-        if tag in ("sequential", "parallel") and children:
-            return (tag, tuple(self.compound(c) for c in children), element.sourceline)
-        self.error(
-            element,
-            f"<{_name(element.tag)}> is not a compound animation part (expected embr:clip, "
-            "embr:sequential or embr:parallel with children, embr:reverse with one child)",
-        )
-        return ("clip", "?", element.sourceline)

@@ -8,6 +8,8 @@ character.
 
 from __future__ import annotations
 
+import re
+
 REQUIRED = {
     "joint": (
         "rhand",
@@ -127,3 +129,30 @@ def _has(lookup, name: str) -> bool:
         return True
     except LookupError:
         return False
+
+
+#: The morph channels of the original Amber and Alfonse (their front-end registered these and
+#: ``inspire``): what a skeleton-only configuration that declares no morph accepts, so that the
+#: original scripts run on the original rig.
+ORIGINAL_MORPHS = tuple(
+    (
+        "ExpSmileClosed ExpAnger ExpDisgust ExpFear ExpSad ExpSurprise ExpSmileOpen ModBlinkLeft "
+        "ModBlinkRight ModBrowDownLeft ModBrowDownRight ModBrowInLeft ModBrowInRight ModBrowUpLeft "
+        "ModBrowUpRight ModEarsOut ModEyeSquintLeft ModEyeSquintRight ModLookDown ModLookLeft ModLookRight "
+        "ModLookUp Phonaah PhonB,M,P Phonbigaah Phonch,J,sh PhonD,S,T Phonee Phoneh PhonF,V Phoni PhonK PhonN "
+        "Phonoh Phonooh,Q PhonR Phonth PhonW inspire"
+    ).split()
+)
+#: The shader parameter of the original Amber, for a skeleton-only configuration that declares none.
+ORIGINAL_SHADERS = ("blushing",)
+
+_LEGACY_FINGER = re.compile(r"^([lr])([1-5])(Mcp|Prox|Dist)$")
+
+
+def legacy_name(name: str) -> str | None:
+    """The 71-joint Amber name for a finger joint of the older rig (``l1Mcp`` → ``1Mcp.Left``)."""
+    match = _LEGACY_FINGER.match(name)
+    if match is None:
+        return None
+    side, finger, part = match.groups()
+    return f"{finger}{part}.{'Left' if side == 'l' else 'Right'}"

@@ -27,8 +27,10 @@ from typing import Any
 import attrs
 
 from embr_kernel.assets.bvh import read_skeleton
-from embr_kernel.assets.embr_config import CharacterSpec, read_config
-from embr_kernel.assets.loader import is_configuration, load_character, with_builders, with_bvh_folders
+from embr_kernel.assets.character_spec import CharacterSpec
+from embr_kernel.assets.embr_config import read_config
+from embr_kernel.assets.library_entries import with_builders, with_bvh_folders
+from embr_kernel.assets.loader import is_configuration, load_character
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
 from embr_kernel.core.names import check_instance_name

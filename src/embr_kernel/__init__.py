@@ -12,9 +12,9 @@ Plugins import what they implement from here::
 from embr_kernel.contracts.actuator import Actuator, ActuatorType, ScalarRamp
 from embr_kernel.contracts.behaviour import Behaviour, BehaviourType, Parameter, parameter_defaults
 from embr_kernel.contracts.blending import AUTONOMOUS_PRIORITY, BlendPolicy, Contribution, blend_pose
-from embr_kernel.contracts.interpolation import RotationKeys
 from embr_kernel.contracts.segment import Segment
 from embr_kernel.core.errors import ConfigError, EmbrError, NameConflictError, UnknownNameError
+from embr_kernel.core.interpolation import RotationKeys
 from embr_kernel.core.pose import Channel, Pose, PoseLayout
 from embr_kernel.core.version import __version__
 from embr_kernel.plugin_system.config import Config

@@ -6,12 +6,15 @@ from __future__ import annotations
 import math
 import numbers
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
 from embr_kernel.core import description as d
+from embr_kernel.core.character import Character
 from embr_kernel.core.errors import UsageError, shown
+from embr_kernel.engine.scene import InstanceSpec
+from embr_kernel.plugin_system.kernel import Kernel
 
 
 def number(value, what: str, low: float | None = None, high: float | None = None) -> float:
@@ -62,3 +65,21 @@ def location(text: str) -> d.Location:
     """An event's ``file:line:col`` (or ``file``) back as a Location."""
     match = re.fullmatch(r"(.*):(\d+):(\d+)", text)
     return d.Location(match[1], int(match[2]), int(match[3])) if match else d.Location(text or "<script>", 0)
+
+
+def engine(kernel, scene, seed, characters):
+    """The :class:`~embr_kernel.engine.Engine`'s own arguments checked; ``scene`` as a list (or None)."""
+    if kernel is not None and not isinstance(kernel, Kernel):
+        raise UsageError(f"kernel must be an embr_kernel.Kernel (or None), got {shown(kernel)}")
+    if scene is not None and (isinstance(scene, (str, bytes)) or not isinstance(scene, Iterable)):
+        raise UsageError(f"scene must be a sequence of InstanceSpec (or None), got {shown(scene)}")
+    scene = list(scene) if scene is not None else None
+    if scene is not None and not all(isinstance(spec, InstanceSpec) for spec in scene):
+        raise UsageError(f"scene must hold InstanceSpec objects, got {shown(scene)}")
+    if characters is not None and not (
+        isinstance(characters, Mapping) and all(isinstance(c, Character) for c in characters.values())
+    ):
+        raise UsageError(f"characters must map names to Character objects, got {shown(characters)}")
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
+        raise UsageError(f"seed must be an integer ≥ 0, got {shown(seed)}")
+    return scene

@@ -5,7 +5,7 @@ place of a plugin's of the same name, and which start disabled."""
 from __future__ import annotations
 
 import zlib
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import attrs
 import numpy as np
@@ -63,3 +63,29 @@ def disabled_behaviours(kernel: Kernel, spec: InstanceSpec, behaviours: Mapping)
         if name in kernel.behaviours and not kernel.options("behaviour", name)["enabled"]:
             off.add(name)
     return sorted(off)
+
+
+def enable_behaviour(targets: Sequence, name: str, enabled: bool, instance: str | None) -> None:
+    """Switch behaviour ``name`` on or off on those of the ``targets`` (instances) that run it."""
+    found = [i for i in targets if name in i.scheduler.behaviours]
+    if not found:
+        known = {n for i in targets for n in i.scheduler.behaviours}
+        raise UnknownNameError("behaviour", name, known, " on " + (instance or "any instance"))
+    for target in found:
+        target.scheduler.behaviours[name].enabled = enabled
+
+
+def set_parameter(kernel: Kernel, targets: Sequence, name: str, value: float) -> None:
+    """Set autonomous parameter ``name`` now on every one of ``targets`` (instances), clamped to its
+    declared range; every target is checked before any changes."""
+    declared = {p.name: p for b in kernel.behaviours.implementations().values() for p in b.parameters}
+    declared[IDLE_INTENSITY.name] = IDLE_INTENSITY
+    for target in targets:
+        names = target.character.layout.autonomous_names
+        if name not in names:
+            raise UnknownNameError("autonomous parameter", name, names, f" on {target.name}")
+    clamped = declared[name].clamp(value) if name in declared else value
+    for target in targets:
+        index = target.character.layout.autonomous_names.index(name)
+        for pose in (target.scheduler.held, target.scheduler.scripted):
+            pose.autonomous[index] = clamped

@@ -55,9 +55,7 @@ def _furthest(engine, horizon: float, end: float) -> tuple[d.Location, str, floa
     """What keeps the engine busy past ``horizon``: the pending item that lies furthest (for a
     sequence, its start or the key pose whose hold reaches furthest, where beyond), what it is
     and its time."""
-    items = [
-        entry[3] for entry in engine._pending if entry[3].kind in ("mark", "sequence-start", "key", "sequence-end")
-    ]
+    items = [e for e in engine.scheduled() if e.kind in ("mark", "sequence-start", "key", "sequence-end")]
     last = max(items, key=lambda e: e.scheduled + e.hold, default=None)
     if last is None or last.scheduled + last.hold <= horizon:  # a sequence stopped with a long fade
         return d.Location("<engine>", 0), "an interrupted sequence fades out until", end

@@ -17,18 +17,13 @@ another thread while frames are being made.
 
 from __future__ import annotations
 
-import heapq
-import itertools
-import numbers
 import threading
-import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import attrs
 import numpy as np
 
 from embr_kernel.contracts.behaviour import IDLE_INTENSITY
-from embr_kernel.contracts.expressivity import personality_of
 from embr_kernel.contracts.frontend import choose_frontend
 from embr_kernel.contracts.segment import Segment
 from embr_kernel.core import description as d
@@ -36,36 +31,20 @@ from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ScriptError, UnknownNameError, UsageError, shown
 from embr_kernel.core.pose import Pose
 from embr_kernel.engine import arguments as check
-from embr_kernel.engine.autonomy import disabled_behaviours, start_behaviours
+from embr_kernel.engine.autonomy import disabled_behaviours, enable_behaviour, set_parameter, start_behaviours
 from embr_kernel.engine.baking import MAX_BAKE_KEY, bake, check_bake
-from embr_kernel.engine.factory import plan
-from embr_kernel.engine.feedback import Event, EventLog, Subscriber
-from embr_kernel.engine.scene import InstanceSpec, scene_from_config
+from embr_kernel.engine.factory import plan, prepared
+from embr_kernel.engine.feedback import Event, EventLog, Subscriber, deliver
+from embr_kernel.engine.pending import MARK_HANDLES, PendingEvents
+from embr_kernel.engine.scene import Instance, InstanceSpec, personality, scene_from_config
 from embr_kernel.engine.scheduler import Scheduler
 from embr_kernel.output.track import PoseTrack
 from embr_kernel.plugin_system.kernel import Kernel
 
 __all__ = ["MAX_BAKE_KEY", "Engine", "Instance"]
 
-#: Marker handles count up from here: below every sequence number and the start-up warnings' -1.
-MARK_HANDLES = -(1 << 40)
 #: Feedback kinds that are also named events for the instance's behaviours (with a key's FEEDBACK_IDs).
 BEHAVIOUR_EVENTS = ("sequence-start", "sequence-end", "key", "cancelled")
-
-
-class Instance:
-    """A character instance: its name(s), character type, placement and scheduler."""
-
-    def __init__(self, spec: InstanceSpec, character, scheduler: Scheduler):
-        self.spec, self.character, self.scheduler = spec, character, scheduler
-
-    @property
-    def name(self) -> str:
-        return self.spec.name
-
-    @property
-    def pose(self) -> Pose:
-        return self.scheduler.shown
 
 
 class Engine:
@@ -101,19 +80,7 @@ class Engine:
         application loaded itself (e.g. ``load_character("ben.xml", skeleton=…)``), by the name an
         instance's ``character`` gives, used instead of the installed character packages;
         ``seed``: of every behaviour's random numbers (an integer ≥ 0)."""
-        if kernel is not None and not isinstance(kernel, Kernel):
-            raise UsageError(f"kernel must be an embr_kernel.Kernel (or None), got {shown(kernel)}")
-        if scene is not None and (isinstance(scene, (str, bytes)) or not isinstance(scene, Iterable)):
-            raise UsageError(f"scene must be a sequence of InstanceSpec (or None), got {shown(scene)}")
-        scene = list(scene) if scene is not None else None
-        if scene is not None and not all(isinstance(spec, InstanceSpec) for spec in scene):
-            raise UsageError(f"scene must hold InstanceSpec objects, got {shown(scene)}")
-        if characters is not None and not (
-            isinstance(characters, Mapping) and all(isinstance(c, Character) for c in characters.values())
-        ):
-            raise UsageError(f"characters must map names to Character objects, got {shown(characters)}")
-        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0:
-            raise UsageError(f"seed must be an integer ≥ 0, got {shown(seed)}")
+        scene = check.engine(kernel, scene, seed, characters)
         self.kernel = kernel or Kernel()
         self.kernel.check_options()  # enabled = "no" is refused here as by every command
         self.seed = int(seed)
@@ -123,10 +90,7 @@ class Engine:
         self.instances: dict[str, Instance] = {}
         self._names: dict[str, str] = {}
         self._subscribers: list[Subscriber] = []
-        #: A heap of (scheduled, sequence, or < 0: warnings and marks, arrival, event): in time order,
-        #: then by handle (marks before sequences at one time), then as they came.
-        self._pending: list[tuple[float, int, int, Event]] = []
-        self._arrival = itertools.count()
+        self._pending = PendingEvents()
         self._sequences = 0
         self._marks = 0
         self._lock = threading.RLock()
@@ -150,7 +114,7 @@ class Engine:
                 self._names[name] = spec.name
             notes = [*character.warnings, *notes]  # the configuration's located warnings, once per instance
             for note in notes:
-                self._push(0.0, -1, Event("warning", 0.0, 0.0, spec.name, message=note))
+                self._pending.push(0.0, -1, Event("warning", 0.0, 0.0, spec.name, message=note))
 
     # -- autonomous behaviours ------------------------------------------------------------------------
     def behaviours(self, instance: str | None = None) -> dict[str, bool]:
@@ -167,12 +131,7 @@ class Engine:
             raise UsageError(f"enabled must be True or False, got {shown(enabled)}")
         with self._lock:
             targets = [self.instance(instance)] if instance is not None else list(self.instances.values())
-            found = [i for i in targets if name in i.scheduler.behaviours]
-            if not found:
-                known = {n for i in targets for n in i.scheduler.behaviours}
-                raise UnknownNameError("behaviour", name, known, " on " + (instance or "any instance"))
-            for target in found:
-                target.scheduler.behaviours[name].enabled = bool(enabled)
+            enable_behaviour(targets, name, bool(enabled), instance)
 
     def sequences(self) -> int:
         """How many sequences have been scheduled so far (the next one gets this number)."""
@@ -192,13 +151,13 @@ class Engine:
                     f"unknown sequence {unknown[0]}: the engine has scheduled {self._sequences} (numbered from 0)"
                 )
             wanted = set(given)
-            live = sorted({n for _, n, _, _ in self._pending if n in wanted})
-            owner = {n: e.character for _, n, _, e in self._pending if n in wanted}
+            owner = dict(self._pending.of(wanted))
+            live = sorted(owner)
             for instance in self.instances.values():
                 instance.scheduler.stop(wanted, self.time, fade)
-            self._drop(wanted)
+            self._pending.drop(wanted)
             for number in live:
-                self._emit(Event("interrupted", self.time, self.time, owner.get(number), number))
+                self._emit(Event("interrupted", self.time, self.time, owner[number].character, number))
             return live
 
     def mark(self, at: float, feedback_ids: Iterable[str], instance: str | None = None, location: str = "") -> int:
@@ -216,7 +175,7 @@ class Engine:
             name = self._instance_or_first(instance).name
             self._marks += 1
             handle = MARK_HANDLES + self._marks  # below -1 (the start-up warnings), in the order set
-            self._push(at, handle, Event("mark", at, at, name, None, None, feedback_ids, location=location))
+            self._pending.push(at, handle, Event("mark", at, at, name, None, None, feedback_ids, location=location))
             return handle
 
     def unmark(self, handles: Iterable[int]) -> None:
@@ -226,7 +185,7 @@ class Engine:
             wrong = sorted(h for h in dropped if not MARK_HANDLES < h <= MARK_HANDLES + self._marks)
             if wrong:
                 raise UsageError(f"{wrong[0]} is not a marker's handle (mark() returns them)")
-            self._drop(dropped)
+            self._pending.drop(dropped)
 
     def set_parameter(self, name: str, value: float, instance: str | None = None) -> None:
         """Set an autonomous parameter (``idleIntensity``, ``breathingFrequency``, …) now, on one
@@ -234,19 +193,9 @@ class Engine:
         declared range."""
         check.text(name, "parameter name")
         value = check.number(value, "value")
-        declared = {p.name: p for b in self.kernel.behaviours.implementations().values() for p in b.parameters}
-        declared[IDLE_INTENSITY.name] = IDLE_INTENSITY
         with self._lock:
             targets = [self.instance(instance)] if instance is not None else list(self.instances.values())
-            for target in targets:  # every target checked before any changes
-                names = target.character.layout.autonomous_names
-                if name not in names:
-                    raise UnknownNameError("autonomous parameter", name, names, f" on {target.name}")
-            clamped = declared[name].clamp(value) if name in declared else value
-            for target in targets:
-                index = target.character.layout.autonomous_names.index(name)
-                for pose in (target.scheduler.held, target.scheduler.scripted):
-                    pose.autonomous[index] = clamped
+            set_parameter(self.kernel, targets, name, value)
 
     def trigger(self, event: str, instance: str | None = None) -> None:
         """Fire a named event for the behaviours of one instance (default: all); event-based
@@ -255,14 +204,6 @@ class Engine:
         with self._lock:
             for target in [self.instance(instance)] if instance is not None else self.instances.values():
                 target.scheduler.events.append(event)
-
-    def _personality(self, instance: str) -> tuple[float, float, float, float]:
-        """An instance's default expressivity: ``personality`` of its [scene.<name>] table, else its
-        character's ``personality_*`` settings."""
-        given = self.kernel.config.scene().get(instance, {}).get("personality")
-        if given is not None:
-            return tuple(float(v) for v in given)
-        return personality_of(self.instances[instance].character)
 
     def _instance_or_first(self, name: str | None) -> Instance:
         return self.instance(name) if name is not None else next(iter(self.instances.values()))
@@ -306,7 +247,7 @@ class Engine:
             if planned.errors:
                 self._reject(list(planned.errors) + list(script.warnings) + list(planned.warnings))
                 raise ScriptError(list(planned.errors) + list(planned.warnings))
-            operations = [self._prepared(operation) for operation in planned.operations]  # may raise: nothing changed
+            operations = [prepared(operation) for operation in planned.operations]  # may raise: nothing changed
             for warning in [*script.warnings, *planned.warnings]:
                 self._emit(
                     Event("warning", self.time, self.time, message=warning.message, location=str(warning.location))
@@ -341,35 +282,14 @@ class Engine:
                 parameters,
                 self.nuclei,
                 lambda name: self.instances[name].scheduler.scripted,
-                self._personality,
+                lambda name: personality(self.kernel, self.instances[name].character, name),
             )
 
     def _frontend(self, text: str, source: str, name: str | None):
         return choose_frontend(self.kernel.frontends, source, text, name, default="embrscript")
 
     def _reject(self, diagnostics: Iterable[d.Diagnostic]) -> None:
-        errors = [x for x in diagnostics if x.severity == "error"]
-        first = errors[0].location if errors else ""
-        self._emit(
-            Event(
-                "rejected",
-                self.time,
-                self.time,
-                message="; ".join(f"{x.location}: {x.message}" for x in errors),
-                location=str(first),
-            )
-        )
-
-    def _prepared(self, operation: tuple) -> tuple:
-        """An operation ready to apply: a sequence with its segments built (what may still fail)."""
-        if operation[0] != "sequence":
-            return operation
-        planned = operation[1]
-        segments = [
-            Segment(p.actuators, p.start, p.reach, p.end - p.reach, p.fade_in, p.fade_out, p.priority, p.body_group)
-            for p in planned.segments
-        ]
-        return ("sequence", planned, segments)
+        self._emit(Event.rejection(diagnostics, self.time))
 
     def _apply(self, operation: tuple) -> None:
         kind = operation[0]
@@ -379,7 +299,7 @@ class Engine:
             cancelled = [
                 (instance.name, n) for instance in self.instances.values() for n in instance.scheduler.cancel()
             ]
-            self._drop({n for _, n, _, e in self._pending if e.kind == "sequence-end"})
+            self._pending.drop({e.sequence for e in self._pending if e.kind == "sequence-end"})
             for name, number in cancelled:  # after: what a subscriber schedules on hearing it stays
                 self._emit(Event("cancelled", self.time, self.time, name, number))
         elif kind == "nucleus":
@@ -395,41 +315,7 @@ class Engine:
         scheduler = self.instances[planned.instance].scheduler
         for segment in segments:
             scheduler.add(segment, number, number)
-        self._push(
-            planned.start,
-            number,
-            Event("sequence-start", planned.start, planned.start, planned.instance, number, location=planned.location),
-        )
-        for index, key in enumerate(planned.keys):
-            self._push(
-                key.time,
-                number,
-                Event(
-                    "key",
-                    key.time,
-                    key.time,
-                    planned.instance,
-                    number,
-                    index,
-                    key.feedback_ids,
-                    location=key.location,
-                    hold=key.hold,
-                ),
-            )
-        self._push(
-            planned.end,
-            number,
-            Event("sequence-end", planned.end, planned.end, planned.instance, number, location=planned.location),
-        )
-
-    def _push(self, at: float, handle: int, event: Event) -> None:
-        heapq.heappush(self._pending, (at, handle, next(self._arrival), event))
-
-    def _drop(self, handles: set[int]) -> None:
-        """Remove the pending items of these sequences or markers."""
-        if handles:
-            self._pending = [p for p in self._pending if p[1] not in handles]
-            heapq.heapify(self._pending)
+        self._pending.push_sequence(planned, number)
 
     # -- time -----------------------------------------------------------------------------------------
     def advance(self, t: float) -> dict[str, Pose]:
@@ -443,8 +329,7 @@ class Engine:
             for name, instance in self.instances.items():
                 while instance.scheduler.failures:
                     self._emit(Event("warning", t, t, name, message=instance.scheduler.failures.pop(0)))
-            while self._pending and self._pending[0][0] <= t + 1e-9:
-                event = heapq.heappop(self._pending)[3]
+            for event in self._pending.due(t):
                 error = None
                 if event.kind == "key":
                     error = self.instances[event.character].scheduler.residual(event.sequence, event.scheduled)
@@ -463,7 +348,7 @@ class Engine:
         """The events still to come (sequence starts and ends, key poses, markers), in time order,
         at their scheduled times: what a caller can plan around, e.g. to sample a key's exact time."""
         with self._lock:
-            return [entry[3] for entry in sorted(self._pending)]
+            return self._pending.events()
 
     def busy_until(self) -> float:
         """When the last scheduled sequence ends or the last marker is due (the current time if none)."""
@@ -471,7 +356,7 @@ class Engine:
             return max(
                 [self.time]
                 + [i.scheduler.busy_until() for i in self.instances.values()]
-                + [t for t, _, _, e in self._pending if e.kind == "mark"]
+                + [e.scheduled for e in self._pending if e.kind == "mark"]
             )
 
     def check_bake(self, duration: float | None = None, since: float | None = None) -> None:
@@ -508,15 +393,4 @@ class Engine:
         if event.character in self.instances:  # behaviours hear feedback as named events
             names = [event.kind, *event.feedback_ids] if event.kind in BEHAVIOUR_EVENTS else []
             self.instances[event.character].scheduler.events.extend(names)
-        for subscriber in list(self._subscribers):
-            try:
-                subscriber(event)
-            except Exception as error:  # the caller's bug: reported; the engine's change stays whole
-                warnings.warn(
-                    f"feedback subscriber {shown(subscriber)} failed on a '{event.kind}' event: {error!r}", stacklevel=2
-                )
-        for name, listener in self._listeners:
-            try:
-                listener.receive(event)
-            except Exception as error:  # a plugin's listener: reported, never fatal
-                warnings.warn(f"feedback listener '{name}' failed: {error!r}", stacklevel=2)
+        deliver(event, self._subscribers, self._listeners)

@@ -38,11 +38,12 @@ import numpy as np
 from embr_kernel.contracts import expressivity
 from embr_kernel.contracts.actuator import Actuator, ActuatorRequest, ActuatorType, KeyTarget, actuator_problem
 from embr_kernel.contracts.resolve import check_names, check_nuclei
+from embr_kernel.contracts.segment import Segment
 from embr_kernel.core import description as d
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import EmbrError
 from embr_kernel.core.pose import Channel, Pose
-from embr_kernel.engine.timewarp import TimeWarp
+from embr_kernel.core.timewarp import TimeWarp
 from embr_kernel.plugin_system.kinds import ACTUATOR_OF_KIND, KNOWN_DISTRIBUTIONS
 from embr_kernel.plugin_system.plugins import owner_of
 
@@ -379,3 +380,15 @@ def _warp(constraints, sequence_warp: TimeWarp | None) -> TimeWarp | None:
     """The warp of the motion into a key: its first constraint's own TIME_WARP, else the sequence's."""
     own = next((c.time_warp for c in constraints if c.time_warp is not None), None)
     return TimeWarp.of(own) if own is not None else sequence_warp
+
+
+def prepared(operation: tuple) -> tuple:
+    """An operation ready to apply: a sequence with its segments built (what may still fail)."""
+    if operation[0] != "sequence":
+        return operation
+    planned = operation[1]
+    segments = [
+        Segment(p.actuators, p.start, p.reach, p.end - p.reach, p.fade_in, p.fade_out, p.priority, p.body_group)
+        for p in planned.segments
+    ]
+    return ("sequence", planned, segments)

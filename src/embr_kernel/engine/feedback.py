@@ -24,11 +24,15 @@ to its track as JSON lines.
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+import warnings
+from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 import attrs
+
+from embr_kernel.core import description as d
+from embr_kernel.core.errors import shown
 
 KINDS = ("sequence-start", "sequence-end", "key", "mark", "message", "cancelled", "interrupted", "rejected", "warning")
 
@@ -55,6 +59,13 @@ class Event:
         if self.error is not None:
             data["error"] = round(self.error, 6)
         return json.dumps(data, sort_keys=True)
+
+    @classmethod
+    def rejection(cls, diagnostics: Iterable[d.Diagnostic], at: float) -> Event:
+        """The ``rejected`` event of a script refused with these diagnostics (its errors, located)."""
+        errors = [x for x in diagnostics if x.severity == "error"]
+        message = "; ".join(f"{x.location}: {x.message}" for x in errors)
+        return cls("rejected", at, at, message=message, location=str(errors[0].location) if errors else "")
 
 
 @runtime_checkable
@@ -91,3 +102,20 @@ def read_events(path: str | Path) -> list[Event]:
 
 
 Subscriber = Callable[[Event], None]
+
+
+def deliver(event: Event, subscribers: Iterable[Subscriber], listeners: Iterable[tuple[str, FeedbackListener]]) -> None:
+    """Give ``event`` to every subscriber, then every plugin's listener; one that raises is reported
+    (a Python warning) and the rest still hear it, so what the engine changed stays whole."""
+    for subscriber in list(subscribers):
+        try:
+            subscriber(event)
+        except Exception as error:  # the caller's bug: reported
+            warnings.warn(
+                f"feedback subscriber {shown(subscriber)} failed on a '{event.kind}' event: {error!r}", stacklevel=3
+            )
+    for name, listener in listeners:
+        try:
+            listener.receive(event)
+        except Exception as error:  # a plugin's listener: reported, never fatal
+            warnings.warn(f"feedback listener '{name}' failed: {error!r}", stacklevel=3)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import attrs
 
@@ -31,11 +31,16 @@ from embr_kernel.assets.character_spec import CharacterSpec
 from embr_kernel.assets.embr_config import read_config
 from embr_kernel.assets.library_entries import with_builders, with_bvh_folders
 from embr_kernel.assets.loader import is_configuration, load_character
+from embr_kernel.contracts.expressivity import personality_of
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
 from embr_kernel.core.names import check_instance_name
 from embr_kernel.output.track import Placement
 from embr_kernel.plugin_system.config import KERNEL_KEYS
+
+if TYPE_CHECKING:
+    from embr_kernel.core.pose import Pose
+    from embr_kernel.engine.scheduler import Scheduler
 
 #: How far apart the instances of a configuration of several characters stand (metres).
 SPACING = 1.4
@@ -244,3 +249,27 @@ def _path(config, key: str, value: str | None) -> str | None:
     setting = config.settings.get(tuple(key.split(".")))
     from_file = setting is not None and config.path is not None and setting.source.startswith(str(config.path))
     return str(config.path.parent / value) if from_file and not Path(value).is_absolute() else value
+
+
+class Instance:
+    """A character instance: its name(s), character type, placement and scheduler."""
+
+    def __init__(self, spec: InstanceSpec, character, scheduler: Scheduler):
+        self.spec, self.character, self.scheduler = spec, character, scheduler
+
+    @property
+    def name(self) -> str:
+        return self.spec.name
+
+    @property
+    def pose(self) -> Pose:
+        return self.scheduler.shown
+
+
+def personality(kernel, character: Character, instance: str) -> tuple[float, float, float, float]:
+    """An instance's default expressivity: ``personality`` of its [scene.<name>] table, else its
+    character's ``personality_*`` settings."""
+    given = kernel.config.scene().get(instance, {}).get("personality")
+    if given is not None:
+        return tuple(float(v) for v in given)
+    return personality_of(character)

@@ -47,12 +47,12 @@ from embr_kernel.contracts.blending import (
     PriorityOverride,
     WeightedBlend,
     blend_pose,
-    blend_problem,
     entries_problem,
     mix,
 )
 from embr_kernel.contracts.segment import Segment
 from embr_kernel.core.pose import Channel, Pose
+from embr_kernel.engine.checked_policy import CheckedPolicy
 from embr_kernel.plugin_system.plugins import owner_of
 
 
@@ -98,15 +98,15 @@ class Scheduler:
             name: RunningBehaviour(name, b, name not in disabled, float(name not in disabled))
             for name, b in behaviours.items()
         }
+        self.failures: list[str] = []  # plugins stopped at the boundary, one line each (the engine reports them)
         self.policies = {
             channel: policy
             if type(policy) in (PriorityOverride, WeightedBlend)  # the built-ins
-            else _CheckedPolicy(policy, self)
+            else CheckedPolicy(policy, self.failures)
             for channel, policy in policies.items()
         }
         self.segments: list[Running] = []
         self.events: list[str] = []  # named events for the behaviours' next frame
-        self.failures: list[str] = []  # plugins stopped at the boundary, one line each (the engine reports them)
         self._refused: set[tuple[type, str]] = set()  # actuator classes (and channels) already reported
         self.time: float | None = None
         self._last: float | None = None  # the last frame's time
@@ -342,35 +342,6 @@ class Scheduler:
                 final.append(attrs.evolve(c, weight=1.0))
         if final:
             self.held = blend_pose(self.held, final, self.policies)
-
-
-class _CheckedPolicy:
-    """A third-party blend policy behind the boundary: a result that is not an array shaped
-    like the channel, or holds a NaN, an infinity or a zero quaternion, is refused, reported once,
-    and the built-in ``priority`` blends that channel on this character for the rest of the run."""
-
-    def __init__(self, policy: BlendPolicy, scheduler: Scheduler):
-        self.policy, self.scheduler, self.stopped = policy, scheduler, False
-        self.name, self.description = policy.name, getattr(policy, "description", "")
-
-    def blend(self, base: np.ndarray, contributions: Sequence[Contribution], channel: Channel) -> np.ndarray:
-        if not self.stopped:
-            try:
-                result = self.policy.blend(base.copy(), contributions, channel)  # the held pose stays its own
-                problem = blend_problem(result, base, channel)
-            except Exception as error:  # a plugin's bug: the built-in takes over, the character goes on
-                problem = f"raised {error!r}"
-            if problem is None:
-                return np.asarray(result, dtype=float)
-            self.stopped = True
-            self.scheduler.failures.append(
-                f"blend policy '{self.name}' failed on channel {channel.value} and was replaced by 'priority' "
-                f"for this run: {problem}; from {owner_of(self.policy)}"
-            )
-        return _PRIORITY.blend(base, contributions, channel)
-
-
-_PRIORITY = PriorityOverride()
 
 
 class _Driven(Mapping):

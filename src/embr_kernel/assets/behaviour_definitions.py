@@ -1,5 +1,5 @@
 """A character configuration's own behaviours (``<autonomousBehavior>``), checked and turned into
-the definitions :mod:`embr_kernel.engine.configured` runs."""
+the definitions :mod:`embr_kernel.plugin_system.configured_behaviours` runs."""
 
 from __future__ import annotations
 

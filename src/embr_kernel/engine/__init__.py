@@ -2,11 +2,12 @@
 
 :class:`Engine` is the embedding API (instances, scripts at any time, offline bakes or live
 frames, feedback; its argument checks in :mod:`.arguments`, bakes in :mod:`.baking`, behaviour
-start-up in :mod:`.autonomy`); :mod:`.factory` turns descriptions into timed segments (names
-checked by ``contracts.resolve``, nuclei applied by ``contracts.expressivity``), :mod:`.scheduler`
-makes each instance's pose per frame, :mod:`.timewarp` shapes the motion between key poses
-(interpolated by ``core.interpolation``), :mod:`.feedback` reports progress, :mod:`.scene`
-places instances, :mod:`.configured` runs a character configuration's own behaviours.
+start-up and switches in :mod:`.autonomy`); :mod:`.factory` turns descriptions into timed segments
+(names checked by ``contracts.resolve``, nuclei applied by ``contracts.expressivity``, motion
+between key poses shaped by ``core.timewarp`` and ``core.interpolation``); :mod:`.scheduler` makes
+each instance's pose per frame (third-party blend policies behind :mod:`.checked_policy`);
+:mod:`.feedback` reports progress (what is still to come in :mod:`.pending`); :mod:`.scene` places
+instances.
 
 Layer 6 of 7: imports the layers below it.
 """

@@ -13,8 +13,8 @@ import numpy as np
 from embr_kernel.contracts.behaviour import IDLE_INTENSITY, parameter_defaults
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
-from embr_kernel.engine.configured import configured_behaviours
 from embr_kernel.engine.scene import InstanceSpec
+from embr_kernel.plugin_system.configured_behaviours import configured_behaviours
 from embr_kernel.plugin_system.kernel import Kernel
 
 

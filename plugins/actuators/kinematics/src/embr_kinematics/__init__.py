@@ -13,6 +13,10 @@ idle motion and expressivity use. numpy only, batched over targets (no Python lo
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
+from embr_kernel.core.character import Character
+
 from .arm import ArmSolution, ArmSolver, LegSolver
 from .iterative import LEVER, AxisTask, ChainSolution, ChainSolver, PositionTask
 from .lookat import LookAtSolution, LookAtSolver
@@ -30,10 +34,14 @@ __all__ = [
     "LookAtSolution",
     "LookAtSolver",
     "PositionTask",
+    "Solver",
     "solver_for",
 ]
 
-_SOLVERS = {
+#: What a chain's solver is: the skeletal actuator tells them apart by type.
+Solver = ArmSolver | ChainSolver | LookAtSolver
+
+_SOLVERS: dict[str, Callable[[Character, str], Solver]] = {
     "analytic-arm": ArmSolver,
     "analytic-leg": LegSolver,
     "iterative": ChainSolver,
@@ -42,7 +50,7 @@ _SOLVERS = {
 }
 
 
-def solver_for(character, group: str):
+def solver_for(character: Character, group: str) -> Solver:
     """The solver the configuration assigns to the chain of ``group`` (``ccd`` chains are solved by
     damped least squares, which honours limits and gains as CCD would)."""
     if group not in character.chains:

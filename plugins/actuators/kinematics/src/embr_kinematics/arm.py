@@ -64,7 +64,12 @@ class ArmSolution:
 
     def take(self, rows: np.ndarray) -> ArmSolution:
         return ArmSolution(
-            *(None if (value := getattr(self, f.name)) is None else value[rows] for f in attrs.fields(ArmSolution))
+            self.rotation[rows],
+            self.position_error[rows],
+            self.orientation_error[rows],
+            self.swivel[rows],
+            None if self.angles is None else self.angles[rows],
+            None if self.refined is None else self.refined[rows],
         )
 
     @property
@@ -217,19 +222,20 @@ class ArmSolver:
             None if translation is None else np.asarray(translation, float),
         )
         solution = self._analytic(wanted)
-        if warm is not None:  # a re-solve: what was refined refines on from there
-            missed = np.flatnonzero(_missed(solution) & warm.refined)
-            part = wanted.take(missed)
-            refined = self._refine(part, part.rotation, warm.angles[missed], WARM_ITERATIONS) if len(missed) else None
-        else:
-            missed = np.flatnonzero(_missed(solution))
-            part = wanted.take(missed)
-            if len(missed):
-                m = self.model
-                start = m.angles_from_local(ALL, m.path_locals(solution.rotation[missed])[:, m.offset :])
-                refined = self._search(part, self._refine(part, solution.rotation[missed], start))
+        missing = _missed(solution)
+        if warm is not None:  # a re-solve: only what the refinement made refines on
+            missing = missing & warm.refined
+        missed = np.flatnonzero(missing)
         if not len(missed):
             return solution
+        part = wanted.take(missed)
+        if warm is not None:  # a re-solve: what was refined refines on from there
+            assert warm.angles is not None  # the rows the refinement made carry its angles
+            refined = self._refine(part, part.rotation, warm.angles[missed], WARM_ITERATIONS)
+        else:
+            m = self.model
+            start = m.angles_from_local(ALL, m.path_locals(solution.rotation[missed])[:, m.offset :])
+            refined = self._search(part, self._refine(part, solution.rotation[missed], start))
         better = _score(refined) < _score(solution)[missed]  # (a refinement never makes a solution worse)
         return _merged(solution, missed[better], refined.take(better))
 
@@ -295,7 +301,7 @@ class ArmSolver:
         """The limited iterative solve of every free DOF of the group from DOF angles ``start``."""
         m = self.model
         wrist = int(m.path[self.wrist])
-        tasks = [PositionTask(wanted.joint, wanted.target, wanted.offset)]
+        tasks: list[PositionTask | AxisTask] = [PositionTask(wanted.joint, wanted.target, wanted.offset)]
         tasks += [AxisTask(wrist, normal, direction) for normal, direction in wanted.orientations]
         solved = self.refiner.solve(rotation, tasks, warm=start, translation=wanted.translation, iterations=iterations)
         translation = None if wanted.translation is None else wanted.translation[:, m.path]
@@ -323,10 +329,11 @@ class ArmSolver:
         part = wanted.take(missed)
         count = len(missed)
         base = part.swivel if part.swivel is not None else refined.swivel[missed]
-        turned = part.take(np.tile(np.arange(count), len(SEARCH)))
+        swivelled = part.take(np.tile(np.arange(count), len(SEARCH)))
         turned = self._analytic(
-            attrs.evolve(turned, swivel=np.repeat(SEARCH, count) + np.tile(base, len(SEARCH))), with_angles=True
+            attrs.evolve(swivelled, swivel=np.repeat(SEARCH, count) + np.tile(base, len(SEARCH))), with_angles=True
         )
+        assert turned.angles is not None  # asked for with_angles
         spread = self.spread
         starts = np.concatenate([turned.angles, np.repeat(spread, count, axis=0)])
         rows = np.concatenate([np.tile(np.arange(count), len(SEARCH)), np.tile(np.arange(count), len(spread))])
@@ -544,12 +551,13 @@ class LegSolver(ArmSolver):
         batch = len(out)
         frame = foot_world @ m.frames[self.wrist]  # the foot's wanted EMBR frame
         axes = tuple((np.broadcast_to(np.eye(3)[a], (batch, 3)), frame[:, :, a]) for a in (1, 2))
+        angles = m.angles_from_local(ALL, locals_[:, m.offset :])
         solution = ArmSolution(
             out,
             np.linalg.norm(position[:, self.wrist] - ankle, axis=-1),
             self._misaligned(world, axes),
             np.zeros(batch),
-            m.angles_from_local(ALL, locals_[:, m.offset :]),
+            angles,
             np.zeros(batch, bool),
         )
         missed = np.flatnonzero(_missed(solution))
@@ -565,6 +573,6 @@ class LegSolver(ArmSolver):
             axes,
             None if translation is None else np.asarray(translation, float),
         )
-        refined = self._refine(wanted.take(missed), out[missed], solution.angles[missed])
+        refined = self._refine(wanted.take(missed), out[missed], angles[missed])
         better = _score(refined) < _score(solution)[missed]
         return _merged(solution, missed[better], attrs.evolve(refined.take(better), swivel=np.zeros(better.sum())))

@@ -57,20 +57,20 @@ def solve_on(
         elif orientation is not None:
             normal, direction = orientation
             orientations = [(np.array(AXES.get(normal, DEFAULT_NORMAL)), direction[None])]
-        result = solver.solve(
+        arm = solver.solve(
             rotation, goal[None], swivel=None if swivel is None else np.array([swivel]), orientations=orientations
         )
-        report = f"position error {result.position_error[0] * 1000:.2f} mm, swivel {result.swivel[0]:.1f}°" + (
-            f", orientation error {np.degrees(result.orientation_error[0]):.2f}°" if orientations else ""
+        report = f"position error {arm.position_error[0] * 1000:.2f} mm, swivel {arm.swivel[0]:.1f}°" + (
+            f", orientation error {np.degrees(arm.orientation_error[0]):.2f}°" if orientations else ""
         )
-        return result.rotation, report
+        return arm.rotation, report
     if isinstance(solver, LookAtSolver) or group.startswith("head"):
-        result = (solver if isinstance(solver, LookAtSolver) else LookAtSolver(character, group)).solve(
+        look = (solver if isinstance(solver, LookAtSolver) else LookAtSolver(character, group)).solve(
             rotation, goal[None]
         )
-        return result.rotation, f"looks {np.degrees(result.error[0]):.2f}° off the target"
-    result = solver.solve(rotation, [PositionTask(character.chains[group].end_effector, goal[None])])
-    return result.rotation, f"error {result.error[0] * 1000:.2f} mm after {result.iterations} iterations"
+        return look.rotation, f"looks {np.degrees(look.error[0]):.2f}° off the target"
+    chain = solver.solve(rotation, [PositionTask(character.chains[group].end_effector, goal[None])])
+    return chain.rotation, f"error {chain.error[0] * 1000:.2f} mm after {chain.iterations} iterations"
 
 
 @hookimpl

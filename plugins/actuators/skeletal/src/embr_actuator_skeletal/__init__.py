@@ -15,6 +15,9 @@ The keys are then interpolated from the group's pose at activation: TCB squad, s
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import TypeVar
+
 import numpy as np
 from embr_kinematics import (
     LEVER,
@@ -37,6 +40,8 @@ from embr_kernel.core.errors import EmbrError
 
 from . import root
 
+S = TypeVar("S")
+
 MOVED = 1e-3  # how far (quaternion components, metres) the joints above may move before a re-solve: 0.1°, 1 mm
 
 
@@ -52,8 +57,11 @@ class KeyPoses:
         self.method, self.tcb = request.interpolation, request.tcb
         skeleton = character.skeleton
         group_joints = set(character.group(self.group).joints)
-        self.poses = []  # per key: (joint indices, rotations) of its POSE_TARGETs
-        self.solvers: dict[str, object] = {}
+        self.poses: list[list[tuple[np.ndarray, np.ndarray]]] = []  # per key: (joints, rotations) of its POSE_TARGETs
+        #: The group's solvers, made when a key first needs them: its IK, its look-at, the eyes'.
+        self.ik: ArmSolver | ChainSolver | None = None
+        self.look_at: LookAtSolver | None = None
+        self.eyes: LookAtSolver | None = None
         driven: set[int] = set()
         rest = character.rest_pose().rotation
         for key in request.keys:
@@ -72,26 +80,34 @@ class KeyPoses:
                         targets.append((joints, rotations))
                         driven.update(joints.tolist())
                 elif isinstance(c, d.LookAtConstraint):
-                    self._solver("look-at", lambda: LookAtSolver(character, self.group))
-                    if self.group != "eyes" and any(g in character.chains for g in ("leye", "reye")):
-                        self._solver("eyes", lambda: LookAtSolver(character, "eyes"))
+                    if self.look_at is None:
+                        self.look_at = self._made(lambda: LookAtSolver(character, self.group))
+                    if (
+                        self.eyes is None
+                        and self.group != "eyes"
+                        and any(g in character.chains for g in ("leye", "reye"))
+                    ):
+                        self.eyes = self._made(lambda: LookAtSolver(character, "eyes"))
                 else:
-                    self._solver("ik", lambda: solver_for(character, self.group))
-                    if isinstance(self.solvers["ik"], LookAtSolver):
-                        raise EmbrError(f"body group '{self.group}' only aims: give it a LOOK_AT_CONSTRAINT")
-                    self._check_joint(c)
+                    if self.ik is None:
+                        solver = self._made(lambda: solver_for(character, self.group))
+                        if isinstance(solver, LookAtSolver):
+                            raise EmbrError(f"body group '{self.group}' only aims: give it a LOOK_AT_CONSTRAINT")
+                        self.ik = solver
+                    self._check_joint(self.ik, c)
             self.poses.append(targets)
-        for solver in self.solvers.values():
+        solvers = [s for s in (self.ik, self.look_at, self.eyes) if s is not None]
+        for solver in solvers:
             driven.update(np.asarray(solver.driven).tolist())
         if not driven:
             raise EmbrError(f"body group '{self.group}': its key poses move no joint of this character")
         self.indices = np.array(sorted(driven))  # the skeleton lists parents first
-        self.kinematic = bool(self.solvers)
+        self.kinematic = bool(solvers)
         root = int(np.flatnonzero(skeleton.parents < 0)[0])
         paths = [skeleton.chain(root, int(j)) for j in self.indices]
         self.watched = np.array(sorted({a for path in paths for a in path[:-1]} - driven), dtype=int)
         self.depth = min(len(path) for path in paths)
-        self._seen: np.ndarray | None = None
+        self._seen: tuple[np.ndarray, np.ndarray] | None = None  # the watched rotations and root at the last solve
         self._start: np.ndarray | None = None
         self.keys: RotationKeys | None = None
         #: Per key: what its solve left unmet (metres; orientations and look-ats weighed as a 10 cm
@@ -99,11 +115,10 @@ class KeyPoses:
         self.errors = np.zeros(len(self.key_targets))
         self._warm: dict[tuple, ArmSolution] = {}  # an arm batch's last solution: where its re-solve starts
 
-    def _check_joint(self, constraint) -> None:
+    def _check_joint(self, solver: ArmSolver | ChainSolver, constraint: object) -> None:
         """A constrained joint must lie on the group's chain (it is what the chain moves)."""
         name = getattr(constraint, "joint", None)
-        solver = self.solvers["ik"]
-        if name is None or not hasattr(solver, "model"):
+        if name is None:
             return
         joint = self.character.joint(name)
         if joint not in solver.model.path:
@@ -112,13 +127,13 @@ class KeyPoses:
                 f"{', '.join(self.character.skeleton.joint_names[j] for j in solver.model.joints)})"
             )
 
-    def _solver(self, name: str, make) -> None:
-        if name not in self.solvers:
-            try:
-                self.solvers[name] = make()
-            except (KeyError, ValueError) as error:
-                message = error.args[0] if error.args else str(error)
-                raise EmbrError(f"body group '{self.group}': {message}") from None
+    def _made(self, make: Callable[[], S]) -> S:
+        """A solver for the group; the character's configuration refusing it is the script's error."""
+        try:
+            return make()
+        except (KeyError, ValueError) as error:
+            message = error.args[0] if error.args else str(error)
+            raise EmbrError(f"body group '{self.group}': {message}") from None
 
     # -- the actuator contract ----------------------------------------------------------------------
     def begin(self, pose: Pose) -> None:
@@ -156,15 +171,16 @@ class KeyPoses:
         rotation = np.repeat(pose.rotation[None], count, axis=0)
         translation = np.repeat(pose.translation[None], count, axis=0)
         for k, targets in enumerate(self.poses):
-            for joints, values in targets:
-                rotation[k, joints] = values
+            for joints, stored in targets:
+                rotation[k, joints] = stored
         self.errors = np.zeros(count)
-        if "ik" in self.solvers:
-            self._solve_ik(rotation, translation)
-        if "look-at" in self.solvers:
-            self._look(self.solvers["look-at"], rotation, translation)
-        if "eyes" in self.solvers:
-            self._look(self.solvers["eyes"], rotation, translation)
+        if self.ik is not None:
+            self._solve_ik(self.ik, rotation, translation)
+        if self.look_at is not None:
+            self._look(self.look_at, rotation, translation)
+        if self.eyes is not None:
+            self._look(self.eyes, rotation, translation)
+        assert self._start is not None  # begin() sets it before the first solve
         times, values, warps, tcb = [0.0], [self._start], [], [self.tcb]
         for key, solved in zip(self.key_targets, rotation[:, self.indices], strict=True):
             times.append(key.at)
@@ -187,8 +203,7 @@ class KeyPoses:
             rotation[rows] = solved.rotation
             self.errors[rows] = np.maximum(self.errors[rows], LEVER * solved.error)
 
-    def _solve_ik(self, rotation, translation) -> None:
-        solver = self.solvers["ik"]
+    def _solve_ik(self, solver: ArmSolver | ChainSolver, rotation: np.ndarray, translation: np.ndarray) -> None:
         batches: dict[tuple, list[int]] = {}
         for k, key in enumerate(self.key_targets):
             signature = _signature(key)
@@ -196,6 +211,7 @@ class KeyPoses:
                 batches.setdefault(signature, []).append(k)
         for signature, rows in batches.items():
             keys = [self.key_targets[k] for k in rows]
+            solved: ArmSolution | ChainSolution | None
             if isinstance(solver, ArmSolver):
                 solved = self._arm(solver, keys, rotation[rows], translation[rows], signature)
                 self._warm[signature] = solved
@@ -235,7 +251,7 @@ class KeyPoses:
     def _chain(self, solver: ChainSolver, keys, rotation, translation) -> ChainSolution | None:
         character = self.character
         listed = [_ik(k) for k in keys]  # the same kinds, joints and normals in each (the signature)
-        tasks = []
+        tasks: list[PositionTask | AxisTask] = []
         for i, c in enumerate(listed[0]):
             values = [constraints[i] for constraints in listed]
             if isinstance(c, d.PositionConstraint):

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from collections.abc import Callable
 
 import attrs
 import numpy as np
@@ -35,6 +36,9 @@ STEP = {"WALK": 0.5, "RUN": 0.8}  # metres between successive placements of the 
 LIFT = {"WALK": 0.07, "RUN": 0.14}  # how high a swinging foot rises, metres
 TURN_STEP = math.radians(45.0)  # the most a step turns the body
 FARTHEST = 1000.0  # metres from the rest place: the farthest a root key may go (a walk's steps are planned at once)
+#: Where a foot stands: its ankle's position (3,) and the foot's world rotation (a quaternion).
+Foot = tuple[np.ndarray, np.ndarray]
+
 REACH = 0.99  # fraction of its length a leg may stretch (unless the rest pose stretches it more)
 
 
@@ -72,8 +76,8 @@ class Step:
     foot: int
     begin: float
     end: float
-    source: tuple[np.ndarray, np.ndarray]
-    goal: tuple[np.ndarray, np.ndarray]
+    source: Foot
+    goal: Foot
     lift: float
 
 
@@ -84,7 +88,7 @@ class Interval:
     source: Place
     goal: Place
     gait: str | None
-    warp: object = None
+    warp: Callable[[float], float] | None = None
     steps: int = 0
 
     def progress(self, u: float) -> float:
@@ -134,14 +138,16 @@ class RootPlan:
         floor = np.array([position[self.root][0], position[self.root][1], 0.0])
         #: each foot at the rest pose: ankle relative to the root's floor point, and its world rotation
         self.home = [(position[a] - floor, world[a]) for a in self.ankles]
-        self.length = []
+        self.length: list[float] = []  # how far each leg may stretch, hip to ankle (metres)
         for leg, hip, ankle in zip(self.legs, self.hips, self.ankles, strict=True):
             knee = leg.model.path[leg.elbow]
-            length = np.linalg.norm(position[hip] - position[knee]) + np.linalg.norm(position[knee] - position[ankle])
-            self.length.append(max(REACH, np.linalg.norm(position[hip] - position[ankle]) / length) * length)
+            length = float(
+                np.linalg.norm(position[hip] - position[knee]) + np.linalg.norm(position[knee] - position[ankle])
+            )
+            self.length.append(max(REACH, float(np.linalg.norm(position[hip] - position[ankle])) / length) * length)
         self.driven = np.array(sorted({self.root, *(int(j) for leg in self.legs for j in leg.driven)}))
         self.start = Place(np.zeros(3))
-        self.planted: list = []  # each foot where it stands at activation
+        self.planted: list[Foot] = []  # each foot where it stands at activation
         self.intervals: list[Interval] = []
         self.steps: list[Step] = []
         self._by_foot: list[tuple[list[Step], list[float]]] = []  # each foot's steps and when they begin
@@ -163,40 +169,38 @@ class RootPlan:
         for key_at, until, place, gait, warp in self.keys:
             interval = Interval(at, key_at, previous, place, gait, warp)
             if gait:
-                interval, feet = self._plan_steps(interval, feet)
+                interval, feet = self._plan_steps(interval, gait, feet)
             self.intervals.append(interval)
             previous, at = place, until
         by_foot = [[s for s in self.steps if s.foot == f] for f in range(len(self.legs))]
         self._by_foot = [(steps, [s.begin for s in steps]) for steps in by_foot]
         self._cache = None
 
-    def _placement(self, foot: int, place: Place) -> tuple[np.ndarray, np.ndarray]:
+    def _placement(self, foot: int, place: Place) -> Foot:
         """Where ``foot`` stands when the root is at ``place``: as at the rest pose, turned with it."""
         ankle, rotation = self.home[foot]
         turn = _heading(place.heading)
         floor = np.array([self.rest_translation[0] + place.offset[0], self.rest_translation[1] + place.offset[1], 0.0])
         return floor + quaternion.rotate(turn, ankle), quaternion.multiply(turn, rotation)
 
-    def _plan_steps(self, interval: Interval, feet: list) -> tuple[Interval, list]:
+    def _plan_steps(self, interval: Interval, gait: str, feet: list[Foot]) -> tuple[Interval, list[Foot]]:
         source, goal = interval.source, interval.goal
         distance = float(np.linalg.norm((goal.offset - source.offset)[:2]))
         turn = abs(math.remainder(goal.heading - source.heading, math.tau))
-        gaps = max(math.ceil(distance / STEP[interval.gait] - 1e-9), math.ceil(turn / TURN_STEP - 1e-9))
+        gaps = max(math.ceil(distance / STEP[gait] - 1e-9), math.ceil(turn / TURN_STEP - 1e-9))
         if gaps == 0 or not self.legs:
             return interval, feet
         count = gaps + 1  # the last brings the trailing foot beside the other
         span = (interval.end - interval.begin) / count
         sides = [float(np.dot(home[0], LEFT)) for home in self.home]
-        turning_left = (
-            math.remainder(goal.heading - source.heading, math.tau) > 0 and distance < 0.5 * STEP[interval.gait]
-        )
+        turning_left = math.remainder(goal.heading - source.heading, math.tau) > 0 and distance < 0.5 * STEP[gait]
         foot = int(np.argmax(sides) if turning_left else np.argmin(sides))
         feet = list(feet)
         for k in range(count):
             f = foot if len(self.legs) < 2 else (foot + k) % len(self.legs)
             target = self._placement(f, source.toward(goal, min(1.0, (k + 1) / gaps)))
             begin = interval.begin + k * span
-            self.steps.append(Step(f, begin, begin + span, feet[f], target, LIFT[interval.gait]))
+            self.steps.append(Step(f, begin, begin + span, feet[f], target, LIFT[gait]))
             feet[f] = target
         return attrs.evolve(interval, steps=count), feet
 
@@ -213,7 +217,7 @@ class RootPlan:
         tilt = quaternion.multiply(_heading(place.heading), _turn(LEFT, place.lean))
         return quaternion.multiply(tilt, self.rest_rotation)
 
-    def _feet(self, u: float, planted: list) -> list:
+    def _feet(self, u: float, planted: list[Foot]) -> list[Foot]:
         """Each foot at progress ``u``: planted where its last step put it, or on its swing."""
         feet = list(planted)
         for foot, (steps, begins) in enumerate(self._by_foot):

@@ -47,11 +47,11 @@ def _load(poses: tuple[str, ...], clips: tuple[str, ...]) -> Character:
 class DefaultCharacter:
     name = "default"
     aliases = ("Amber", "Alfonse")
-    options = {"poses": [], "clips": []}
+    options: Mapping[str, list[str]] = {"poses": [], "clips": []}
 
     def load(self, options: Mapping[str, Any] | None = None) -> Character:
-        options = {**self.options, **(options or {})}
-        return _load(tuple(options["poses"]), tuple(options["clips"]))
+        merged = {**self.options, **(options or {})}
+        return _load(tuple(merged["poses"]), tuple(merged["clips"]))
 
     def builders(self):
         """The hand shapes, postures and idle clips written here, for any character with the

@@ -13,10 +13,10 @@ import numpy as np
 from embr_kernel.core.animation import Clip
 from embr_kernel.core.character import Character
 
-from .posing import both_sides, local_rotations
+from .posing import Table, both_sides, local_rotations
 from .postures import NEUTRAL, neutral_rotations
 
-KEYS = {
+KEYS: dict[str, list[tuple[float, Table]]] = {
     "poseNeutral": [(0.0, {}), (0.04, {})],
     # a slow weight shift with the head following
     "idle2": [
@@ -64,10 +64,11 @@ def idle_clip(character: Character, name: str) -> Clip:
         for j, q in local_rotations(character, table, neutral).items():
             rotation[j] = q
         frames.append(rotation[joints])
+    joint_names = [character.skeleton.joint_names[j] for j in joints]
     return Clip(
         name,
         [t for t, _ in keys],
-        [character.skeleton.joint_names[j] for j in joints],
+        joint_names,  # type: ignore[arg-type]  # the kernel's converter=tuple leaves mypy an unsolved _T_co
         np.array(frames),
         source="embr-character-default",
     )
@@ -77,4 +78,11 @@ def inspire_clip(character: Character, name: str = "inspire") -> Clip:
     """The ``inspire`` morph from 0 to 1 over 1.4 s, easing in and out."""
     times = np.linspace(0.0, 1.4, 15)
     weight = 0.5 - 0.5 * np.cos(np.pi * times / times[-1])
-    return Clip(name, times, morph_names=["inspire"], morph=weight[:, None], source="embr-character-default")
+    morph_names = ["inspire"]
+    return Clip(
+        name,
+        times,
+        morph_names=morph_names,  # type: ignore[arg-type]  # the kernel's converter=tuple leaves mypy an unsolved _T_co
+        morph=weight[:, None],
+        source="embr-character-default",
+    )

@@ -70,9 +70,10 @@ def stored_pose(character: Character, name: str, table: Table, base: np.ndarray 
     base = character.skeleton.rest_rotation if base is None else base
     rotations = local_rotations(character, table, base)
     joints = sorted(rotations)
+    joint_names = [character.skeleton.joint_names[j] for j in joints]
     return StoredPose(
         name,
-        [character.skeleton.joint_names[j] for j in joints],
+        joint_names,  # type: ignore[arg-type]  # the kernel's converter=tuple leaves mypy an unsolved _T_co
         np.array([rotations[j] for j in joints]),
         "embr-character-default",
     )

@@ -186,6 +186,7 @@ class IdleMotion:
                 else np.zeros((0, 3, 3))
             )
 
+        shift_rng, sway_rng = rng.spawn(2)
         return Idle(
             root,
             spine,
@@ -194,10 +195,8 @@ class IdleMotion:
             axes(head),
             rest_axes(character, [root], FORWARD)[0],
             legs,
-            *(
-                SmoothNoise(g, n, period)
-                for g, n, period in zip(rng.spawn(2), (1, 5), (SHIFT_PERIOD, SWAY_PERIOD), strict=True)
-            ),
+            SmoothNoise(shift_rng, 1, SHIFT_PERIOD),
+            SmoothNoise(sway_rng, 5, SWAY_PERIOD),  # 3 spine axes, 2 head axes
         )
 
 

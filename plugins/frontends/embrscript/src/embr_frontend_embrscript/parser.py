@@ -347,7 +347,7 @@ class IncrementalParser:
             self._flush_rejected(element.location)
             return
         if isinstance(node, d.Nucleus):
-            self._nuclei.setdefault(node.id, node.location)
+            self._nuclei.setdefault(node.id, element.location)  # where the node was built from
         self._events.append(Accepted(node, tuple(self._diagnostics), self._omitted))
         self._events.extend(Accepted(m) for m in element.messages)
         self._reset_reports()
@@ -852,7 +852,9 @@ def parse(text: str, source: str = "<script>", max_errors: int = d.MAX_ERRORS) -
             ]
         )
     parser = IncrementalParser(source, max_errors, per_element=False)
-    items, diagnostics, rejected = [], [], False
+    items: list[d.Item] = []
+    diagnostics: list[d.Diagnostic] = []
+    rejected = False
     for event in _events(parser, text):
         if isinstance(event, Accepted):
             items.append(event.item)
@@ -861,7 +863,7 @@ def parse(text: str, source: str = "<script>", max_errors: int = d.MAX_ERRORS) -
             diagnostics += event.diagnostics
             rejected = True
     diagnostics.sort(key=lambda x: (x.location.line, x.location.column))
-    if parser.omitted:
+    if parser.first_omitted is not None:  # set with the first diagnostic left out
         diagnostics.append(
             d.omitted(parser.omitted, max_errors, parser.first_omitted, "error" if rejected else "warning")
         )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -17,8 +17,11 @@ from embr_kernel.output.renderer import BACKGROUND, Event, SceneCharacter
 from . import shaders
 from .overlay import text_image
 
+if TYPE_CHECKING:  # moderngl itself is imported when a session starts
+    import moderngl
 
-def create_context(window: bool):
+
+def create_context(window: bool) -> moderngl.Context:
     import moderngl
 
     if window:
@@ -26,9 +29,9 @@ def create_context(window: bool):
     errors = []
     for backend in ("egl", None):
         try:
-            return (
-                moderngl.create_standalone_context(backend=backend) if backend else moderngl.create_standalone_context()
-            )
+            if backend:  # moderngl's stub types each **settings value as a dict; it takes the backend's name
+                return moderngl.create_standalone_context(backend=backend)  # type: ignore[arg-type]
+            return moderngl.create_standalone_context()
         except Exception as error:  # no EGL, no display: try the next
             errors.append(f"{backend or 'default'}: {error}")
     raise EmbrError(
@@ -48,7 +51,8 @@ class _GpuCharacter:
         mesh = self.mesh = character.mesh if character.mesh is not None else figure_mesh(character)
         self.ctx = ctx
         params = list(character.shaders)
-        self.effects = [(i, p) for i, p in enumerate(params) if shaders.effect_code(p) is not None][:4]
+        effects = [(i, p, code) for i, p in enumerate(params) if (code := shaders.effect_code(p)) is not None][:4]
+        self.effects = [(i, p) for i, p, _ in effects]
         masks = np.zeros((mesh.vertex_count, 4), np.float32)
         skin_mask = mesh.masks.get("skin", np.ones(mesh.vertex_count, np.float32))
         for slot, (_, parameter) in enumerate(self.effects):
@@ -58,8 +62,7 @@ class _GpuCharacter:
             [mesh.positions, mesh.normals, uvs, mesh.joints.astype(np.float32), mesh.weights, masks], axis=1
         ).astype("f4")
         self.program = ctx.program(
-            vertex_shader=shaders.VERTEX,
-            fragment_shader=shaders.fragment_shader([shaders.effect_code(p) for _, p in self.effects]),
+            vertex_shader=shaders.VERTEX, fragment_shader=shaders.fragment_shader([code for _, _, code in effects])
         )
         self.vbo = ctx.buffer(vertices.tobytes())
         if len(character.skeleton) > shaders.MAX_JOINTS:
@@ -158,7 +161,7 @@ class Session:
         self.ctx = create_context(window)
         self.characters = [_GpuCharacter(self.ctx, c) for c in characters]
         self._framebuffers()
-        self._overlay = None
+        self._overlay: tuple[moderngl.Program, moderngl.VertexArray] | None = None
 
     def _framebuffers(self) -> None:
         ctx, size = self.ctx, self.size
@@ -210,7 +213,7 @@ class Session:
         texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         texture.use(0)
         w, h = 2 * image.shape[1] / self.size[0], 2 * image.shape[0] / self.size[1]
-        program["rectangle"].value = (-1 + 0.02, 1 - 0.02 - h, w, h)
+        set_uniform(program, "rectangle", (-1 + 0.02, 1 - 0.02 - h, w, h))
         ctx.disable(moderngl.DEPTH_TEST)
         vao.render(moderngl.TRIANGLE_STRIP)
         texture.release()

@@ -52,6 +52,8 @@ class KeyPoses:
 
     def __init__(self, request: ActuatorRequest):
         character = self.character = request.character
+        if request.body_group is None:  # the engine sends every key-pose track with its group
+            raise EmbrError("the skeletal actuator moves a body group: the request names none")
         self.group = request.body_group
         self.key_targets = request.keys
         self.method, self.tcb = request.interpolation, request.tcb

@@ -240,3 +240,19 @@ def test_embr_ik_solves_from_the_command_line(embr):
     ):
         bad = embr("ik", bad_input)
         assert bad.returncode != 0 and expected in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_embr_iks_work_is_a_plain_function(amber):
+    from embr_kinematics.plugin import solve_targets
+
+    from embr_kernel.core.errors import ConfigError
+
+    reports: list[str] = []
+    pose = solve_targets(amber, ["rarm=-0.25;-0.4;0.3", "eyes=0.3;-1;0.7"], swivel=20.0, report=reports.append)
+    assert reports[0].startswith("rarm: position error") and reports[1].startswith("eyes: looks")
+    wrist = amber.skeleton.world(pose.rotation)[0][amber.joint("rhand")]
+    assert np.linalg.norm(wrist - [-0.25, -0.4, 0.3]) < 0.02
+    reports.clear()
+    with pytest.raises(ConfigError, match="'tail' is not a kinematic chain"):
+        solve_targets(amber, ["rarm=-0.25;-0.4;0.3", "tail=0;0;0"], report=reports.append)
+    assert [r.split(":")[0] for r in reports] == ["rarm"]  # what was solved is reported before the failure

@@ -3,11 +3,15 @@ it (for trying things out, and for checking a character's configuration)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import click
 import numpy as np
 
 from embr_kernel.cli import current_kernel
+from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError
+from embr_kernel.core.pose import Pose
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 
@@ -29,8 +33,14 @@ def _constraint(text: str) -> tuple[str, np.ndarray]:
 
 
 def solve_on(
-    character, rotation: np.ndarray, group: str, goal: np.ndarray, swivel=None, orientation=None, point: bool = False
-):
+    character: Character,
+    rotation: np.ndarray,
+    group: str,
+    goal: np.ndarray,
+    swivel: float | None = None,
+    orientation: tuple[str | None, np.ndarray] | None = None,  # (--normal, --direction); no normal: the default
+    point: bool = False,
+) -> tuple[np.ndarray, str]:
     """Solve one target for ``group`` on local rotations (1, J, 4); returns (rotation, report)."""
     from embr_kernel.core.description import AXES, DEFAULT_NORMAL
 
@@ -56,7 +66,8 @@ def solve_on(
             goal = shoulder + toward * min(1.0, reach / distance)
         elif orientation is not None:
             normal, direction = orientation
-            orientations = [(np.array(AXES.get(normal, DEFAULT_NORMAL)), direction[None])]
+            axis = DEFAULT_NORMAL if normal is None else AXES.get(normal, DEFAULT_NORMAL)
+            orientations = [(np.array(axis), direction[None])]
         arm = solver.solve(
             rotation, goal[None], swivel=None if swivel is None else np.array([swivel]), orientations=orientations
         )
@@ -73,36 +84,67 @@ def solve_on(
     return chain.rotation, f"error {chain.error[0] * 1000:.2f} mm after {chain.iterations} iterations"
 
 
+def solve_targets(
+    character: Character,
+    constraints: Sequence[str],
+    swivel: float | None = None,
+    point: bool = False,
+    normal: str | None = None,
+    direction: str | None = None,
+    hands: str | None = None,
+    report: Callable[[str], object] = click.echo,
+) -> Pose:
+    """The work of ``embr ik``: solve ``GROUP=x;y;z`` targets one after another on the rest pose
+    (with the stored hand pose ``hands``); each solve is reported as it is made, so what was
+    solved is shown even when a later target fails. Returns the solved pose."""
+    pose = character.rest_pose()
+    if hands:
+        character.apply(pose, character.pose(hands))
+    rotation = pose.rotation[None]
+    orientation = (normal, _vector(direction)) if direction else None
+    for group, goal in [_constraint(c) for c in constraints]:
+        rotation, line = solve_on(character, rotation, group, goal, swivel, orientation, point)
+        report(f"{group}: {line}")
+    pose.rotation = rotation[0]
+    return pose
+
+
+@click.command("ik")
+@click.argument("constraints", nargs=-1, required=True, metavar="GROUP=x;y;z...")
+@click.option("--character", metavar="NAME")
+@click.option("--swivel", type=float, help="Swivel angle for the arms, degrees (0: elbows down).")
+@click.option("--point", is_flag=True, help="Arms: point at the target (hand out toward it, fingers along).")
+@click.option("--normal", default=None, help="With --direction: the wrist's local axis, Xaxis|Yaxis|Zaxis.")
+@click.option("--direction", default=None, metavar="x;y;z", help="Where --normal should point.")
+@click.option("--hands", default=None, metavar="POSE", help="A stored hand pose to show (e.g. hands_index).")
+@click.option("-o", "--output", type=click.Path(), help="Also draw the solved pose to this PNG.")
+@click.option("--camera", metavar="PRESET|x,y,z@tx,ty,tz", help="For -o: upper, full, face, or position@target.")
+def ik_command(
+    constraints: tuple[str, ...],
+    character: str | None,
+    swivel: float | None,
+    point: bool,
+    normal: str | None,
+    direction: str | None,
+    hands: str | None,
+    output: str | None,
+    camera: str | None,
+) -> None:
+    """Solve targets (agent space, metres) one after another on the rest pose: an arm's wrist
+    (rarm, larm), a chain's end (spine), where a head group or the eyes look (headNeck, eyes).
+
+    Example: embr ik rarm=-0.3;-0.45;0.45 larm=0.35;-0.4;0.3 --point -o pointing.png"""
+    loaded = current_kernel().character(character)
+    pose = solve_targets(loaded, constraints, swivel, point, normal, direction, hands)
+    if output:
+        from embr_kernel.cli import draw_still
+        from embr_kernel.output.renderer import SceneCharacter
+
+        scene = SceneCharacter(loaded.name, loaded)
+        # the path as given: a Path would echo "./x.png" as "x.png"
+        draw_still(scene, pose, output, camera=camera)  # type: ignore[arg-type]  # it takes str | Path; its hint says Path
+
+
 @hookimpl
-def register_commands(cli):
-    @cli.command("ik")
-    @click.argument("constraints", nargs=-1, required=True, metavar="GROUP=x;y;z...")
-    @click.option("--character", metavar="NAME")
-    @click.option("--swivel", type=float, help="Swivel angle for the arms, degrees (0: elbows down).")
-    @click.option("--point", is_flag=True, help="Arms: point at the target (hand out toward it, fingers along).")
-    @click.option("--normal", default=None, help="With --direction: the wrist's local axis, Xaxis|Yaxis|Zaxis.")
-    @click.option("--direction", default=None, metavar="x;y;z", help="Where --normal should point.")
-    @click.option("--hands", default=None, metavar="POSE", help="A stored hand pose to show (e.g. hands_index).")
-    @click.option("-o", "--output", type=click.Path(), help="Also draw the solved pose to this PNG.")
-    @click.option("--camera", metavar="PRESET|x,y,z@tx,ty,tz", help="For -o: upper, full, face, or position@target.")
-    def ik(constraints, character, swivel, point, normal, direction, hands, output, camera):
-        """Solve targets (agent space, metres) one after another on the rest pose: an arm's wrist
-        (rarm, larm), a chain's end (spine), where a head group or the eyes look (headNeck, eyes).
-
-        Example: embr ik rarm=-0.3;-0.45;0.45 larm=0.35;-0.4;0.3 --point -o pointing.png"""
-        kernel = current_kernel()
-        loaded = kernel.character(character)
-        pose = loaded.rest_pose()
-        if hands:
-            loaded.apply(pose, loaded.pose(hands))
-        rotation = pose.rotation[None]
-        orientation = (normal, _vector(direction)) if direction else None
-        for group, goal in [_constraint(c) for c in constraints]:
-            rotation, report = solve_on(loaded, rotation, group, goal, swivel, orientation, point)
-            click.echo(f"{group}: {report}")
-        if output:
-            from embr_kernel.cli import draw_still
-            from embr_kernel.output.renderer import SceneCharacter
-
-            pose.rotation = rotation[0]
-            draw_still(SceneCharacter(loaded.name, loaded), pose, output, camera=camera)
+def register_commands(cli: click.Group) -> None:
+    cli.add_command(ik_command)

@@ -85,6 +85,19 @@ POSE = """  BEGIN K_POSE
   END"""
 
 
+def test_embr_fmts_work_is_a_plain_function(tmp_path):
+    script = tmp_path / "s.embr"
+    script.write_text(SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace(" START", "\t\tSTART"))
+    canonical = embrscript.format_file(script)
+    assert canonical == format_script(parse(script.read_text(), "s.embr")) and "\t" not in canonical
+    written = tmp_path / "out.embr"
+    assert embrscript.format_file(script, written) == canonical and written.read_text() == canonical
+    script.write_text(SEQUENCE.format(body=POSE.format(hold=-1, target="0;0;0")))
+    with pytest.raises(ScriptError, match="HOLD must be >= 0"):
+        embrscript.format_file(script, tmp_path / "never.embr")
+    assert not (tmp_path / "never.embr").exists()
+
+
 def error_of(text: str) -> str:
     with pytest.raises(ScriptError) as raised:
         parse(text, "s.embr")

@@ -19,7 +19,7 @@ from embr_kernel.core.description import MAX_ERRORS
 from .formatter import format_script
 from .parser import Accepted, IncrementalParser, Rejected, parse
 
-__all__ = ["Accepted", "EmbrScript", "IncrementalParser", "Rejected", "format_script", "parse"]
+__all__ = ["Accepted", "EmbrScript", "IncrementalParser", "Rejected", "format_file", "format_script", "parse"]
 
 #: A top-level element at a line's start (CR, LF and CRLF all end lines).
 _CLAIM = re.compile(r"(?:^|\r)[ \t]*(BEGIN\s+(K_POSE_SEQUENCE|NUCLEUS)\b|TIME_RESET\b)", re.MULTILINE)
@@ -48,21 +48,31 @@ def register_frontends(register):
     register(EmbrScript())
 
 
-@embr.hookimpl
-def register_commands(cli):
-    @cli.command("fmt")
-    @click.argument("path", type=click.Path(exists=True, dir_okay=False, path_type=Path))
-    @click.option("-o", "--output", type=click.Path(path_type=Path), help="Write here instead of printing.")
-    def fmt(path, output):
-        """Print an EMBRScript file in canonical form (errors: nothing printed, exit 1)."""
-        from embr_kernel.assets import files
-        from embr_kernel.cli import read_text
+def format_file(path: Path, output: Path | None = None) -> str:
+    """The work of ``embr fmt``: the canonical form of an EMBRScript file, also written to
+    ``output`` where given (checked before anything is read, so a bad output costs no parse)."""
+    from embr_kernel.assets import files
+    from embr_kernel.cli import read_text
 
-        if output:
-            files.check_output(output)
-        text, _ = read_text(path)
-        canonical = format_script(parse(text, str(path)))
-        if output:
-            files.write_text(output, canonical)
-        else:
-            click.echo(canonical, nl=False)
+    if output:
+        files.check_output(output)
+    text, _ = read_text(path)
+    canonical = format_script(parse(text, str(path)))
+    if output:
+        files.write_text(output, canonical)
+    return canonical
+
+
+@click.command("fmt")
+@click.argument("path", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("-o", "--output", type=click.Path(path_type=Path), help="Write here instead of printing.")
+def fmt_command(path: Path, output: Path | None) -> None:
+    """Print an EMBRScript file in canonical form (errors: nothing printed, exit 1)."""
+    canonical = format_file(path, output)
+    if not output:
+        click.echo(canonical, nl=False)
+
+
+@embr.hookimpl
+def register_commands(cli: click.Group) -> None:
+    cli.add_command(fmt_command)

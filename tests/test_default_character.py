@@ -149,3 +149,20 @@ def test_embr_frames_follow_the_original_convention(amber):
         assert hand[:, 2] @ [lateral, 0, 0] > 0.7  # +Z the back of the hand, outward; -Z the palm, toward the thigh
     eye = axes("leye")
     assert eye[:, 1] @ [0, -1, 0] > 0.95 and eye[:, 2] @ [0, 0, 1] > 0.95
+
+
+def test_embr_demos_work_is_a_plain_function(monkeypatch, tmp_path):
+    import embr_character_default
+
+    import embr_kernel.cli
+
+    performed = []
+    monkeypatch.setattr(embr_kernel.cli, "perform_to_file", lambda *a, **k: performed.append(("file", a, k)))
+    monkeypatch.setattr(embr_kernel.cli, "perform_live", lambda *a, **k: performed.append(("live", a, k)))
+    embr_character_default.demo(tmp_path / "demo.gif")
+    embr_character_default.demo(live=True)
+    demo = embr_character_default.DEMO
+    assert performed == [
+        ("file", (demo, tmp_path / "demo.gif"), {"character": "default"}),
+        ("live", (demo,), {"character": "default"}),
+    ]

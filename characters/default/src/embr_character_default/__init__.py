@@ -15,6 +15,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import click
+
 import embr_kernel as embr
 from embr_kernel.assets.loader import load_character
 from embr_kernel.core.character import Character
@@ -67,29 +69,37 @@ def register_characters(register):
 DEMO = Path(__file__).parent / "scripts" / "demo.embr"
 
 
+def demo(output: Path = Path("demo.mp4"), live: bool = False) -> None:
+    """The work of ``embr demo``: the demo script performed by the default character, rendered to
+    ``output`` (with its feedback log beside it) or shown live in a window."""
+    from embr_kernel.cli import perform_live, perform_to_file
+
+    if live:
+        perform_live(DEMO, character="default")
+    else:
+        perform_to_file(DEMO, output, character="default")
+
+
+@click.command("demo")
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(path_type=Path),
+    default=Path("demo.mp4"),
+    show_default=True,
+    help="The video to write (.mp4, .gif, or a folder of PNGs).",
+)
+@click.option("--live", is_flag=True, help="Show it in a window instead.")
+@click.option("--script", is_flag=True, help="Print the demo script (EMBRScript) and stop.")
+def demo_command(output: Path, live: bool, script: bool) -> None:
+    """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
+    rendered to demo.mp4 with its feedback log beside it."""
+    if script:
+        click.echo(DEMO.read_text(), nl=False)
+    else:
+        demo(output, live)
+
+
 @embr.hookimpl
-def register_commands(cli):
-    import click
-
-    @cli.command("demo")
-    @click.option(
-        "-o",
-        "--output",
-        type=click.Path(path_type=Path),
-        default=Path("demo.mp4"),
-        show_default=True,
-        help="The video to write (.mp4, .gif, or a folder of PNGs).",
-    )
-    @click.option("--live", is_flag=True, help="Show it in a window instead.")
-    @click.option("--script", is_flag=True, help="Print the demo script (EMBRScript) and stop.")
-    def demo(output, live, script):
-        """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
-        rendered to demo.mp4 with its feedback log beside it."""
-        from embr_kernel.cli import perform_live, perform_to_file
-
-        if script:
-            click.echo(DEMO.read_text(), nl=False)
-        elif live:
-            perform_live(DEMO, character="default")
-        else:
-            perform_to_file(DEMO, output, character="default")
+def register_commands(cli: click.Group) -> None:
+    cli.add_command(demo_command)

@@ -181,7 +181,8 @@ class Session:
         ctx.viewport = (0, 0, *self.size)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.enable(moderngl.CULL_FACE)  # every part of a character is a closed surface seen from outside
-        ctx.clear(*BACKGROUND, 1.0)
+        red, green, blue = BACKGROUND
+        ctx.clear(red, green, blue, 1.0)
         view_projection = camera.projection(self.size[0] / self.size[1]) @ camera.view()
         for gpu, pose in zip(self.characters, poses, strict=True):
             gpu.draw(pose, view_projection, np.array(camera.position))

@@ -288,7 +288,7 @@ def _expressive(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tup
             p - (got - w - shift)
             for p, got, w in zip(points[index + 1 :], landed[index + 1 :], wanted[index + 1 :], strict=True)
         ]
-        if any(b <= a for a, b in zip(points[index:], points[index + 1 :], strict=True)):
+        if any(b <= a for a, b in pairwise(points[index:])):  # out of order: the stroke's placing alone
             points = placed(high)
             break
     landed = _transformed(bound, nucleus, points)

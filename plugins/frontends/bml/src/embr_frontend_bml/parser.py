@@ -511,24 +511,21 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
     text, speech_syncs = "", ()
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
-    children = tuple(
-        (
-            _local(c.tag),
-            {
-                **dict(c.attrib),
-                **{_local(g.tag): (g.text or "").strip() for g in c if isinstance(g.tag, str)},
-                **({"#text": _script_text(c, reader)} if _local(c.tag) == "description" else {}),
-            },
-        )
-        for c in element
-        if isinstance(c.tag, str) and _local(c.tag) != "text"
-    )
-    children = tuple((tag, a) for tag, a in children if a.get("#text") is not False)  # a broken script: reported
-    for (tag, values), child in zip(
-        children, (c for c in element if isinstance(c.tag, str) and _local(c.tag) != "text"), strict=True
-    ):
+    read_children: list[tuple[object, str, dict[str, str]]] = []  # (element, tag, attributes)
+    for c in element:
+        if not isinstance(c.tag, str) or _local(c.tag) == "text":
+            continue
+        values = {**dict(c.attrib), **{_local(g.tag): (g.text or "").strip() for g in c if isinstance(g.tag, str)}}
+        if _local(c.tag) == "description":
+            script_text = _script_text(c, reader)
+            if script_text is None:  # a broken inline script: reported, and left out
+                continue
+            values["#text"] = script_text
+        read_children.append((c, _local(c.tag), values))
+    for child, tag, values in read_children:  # each kept child with its own element (numbers located there)
         if tag == "description" and values.get("type") == "gretabml":
             _numbers(reader, child, values, GRETA_NUMBERS)
+    children = tuple((tag, values) for _, tag, values in read_children)
     for child in element:
         if isinstance(child.tag, str) and _local(child.tag) in ("stance", "pose"):
             for attribute in ("type", "part"):
@@ -597,15 +594,15 @@ def _read_inline(element, reader: Reader, if_empty: str):
     return script
 
 
-def _script_text(element, reader: Reader):
-    """A ``<description>``'s text; an inline EMBRScript one is read now: False if it is broken or empty."""
+def _script_text(element, reader: Reader) -> str | None:
+    """A ``<description>``'s text; an inline EMBRScript one is read now: None if it is broken or empty."""
     text = "".join(element.itertext())
     if (element.get("type") or "").strip().lower() not in inline.TYPES:
         return text
     script = _read_inline(
         element, reader, "this inline EMBRScript description has no K_POSE_SEQUENCE: the behaviour's core form is used"
     )
-    return text if script is not None and script.sequences else False
+    return text if script is not None and script.sequences else None
 
 
 def _inline_script(element, reader: Reader, required: bool) -> Behaviour | None:

@@ -157,7 +157,7 @@ class Bml:
     extensions = (".bml", ".xml")
     #: [frontends.bml] lexicons = ["mine.toml"]: more entries, later ones winning; targets = {lamp = [x, y, z]}:
     #: named gaze and pointing targets (world metres, :mod:`.targets`)
-    options = {"lexicons": [], "targets": {}}
+    options: dict[str, object] = {"lexicons": [], "targets": {}}
 
     def claims(self, text: str) -> bool:
         """BML 1.0 by its namespace, or an older encoding by its root (``<act>``, ``<fml-apml>``, a

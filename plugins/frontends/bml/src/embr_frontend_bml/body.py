@@ -26,8 +26,8 @@ from embr_kernel.core import description as d
 from embr_kernel.core.character import DEFAULT_MORPH_RANGE
 
 from .locomotion import LEG, Ground
+from .points import Point, point
 
-Point = tuple[float, float, float]
 #: The viseme a speech holds its marks with when its plan has none (the estimate's open vowel).
 REST_VISEME = "Phonaah"
 #: The stored pose arms and hands return to where the character names no rest pose.
@@ -74,8 +74,8 @@ class Body:
         """A look-at target written for the reference's eyes, moved with this body's: the same
         direction from its eyes."""
         if self.eyes == REFERENCE.eyes:
-            return tuple(target)
-        return tuple(round(t + e - r, 6) for t, e, r in zip(target, self.eyes, REFERENCE.eyes, strict=True))
+            return point(target)
+        return point(round(t + e - r, 6) for t, e, r in zip(target, self.eyes, REFERENCE.eyes, strict=True))
 
     def fit(self, constraints: Iterable) -> tuple:
         """The lexicon's constraints moved to this body: hand targets about the shoulder by the arm
@@ -116,8 +116,8 @@ def _measured(character) -> Body:
         except LookupError:
             return None
 
-    def point(p) -> Point:
-        return tuple(float(x) for x in p)
+    def floats(p) -> Point:
+        return point(float(x) for x in p)
 
     def length(joints) -> float:  # along the limb, joint to joint
         return float(sum(math.dist(a, b) for a, b in pairwise(joints))) if joints else 0.0
@@ -127,17 +127,17 @@ def _measured(character) -> Body:
     legs = at("femur.Right", "tibia.Right", "foot.Right")
     arm, leg = length(right), length(legs)
     shoulders = REFERENCE.shoulders
-    if arm > 1e-3:  # the left one mirrored where the character has no left arm
-        x, y, z = point(right[0])
-        shoulders = ((x, y, z), point(left[0]) if left else (-x, y, z))
+    if right and arm > 1e-3:  # the left one mirrored where the character has no left arm
+        x, y, z = floats(right[0])
+        shoulders = ((x, y, z), floats(left[0]) if left else (-x, y, z))
     root = int(np.flatnonzero(character.skeleton.parents < 0)[0])
     names = {m.name for m in character.morphs}
     return Body(
-        eyes=tuple(round(x, 6) for x in point(np.mean(eyes, axis=0))) if eyes else REFERENCE.eyes,
+        eyes=point(round(x, 6) for x in floats(np.mean(eyes, axis=0))) if eyes else REFERENCE.eyes,
         shoulders=shoulders,
         arm=arm if arm > 1e-3 else REFERENCE.arm,
         leg=leg if leg > 1e-3 else REFERENCE.leg,
-        ground=Ground(pivot=point(rest.translation[root])),
+        ground=Ground(pivot=floats(rest.translation[root])),
         morphs={m.name: (m.minimum, m.maximum) for m in character.morphs},
         viseme=next((v for v in (REST_VISEME, *VISEME_OF_LETTER.values()) if v in names), None),
         rest_pose=character.rest_pose_name or REST_POSE,

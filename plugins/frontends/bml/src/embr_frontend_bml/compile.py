@@ -29,7 +29,7 @@ from .behaviours.gaze import attention, dynamic, gaze_point
 from .behaviours.gesture import gesture_keys
 from .behaviours.head import head_change
 from .body import REFERENCE, Body
-from .context import Attention, CompileContext
+from .context import Attention, CompileContext, Keys
 from .lexicon import Lexicon
 from .model import PROJECT, Behaviour
 
@@ -58,7 +58,9 @@ def compile_block(context: CompileContext, compiled: dict | None = None) -> tupl
     compilers = registry(context.elements)
     standing, _ = locomotion.grounds(schedule, context.targets, context.lexicon, body.ground, body.leg)
     looks, _ = attention(schedule, context.targets, body.eyes, context.looking)
-    sequences, diagnostics, made = [], [], []
+    sequences: list[d.Item] = []
+    diagnostics: list[d.Diagnostic] = []
+    made: list[tuple[Behaviour, dict[str, float], Keys]] = []  # what each behaviour makes, before sharing
 
     def warn(b: Behaviour, message: str) -> None:
         diagnostics.append(d.Diagnostic("warning", b.location or block.location, message, subject=f"{block.id}:{b.id}"))
@@ -86,7 +88,9 @@ def compile_block(context: CompileContext, compiled: dict | None = None) -> tupl
         sequence = _sequence(block.id, b, who, times["start"], keys)
         if sequence is None:
             continue
-        greta = next((a for tag, a in b.children if tag == "description" and a.get("type") == "gretabml"), {})
+        greta: Mapping[str, str] = next(
+            (a for tag, a in b.children if tag == "description" and a.get("type") == "gretabml"), {}
+        )
         for quality_name, meaning in (("OPN.value", "openness"), ("TEN.value", "tension")):
             if _number(greta.get(quality_name)) != 0.0:
                 warn(
@@ -125,7 +129,7 @@ def _channels(b: Behaviour, keys) -> set[str]:
 
 def _on(channel: str, c) -> bool:
     """Whether constraint ``c`` drives ``channel`` (an arm's groups; all of a head or gaze behaviour's)."""
-    return channel in CHANNEL_OF_KIND.values() or CHANNEL_OF_GROUP.get(getattr(c, "body_group", None)) == channel
+    return channel in CHANNEL_OF_KIND.values() or CHANNEL_OF_GROUP.get(getattr(c, "body_group", "")) == channel
 
 
 def _share_channels(made: list, diagnostics: list, block, cut: dict | None = None) -> list:
@@ -202,14 +206,14 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
     …) over a Greta ``<description type="gretabml">`` over the lexicon entry's defaults; None if all 0.
     A behaviour realized by an inline EMBRScript description takes the project's attributes only."""
     scripted = inline.description_of(b) is not None
-    greta = (
+    greta: Mapping[str, str] = (
         {}
         if scripted
         else next(
             (attrs_ for tag, attrs_ in b.children if tag == "description" and attrs_.get("type") == "gretabml"), {}
         )
     )
-    defaults = {}
+    defaults: Mapping[str, float] = {}
     if b.kind == "gesture" and not scripted:
         try:
             defaults = lexicon.find("gesture", b.attributes.get("lexeme", "")).expressivity
@@ -219,7 +223,10 @@ def expressivity_of(b: Behaviour, lexicon: Lexicon) -> tuple[float, float, float
     for (short, element), name in zip(QUALITIES, ("spatial", "temporal", "power", "fluidity"), strict=True):
         given = b.attributes.get(f"{{{PROJECT}}}{short}", greta.get(element))
         values.append(_number(given) if given not in (None, "") else float(defaults.get(name, 0.0)))
-    return tuple(values) if any(values) else None
+    if not any(values):
+        return None
+    spatial, temporal, power, fluidity = values
+    return (spatial, temporal, power, fluidity)
 
 
 def _transformed(sequence: d.Sequence, nucleus: d.Nucleus, points: list[float]) -> list[float]:
@@ -353,7 +360,7 @@ def _sequence(block_id: str, b: Behaviour, character: str, start: float, keys) -
             merged.append(entry)
         if feedback:
             entry[2].append(feedback)
-    elements = []
+    elements: list[d.KeyPose] = []
     for time, constraints, feedback in merged:
         if not constraints:
             continue

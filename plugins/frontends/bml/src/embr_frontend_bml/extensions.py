@@ -46,7 +46,7 @@ class Element:
 
 def handlers(extensions=()) -> dict[str, object]:
     """``{element: handler}``: the built-in ones, then those of ``extensions`` (later win)."""
-    found = {e.element: e for e in BUILT_IN}
+    found: dict[str, object] = {e.element: e for e in BUILT_IN}
     for extension in extensions:
         if getattr(extension, "element", None):
             found[extension.element] = extension

@@ -121,7 +121,8 @@ def keys(b, times, syncs: tuple[str, ...]) -> list:
     script = script_of(b)
     planned = nominal(script, syncs)
     pairs = sorted((planned[s], times[s]) for s in syncs if s in times)
-    xs, ys = [], []
+    xs: list[float] = []  # the nominal times, rising
+    ys: list[float] = []  # the solved times they go to, never falling
     for x, y in pairs:
         if not xs or x > xs[-1] + 1e-9:
             xs.append(x)

@@ -13,11 +13,14 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Literal, overload
 
 import attrs
 
 from embr_kernel.core import description as d
 from embr_kernel.core.errors import EmbrError, did_you_mean
+
+from .points import Point
 
 HERE = Path(__file__).parent / "lexicon"
 
@@ -59,7 +62,7 @@ class Gesture:
 class HeadMovement:
     name: str
     syncs: Mapping[str, float]
-    keys: tuple[tuple[str, tuple[float, float, float]], ...]  # (sync, look-at target)
+    keys: tuple[tuple[str, Point], ...]  # (sync, look-at target)
     period: float
     description: str = ""
     shortest: Mapping[str, float] = attrs.field(factory=dict)
@@ -77,7 +80,7 @@ class Stance:
     """A ``<stance type>``: the root's displacement in the character's frame and a forward lean."""
 
     name: str
-    target: tuple[float, float, float]
+    target: Point
     lean: float = 0.0
     description: str = ""
 
@@ -101,6 +104,9 @@ class PosePart:
             return self.constraints + tuple(mirror(c) for c in self.constraints)
         return self.constraints
 
+
+#: Any entry of the lexicon (what :meth:`Lexicon.find` returns for a kind not known in advance).
+Entry = Gesture | HeadMovement | Face | Stance | PosePart
 
 _SIDES = {"rarm": "larm", "larm": "rarm", "rhand": "lhand", "lhand": "rhand"}
 
@@ -189,7 +195,7 @@ class Lexicon:
                 entry.get("aliases", ()),
                 Stance(
                     name,
-                    tuple(float(x) for x in entry["target"]),
+                    _target(entry["target"], f"{path}: stance {name}"),
                     float(entry.get("lean", 0.0)),
                     entry.get("description", ""),
                 ),
@@ -218,20 +224,47 @@ class Lexicon:
         for key in (name, *aliases):
             self.names[(kind, key.lower())] = name
 
-    def find(self, kind: str, name: str):
+    @overload
+    def find(self, kind: Literal["gesture"], name: str) -> Gesture: ...
+    @overload
+    def find(self, kind: Literal["head"], name: str) -> HeadMovement: ...
+    @overload
+    def find(self, kind: Literal["face"], name: str) -> Face: ...
+    @overload
+    def find(self, kind: Literal["stance"], name: str) -> Stance: ...
+    @overload
+    def find(self, kind: Literal["pose"], name: str) -> PosePart: ...
+    @overload
+    def find(self, kind: str, name: str) -> Entry: ...
+
+    def find(self, kind: str, name: str) -> Entry:
         """The entry of ``kind`` ("gesture", "head", "face", "stance", "pose") named or aliased ``name``."""
-        table = {
+        tables: dict[str, Mapping[str, Entry]] = {
             "gesture": self.gestures,
             "head": self.heads,
             "face": self.faces,
             "stance": self.stances,
             "pose": self.poses,
-        }[kind]
+        }
+        table = tables[kind]
         real = self.names.get((kind, name.lower()))
         if real is None:
             known = [n for k, n in self.names if k == kind]
             raise LookupError(f"unknown {kind} lexeme '{name}'{did_you_mean(name.lower(), known)}")
         return table[real]
+
+    def movement(self, kind: str, name: str) -> Gesture | HeadMovement:
+        """A gesture's (``kind`` "gesture") or else a head movement's entry: the two the lexicon times."""
+        return self.find("gesture", name) if kind == "gesture" else self.find("head", name)
+
+
+def _target(values, where: str) -> Point:
+    """A stance's root displacement: three numbers (metres), else the lexicon author's error."""
+    try:
+        x, y, z = (float(v) for v in values)
+    except (TypeError, ValueError):
+        raise EmbrError(f"{where}: target must be [x, y, z] in metres, got {values!r}") from None
+    return (x, y, z)
 
 
 def _limits(entry, where: str) -> tuple[dict[str, float], dict[str, float]]:

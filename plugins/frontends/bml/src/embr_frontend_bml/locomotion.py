@@ -21,6 +21,8 @@ import attrs
 from embr_kernel.core import description as d
 from embr_kernel.core.numbers import plain_number
 
+from .points import Point, point
+
 SPEED = {"WALK": 1.2, "RUN": 2.6}  # metres per second, nominal
 TURN_SPEED = math.radians(150.0)  # radians per second when turning in place
 SETTLE = 0.3  # seconds from arriving (relax) to standing still (end)
@@ -45,7 +47,7 @@ class Ground:
     z: float = 0.0
     lean: float = 0.0
     shift: tuple[float, float] = (0.0, 0.0)
-    pivot: tuple[float, float, float] = PIVOT
+    pivot: Point = PIVOT
 
     @classmethod
     def of(cls, character, pose) -> Ground:
@@ -59,7 +61,7 @@ class Ground:
         root = int(np.flatnonzero(character.skeleton.parents < 0)[0])
         x, y, z = (float(v) for v in pose.translation[root] - rest.translation[root])
         heading, lean = (math.degrees(a) for a in quaternion.heading_and_lean(pose.rotation[root], rest.rotation[root]))
-        ground = cls(x, y, heading, z, lean, pivot=tuple(float(v) for v in rest.translation[root]))
+        ground = cls(x, y, heading, z, lean, pivot=point(float(v) for v in rest.translation[root]))
         try:
             feet = [character.joint(n) for n in ("foot.Left", "foot.Right")]
         except LookupError:
@@ -86,7 +88,7 @@ class Ground:
         return attrs.evolve(self, z=0.0, lean=0.0, shift=(0.0, 0.0))
 
     @property
-    def displacement(self) -> tuple[float, float, float]:
+    def displacement(self) -> Point:
         """The root's displacement from its rest place (ROOT_CONSTRAINT's TARGET)."""
         sx, sy, _ = attrs.evolve(self, lean=0.0).direction((self.shift[0], self.shift[1], 0.0))
         return (self.x + sx, self.y + sy, self.z)
@@ -96,7 +98,7 @@ class Ground:
             tuple(round(v, 4) for v in self.displacement), round(self.heading, 4), round(self.lean, 4), gait
         )
 
-    def direction(self, v) -> tuple[float, float, float]:
+    def direction(self, v) -> Point:
         """A direction given for the body at home, turned and leant as it now stands."""
         x, y, z = v
         lean, turn = math.radians(self.lean), math.radians(self.heading)
@@ -104,12 +106,12 @@ class Ground:
         x, y = x * math.cos(turn) - y * math.sin(turn), x * math.sin(turn) + y * math.cos(turn)
         return (round(x, 6), round(y, 6), round(z, 6))
 
-    def point(self, p) -> tuple[float, float, float]:
+    def point(self, p: Point) -> Point:
         """A point given relative to the body at home (as lexicon targets are) where it now stands."""
         if self.home:
-            return tuple(p)
+            return point(p)
         moved = self.direction(tuple(a - b for a, b in zip(p, self.pivot, strict=True)))
-        return tuple(round(c + m + o, 6) for c, m, o in zip(self.pivot, moved, self.displacement, strict=True))
+        return point(round(c + m + o, 6) for c, m, o in zip(self.pivot, moved, self.displacement, strict=True))
 
     def apply(self, constraints) -> tuple:
         """Body-relative constraints (hand targets, head look-ats) moved to where the body stands."""

@@ -87,7 +87,8 @@ class Behaviour:
     refs: Mapping[str, Ref] = attrs.field(factory=dict)  # sync → its reference, from attributes
     text: str = ""  # speech: the plain text
     speech_syncs: tuple[SpeechSync, ...] = ()
-    children: tuple = ()  # (tag, attributes) of child elements (posture parts, stance, description)
+    #: (tag, attributes) of child elements (posture parts, stance, description)
+    children: tuple[tuple[str, Mapping[str, str]], ...] = ()
     required: bool = False
     location: d.Location | None = attrs.field(default=None, eq=False)
     own_syncs: tuple[str, ...] = ()  # an extension element's, as its handler declares them

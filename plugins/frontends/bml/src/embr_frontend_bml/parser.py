@@ -122,6 +122,7 @@ class Reader:
         self.diagnostics: list[d.Diagnostic] = []
         self.subject = ""  # the block (``block``) or behaviour (``block:behaviour``) being read
         self.locator: safe_xml.Locator | None = None  # set once the document is parsed
+        self.elements: Mapping[str, object] = {}  # the extension handlers by element (set by ``read``)
         self._original: dict = {}  # element → its line before an upgrade (None: not upgraded)
 
     def line(self, number: int) -> str:
@@ -188,15 +189,14 @@ def read(
 
     reader = Reader(text, source)
     reader.elements = handlers() if elements is None else elements
+    upgraded: str | None = None  # None: the original, whose positions the reader knows
     if upgrade.needed(text):
         try:
-            text, notes = upgrade.upgrade(text, source)
+            upgraded, notes = upgrade.upgrade(text, source)
         except ValueError as error:  # what the older encoding holds cannot be written as BML 1.0
             raise reader.refuse(f"cannot upgrade this older BML: {error}", 1) from None
         reader.diagnostics += notes
-    else:
-        text = None  # the original, whose positions the reader knows
-    root = _parse_xml(text, reader)
+    root = _parse_xml(upgraded, reader)
     blocks = [root] if _local(root.tag) == "bml" else [e for e in root.iter() if _local(e.tag) == "bml"]
     if not blocks:
         raise reader.refuse(f"no <bml> block (the root is <{_local(root.tag)}>)", root.sourceline)
@@ -208,9 +208,11 @@ def read(
             foreign[0].sourceline,
         )
     _check_sizes(root, reader)
-    result, first = [], {}
+    result: list[Block] = []
+    first: dict[str, int] = {}  # block id → the line it is first used on
     for element in blocks:
         block = _block(element, reader)
+        assert block.location is not None  # every block read is located
         if block.id in first and block.id != NO_ID:
             reader.subject = block.id
             reader.report(
@@ -387,19 +389,19 @@ def _block(element, reader: Reader) -> Block:
                 )
             elif child.tag == inline.SCRIPT:
                 reader.subject = f"{block_id}:{child.get('id') or '?'}"
-                behaviour = _inline_script(child, reader, required)
+                script = _inline_script(child, reader, required)
                 reader.subject = block_id
-                if behaviour is not None and behaviour.id in seen:
+                if script is not None and script.id in seen:
                     reader.report(
                         "error",
                         "PARSING_FAILURE",
-                        f"behaviour id '{behaviour.id}' is used twice "
-                        f"(first on line {seen[behaviour.id]}): this <embr:script> is left out",
+                        f"behaviour id '{script.id}' is used twice "
+                        f"(first on line {seen[script.id]}): this <embr:script> is left out",
                         reader.line_of(child),
                     )
-                elif behaviour is not None:
-                    seen[behaviour.id] = reader.line_of(child)
-                    behaviours.append(behaviour)
+                elif script is not None:
+                    seen[script.id] = reader.line_of(child)
+                    behaviours.append(script)
             elif child.tag in reader.elements:
                 reader.subject = f"{block_id}:{child.get('id') or '?'}"
                 behaviour = _behaviour(child, child.tag, reader, required)
@@ -508,7 +510,8 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
                 f'<{kind} id="{behaviour_id}"> needs the attribute {needed}',
                 reader.line_of(element),
             )
-    text, speech_syncs = "", ()
+    text = ""
+    speech_syncs: tuple[SpeechSync, ...] = ()
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
     read_children: list[tuple[object, str, dict[str, str]]] = []  # (element, tag, attributes)
@@ -773,9 +776,10 @@ def _split_offset(text: str) -> tuple[str, float | None]:
     number = text.rstrip("0123456789.")
     digits = text[len(number) :]
     rest = number.rstrip()
-    if not digits or not rest or rest[-1] not in "+-" or plain_number(digits, exponent=False) is None:
+    magnitude = plain_number(digits, exponent=False) if digits and rest and rest[-1] in "+-" else None
+    if magnitude is None:
         return text, None
     body = rest[:-1].rstrip()
     if ":" not in body:
         return text, None
-    return body, plain_number(digits, exponent=False) * (-1.0 if rest[-1] == "-" else 1.0)
+    return body, magnitude * (-1.0 if rest[-1] == "-" else 1.0)

@@ -57,7 +57,7 @@ from .locomotion import grounds
 from .model import BML, BMLA
 from .parser import NO_ID, read
 from .targets import SceneTargets
-from .timing import BlockFailed, schedule
+from .timing import BlockFailed, Schedule, schedule
 
 TRACK_STEP = 0.1  # seconds: how often a dynamic gaze looks where its target has gone
 FINISHED = ("DONE", "INTERRUPTED")
@@ -77,7 +77,7 @@ class BlockState:
     start: float  # engine time of its time 0: predicted until it begins, then the frame it began
     end: float  # predicted
     syncs: dict  # feedback id → engine time: predicted, the actual one once reached
-    result: object  # its timing.Schedule
+    result: Schedule  # its solved timing
     script: d.Script  # what it is compiled to, sequences relative to its start
     waits: frozenset = frozenset()  # blocks it starts after (APPEND, bmla:appendAfter)
     chunks: frozenset = frozenset()  # blocks it starts at the subsiding of (bmla:chunkAfter)
@@ -155,8 +155,8 @@ class BMLRealizer:
         self._by_sequence: dict[int, BlockState] = {}
         self._estimated = False  # the text estimate has been warned about
         #: block id → (its compiled behaviours → when another took their channel, the defaults it began with)
-        self._made: dict[str, tuple[dict, object]] = {}
-        self._looks: dict[str, object] = {}  # character → its gaze and head defaults (compile.Attention)
+        self._made: dict[str, tuple[dict[str, float | None], Attention]] = {}
+        self._looks: dict[str, Attention] = {}  # character → its gaze and head defaults
         #: character → (block id, when it ends, where it leaves the body): for blocks that follow it
         self._grounds: dict[str, tuple] = {}
         self._releasing = self._again = False
@@ -191,7 +191,9 @@ class BMLRealizer:
         if any(b.id == NO_ID for b in blocks):  # a block nothing could refer to, or report on
             raise ScriptError(diagnostics)
         named = {b.id for b in blocks}
-        ready, planned, grounds_now, looks_now = [], {}, dict(self._grounds), dict(self._looks)
+        ready: list[tuple[BlockState, dict[str, float | None], Attention]] = []  # (block, compiled, looking)
+        planned: dict[str, BlockState] = {}
+        grounds_now, looks_now = dict(self._grounds), dict(self._looks)
         for block in blocks:
             character = self._character(block)
             offset, waits, chunks, notes = self._when(block, character, planned, named)
@@ -218,7 +220,8 @@ class BMLRealizer:
                 )
             except BlockFailed as failure:
                 raise ScriptError(diagnostics + list(failure.diagnostics)) from None
-            looking, compiled = looks_now.get(character, Attention()), {}
+            looking = looks_now.get(character, Attention())
+            compiled: dict[str, float | None] = {}
             context = CompileContext(
                 result, self.lexicon, character, body, targets, self.elements, tracking=True, looking=looking
             )
@@ -486,7 +489,7 @@ class BMLRealizer:
     def _other_times(self, origin: float, planned: dict) -> dict:
         """Every known block's syncs (and those of ``planned``, earlier in this submission), seconds
         from ``origin``: actual once reached, else predicted."""
-        result = {}
+        result: dict[str, dict[tuple[str, str], float]] = {}
         for state in [*self.blocks.values(), *planned.values()]:
             times = result.setdefault(state.id, {})
             for fid, predicted in state.syncs.items():
@@ -567,7 +570,7 @@ class BMLRealizer:
                     continue
                 self._mark(state, at, fid)
             state.expected.setdefault(behaviour, []).append(fid)
-            act = getattr(self.elements.get(kinds.get(behaviour)), "act", None)
+            act = getattr(self.elements.get(kinds.get(behaviour, "")), "act", None)
             if act is not None and fid.endswith(":start"):
                 state.actions[fid] = (act, result.block.behaviour(behaviour))
         for b in result.realized:  # dynamic gazes: follow the target from ready to relax, then return

@@ -16,6 +16,8 @@ import numpy as np
 
 from embr_kernel.output.track import Placement
 
+from .points import Point, point
+
 #: Built-in targets (agent space, metres): ``camera`` is straight ahead at eye height.
 BUILT_IN = {"camera": (0.0, -2.5, 0.7), "user": (0.0, -1.5, 0.7), "ahead": (0.0, -2.0, 0.73)}
 
@@ -34,27 +36,27 @@ class SceneTargets:
         """A named target at ``position`` (world metres)."""
         self.world[str(name)] = _point(name, position)
 
-    def table(self, looker: str) -> Mapping[str, tuple[float, float, float]]:
+    def table(self, looker: str) -> Mapping[str, Point]:
         """Every target by name, in the agent space of instance ``looker``; ``instance:joint``
         (a joint's EMBR name or the rig's) is looked up when asked for."""
         engine = self.engine
         to_agent = np.linalg.inv(_placement(engine, looker).matrix())
-        named = dict(BUILT_IN)
+        named: dict[str, Point | str] = dict(BUILT_IN)  # a point, or the "instance:joint" it is at
         for name in engine.instances:
             if name != looker:
                 named[name] = f"{name}:head"
-        for name, point in self.world.items():
-            named[name] = tuple(float(x) for x in (to_agent @ np.append(point, 1.0))[:3])
+        for name, world in self.world.items():
+            named[name] = point(float(x) for x in (to_agent @ np.append(world, 1.0))[:3])
         return _Table(engine, to_agent, named)
 
 
-class _Table(Mapping):
+class _Table(Mapping[str, Point]):
     """Named targets, and ``instance:joint`` where that joint is now (agent space of the looker)."""
 
-    def __init__(self, engine, to_agent: np.ndarray, named: dict):
+    def __init__(self, engine, to_agent: np.ndarray, named: Mapping[str, Point | str]):
         self.engine, self.to_agent, self.named = engine, to_agent, named
 
-    def __getitem__(self, name: str) -> tuple[float, float, float]:
+    def __getitem__(self, name: str) -> Point:
         value = self.named.get(name, name)
         if not isinstance(value, str):
             return value
@@ -68,8 +70,8 @@ class _Table(Mapping):
             raise KeyError(name) from None
         pose = instance.pose
         world = instance.character.skeleton.world(pose.rotation, pose.translation)[0][index]
-        point = self.to_agent @ _placement(self.engine, instance_name).matrix() @ np.append(world, 1.0)
-        return tuple(float(x) for x in point[:3])
+        there = self.to_agent @ _placement(self.engine, instance_name).matrix() @ np.append(world, 1.0)
+        return point(float(x) for x in there[:3])
 
     def __contains__(self, name) -> bool:
         try:
@@ -91,11 +93,11 @@ def _placement(engine, name: str) -> Placement:
 
 def _point(name, value) -> np.ndarray:
     try:
-        point = np.asarray(value, dtype=float)
+        array = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        point = np.zeros(0)
-    if point.shape != (3,) or not np.isfinite(point).all():
+        array = np.zeros(0)
+    if array.shape != (3,) or not np.isfinite(array).all():
         from embr_kernel.core.errors import ConfigError
 
         raise ConfigError(f"target '{name}': expected [x, y, z] in metres, got {value!r}")
-    return point
+    return array

@@ -92,7 +92,9 @@ def var(behaviour: str, sync: str) -> str:
 
 def repetition(behaviour: Behaviour) -> int:
     """How many strokes: ``repetition``, else 1 plus a Greta description's ``REP.value`` extra ones."""
-    greta = next((a for tag, a in behaviour.children if tag == "description" and a.get("type") == "gretabml"), {})
+    greta: Mapping[str, str] = next(
+        (a for tag, a in behaviour.children if tag == "description" and a.get("type") == "gretabml"), {}
+    )
     if "repetition" in behaviour.attributes:
         count = plain_number(str(behaviour.attributes["repetition"] or 1).strip())
         return min(max(int(count), 1), MAX_REPETITION) if count is not None else 1
@@ -125,7 +127,7 @@ def nominal(
         return {"start": 0.0, **dict(plan.marks), "end": plan.duration}
     try:
         if kind in ("gesture", "head"):  # repeated strokes lengthen what follows the first
-            syncs = dict(lexicon.find(kind, behaviour.attributes.get("lexeme", "")).syncs)
+            syncs = dict(lexicon.movement(kind, behaviour.attributes.get("lexeme", "")).syncs)
             extra = (repetition(behaviour) - 1) * period(behaviour, lexicon)
             syncs = {s: t + (extra if s in ("strokeEnd", "relax", "end") else 0.0) for s, t in syncs.items()}
         elif kind == "faceLexeme":
@@ -182,7 +184,7 @@ def limits(behaviour: Behaviour, lexicon: Lexicon) -> tuple[Mapping[str, float],
     """The lexicon entry's least and most seconds of the phases ending at its syncs (gestures, heads)."""
     if behaviour.kind in ("gesture", "head"):
         try:
-            entry = lexicon.find(behaviour.kind, behaviour.attributes.get("lexeme", ""))
+            entry = lexicon.movement(behaviour.kind, behaviour.attributes.get("lexeme", ""))
             return entry.shortest, entry.longest
         except LookupError:
             pass
@@ -301,7 +303,9 @@ def schedule(
                     )
                 raise BlockFailed(diagnostics) from None
             last = max(culprits, key=lambda c: _order(c, block))
-            owner = block.behaviour(last.owner)
+            culprit = last.owner
+            assert culprit is not None  # every culprit has an owner
+            owner = block.behaviour(culprit)
             why = "; ".join(c.why for c in conflict.cycle if c.owner is not None)
             if owner is None:  # a <constraint> element: give up that constraint alone
                 diagnostics.append(
@@ -312,7 +316,7 @@ def schedule(
                         subject=block.id,
                     )
                 )
-                dropped[last.owner] = why
+                dropped[culprit] = why
                 continue
             _report(
                 diagnostics,
@@ -421,35 +425,46 @@ def _system(block: Block, active, syncs, problem, dropped, other_blocks, periods
         key = f"@constraint{number}"
         if key in dropped:
             continue
-        points = []
+        points: list[tuple[str, float]] = []
         for ref in ([constraint.ref] if constraint.ref else []) + list(constraint.syncs):
             target = _resolve_sync(ref, known, syncs, other_blocks, periods)
             if target is None:
                 dropped[key] = f"'{ref}' cannot be resolved"
                 unresolved(constraint, ref)
-                points = None
+                points = []  # the constraint is given up
                 break
             points.append(target)
-        if not points or len(points) < 2:
+        if len(points) < 2:
             continue
-        info = dict(location=str(constraint.location), owner=key, required=constraint.required)
+        location, required = str(constraint.location), constraint.required
         (anchor, offset0), rest = points[0], points[1:]
         for (point, offset), ref in zip(
             rest, constraint.syncs if constraint.ref else constraint.syncs[1:], strict=False
         ):
             why = f"{constraint.kind}: {ref} vs {constraint.ref or constraint.syncs[0]}"
             if constraint.kind == "synchronize":  # point + offset = anchor + offset0
-                differences += equal(anchor, point, offset0 - offset, why=why, **info)
+                differences += equal(
+                    anchor, point, offset0 - offset, why=why, location=location, owner=key, required=required
+                )
             elif constraint.kind == "before":  # point + offset ≤ anchor + offset0
-                differences.append(Difference(anchor, point, offset0 - offset, why, **info))
+                differences.append(Difference(anchor, point, offset0 - offset, why, location, key, required))
             else:  # after: point + offset ≥ anchor + offset0
-                differences.append(Difference(point, anchor, offset - offset0, why, **info))
+                differences.append(Difference(point, anchor, offset - offset0, why, location, key, required))
     return differences, phases
 
 
-def _resolve_sync(ref: Ref, known, syncs, other_blocks, periods=None):
-    if ref.absolute:
+def _resolve_sync(
+    ref: Ref,
+    known: Mapping[str, Behaviour],
+    syncs: Mapping[str, Mapping[str, float]],
+    other_blocks: Mapping[str, Mapping[tuple[str, str], float]],
+    periods: Mapping[str, tuple[float, int]] | None = None,
+) -> tuple[str, float] | None:
+    """The variable ``ref`` points at and the offset from it, or None where it points at nothing."""
+    if ref.behaviour is None:  # an absolute time
         return ORIGIN, ref.offset
+    if ref.sync is None:  # (a reference to a behaviour names its sync)
+        return None
     if ref.occurrence > 1:  # the n-th stroke of a repeated movement: a period after the n−1-th
         every, count = (periods or {}).get(ref.behaviour, (0.0, 1))
         if ref.sync != "stroke" or ref.occurrence > count or ref.behaviour not in known:
@@ -468,6 +483,7 @@ def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Bloc
     found = _resolve_sync(ref, known, syncs, other_blocks, periods)
     if found is not None:
         return found
+    target = block.behaviour(ref.behaviour) if ref.behaviour is not None else None
     if ref.occurrence > 1 and ref.behaviour in known:
         count = periods.get(ref.behaviour, (0.0, 1))[1]
         problem(
@@ -481,10 +497,9 @@ def _resolve(ref: Ref, b: Behaviour, known, syncs, dropped, problem, block: Bloc
         problem(b, ref, f"'{ref}': no block '{ref.block}' is known (running or finished)")
     elif ref.behaviour in dropped:
         problem(b, ref, f"'{ref}' refers to '{ref.behaviour}', which is dropped: so is '{b.id}'")
-    elif block.behaviour(ref.behaviour) is None:
+    elif target is None:
         problem(b, ref, f"'{ref}': no behaviour '{ref.behaviour}' in block '{block.id}'")
     else:
-        target = block.behaviour(ref.behaviour)
         problem(
             b,
             ref,

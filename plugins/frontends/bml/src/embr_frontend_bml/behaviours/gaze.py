@@ -13,10 +13,10 @@ import attrs
 
 from embr_kernel.core import description as d
 
-from ..body import Point
 from ..context import AHEAD, Attention, CompileContext, Compiler, Keys
 from ..locomotion import Timeline
 from ..model import BMLT, Behaviour
+from ..points import Point, point
 from ..timing import Schedule
 
 INFLUENCE = {
@@ -84,12 +84,12 @@ def attention(
             if b.kind == "gazeShift":
                 changes.append((schedule.time(b.id, "end"), b.id, "gaze", gaze_point(b, targets, eyes)[1]))
             elif b.kind == "headDirectionShift" and b.attributes.get("target") in targets:
-                changes.append((schedule.time(b.id, "stroke"), b.id, "head", tuple(targets[b.attributes["target"]])))
+                changes.append((schedule.time(b.id, "stroke"), b.id, "head", point(targets[b.attributes["target"]])))
         except (LookupError, KeyError):
             continue
     timeline, current = Timeline(start), start
-    for when, owner, field, point in sorted(changes, key=lambda c: c[0]):
-        current = attrs.evolve(current, **{field: point})
+    for when, owner, field, where in sorted(changes, key=lambda c: c[0]):
+        current = attrs.evolve(current, **{field: where})
         timeline.add(when, owner, current)
     found = {
         b.id: timeline.at(schedule.time(b.id, "start") if (b.id, "start") in schedule.times else 0.0, b.id)

@@ -27,15 +27,19 @@ def gesture_keys(b: Behaviour, times: Mapping[str, float], lexicon: Lexicon, bod
     """The gesture's key poses for ``body`` at home (the expressivity's timing plans with them too)."""
     entry = lexicon.find("gesture", b.attributes["lexeme"])
     poses = {k.sync: body.fit(k.constraints) for k in entry.for_hands(b.attributes.get("mode"))}
-    ready = poses.get("ready") or poses.get("stroke")
-    stroke = poses.get("stroke") or ready
+    stroke = poses.get("stroke") or poses.get("ready")
+    if stroke is None:  # a lexicon entry with neither: nothing to make the stroke of
+        raise LookupError(
+            f"[CANNOT_CREATE_BEHAVIOR] gesture '{b.id}': lexeme '{entry.name}' has no ready or stroke key pose"
+        )
+    ready = poses.get("ready") or stroke
     after = poses.get("strokeEnd") or stroke
     groups = sorted({c.body_group for c in stroke if isinstance(c, d.PositionConstraint)})
     rest = tuple(d.PoseTarget(g, body.rest_pose) for g in groups) + tuple(
         d.PoseTarget(HANDS[g], body.rest_pose) for g in groups if g in HANDS
     )
     plan = {"ready": ready, "strokeStart": ready, "stroke": stroke, "strokeEnd": after, "relax": after, "end": rest}
-    keys = [(times[s], s, plan[s]) for s in plan if s in times]
+    keys: Keys = [(times[s], s, plan[s]) for s in plan if s in times]
     count = repetition(b)
     every = period(b, lexicon)
     if count > 1 and "strokeEnd" in times:  # the repeats fit between the solved stroke and strokeEnd

@@ -57,7 +57,7 @@ def head_change(
         _head(attrs.evolve(b, attributes={**b.attributes, "amount": str(amount)}), syncs, lexicon, body, facing),
         key=lambda k: k[0],
     )
-    keys = []
+    keys: list[tuple[float, tuple]] = []
     for (t, _, old), (_, _, new) in zip(before, after, strict=True):
         if t <= 1e-3 or (keys and t - keys[-1][0] < 1e-3):
             continue
@@ -86,7 +86,7 @@ def _head(b: Behaviour, times, lexicon: Lexicon, body: Body, facing: Point | Non
             ),
         )
 
-    keys = [(times[s], s, look(neutral)) for s in ("ready", "strokeStart") if s in times]
+    keys: Keys = [(times[s], s, look(neutral)) for s in ("ready", "strokeStart") if s in times]
     repetition = max(int(float(b.attributes.get("repetition", 1) or 1)), 1)
     nominal = entry.syncs
     first = nominal["stroke"]

@@ -15,7 +15,8 @@ from ..model import Behaviour
 def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
     plan, resting = context.schedule.speech[b.id], context.body.viseme
     start = times["start"]
-    keys, previous = [], None
+    keys: Keys = []
+    previous: str | None = None  # the morph of the viseme before
     visemes = list(plan.visemes)
     for n, viseme in enumerate(visemes):  # open on each viseme, nearly closed between two
         constraints = [d.MorphTarget(viseme.morph, viseme.weight)]
@@ -27,14 +28,14 @@ def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) ->
         previous = viseme.morph
     if previous:
         keys.append((start + plan.duration, "end", (d.MorphTarget(previous, 0.0),)))
-    visemes = list(keys)  # the viseme keys alone
+    viseme_keys = list(keys)  # the viseme keys alone
     for sync in b.syncs:  # a channel-holding key at each mark: the viseme curve's own value there
         if sync == "end" or sync not in times:
             continue
-        before = [k for k in visemes if k[0] <= times[sync]]
+        before = [k for k in viseme_keys if k[0] <= times[sync]]
         morph = before[-1][2][0].morph if before else (plan.visemes[0].morph if plan.visemes else resting)
         if morph is not None:
-            keys.append((times[sync], sync, (d.MorphTarget(morph, _curve(visemes, times[sync], morph)),)))
+            keys.append((times[sync], sync, (d.MorphTarget(morph, _curve(viseme_keys, times[sync], morph)),)))
     if "end" in times and resting is not None and not any(k[1] == "end" for k in keys):
         keys.append((times["end"], "end", (d.MorphTarget(resting, 0.0),)))
     return keys

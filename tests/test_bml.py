@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from embr_kernel.core import description as d
-from embr_kernel.core.errors import ScriptError
+from embr_kernel.core.errors import EmbrError, ScriptError
 
 from .conftest import run_embr
 
@@ -272,6 +272,24 @@ def test_embr_bml_solve_and_compile(shared):
     assert block["syncs"]["h1:start"] == 4.0 and "h1:start = h2:start-2" in block["binding"]
     compiled = run_embr("bml", "compile", str(path))
     assert compiled.returncode == 0 and "FEEDBACK_ID:bml1:h1:stroke" in compiled.stdout
+
+
+def test_the_bml_commands_work_is_plain_functions():
+    """What ``embr bml solve`` and ``embr bml lexicon show`` print, without click or a subprocess."""
+    from embr_frontend_bml import commands
+
+    text = (
+        '<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b1">'
+        '<head id="h1" lexeme="NOD" start="h2:start-2"/><head id="h2" lexeme="SHAKE" start="6"/></bml>'
+    )
+    (block,), diagnostics = commands.solve_report(text, "plain.xml")
+    assert diagnostics == [] and block["syncs"]["h1:start"] == 4.0 and "h1:start = h2:start-2" in block["binding"]
+    lines = commands.solve_lines([block])
+    assert lines[0] == "block b1:" and any(line.split() == ["h1:start", "4.000", "s"] for line in lines)
+    shown = commands.entry_lines(bml.default_lexicon(), "greta_beat4")
+    assert shown[0] == "gesture BEAT" and any("POSE_KEY:hands_open-relaxed" in line for line in shown)
+    with pytest.raises(EmbrError, match="no lexicon entry 'no such lexeme'"):
+        commands.entry_lines(bml.default_lexicon(), "no such lexeme")
 
 
 def test_the_lexicon_has_the_gestures_heads_faces_and_units_it_promises():

@@ -122,6 +122,7 @@ class Reader:
         self.diagnostics: list[d.Diagnostic] = []
         self.subject = ""  # the block (``block``) or behaviour (``block:behaviour``) being read
         self.locator: safe_xml.Locator | None = None  # set once the document is parsed
+        self.elements: Mapping[str, object] = {}  # the extension handlers by element (set by ``read``)
         self._original: dict = {}  # element → its line before an upgrade (None: not upgraded)
 
     def line(self, number: int) -> str:
@@ -188,15 +189,14 @@ def read(
 
     reader = Reader(text, source)
     reader.elements = handlers() if elements is None else elements
+    upgraded: str | None = None  # None: the original, whose positions the reader knows
     if upgrade.needed(text):
         try:
-            text, notes = upgrade.upgrade(text, source)
+            upgraded, notes = upgrade.upgrade(text, source)
         except ValueError as error:  # what the older encoding holds cannot be written as BML 1.0
             raise reader.refuse(f"cannot upgrade this older BML: {error}", 1) from None
         reader.diagnostics += notes
-    else:
-        text = None  # the original, whose positions the reader knows
-    root = _parse_xml(text, reader)
+    root = _parse_xml(upgraded, reader)
     blocks = [root] if _local(root.tag) == "bml" else [e for e in root.iter() if _local(e.tag) == "bml"]
     if not blocks:
         raise reader.refuse(f"no <bml> block (the root is <{_local(root.tag)}>)", root.sourceline)
@@ -208,9 +208,11 @@ def read(
             foreign[0].sourceline,
         )
     _check_sizes(root, reader)
-    result, first = [], {}
+    result: list[Block] = []
+    first: dict[str, int] = {}  # block id → the line it is first used on
     for element in blocks:
         block = _block(element, reader)
+        assert block.location is not None  # every block read is located
         if block.id in first and block.id != NO_ID:
             reader.subject = block.id
             reader.report(
@@ -387,19 +389,19 @@ def _block(element, reader: Reader) -> Block:
                 )
             elif child.tag == inline.SCRIPT:
                 reader.subject = f"{block_id}:{child.get('id') or '?'}"
-                behaviour = _inline_script(child, reader, required)
+                script = _inline_script(child, reader, required)
                 reader.subject = block_id
-                if behaviour is not None and behaviour.id in seen:
+                if script is not None and script.id in seen:
                     reader.report(
                         "error",
                         "PARSING_FAILURE",
-                        f"behaviour id '{behaviour.id}' is used twice "
-                        f"(first on line {seen[behaviour.id]}): this <embr:script> is left out",
+                        f"behaviour id '{script.id}' is used twice "
+                        f"(first on line {seen[script.id]}): this <embr:script> is left out",
                         reader.line_of(child),
                     )
-                elif behaviour is not None:
-                    seen[behaviour.id] = reader.line_of(child)
-                    behaviours.append(behaviour)
+                elif script is not None:
+                    seen[script.id] = reader.line_of(child)
+                    behaviours.append(script)
             elif child.tag in reader.elements:
                 reader.subject = f"{block_id}:{child.get('id') or '?'}"
                 behaviour = _behaviour(child, child.tag, reader, required)
@@ -508,27 +510,25 @@ def _behaviour(element, kind: str, reader: Reader, required: bool) -> Behaviour:
                 f'<{kind} id="{behaviour_id}"> needs the attribute {needed}',
                 reader.line_of(element),
             )
-    text, speech_syncs = "", ()
+    text = ""
+    speech_syncs: tuple[SpeechSync, ...] = ()
     if kind == "speech":
         text, speech_syncs = _speech_text(element, reader)
-    read = [
-        (
-            c,
-            _local(c.tag),
-            {
-                **dict(c.attrib),
-                **{_local(g.tag): (g.text or "").strip() for g in c if isinstance(g.tag, str)},
-                **({"#text": _script_text(c, reader)} if _local(c.tag) == "description" else {}),
-            },
-        )
-        for c in element
-        if isinstance(c.tag, str) and _local(c.tag) != "text"
-    ]
-    read = [(c, tag, a) for c, tag, a in read if a.get("#text") is not False]  # a broken script: reported
-    children = tuple((tag, a) for _, tag, a in read)
-    for child, tag, values in read:
+    read_children: list[tuple[object, str, dict[str, str]]] = []  # (element, tag, attributes)
+    for c in element:
+        if not isinstance(c.tag, str) or _local(c.tag) == "text":
+            continue
+        values = {**dict(c.attrib), **{_local(g.tag): (g.text or "").strip() for g in c if isinstance(g.tag, str)}}
+        if _local(c.tag) == "description":
+            script_text = _script_text(c, reader)
+            if script_text is None:  # a broken inline script: reported, and left out
+                continue
+            values["#text"] = script_text
+        read_children.append((c, _local(c.tag), values))
+    for child, tag, values in read_children:  # each kept child with its own element (numbers located there)
         if tag == "description" and values.get("type") == "gretabml":
             _numbers(reader, child, values, GRETA_NUMBERS)
+    children = tuple((tag, values) for _, tag, values in read_children)
     for child in element:
         if isinstance(child.tag, str) and _local(child.tag) in ("stance", "pose"):
             for attribute in ("type", "part"):
@@ -597,15 +597,15 @@ def _read_inline(element, reader: Reader, if_empty: str):
     return script
 
 
-def _script_text(element, reader: Reader):
-    """A ``<description>``'s text; an inline EMBRScript one is read now: False if it is broken or empty."""
+def _script_text(element, reader: Reader) -> str | None:
+    """A ``<description>``'s text; an inline EMBRScript one is read now: None if it is broken or empty."""
     text = "".join(element.itertext())
     if (element.get("type") or "").strip().lower() not in inline.TYPES:
         return text
     script = _read_inline(
         element, reader, "this inline EMBRScript description has no K_POSE_SEQUENCE: the behaviour's core form is used"
     )
-    return text if script is not None and script.sequences else False
+    return text if script is not None and script.sequences else None
 
 
 def _inline_script(element, reader: Reader, required: bool) -> Behaviour | None:
@@ -776,9 +776,10 @@ def _split_offset(text: str) -> tuple[str, float | None]:
     number = text.rstrip("0123456789.")
     digits = text[len(number) :]
     rest = number.rstrip()
-    if not digits or not rest or rest[-1] not in "+-" or plain_number(digits, exponent=False) is None:
+    magnitude = plain_number(digits, exponent=False) if digits and rest and rest[-1] in "+-" else None
+    if magnitude is None:
         return text, None
     body = rest[:-1].rstrip()
     if ":" not in body:
         return text, None
-    return body, plain_number(digits, exponent=False) * (-1.0 if rest[-1] == "-" else 1.0)
+    return body, magnitude * (-1.0 if rest[-1] == "-" else 1.0)

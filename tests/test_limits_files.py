@@ -19,7 +19,8 @@ from embr_kernel.assets import files
 from embr_kernel.core.errors import AssetError, ConfigError, FileError
 from embr_kernel.output.track import PoseTrack, Scene
 from embr_kernel.output.video import FrameWriter
-from embr_kernel.plugin_system.config import MAX_CONFIG_DEPTH, Config, Number, parse_number
+from embr_kernel.plugin_system.config import Config
+from embr_kernel.plugin_system.config_keys import MAX_CONFIG_DEPTH, Number, parse_number
 
 SCRIPT = """BEGIN K_POSE_SEQUENCE
   CHARACTER:Amber

@@ -12,7 +12,8 @@ from embr_kernel.assets import files
 from embr_kernel.cli.main import Checked, OutputPath, current_kernel
 from embr_kernel.cli.render_commands import character_options, render_options
 from embr_kernel.core.errors import ConfigError, FileError, ScriptError
-from embr_kernel.plugin_system.config import FPS_RANGE, MAX_INTEGER_DIGITS, MAX_SECONDS, Number
+from embr_kernel.core.numbers import MAX_INTEGER_DIGITS
+from embr_kernel.plugin_system.config_keys import FPS_RANGE, MAX_SECONDS, Number
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 #: Seconds on the command line: ``--duration``, ``--seconds``, ``FILE@SECONDS``.

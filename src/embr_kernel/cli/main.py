@@ -76,8 +76,9 @@ def current_kernel() -> Kernel:
 
 
 class Checked(click.ParamType):
-    """An option's value through one of the configuration's checks (a :class:`~embr_kernel.plugin_system.config.Number`,
-    :func:`~embr_kernel.plugin_system.config.frame_size`): a bad value is one line naming the option, exit 2.
+    """An option's value through one of the configuration's checks (a
+    :class:`~embr_kernel.plugin_system.config_keys.Number`,
+    :func:`~embr_kernel.plugin_system.config_keys.frame_size`): a bad value is one line naming the option, exit 2.
     ``keep_text``: the option keeps the text it was given (the check only validates it)."""
 
     def __init__(self, check: Callable[[Any, str], Any], name: str = "number", keep_text: bool = False):

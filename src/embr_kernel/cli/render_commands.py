@@ -15,7 +15,7 @@ from embr_kernel.core.pose import Channel
 from embr_kernel.output.camera import Camera
 from embr_kernel.output.renderer import SceneCharacter
 from embr_kernel.output.track import PoseTrack, Scene
-from embr_kernel.plugin_system.config import FPS_RANGE, MAX_SECONDS, Number, frame_size, parse_number
+from embr_kernel.plugin_system.config_keys import FPS_RANGE, MAX_SECONDS, Number, frame_size, parse_number
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 #: ``--fps`` of the commands that draw or make tracks.

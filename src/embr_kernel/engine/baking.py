@@ -12,7 +12,7 @@ from embr_kernel.core.pose import Pose
 from embr_kernel.engine.arguments import location, number
 from embr_kernel.engine.feedback import EventLog
 from embr_kernel.output.track import PoseTrack
-from embr_kernel.plugin_system.config import MAX_SECONDS
+from embr_kernel.plugin_system.config_keys import MAX_SECONDS
 
 SETTLE = 0.5  # seconds a bake runs past the last sequence's end
 #: The configuration key bounding a bake without a duration (seconds from its start; default 3,600).
@@ -21,7 +21,7 @@ MAX_BAKE_KEY = "engine.max_bake_seconds"
 
 def check_bake(engine, duration: float | None = None, since: float | None = None) -> None:
     """Refuse a bake from engine time ``since`` (default now) that could not end in bounded time.
-    With a ``duration`` (seconds), that it is a number from 0 to ``config.MAX_SECONDS``
+    With a ``duration`` (seconds), that it is a number from 0 to ``config_keys.MAX_SECONDS``
     (:class:`UsageError`); without one — a bake until what is scheduled has ended — that this
     ends within ``[engine] max_bake_seconds`` of ``since``: else a :class:`ScriptError` located
     at the key pose, sequence or marker that lies furthest, suggesting a duration. Bakes call

@@ -14,7 +14,7 @@ A character from a configuration runs the autonomous behaviours the configuratio
 behaviour plugins run on it only where embr.toml enables them (``[behaviours.breathing]
 enabled = true``), as the original ran only what its configuration named.
 
-An instance name is an identifier (:func:`~embr_kernel.plugin_system.config.check_instance_name`): it names the
+An instance name is an identifier (:func:`~embr_kernel.core.names.check_instance_name`): it names the
 instance's track file in a scene folder, so it can never lead a write outside it.
 """
 
@@ -36,7 +36,7 @@ from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
 from embr_kernel.core.names import check_instance_name
 from embr_kernel.output.track import Placement
-from embr_kernel.plugin_system.config import KERNEL_KEYS
+from embr_kernel.plugin_system.config_keys import KERNEL_KEYS
 
 if TYPE_CHECKING:
     from embr_kernel.core.pose import Pose

@@ -438,7 +438,7 @@ def test_speech_audio_from_a_planner_is_kept_with_its_start_for_the_bake(tmp_pat
 
     import attrs
 
-    from embr_kernel.cli.engine_commands import write_feedback
+    from embr_kernel.cli.performing import write_feedback
     from embr_kernel.contracts.speech import estimate
     from embr_kernel.engine import EventLog
 

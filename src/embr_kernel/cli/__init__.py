@@ -6,8 +6,8 @@ running command's kernel, its configuration checked), ``read_text`` (a script fi
 XML or text says), ``draw_still`` (one frame to a picture), ``perform_live`` / ``perform_to_file``
 (a script shown in a window, or baked and rendered to a video)."""
 
-from embr_kernel.cli.engine_commands import perform_live, perform_to_file
 from embr_kernel.cli.main import cli, current_kernel, main
+from embr_kernel.cli.performing import perform_live, perform_to_file
 from embr_kernel.cli.render_commands import draw_still
 from embr_kernel.cli.script_commands import read_text
 

@@ -33,6 +33,7 @@ DEFAULT_PLUGINS = (
     "embr_kernel.plugin_system.blend_policies",
     "embr_kernel.cli.character_commands",
     "embr_kernel.cli.render_commands",
+    "embr_kernel.cli.track_commands",
     "embr_kernel.cli.script_commands",
     "embr_kernel.cli.engine_commands",
 )

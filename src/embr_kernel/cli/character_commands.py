@@ -44,7 +44,7 @@ def character():
 def list_command(as_json: bool) -> None:
     """List the installed characters and the names they answer to."""
     registry = current_kernel().characters
-    rows = {}
+    rows: dict[str, dict] = {}
     for entry in registry.entries():
         row = rows.setdefault(entry.value.name, {"aliases": [], "distribution": entry.distribution})
         if entry.alias:

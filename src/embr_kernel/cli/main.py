@@ -115,7 +115,9 @@ def _add_plugin_commands(ctx: click.Context) -> None:
     state = _state(ctx)
     if not state.commands_added:
         state.commands_added = True
-        state.kernel.add_commands(ctx.find_root().command)
+        root = ctx.find_root().command
+        assert isinstance(root, click.Group)  # the embr group
+        state.kernel.add_commands(root)
 
 
 class EmbrGroup(click.Group):

@@ -5,6 +5,7 @@ commands of :mod:`.engine_commands` and plugins' commands (``embr demo``) share 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import click
@@ -87,6 +88,7 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
                 end = busy + SETTLE
     tracks = [PoseTrack.from_poses(engine.instances[n].character, times, poses, n) for n, poses in frames.items()]
     scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in engine.instances.items()})
+    assert first is not None  # the first script was submitted at time 0
     language, session, script = first
     if session is not None and hasattr(session, "feedback"):
         extra = [session.feedback(), *(session.outputs() if hasattr(session, "outputs") else ())]
@@ -150,7 +152,7 @@ def summary(log) -> str:
     return f"{len(keys)} key poses reached, at most {late * 1000:.1f} ms after their time{told}"
 
 
-def feedback_writer(target: str | None):
+def feedback_writer(target: str | None) -> Callable[[str], None] | None:
     """``--feedback``: a function writing one message (a line, flushed) to stdout (``-``) or a
     file; None without the option."""
     if target is None:

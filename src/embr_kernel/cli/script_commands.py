@@ -62,7 +62,7 @@ def _other_xml_encoding(data: bytes) -> bool:
         return True
     head = data[:200].lstrip(b"\xef\xbb\xbf \t\r\n")
     found = re.match(rb"<\?xml[^>]*encoding\s*=\s*[\"']([A-Za-z0-9._-]+)[\"']", head)
-    return bool(found) and found.group(1).lower().replace(b"_", b"-") not in (b"utf-8", b"utf8")
+    return found is not None and found.group(1).lower().replace(b"_", b"-") not in (b"utf-8", b"utf8")
 
 
 def parse_capped(language, text: str, source: str, max_errors: int) -> d.Script:

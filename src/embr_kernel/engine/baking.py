@@ -85,7 +85,7 @@ def bake(
     if log is not None and not callable(log):
         raise UsageError(f"log must be an EventLog (or a subscriber), got {shown(log)}")
     engine.check_bake(duration)  # without one: what is scheduled ends within the horizon
-    start, times = engine.time, []
+    start, times = engine.time, list[float]()
     unsubscribe = engine.subscribe(log) if log is not None else None
     horizon = engine.busy_until()  # the last thing scheduled so far
     frames: dict[str, list[Pose]] = {name: [] for name in engine.instances}

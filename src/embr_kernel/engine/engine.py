@@ -299,7 +299,8 @@ class Engine:
             cancelled = [
                 (instance.name, n) for instance in self.instances.values() for n in instance.scheduler.cancel()
             ]
-            self._pending.drop({e.sequence for e in self._pending if e.kind == "sequence-end"})
+            ended = {e.sequence for e in self._pending if e.kind == "sequence-end" and e.sequence is not None}
+            self._pending.drop(ended)
             for name, number in cancelled:  # after: what a subscriber schedules on hearing it stays
                 self._emit(Event("cancelled", self.time, self.time, name, number))
         elif kind == "nucleus":
@@ -331,7 +332,7 @@ class Engine:
                     self._emit(Event("warning", t, t, name, message=instance.scheduler.failures.pop(0)))
             for event in self._pending.due(t):
                 error = None
-                if event.kind == "key":
+                if event.kind == "key" and event.character is not None and event.sequence is not None:
                     error = self.instances[event.character].scheduler.residual(event.sequence, event.scheduled)
                 self._emit(attrs.evolve(event, actual=t, error=error))
             return poses

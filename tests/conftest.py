@@ -16,6 +16,31 @@ import pytest
 SHARED = Path(__file__).resolve().parents[1].parent / "shared"
 
 
+#: With EMBR_STRICT_SKIPS=1 (CI's full install) a test may skip only for these reasons: the outside
+#: corpus beside the checkout, and the optional system programs the README names.
+EXPECTED_SKIPS = ("../shared (the outside test corpus) is not present", "Xvfb is not installed")
+_unexpected: list[str] = []
+
+
+def pytest_runtest_logreport(report) -> None:
+    if os.environ.get("EMBR_STRICT_SKIPS") == "1" and report.skipped and not hasattr(report, "wasxfail"):
+        reason = str(report.longrepr[2]) if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        if not any(expected in reason for expected in EXPECTED_SKIPS):
+            _unexpected.append(f"{report.nodeid}: {reason}")
+
+
+def pytest_collectreport(report) -> None:
+    pytest_runtest_logreport(report)
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    if _unexpected:
+        print("\nEMBR_STRICT_SKIPS: tests skipped for reasons a full install should not have:", file=sys.stderr)
+        for line in _unexpected:
+            print("  " + line, file=sys.stderr)
+        session.exitstatus = 1
+
+
 @pytest.fixture(scope="session")
 def shared() -> Path:
     """``../shared`` beside the checkout, or skip."""

@@ -9,22 +9,38 @@ target of ``POSE_TARGET``. :func:`parallel`, :func:`sequential` and
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from typing import TypeVar
 
 import attrs
 import numpy as np
+from numpy.typing import ArrayLike
 
 from embr_kernel.core import quaternion
 
+T = TypeVar("T")
 
-def _floats(value) -> np.ndarray:
+# What a clip's omitted rotation or morph converts to, until __attrs_post_init__ sizes its zeros.
+_UNSET = np.empty(0)
+
+
+def _floats(value: ArrayLike) -> np.ndarray:
     return np.asarray(value, dtype=float)
+
+
+def _floats_or_unset(value: ArrayLike | None) -> np.ndarray:
+    return _UNSET if value is None else _floats(value)
+
+
+def _names(values: Iterable[str]) -> tuple[str, ...]:
+    """A typed ``tuple`` converter: mypy cannot solve ``converter=tuple``'s element type."""
+    return tuple(values)
 
 
 @attrs.frozen(eq=False)
 class StoredPose:
     name: str
-    joint_names: tuple[str, ...] = attrs.field(converter=tuple)
+    joint_names: tuple[str, ...] = attrs.field(converter=_names)
     rotation: np.ndarray = attrs.field(converter=_floats)  # (K, 4) local
     source: str = ""
 
@@ -33,18 +49,18 @@ class StoredPose:
 class Clip:
     name: str
     times: np.ndarray = attrs.field(converter=_floats)  # (F,) seconds, from 0, increasing
-    joint_names: tuple[str, ...] = attrs.field(default=(), converter=tuple)
-    rotation: np.ndarray | None = None  # (F, K, 4); None: no joints
+    joint_names: tuple[str, ...] = attrs.field(default=(), converter=_names)
+    rotation: np.ndarray = attrs.field(default=None, converter=_floats_or_unset)  # (F, K, 4); None: no joints
     translation: np.ndarray | None = None  # (F, K, 3) or None
-    morph_names: tuple[str, ...] = attrs.field(default=(), converter=tuple)
-    morph: np.ndarray | None = None  # (F, M); None: no morphs
+    morph_names: tuple[str, ...] = attrs.field(default=(), converter=_names)
+    morph: np.ndarray = attrs.field(default=None, converter=_floats_or_unset)  # (F, M); None: no morphs
     source: str = ""
 
     def __attrs_post_init__(self) -> None:
         frames = len(self.times)
         for field, width in (("rotation", (len(self.joint_names), 4)), ("morph", (len(self.morph_names),))):
-            value = getattr(self, field)
-            object.__setattr__(self, field, np.zeros((frames, *width)) if value is None else _floats(value))
+            if getattr(self, field) is _UNSET:
+                object.__setattr__(self, field, np.zeros((frames, *width)))
         if frames == 0 or np.any(np.diff(self.times) <= 0) or self.times[0] != 0:
             raise ValueError(f"clip {self.name}: times must start at 0 and increase")
         if self.rotation.shape != (frames, len(self.joint_names), 4):
@@ -92,14 +108,14 @@ def sequential(clips: Sequence[Clip], name: str | None = None) -> Clip:
     offsets = np.cumsum([0.0] + [c.duration for c in clips[:-1]])
     skip = [slice(None)] + [slice(1, None)] * (len(clips) - 1)  # a later clip's first sample is the previous end
     times = [c.times[s] + offset for c, s, offset in zip(clips, skip, offsets, strict=True)]
-    translations = [c.translation for c in clips]
+    translations = [c.translation for c in clips if c.translation is not None]
     return Clip(
         name or "sequential(" + ", ".join(c.name for c in clips) + ")",
         np.concatenate(times),
         first.joint_names,
         np.concatenate([c.rotation[s] for c, s in zip(clips, skip, strict=True)]),
         None
-        if any(t is None for t in translations)
+        if len(translations) < len(clips)
         else np.concatenate([t[s] for t, s in zip(translations, skip, strict=True)]),
         first.morph_names,
         np.concatenate([c.morph[s] for c, s in zip(clips, skip, strict=True)]),
@@ -131,19 +147,23 @@ def parallel(clips: Sequence[Clip], name: str | None = None) -> Clip:
     )
 
 
-class Library(Mapping[str, object]):
+class Library(Mapping[str, T]):
     """A name → pose or clip mapping whose entries load on first use (a BVH
     directory of hundreds of hand shapes costs nothing until one is used)."""
 
-    def __init__(self, loaders: Mapping[str, Callable[[], object]] | None = None):
-        self._loaders: dict[str, Callable[[], object]] = dict(loaders or {})
-        self._loaded: dict[str, object] = {}
+    def __init__(self, loaders: Mapping[str, Callable[[], T]] | None = None):
+        self._loaders: dict[str, Callable[[], T]] = dict(loaders or {})
+        self._loaded: dict[str, T] = {}
 
-    def add(self, name: str, value_or_loader) -> None:
+    def add(self, name: str, value_or_loader: T | Callable[[], T]) -> None:
         self._loaded.pop(name, None)
-        self._loaders[name] = value_or_loader if callable(value_or_loader) else (lambda v=value_or_loader: v)
+        if callable(value_or_loader):
+            self._loaders[name] = value_or_loader
+        else:
+            value = value_or_loader
+            self._loaders[name] = lambda: value
 
-    def __getitem__(self, name: str):
+    def __getitem__(self, name: str) -> T:
         if name not in self._loaded:
             self._loaded[name] = self._loaders[name]()
         return self._loaded[name]

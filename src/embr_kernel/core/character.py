@@ -26,7 +26,7 @@ from typing import Any, Protocol, runtime_checkable
 import attrs
 import numpy as np
 
-from embr_kernel.core.animation import Library, StoredPose
+from embr_kernel.core.animation import Clip, Library, StoredPose
 from embr_kernel.core.conventions import IDENTITY_QUATERNION
 from embr_kernel.core.errors import UnknownNameError
 from embr_kernel.core.pose import Channel, Pose, PoseLayout
@@ -196,8 +196,8 @@ class Character:
     shaders: tuple[ShaderParameter, ...] = ()
     autonomous_defaults: Mapping[str, float] = attrs.field(factory=dict)
     behaviours: tuple[BehaviourDefinition, ...] = ()
-    poses: Library = attrs.field(factory=Library)
-    clips: Library = attrs.field(factory=Library)
+    poses: Library[StoredPose] = attrs.field(factory=Library)
+    clips: Library[Clip] = attrs.field(factory=Library)
     #: The stored pose the engine returns to (a neutral standing pose), or None for the bind pose.
     rest_pose_name: str | None = None
     mesh: Mesh | None = None
@@ -246,7 +246,7 @@ class Character:
         except KeyError:
             raise UnknownNameError("pose", name, self.poses) from None
 
-    def clip(self, name: str):
+    def clip(self, name: str) -> Clip:
         try:
             return self.clips[name]
         except KeyError:

@@ -11,16 +11,18 @@ Quaternions are x, y, z, w (``conventions.py``). The scalar helpers ``qmul``, ``
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 BACKEND = "numba" if importlib.util.find_spec("numba") is not None else "numpy"
 HELPERS = ("qmul", "qrot", "slerp1")
-_compiled: dict[tuple[str, str], object] = {}
-_inline: dict[str, object] = {}  # helper name → its compiled form, shared by every module's loops
+_compiled: dict[tuple[str, str], Callable[..., Any] | None] = {}
+_inline: dict[str, Callable[..., Any]] = {}  # helper name → its compiled form, shared by every module's loops
 
 
-def loop(namespace: dict, name: str, calls: tuple[str, ...] = ()):
+def loop(namespace: dict[str, Any], name: str, calls: tuple[str, ...] = ()) -> Callable[..., Any] | None:
     """The compiled form of the loop ``namespace[name]`` (None without numba), compiled on first
     use — numba is imported only then, so commands that never touch a pose start fast; ``calls``:
     loops of the same namespace it calls."""
@@ -77,7 +79,11 @@ def slerp1(ax, ay, az, aw, bx, by, bz, bw, t, shortest):
     return x / norm, y / norm, z / norm, w / norm
 
 
-_PLAIN = {"qmul": qmul, "qrot": qrot, "slerp1": slerp1}  # their Python forms, compiled once each
+_PLAIN: dict[str, Callable[..., tuple[float, ...]]] = {
+    "qmul": qmul,
+    "qrot": qrot,
+    "slerp1": slerp1,
+}  # their Python forms, compiled once each
 
 
 # -- quaternion products of small arrays (numpy's per-call overhead dominates below ~100 rows) ---------
@@ -95,7 +101,7 @@ def _rotate_loop(q, v, out):
         out[k, 0], out[k, 1], out[k, 2] = qrot(q[k, 0], q[k, 1], q[k, 2], q[k, 3], v[k, 0], v[k, 1], v[k, 2])
 
 
-def _rows(name: str, shape, *arrays) -> np.ndarray | None:
+def _rows(name: str, shape: tuple[int, ...], *arrays: object) -> np.ndarray | None:
     """Loop ``name`` run over the rows of ``arrays`` into a new array of ``shape``; None without numba."""
     compiled = loop(globals(), name)
     if compiled is None:

@@ -29,6 +29,8 @@ The default (None) is the original's: slerp for two keys, squad for more.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable
+
 import numpy as np
 
 from embr_kernel.core import kernels, quaternion
@@ -43,7 +45,7 @@ class RotationKeys:
         rotations,
         method: str | None = None,
         tcb: tuple[float, float, float] | np.ndarray = (0.0, 0.0, 0.0),
-        warps=None,
+        warps: Iterable[Callable[[float], float] | None] | None = None,
     ):
         """``tcb``: tension, continuity and bias for every key, or (K, 3), one triple per key;
         ``warps``: per interval (K − 1), a time warp of its normalised time τ, or None."""
@@ -58,7 +60,7 @@ class RotationKeys:
         for k in range(1, len(q)):  # each key on the hemisphere of the previous: shortest turns
             q[k] = quaternion.align(q[k - 1], q[k])
         self.times, self.keys = times, q
-        self.warps = list(warps) if warps is not None else [None] * (len(q) - 1)
+        self.warps: list[Callable[[float], float] | None] = list(warps) if warps is not None else [None] * (len(q) - 1)
         self.method = method or ("slerp" if len(q) <= 2 else "squad")
         if self.method == "squad" and len(q) > 1:
             tcb = np.broadcast_to(np.asarray(tcb, dtype=float), (len(q), 3))  # one for all keys, or one each
@@ -72,15 +74,23 @@ class RotationKeys:
             return q[-1].copy()
         i = int(np.searchsorted(times, u, side="right")) - 1
         tau = (u - times[i]) / (times[i + 1] - times[i])
-        if self.warps[i] is not None:
-            tau = float(self.warps[i](tau))
+        warp = self.warps[i]
+        if warp is not None:
+            tau = float(warp(tau))
         if self.method == "squad":
             return kernels.between_keys(q[i], q[i + 1], self.outgoing[i], self.incoming[i + 1], tau, "squad")
         return kernels.between_keys(q[i], q[i + 1], None, None, tau, self.method)
 
 
-def _controls(times: np.ndarray, q: np.ndarray, tension: float, continuity: float, bias: float):
-    """(a, b): per key, the control quaternion after it (outgoing) and before it (incoming)."""
+def _controls(
+    times: np.ndarray,
+    q: np.ndarray,
+    tension: float | np.ndarray,
+    continuity: float | np.ndarray,
+    bias: float | np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(a, b): per key, the control quaternion after it (outgoing) and before it (incoming); the
+    parameters are one for all keys or broadcast against (K, n, 3), one per key."""
     count = len(q)
     steps = quaternion.log(quaternion.multiply(quaternion.conjugate(q[:-1]), q[1:]))  # L_i, (K-1, n, 3)
     zero = np.zeros_like(steps[:1])

@@ -9,6 +9,8 @@ p = p_parent + R_parent · p_local, R = R_parent · R_local; joints ordered pare
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +22,7 @@ __all__ = ["BACKEND", "between_keys", "first_unfit", "forward_kinematics", "post
 _CALLS = {"_core_loop": ("_fk_loop",)}  # loops that call other loops
 
 
-def _kernel(name: str):
+def _kernel(name: str) -> Callable[..., Any] | None:
     """The compiled form of this module's loop ``name`` (None without numba)."""
     return compiling.loop(globals(), name, _CALLS.get(name, ()))
 

@@ -45,7 +45,9 @@ def slerp(a: np.ndarray, b: np.ndarray, t: float | np.ndarray, shortest: bool = 
         and compiled.BACKEND == "numba"
         and t.shape in ((), (len(a),))
     ):
-        return compiled.rows_slerp(a, b, np.broadcast_to(t, (len(a),)), shortest)
+        out = compiled.rows_slerp(a, b, np.broadcast_to(t, (len(a),)), shortest)
+        if out is not None:
+            return out
     if t.ndim:
         t = t[..., None]
     if shortest:
@@ -64,7 +66,9 @@ def multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a · b`` (apply ``b`` first, then ``a``)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if a.ndim == 2 and a.shape == b.shape and len(a) <= _COMPILED_ROWS and compiled.BACKEND == "numba":
-        return compiled.rows_multiply(a, b)
+        out = compiled.rows_multiply(a, b)
+        if out is not None:
+            return out
     ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
     out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
@@ -112,7 +116,9 @@ def rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Vectors ``v`` (..., 3) rotated by unit quaternions ``q`` (..., 4)."""
     q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
     if q.ndim == 2 and v.shape == (len(q), 3) and len(q) <= _COMPILED_ROWS and compiled.BACKEND == "numba":
-        return compiled.rows_rotate(q, v)
+        out = compiled.rows_rotate(q, v)
+        if out is not None:
+            return out
     axis, w = q[..., :3], q[..., 3:]
     t = 2.0 * _cross(axis, v)
     return v + w * t + _cross(axis, t)

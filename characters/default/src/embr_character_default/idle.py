@@ -65,13 +65,7 @@ def idle_clip(character: Character, name: str) -> Clip:
             rotation[j] = q
         frames.append(rotation[joints])
     joint_names = [character.skeleton.joint_names[j] for j in joints]
-    return Clip(
-        name,
-        [t for t, _ in keys],
-        joint_names,  # type: ignore[arg-type]  # the kernel's converter=tuple leaves mypy an unsolved _T_co
-        np.array(frames),
-        source="embr-character-default",
-    )
+    return Clip(name, [t for t, _ in keys], joint_names, np.array(frames), source="embr-character-default")
 
 
 def inspire_clip(character: Character, name: str = "inspire") -> Clip:
@@ -79,10 +73,4 @@ def inspire_clip(character: Character, name: str = "inspire") -> Clip:
     times = np.linspace(0.0, 1.4, 15)
     weight = 0.5 - 0.5 * np.cos(np.pi * times / times[-1])
     morph_names = ["inspire"]
-    return Clip(
-        name,
-        times,
-        morph_names=morph_names,  # type: ignore[arg-type]  # the kernel's converter=tuple leaves mypy an unsolved _T_co
-        morph=weight[:, None],
-        source="embr-character-default",
-    )
+    return Clip(name, times, morph_names=morph_names, morph=weight[:, None], source="embr-character-default")

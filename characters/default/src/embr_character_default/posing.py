@@ -71,9 +71,4 @@ def stored_pose(character: Character, name: str, table: Table, base: np.ndarray 
     rotations = local_rotations(character, table, base)
     joints = sorted(rotations)
     joint_names = [character.skeleton.joint_names[j] for j in joints]
-    return StoredPose(
-        name,
-        joint_names,  # type: ignore[arg-type]  # the kernel's converter=tuple leaves mypy an unsolved _T_co
-        np.array([rotations[j] for j in joints]),
-        "embr-character-default",
-    )
+    return StoredPose(name, joint_names, np.array([rotations[j] for j in joints]), "embr-character-default")

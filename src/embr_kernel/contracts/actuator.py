@@ -26,6 +26,7 @@ from typing import Any, Protocol, runtime_checkable
 import attrs
 import numpy as np
 
+from embr_kernel.core.description import AutonomousTarget, MorphTarget, ShaderTarget
 from embr_kernel.core.pose import Channel, Pose, PoseLayout
 
 
@@ -153,7 +154,7 @@ class ScalarRamp:
         cls,
         request: ActuatorRequest,
         channel: Channel,
-        kind: type,
+        kind: type[MorphTarget | ShaderTarget | AutonomousTarget],
         name_field: str,
         ranges: Mapping[str, tuple[float, float]] | None = None,
         default_range: tuple[float, float] = (-math.inf, math.inf),

@@ -124,7 +124,8 @@ class Quality:
 
 def personality_of(character) -> tuple[float, float, float, float]:
     """The character's default expressivity (``personality_spatial`` … settings), added to every nucleus."""
-    return tuple(float(character.settings.get(f"personality_{q}", 0.0)) for q in QUALITIES)
+    spatial, temporal, power, fluidity = (float(character.settings.get(f"personality_{q}", 0.0)) for q in QUALITIES)
+    return spatial, temporal, power, fluidity
 
 
 @attrs.frozen
@@ -197,9 +198,9 @@ def _spatial(timelines: list[list[TimedKey]], nucleus: int, p: float, bound: Bou
     points = [c.target for keys in timelines for k in keys if _nucleus_of(k) == nucleus for c in _positions(k)]
     if not points:
         return
-    points = np.array(points, dtype=float)
-    low, high = points.min(axis=0), points.max(axis=0)
-    centre = (low + high) / 2 if np.ptp(points, axis=0).max() > 1e-9 else np.array(bound.gesture_centre)
+    cloud = np.array(points, dtype=float)
+    low, high = cloud.min(axis=0), cloud.max(axis=0)
+    centre = (low + high) / 2 if np.ptp(cloud, axis=0).max() > 1e-9 else np.array(bound.gesture_centre)
     factor = bound.spatial_scale * p
     for keys in timelines:
         for n, key in enumerate(keys):
@@ -242,7 +243,7 @@ def _power(keys: list[TimedKey], nucleus: int, p: float, position_of) -> list[Ti
     if beyond:
         settle = attrs.evolve(
             end_key,
-            element=_skeletal_only(end_key.element),
+            element=_skeletal_only(_key_pose(end_key)),
             added="settle",
             duration=SETTLE,
             hold=max(end_key.hold - SETTLE, 0.0),
@@ -261,7 +262,7 @@ def _power(keys: list[TimedKey], nucleus: int, p: float, position_of) -> list[Ti
     preparation = _moved(
         attrs.evolve(
             stroke,
-            element=_skeletal_only(stroke.element),
+            element=_skeletal_only(_key_pose(stroke)),
             added="preparation",
             duration=max(PREPARATION_TIME * p * stroke.duration, SHORTEST),
             hold=PREPARATION_HOLD * p,
@@ -345,12 +346,25 @@ def _targets(element) -> tuple:
     )
 
 
-def _moved(key: TimedKey, target_of) -> TimedKey:
+def _key_pose(key: TimedKey) -> d.KeyPose:
+    """The element of a key that expressivity moves: only key poses name a nucleus or hold constraints."""
+    if not isinstance(key.element, d.KeyPose):
+        raise TypeError(f"expected a key pose, got {type(key.element).__name__}")
+    return key.element
+
+
+def _vector(values: Iterable[float]) -> d.Vector:
+    x, y, z = (float(v) for v in values)
+    return x, y, z
+
+
+def _moved(key: TimedKey, target_of: Callable[[d.PositionConstraint], Iterable[float]]) -> TimedKey:
+    element = _key_pose(key)
     constraints = tuple(
-        attrs.evolve(c, target=tuple(float(x) for x in target_of(c))) if isinstance(c, d.PositionConstraint) else c
-        for c in key.element.constraints
+        attrs.evolve(c, target=_vector(target_of(c))) if isinstance(c, d.PositionConstraint) else c
+        for c in element.constraints
     )
-    return attrs.evolve(key, element=attrs.evolve(key.element, constraints=constraints))
+    return attrs.evolve(key, element=attrs.evolve(element, constraints=constraints))
 
 
 def _skeletal_only(element: d.KeyPose) -> d.KeyPose:
@@ -386,7 +400,8 @@ def bind(script: d.Script, keys: Iterable[tuple[int, int]], nucleus: d.Nucleus) 
     chosen: dict[int, set[int]] = {}
     for s, e in keys:
         chosen.setdefault(s, set()).add(e)
-    items, number = [nucleus], 0
+    items: list[d.Item] = [nucleus]
+    number = 0
     for item in script.items:
         if isinstance(item, d.Sequence):
             if number in chosen:

@@ -9,7 +9,7 @@ it (:mod:`embr_kernel.output.figure`). A camera can also be given explicitly, as
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 
 import attrs
 import numpy as np
@@ -22,8 +22,9 @@ from embr_kernel.output.track import Placement
 PRESETS = ("upper", "full", "face")
 
 
-def _vector(values) -> tuple[float, float, float]:
-    return tuple(float(v) for v in values)
+def _vector(values: Iterable[float]) -> tuple[float, float, float]:
+    x, y, z = (float(v) for v in values)
+    return x, y, z
 
 
 @attrs.frozen

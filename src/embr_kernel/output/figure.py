@@ -184,14 +184,15 @@ def _head(character: Character, world: np.ndarray, head: int, torso: float):
     gaze = _embr_y(character, world, end) if end is not None else FORWARD.astype(float)
     up = UP - (UP @ gaze) * gaze
     up = up / np.linalg.norm(up) if np.linalg.norm(up) > 1e-6 else np.cross(gaze, [1.0, 0.0, 0.0])
-    eyes = [_find(character, name) for name in ("leye", "reye")]
-    if None not in eyes:
-        size = float(np.linalg.norm(position[eyes[0]] - position[eyes[1]]))
+    left, right = _find(character, "leye"), _find(character, "reye")
+    eyes: list[int] = []
+    if left is not None and right is not None:
+        eyes = [left, right]
+        size = float(np.linalg.norm(position[left] - position[right]))
         middle = position[eyes].mean(axis=0)
     else:  # no eyes to measure: a head in proportion to the torso, eyes where Amber has them
         size = HEAD_SIZE * torso
         middle = position[head] + size * (EYES_ABOVE * up + EYES_AHEAD * gaze)
-        eyes = []
     frame = np.stack([np.cross(gaze, up), gaze, up], axis=1)
     parts = [
         (middle + size * (HEAD_ABOVE * up - HEAD_BEHIND * gaze), frame, size * np.array(HEAD_AXES), 0.0, head, HEAD)

@@ -15,8 +15,11 @@ def joint_matrices(
 ) -> np.ndarray:
     """(J, 4, 4): bind space → world, per joint (FK · inverse bind; then the placement), for
     ``mesh`` (default: the character's own)."""
+    mesh = mesh if mesh is not None else character.mesh
+    if mesh is None:
+        raise ValueError(f"character '{character.name}' has no mesh to skin")
     world = character.skeleton.world_matrices(pose.rotation, pose.translation)
-    matrices = world @ (mesh if mesh is not None else character.mesh).inverse_bind
+    matrices = world @ mesh.inverse_bind
     return matrices if placement is None else placement @ matrices
 
 

@@ -38,6 +38,7 @@ import attrs
 import numpy as np
 
 from embr_kernel.assets import files
+from embr_kernel.core.animation import Clip
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import AssetError
 from embr_kernel.core.names import check_instance_name
@@ -49,7 +50,7 @@ SCENE_FILE = "scene.json"
 #: The largest track read: its file, and its arrays once uncompressed (2 GiB).
 MAX_TRACK_BYTES = 2 * 2**30
 
-_ARRAYS = {  # name → (trailing shape from the track's sizes)
+_ARRAYS: dict[str, tuple[str | int, ...]] = {  # name → (trailing shape from the track's sizes)
     "local_rotation": ("J", 4),
     "local_translation": ("J", 3),
     "world_position": ("J", 3),
@@ -115,7 +116,7 @@ class PoseTrack:
         if frames and np.any(np.diff(self.time) <= 0):
             problems.append("time must increase")
         for name, trailing in _ARRAYS.items():
-            expected = (frames,) + tuple(sizes.get(t, t) for t in trailing)
+            expected = (frames,) + tuple(sizes[t] if isinstance(t, str) else t for t in trailing)
             if getattr(self, name).shape != expected:
                 problems.append(f"{name} has shape {getattr(self, name).shape}, expected {expected}")
         return problems
@@ -123,7 +124,11 @@ class PoseTrack:
     # -- building -------------------------------------------------------------------------------
     @classmethod
     def from_poses(
-        cls, character: Character, times: Sequence[float], poses: Sequence[Pose], instance: str | None = None
+        cls,
+        character: Character,
+        times: Sequence[float] | np.ndarray,
+        poses: Sequence[Pose],
+        instance: str | None = None,
     ) -> PoseTrack:
         """A track of ``poses`` (the character's layout) at ``times`` seconds."""
         rotation = np.stack([p.rotation for p in poses])
@@ -156,7 +161,7 @@ class PoseTrack:
         return cls.from_poses(character, np.arange(frames) / fps, [pose] * frames, instance)
 
     @classmethod
-    def from_clip(cls, character: Character, clip, fps: float = 30.0, instance: str | None = None) -> PoseTrack:
+    def from_clip(cls, character: Character, clip: Clip, fps: float = 30.0, instance: str | None = None) -> PoseTrack:
         """A clip (in the character's joint names) played over the rest pose."""
         frames = max(2, int(round(clip.duration * fps)) + 1)
         times = np.linspace(0.0, clip.duration, frames)
@@ -252,6 +257,7 @@ class PoseTrack:
                 character_type=np.array(self.character_type),
                 format=np.array(FORMAT),
                 version=np.array(VERSION),
+                allow_pickle=True,  # numpy's default, named so that mypy does not match **arrays against it
             )
 
     @classmethod
@@ -296,7 +302,10 @@ class PoseTrack:
                     data["time"],
                     tuple(data["joint_names"].tolist()),
                     data["parents"],
-                    *(data[n] for n in ("local_rotation", "local_translation", "world_position", "world_rotation")),
+                    data["local_rotation"],
+                    data["local_translation"],
+                    data["world_position"],
+                    data["world_rotation"],
                     tuple(data["morph_names"].tolist()),
                     data["morph_weights"],
                     tuple(data["shader_names"].tolist()),
@@ -392,4 +401,5 @@ def _placement(entry: Mapping, manifest: Path) -> Placement:
             str(manifest),
             f"instance {entry.get('instance')!r}: position must be three finite numbers and heading a finite number",
         )
-    return Placement(tuple(float(x) for x in position), float(heading))
+    x, y, z = (float(x) for x in position)
+    return Placement((x, y, z), float(heading))

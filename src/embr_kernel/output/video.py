@@ -76,6 +76,8 @@ class FrameWriter:
         if frame.shape != (self.size[1], self.size[0], 3):
             raise ValueError(f"frame of shape {frame.shape}, expected {(self.size[1], self.size[0], 3)}")
         if self.kind == "video":
+            if self._ffmpeg is None:
+                raise EmbrError(f"{self.path}: a frame added after the video was closed")
             self._ffmpeg.send(frame.tobytes())
         elif self.kind == "gif":
             self._gif.append(Image.fromarray(frame))

@@ -9,7 +9,7 @@ target of ``POSE_TARGET``. :func:`parallel`, :func:`sequential` and
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from typing import TypeVar
 
 import attrs
@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from embr_kernel.core import quaternion
+from embr_kernel.core.names import name_tuple
 
 T = TypeVar("T")
 
@@ -32,15 +33,10 @@ def _floats_or_unset(value: ArrayLike | None) -> np.ndarray:
     return _UNSET if value is None else _floats(value)
 
 
-def _names(values: Iterable[str]) -> tuple[str, ...]:
-    """A typed ``tuple`` converter: mypy cannot solve ``converter=tuple``'s element type."""
-    return tuple(values)
-
-
 @attrs.frozen(eq=False)
 class StoredPose:
     name: str
-    joint_names: tuple[str, ...] = attrs.field(converter=_names)
+    joint_names: tuple[str, ...] = attrs.field(converter=name_tuple)
     rotation: np.ndarray = attrs.field(converter=_floats)  # (K, 4) local
     source: str = ""
 
@@ -49,10 +45,10 @@ class StoredPose:
 class Clip:
     name: str
     times: np.ndarray = attrs.field(converter=_floats)  # (F,) seconds, from 0, increasing
-    joint_names: tuple[str, ...] = attrs.field(default=(), converter=_names)
+    joint_names: tuple[str, ...] = attrs.field(default=(), converter=name_tuple)
     rotation: np.ndarray = attrs.field(default=None, converter=_floats_or_unset)  # (F, K, 4); None: no joints
     translation: np.ndarray | None = None  # (F, K, 3) or None
-    morph_names: tuple[str, ...] = attrs.field(default=(), converter=_names)
+    morph_names: tuple[str, ...] = attrs.field(default=(), converter=name_tuple)
     morph: np.ndarray = attrs.field(default=None, converter=_floats_or_unset)  # (F, M); None: no morphs
     source: str = ""
 

@@ -4,6 +4,7 @@ file, so it is an identifier, never a path."""
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from typing import Any
 
 from embr_kernel.core.errors import ConfigError, shown
@@ -12,6 +13,11 @@ from embr_kernel.core.errors import ConfigError, shown
 MAX_NAME_LENGTH = 64
 #: What an instance name is: an identifier (it names files, so never a path).
 INSTANCE_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def name_tuple(values: Iterable[str]) -> tuple[str, ...]:
+    """Names as a tuple: the attrs converter of name fields (mypy cannot type ``converter=tuple``)."""
+    return tuple(values)
 
 
 def check_instance_name(name: Any, where: str) -> str:

@@ -17,6 +17,7 @@ import numpy as np
 
 from embr_kernel.core import kernels, quaternion
 from embr_kernel.core.errors import UnknownNameError
+from embr_kernel.core.names import name_tuple
 
 _CHUNK = 32  # frames per forward-kinematics step on long tracks
 
@@ -42,7 +43,7 @@ def _levels(parents: np.ndarray) -> tuple[np.ndarray, ...]:
 
 @attrs.frozen(eq=False)
 class Skeleton:
-    joint_names: tuple[str, ...] = attrs.field(converter=tuple)
+    joint_names: tuple[str, ...] = attrs.field(converter=name_tuple)
     parents: np.ndarray = attrs.field(converter=lambda p: np.asarray(p, dtype=np.intp))
     #: Rest (bind) local rotations (J, 4) and translations (J, 3).
     rest_rotation: np.ndarray = attrs.field(converter=lambda a: np.asarray(a, dtype=float))

@@ -12,6 +12,7 @@ centimetres); the original Amber files are in metres.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NoReturn
 
 import attrs
 import numpy as np
@@ -208,7 +209,7 @@ class _Reader:
     def __init__(self, tokens: list[tuple[str, int]], source: str):
         self.tokens, self.source, self.position = tokens, source, 0
 
-    def fail(self, message: str, back: int = 0):
+    def fail(self, message: str, back: int = 0) -> NoReturn:
         index = min(self.position - back, len(self.tokens) - 1)
         raise AssetError(self.source, message, self.tokens[index][1] if self.tokens else 1)
 

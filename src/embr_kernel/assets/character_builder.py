@@ -14,7 +14,7 @@ from embr_kernel.assets.character_spec import CharacterSpec, GroupSpec, LibraryS
 from embr_kernel.assets.embr_names import ORIGINAL_MORPHS, ORIGINAL_SHADERS, legacy_name
 from embr_kernel.assets.library_entries import bvh_entry
 from embr_kernel.core import animation
-from embr_kernel.core.animation import Clip, Library
+from embr_kernel.core.animation import Clip, Library, StoredPose
 from embr_kernel.core.character import (
     BodyGroup,
     Character,
@@ -89,7 +89,8 @@ class CharacterBuilder:
         shaders = self.shaders(mesh)
         autonomous = {name: value for name, value, _ in spec.autonomous}
         behaviours = behaviour_definitions(self.spec.behaviours, self.problem, {m.name for m in morphs}, autonomous)
-        poses, clips = Library(), Library()
+        poses: Library[StoredPose] = Library()
+        clips: Library[Clip] = Library()
         character_box: list[Character] = []  # loaders run after the character exists
 
         def later(build):
@@ -145,8 +146,8 @@ class CharacterBuilder:
     def joint(self, name: str, line: int, where: str) -> int | None:
         real = self.aliases.get(name, name)
         index = self.skeleton._index.get(real)
-        if index is None and legacy_name(name) is not None:
-            modern = legacy_name(name)
+        modern = legacy_name(name)
+        if index is None and modern is not None:
             index = self.skeleton._index.get(self.aliases.get(modern, modern))
             if index is not None:
                 self.warnings.append(
@@ -173,7 +174,10 @@ class CharacterBuilder:
                 lo[axis], hi[axis] = math.radians(dof.lower), math.radians(dof.upper)
                 g[axis], f[axis] = dof.gain, True
             indices.append(index)
-            lower.append(lo), upper.append(hi), gain.append(g), free.append(f)
+            lower.append(lo)
+            upper.append(hi)
+            gain.append(g)
+            free.append(f)
         if len(indices) < len(group.joints):
             return None
         order = np.argsort(indices, kind="stable")

@@ -140,10 +140,12 @@ class _Reader(ExtensionElements):
             return default
         return value.strip()
 
-    def number(self, element, name: str, default: float | None = None) -> float | None:
+    def number(self, element, name: str, default: float | None = None) -> float:
+        """The attribute as a number; without a default it is required, and a missing one, like a
+        malformed one, is reported and reads as 0 (the document then fails to load)."""
         text = self.attr(element, name, None if default is None else str(default), required=default is None)
         if text is None:
-            return default
+            return 0.0
         try:
             return float(text)
         except ValueError:
@@ -262,8 +264,11 @@ class _Reader(ExtensionElements):
                     self.error(child, "<correlationMap> needs a <targetJoint> and a <sourceJoint>")
                     continue
                 target, source = (
-                    tuple(
-                        [self.attr(e, "name"), self.attr(e, "type", ""), self.number(e, "min"), self.number(e, "max")]
+                    (
+                        self.attr(e, "name") or "?",
+                        self.attr(e, "type", "") or "",
+                        self.number(e, "min"),
+                        self.number(e, "max"),
                     )
                     for e in (ends["targetJoint"], ends["sourceJoint"])
                 )
@@ -288,7 +293,8 @@ class _Reader(ExtensionElements):
                         self.error(dof, f"DOF axis must be Xaxis, Yaxis or Zaxis, got '{axis}'")
                         continue
                     lower, upper = self.number(dof, "lowerLimit"), self.number(dof, "upperLimit")
-                    if lower is not None and upper is not None and lower > upper:
+                    present = dof.get("lowerLimit") is not None and dof.get("upperLimit") is not None
+                    if present and lower > upper:  # (a missing limit is reported already)
                         self.error(dof, f"DOF {axis}: lowerLimit {lower} is above upperLimit {upper}")
                     dofs.append(DofSpec(axis[0], lower, upper, self.number(dof, "gain", 1.0), dof.sourceline))
                 joints.append(GroupJointSpec(self.attr(joint, "id") or "?", tuple(dofs), joint.sourceline))

@@ -6,6 +6,7 @@ compound clips. The reader in :mod:`embr_kernel.assets.embr_config` mixes these 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from embr_kernel.assets.character_spec import AliasSpec, LibrarySpec, MorphSpec
 
@@ -22,6 +23,13 @@ class ExtensionElements:
     """Reads the project's elements into the ``fields`` of a character being read."""
 
     base: Path
+
+    if TYPE_CHECKING:  # the reader's, which mixes these in (embr_config._Reader)
+
+        def attr(self, element, name: str, default: str | None = None, required: bool = True) -> str | None: ...
+        def number(self, element, name: str, default: float | None = None) -> float: ...
+        def error(self, element, message: str) -> None: ...
+        def unknown(self, element, parent: str) -> None: ...
 
     def skeleton(self, element) -> tuple[Path, int, int]:
         frame = self.attr(element, "frame", "0") or "0"

@@ -14,6 +14,7 @@ from __future__ import annotations
 import base64
 import io
 from pathlib import Path
+from typing import Any, NoReturn
 
 import numpy as np
 import pygltflib
@@ -29,9 +30,21 @@ AGENT_TO_GLTF = GLTF_TO_AGENT.T
 GLTF_TO_AGENT_4X4 = np.eye(4)
 GLTF_TO_AGENT_4X4[:3, :3] = GLTF_TO_AGENT
 
-_COMPONENTS = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+_COMPONENTS: dict[int, type[np.number[Any]]] = {
+    5120: np.int8,
+    5121: np.uint8,
+    5122: np.int16,
+    5123: np.uint16,
+    5125: np.uint32,
+    5126: np.float32,
+}
 _WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
-_NORMALIZED_SCALE = {np.int8: 127.0, np.uint8: 255.0, np.int16: 32767.0, np.uint16: 65535.0}
+_NORMALIZED_SCALE: dict[type[np.number[Any]], float] = {
+    np.int8: 127.0,
+    np.uint8: 255.0,
+    np.int16: 32767.0,
+    np.uint16: 65535.0,
+}
 
 
 # -- reading ------------------------------------------------------------------
@@ -90,7 +103,7 @@ class _GltfReader:
         self._blob = gltf.binary_blob() if path.suffix.lower() == ".glb" else None
         self._buffers: dict[int, bytes] = {}
 
-    def fail(self, message: str):
+    def fail(self, message: str) -> NoReturn:
         raise AssetError(self.source, message)
 
     # buffers and accessors
@@ -218,7 +231,8 @@ class _GltfReader:
             return None
 
         def depth(node: int) -> int:
-            return 0 if joint_parent(node) is None else 1 + depth(joint_parent(node))
+            parent = joint_parent(node)
+            return 0 if parent is None else 1 + depth(parent)
 
         ordered = sorted(joints, key=lambda n: (depth(n), joints.index(n)))  # parents first
         position = {node: i for i, node in enumerate(ordered)}

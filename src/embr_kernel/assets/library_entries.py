@@ -4,17 +4,21 @@ for the character it was added to."""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import Literal, TypeVar, overload
 
 import attrs
 
 from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.character_spec import LibrarySpec
 from embr_kernel.assets.retarget import clip_from_bvh, pose_from_bvh
-from embr_kernel.core.animation import Library
+from embr_kernel.core.animation import Clip, Library, StoredPose
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import AssetError
+
+T = TypeVar("T")
 
 
 def with_bvh_folders(character: Character, folders: Iterable[Path]) -> Character:
@@ -24,7 +28,8 @@ def with_bvh_folders(character: Character, folders: Iterable[Path]) -> Character
     folders = [Path(f) for f in folders]
     if not folders:
         return character
-    entries: dict[str, dict[str, Callable[[Character], object]]] = {"poses": {}, "clips": {}}
+    poses: dict[str, Callable[[Character], StoredPose]] = {}
+    clips: dict[str, Callable[[Character], Clip]] = {}
     for folder in folders:
         if not folder.is_dir():
             raise AssetError(str(folder), "not a folder (expected a folder of BVH files for --poses)")
@@ -32,50 +37,78 @@ def with_bvh_folders(character: Character, folders: Iterable[Path]) -> Character
         if not files:
             raise AssetError(str(folder), "the folder holds no .bvh files")
         for file in files:
-            entries["poses"][file.stem] = bvh_entry(file, file.stem, "pose", str(folder), None)
-            entries["clips"][file.stem] = bvh_entry(file, file.stem, "clip", str(folder), None)
-    return _with_entries(character, entries, replace=True)
+            poses[file.stem] = bvh_entry(file, file.stem, "pose", str(folder), None)
+            clips[file.stem] = bvh_entry(file, file.stem, "clip", str(folder), None)
+    return _with_entries(character, poses, clips, replace=True)
 
 
 def with_builders(
     character: Character,
-    poses: Mapping[str, Callable[[Character], object]],
-    clips: Mapping[str, Callable[[Character], object]],
+    poses: Mapping[str, Callable[[Character], StoredPose]],
+    clips: Mapping[str, Callable[[Character], Clip]],
 ) -> Character:
     """``character`` with the stored poses and clips of ``poses`` / ``clips`` (name → builder of a
     character) that it lacks, built on first use for this character."""
-    return _with_entries(character, {"poses": poses, "clips": clips}, replace=False)
+    return _with_entries(character, poses, clips, replace=False)
 
 
 def _with_entries(
-    character: Character, entries: Mapping[str, Mapping[str, Callable[[Character], object]]], replace: bool
+    character: Character,
+    poses: Mapping[str, Callable[[Character], StoredPose]],
+    clips: Mapping[str, Callable[[Character], Clip]],
+    replace: bool,
 ) -> Character:
-    """``character`` with library entries (``"poses"`` / ``"clips"`` → name → builder of a
-    character) built on first use for the new character; ``replace``: an entry replaces one of its
-    name, else only names the character lacks are added."""
-    box: list[Character] = []
-    libraries = {}
-    for kind, builders in entries.items():
-        own = getattr(character, kind)
-        library = Library({n: (lambda n=n, own=own: own[n]) for n in own})
-        for name, build in builders.items():
-            if replace or name not in own:
-                library.add(name, lambda build=build: build(box[0]))
-        libraries[kind] = library
-    result = attrs.evolve(character, **libraries)
+    """``character`` with library entries (name → builder of a character) built on first use for
+    the new character; ``replace``: an entry replaces one of its name, else only names the
+    character lacks are added."""
+    box: list[Character] = []  # the new character, once it exists
+    result = attrs.evolve(
+        character,
+        poses=_extended(character.poses, poses, box, replace),
+        clips=_extended(character.clips, clips, box, replace),
+    )
     box.append(result)
     return result
 
 
+def _extended(
+    own: Library[T], builders: Mapping[str, Callable[[Character], T]], box: list[Character], replace: bool
+) -> Library[T]:
+    """``own``'s entries (taken from it on first use, so loading nothing now) and ``builders``'."""
+    library = Library({n: functools.partial(own.__getitem__, n) for n in own})
+    for name, build in builders.items():
+        if replace or name not in own:
+            library.add(name, functools.partial(_build, build, box))
+    return library
+
+
+def _build(build: Callable[[Character], T], box: list[Character]) -> T:
+    return build(box[0])
+
+
+@overload
+def bvh_entry(
+    path: Path, name: str, kind: Literal["pose"], source: str, line: int | None, library: LibrarySpec | None = None
+) -> Callable[[Character], StoredPose]: ...
+@overload
+def bvh_entry(
+    path: Path, name: str, kind: Literal["clip"], source: str, line: int | None, library: LibrarySpec | None = None
+) -> Callable[[Character], Clip]: ...
+@overload
 def bvh_entry(
     path: Path, name: str, kind: str, source: str, line: int | None, library: LibrarySpec | None = None
-) -> Callable[[Character], object]:
+) -> Callable[[Character], StoredPose | Clip]: ...
+
+
+def bvh_entry(
+    path: Path, name: str, kind: str, source: str, line: int | None, library: LibrarySpec | None = None
+) -> Callable[[Character], StoredPose | Clip]:
     """The loader of one pose or clip from a BVH file, retargeted when first used."""
     frames, up, scale = (library.frames, library.up, library.scale) if library else ("embr", "Z", 1.0)
     mapping = dict(library.mapping) if library else {}
     reference_name = library.reference if library else None
 
-    def load(character: Character):
+    def load(character: Character) -> StoredPose | Clip:
         if not path.is_file():
             raise AssetError(source, f"{kind} '{name}': {path} does not exist", line)
         bvh = read_bvh(path, scale)

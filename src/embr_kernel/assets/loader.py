@@ -51,13 +51,14 @@ def load_character(
     if name is None:
         spec = specs[0]
     else:
-        spec = next((s for s in specs if s.name == name), None)
-        if spec is None:
+        found = next((s for s in specs if s.name == name), None)
+        if found is None:
             raise AssetError(
                 str(path),
                 f"no character '{name}'{did_you_mean(name, [s.name for s in specs])}; "
                 f"the file defines {', '.join(s.name for s in specs)}",
             )
+        spec = found
     added = tuple(LibrarySpec(kind, Path(folder), None, "embr", 1.0, (), 0) for kind, folder in libraries)
     if added:
         spec = attrs.evolve(spec, libraries=spec.libraries + added)
@@ -84,7 +85,7 @@ def build_character(
         builder.warnings.extend(warnings)
         skeleton_source = "the avatar"
     elif spec.skeleton is not None:
-        skeleton = _configured_skeleton(spec)
+        skeleton = _configured_skeleton(spec, spec.skeleton)
         skeleton_source = f"the skeleton of {spec.skeleton[0].name}"
     elif skeleton is None:
         raise AssetError(
@@ -97,8 +98,9 @@ def build_character(
     return builder.build(skeleton, mesh, extra_poses or {}, extra_clips or {})
 
 
-def _configured_skeleton(spec: CharacterSpec) -> Skeleton:
-    path, frame, line = spec.skeleton
+def _configured_skeleton(spec: CharacterSpec, configured: tuple[Path, int, int]) -> Skeleton:
+    """The rest pose of ``spec``'s ``<embr:skeleton>`` (``configured``: its file, frame and line)."""
+    path, frame, line = configured
     if not path.is_file():
         raise AssetError(spec.source, f"skeleton file {path} does not exist", line)
     bvh = read_bvh(path)

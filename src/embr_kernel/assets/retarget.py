@@ -20,7 +20,7 @@ converts it into agent space first.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 
 import numpy as np
 
@@ -34,18 +34,20 @@ from embr_kernel.core.skeleton import Skeleton
 _Y_UP = quaternion.from_matrix(GLTF_TO_AGENT)
 
 
-def joint_mapping(source: Skeleton, character: Character, explicit: Mapping[str, str] = ()) -> dict[int, int]:
+def joint_mapping(
+    source: Skeleton, character: Character, explicit: Mapping[str, str] | Iterable[tuple[str, str]] = ()
+) -> dict[int, int]:
     """Source joint index → character joint index: ``explicit`` pairs first
     (source name → EMBR or joint name), then every source joint whose name is
     an EMBR alias or a joint of the character."""
-    explicit = dict(explicit)
-    mapping = {}
+    pairs = dict(explicit)
+    mapping: dict[int, int] = {}
     for s, name in enumerate(source.joint_names):
-        target = explicit.get(name, name)
+        target = pairs.get(name, name)
         try:
             t = character.joint(target)
         except LookupError:
-            if name in explicit:
+            if name in pairs:
                 raise
             continue
         if t not in mapping.values():
@@ -106,7 +108,7 @@ def pose_from_bvh(
     bvh: Bvh,
     character: Character,
     name: str,
-    explicit: Mapping[str, str] = (),
+    explicit: Mapping[str, str] | Iterable[tuple[str, str]] = (),
     frames: str = "embr",
     up: str = "Z",
     frame: int = 0,
@@ -127,7 +129,7 @@ def clip_from_bvh(
     bvh: Bvh,
     character: Character,
     name: str,
-    explicit: Mapping[str, str] = (),
+    explicit: Mapping[str, str] | Iterable[tuple[str, str]] = (),
     frames: str = "embr",
     up: str = "Z",
     base: np.ndarray | None = None,

@@ -294,7 +294,8 @@ _ATTRIBUTE = re.compile(r"""\s*(?:([^\s=/>]+)\s*(?:=\s*(?:"[^"]*"|'[^']*'|[^\s/>
 def _start_tags(text: str) -> list[tuple[int, dict[str, int], dict[str, int]]]:
     """Every start tag in document order: its offset, its attributes' offsets by the name written, and
     those of prefixed attributes by their local name."""
-    tags, n, i = [], len(text), 0
+    tags: list[tuple[int, dict[str, int], dict[str, int]]] = []
+    n, i = len(text), 0
     while True:
         i = text.find("<", i)
         if i < 0 or i + 1 >= n:
@@ -311,8 +312,10 @@ def _start_tags(text: str) -> list[tuple[int, dict[str, int], dict[str, int]]]:
         elif following == "/":
             i = _after(text, ">", i + 2)
         else:
-            written, local = {}, {}
-            j = _NAME.match(text, i + 1).end()
+            written: dict[str, int] = {}
+            local: dict[str, int] = {}
+            element_name = _NAME.match(text, i + 1)
+            j = element_name.end() if element_name is not None else i + 1  # (never None: a name may be empty)
             while j < n:
                 found = _ATTRIBUTE.match(text, j)
                 if found is None:  # a character no attribute starts with: not well-formed, not parsed this far

@@ -63,6 +63,25 @@ def test_every_kernel_module_lives_in_a_layer():
     assert loose == [], f"kernel modules outside the layers {LAYERS}: {loose}"
 
 
+def test_the_architecture_page_names_every_module_of_each_layer():
+    """docs/architecture.md's layer table and the folders match one to one."""
+    table = {}
+    for line in (ROOT / "docs" / "architecture.md").read_text(encoding="utf-8").splitlines():
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        if line.startswith("| `") and len(cells) == 3 and cells[0].strip("`") in LAYERS:
+            table[cells[0].strip("`")] = {m.strip(" `") for m in cells[1].split(",")}
+    folders = {name: {p.stem for p in (KERNEL / name).glob("*.py") if p.stem != "__init__"} for name in LAYERS}
+    assert table == folders
+
+
+def test_kernel_files_stay_small_and_the_core_a_newcomer_reads_first_stays_short():
+    """No kernel file over 400 lines; contracts + engine (what to read first) under 3,500."""
+    sizes = {p: len(p.read_text(encoding="utf-8").splitlines()) for p in KERNEL.rglob("*.py")}
+    assert {str(p.relative_to(KERNEL)): n for p, n in sizes.items() if n > 400} == {}
+    first = sum(n for p, n in sizes.items() if p.parent.name in ("contracts", "engine"))
+    assert first < 3500, f"contracts + engine: {first} lines"
+
+
 def test_the_kernels_layers_import_one_way():
     upward = sorted(
         f"{a} ({LAYERS[layer(a)]}) imports {b} ({LAYERS[layer(b)]})"

@@ -378,6 +378,13 @@ def test_embr_behaviours_lists_each_with_its_parameters():
     assert "startle: the character's configuration, event (startle); startleIntensity = 1" in result.stdout
 
 
+def test_the_behaviour_listing_is_a_plain_function():
+    from embr_kernel.cli.engine_commands import behaviour_lines
+
+    lines = behaviour_lines(Engine(Kernel(Config.load(use_working_directory=False, environ={}))))
+    assert lines[0].startswith("Amber (") and "  breathing: plugin embr-autonomous-breathing" in lines
+
+
 def test_a_behaviour_that_raises_is_stopped_and_reported_never_fatal(fake_site):
     fake_site.add(
         "embr-broken-behaviour",

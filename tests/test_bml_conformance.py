@@ -34,8 +34,8 @@ class Harness:
     def __init__(self, *others: str):
         """``others``: more instances of the default character beside Amber, one metre apart."""
         from embr_kernel import Config, Kernel
+        from embr_kernel.core.placement import Placement
         from embr_kernel.engine import Engine, InstanceSpec
-        from embr_kernel.output.track import Placement
 
         off = [
             (f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")

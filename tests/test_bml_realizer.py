@@ -378,8 +378,8 @@ def test_a_dynamic_gaze_follows_its_target_as_it_moves_and_a_static_one_does_not
 def test_a_pre_1_0_agent_per_behaviour_is_performed_by_that_character():
     from embr_kernel import Config, Kernel
     from embr_kernel.core.errors import ScriptError
+    from embr_kernel.core.placement import Placement
     from embr_kernel.engine import Engine, InstanceSpec
-    from embr_kernel.output.track import Placement
 
     off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
     scene = [InstanceSpec("Amber", "default"), InstanceSpec("Bea", "default", (), Placement((1.0, 0.0, 0.0), 0.0))]

@@ -8,12 +8,12 @@ import pytest
 from embr_kernel import Kernel
 from embr_kernel.core import quaternion
 from embr_kernel.core.character import Character
+from embr_kernel.core.placement import Placement
 from embr_kernel.core.pose import Pose
 from embr_kernel.core.skeleton import Skeleton
 from embr_kernel.output.camera import PRESETS, Camera
 from embr_kernel.output.figure import BODY, EYES, HEAD, NOSE, PUPILS, figure_mesh
 from embr_kernel.output.skinning import joint_matrices, skin
-from embr_kernel.output.track import Placement
 
 from .rendering import draw, figure
 

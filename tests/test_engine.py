@@ -7,8 +7,8 @@ import pytest
 from embr_kernel import Channel, Config, Kernel
 from embr_kernel.core import quaternion
 from embr_kernel.core.errors import ScriptError
+from embr_kernel.core.placement import Placement
 from embr_kernel.engine import Engine, EventLog, InstanceSpec, RotationKeys, TimeWarp
-from embr_kernel.output.track import Placement
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 pytest.importorskip("embr_actuator_skeletal", reason="embr-actuator-skeletal is not installed")

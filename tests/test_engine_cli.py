@@ -9,8 +9,9 @@ import pytest
 
 from embr_kernel import Kernel
 from embr_kernel.core.errors import ScriptError
+from embr_kernel.core.placement import Placement
 from embr_kernel.engine import Engine, read_events
-from embr_kernel.output.track import Placement, PoseTrack
+from embr_kernel.output.track import PoseTrack
 
 from .conftest import embr_env, run_embr
 

@@ -7,6 +7,7 @@ import pytest
 
 from embr_kernel import Config, Kernel
 from embr_kernel.contracts.expressivity import bind
+from embr_kernel.contracts.timeline import timeline
 from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError
 from embr_kernel.engine import Engine, EventLog
@@ -300,12 +301,23 @@ def test_embr_expressivity_shows_the_keys_before_and_after(tmp_path):
     assert "added (settle) at 1600 ms, hold 150 ms" in result.stdout
 
 
+def test_the_expressivity_report_is_a_plain_function(tmp_path):
+    from embr_kernel.cli.engine_commands import expressivity_lines
+
+    path = tmp_path / "power.embr"
+    path.write_text(nucleus(1, POWER=1, SPATIAL_EXT=0.5) + gesture())
+    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={})))
+    lines = expressivity_lines(engine, path)
+    assert lines[0] == "NUCLEUS 1: spatial 0.5, temporal 0, power 1, fluidity 0"
+    assert engine.sequences() == 0  # planned, nothing scheduled
+
+
 def test_the_nucleus_keys_carry_the_spline_parameters_of_power_and_fluidity():
     from embr_kernel.contracts import expressivity
 
     language = Kernel().frontends.get("embrscript")
     sequence_ = language.parse(gesture(1), "g.embr").sequences[0]
-    _, keys = expressivity.timeline(sequence_, 0.0, 0.0)
+    _, keys = timeline(sequence_, 0.0, 0.0)
     bound = expressivity.Bound("Amber", keys, lambda group, joint: np.zeros(3))
     (result,), changes = expressivity.apply([bound], {1: d.Nucleus(1, power=0.6, fluidity=-0.4)})
     kinds = [k.added for k in result]

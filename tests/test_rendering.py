@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from embr_kernel import Channel, Kernel
+from embr_kernel.core.placement import Placement
 from embr_kernel.output.camera import Camera
-from embr_kernel.output.track import Placement
 
 from .rendering import SIZE, draw, figure, luminance, region
 

@@ -5,7 +5,8 @@ import pytest
 
 from embr_kernel import Kernel
 from embr_kernel.core.errors import AssetError
-from embr_kernel.output.track import Placement, PoseTrack, Scene
+from embr_kernel.core.placement import Placement
+from embr_kernel.output.track import PoseTrack, Scene
 
 pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
 

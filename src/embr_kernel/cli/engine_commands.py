@@ -4,6 +4,7 @@ video, or live in a window), with the feedback log beside it."""
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
@@ -26,6 +27,9 @@ from embr_kernel.core.errors import ScriptError
 from embr_kernel.core.numbers import MAX_INTEGER_DIGITS
 from embr_kernel.plugin_system.config_keys import FPS_RANGE, Number
 from embr_kernel.plugin_system.hookspecs import hookimpl
+
+if TYPE_CHECKING:  # the engine is imported when a command starts one
+    from embr_kernel.engine import Engine
 
 
 def _bake_options(function):
@@ -88,43 +92,55 @@ def bake(script, later, output, fps, duration, character, skeleton, poses, seed)
 @click.command("expressivity")
 @click.argument("script", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @character_options("The character that plays the scene's instance (a name or FILE.xml).")
-def expressivity(script, character, skeleton, poses):
+def expressivity(script: Path, character: str | None, skeleton: str | None, poses: tuple[str, ...]) -> None:
     """Show what each NUCLEUS does to the key poses bound to it: times, holds and hand targets
     before and after (keys the transformation adds are marked)."""
-    engine = start_engine(character, skeleton=skeleton, poses=poses)
-    from embr_kernel.cli.script_commands import read_text
+    for line in expressivity_lines(start_engine(character, skeleton=skeleton, poses=poses), script):
+        click.echo(line)
+
+
+def expressivity_lines(engine: Engine, script: Path) -> list[str]:
+    """What each nucleus of ``script`` does to the key poses bound to it, planned on ``engine``
+    (nothing scheduled); raises :class:`ScriptError` for a script with errors."""
+    from embr_kernel.cli.script_commands import frontend_for, read_text
 
     text = read_text(script)[0]
-    language = engine._frontend(text, str(script), None)
+    language = frontend_for(engine.kernel, script, text, None)
     planned = engine.plan(language.parse(text, str(script)))
     if planned.errors:
         raise ScriptError(list(planned.errors))
-    if not planned.expressivity:
-        click.echo("no key pose is bound to a nucleus with non-zero values")
+    lines = [] if planned.expressivity else ["no key pose is bound to a nucleus with non-zero values"]
     nuclei = {op[1].id: op[1] for op in planned.operations if op[0] == "nucleus"} | engine.nuclei
     for nucleus in sorted({c.nucleus for c in planned.expressivity}):
         n = nuclei[nucleus]
-        click.echo(
+        lines.append(
             f"NUCLEUS {nucleus}: spatial {n.spatial:g}, temporal {n.temporal:g}, power {n.power:g}, "
             f"fluidity {n.fluidity:g}"
         )
         for change in (c for c in planned.expressivity if c.nucleus == nucleus):
             after = _describe(change.after)
             if change.before is None:
-                click.echo(f"  {change.instance} key {change.index}: added ({change.added}) {after}")
+                lines.append(f"  {change.instance} key {change.index}: added ({change.added}) {after}")
             else:
-                click.echo(f"  {change.instance} key {change.index}: {_describe(change.before)}  →  {after}")
+                lines.append(f"  {change.instance} key {change.index}: {_describe(change.before)}  →  {after}")
+    return lines
 
 
 @click.command("behaviours")
 @character_options("The character whose behaviours to list (a name or FILE.xml).")
-def behaviours(character, skeleton, poses):
+def behaviours(character: str | None, skeleton: str | None, poses: tuple[str, ...]) -> None:
     """List the autonomous behaviours each instance runs, with the parameters scripts may ramp."""
-    engine = start_engine(character, skeleton=skeleton, poses=poses)
-    types = engine.kernel.behaviours
+    for line in behaviour_lines(start_engine(character, skeleton=skeleton, poses=poses)):
+        click.echo(line)
+
+
+def behaviour_lines(engine: Engine) -> list[str]:
+    """Each instance of ``engine``'s scene with its behaviours, where each comes from, and the
+    parameters (value, range, meaning) scripts may ramp."""
+    types, lines = engine.kernel.behaviours, []
     for name, instance in engine.instances.items():
         values = dict(zip(instance.character.layout.autonomous_names, instance.scheduler.held.autonomous, strict=True))
-        click.echo(f"{name} ({instance.spec.character}):")
+        lines.append(f"{name} ({instance.spec.character}):")
         for behaviour, enabled in engine.behaviours(name).items():
             own = {b.name: b for b in instance.character.behaviours}.get(behaviour)
             if own is not None:
@@ -134,14 +150,15 @@ def behaviours(character, skeleton, poses):
                 )
             else:
                 origin = f"plugin {types.resolve(behaviour).distribution}"
-            click.echo(f"  {behaviour}{'' if enabled else ' (disabled)'}: {origin}")
+            lines.append(f"  {behaviour}{'' if enabled else ' (disabled)'}: {origin}")
             for p in types.get(behaviour).parameters if own is None else ():
                 unit = f" {p.unit}" if p.unit else ""
-                click.echo(
+                lines.append(
                     f"    {p.name} = {values[p.name]:g}{unit}  [{p.minimum:g}, {p.maximum:g}]"
                     f"{'  ' + p.description if p.description else ''}"
                 )
-        click.echo(f"  idleIntensity = {values['idleIntensity']:g}  [0, 1]  scales every behaviour")
+        lines.append(f"  idleIntensity = {values['idleIntensity']:g}  [0, 1]  scales every behaviour")
+    return lines
 
 
 @click.command("run")

@@ -39,6 +39,7 @@ from embr_kernel.contracts import expressivity
 from embr_kernel.contracts.actuator import Actuator, ActuatorRequest, ActuatorType, KeyTarget, actuator_problem
 from embr_kernel.contracts.resolve import check_names, check_nuclei
 from embr_kernel.contracts.segment import Segment
+from embr_kernel.contracts.timeline import TimedKey, timeline
 from embr_kernel.core import description as d
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import EmbrError
@@ -139,7 +140,7 @@ def plan(
             operations.append(("message", item.text, str(item.location or script.source)))
         elif isinstance(item, d.Sequence):
             instance, character = character_for(item.character)
-            start, keys = expressivity.timeline(item, now, offset)
+            start, keys = timeline(item, now, offset)
             timed.append((item, instance, character, start, dict(defined)))
             operations.append(("sequence", len(timed) - 1, keys))
     keys_of, changes = _expressive([op[2] for op in operations if op[0] == "sequence"], timed, pose_of, personality)
@@ -166,7 +167,7 @@ def plan(
     return Plan(tuple(result), tuple(errors), tuple(warnings), tuple(changes))
 
 
-def _expressive(timelines, timed, pose_of, personality) -> tuple[list[list[expressivity.TimedKey]], list]:
+def _expressive(timelines, timed, pose_of, personality) -> tuple[list[list[TimedKey]], list]:
     """The timelines with each nucleus applied (sequences grouped by the definition they see), and
     what changed."""
     if not any(k.element.nucleus is not None for keys in timelines for k in keys if isinstance(k.element, d.KeyPose)):
@@ -242,7 +243,7 @@ def _sequence(
     instance: str,
     character: Character,
     start: float,
-    timeline: list[expressivity.TimedKey],
+    timeline: list[TimedKey],
     by_kind: Mapping[str, ActuatorType],
     parameters,
     errors: list,

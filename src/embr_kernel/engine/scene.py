@@ -35,7 +35,7 @@ from embr_kernel.contracts.expressivity import personality_of
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
 from embr_kernel.core.names import check_instance_name
-from embr_kernel.output.track import Placement
+from embr_kernel.core.placement import Placement
 from embr_kernel.plugin_system.config_keys import KERNEL_KEYS
 
 if TYPE_CHECKING:

@@ -16,8 +16,8 @@ import numpy as np
 
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError
+from embr_kernel.core.placement import Placement
 from embr_kernel.output.figure import figure_mesh
-from embr_kernel.output.track import Placement
 
 PRESETS = ("upper", "full", "face")
 

@@ -23,9 +23,9 @@ import attrs
 import numpy as np
 
 from embr_kernel.core.character import Character
+from embr_kernel.core.placement import Placement
 from embr_kernel.core.pose import Pose
 from embr_kernel.output.camera import Camera
-from embr_kernel.output.track import Placement
 
 OFFSCREEN, WINDOW, SHADER_PARAMETERS, SHADER_SNIPPETS = "offscreen", "window", "shader-parameters", "shader-snippets"
 BACKGROUND = (0.82, 0.84, 0.87)  # every renderer clears to this (linear RGB)

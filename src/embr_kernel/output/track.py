@@ -42,6 +42,7 @@ from embr_kernel.core.animation import Clip
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import AssetError
 from embr_kernel.core.names import check_instance_name
+from embr_kernel.core.placement import Placement
 from embr_kernel.core.pose import Channel, Pose, PoseLayout
 
 FORMAT = "embr-pose-track"
@@ -59,24 +60,6 @@ _ARRAYS: dict[str, tuple[str | int, ...]] = {  # name → (trailing shape from t
     "shader_values": ("S",),
     "autonomous_values": ("A",),
 }
-
-
-@attrs.frozen
-class Placement:
-    """Where a character instance stands in the world: agent space turned by
-    ``heading`` degrees about +Z (0: facing −Y), then moved to ``position``."""
-
-    position: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    heading: float = 0.0
-
-    def matrix(self) -> np.ndarray:
-        """The 4×4 agent-space → world transform."""
-        angle = np.radians(self.heading)
-        c, s = np.cos(angle), np.sin(angle)
-        m = np.eye(4)
-        m[:2, :2] = [[c, -s], [s, c]]
-        m[:3, 3] = self.position
-        return m
 
 
 @attrs.frozen(eq=False)

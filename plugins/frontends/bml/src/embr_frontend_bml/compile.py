@@ -18,7 +18,7 @@ from itertools import pairwise
 
 import attrs
 
-from embr_kernel.contracts import expressivity
+from embr_kernel.contracts import expressivity, timeline
 from embr_kernel.core import description as d
 from embr_kernel.core.numbers import plain_number
 
@@ -235,9 +235,7 @@ def _transformed(sequence: d.Sequence, nucleus: d.Nucleus, points: list[float]) 
     elements = tuple(
         attrs.evolve(e, time_point=d.TimePoint(p, True)) for e, p in zip(sequence.elements, points, strict=True)
     )
-    _, before = expressivity.timeline(
-        attrs.evolve(sequence, start=d.Start("relative", 0.0), elements=elements), 0.0, 0.0
-    )
+    _, before = timeline.timeline(attrs.evolve(sequence, start=d.Start("relative", 0.0), elements=elements), 0.0, 0.0)
     (after,), _ = expressivity.apply(
         [expressivity.Bound("", before, lambda group, joint: (0.0, 0.0, 0.0))], {nucleus.id: nucleus}
     )

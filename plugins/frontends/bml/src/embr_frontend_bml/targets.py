@@ -14,7 +14,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from embr_kernel.output.track import Placement
+from embr_kernel.core.placement import Placement
 
 from .points import Point, point
 

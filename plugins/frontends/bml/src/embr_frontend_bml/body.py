@@ -87,7 +87,7 @@ class Body:
                 side = 1.0 if c.body_group == "rarm" else -1.0
                 old, new = REFERENCE.shoulder(side), self.shoulder(side)
                 c = attrs.evolve(
-                    c, target=tuple(n + (t - o) * self.ratio for t, o, n in zip(c.target, old, new, strict=True))
+                    c, target=point(n + (t - o) * self.ratio for t, o, n in zip(c.target, old, new, strict=True))
                 )
             elif isinstance(c, d.LookAtConstraint):
                 c = attrs.evolve(c, target=self.look(c.target))

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from itertools import pairwise
 
 import attrs
+import numpy as np
 
 from embr_kernel.contracts import expressivity, timeline
 from embr_kernel.core import description as d
@@ -63,7 +64,14 @@ def compile_block(context: CompileContext, compiled: dict | None = None) -> tupl
     made: list[tuple[Behaviour, dict[str, float], Keys]] = []  # what each behaviour makes, before sharing
 
     def warn(b: Behaviour, message: str) -> None:
-        diagnostics.append(d.Diagnostic("warning", b.location or block.location, message, subject=f"{block.id}:{b.id}"))
+        diagnostics.append(
+            d.Diagnostic(
+                "warning",
+                b.location or block.location or d.Location(block.source, 1),
+                message,
+                subject=f"{block.id}:{b.id}",
+            )
+        )
 
     for b in schedule.realized:
         times = {s: schedule.time(b.id, s) for s in b.syncs if (b.id, s) in schedule.times}
@@ -237,7 +245,7 @@ def _transformed(sequence: d.Sequence, nucleus: d.Nucleus, points: list[float]) 
     )
     _, before = timeline.timeline(attrs.evolve(sequence, start=d.Start("relative", 0.0), elements=elements), 0.0, 0.0)
     (after,), _ = expressivity.apply(
-        [expressivity.Bound("", before, lambda group, joint: (0.0, 0.0, 0.0))], {nucleus.id: nucleus}
+        [expressivity.Bound("", before, lambda group, joint: np.zeros(3))], {nucleus.id: nucleus}
     )
     return [k.stop * 1000.0 for k in after if k.added is None]
 
@@ -256,7 +264,9 @@ def _bound(sequence: d.Sequence, nucleus: d.Nucleus, stroke_id: str) -> tuple[d.
     if index is None:
         return sequence, None
     elements = list(sequence.elements)
-    elements[index] = attrs.evolve(elements[index], nucleus=nucleus.id)
+    stroke = elements[index]
+    assert isinstance(stroke, d.KeyPose)  # only a key pose has constraints to carry the id
+    elements[index] = attrs.evolve(stroke, nucleus=nucleus.id)
     return attrs.evolve(sequence, elements=tuple(elements)), index
 
 
@@ -328,13 +338,17 @@ def expressive_syncs(b: Behaviour, syncs: Mapping[str, float], lexicon: Lexicon)
     except (LookupError, KeyError):
         return dict(syncs)
     nucleus = d.Nucleus(NUCLEUS_BASE, *quality)
-    bound, index = _bound(_sequence("_", b, "_", 0.0, keys), nucleus, f"_:{b.id}:stroke")
+    sequence = _sequence("_", b, "_", 0.0, keys)
+    if sequence is None:  # no key pose to bind
+        return dict(syncs)
+    bound, index = _bound(sequence, nucleus, f"_:{b.id}:stroke")
     if index is None:
         return dict(syncs)
     elements = bound.elements
     landed = _transformed(bound, nucleus, [e.time_point.value for e in elements])
     made = dict(syncs)
     for element, at in zip(elements, landed, strict=True):
+        assert isinstance(element, d.KeyPose)  # _sequence makes key poses only
         for c in element.constraints:
             if c.feedback_id:
                 made[c.feedback_id.rsplit(":", 1)[1]] = at / 1000.0

@@ -80,6 +80,7 @@ def timeline(script: d.Script) -> list[tuple[float, float, tuple[str, ...], tupl
     for sequence in script.sequences:
         start = 0.0 if sequence.start.kind == "asap" else sequence.start.value / 1000.0
         for key in sequence.elements:
+            assert isinstance(key, d.KeyPose)  # parsed() lets only key poses through
             at = (start if key.time_point.relative else 0.0) + key.time_point.value / 1000.0
             ids = tuple(dict.fromkeys(c.feedback_id for c in key.constraints if c.feedback_id))
             constraints = tuple(attrs.evolve(c, feedback_id=None) for c in key.constraints)
@@ -119,6 +120,7 @@ def nominal(script: d.Script, syncs: tuple[str, ...]) -> dict[str, float]:
 def keys(b, times, syncs: tuple[str, ...]) -> list:
     """The key poses at their warped times: ``[(seconds, sync or None, constraints), …]``."""
     script = script_of(b)
+    assert script is not None  # keys_of asks only for a behaviour with an inline script
     planned = nominal(script, syncs)
     pairs = sorted((planned[s], times[s]) for s in syncs if s in times)
     xs: list[float] = []  # the nominal times, rising

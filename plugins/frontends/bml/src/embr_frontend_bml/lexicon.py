@@ -304,7 +304,9 @@ def _constraints(text: str, where: str) -> tuple:
         script = parse(wrapped, where)
     except Exception as error:  # a broken data file is the lexicon author's error, with its place
         raise EmbrError(f"{where}: {error}") from None
-    return script.sequences[0].elements[0].constraints
+    key = script.sequences[0].elements[0]
+    assert isinstance(key, d.KeyPose)  # the wrapper above is one K_POSE
+    return key.constraints
 
 
 _DEFAULT: Lexicon | None = None

@@ -95,7 +95,7 @@ class Ground:
 
     def root(self, gait: str | None = None) -> d.RootConstraint:
         return d.RootConstraint(
-            tuple(round(v, 4) for v in self.displacement), round(self.heading, 4), round(self.lean, 4), gait
+            point(round(v, 4) for v in self.displacement), round(self.heading, 4), round(self.lean, 4), gait
         )
 
     def direction(self, v) -> Point:

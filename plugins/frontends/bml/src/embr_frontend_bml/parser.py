@@ -267,11 +267,7 @@ def _check_sizes(root, reader: Reader) -> None:
     behaviours = constraint_syncs = 0
     for element in root.iter(etree.Element):
         if len(element.attrib) > MAX_ATTRIBUTES:
-            line, column = (
-                reader.locator.tag(element)
-                if reader.locator and reader.locator.tag(element)
-                else (reader.line_of(element), 1)
-            )
+            line, column = (reader.locator.tag(element) if reader.locator else None) or (reader.line_of(element), 1)
             raise reader.refuse(
                 f"<{_local(element.tag)}> has {len(element.attrib):,} attributes: more than the "
                 f"{MAX_ATTRIBUTES} of one element",

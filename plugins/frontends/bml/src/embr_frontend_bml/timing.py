@@ -219,8 +219,9 @@ def schedule(
         block.behaviours, TARGETS if targets is None else targets, lexicon, body.ground, body.leg
     )  # where each locomotion sets off from
     for b in block.behaviours:
-        if inline.script_of(b) is not None:  # inline EMBRScript: its key poses' times
-            syncs[b.id] = inline.nominal(inline.script_of(b), b.syncs)
+        script = inline.script_of(b)
+        if script is not None:  # inline EMBRScript: its key poses' times
+            syncs[b.id] = inline.nominal(script, b.syncs)
             continue
         if b.kind.startswith("{"):
             handler = elements.get(b.kind)

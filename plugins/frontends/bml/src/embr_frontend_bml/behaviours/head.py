@@ -16,6 +16,7 @@ from ..body import REFERENCE, Body, Point
 from ..context import CompileContext, Compiler, Keys
 from ..lexicon import Lexicon
 from ..model import Behaviour
+from ..points import point
 
 
 def head(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
@@ -36,7 +37,7 @@ def head_direction(b: Behaviour, times: Mapping[str, float], context: CompileCon
         raise LookupError(
             f"[NO_SUCH_TARGET] headDirectionShift '{b.id}': no target '{name}' (known: {', '.join(sorted(targets))})"
         )
-    looking = (d.LookAtConstraint("headNeck", tuple(targets[name])),)
+    looking = (d.LookAtConstraint("headNeck", point(targets[name])),)
     return [(times[s], s, looking) for s in ("stroke", "end") if s in times]
 
 

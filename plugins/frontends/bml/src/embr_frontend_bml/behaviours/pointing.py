@@ -11,6 +11,7 @@ from embr_kernel.core import description as d
 
 from ..context import CompileContext, Compiler, Keys
 from ..model import Behaviour
+from ..points import point
 
 REACH = 0.45  # metres from the reference body's shoulder: a comfortably stretched arm
 SIDES = {"RIGHT_HAND": (("rarm", "rhand", 1.0),), "LEFT_HAND": (("larm", "lhand", -1.0),)}
@@ -30,17 +31,17 @@ def pointing(b: Behaviour, times: Mapping[str, float], context: CompileContext) 
         reach = REACH * body.ratio
         direction = [t - s for t, s in zip(target, shoulder, strict=True)]
         length = math.sqrt(sum(x * x for x in direction)) or 1.0
-        point = tuple(s + x / length * reach for s, x in zip(shoulder, direction, strict=True))
-        halfway = tuple(s + x / length * reach * 0.6 for s, x in zip(shoulder, direction, strict=True))
-        along = tuple(round(x / length, 6) for x in direction)  # the index finger (the hand's Y) toward it
+        reached = point(s + x / length * reach for s, x in zip(shoulder, direction, strict=True))
+        halfway = point(s + x / length * reach * 0.6 for s, x in zip(shoulder, direction, strict=True))
+        along = point(round(x / length, 6) for x in direction)  # the index finger (the hand's Y) toward it
         stroke += [
-            d.PositionConstraint(arm, hand, point),
+            d.PositionConstraint(arm, hand, reached),
             d.OrientationConstraint(arm, hand, along, d.AXES["Yaxis"]),
             d.PoseTarget(hand, "hands_index"),
         ]
         ready += [d.PositionConstraint(arm, hand, halfway), d.PoseTarget(hand, "hands_index")]
         rest += [d.PoseTarget(arm, body.rest_pose), d.PoseTarget(hand, body.rest_pose)]
-    eyes = (d.LookAtConstraint("eyes", tuple(target)),)
+    eyes = (d.LookAtConstraint("eyes", point(target)),)
     plan = {
         "ready": tuple(ready),
         "strokeStart": tuple(ready),

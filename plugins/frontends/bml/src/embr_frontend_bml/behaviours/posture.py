@@ -17,7 +17,8 @@ def posture(b: Behaviour, times: Mapping[str, float], context: CompileContext) -
     ready and held to relax, then back as before (the stance it had, arms and head at rest) by end
     (``postureShift``: reached at end and kept). What cannot be made is left out (its problems say so)."""
     body, lexicon = context.body, context.lexicon
-    held, rest = [], []
+    held: list[d.Constraint] = []
+    rest: list[d.Constraint] = []
     stance, ground = stance_type(b), body.ground
     posed = ground
     if stance and stance.upper() in lexicon.stances:

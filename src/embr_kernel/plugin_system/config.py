@@ -143,14 +143,14 @@ class Config:
         return scene
 
     def option_tables(self) -> set[tuple[str, str]]:
-        return {p[:2] for p in self.settings if p[0] in BY_TABLE}
+        return {(p[0], p[1]) for p in self.settings if p[0] in BY_TABLE}  # their paths are (table, name, option)
 
     def items(self) -> Iterator[tuple[str, Setting]]:
         for p in sorted(self.settings, key=_display_order):
             yield ".".join(p), self.settings[p]
 
 
-def _display_order(path: Path_) -> tuple:
+def _display_order(path: Path_) -> tuple[int, Path_]:
     key = ".".join(path)
     return (list(KERNEL_KEYS).index(key) if key in KERNEL_KEYS else len(KERNEL_KEYS), path)
 
@@ -261,9 +261,9 @@ def _check(path: Path_, value: Any, source: str) -> None:
                 f"{source}: unknown scene option '{path[2]}'{did_you_mean(path[2], SCENE_OPTIONS)}; "
                 f"[scene.<instance>] takes {', '.join(SCENE_OPTIONS)}"
             )
-        check, expected = SCENE_OPTIONS[path[2]]
-        if not check(value):
-            raise ConfigError(f"{source}: {key} must be {expected}, got {shown(value)}")
+        holds, described = SCENE_OPTIONS[path[2]]
+        if not holds(value):
+            raise ConfigError(f"{source}: {key} must be {described}, got {shown(value)}")
         return
     if path[:2] == ("plugins", "choose") and len(path) == 4 and path[2] in BY_KEY:
         if isinstance(value, str):

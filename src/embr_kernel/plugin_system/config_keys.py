@@ -143,7 +143,7 @@ _HEADING = Number(-360.0, 360.0)
 _PERSONALITY = Number(-1.0, 1.0)
 
 #: ``[scene.<instance>]`` options: (check, what is expected).
-SCENE_OPTIONS = {
+SCENE_OPTIONS: dict[str, tuple[Callable[[Any], bool], str]] = {
     "character": (lambda v: isinstance(v, str), "a character name or a configuration file"),
     "skeleton": (lambda v: isinstance(v, str), "a BVH file, FILE.bvh[:FRAME]"),
     "poses": (lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v), "a list of folders"),

@@ -27,14 +27,15 @@ Morph layers yield to scripts that drive the same morphs; skeletal layers add to
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 import attrs
 import numpy as np
 
 from embr_kernel.contracts.behaviour import BehaviourFrame, Layer
 from embr_kernel.core import quaternion
-from embr_kernel.core.character import BehaviourDefinition, Character
+from embr_kernel.core.animation import Clip
+from embr_kernel.core.character import BehaviourDefinition, Character, SkeletalAnimation
 from embr_kernel.core.errors import EmbrError
 from embr_kernel.core.pose import Channel
 
@@ -57,7 +58,7 @@ class _MorphPart:
 @attrs.define(eq=False)
 class _SkeletalPart:
     weight: str
-    clip: object  # embr_kernel.core.animation.Clip
+    clip: Clip
     joints: np.ndarray  # skeleton indices driven
     columns: np.ndarray  # their columns in the clip
     first: np.ndarray  # (K, 4) the clip's first frame on those joints, inverted
@@ -75,9 +76,9 @@ class ConfiguredBehaviour:
         self.definition, self.rng = definition, rng
         self.notes: list[str] = []  # what could not be played (reported once as warnings)
         self.parts: list[_MorphPart | _SkeletalPart] = []
-        for animation in definition.morph_animations:
+        for morphs in definition.morph_animations:
             by_morph: dict[str, list[tuple[float, float]]] = {}
-            for morph, at, value in animation.keys:
+            for morph, at, value in morphs.keys:
                 by_morph.setdefault(morph, []).append((at, value))
             known = [m for m in by_morph if m in character.layout.morph_names]
             self.notes += [
@@ -87,15 +88,15 @@ class ConfiguredBehaviour:
                 keys = [sorted(by_morph[m]) for m in known]
                 self.parts.append(
                     _MorphPart(
-                        animation.weight,
+                        morphs.weight,
                         character.layout.indices(Channel.MORPH, known),
                         [np.array([k[0] for k in ks]) for ks in keys],
                         [np.array([k[1] for k in ks]) for ks in keys],
                     )
                 )
-        durations = []
-        for animation in definition.skeletal_animations:
-            part = self._skeletal(animation, character)
+        durations: list[float] = []
+        for skeletal in definition.skeletal_animations:
+            part = self._skeletal(skeletal, character)
             if part is not None:
                 self.parts.append(part)
                 durations.append(part.clip.duration)
@@ -104,7 +105,7 @@ class ConfiguredBehaviour:
         self.run_start: float | None = None  # random and event: when the current run began
         self.next_start: float | None = None  # random: when the next run begins
 
-    def _skeletal(self, animation, character: Character) -> _SkeletalPart | None:
+    def _skeletal(self, animation: SkeletalAnimation, character: Character) -> _SkeletalPart | None:
         name = self.definition.name
         if animation.clip not in character.clips:
             self.notes.append(f"behaviour '{name}': no clip '{animation.clip}' (its skeletal part is left out)")
@@ -118,7 +119,8 @@ class ConfiguredBehaviour:
         if clip.rotation is None or clip.duration <= 0.0:
             self.notes.append(f"behaviour '{name}': clip '{animation.clip}' has no joint motion")
             return None
-        joints, columns = [], []
+        joints: list[int] = []
+        columns: list[int] = []
         for column, joint_name in enumerate(clip.joint_names):
             joint = character.skeleton._index.get(joint_name)
             if joint is not None and joint in group:
@@ -160,6 +162,8 @@ class ConfiguredBehaviour:
         return (t - self.next_start) / RANDOM_RUN
 
 
-def configured_behaviours(character: Character, rng_for) -> dict[str, ConfiguredBehaviour]:
+def configured_behaviours(
+    character: Character, rng_for: Callable[[str], np.random.Generator]
+) -> dict[str, ConfiguredBehaviour]:
     """The character's own behaviours by name; ``rng_for(name)`` gives each its generator."""
     return {b.name: ConfiguredBehaviour(b, character, rng_for(b.name)) for b in character.behaviours}

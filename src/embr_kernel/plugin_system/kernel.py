@@ -51,8 +51,7 @@ class Kernel:
             for kind in KINDS
         }
         for kind in KINDS:
-            registry = self.registries[kind.key]
-            self.call_each(kind.hook, lambda plugin, registry=registry: {"register": _registrar(registry, plugin)})
+            self.call_each(kind.hook, _registration(self.registries[kind.key]))
 
     # -- registries ---------------------------------------------------------
     @property
@@ -254,11 +253,16 @@ class Kernel:
         }
 
 
-def _registrar(registry: Registry[Any], plugin: PluginInfo) -> Callable[[Any], None]:
-    def register(implementation: Any) -> None:
-        registry.add(implementation, plugin.name, plugin.distribution, plugin.builtin)
+def _registration(registry: Registry[Any]) -> Callable[[PluginInfo], Mapping[str, Any]]:
+    """The ``register_*`` hook's arguments for each plugin: a ``register`` that files under it."""
 
-    return register
+    def kwargs_for(plugin: PluginInfo) -> Mapping[str, Any]:
+        def register(implementation: Any) -> None:
+            registry.add(implementation, plugin.name, plugin.distribution, plugin.builtin)
+
+        return {"register": register}
+
+    return kwargs_for
 
 
 def _check_option(kind: str, name: str, option: str, setting: Setting, declared: Mapping[str, Any]) -> None:
@@ -280,7 +284,7 @@ def _check_option(kind: str, name: str, option: str, setting: Setting, declared:
         )
 
 
-def _declared_options(kind_key: str, implementation) -> dict[str, Any]:
+def _declared_options(kind_key: str, implementation: object) -> dict[str, Any]:
     """The options an implementation declares; every behaviour also has ``enabled``."""
     declared = dict(getattr(implementation, "options", {}))
     if kind_key == "behaviour":

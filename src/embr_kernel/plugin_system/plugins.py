@@ -12,12 +12,14 @@ through the same hooks, so a third party can replace any of them by name.
 from __future__ import annotations
 
 import contextlib
+import functools
 import importlib
 import importlib.metadata
 import signal
 import threading
 import traceback
 from collections.abc import Callable, Collection, Iterable, Iterator
+from types import FrameType
 from typing import Any
 
 import attrs
@@ -80,7 +82,7 @@ class LoadedPlugins:
 
     def fail(self, plugin: PluginInfo, stage: str, error: BaseException) -> None:
         """Record ``plugin`` as failed and unregister it."""
-        if isinstance(error, PluginExit):
+        if isinstance(error, PluginExit) and error.__cause__ is not None:  # always set by plugin_code
             error = error.__cause__
         described = f"{type(error).__name__}: {error}" if str(error) else type(error).__name__
         failure = PluginFailure(plugin, stage, described, traceback.format_exc())
@@ -106,7 +108,7 @@ def load_plugins(
     plugins = LoadedPlugins(manager, strict=strict)
     for module_name in DEFAULT_PLUGINS:
         info = PluginInfo(module_name, KERNEL_DISTRIBUTION, __version__, module_name, True)
-        _register(plugins, info, lambda name=module_name: importlib.import_module(name))
+        _register(plugins, info, functools.partial(importlib.import_module, module_name))
     seen: set[str] = set()
     for entry_point in sorted(_entry_points(), key=lambda ep: ep.name):
         dist = entry_point.dist
@@ -148,7 +150,7 @@ def plugin_code() -> Iterator[None]:
     previous = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
     noting = previous is not None  # None also where a handler not set from Python is there: left alone
 
-    def note(signum, frame):
+    def note(signum: int, frame: FrameType | None) -> None:
         if previous == signal.SIG_IGN:
             return
         interrupted.append(signum)

@@ -14,13 +14,21 @@ from __future__ import annotations
 
 import re
 from collections.abc import Iterator, Mapping
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, Protocol, TypeVar
 
 import attrs
 
 from embr_kernel.core.errors import ConfigError, NameConflictError, UnknownNameError
 
-T = TypeVar("T")
+
+class Named(Protocol):
+    """What every registered implementation has: the name configuration picks it by."""
+
+    @property
+    def name(self) -> str: ...
+
+
+T = TypeVar("T", bound=Named)
 
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
@@ -112,7 +120,7 @@ class Registry(Generic[T]):
 
     def implementations(self) -> dict[str, T]:
         """``{name: implementation}`` under each implementation's own name (aliases left out)."""
-        chosen = {}
+        chosen: dict[str, T] = {}
         for name in self.names():
             entry = self.resolve(name)
             if not entry.alias:

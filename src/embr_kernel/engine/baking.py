@@ -4,8 +4,6 @@ horizon) or for a given duration, as one pose track per instance; :meth:`Engine.
 
 from __future__ import annotations
 
-import numpy as np
-
 from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError, UsageError, shown
 from embr_kernel.core.pose import Pose
@@ -106,6 +104,6 @@ def bake(
         if unsubscribe:
             unsubscribe()
     return {
-        name: PoseTrack.from_poses(engine.instances[name].character, np.array(times), poses, name)
+        name: PoseTrack.from_poses(engine.instances[name].character, times, poses, name)
         for name, poses in frames.items()
     }

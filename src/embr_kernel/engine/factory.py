@@ -327,7 +327,8 @@ def _sequence(
         for c in element.constraints:
             actuator = by_kind[d.kind_of(c)]
             if actuator.channel is Channel.ROTATION:
-                _, track = tracks.setdefault((actuator.name, c.body_group), (actuator, []))
+                # a scalar kind under an actuator claiming rotation (a plugin's own): the whole body
+                _, track = tracks.setdefault((actuator.name, getattr(c, "body_group", "all")), (actuator, []))
                 if not track or track[-1][0] is not element:
                     track.append((element, begin, stop, hold, [], timed_key.tcb))
                 track[-1][4].append(c)
@@ -344,7 +345,8 @@ def _sequence(
         first = track[0][1]
         reach = track[-1][2]
         span = max(reach - first, 1e-9)
-        keys, previous = [], 0.0
+        keys: list[KeyTarget] = []
+        previous = 0.0
         for element, _, stop, hold, constraints, tcb in track:
             at = (stop - first) / span
             if keys and at <= previous + 1e-9:
@@ -363,7 +365,7 @@ def _sequence(
         kinematic = any(d.kind_of(c) in IK_KINDS for k in keys for c in k.constraints)
         request = ActuatorRequest(character, tuple(keys), group, sequence.interpolation)
         build(actuator, request, first, track[0][2], reach, kinematic, group, track[0][4][0].location)
-    keys = tuple(
+    key_poses = tuple(
         PlannedKey(
             stop,
             hold,
@@ -373,7 +375,7 @@ def _sequence(
         for element, _, stop, hold, k in spans
         if isinstance(element, d.KeyPose) and k.added is None
     )
-    return PlannedSequence(instance, start, end, tuple(segments), keys, str(sequence.location or source))
+    return PlannedSequence(instance, start, end, tuple(segments), key_poses, str(sequence.location or source))
 
 
 def _warp(constraints, sequence_warp: TimeWarp | None) -> TimeWarp | None:

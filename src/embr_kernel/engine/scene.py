@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypedDict, overload
 
 import attrs
 
@@ -41,6 +41,16 @@ from embr_kernel.plugin_system.config_keys import KERNEL_KEYS
 if TYPE_CHECKING:
     from embr_kernel.core.pose import Pose
     from embr_kernel.engine.scheduler import Scheduler
+    from embr_kernel.plugin_system.config import Config
+    from embr_kernel.plugin_system.kernel import Kernel
+
+
+class _Files(TypedDict):
+    """What every instance of one scene table or command takes from files: its skeleton and poses."""
+
+    skeleton: str | None
+    poses: tuple[Path, ...]
+
 
 #: How far apart the instances of a configuration of several characters stand (metres).
 SPACING = 1.4
@@ -66,7 +76,7 @@ class InstanceSpec:
     def names(self) -> tuple[str, ...]:
         return (self.name, *self.aliases)
 
-    def load(self, kernel) -> Character:
+    def load(self, kernel: Kernel) -> Character:
         """The instance's character: the installed one, or the configuration's on its skeleton."""
         if self.configuration is None:
             character = kernel.character(self.character)
@@ -79,7 +89,7 @@ class InstanceSpec:
         return with_bvh_folders(character, self.poses)
 
 
-def _borrowed(kernel, name: str, character: Character) -> Character:
+def _borrowed(kernel: Kernel, name: str, character: Character) -> Character:
     """A configured character with the stored poses and clips it lacks from the installed character
     package answering to its name, where that package offers builders (see CharacterPackage)."""
     try:
@@ -91,7 +101,7 @@ def _borrowed(kernel, name: str, character: Character) -> Character:
 
 
 def scene_from_config(
-    kernel, character: str | None = None, skeleton: str | None = None, poses: Iterable[str | Path] = ()
+    kernel: Kernel, character: str | None = None, skeleton: str | None = None, poses: Iterable[str | Path] = ()
 ) -> list[InstanceSpec]:
     """The configured instances (every character checked to exist). ``character``, ``skeleton``
     and ``poses`` are a command's own options: ``character`` (an installed name or a
@@ -123,7 +133,7 @@ def scene_from_config(
 
 
 def character_instances(
-    kernel,
+    kernel: Kernel,
     reference: str | None = None,
     skeleton: str | None = None,
     poses: Iterable[str | Path] = (),
@@ -143,7 +153,7 @@ def character_instances(
 
 
 def _instances(
-    kernel,
+    kernel: Kernel,
     name: str,
     options: Mapping[str, Any],
     reference: str,
@@ -154,9 +164,8 @@ def _instances(
 ) -> list[InstanceSpec]:
     config = kernel.config
     check_instance_name(name, "scene")
-    placement = Placement(
-        tuple(float(v) for v in options.get("position", (0, 0, 0))), float(options.get("heading", 0.0))
-    )
+    x, y, z = (float(v) for v in options.get("position", (0, 0, 0)))  # checked: three numbers
+    placement = Placement((x, y, z), float(options.get("heading", 0.0)))
     if skeleton is None:
         key = f"scene.{name}.skeleton" if "skeleton" in options else "skeleton"
         skeleton = _path(config, key, options.get("skeleton", config["skeleton"]))
@@ -165,7 +174,7 @@ def _instances(
         *(_path(config, f"scene.{name}.poses", p) for p in options.get("poses", ())),
         *poses,
     ]
-    common = dict(skeleton=skeleton, poses=tuple(Path(p) for p in folders))
+    common = _Files(skeleton=skeleton, poses=tuple(Path(p) for p in folders))
     if is_configuration(reference):
         return _configured(kernel, name, Path(reference), options, placement, from_table, common)
     try:
@@ -179,7 +188,13 @@ def _instances(
 
 
 def _configured(
-    kernel, name: str, path: Path, options: Mapping[str, Any], placement: Placement, from_table: bool, common: dict
+    kernel: Kernel,
+    name: str,
+    path: Path,
+    options: Mapping[str, Any],
+    placement: Placement,
+    from_table: bool,
+    common: _Files,
 ) -> list[InstanceSpec]:
     """The instances of configuration ``path``: for a ``[scene.<name>]`` table, its character
     ``name`` (or its only one); otherwise one per character, the first also answering to ``name``."""
@@ -205,8 +220,8 @@ def _configured(
                 **common,
             )
         ]
-    names = {c.name for c in characters}
-    extra = tuple(n for n in (name, *options.get("aliases", ())) if n not in names)
+    defined = {c.name for c in characters}
+    extra = tuple(n for n in (name, *options.get("aliases", ())) if n not in defined)
     count = len(characters)
     return [
         InstanceSpec(
@@ -224,7 +239,7 @@ def _configured(
     ]
 
 
-def _plugins_off(kernel, spec: CharacterSpec) -> tuple[str, ...]:
+def _plugins_off(kernel: Kernel, spec: CharacterSpec) -> tuple[str, ...]:
     """The behaviour plugins a configured character goes without: those embr.toml does not enable
     (its own behaviours, even one named like a plugin's, run)."""
     own = {b.name for b in spec.behaviours}
@@ -236,25 +251,29 @@ def _plugins_off(kernel, spec: CharacterSpec) -> tuple[str, ...]:
     return tuple(sorted(set(kernel.behaviours.implementations()) - own - enabled))
 
 
-def _reference(config, key: str, value: str) -> str:
+def _reference(config: Config, key: str, value: str) -> str:
     """A ``character`` value: a configuration file's path (see :func:`_path`), or a character's name."""
     path = _path(config, key, value)
     return path if is_configuration(path) else value
 
 
-def _path(config, key: str, value: str | None) -> str | None:
+@overload
+def _path(config: Config, key: str, value: str) -> str: ...
+@overload
+def _path(config: Config, key: str, value: None) -> None: ...
+def _path(config: Config, key: str, value: str | None) -> str | None:
     """``value`` of ``key`` as a path: relative to embr.toml's folder when the file gave it."""
     if value is None:
         return None
-    setting = config.settings.get(tuple(key.split(".")))
-    from_file = setting is not None and config.path is not None and setting.source.startswith(str(config.path))
-    return str(config.path.parent / value) if from_file and not Path(value).is_absolute() else value
+    setting, file = config.settings.get(tuple(key.split("."))), config.path
+    from_file = setting is not None and file is not None and setting.source.startswith(str(file))
+    return str(file.parent / value) if file is not None and from_file and not Path(value).is_absolute() else value
 
 
 class Instance:
     """A character instance: its name(s), character type, placement and scheduler."""
 
-    def __init__(self, spec: InstanceSpec, character, scheduler: Scheduler):
+    def __init__(self, spec: InstanceSpec, character: Character, scheduler: Scheduler):
         self.spec, self.character, self.scheduler = spec, character, scheduler
 
     @property
@@ -266,10 +285,11 @@ class Instance:
         return self.scheduler.shown
 
 
-def personality(kernel, character: Character, instance: str) -> tuple[float, float, float, float]:
+def personality(kernel: Kernel, character: Character, instance: str) -> tuple[float, float, float, float]:
     """An instance's default expressivity: ``personality`` of its [scene.<name>] table, else its
     character's ``personality_*`` settings."""
     given = kernel.config.scene().get(instance, {}).get("personality")
     if given is not None:
-        return tuple(float(v) for v in given)
+        spatial, temporal, power, fluidity = (float(v) for v in given)  # checked: four numbers
+        return spatial, temporal, power, fluidity
     return personality_of(character)

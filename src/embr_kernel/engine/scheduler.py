@@ -28,7 +28,7 @@ nothing it made reaches a pose.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 
 import attrs
 import numpy as np
@@ -38,6 +38,7 @@ from embr_kernel.contracts.behaviour import (
     IDLE_INTENSITY,
     Behaviour,
     BehaviourFrame,
+    Layer,
     apply_layers,
     layers_problem,
 )
@@ -54,6 +55,8 @@ from embr_kernel.contracts.segment import Segment
 from embr_kernel.core.pose import Channel, Pose
 from embr_kernel.engine.checked_policy import CheckedPolicy
 from embr_kernel.plugin_system.plugins import owner_of
+
+_Scaled = tuple[Layer, float]  # a behaviour's layer and its scale (idle intensity × enable weight)
 
 
 @attrs.define(eq=False)
@@ -111,10 +114,11 @@ class Scheduler:
         self.time: float | None = None
         self._last: float | None = None  # the last frame's time
         self._previous: dict[str, Pose | None] = {"body": None, "gaze": None}  # what each stage saw last
-        self._driven: dict[Channel, np.ndarray] = {}
+        self._driven: Mapping[Channel, np.ndarray] = {}
         self._events: tuple[str, ...] = ()
-        self.dt, self.parameters, self.idle = 0.0, {}, 1.0
-        self.ranges = {}
+        self.dt, self.idle = 0.0, 1.0
+        self.parameters: dict[str, float] = {}
+        self.ranges: dict[Channel, tuple[np.ndarray, np.ndarray]] = {}  # scalar channels' (minimum, maximum)
         if character is not None:
             self.ranges[Channel.MORPH] = (
                 np.array([m.minimum for m in character.morphs]),
@@ -262,12 +266,12 @@ class Scheduler:
                 f"its segments are dropped; from {owner_of(actuator)}"
             )
 
-    def _lay(self, pose: Pose, layers: list, solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
+    def _lay(self, pose: Pose, layers: list[_Scaled], solved: Mapping[Channel, np.ndarray] | None = None) -> Pose:
         if not layers:
             return pose
         return apply_layers(pose, layers, self._driven, self.ranges, solved)
 
-    def _body_layers(self, t: float, pose: Pose, contributions: list[Contribution]) -> list:
+    def _body_layers(self, t: float, pose: Pose, contributions: list[Contribution]) -> list[_Scaled]:
         """The layers of the behaviours that move the body, on the blended scripted ``pose``."""
         self.dt = 0.0 if self.time is None else max(t - self.time, 0.0)
         self.time = t
@@ -290,14 +294,15 @@ class Scheduler:
         layers = self._stage("gaze", pose, previous)
         return self._lay(pose, layers)
 
-    def _stage(self, stage: str, pose: Pose, previous: Pose) -> list:
+    def _stage(self, stage: str, pose: Pose, previous: Pose) -> list[_Scaled]:
         running = [r for r in self.behaviours.values() if getattr(r.behaviour, "stage", "body") == stage]
         if not running:
             return []
+        assert self.time is not None  # set by _body_layers, which every frame with behaviours runs first
         frame = BehaviourFrame(
             self.time, self.dt, self.parameters, pose, previous, self.character, self._events, self._driven
         )
-        layers = []
+        layers: list[_Scaled] = []
         for r in running:
             try:
                 made = r.behaviour.update(frame)  # also while faded out: its clock goes on
@@ -344,12 +349,13 @@ class Scheduler:
             self.held = blend_pose(self.held, final, self.policies)
 
 
-class _Driven(Mapping):
+class _Driven(Mapping[Channel, np.ndarray]):
     """Per channel entry, the weight with which scripted segments drive it this frame
     (1 − Π(1 − wᵢ) over the contributions to it); each channel computed only when asked."""
 
     def __init__(self, pose: Pose, contributions: list[Contribution]):
-        self.pose, self.contributions, self.channels = pose, contributions, {}
+        self.pose, self.contributions = pose, contributions
+        self.channels: dict[Channel, np.ndarray] = {}
         self.present = {c.channel for c in contributions if c.weight > 0.0}
 
     def __getitem__(self, channel: Channel) -> np.ndarray:
@@ -363,7 +369,7 @@ class _Driven(Mapping):
             self.channels[channel] = 1.0 - free
         return self.channels[channel]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Channel]:
         return iter(self.present)
 
     def __len__(self) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from typing import TYPE_CHECKING
 
 import click
 
@@ -10,8 +11,11 @@ from embr_kernel.assets.embr_names import missing_names
 from embr_kernel.cli.main import current_kernel
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
+if TYPE_CHECKING:
+    from embr_kernel.core.character import Character
 
-def _load(name: str, skeleton: str | None = None):
+
+def _load(name: str, skeleton: str | None = None) -> Character:
     """A registered character by name or alias, or a configuration file's first character
     (on the skeleton of a BVH frame when the configuration names none)."""
     from embr_kernel.assets.loader import is_configuration
@@ -118,6 +122,6 @@ def check_command(name: str, skeleton: str | None, strict: bool) -> None:
 
 
 @hookimpl
-def register_commands(cli):
+def register_commands(cli: click.Group) -> None:
     for command in (character,):
         cli.add_command(command)

@@ -3,12 +3,13 @@ video, or live in a window), with the feedback log beside it."""
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from pathlib import Path
 
 import click
 
 from embr_kernel.assets import files
-from embr_kernel.cli.main import Checked, OutputPath
+from embr_kernel.cli.main import Checked, F, OutputPath
 from embr_kernel.cli.performing import (
     SECONDS,
     bake_file,
@@ -28,7 +29,7 @@ from embr_kernel.plugin_system.config_keys import FPS_RANGE, Number
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 
-def _bake_options(function):
+def _bake_options(function: F) -> F:
     for option in reversed(
         [
             click.option(
@@ -169,12 +170,12 @@ def run(script, output, seconds, feedback, fps, duration, character, skeleton, p
 
 
 @hookimpl
-def register_commands(cli):
+def register_commands(cli: click.Group) -> None:
     for command in (bake, expressivity, behaviours, run):
         cli.add_command(command)
 
 
-def _describe(state: tuple) -> str:
+def _describe(state: tuple[float, float, Iterable[tuple[str, Iterable[float]]]]) -> str:
     """A key's (time point, hold, targets) for ``embr expressivity``: milliseconds and metres."""
     stop, hold, targets = state
     where = ", ".join(f"{group} ({'; '.join(f'{x:+.3f}' for x in point)})" for group, point in targets)

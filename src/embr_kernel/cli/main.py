@@ -16,7 +16,7 @@ import traceback
 import warnings
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO, TypeVar
 
 import attrs
 import click
@@ -25,6 +25,9 @@ from embr_kernel.core.errors import ConfigError, EmbrError, FileError
 from embr_kernel.core.version import __version__
 from embr_kernel.plugin_system.config import Config, parse_value
 from embr_kernel.plugin_system.kernel import Kernel
+
+#: A click command's function, as the decorators that add options take and return it.
+F = TypeVar("F", bound=Callable[..., Any])
 
 
 @attrs.define
@@ -289,6 +292,13 @@ def main(argv: list[str] | None = None) -> None:
     sys.exit(code if isinstance(code, int) else 0)
 
 
-def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: TextIO | None = None,
+    line: str | None = None,
+) -> None:
     """A warning as one line of the command's own (``--debug``: Python's form, with where it came from)."""
     click.echo(f"embr: warning: {message}", err=True)

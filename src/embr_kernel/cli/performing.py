@@ -5,8 +5,10 @@ commands of :mod:`.engine_commands` and plugins' commands (``embr demo``) share 
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TextIO
 
 import click
 
@@ -15,11 +17,22 @@ from embr_kernel.cli.main import current_kernel
 from embr_kernel.core.errors import ConfigError, FileError
 from embr_kernel.plugin_system.config_keys import MAX_SECONDS, Number
 
+if TYPE_CHECKING:
+    from embr_kernel.contracts.frontend import Frontend
+    from embr_kernel.core.pose import Pose
+    from embr_kernel.engine import Engine, EventLog
+    from embr_kernel.output.track import Scene
+
+#: A front-end's own files of a run: ``(suffix, text or bytes)``.
+Extra = list[tuple[str, str | bytes]]
+
 #: Seconds on the command line: ``--duration``, ``--seconds``, ``FILE@SECONDS``.
 SECONDS = Number(0.0, MAX_SECONDS, unit=" s")
 
 
-def start_engine(character: str | None = None, seed: int = 0, skeleton: str | None = None, poses=()):
+def start_engine(
+    character: str | None = None, seed: int = 0, skeleton: str | None = None, poses: Iterable[str | Path] = ()
+) -> Engine:
     """An engine on the configured scene; ``character`` (an installed name or a configuration
     file) replaces the character type of its (single) default instance, so that scripts for Amber
     drive it; ``skeleton`` and ``poses`` as the global options (:func:`scene_from_config`)."""
@@ -30,7 +43,16 @@ def start_engine(character: str | None = None, seed: int = 0, skeleton: str | No
     return Engine(kernel, scene_from_config(kernel, character, skeleton, poses), seed)
 
 
-def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0, later=(), skeleton=None, poses=()):
+def bake_file(
+    path: Path,
+    fps: float | None = None,
+    duration: float | None = None,
+    character: str | None = None,
+    seed: int = 0,
+    later: Iterable[tuple[str | Path, float]] = (),
+    skeleton: str | None = None,
+    poses: Iterable[str | Path] = (),
+) -> tuple[Engine, Scene, EventLog, Extra]:
     """(engine, Scene, EventLog, extra) of a script baked from time 0 — and of the ``later``
     scripts, ``(path, seconds)``, each submitted when the clock reaches its time. A front-end that
     offers ``session(engine)`` (BML: composition among blocks) gets the scripts through it.
@@ -44,11 +66,12 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     engine = start_engine(character, seed, skeleton, poses)
     log = EventLog()
     engine.subscribe(log)
-    fps = float(engine.kernel.config["fps"] if fps is None else fps)  # both checked: FPS_RANGE
+    rate = float(engine.kernel.config["fps"] if fps is None else fps)  # both checked: FPS_RANGE
     queue = sorted([(0.0, Path(path)), *((float(t), Path(p)) for p, t in later)], key=lambda item: item[0])
-    sessions, first = {}, None
+    sessions: dict[str, Any] = {}  # a front-end's session (its own type), or None: by front-end name
+    first: tuple[Frontend, Any, Any] | None = None  # the first script's front-end, session and what it returned
 
-    def submit(source: Path):
+    def submit(source: Path) -> None:
         nonlocal first
         from embr_kernel.cli.script_commands import read_text
 
@@ -57,17 +80,21 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
         if language.name not in sessions:
             sessions[language.name] = language.session(engine) if hasattr(language, "session") else None
         session = sessions[language.name]
-        script = session.submit(text, str(source)) if session else engine.submit(text, str(source), language.name)
+        script: Any
         if session:  # what the session reports of an accepted script (BML: a behaviour dropped) the bake warns of
+            script = session.submit(text, str(source))
             for x in script or ():
                 log(Event("warning", engine.time, engine.time, message=x.message, location=str(x.location)))
+        else:
+            script = engine.submit(text, str(source), language.name)
         if first is None:
             first = (language, session, script)
 
-    frames: dict[str, list] = {name: [] for name in engine.instances}
-    times, frame, end = [], 0, duration
+    frames: dict[str, list[Pose]] = {name: [] for name in engine.instances}
+    times: list[float] = []
+    frame, end = 0, duration
     while True:
-        t = frame / fps
+        t = frame / rate
         if queue and queue[0][0] <= t + 1e-9 and t > 0:
             engine.advance(t)  # the clock at the script's time: it starts from this frame
         while queue and queue[0][0] <= t + 1e-9:
@@ -83,6 +110,7 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
         frame += 1
         if duration is None and not queue:  # what a session started meanwhile (an appended block) runs too
             busy = engine.busy_until()
+            assert end is not None  # set when the last script went in
             if busy > t + 1e-9 and busy + SETTLE > end:  # checked only when it grows
                 engine.check_bake(since=0.0)
                 end = busy + SETTLE
@@ -91,15 +119,19 @@ def bake_file(path: Path, fps=None, duration=None, character=None, seed: int = 0
     assert first is not None  # the first script was submitted at time 0
     language, session, script = first
     if session is not None and hasattr(session, "feedback"):
-        extra = [session.feedback(), *(session.outputs() if hasattr(session, "outputs") else ())]
+        extra: list[tuple[str, str | bytes] | None] = [
+            session.feedback(),
+            *(session.outputs() if hasattr(session, "outputs") else ()),
+        ]
     else:
         extra = [language.feedback(script, log.events)] if hasattr(language, "feedback") else []
     return engine, scene, log, [e for e in extra if e is not None]
 
 
-def parse_later(values) -> list[tuple[Path, float]]:
+def parse_later(values: Iterable[str]) -> list[tuple[Path, float]]:
     """``FILE@seconds`` (or ``FILE``: when the previous one was submitted) → (path, seconds)."""
-    result, last = [], 0.0
+    result: list[tuple[Path, float]] = []
+    last = 0.0
     for value in values:
         name, at, when = str(value).rpartition("@") if "@" in str(value) else (str(value), "", "")
         last = SECONDS(when, f"{name}@SECONDS") if at else last
@@ -109,7 +141,7 @@ def parse_later(values) -> list[tuple[Path, float]]:
     return result
 
 
-def write_feedback(log, extra, output: Path) -> str:
+def write_feedback(log: EventLog, extra: Iterable[tuple[str, str | bytes]], output: Path) -> str:
     """The feedback files beside ``output``, each written whole or not at all: the events as JSON
     lines, and the front-end's own (text or bytes, each named by its suffix)."""
     with files.replacing(feedback_path(output)) as temporary:
@@ -134,7 +166,7 @@ def check_outputs(output: Path, folder: bool) -> None:
         files.check_output(feedback_path(output))
 
 
-def summary(log) -> str:
+def summary(log: EventLog) -> str:
     """What a bake did, in a line; its warnings (each distinct one once, located where the
     front-end said where) go to standard error first."""
     keys = [e for e in log.events if e.kind == "key"]
@@ -159,8 +191,8 @@ def feedback_writer(target: str | None) -> Callable[[str], None] | None:
         return None
     if target != "-":  # a live log, read as it grows: checked first, then written in place
         files.check_output(target)
-    try:
-        stream = click.get_text_stream("stdout") if target == "-" else open(target, "w", encoding="utf-8")
+    try:  # sys.stdout: click 8.5 deprecates get_text_stream (a DeprecationWarning, untyped)
+        stream: TextIO = sys.stdout if target == "-" else open(target, "w", encoding="utf-8")
     except OSError as error:
         raise FileError(f"{target}: cannot write: {error.strerror or error}") from None
 
@@ -173,15 +205,15 @@ def feedback_writer(target: str | None) -> Callable[[str], None] | None:
 
 def perform_live(
     path: Path,
-    character=None,
+    character: str | None = None,
     seed: int = 0,
-    seconds=None,
-    renderer=None,
-    size=None,
-    camera=None,
-    feedback=None,
-    skeleton=None,
-    poses=(),
+    seconds: float | None = None,
+    renderer: str | None = None,
+    size: str | None = None,
+    camera: str | None = None,
+    feedback: Callable[[str], None] | None = None,
+    skeleton: str | None = None,
+    poses: Iterable[str | Path] = (),
 ) -> None:
     """Perform a script in a window, in real time, until it closes; ``feedback``: a writer that
     gets each feedback message as it happens (the front-end's own, such as BML's XML, else the
@@ -224,16 +256,16 @@ def perform_live(
 def perform_to_file(
     path: Path,
     output: Path,
-    fps=None,
-    duration=None,
-    character=None,
+    fps: float | None = None,
+    duration: float | None = None,
+    character: str | None = None,
     seed: int = 0,
-    renderer=None,
-    size=None,
-    camera=None,
-    feedback=None,
-    skeleton=None,
-    poses=(),
+    renderer: str | None = None,
+    size: str | None = None,
+    camera: str | None = None,
+    feedback: Callable[[str], None] | None = None,
+    skeleton: str | None = None,
+    poses: Iterable[str | Path] = (),
 ) -> None:
     """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it;
     ``feedback``: a writer that also gets every feedback message (as :func:`perform_live`)."""
@@ -246,7 +278,9 @@ def perform_to_file(
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
     render_scene(scene, output, None, renderer, size, camera, characters)
     if feedback is not None:
-        bml_feedback = next((text for suffix, text in extra if suffix == ".bmlfeedback.xml"), None)
+        bml_feedback = next(
+            (text for suffix, text in extra if suffix == ".bmlfeedback.xml" and isinstance(text, str)), None
+        )
         if bml_feedback is not None:
             from lxml import etree
 

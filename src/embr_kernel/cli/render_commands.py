@@ -3,27 +3,33 @@ with the configured renderer."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from embr_kernel.assets import files
-from embr_kernel.cli.main import Checked, OutputPath, current_kernel
+from embr_kernel.cli.main import Checked, F, OutputPath, current_kernel
 from embr_kernel.core.errors import ConfigError, EmbrError
-from embr_kernel.core.pose import Channel
+from embr_kernel.core.pose import Channel, Pose
 from embr_kernel.output.camera import Camera
 from embr_kernel.output.renderer import SceneCharacter
 from embr_kernel.output.track import Scene
 from embr_kernel.plugin_system.config_keys import FPS_RANGE, MAX_SECONDS, Number, frame_size, parse_number
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
+if TYPE_CHECKING:
+    from embr_kernel.output.player import PoseSource
+    from embr_kernel.output.renderer import RendererSession
+
 #: ``--fps`` of the commands that draw or make tracks.
 FPS = Checked(Number(*FPS_RANGE))
 
 
-def parse_assignments(items, what: str) -> dict[str, float]:
+def parse_assignments(items: Iterable[str], what: str) -> dict[str, float]:
     """``NAME=VALUE`` items (``--morph``, ``--shader``) as {name: value}; each value a plain, finite number."""
-    values = {}
+    values: dict[str, float] = {}
     for item in items:
         name, sep, value = item.rpartition("=")
         if not sep or not name:
@@ -32,17 +38,19 @@ def parse_assignments(items, what: str) -> dict[str, float]:
     return values
 
 
-def open_session(renderer: str | None, characters, size, window=False):
+def open_session(
+    renderer: str | None, characters: Sequence[SceneCharacter], size: tuple[int, int], window: bool = False
+) -> RendererSession:
     kernel = current_kernel()
     name = renderer or kernel.config["renderer"]
     implementation = kernel.renderers.get(name)
     return implementation.open(characters, size, kernel.options("renderer", name), window=window)
 
 
-def character_options(help_text: str):
+def character_options(help_text: str) -> Callable[[F], F]:
     """The --character, --skeleton and --poses options of every command that makes characters."""
 
-    def decorate(function):
+    def decorate(function: F) -> F:
         for option in reversed(
             [
                 click.option("--character", metavar="NAME|FILE.xml", help=help_text),
@@ -66,7 +74,9 @@ def character_options(help_text: str):
     return decorate
 
 
-def _scene_characters(scene: Scene, character=None, skeleton=None, poses=()):
+def _scene_characters(
+    scene: Scene, character: str | None = None, skeleton: str | None = None, poses: Iterable[str | Path] = ()
+) -> list[SceneCharacter]:
     """The characters to draw ``scene``'s tracks on: a track of an instance the options (or
     embr.toml) make from a configuration is drawn on that configuration's character, any other on
     the installed character of its type."""
@@ -76,14 +86,14 @@ def _scene_characters(scene: Scene, character=None, skeleton=None, poses=()):
     configured = {
         s.name: s for s in scene_from_config(kernel, character, skeleton, poses) if s.configuration is not None
     }
-    characters = []
+    characters: list[SceneCharacter] = []
     for track in scene.tracks:
         spec = configured.get(track.character)
         if spec is not None and spec.character == track.character_type:
-            character = spec.load(kernel)
+            loaded = spec.load(kernel)
         else:
-            character = kernel.character(track.character_type)
-        problems = track.check(character)
+            loaded = kernel.character(track.character_type)
+        problems = track.check(loaded)
         if problems:
             hint = (
                 ""
@@ -94,15 +104,15 @@ def _scene_characters(scene: Scene, character=None, skeleton=None, poses=()):
                 )
             )
             raise EmbrError(f"track of '{track.character}': " + "; ".join(problems) + hint)
-        characters.append(SceneCharacter(track.character, character, scene.placement(track.character)))
+        characters.append(SceneCharacter(track.character, loaded, scene.placement(track.character)))
     return characters
 
 
-def camera_for(text: str | None, characters) -> Camera:
+def camera_for(text: str | None, characters: Sequence[SceneCharacter]) -> Camera:
     return Camera.parse(text or current_kernel().config["camera"], [(c.character, c.placement) for c in characters])
 
 
-def render_options(function):
+def render_options(function: F) -> F:
     """The --renderer, --size and --camera options of every command that draws."""
     for option in reversed(
         [
@@ -120,7 +130,15 @@ def render_options(function):
     return function
 
 
-def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None, camera=None, characters=None) -> None:
+def render_scene(
+    scene: Scene,
+    output: str | Path,
+    fps: float | None = None,
+    renderer: str | None = None,
+    size: str | None = None,
+    camera: str | None = None,
+    characters: Sequence[SceneCharacter] | None = None,
+) -> None:
     """Render every frame of ``scene`` to ``output`` (MP4, GIF, PNG or a folder), with a progress bar;
     ``characters``: the scene's (SceneCharacters), when the caller has them."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -163,7 +181,14 @@ def render_scene(scene: Scene, output: Path, fps=None, renderer=None, size=None,
     )
 
 
-def draw_still(character: SceneCharacter, pose, output: Path, renderer=None, size=None, camera=None) -> None:
+def draw_still(
+    character: SceneCharacter,
+    pose: Pose,
+    output: str | Path,
+    renderer: str | None = None,
+    size: str | None = None,
+    camera: str | None = None,
+) -> None:
     """Draw one pose of one character to a PNG."""
     from PIL import Image
 
@@ -173,13 +198,21 @@ def draw_still(character: SceneCharacter, pose, output: Path, renderer=None, siz
         image = session.draw([pose], camera_for(camera, [character]))
     finally:
         session.close()
+    assert image is not None  # an offscreen session returns the frame (a window's returns None)
     with files.replacing(output) as temporary:
         Image.fromarray(image).save(temporary, format="PNG")
     click.echo(f"wrote {output} ({width}x{height})")
 
 
 def show_live(
-    characters, source, duration: float, loop: bool = True, seconds=None, renderer=None, size=None, camera=None
+    characters: Sequence[SceneCharacter],
+    source: PoseSource,
+    duration: float,
+    loop: bool = True,
+    seconds: float | None = None,
+    renderer: str | None = None,
+    size: str | None = None,
+    camera: str | None = None,
 ) -> None:
     """Play ``source`` (t → poses of ``characters``) in a window until it closes (or ``seconds``)."""
     from embr_kernel.output.player import play_live
@@ -280,6 +313,6 @@ def view(track, seconds, renderer, size, camera, character, skeleton, poses):
 
 
 @hookimpl
-def register_commands(cli):
+def register_commands(cli: click.Group) -> None:
     for command in (snapshot, render, view):
         cli.add_command(command)

@@ -6,28 +6,33 @@ import collections
 import inspect
 import json
 import re
+from collections.abc import Callable, Collection, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
 from embr_kernel.assets.files import MAX_INPUT_BYTES, read_bytes
 from embr_kernel.cli.main import current_kernel
-from embr_kernel.contracts.frontend import choose_frontend
+from embr_kernel.contracts.frontend import Frontend, choose_frontend
 from embr_kernel.contracts.resolve import check_names, check_nuclei
 from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
+if TYPE_CHECKING:
+    from embr_kernel.plugin_system.kernel import Kernel
 
-def frontend_for(kernel, path: Path, text: str, name: str | None):
+
+def frontend_for(kernel: Kernel, path: Path, text: str, name: str | None) -> Frontend:
     """The front-end named, or the one claiming the file by content, then by extension."""
     return choose_frontend(kernel.frontends, str(path), text, name)
 
 
-def script_files(paths, suffixes=(".embr", ".bml")) -> list[Path]:
+def script_files(paths: Iterable[Path], suffixes: Collection[str] = (".embr", ".bml")) -> list[Path]:
     """The files named, and below each directory those with one of ``suffixes`` (the installed
     front-ends' extensions)."""
-    files = []
+    files: list[Path] = []
     for path in paths:
         if path.is_dir():
             files += sorted(p for p in path.rglob("*") if p.suffix.lower() in suffixes and p.is_file())
@@ -65,14 +70,15 @@ def _other_xml_encoding(data: bytes) -> bool:
     return found is not None and found.group(1).lower().replace(b"_", b"-") not in (b"utf-8", b"utf8")
 
 
-def parse_capped(language, text: str, source: str, max_errors: int) -> d.Script:
+def parse_capped(language: Frontend, text: str, source: str, max_errors: int) -> d.Script:
     """``language.parse``, given the diagnostic cap where the front-end takes one (EMBRScript)."""
-    if "max_errors" in inspect.signature(language.parse).parameters:
-        return language.parse(text, source, max_errors=max_errors)
+    parse: Callable[..., d.Script] = language.parse  # its signature inspected: the protocol's has no cap
+    if "max_errors" in inspect.signature(parse).parameters:
+        return parse(text, source, max_errors=max_errors)
     return language.parse(text, source)
 
 
-def summarise(script: d.Script, counts: collections.Counter, by_type: collections.Counter) -> None:
+def summarise(script: d.Script, counts: collections.Counter[str], by_type: collections.Counter[str]) -> None:
     """Add the script's sequences, key poses and constraints to ``counts``, and what its front-end
     counted in the source (BML: behaviours by element) to ``by_type``."""
     by_type.update(dict(script.counts))
@@ -184,6 +190,6 @@ def check(paths, character, frontend, strict, max_errors, as_json):
 
 
 @hookimpl
-def register_commands(cli):
+def register_commands(cli: click.Group) -> None:
     for command in (check,):
         cli.add_command(command)

@@ -138,5 +138,5 @@ def info(track, as_json):
 
 
 @hookimpl
-def register_commands(cli):
+def register_commands(cli: click.Group) -> None:
     cli.add_command(track_group)

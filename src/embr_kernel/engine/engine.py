@@ -24,7 +24,7 @@ import attrs
 import numpy as np
 
 from embr_kernel.contracts.behaviour import IDLE_INTENSITY
-from embr_kernel.contracts.frontend import choose_frontend
+from embr_kernel.contracts.frontend import Frontend, choose_frontend
 from embr_kernel.contracts.segment import Segment
 from embr_kernel.core import description as d
 from embr_kernel.core.character import Character
@@ -285,7 +285,7 @@ class Engine:
                 lambda name: personality(self.kernel, self.instances[name].character, name),
             )
 
-    def _frontend(self, text: str, source: str, name: str | None):
+    def _frontend(self, text: str, source: str, name: str | None) -> Frontend:
         return choose_frontend(self.kernel.frontends, source, text, name, default="embrscript")
 
     def _reject(self, diagnostics: Iterable[d.Diagnostic]) -> None:

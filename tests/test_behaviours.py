@@ -420,6 +420,39 @@ def test_a_behaviour_that_raises_is_stopped_and_reported_never_fatal(fake_site):
     assert "behaviour 'broken' failed and was stopped: ZeroDivisionError('oops')" in warning.message
 
 
+def test_a_behaviour_with_an_unknown_stage_is_left_out_with_a_warning(fake_site):
+    fake_site.add(
+        "embr-misstaged-behaviour",
+        """
+        import embr_kernel as embr
+
+        class Glance:
+            stage = "gase"
+            def update(self, frame):
+                return []
+
+        class GlanceType:
+            name = "glance"
+            parameters = ()
+            def create(self, character, rng, options):
+                return Glance()
+
+        @embr.hookimpl
+        def register_behaviours(register):
+            register(GlanceType())
+    """,
+    )
+    from embr_kernel.engine import EventLog
+
+    engine = Engine()
+    log = EventLog()
+    engine.subscribe(log)
+    engine.step(0.1)
+    assert "glance" not in engine.behaviours()
+    (warning,) = [e for e in log.events if e.kind == "warning" and "glance" in e.message]
+    assert "its stage is 'gase', not one of body, gaze" in warning.message
+
+
 def test_a_configured_behaviour_plays_a_compound_clip_on_its_group():
     """The paper's compound animations (here sequential(idle2, reverse(idle2))) run through a
     configuration-defined periodic behaviour, as offsets on the group's joints, scaled by α."""

@@ -152,3 +152,15 @@ def test_an_installed_character_named_amber_wins_over_the_default_alias(fake_sit
     )
     listed = run_embr("character", "list", env=fake_site.env()).stdout
     assert "Amber (taken by another character)" in listed
+
+
+def test_embr_checks_work_is_a_plain_function(tmp_path):
+    pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
+    from embr_kernel.cli.script_commands import check_scripts
+
+    (tmp_path / "good.embr").write_text("TIME_RESET\n")
+    (tmp_path / "bad.embr").write_text("BEGIN K_POSE_SEQUENCE\n  WIGGLE\nEND\n")
+    report = check_scripts(Kernel(Config.load(use_working_directory=False, environ={})), [tmp_path])
+    assert report.counts["files"] == 2 and report.errors >= 1
+    assert [p.name for p, _, ds in report.files if any(x.severity == "error" for x in ds)] == ["bad.embr"]
+    assert report.as_json(ok=False)["errors"] == report.errors and report.summary()[0].startswith("2 files")

@@ -145,7 +145,7 @@ def behaviour_lines(engine: Engine) -> list[str]:
         for behaviour, enabled in engine.behaviours(name).items():
             own = {b.name: b for b in instance.character.behaviours}.get(behaviour)
             if own is not None:
-                weights = sorted({a.weight for a in (*own.morph_animations, *own.skeletal_animations)})
+                weights = sorted({a.weight for a in own.morph_animations} | {a.weight for a in own.skeletal_animations})
                 origin = f"the character's configuration, {own.trigger} ({own.frequency}); " + ", ".join(
                     f"{w} = {values[w]:g}" for w in weights if w in values
                 )

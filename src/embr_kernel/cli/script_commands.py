@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import functools
 import inspect
 import json
 import re
@@ -10,6 +11,7 @@ from collections.abc import Callable, Collection, Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import attrs
 import click
 
 from embr_kernel.assets.files import MAX_INPUT_BYTES, read_bytes
@@ -21,6 +23,7 @@ from embr_kernel.core.errors import ScriptError
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 if TYPE_CHECKING:
+    from embr_kernel.core.character import Character
     from embr_kernel.plugin_system.kernel import Kernel
 
 
@@ -103,90 +106,120 @@ def summarise(script: d.Script, counts: collections.Counter[str], by_type: colle
     help="Report at most this many errors and warnings per file, then how many more.",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
-def check(paths, character, frontend, strict, max_errors, as_json):
+def check(
+    paths: tuple[Path, ...], character: str | None, frontend: str | None, strict: bool, max_errors: int, as_json: bool
+) -> None:
     """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
     report errors and warnings;
     exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
-    kernel = current_kernel()
+    report = check_scripts(current_kernel(), paths, character, frontend, max_errors)
+    failed = report.errors > 0 or (strict and report.warnings > 0)
+    if as_json:
+        click.echo(json.dumps(report.as_json(ok=not failed), indent=2))
+    else:
+        for _, _, diagnostics in report.files:
+            for x in diagnostics:
+                click.echo(str(x), err=x.severity == "error")
+        for line in report.summary():
+            click.echo(line)
+    if failed:
+        raise SystemExit(1)
+
+
+@attrs.define
+class CheckReport:
+    """What ``embr check`` found: per file (path, front-end, diagnostics), and counts of what the
+    scripts hold (``counts``), of the front-ends' own element kinds (``by_type``) and of languages."""
+
+    files: list[tuple[Path, str, list[d.Diagnostic]]] = attrs.Factory(list)
+    counts: collections.Counter[str] = attrs.Factory(collections.Counter)
+    by_type: collections.Counter[str] = attrs.Factory(collections.Counter)
+    languages: collections.Counter[str] = attrs.Factory(collections.Counter)
+
+    @property
+    def errors(self) -> int:
+        return sum(1 for _, _, ds in self.files for x in ds if x.severity == "error")
+
+    @property
+    def warnings(self) -> int:
+        return sum(1 for _, _, ds in self.files for x in ds if x.severity == "warning")
+
+    def as_json(self, ok: bool) -> dict:
+        return {
+            "files": [
+                {
+                    "path": str(p),
+                    "frontend": f,
+                    "diagnostics": [
+                        {
+                            "severity": x.severity,
+                            "line": x.location.line,
+                            "column": x.location.column,
+                            "message": x.message,
+                        }
+                        for x in ds
+                    ],
+                }
+                for p, f, ds in self.files
+            ],
+            "summary": dict(self.counts),
+            "frontends": dict(self.languages),
+            "by_type": dict(self.by_type),
+            "errors": self.errors,
+            "warnings": self.warnings,
+            "ok": ok,
+        }
+
+    def summary(self) -> list[str]:
+        counts = self.counts
+        kinds = ", ".join(
+            f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences", "key poses", "animations")
+        )
+        lines = [
+            f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
+            f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
+            f"{self.errors} errors, {self.warnings} warnings"
+        ]
+        if len(self.languages) > 1 or self.by_type:
+            lines.append("by front-end: " + ", ".join(f"{n} {name}" for name, n in sorted(self.languages.items())))
+        if self.by_type:
+            lines.append("source elements: " + ", ".join(f"{n} {k}" for k, n in sorted(self.by_type.items())))
+        return lines
+
+
+def _the(character: Character, name: str) -> Character:
+    """Every instance name read as the one character checked against."""
+    return character
+
+
+def check_scripts(
+    kernel: Kernel,
+    paths: Iterable[Path],
+    character: str | None = None,
+    frontend: str | None = None,
+    max_errors: int = d.MAX_ERRORS,
+) -> CheckReport:
+    """Read every script of ``paths`` (files, or directories searched for the installed front-ends'
+    extensions) with the front-end that claims it, each name checked against ``character`` if given."""
     loaded = kernel.character(character) if character else None
-    counts: collections.Counter = collections.Counter()
-    by_type: collections.Counter = collections.Counter()  # the front-ends' own (BML elements)
-    languages: collections.Counter = collections.Counter()
-    report = []
+    report = CheckReport()
     suffixes = {e for f in kernel.frontends.implementations().values() for e in f.extensions} or {".embr"}
+    parameters = [p.name for b in kernel.behaviours.implementations().values() for p in b.parameters]
     for path in script_files(paths, tuple(suffixes)):
         text, diagnostics = read_text(path)
         language = frontend_for(kernel, path, text, frontend)
         try:
             script = parse_capped(language, text, str(path), max_errors)
             diagnostics += list(script.warnings) + check_nuclei(script)
-            summarise(script, counts, by_type)
+            summarise(script, report.counts, report.by_type)
             if loaded is not None:
-
-                def character_for(name, loaded=loaded):
-                    return loaded
-
-                diagnostics += check_names(
-                    script,
-                    character_for,
-                    [p.name for b in kernel.behaviours.implementations().values() for p in b.parameters],
-                )
+                diagnostics += check_names(script, functools.partial(_the, loaded), parameters)
         except ScriptError as error:
             diagnostics += error.diagnostics
-        counts["files"] += 1
-        languages[language.name] += 1
-        report.append((path, language.name, diagnostics))
-    errors = sum(1 for _, _, ds in report for x in ds if x.severity == "error")
-    warnings = sum(1 for _, _, ds in report for x in ds if x.severity == "warning")
-    failed = errors > 0 or (strict and warnings > 0)
-    if as_json:
-        click.echo(
-            json.dumps(
-                {
-                    "files": [
-                        {
-                            "path": str(p),
-                            "frontend": f,
-                            "diagnostics": [
-                                {
-                                    "severity": x.severity,
-                                    "line": x.location.line,
-                                    "column": x.location.column,
-                                    "message": x.message,
-                                }
-                                for x in ds
-                            ],
-                        }
-                        for p, f, ds in report
-                    ],
-                    "summary": dict(counts),
-                    "frontends": dict(languages),
-                    "by_type": dict(by_type),
-                    "errors": errors,
-                    "warnings": warnings,
-                    "ok": not failed,
-                },
-                indent=2,
-            )
-        )
-    else:
-        for _, _, diagnostics in report:
-            for x in diagnostics:
-                click.echo(str(x), err=x.severity == "error")
-        kinds = ", ".join(
-            f"{counts[k]} {k}" for k in sorted(counts) if k not in ("files", "sequences", "key poses", "animations")
-        )
-        click.echo(
-            f"{counts['files']} files, {counts['sequences']} sequences, {counts['key poses']} key poses, "
-            f"{counts['animations']} animations; constraints: {kinds or 'none'}; "
-            f"{errors} errors, {warnings} warnings"
-        )
-        if len(languages) > 1 or by_type:
-            click.echo("by front-end: " + ", ".join(f"{n} {name}" for name, n in sorted(languages.items())))
-        if by_type:
-            click.echo("source elements: " + ", ".join(f"{n} {k}" for k, n in sorted(by_type.items())))
-    if failed:
-        raise SystemExit(1)
+        report.counts["files"] += 1
+        report.languages[language.name] += 1
+        report.files.append((path, language.name, diagnostics))
+    return report
 
 
 @hookimpl

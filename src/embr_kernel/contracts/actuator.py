@@ -20,7 +20,7 @@ with that key's feedback, as the original's ``error value``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from typing import Any, Protocol, runtime_checkable
 
 import attrs
@@ -68,6 +68,14 @@ def actuator_problem(actuator: object) -> str | None:
     return None
 
 
+def _constraints(values: Iterable[Any]) -> tuple[Any, ...]:
+    return tuple(values)
+
+
+def _keys(values: Iterable[KeyTarget]) -> tuple[KeyTarget, ...]:
+    return tuple(values)
+
+
 @attrs.frozen
 class KeyTarget:
     """One key of a segment: its ``constraints`` (the description's) are met at
@@ -76,7 +84,7 @@ class KeyTarget:
     :class:`embr_kernel.engine.TimeWarp`, or None)."""
 
     at: float
-    constraints: tuple = attrs.field(converter=tuple)
+    constraints: tuple[Any, ...] = attrs.field(converter=_constraints)  # typed: mypy cannot type converter=tuple
     until: float | None = None
     warp: Callable[[float], float] | None = None
     #: Tension, continuity, bias of the key-pose spline at this key (an expressive nucleus), or None.
@@ -92,7 +100,7 @@ class ActuatorRequest:
     """What the motion factory asks an :class:`ActuatorType` to realise."""
 
     character: Any  # embr_kernel.core.character.Character
-    keys: tuple[KeyTarget, ...] = attrs.field(converter=tuple)
+    keys: tuple[KeyTarget, ...] = attrs.field(converter=_keys)
     body_group: str | None = None
     #: The sequence's INTERPOLATION (``linear``, ``slerp``, ``squad``) or None: the original's choice.
     interpolation: str | None = None

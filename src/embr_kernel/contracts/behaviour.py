@@ -167,6 +167,15 @@ class BehaviourType(Protocol):
         ...
 
 
+#: The stages a running behaviour may declare (``stage``; ``"body"`` when it declares none).
+STAGES = ("body", "gaze")
+
+
+def stage_of(behaviour: Behaviour) -> str:
+    """The stage ``behaviour`` runs in: its ``stage`` attribute, optional by the contract."""
+    return getattr(behaviour, "stage", "body")
+
+
 def parameter_defaults(behaviour: BehaviourType) -> dict[str, float]:
     return {p.name: p.default for p in behaviour.parameters}
 

@@ -9,6 +9,8 @@ targets at ``reach``, holds them for ``hold`` seconds and ends at
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import attrs
 
 from embr_kernel.contracts.actuator import Actuator
@@ -21,9 +23,13 @@ def _non_negative(instance, attribute, value) -> None:
         raise ValueError(f"segment {attribute.name} must be >= 0, got {value}")
 
 
+def _actuators(values: Iterable[Actuator]) -> tuple[Actuator, ...]:
+    return tuple(values)  # a typed converter: mypy cannot type converter=tuple
+
+
 @attrs.frozen(eq=False)
 class Segment:
-    actuators: tuple[Actuator, ...] = attrs.field(converter=tuple)
+    actuators: tuple[Actuator, ...] = attrs.field(converter=_actuators)
     start: float
     reach: float
     hold: float = attrs.field(default=0.0, validator=_non_negative)

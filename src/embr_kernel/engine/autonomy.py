@@ -10,7 +10,7 @@ from collections.abc import Mapping, Sequence
 import attrs
 import numpy as np
 
-from embr_kernel.contracts.behaviour import IDLE_INTENSITY, parameter_defaults
+from embr_kernel.contracts.behaviour import IDLE_INTENSITY, STAGES, parameter_defaults, stage_of
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ConfigError, UnknownNameError, did_you_mean
 from embr_kernel.engine.scene import InstanceSpec
@@ -37,11 +37,19 @@ def start_behaviours(
     for name, behaviour in types.items():
         options = kernel.options("behaviour", name)
         try:
-            running[name] = behaviour.create(character, rng_for(name), options)
+            made = behaviour.create(character, rng_for(name), options)
         except UnknownNameError:
             continue  # the character lacks what the behaviour moves (e.g. eyelid morphs)
         except Exception as error:  # a plugin's bug: reported, never fatal
             notes.append(f"behaviour '{name}' could not start on {instance}: {error!r}")
+            continue
+        if stage_of(made) not in STAGES:  # a misspelt stage would silently run the behaviour elsewhere
+            notes.append(
+                f"behaviour '{name}' could not start on {instance}: its stage is {stage_of(made)!r}, "
+                f"not one of {', '.join(STAGES)}"
+            )
+            continue
+        running[name] = made
     for name, configured in configured_behaviours(character, rng_for).items():
         running[name] = configured  # the character's own definition replaces a plugin's of that name
         notes += configured.notes

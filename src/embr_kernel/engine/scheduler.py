@@ -41,6 +41,7 @@ from embr_kernel.contracts.behaviour import (
     Layer,
     apply_layers,
     layers_problem,
+    stage_of,
 )
 from embr_kernel.contracts.blending import (
     BlendPolicy,
@@ -82,6 +83,10 @@ class RunningBehaviour:
     behaviour: Behaviour
     enabled: bool = True
     weight: float = 1.0  # fades to 0 or 1 over ENABLE_FADE seconds when switched
+    stage: str = attrs.field(init=False)
+
+    def __attrs_post_init__(self) -> None:
+        self.stage = stage_of(self.behaviour)  # read once, as the behaviour declares it
 
 
 class Scheduler:
@@ -287,7 +292,7 @@ class Scheduler:
 
     def _gaze_layers(self, t: float, pose: Pose, contributions: list[Contribution]) -> Pose:
         """The gaze behaviours' layers, on the finished pose (look-ats solved, the body layered)."""
-        if not any(getattr(r.behaviour, "stage", "body") == "gaze" for r in self.behaviours.values()):
+        if not any(r.stage == "gaze" for r in self.behaviours.values()):
             return pose
         previous, self._previous["gaze"] = self._previous["gaze"] or pose, pose
         self._driven = _driven(pose, contributions)
@@ -295,7 +300,7 @@ class Scheduler:
         return self._lay(pose, layers)
 
     def _stage(self, stage: str, pose: Pose, previous: Pose) -> list[_Scaled]:
-        running = [r for r in self.behaviours.values() if getattr(r.behaviour, "stage", "body") == stage]
+        running = [r for r in self.behaviours.values() if r.stage == stage]
         if not running:
             return []
         assert self.time is not None  # set by _body_layers, which every frame with behaviours runs first

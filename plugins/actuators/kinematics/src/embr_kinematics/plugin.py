@@ -142,7 +142,7 @@ def ik_command(
 
         scene = SceneCharacter(loaded.name, loaded)
         # the path as given: a Path would echo "./x.png" as "x.png"
-        draw_still(scene, pose, output, camera=camera)  # type: ignore[arg-type]  # it takes str | Path; its hint says Path
+        draw_still(scene, pose, output, camera=camera)
 
 
 @hookimpl

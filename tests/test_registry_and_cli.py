@@ -164,3 +164,21 @@ def test_embr_checks_work_is_a_plain_function(tmp_path):
     assert report.counts["files"] == 2 and report.errors >= 1
     assert [p.name for p, _, ds in report.files if any(x.severity == "error" for x in ds)] == ["bad.embr"]
     assert report.as_json(ok=False)["errors"] == report.errors and report.summary()[0].startswith("2 files")
+
+
+def test_the_track_character_and_snapshot_commands_work_in_plain_functions(tmp_path):
+    pytest.importorskip("embr_character_default", reason="embr-character-default is not installed")
+    from embr_kernel.cli.character_commands import installed_characters
+    from embr_kernel.cli.render_commands import posed
+    from embr_kernel.cli.track_commands import describe_tracks, track_from_poses
+    from embr_kernel.output.track import Scene
+
+    kernel = Kernel(Config.load(use_working_directory=False, environ={}))
+    assert installed_characters(kernel)["default"]["distribution"] == "embr-character-default"
+    character = kernel.character()
+    pose = posed(character, (), {character.layout.morph_names[0]: 0.5}, {})
+    assert pose.morph[0] == 0.5
+    track = track_from_poses(kernel, (), seconds=0.5, fps=10.0)
+    assert track.frames == 6 and track.duration == pytest.approx(0.5)
+    (row,) = describe_tracks(kernel, Scene((track,), {}))
+    assert row["frames"] == 6 and row["problems"] == []

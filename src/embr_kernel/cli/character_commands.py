@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -13,6 +13,7 @@ from embr_kernel.plugin_system.hookspecs import hookimpl
 
 if TYPE_CHECKING:
     from embr_kernel.core.character import Character
+    from embr_kernel.plugin_system.kernel import Kernel
 
 
 def _load(name: str, skeleton: str | None = None) -> Character:
@@ -47,13 +48,7 @@ def character():
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def list_command(as_json: bool) -> None:
     """List the installed characters and the names they answer to."""
-    registry = current_kernel().characters
-    rows: dict[str, dict] = {}
-    for entry in registry.entries():
-        row = rows.setdefault(entry.value.name, {"aliases": [], "distribution": entry.distribution})
-        if entry.alias:
-            wins = registry.resolve(entry.name) is entry
-            row["aliases"].append(entry.name if wins else f"{entry.name} (taken by another character)")
+    rows = installed_characters(current_kernel())
     if as_json:
         click.echo(json.dumps(rows, indent=2))
         return
@@ -62,6 +57,19 @@ def list_command(as_json: bool) -> None:
     for name, row in rows.items():
         aliases = f" (also {', '.join(row['aliases'])})" if row["aliases"] else ""
         click.echo(f"{name}{aliases}  [{row['distribution']}]")
+
+
+def installed_characters(kernel: Kernel) -> dict[str, dict[str, Any]]:
+    """Each installed character package by name: its distribution and the aliases it answers to
+    (one another character took is marked so)."""
+    registry = kernel.characters
+    rows: dict[str, dict[str, Any]] = {}
+    for entry in registry.entries():
+        row = rows.setdefault(entry.value.name, {"aliases": [], "distribution": entry.distribution})
+        if entry.alias:
+            wins = registry.resolve(entry.name) is entry
+            row["aliases"].append(entry.name if wins else f"{entry.name} (taken by another character)")
+    return rows
 
 
 @character.command("info")

@@ -3,7 +3,7 @@ with the configured renderer."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -20,6 +20,7 @@ from embr_kernel.plugin_system.config_keys import FPS_RANGE, MAX_SECONDS, Number
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 if TYPE_CHECKING:
+    from embr_kernel.core.character import Character
     from embr_kernel.output.player import PoseSource
     from embr_kernel.output.renderer import RendererSession
 
@@ -241,7 +242,18 @@ def show_live(
 @click.option("--shader", "shaders", multiple=True, metavar="NAME=V", help="A shader parameter, e.g. blushing=1.")
 @render_options
 @click.option("-o", "--output", type=OutputPath(), required=True, help="The PNG to write.")
-def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, size, camera, output):
+def snapshot(
+    character: str | None,
+    skeleton: str | None,
+    poses: tuple[str, ...],
+    pose_names: tuple[str, ...],
+    morphs: tuple[str, ...],
+    shaders: tuple[str, ...],
+    renderer: str | None,
+    size: str | None,
+    camera: str | None,
+    output: Path,
+) -> None:
     """Draw one still of a character (its rest pose, plus poses, morphs and shader values)."""
     from embr_kernel.engine.scene import character_instances
 
@@ -249,16 +261,22 @@ def snapshot(character, skeleton, poses, pose_names, morphs, shaders, renderer, 
     kernel = current_kernel()
     spec = character_instances(kernel, character, skeleton, poses)[0]
     loaded = spec.load(kernel)
-    pose = loaded.rest_pose()
-    for name in pose_names:
-        loaded.apply(pose, loaded.pose(name))
-    for channel, values in (
-        (Channel.MORPH, parse_assignments(morphs, "morph")),
-        (Channel.SHADER, parse_assignments(shaders, "shader")),
-    ):
-        if values:
-            pose[channel][loaded.layout.indices(channel, values)] = list(values.values())
+    pose = posed(loaded, pose_names, parse_assignments(morphs, "morph"), parse_assignments(shaders, "shader"))
     draw_still(SceneCharacter(spec.name, loaded), pose, output, renderer, size, camera)
+
+
+def posed(
+    character: Character, pose_names: Sequence[str], morphs: Mapping[str, float], shaders: Mapping[str, float]
+) -> Pose:
+    """``character``'s rest pose with its stored poses ``pose_names`` applied in order, then these
+    morph weights and shader values."""
+    pose = character.rest_pose()
+    for name in pose_names:
+        character.apply(pose, character.pose(name))
+    for channel, values in ((Channel.MORPH, morphs), (Channel.SHADER, shaders)):
+        if values:
+            pose[channel][character.layout.indices(channel, values)] = list(values.values())
+    return pose
 
 
 @click.command("render")

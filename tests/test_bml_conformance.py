@@ -3,8 +3,8 @@ community run (core BML 1.0 and AsapRealizer's BMLA), written for this project, 
 feedback the way a conformance harness does — sync times within 0.1 s *and* within one frame, each
 behaviour's syncs in order and once, the exact lists of block starts and ends, and the warnings.
 
-While no voice is installed, a scenario with speech gets exactly one ``SPEECH_ESTIMATED`` notice;
-no other scenario without a real problem gets any warning."""
+With a voice installed no scenario without a real problem gets any warning; without one, a
+scenario with speech gets exactly one ``SPEECH_ESTIMATED`` notice besides."""
 
 import pytest
 from lxml import etree
@@ -199,7 +199,8 @@ def test_speech_with_syncs(h):
     h.assert_syncs_in_order("bml1", "speech1", ("start", "s1", "s2", "end"))
     h.assert_linked(h.relative("bml1", "speech1", "start"), 0.5)
     h.assert_block_starts_and_ends("bml1")
-    assert h.warnings() == [("bml1:speech1", "SPEECH_ESTIMATED")]  # one notice while no voice is installed
+    voiced = h.engine.kernel.speech_planners.names()  # with a voice: none; without, the one notice
+    assert h.warnings() == ([] if voiced else [("bml1:speech1", "SPEECH_ESTIMATED")])
     h.assert_no_duplicates()
 
 

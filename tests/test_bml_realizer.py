@@ -409,7 +409,10 @@ def test_a_gaze_shift_stays_the_default_for_later_blocks():
 def test_speech_timed_by_the_text_estimate_is_said_once_and_plans_are_asked_for_once():
     from embr_kernel.contracts.speech import estimate
 
-    engine, realizer_, messages = realizer()
+    engine, _, _ = realizer()
+    messages: list = []
+    realizer_ = bml.BMLRealizer(engine, planner=estimate)  # as without a voice installed
+    realizer_.on_feedback(lambda text: messages.append(etree.fromstring(text)))
     text = f'<bml {NS} id="b1"><speech id="s1"><text>Hello there.</text></speech></bml>'
     realizer_.submit(text)
     realizer_.submit(text.replace("b1", "b2"))
@@ -439,12 +442,17 @@ def test_speech_audio_from_a_planner_is_kept_with_its_start_for_the_bake(tmp_pat
     import attrs
 
     from embr_kernel.cli.performing import write_feedback
-    from embr_kernel.contracts.speech import estimate
+    from embr_kernel.contracts.speech import SpeechRequest, estimate
     from embr_kernel.engine import EventLog
 
-    wav = b"RIFF\x24\x00\x00\x00WAVEfmt "  # what a voice would give (the bytes are passed on as they are)
+    samples = np.sin(np.arange(2205) / 5.0)  # what a voice would give: 0.1 s at 22,050 Hz, as floats
+    voiced = attrs.evolve(estimate(SpeechRequest("Hello there.")), audio=samples, sample_rate=22050)
+    wav = voiced.wav()
+    assert wav[:4] == b"RIFF" and len(wav) == 44 + 2 * 2205 and voiced.audio.dtype == np.int16
     engine, _, _ = realizer()
-    realizer_ = bml.BMLRealizer(engine, planner=lambda request: attrs.evolve(estimate(request), audio=wav))
+    realizer_ = bml.BMLRealizer(
+        engine, planner=lambda request: attrs.evolve(estimate(request), audio=samples, sample_rate=22050)
+    )
     realizer_.submit(f'<bml {NS} id="b1"><speech id="s1" start="0.5"><text>Hello there.</text></speech></bml>')
     run_out(engine)
     (said,) = realizer_.audio

@@ -383,7 +383,7 @@ def test_embr_plugins_lists_the_rest_and_names_a_plugin_that_exits(fake_site):
     assert "embr-exits  (embr-exits 1.0) at import: SystemExit: 3" in result.stdout
     assert "embr-interrupts  (embr-interrupts 1.0) at import: KeyboardInterrupt" in result.stdout
     assert "embr-exits-registering  (embr-exits-registering 1.0) at register_behaviours: SystemExit" in result.stdout
-    assert "embr-fine  (embr-fine 1.0)" in result.stdout
+    assert "embr-fine  (embr-fine 1.0, ?)" in result.stdout  # no licence stated: ?
     assert "Traceback" not in result.stdout + result.stderr
 
 

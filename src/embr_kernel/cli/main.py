@@ -200,7 +200,7 @@ def plugins_command(ctx: click.Context, as_json: bool) -> None:
     )
     for p in report["plugins"]:
         origin = "built-in, " if p["builtin"] else ""
-        click.echo(f"\n  {p['name']}  ({origin}{p['distribution']} {p['version']})")
+        click.echo(f"\n  {p['name']}  ({origin}{p['distribution']} {p['version']}, {p['license']})")
         for kind, names in p["registered"].items():
             click.echo(f"    {kind}: {', '.join(names)}")
         if p["commands"]:

@@ -72,6 +72,12 @@ def register_speech_planners(register):
 
 
 @hookspec
+def register_lipsync_models(register):
+    """Register :class:`embr_kernel.contracts.speech.LipsyncModel` objects: a plan's phonemes →
+    viseme curves (coarticulation), for plans of any planner; the first, or ``dominance``, is used."""
+
+
+@hookspec
 def register_frontend_extensions(register):
     """Register extensions of a front-end's language: objects whose ``frontend`` names it; what
     else they carry is that front-end's contract (BML: handlers of namespaced elements, lexicon

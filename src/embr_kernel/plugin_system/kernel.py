@@ -17,6 +17,7 @@ from embr_kernel.contracts.actuator import ActuatorType
 from embr_kernel.contracts.behaviour import BehaviourType
 from embr_kernel.contracts.blending import BlendPolicy
 from embr_kernel.contracts.frontend import Frontend
+from embr_kernel.contracts.speech import Voiced, estimate
 from embr_kernel.core.character import CharacterPackage
 from embr_kernel.core.errors import ConfigError, EmbrError, did_you_mean
 from embr_kernel.core.pose import Channel
@@ -85,6 +86,18 @@ class Kernel:
     @property
     def speech_planners(self) -> Registry:
         return self.registries["speech_planner"]
+
+    @property
+    def lipsync_models(self) -> Registry:
+        return self.registries["lipsync_model"]
+
+    def speech_planner(self):
+        """What front-ends plan speech with: the first installed planner (else the text estimate),
+        its plans given viseme curves by the lip-sync model (``dominance`` where installed)."""
+        planners = list(self.speech_planners.implementations().values())
+        models = self.lipsync_models.implementations()
+        model = models.get("dominance") or next(iter(models.values()), None)
+        return Voiced(planners[0].plan if planners else estimate, model)
 
     @property
     def frontend_extensions(self) -> Registry:
@@ -229,6 +242,7 @@ class Kernel:
                 "name": p.name,
                 "distribution": p.distribution,
                 "version": p.version,
+                "license": p.license,
                 "module": p.module,
                 "builtin": p.builtin,
             }

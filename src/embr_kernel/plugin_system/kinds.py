@@ -30,8 +30,9 @@ KINDS = (
         "feedback listener", "register_feedback_listeners", ("name", "receive"), "feedback_listeners"
     ),  # embr_kernel.engine.feedback
     RegistryKind(
-        "speech planner", "register_speech_planners", ("name", "plan"), "speech_planners"
+        "speech planner", "register_speech_planners", ("name", "plan", "voices"), "speech_planners"
     ),  # embr_kernel.contracts.speech
+    RegistryKind("lipsync model", "register_lipsync_models", ("name", "curves"), "lipsync_models"),  # the same
     RegistryKind(
         "frontend extension", "register_frontend_extensions", ("name", "frontend"), "frontend_extensions"
     ),  # the front-end's own contract (BML: embr_frontend_bml.extensions)

@@ -38,7 +38,16 @@ DEFAULT_PLUGINS = (
     "embr_kernel.cli.track_commands",
     "embr_kernel.cli.script_commands",
     "embr_kernel.cli.engine_commands",
+    "embr_kernel.cli.speech_commands",
 )
+
+
+KERNEL_LICENSE = "MIT"
+
+
+def _license(dist) -> str:
+    metadata = dist.metadata if dist else None
+    return (metadata.get("License-Expression") or metadata.get("License") or "?") if metadata else "?"
 
 
 @attrs.frozen
@@ -48,6 +57,7 @@ class PluginInfo:
     version: str
     module: str
     builtin: bool
+    license: str = "?"  # the distribution's licence (SPDX expression where it states one)
 
 
 @attrs.frozen
@@ -107,13 +117,18 @@ def load_plugins(
     manager.add_hookspecs(hookspecs)
     plugins = LoadedPlugins(manager, strict=strict)
     for module_name in DEFAULT_PLUGINS:
-        info = PluginInfo(module_name, KERNEL_DISTRIBUTION, __version__, module_name, True)
+        info = PluginInfo(module_name, KERNEL_DISTRIBUTION, __version__, module_name, True, KERNEL_LICENSE)
         _register(plugins, info, functools.partial(importlib.import_module, module_name))
     seen: set[str] = set()
     for entry_point in sorted(_entry_points(), key=lambda ep: ep.name):
         dist = entry_point.dist
         info = PluginInfo(
-            entry_point.name, dist.name if dist else "?", dist.version if dist else "?", entry_point.value, False
+            entry_point.name,
+            dist.name if dist else "?",
+            dist.version if dist else "?",
+            entry_point.value,
+            False,
+            _license(dist),
         )
         if only is not None and entry_point.name not in only:
             plugins.skipped.append(SkippedPlugin(info.name, info.distribution, "not in plugins.load"))

@@ -123,7 +123,7 @@ class BlockState:
 
 @attrs.frozen
 class SpeechAudio:
-    """A speech's audio (its planner's bytes: a WAV file) and when it began (engine seconds)."""
+    """A speech's audio (a WAV file of its planner's samples) and when it began (engine seconds)."""
 
     block: str
     speech: str
@@ -134,18 +134,17 @@ class SpeechAudio:
 
 class BMLRealizer:
     def __init__(self, engine, lexicon: Lexicon | None = None, fade: float = 0.3, planner=None, targets=None):
-        """``planner``: a speech planner's ``plan`` (default: the first the engine's kernel has
-        registered, else the text estimate); ``targets``: ``{name: (x, y, z)}`` besides the scene's
-        (:mod:`.targets`); ``lexicon``: default the built-in one with the plugins' lexicon files;
-        ``fade``: seconds an interrupted behaviour's motion takes to fade out."""
+        """``planner``: a speech planner's ``plan`` (default: the kernel's ``speech_planner()``, the
+        first installed voice with the lip-sync model, else the text estimate); ``targets``:
+        ``{name: (x, y, z)}`` besides the scene's (:mod:`.targets`); ``lexicon``: default the built-in
+        one with the plugins' lexicon files; ``fade``: seconds an interrupted behaviour's motion takes to fade out."""
         extensions = engine.kernel.extensions_of("bml")
         self.engine, self.fade = engine, fade
         self.lexicon = lexicon or (
             Lexicon(lexicon_files(extensions)) if lexicon_files(extensions) else default_lexicon()
         )
         self.elements = handlers(extensions)
-        installed = list(engine.kernel.speech_planners.implementations().values())
-        self.planner = planner or (installed[0].plan if installed else estimate)
+        self.planner = planner or engine.kernel.speech_planner()
         self.targets = SceneTargets(engine, targets)
         self.blocks: dict[str, BlockState] = {}  # by id: the latest block of each id
         self.compiled: dict[str, d.Script] = {}  # block id → the description it is performed as
@@ -268,7 +267,7 @@ class BMLRealizer:
                 self._predict(state, "PENDING")
         self._release()
         speaking = next((f"{s.id}:{b.id}" for s, _, _ in ready for b in s.result.realized if b.kind == "speech"), None)
-        if self.planner is estimate and not self._estimated and speaking:
+        if getattr(self.planner, "planner", self.planner) is estimate and not self._estimated and speaking:
             self._estimated = True  # said once: every speech is timed so until a planner is installed
             self.warn(
                 "[SPEECH_ESTIMATED] no speech planner is installed: speech is timed by the text estimate "
@@ -790,8 +789,8 @@ class BMLRealizer:
             return
         if fid.endswith(":start") and fid not in state.reported:  # a speech with audio: when it begins
             plan = getattr(state.result, "speech", {}).get(state.behaviour_of(fid))
-            if plan is not None and plan.audio:
-                self.audio.append(SpeechAudio(state.id, state.behaviour_of(fid), at, plan.audio, state.character))
+            if plan is not None and plan.audio is not None:
+                self.audio.append(SpeechAudio(state.id, state.behaviour_of(fid), at, plan.wav(), state.character))
         if fid in state.tracks:  # a dynamic gaze's relax: it returns from here
             self._follow(state, fid)
         self._report(state, fid, at)

@@ -19,8 +19,9 @@ ROWS = (
         "`<speech>` with `<text>` and `<sync id>`",
         "yes",
         "yes",
-        "timed by a speech planner (planned in parallel, once) or the text estimate; visemes; rigid; a planner's audio "
-        "written by bakes",
+        "timed by the voice (espeak-ng: each sync at its SSML mark; planned in parallel, once) or the text estimate; "
+        "visemes from the lip-sync model's curves (keys where they bend, within 0.03); rigid; the voice's audio "
+        "written by bakes (`OUT.speech-BLOCK-ID.wav`)",
     ),
     (
         "`<gesture>` lexeme, mode, repetition",

@@ -172,7 +172,7 @@ def plan_speech(block: Block, planner) -> dict[str, SpeechPlan]:
         for b in block.behaviours
         if b.kind == "speech"
     }
-    if len(requests) < 2 or planner is estimate:
+    if len(requests) < 2 or getattr(planner, "planner", planner) is estimate:
         return {i: _plan(planner, r) for i, r in requests.items()}
     from concurrent.futures import ThreadPoolExecutor
 

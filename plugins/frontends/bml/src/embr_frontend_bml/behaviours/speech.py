@@ -1,20 +1,29 @@
-"""``<speech>``: viseme morph keys from the speech plan, opening on each viseme and nearly closing
-between two, and a channel-holding key at each sync mark (the viseme curve's own value there; the
-body's resting viseme where the plan has none)."""
+"""``<speech>``: viseme morph keys from the speech plan, and a channel-holding key at each sync mark
+(the viseme curve's own value there; the body's resting viseme where the plan has none).
+
+A plan with viseme curves (a voice's phonemes through a lip-sync model) gives keys where the
+curves bend, so the morphs' linear ramps stay within :data:`TOLERANCE` of them; a plan with viseme
+peaks only (the text estimate) opens on each peak and nearly closes between two."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+
+import numpy as np
 
 from embr_kernel.core import description as d
 
 from ..context import CompileContext, Compiler, Keys
 from ..model import Behaviour
 
+TOLERANCE = 0.03  # the most a ramp between two keys departs from the coarticulated curves
+
 
 def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
     plan, resting = context.schedule.speech[b.id], context.body.viseme
     start = times["start"]
+    if plan.curves is not None:
+        return _from_curves(b, plan.curves, times, resting)
     keys: Keys = []
     previous: str | None = None  # the morph of the viseme before
     visemes = list(plan.visemes)
@@ -38,6 +47,43 @@ def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) ->
             keys.append((times[sync], sync, (d.MorphTarget(morph, _curve(viseme_keys, times[sync], morph)),)))
     if "end" in times and resting is not None and not any(k[1] == "end" for k in keys):
         keys.append((times["end"], "end", (d.MorphTarget(resting, 0.0),)))
+    return keys
+
+
+def _from_curves(b: Behaviour, curves, times: Mapping[str, float], resting: str | None) -> Keys:
+    """Keys at the times the curves bend and at each sync. A key pose's morphs ramp from the key
+    pose before it, whichever morphs that one held, so every morph still on its way between two of
+    its own bends is keyed at each key time in between (its ramp's value there): then each morph's
+    ramp is the line through its own bends. The heaviest viseme at a sync comes first (it carries
+    the sync's feedback)."""
+    start = times["start"]
+    bends = curves.bends(TOLERANCE)
+    syncs = {round(times[s] - start, 3): s for s in dict.fromkeys((*b.syncs, "end")) if s in times}
+    grid = np.unique(np.round([t for points in bends.values() for t, _ in points] + list(syncs), 3))
+    keyed: dict[float, list] = {float(t): [] for t in grid}
+    for morph, points in bends.items():
+        ts, ws = np.array(points).T
+        values = np.interp(grid, ts, ws)
+        i = np.clip(np.searchsorted(ts, grid, side="right") - 1, 0, len(ts) - 2)
+        ramping = (ws[i] != ws[i + 1]) & (grid > ts[i]) & (grid < ts[i + 1])
+        for t, w in zip(
+            grid[np.isin(grid, np.round(ts, 3)) | ramping],
+            values[np.isin(grid, np.round(ts, 3)) | ramping],
+            strict=True,
+        ):
+            keyed[float(t)].append(d.MorphTarget(morph, round(float(w), 4)))
+    keys: Keys = []
+    for t, constraints in keyed.items():
+        sync = syncs.get(t)
+        if sync is not None:
+            weights = curves.at(t)
+            if len(curves.morphs):
+                heaviest = d.MorphTarget(curves.morphs[int(weights.argmax())], round(float(weights.max()), 4))
+                constraints = [heaviest] + [c for c in constraints if c.morph != heaviest.morph]
+            elif resting is not None:
+                constraints = [d.MorphTarget(resting, 0.0)]
+        if constraints:
+            keys.append((start + t, sync, tuple(constraints)))
     return keys
 
 

@@ -1,0 +1,70 @@
+"""What speech costs: the voice process's start, planning per second of speech (espeak-ng's
+phonemes, marks and audio), the lip-sync curves per second of speech, and a BML speech from
+``submit`` to its first posed frame. Targets (the speech issue): planning well under real time;
+the viseme path ≤ 20 µs per character-frame where an actuator samples the curves.
+
+Run: ``python benchmarks/speech.py``
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+from embr_kernel import Kernel
+from embr_kernel.contracts.speech import SpeechRequest
+from embr_kernel.engine import Engine
+
+SENTENCES = [
+    "Hello, I am your virtual guide.",
+    "Today we will look at the paintings of the northern gallery, one by one.",
+    "Please follow me, and mind the step on your left.",
+    "The weather tomorrow will be mostly sunny, with a light breeze from the west.",
+    "If you have any questions, just raise your hand and I will come to you.",
+]
+
+
+def main() -> None:
+    import embr_lipsync
+    from embr_speech_espeak import EspeakPlanner
+
+    planner = EspeakPlanner()
+    start = time.perf_counter()
+    planner.plan(SpeechRequest("Ready.", voice="en-us"))
+    print(f"voice process start and first plan: {1000 * (time.perf_counter() - start):.0f} ms")
+    per_second, curve_per_second, frame_sample = [], [], []
+    for round_ in range(3):
+        for text in SENTENCES:
+            request = SpeechRequest(f"{text} {round_}", voice="en-us")  # a new request: not cached
+            t = time.perf_counter()
+            plan = planner.plan(request)
+            per_second.append((time.perf_counter() - t) / plan.duration)
+            t = time.perf_counter()
+            curves = embr_lipsync.dominance(plan, "en-us")
+            curve_per_second.append((time.perf_counter() - t) / plan.duration)
+            t = time.perf_counter()
+            for k in range(600):
+                curves.at(k / 60 % curves.times[-1])
+            frame_sample.append((time.perf_counter() - t) / 600)
+    plan_ms, curve_ms = 1000 * statistics.median(per_second), 1000 * statistics.median(curve_per_second)
+    print(f"espeak-ng plan: {plan_ms:.1f} ms per second of speech (real-time factor {plan_ms / 1000:.3f})")
+    print(f"dominance curves: {curve_ms:.2f} ms per second of speech")
+    print(f"curves sampled per frame: {1e6 * statistics.median(frame_sample):.1f} µs (target ≤ 20 µs)")
+    engine = Engine(Kernel())
+    from embr_frontend_bml import BMLRealizer
+
+    realizer = BMLRealizer(engine)
+    times = []
+    for n in range(5):
+        text = SENTENCES[n % len(SENTENCES)].replace(",", f" <sync id='m{n}'/>,")
+        block = f'<bml xmlns="http://www.bml-initiative.org/bml/bml-1.0" id="b{n}" composition="APPEND">'
+        block += f'<speech id="s"><text>{text} {n}</text></speech></bml>'
+        t = time.perf_counter()
+        realizer.submit(block)
+        engine.advance(engine.time + 1 / 60)
+        times.append(time.perf_counter() - t)
+    print(f"BML speech, submit → first posed frame: {1000 * statistics.median(times):.0f} ms (median of 5)")
+
+
+if __name__ == "__main__":
+    main()

@@ -70,7 +70,8 @@ def _bake_options(function: F) -> F:
 )
 @_bake_options
 def bake(script, later, output, fps, duration, character, skeleton, poses, seed):
-    """Perform a script offline into a pose track, with its feedback as JSON lines beside it;
+    """Perform a script offline into a pose track (with what it says as TRACK.wav beside it), with
+    its feedback as JSON lines beside it;
     more scripts may follow, each submitted at its time (``b.xml@3``: at 3 s). A scene of
     several instances (a configuration of several characters) is a folder of tracks."""
     files.check_input(script)
@@ -83,6 +84,14 @@ def bake(script, later, output, fps, duration, character, skeleton, poses, seed)
     else:
         scene.save(output)
         written = f"{output}/ (a scene: {', '.join(f'{t.character}.npz' for t in scene.tracks)})"
+    sounds = [
+        (output.with_suffix(".wav") if not folder else output / f"{t.character}.wav", t.wav()) for t in scene.tracks
+    ]
+    for path, wav in sounds:  # what each instance said, beside its track
+        if wav is not None:
+            files.write_bytes(path, wav)
+    said = [str(path) for path, wav in sounds if wav is not None]
+    written += f" and its sound {', '.join(said)}" if said else ""
     track = scene.tracks[0]
     click.echo(
         f"wrote {written}: {track.frames} frames, {track.duration:.2f} s at {track.fps:g} fps; "

@@ -61,6 +61,7 @@ def bake_file(
     from embr_kernel.engine import EventLog
     from embr_kernel.engine.baking import SETTLE
     from embr_kernel.engine.feedback import Event
+    from embr_kernel.output.soundtrack import with_soundtrack
     from embr_kernel.output.track import PoseTrack, Scene
 
     engine = start_engine(character, seed, skeleton, poses)
@@ -114,7 +115,11 @@ def bake_file(
             if busy > t + 1e-9 and busy + SETTLE > end:  # checked only when it grows
                 engine.check_bake(since=0.0)
                 end = busy + SETTLE
-    tracks = [PoseTrack.from_poses(engine.instances[n].character, times, poses, n) for n, poses in frames.items()]
+    sounds = [e.sound for e in log.events if e.sound is not None]
+    tracks = [
+        with_soundtrack(PoseTrack.from_poses(engine.instances[n].character, times, poses, n), sounds, rate)
+        for n, poses in frames.items()
+    ]
     scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in engine.instances.items()})
     assert first is not None  # the first script was submitted at time 0
     language, session, script = first

@@ -139,23 +139,27 @@ def render_scene(
     size: str | None = None,
     camera: str | None = None,
     characters: Sequence[SceneCharacter] | None = None,
+    audio: bool = True,
 ) -> None:
     """Render every frame of ``scene`` to ``output`` (MP4, GIF, PNG or a folder), with a progress bar;
-    ``characters``: the scene's (SceneCharacters), when the caller has them."""
+    ``characters``: the scene's (SceneCharacters), when the caller has them; a video has the
+    tracks' audio as its sound unless ``audio`` is false."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from embr_kernel.output.player import render_offline, scene_source
-    from embr_kernel.output.video import FrameWriter
+    from embr_kernel.output.soundtrack import scene_audio
+    from embr_kernel.output.video import FrameWriter, kind_of
 
     kernel = current_kernel()
     characters = characters if characters is not None else _scene_characters(scene)
     pixels = frame_size(size or kernel.config["size"])
     rate = fps or scene.fps
+    sound = scene_audio(scene) if audio and kind_of(output) == "video" else None
     session = open_session(renderer, characters, pixels)
     try:
         source = scene_source(scene, [c.character.layout for c in characters])
         with (
-            FrameWriter(output, pixels, rate) as writer,
+            FrameWriter(output, pixels, rate, sound) as writer,
             Progress(
                 TextColumn("rendering"),
                 BarColumn(),
@@ -178,7 +182,7 @@ def render_scene(
         session.close()
     click.echo(
         f"wrote {output}: {stats.frames} frames, {stats.frames / rate:.2f} s at {rate:g} fps "
-        f"(rendered at {stats.fps:.1f} fps)"
+        f"(rendered at {stats.fps:.1f} fps){', with sound' if sound else ''}"
     )
 
 
@@ -289,17 +293,20 @@ def posed(
     help="out.mp4, out.gif, out.png (first frame) or a folder/ of PNGs.",
 )
 @click.option("--fps", type=FPS, help="Frames per second (default: the track's).")
+@click.option("--no-audio", is_flag=True, help="A video without the tracks' sound.")
 @render_options
 @character_options(
     "For tracks baked on a character configuration: that FILE.xml (with --skeleton where it names none)."
 )
-def render(track, output, fps, renderer, size, camera, character, skeleton, poses):
-    """Render a pose track (or a scene folder of tracks) to video, GIF or PNG frames."""
+def render(track, output, fps, no_audio, renderer, size, camera, character, skeleton, poses):
+    """Render a pose track (or a scene folder of tracks) to video (with the tracks' sound), GIF or
+    PNG frames."""
     from embr_kernel.output.video import kind_of
 
     files.check_output(output, folder=kind_of(output) == "frames")
     scene = Scene.load(track)
-    render_scene(scene, output, fps, renderer, size, camera, _scene_characters(scene, character, skeleton, poses))
+    characters = _scene_characters(scene, character, skeleton, poses)
+    render_scene(scene, output, fps, renderer, size, camera, characters, audio=not no_audio)
 
 
 @click.command("view")

@@ -11,6 +11,7 @@ from collections.abc import Iterable, Mapping
 import numpy as np
 
 from embr_kernel.core import description as d
+from embr_kernel.core.audio import Sound
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import UsageError, shown
 from embr_kernel.engine.scene import InstanceSpec
@@ -48,6 +49,37 @@ def integers(values, what: str) -> list[int]:
     if wrong:
         raise UsageError(f"{what} must hold integers, got {shown(wrong[0])}")
     return [int(v) for v in values]
+
+
+def numbered(values, what: str, low: int, high: int, unknown: str) -> list[int]:
+    """``values``, integers in ``low``..``high``; else a UsageError: ``unknown`` with the first in its ``{}``."""
+    given = integers(values, what)
+    wrong = [n for n in given if not low <= n <= high]
+    if wrong:
+        raise UsageError(unknown.format(wrong[0]))
+    return given
+
+
+def texts(values, what: str) -> tuple[str, ...]:
+    """``values`` (an iterable of strings) as a tuple; a UsageError naming ``what`` otherwise."""
+    if isinstance(values, str) or not isinstance(values, Iterable):
+        raise UsageError(f"{what} must be a sequence of strings, e.g. ('id',), got {shown(values)}")
+    values = tuple(values)
+    for value in values:
+        text(value, f"each of {what}")
+    return values
+
+
+def flag(value, what: str) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise UsageError(f"{what} must be True or False, got {shown(value)}")
+    return bool(value)
+
+
+def sound(value) -> Sound:
+    if not isinstance(value, Sound):
+        raise UsageError(f"play takes a Sound (embr_kernel.core.audio), got {shown(value)}")
+    return value
 
 
 def text(value, what: str, hint: str = "") -> str:

@@ -9,6 +9,7 @@ from embr_kernel.core.errors import ScriptError, UsageError, shown
 from embr_kernel.core.pose import Pose
 from embr_kernel.engine.arguments import location, number
 from embr_kernel.engine.feedback import EventLog
+from embr_kernel.output.soundtrack import with_soundtrack
 from embr_kernel.output.track import PoseTrack
 from embr_kernel.plugin_system.config_keys import MAX_SECONDS
 
@@ -76,7 +77,8 @@ def bake(
     """Frames at a fixed step from now for ``duration`` seconds (default: until every sequence has
     ended, plus half a second — also what a subscriber schedules meanwhile, such as a front-end's
     block that waited for another — refused by :func:`check_bake` beyond ``[engine]
-    max_bake_seconds``): one track per instance. Deterministic for a given seed."""
+    max_bake_seconds``): one track per instance, with what it said (:meth:`Engine.play`) as its
+    audio. Deterministic for a given seed."""
     fps = float(engine.kernel.config["fps"]) if fps is None else number(fps, "fps")
     if fps <= 0:
         raise UsageError(f"fps must be positive, got {fps:g}")
@@ -84,7 +86,9 @@ def bake(
         raise UsageError(f"log must be an EventLog (or a subscriber), got {shown(log)}")
     engine.check_bake(duration)  # without one: what is scheduled ends within the horizon
     start, times = engine.time, list[float]()
-    unsubscribe = engine.subscribe(log) if log is not None else None
+    heard = log if log is not None else EventLog()  # its sound events: the tracks' audio
+    sounds = list(engine.sounds())  # ... and those playing already
+    unsubscribe = engine.subscribe(heard)
     horizon = engine.busy_until()  # the last thing scheduled so far
     frames: dict[str, list[Pose]] = {name: [] for name in engine.instances}
     try:
@@ -101,9 +105,9 @@ def bake(
             if t >= (start + duration if duration is not None else horizon + SETTLE) - 0.5 / fps:
                 break
     finally:
-        if unsubscribe:
-            unsubscribe()
+        unsubscribe()
+    sounds += [e.sound for e in heard.events if e.sound is not None]
     return {
-        name: PoseTrack.from_poses(engine.instances[name].character, times, poses, name)
+        name: with_soundtrack(PoseTrack.from_poses(engine.instances[name].character, times, poses, name), sounds, fps)
         for name, poses in frames.items()
     }

@@ -21,12 +21,12 @@ import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 
 import attrs
-import numpy as np
 
 from embr_kernel.contracts.behaviour import IDLE_INTENSITY
 from embr_kernel.contracts.frontend import Frontend, choose_frontend
 from embr_kernel.contracts.segment import Segment
 from embr_kernel.core import description as d
+from embr_kernel.core.audio import Sound
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ScriptError, UnknownNameError, UsageError, shown
 from embr_kernel.core.pose import Pose
@@ -38,6 +38,7 @@ from embr_kernel.engine.feedback import Event, EventLog, Subscriber, deliver
 from embr_kernel.engine.pending import MARK_HANDLES, PendingEvents
 from embr_kernel.engine.scene import Instance, InstanceSpec, personality, scene_from_config
 from embr_kernel.engine.scheduler import Scheduler
+from embr_kernel.engine.sounds import Playing
 from embr_kernel.output.track import PoseTrack
 from embr_kernel.plugin_system.kernel import Kernel
 
@@ -50,18 +51,15 @@ BEHAVIOUR_EVENTS = ("sequence-start", "sequence-end", "key", "cancelled")
 class Engine:
     """The realizer: the scene's instances, the scripts scheduled on them, their frames.
 
-    Threads: the methods that read or change the schedule and the poses (``submit``,
-    ``submit_description``, ``plan``, ``advance``, ``step``, ``bake``, ``stop``, ``mark``,
-    ``unmark``, ``set_parameter``, ``trigger``, ``enable_behaviour``, ``behaviours``, ``scheduled``,
-    ``busy_until``, ``check_bake``, ``subscribe``) hold the engine's re-entrant lock, so they are
-    safe to call from several threads: each runs whole before another begins (a front-end reads a
-    script's text before taking it); ``pose``, ``instance`` and ``sequences`` only read what a
-    frame or a submit replaces whole. Frames are made from one thread (``advance`` refuses a time
-    before the last one, so two clocks cannot interleave unnoticed); a bake takes the lock frame by
-    frame, so scripts submitted meanwhile join it. Subscribers are called on the thread that made
-    the event, with the lock held: they may call the engine, but must not wait on another thread
-    that does. A subscriber that raises is reported (a Python warning) and the rest goes on, so a
-    submit is applied whole or not at all.
+    Threads: every method that reads or changes the schedule, the sounds or the poses holds the
+    engine's re-entrant lock, so they are safe to call from several threads: each runs whole before
+    another begins (a front-end reads a script's text before taking it); ``pose``, ``instance``,
+    ``sounds`` and ``sequences`` only read what a frame or a submit replaces whole. Frames are
+    made from one thread (``advance`` refuses a time before the last one, so two clocks cannot
+    interleave unnoticed); a bake takes the lock frame by frame, so scripts submitted meanwhile
+    join it. Subscribers are called on the thread that made the event, with the lock held: they may
+    call the engine, but must not wait on another thread that does. A subscriber that raises is
+    reported (a Python warning) and the rest goes on, so a submit is applied whole or not at all.
 
     Every public method checks its arguments first and raises :class:`~embr_kernel.core.errors.UsageError`
     (a wrong type or range), :class:`~embr_kernel.core.errors.UnknownNameError` (an instance, behaviour
@@ -93,6 +91,7 @@ class Engine:
         self._pending = PendingEvents()
         self._sequences = 0
         self._marks = 0
+        self._playing = Playing()
         self._lock = threading.RLock()
         self._listeners = list(self.kernel.feedback_listeners.implementations().items())
         self._planning: tuple[Mapping, tuple] | None = None  # the actuators and parameters plans use
@@ -127,11 +126,10 @@ class Engine:
         """Switch a behaviour on or off on one instance (default: every instance that runs it); it
         fades in or out over ``embr_kernel.contracts.behaviour.ENABLE_FADE`` seconds."""
         check.text(name, "behaviour name")
-        if not isinstance(enabled, (bool, np.bool_)):
-            raise UsageError(f"enabled must be True or False, got {shown(enabled)}")
+        enabled = check.flag(enabled, "enabled")
         with self._lock:
             targets = [self.instance(instance)] if instance is not None else list(self.instances.values())
-            enable_behaviour(targets, name, bool(enabled), instance)
+            enable_behaviour(targets, name, enabled, instance)
 
     def sequences(self) -> int:
         """How many sequences have been scheduled so far (the next one gets this number)."""
@@ -142,15 +140,10 @@ class Engine:
         out over ``fade`` seconds (≥ 0) back to what is underneath, what has not begun is dropped,
         their key poses not yet reached report nothing, and each gets an ``interrupted`` event now.
         Returns the ones that had not ended."""
-        given = check.integers(sequences, "sequences")
         fade = check.number(fade, "fade", 0.0)
         with self._lock:
-            unknown = [n for n in given if not 0 <= n < self._sequences]
-            if unknown:
-                raise UsageError(
-                    f"unknown sequence {unknown[0]}: the engine has scheduled {self._sequences} (numbered from 0)"
-                )
-            wanted = set(given)
+            unknown = f"unknown sequence {{}}: the engine has scheduled {self._sequences} (numbered from 0)"
+            wanted = set(check.numbered(sequences, "sequences", 0, self._sequences - 1, unknown))
             owner = dict(self._pending.of(wanted))
             live = sorted(owner)
             for instance in self.instances.values():
@@ -164,12 +157,7 @@ class Engine:
         """A marker: a ``mark`` event with ``feedback_ids`` (a sequence of strings) on the first
         frame at or after engine time ``at`` (as a key pose's, with no motion: what a front-end
         reports that nothing moves for, such as a BML wait). Returns a handle for :meth:`unmark`."""
-        at = check.number(at, "at")
-        if isinstance(feedback_ids, str) or not isinstance(feedback_ids, Iterable):
-            raise UsageError(f"feedback_ids must be a sequence of strings, e.g. ('id',), got {shown(feedback_ids)}")
-        feedback_ids = tuple(feedback_ids)
-        for fid in feedback_ids:
-            check.text(fid, "each of feedback_ids")
+        at, feedback_ids = check.number(at, "at"), check.texts(feedback_ids, "feedback_ids")
         check.text(location, "location")
         with self._lock:
             name = self._instance_or_first(instance).name
@@ -180,12 +168,11 @@ class Engine:
 
     def unmark(self, handles: Iterable[int]) -> None:
         """Drop markers not yet reached (handles from :meth:`mark`; ones already reached are ignored)."""
-        dropped = set(check.integers(handles, "handles"))
         with self._lock:
-            wrong = sorted(h for h in dropped if not MARK_HANDLES < h <= MARK_HANDLES + self._marks)
-            if wrong:
-                raise UsageError(f"{wrong[0]} is not a marker's handle (mark() returns them)")
-            self._pending.drop(dropped)
+            unknown = "{} is not a marker's handle (mark() returns them)"
+            self._pending.drop(
+                set(check.numbered(handles, "handles", MARK_HANDLES + 1, MARK_HANDLES + self._marks, unknown))
+            )
 
     def set_parameter(self, name: str, value: float, instance: str | None = None) -> None:
         """Set an autonomous parameter (``idleIntensity``, ``breathingFrequency``, …) now, on one
@@ -352,13 +339,29 @@ class Engine:
             return self._pending.events()
 
     def busy_until(self) -> float:
-        """When the last scheduled sequence ends or the last marker is due (the current time if none)."""
+        """When the last scheduled sequence ends, the last marker is due or the last sound falls
+        silent (the current time if none)."""
         with self._lock:
             return max(
                 [self.time]
                 + [i.scheduler.busy_until() for i in self.instances.values()]
                 + [e.scheduled for e in self._pending if e.kind == "mark"]
+                + [self._playing.end()]
             )
+
+    def sounds(self) -> tuple[Sound, ...]:
+        """The sounds still playing or due (:meth:`play`)."""
+        return self._playing.at(self.time)
+
+    def play(self, sound: Sound) -> Sound:
+        """Play ``sound`` (a speech's voice) from its start on its instance (default: the first):
+        subscribers get a ``sound`` event (bakes mix them into the tracks' audio); a sound of the
+        name of one still playing replaces it (with a ``cut``: stops it there)."""
+        with self._lock:
+            sound = attrs.evolve(check.sound(sound), instance=self._instance_or_first(sound.instance or None).name)
+            self._playing.add(sound, self.time)
+            self._emit(Event("sound", sound.start, self.time, sound.instance, message=sound.name, sound=sound))
+        return sound
 
     def check_bake(self, duration: float | None = None, since: float | None = None) -> None:
         """Refuse a bake from engine time ``since`` (default now) that could not end in bounded time

@@ -14,7 +14,10 @@ at (the frame that reached it: ``actual − scheduled`` is at most one frame). K
 ``cancelled``
     a ``TIME_RESET`` removed a sequence before its end;
 ``rejected`` / ``warning``
-    a script was refused (nothing of it runs) or read with warnings; ``message`` says why.
+    a script was refused (nothing of it runs) or read with warnings; ``message`` says why;
+``sound``
+    a sound (a speech's voice) plays from ``scheduled`` on ``character`` (:meth:`Engine.play`):
+    ``sound`` holds it, ``message`` its name; a later one of the same name replaces it (a cut).
 
 Subscribers are Python callables (:meth:`embr_kernel.engine.Engine.subscribe`) and plugins'
 :class:`FeedbackListener`\\ s (hook ``register_feedback_listeners``); a bake writes the events next
@@ -32,9 +35,21 @@ from typing import Protocol, runtime_checkable
 import attrs
 
 from embr_kernel.core import description as d
+from embr_kernel.core.audio import Sound
 from embr_kernel.core.errors import shown
 
-KINDS = ("sequence-start", "sequence-end", "key", "mark", "message", "cancelled", "interrupted", "rejected", "warning")
+KINDS = (
+    "sequence-start",
+    "sequence-end",
+    "key",
+    "mark",
+    "message",
+    "cancelled",
+    "interrupted",
+    "rejected",
+    "warning",
+    "sound",
+)
 
 
 @attrs.frozen
@@ -52,9 +67,14 @@ class Event:
     #: A key pose's IK residual (metres; orientations weighed as a 10 cm lever), as the original's
     #: ``error value``: what the joint limits or the reach left unmet. None: nothing solved.
     error: float | None = None
+    sound: Sound | None = attrs.field(default=None, eq=False)  # a ``sound`` event's (not in its JSON)
 
     def to_json(self) -> str:
-        data = {k: v for k, v in attrs.asdict(self).items() if v not in (None, "", ()) and not (k == "hold" and not v)}
+        data = {
+            k: v
+            for k, v in attrs.asdict(self, recurse=False).items()
+            if k != "sound" and v not in (None, "", ()) and not (k == "hold" and not v)
+        }
         data["scheduled"], data["actual"] = round(self.scheduled, 6), round(self.actual, 6)
         if self.error is not None:
             data["error"] = round(self.error, 6)

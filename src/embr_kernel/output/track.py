@@ -17,8 +17,12 @@ A :class:`PoseTrack` is one character instance over F frames, saved as an
 ``autonomous_names`` (A,), ``autonomous_values`` (F, A)
 ``character``       ()          the instance name (``Amber``)
 ``character_type``  ()          the character package (``default``)
+``audio``           (N,)        int16 mono: what the instance said, from ``time[0]`` (version 2)
+``audio_rate``      ()          its samples a second (0: silent)
 ``format``, ``version``
 ==================  ==========  ===============================================
+
+A version-1 track (before audio) reads as a silent one.
 
 A scene of several characters is a directory of tracks plus ``scene.json``
 (each instance's track file and its placement in the world). Every file is written whole or not
@@ -39,6 +43,7 @@ import numpy as np
 
 from embr_kernel.assets import files
 from embr_kernel.core.animation import Clip
+from embr_kernel.core.audio import mono_samples, wav_bytes
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import AssetError
 from embr_kernel.core.names import check_instance_name
@@ -46,11 +51,13 @@ from embr_kernel.core.placement import Placement
 from embr_kernel.core.pose import Channel, Pose, PoseLayout
 
 FORMAT = "embr-pose-track"
-VERSION = 1
+VERSION = 2
 SCENE_FILE = "scene.json"
 #: The largest track read: its file, and its arrays once uncompressed (2 GiB).
 MAX_TRACK_BYTES = 2 * 2**30
 
+#: What a track file must hold besides _ARRAYS (a version-1 track has no audio).
+_NEEDED = "time parents joint_names morph_names shader_names autonomous_names character character_type".split()
 _ARRAYS: dict[str, tuple[str | int, ...]] = {  # name → (trailing shape from the track's sizes)
     "local_rotation": ("J", 4),
     "local_translation": ("J", 3),
@@ -79,6 +86,8 @@ class PoseTrack:
     autonomous_values: np.ndarray
     character: str
     character_type: str
+    audio: np.ndarray = attrs.field(factory=lambda: np.zeros(0, np.int16), converter=mono_samples)
+    audio_rate: int = 0
 
     def __attrs_post_init__(self) -> None:
         problems = self._shape_problems()
@@ -102,7 +111,17 @@ class PoseTrack:
             expected = (frames,) + tuple(sizes[t] if isinstance(t, str) else t for t in trailing)
             if getattr(self, name).shape != expected:
                 problems.append(f"{name} has shape {getattr(self, name).shape}, expected {expected}")
+        if self.audio is None or (len(self.audio) and not (isinstance(self.audio_rate, int) and self.audio_rate > 0)):
+            problems.append(f"audio needs samples and a positive audio_rate, got rate {self.audio_rate!r}")
         return problems
+
+    def with_audio(self, samples: np.ndarray, rate: int) -> PoseTrack:
+        """This track with ``samples`` (mono, from its first frame on) at ``rate`` Hz as its audio."""
+        return attrs.evolve(self, audio=samples, audio_rate=int(rate) if len(samples) else 0)
+
+    def wav(self) -> bytes | None:
+        """The track's audio as a WAV file (None: silent)."""
+        return wav_bytes(self.audio, self.audio_rate) if len(self.audio) else None
 
     # -- building -------------------------------------------------------------------------------
     @classmethod
@@ -226,7 +245,7 @@ class PoseTrack:
     # -- files ----------------------------------------------------------------------------------
     def save(self, path: str | Path) -> None:
         """Write the track to ``path`` (whatever its suffix), whole or not at all."""
-        arrays = {name: getattr(self, name) for name in ("time", "parents", *_ARRAYS)}
+        arrays = {name: getattr(self, name) for name in ("time", "parents", *_ARRAYS, "audio")}
         names = {
             name: np.array(getattr(self, name), dtype=str)
             for name in ("joint_names", "morph_names", "shader_names", "autonomous_names")
@@ -238,6 +257,7 @@ class PoseTrack:
                 **names,
                 character=np.array(self.character),
                 character_type=np.array(self.character_type),
+                audio_rate=np.array(self.audio_rate),
                 format=np.array(FORMAT),
                 version=np.array(VERSION),
                 allow_pickle=True,  # numpy's default, named so that mypy does not match **arrays against it
@@ -266,18 +286,7 @@ class PoseTrack:
                     str(path),
                     f"format version {int(data['version'])} is newer than this version of embr reads ({VERSION})",
                 )
-            needed = [
-                "time",
-                "parents",
-                "joint_names",
-                "morph_names",
-                "shader_names",
-                "autonomous_names",
-                "character",
-                "character_type",
-                *_ARRAYS,
-            ]
-            missing = [n for n in needed if n not in data]
+            missing = [n for n in (*_NEEDED, *_ARRAYS) if n not in data]
             if missing:
                 raise AssetError(str(path), f"the track lacks {', '.join(missing)}")
             try:
@@ -297,6 +306,8 @@ class PoseTrack:
                     data["autonomous_values"],
                     str(data["character"]),
                     str(data["character_type"]),
+                    data["audio"] if "audio" in data else np.zeros(0, np.int16),
+                    int(data["audio_rate"]) if "audio_rate" in data else 0,
                 )
             except ValueError as error:
                 raise AssetError(str(path), f"malformed track: {error}") from None

@@ -5,6 +5,7 @@ so a failed render leaves no half-written file."""
 
 from __future__ import annotations
 
+import tempfile
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -30,9 +31,10 @@ def kind_of(path: str | Path) -> str:
 
 
 class FrameWriter:
-    """``add`` frames of one size ((H, W, 3) uint8), then ``close``."""
+    """``add`` frames of one size ((H, W, 3) uint8), then ``close``. A video gets ``audio`` (a WAV
+    file's bytes) as its sound track (AAC); the other kinds have no sound."""
 
-    def __init__(self, path: str | Path, size: tuple[int, int], fps: float):
+    def __init__(self, path: str | Path, size: tuple[int, int], fps: float, audio: bytes | None = None):
         self.path, self.size, self.fps = Path(path), size, fps
         self.kind = kind_of(path)
         self.count = 0
@@ -54,6 +56,11 @@ class FrameWriter:
         self._target = self._files.enter_context(files.replacing(self.path))
         if self.kind == "video":
             try:
+                sound = None
+                if audio:
+                    folder = Path(self._files.enter_context(tempfile.TemporaryDirectory(prefix="embr-audio-")))
+                    sound = folder / "audio.wav"
+                    sound.write_bytes(audio)
                 self._ffmpeg = imageio_ffmpeg.write_frames(
                     str(self._target),
                     size,
@@ -63,6 +70,9 @@ class FrameWriter:
                     quality=8,
                     macro_block_size=1,
                     output_params=["-movflags", "+faststart"],
+                    audio_path=str(sound) if sound else None,
+                    audio_codec="aac" if sound else None,
+                    ffmpeg_log_level="error",  # not its guess of a mono layout
                 )
                 self._ffmpeg.send(None)
             except BaseException as error:

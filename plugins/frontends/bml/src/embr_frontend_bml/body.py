@@ -21,9 +21,9 @@ from itertools import pairwise
 import attrs
 import numpy as np
 
-from embr_kernel.contracts.speech import VISEME_OF_LETTER
 from embr_kernel.core import description as d
 from embr_kernel.core.character import DEFAULT_MORPH_RANGE
+from embr_kernel.core.speech_estimate import VISEME_OF_LETTER
 
 from .locomotion import LEG, Ground
 from .points import Point, point

@@ -41,6 +41,7 @@ from lxml import etree
 
 from embr_kernel.contracts.speech import estimate
 from embr_kernel.core import description as d
+from embr_kernel.core.audio import Sound
 from embr_kernel.core.errors import ScriptError, UsageError
 
 from .behaviours.face import face_change
@@ -96,6 +97,7 @@ class BlockState:
     checked: float | None = None  # engine time its script was last checked against the engine
     tracks: dict = attrs.field(factory=dict)  # a dynamic gaze's step marker (or its relax) → (gaze, default)
     actions: dict = attrs.field(factory=dict)  # start feedback id → (act, behaviour): extensions acting then
+    sounds: dict = attrs.field(factory=dict)  # speech id → its voice, playing (Engine.play)
 
     @property
     def running(self) -> bool:
@@ -615,6 +617,8 @@ class BMLRealizer:
         ]
         state.ended |= set(numbers)
         self.engine.stop(numbers, self.fade)
+        for behaviour in behaviours & state.sounds.keys():  # its voice stops too (a short fade)
+            self.engine.play(attrs.evolve(state.sounds.pop(behaviour), cut=now))
         handles = [h for h, fid in state.marks.items() if state.behaviour_of(fid) in behaviours]
         self.engine.unmark(handles)
         for handle in handles:
@@ -788,9 +792,13 @@ class BMLRealizer:
         if state.behaviour_of(fid) in state.cut or not state.running:
             return
         if fid.endswith(":start") and fid not in state.reported:  # a speech with audio: when it begins
-            plan = getattr(state.result, "speech", {}).get(state.behaviour_of(fid))
+            behaviour = state.behaviour_of(fid)
+            plan = getattr(state.result, "speech", {}).get(behaviour)
             if plan is not None and plan.audio is not None:
-                self.audio.append(SpeechAudio(state.id, state.behaviour_of(fid), at, plan.wav(), state.character))
+                self.audio.append(SpeechAudio(state.id, behaviour, at, plan.wav(), state.character))
+                begins = state.start + state.result.time(behaviour, "start")  # to the sample, not the frame
+                voice = Sound(plan.audio, plan.sample_rate, begins, state.character, f"{state.id}:{behaviour}")
+                state.sounds[behaviour] = self.engine.play(voice)
         if fid in state.tracks:  # a dynamic gaze's relax: it returns from here
             self._follow(state, fid)
         self._report(state, fid, at)

@@ -215,6 +215,19 @@ def json_values(source: str, rng: random.Random) -> str:
     return json.dumps(data)
 
 
+MAX_REPEAT_CHARS = 2_000_000  # the most a repeated JSON value grows to (as text)
+_REPEAT = object()  # the change that repeats a value
+
+
+def _repeated(value) -> list:
+    """``value`` up to 1,000 times, as copies (a later change inside one stays in it) and within
+    MAX_REPEAT_CHARS: aliased repeats of repeats grew one case past 24 GB."""
+    from copy import deepcopy
+
+    count = max(1, min(1000, MAX_REPEAT_CHARS // (len(json.dumps(value)) + 1)))
+    return [deepcopy(value) for _ in range(count)]
+
+
 def _json_change(value, rng: random.Random, depth: int):
     if isinstance(value, dict) and value and depth < 12 and rng.random() < 0.8:
         key = rng.choice(list(value))
@@ -224,7 +237,7 @@ def _json_change(value, rng: random.Random, depth: int):
         k = rng.randrange(len(value))
         value[k] = _json_change(value[k], rng, depth + 1)
         return value
-    return rng.choice(
+    chosen = rng.choice(
         (
             -1,
             0,
@@ -236,13 +249,14 @@ def _json_change(value, rng: random.Random, depth: int):
             None,
             [],
             {},
-            [value] * 1000,
+            _REPEAT,
             True,
             3.5,
             "../../etc",
             float(rng.choice((1, -1))) * 1e-320,
         )
     )
+    return _repeated(value) if chosen is _REPEAT else chosen
 
 
 def binary(data: bytes, rng: random.Random) -> bytes:

@@ -31,6 +31,8 @@ def test_the_guide_sentence_is_22050_hz_mono_and_timed_by_its_phonemes(planner):
     assert plan.planner == "espeak" and plan.phone_set == "ipa" and np.abs(plan.audio).max() > 1000
     said = [GUIDE[a:b] for a, b in (w.span for w in plan.words)]
     assert said[0] == "Hello" and "virtual" in said and "guide" in said
+    # every word of the text is in one span: espeak speaks "I am" as one word, which takes both
+    assert "I am" in said and all(any(w in s for s in said) for w in ("Hello", "I", "am", "your", "virtual", "guide"))
     for word in plan.words:  # each word's phonemes lie inside it
         inside = [p for p in plan.phonemes if p.word == plan.words.index(word)]
         assert inside and word.start <= inside[0].start and word.end == inside[-1].end
@@ -49,7 +51,7 @@ def test_marks_are_at_espeaks_mark_times_and_spans_skip_the_markup(planner):
     _, events = planner.espeak.synthesize(ssml.text, "gmw/en-US", 175, 50, 100)
     at = {e.value: e.ms / 1000 for e in events if e.kind == MARK}
     assert dict(plan.marks) == {"wave": at["m0"], "last": at["m1"]}
-    i_word = next(w for w in plan.words if text[w.span[0] : w.span[1]] == "I")
+    i_word = next(w for w in plan.words if text[w.span[0] : w.span[1]] in ("I", "I am"))
     assert dict(plan.marks)["wave"] == i_word.start
     said = [text[a:b] for a, b in (w.span for w in plan.words)]
     assert "Amber" in said and "guide" in said

@@ -1,14 +1,23 @@
-"""``embr voices``: the installed speech planners' voices, by language."""
+"""Speech from the command line: ``embr voices`` (the installed planners' voices, by language),
+``embr say`` (text said by the character into a video, or a WAV) and ``embr speech`` (a speech's
+sound, phonemes and mouth as files)."""
 
 from __future__ import annotations
 
 import json
-from typing import TYPE_CHECKING
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import click
 
-from embr_kernel.cli.main import current_kernel
-from embr_kernel.contracts.speech import Voice
+from embr_kernel.assets import files
+from embr_kernel.cli.main import Checked, OutputPath, current_kernel
+from embr_kernel.cli.performing import start_engine
+from embr_kernel.cli.render_commands import render_options, render_scene
+from embr_kernel.contracts.speech import RATE_RANGE, SpeechPlan, SpeechRequest, Voice
+from embr_kernel.core.errors import EmbrError, UsageError
+from embr_kernel.output.track import Scene
+from embr_kernel.plugin_system.config_keys import Number
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 if TYPE_CHECKING:
@@ -46,6 +55,132 @@ def voice_lines(kernel: Kernel, language: str | None = None) -> list[str]:
     return lines
 
 
+#: Seconds of stillness before the character starts speaking in ``embr say``'s video.
+LEAD_IN = 0.3
+#: Words a minute ``--rate`` takes.
+RATE = Number(*RATE_RANGE, unit=" words a minute")
+
+
+def plan_text(
+    kernel: Kernel,
+    text: str,
+    voice: str | None = None,
+    language: str | None = None,
+    rate: float | None = None,
+    character: str | None = None,
+) -> SpeechPlan:
+    """What the installed voice (else the text estimate) makes of ``text``, with its viseme curves."""
+    if not text.strip():
+        raise UsageError("the text to say is empty")
+    try:
+        request = SpeechRequest(text, voice=voice, language=language or "en", rate=rate, character=character)
+    except ValueError as error:
+        raise UsageError(str(error)) from None
+    return kernel.speech_planner()(request)
+
+
+def plan_json(plan: SpeechPlan, text: str) -> str:
+    """A plan as the project's phoneme JSON (what ``PHONEMES:`` will read): words, phonemes, marks."""
+    data = {
+        "format": "embr-phonemes",
+        "version": 1,
+        "text": text,
+        "planner": plan.planner,
+        "phone_set": plan.phone_set,
+        "duration": round(plan.duration, 6),
+        "words": [
+            {
+                "text": text[w.span[0] : w.span[1]],
+                "span": list(w.span),
+                "start": round(w.start, 6),
+                "end": round(w.end, 6),
+            }
+            for w in plan.words
+        ],
+        "phonemes": [
+            {"symbol": p.symbol, "start": round(p.start, 6), "end": round(p.end, 6), "word": p.word}
+            for p in plan.phonemes
+        ],
+        "marks": [{"name": name, "time": round(t, 6)} for name, t in plan.marks],
+    }
+    return json.dumps(data, indent=1, ensure_ascii=False) + "\n"
+
+
+def mouth_script(kernel: Kernel, plan: SpeechPlan, text: str, character: str, audio: str | None) -> str:
+    """The plan's mouth as original-dialect EMBRScript (a K_POSE_SEQUENCE of MORPH_TARGET keys on
+    the Phon* visemes where the curves bend), its header saying what it says and with what sound."""
+    from embr_kernel.core import description as d
+    from embr_kernel.core.mouth import TOLERANCE, mouth_sequence
+
+    frontend = kernel.frontends.get("embrscript") if "embrscript" in kernel.frontends else None
+    if frontend is None or not hasattr(frontend, "format"):
+        raise UsageError("writing EMBRScript needs the EMBRScript front-end (pip install embr-frontend-embrscript)")
+    body = frontend.format(d.Script((mouth_sequence(plan, character),)))
+    said = " ".join(text.split())
+    header = [
+        f"# says: {said[:200]}{' …' if len(said) > 200 else ''}",
+        f"# voice: {plan.planner}, {plan.duration:.3f} s" + (f"; its sound: {audio}, from START" if audio else ""),
+        f"# made by embr speech: MORPH_TARGET keys where the lip-sync curves bend (ramps within {TOLERANCE})",
+    ]
+    return "\n".join(header) + "\n" + body
+
+
+def speech_files(kernel: Kernel, text: str, stem: Path, character: str = "Amber", **voice: Any) -> list[Path]:
+    """``STEM.wav`` (the voice; none from the text estimate), ``STEM.phonemes.json`` and
+    ``STEM.embr`` (the mouth) for ``text``; the paths written."""
+    plan = plan_text(kernel, text, character=character, **voice)
+    wav = plan.wav() if plan.audio is not None else None
+    outputs: list[tuple[Path, bytes]] = []
+    if wav is not None:
+        outputs.append((stem.with_name(stem.name + ".wav"), wav))
+    outputs.append((stem.with_name(stem.name + ".phonemes.json"), plan_json(plan, text).encode("utf-8")))
+    audio = outputs[0][0].name if wav is not None else None
+    outputs.append((stem.with_name(stem.name + ".embr"), mouth_script(kernel, plan, text, character, audio).encode()))
+    for path, _ in outputs:
+        files.check_output(path)
+    for path, content in outputs:
+        files.write_bytes(path, content)
+    return [path for path, _ in outputs]
+
+
+def say_to_file(
+    text: str,
+    output: Path,
+    character: str | None = None,
+    renderer: str | None = None,
+    size: str | None = None,
+    camera: str | None = None,
+    **voice: Any,
+) -> None:
+    """``text`` said by the voice into ``output``: a WAV (the voice alone), or a video, GIF or
+    PNGs of the character saying it (a video with the sound); says what it wrote."""
+    from embr_kernel.core import description as d
+    from embr_kernel.core.audio import Sound
+    from embr_kernel.core.mouth import mouth_sequence
+    from embr_kernel.output.video import kind_of
+
+    kernel = current_kernel()
+    if output.suffix.lower() == ".wav":
+        plan = plan_text(kernel, text, **voice)
+        if plan.audio is None:
+            raise EmbrError(NO_VOICE)
+        files.write_bytes(output, plan.wav())
+        click.echo(f"wrote {output}: {plan.duration:.2f} s of {plan.planner}'s voice")
+        return
+    files.check_output(output, folder=kind_of(output) == "frames")
+    engine = start_engine(character)
+    instance = next(iter(engine.instances))
+    plan = plan_text(kernel, text, character=instance, **voice)
+    if plan.audio is None:
+        click.echo(f"embr: warning: {NO_VOICE}", err=True)
+    else:
+        engine.play(Sound(plan.audio, plan.sample_rate, LEAD_IN, instance, "say"))
+    engine.submit_description(d.Script((mouth_sequence(plan, instance, d.Start("absolute", LEAD_IN * 1000)),)))
+    tracks = engine.bake()
+    scene = Scene(tuple(tracks.values()), {n: i.spec.placement for n, i in engine.instances.items()})
+    render_scene(scene, output, None, renderer, size, camera)
+
+
 @click.command("voices")
 @click.option("--language", metavar="TAG", help="Only voices speaking this language (e.g. en, de, fr-be).")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
@@ -64,6 +199,50 @@ def voices(language: str | None, as_json: bool) -> None:
         click.echo(line)
 
 
+def voice_options(function):
+    """--voice, --language and --rate: what says it."""
+    for option in reversed(
+        [
+            click.option(
+                "--voice", metavar="ID[+VARIANT]", help="A voice (embr voices lists them; default: the language's)."
+            ),
+            click.option("--language", metavar="TAG", help="A language tag (default: en)."),
+            click.option("--rate", type=Checked(RATE), help="Words a minute (default: the voice's)."),
+        ]
+    ):
+        function = option(function)
+    return function
+
+
+@click.command("say")
+@click.argument("text")
+@click.option(
+    "-o", "--output", type=OutputPath(), required=True, help="out.mp4 (with sound), .gif, .png, a folder/ or out.wav."
+)
+@click.option("--character", metavar="NAME|FILE.xml", help="Who says it (default: the configured scene's).")
+@voice_options
+@render_options
+def say(text, output, character, voice, language, rate, renderer, size, camera):
+    """Have the character say TEXT, into a video with its sound (or a WAV of the voice alone)."""
+    say_to_file(text, output, character, renderer, size, camera, voice=voice, language=language, rate=rate)
+
+
+@click.command("speech")
+@click.argument("text")
+@click.option(
+    "-o", "--output", "stem", type=OutputPath(), required=True, help="STEM: STEM.wav, STEM.phonemes.json, STEM.embr."
+)
+@click.option("--character", default="Amber", show_default=True, help="The CHARACTER the .embr's sequence names.")
+@voice_options
+def speech(text, stem, character, voice, language, rate):
+    """Write what the voice makes of TEXT: its sound (STEM.wav), its words and phonemes with their
+    times (STEM.phonemes.json) and its mouth as original-dialect EMBRScript (STEM.embr: MORPH_TARGET
+    keys on the Phon* visemes, playable on any EMBR)."""
+    written = speech_files(current_kernel(), text, stem, character, voice=voice, language=language, rate=rate)
+    click.echo("wrote " + ", ".join(str(p) for p in written))
+
+
 @hookimpl
 def register_commands(cli: click.Group) -> None:
-    cli.add_command(voices)
+    for command in (voices, say, speech):
+        cli.add_command(command)

@@ -10,6 +10,7 @@ audio positions (ms); a phoneme ends where the next begins, the last at the end 
 from __future__ import annotations
 
 import difflib
+import re
 import threading
 from collections import OrderedDict
 
@@ -131,6 +132,22 @@ def _span(text: str, start: int, length: int) -> tuple[int, int]:
     return start, end
 
 
+def _joined(text: str, words: list[Word]) -> list[Word]:
+    """Words espeak speaks as one (``I am``: one word event, both words' phonemes) keep the text
+    they took: a word's span runs on over the words after it that it reported no event for, up to
+    a punctuation mark or the next word it did."""
+    joined = []
+    for n, w in enumerate(words):
+        limit = words[n + 1].span[0] if n + 1 < len(words) else len(text)
+        end = w.span[1]
+        for found in re.finditer(r"\s+([\w'’-]+)", text[end:limit]):
+            if found.start() != end - w.span[1]:
+                break
+            end = w.span[1] + found.end()
+        joined.append(Word((w.span[0], end), w.start, w.end))
+    return joined
+
+
 def _plan(request: SpeechRequest, ssml: Markup, audio, events: list[Event], rate: int) -> SpeechPlan:
     duration = len(audio) / rate
     words: list[Word] = []
@@ -160,6 +177,7 @@ def _plan(request: SpeechRequest, ssml: Markup, audio, events: list[Event], rate
             phonemes[-1] = Phoneme(PAUSE, phonemes[-1].start, end)
         else:
             phonemes.append(Phoneme(symbol, start, end, word))
+    words = _joined(request.text, words)
     for p in phonemes:  # a word lasts to the end of its last phoneme
         if p.word is not None:
             words[p.word] = Word(words[p.word].span, words[p.word].start, max(words[p.word].end, p.end))

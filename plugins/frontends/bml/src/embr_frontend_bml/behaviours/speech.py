@@ -9,14 +9,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import numpy as np
-
 from embr_kernel.core import description as d
+from embr_kernel.core.mouth import TOLERANCE, mouth_keys
 
 from ..context import CompileContext, Compiler, Keys
 from ..model import Behaviour
-
-TOLERANCE = 0.03  # the most a ramp between two keys departs from the coarticulated curves
 
 
 def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
@@ -51,29 +48,13 @@ def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) ->
 
 
 def _from_curves(b: Behaviour, curves, times: Mapping[str, float], resting: str | None) -> Keys:
-    """Keys at the times the curves bend and at each sync. A key pose's morphs ramp from the key
-    pose before it, whichever morphs that one held, so every morph still on its way between two of
-    its own bends is keyed at each key time in between (its ramp's value there): then each morph's
-    ramp is the line through its own bends. The heaviest viseme at a sync comes first (it carries
-    the sync's feedback)."""
+    """Keys where the curves bend and at each sync (:func:`embr_kernel.core.mouth.mouth_keys`);
+    the heaviest viseme at a sync comes first (it carries the sync's feedback)."""
     start = times["start"]
-    bends = curves.bends(TOLERANCE)
     syncs = {round(times[s] - start, 3): s for s in dict.fromkeys((*b.syncs, "end")) if s in times}
-    grid = np.unique(np.round([t for points in bends.values() for t, _ in points] + list(syncs), 3))
-    keyed: dict[float, list] = {float(t): [] for t in grid}
-    for morph, points in bends.items():
-        ts, ws = np.array(points).T
-        values = np.interp(grid, ts, ws)
-        i = np.clip(np.searchsorted(ts, grid, side="right") - 1, 0, len(ts) - 2)
-        ramping = (ws[i] != ws[i + 1]) & (grid > ts[i]) & (grid < ts[i + 1])
-        for t, w in zip(
-            grid[np.isin(grid, np.round(ts, 3)) | ramping],
-            values[np.isin(grid, np.round(ts, 3)) | ramping],
-            strict=True,
-        ):
-            keyed[float(t)].append(d.MorphTarget(morph, round(float(w), 4)))
     keys: Keys = []
-    for t, constraints in keyed.items():
+    for t, morphs in mouth_keys(curves, TOLERANCE, also=syncs):
+        constraints = [d.MorphTarget(m, w) for m, w in morphs.items()]
         sync = syncs.get(t)
         if sync is not None:
             weights = curves.at(t)

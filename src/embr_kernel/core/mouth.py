@@ -1,0 +1,60 @@
+"""A speech's mouth as key poses: viseme morph keys where the lip-sync curves bend.
+
+A key pose's morphs ramp linearly from the key pose before it, whichever morphs that one held, so
+each morph still on its way between two of its own bends is keyed, at its own ramp's value, at
+every key time in between: each morph then follows the line through its own bends, within the
+tolerance of its curve. What any engine that knows EMBR's ``Phon*`` morphs can play (the
+original's EMBOTS made one such key per phoneme, one viseme at a time).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from embr_kernel.core import description as d
+from embr_kernel.core.speech import SpeechPlan, VisemeCurves
+
+TOLERANCE = 0.03  # the most a ramp between two keys departs from the curves
+AT_ZERO = d.Start("absolute", 0.0)  # a speech at the script's time 0
+
+
+def mouth_keys(
+    curves: VisemeCurves, tolerance: float = TOLERANCE, also: Iterable[float] = ()
+) -> list[tuple[float, dict[str, float]]]:
+    """(time, {morph: weight}) in time order (ms-rounded seconds from the speech's start): the
+    times the curves bend, and ``also`` (e.g. sync marks, keyed with every morph on its way)."""
+    bends = curves.bends(tolerance)
+    grid = np.unique(np.round([t for points in bends.values() for t, _ in points] + list(also), 3))
+    keyed: dict[float, dict[str, float]] = {float(t): {} for t in grid}
+    for morph, points in bends.items():
+        ts, ws = np.array(points).T
+        values = np.interp(grid, ts, ws)
+        i = np.clip(np.searchsorted(ts, grid, side="right") - 1, 0, len(ts) - 2)
+        wanted = np.isin(grid, np.round(ts, 3)) | ((ws[i] != ws[i + 1]) & (grid > ts[i]) & (grid < ts[i + 1]))
+        for t, w in zip(grid[wanted], values[wanted], strict=True):
+            keyed[float(t)][morph] = round(float(w), 4)
+    return list(keyed.items())
+
+
+def mouth_sequence(
+    plan: SpeechPlan, character: str, start: d.Start = AT_ZERO, tolerance: float = TOLERANCE
+) -> d.Sequence:
+    """The plan's mouth as a ``K_POSE_SEQUENCE`` from ``start`` (the speech's start):
+    ``MORPH_TARGET`` key poses where its curves bend (a plan without curves: its viseme peaks,
+    each opening and closing again)."""
+    if plan.curves is not None:
+        keys = mouth_keys(plan.curves, tolerance)
+    else:
+        keys = [(round(v.time, 3), {v.morph: v.weight}) for v in plan.visemes]
+        keys = [*keys, (round(plan.duration, 3), {k: 0.0 for _, m in keys for k in m})]
+    poses, last = [], 0.0
+    for t, morphs in keys:
+        at = max(round(t * 1000.0, 3), last + 1.0)  # key poses strictly after each other, from 1 ms on
+        if morphs:
+            poses.append(
+                d.KeyPose(d.TimePoint(at, relative=True), tuple(d.MorphTarget(m, w) for m, w in morphs.items()))
+            )
+            last = at
+    return d.Sequence(character, start, tuple(poses))

@@ -1,6 +1,6 @@
 """What speech costs: the voice process's start, planning per second of speech (espeak-ng's
 phonemes, marks and audio), the lip-sync curves per second of speech, and a BML speech from
-``submit`` to its first posed frame. Targets (the speech issue): planning well under real time;
+``submit`` to its first posed frame, an EMBRScript SPEECH's submit and the frames while it speaks. Targets (the speech issue): planning well under real time;
 the viseme path ≤ 20 µs per character-frame where an actuator samples the curves.
 
 Run: ``python benchmarks/speech.py``
@@ -64,6 +64,19 @@ def main() -> None:
         engine.advance(engine.time + 1 / 60)
         times.append(time.perf_counter() - t)
     print(f"BML speech, submit → first posed frame: {1000 * statistics.median(times):.0f} ms (median of 5)")
+    times, frames = [], []
+    for n in range(5):
+        script = f"BEGIN SPEECH\n  SPEECH_ID:s{n} CHARACTER:Amber VOICE:en-us INTERRUPT:true\n"
+        script += f"  TEXT:{SENTENCES[n % len(SENTENCES)]} {n}\nEND\n"
+        t = time.perf_counter()
+        engine.submit(script, f"s{n}.embr")  # planned at END: the voice, the mouth, the sound
+        times.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        for _ in range(60):
+            engine.advance(engine.time + 1 / 60)
+        frames.append((time.perf_counter() - t) / 60)
+    print(f"EMBRScript SPEECH, submit (plan, mouth, sound): {1000 * statistics.median(times):.0f} ms (median of 5)")
+    print(f"a frame while speaking: {1000 * statistics.median(frames):.2f} ms")
 
 
 if __name__ == "__main__":

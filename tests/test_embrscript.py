@@ -144,11 +144,11 @@ def error_of(text: str) -> str:
         ),
         (
             "BEGIN K_POSE\nEND\n",
-            "1:7: K_POSE cannot stand at top level (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS)",
+            "1:7: K_POSE cannot stand at top level (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS, BEGIN SPEECH)",
         ),
         (
             SEQUENCE.format(body=POSE.format(hold=0, target="0;0;0")).replace("START:asap", "START:soon"),
-            "3:8: START: expected asap, +N or N (milliseconds, >= 0), got 'soon'",
+            "3:8: START: expected asap, +N, N or SPEECH_ID:MARK±N (milliseconds, >= 0), got 'soon'",
         ),
         (
             SEQUENCE.format(body=POSE.format(hold=0, target="1e999;0;0")),

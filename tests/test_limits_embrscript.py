@@ -85,12 +85,12 @@ class Budget:
         ("time_point", "1e12", "TIME_POINT: at most 86400000 ms (24 h: MAX_TIME_MS), got '1e12'"),
         ("time_point", "1e308", "TIME_POINT: at most 86400000 ms"),
         ("time_point", "+86400001", "TIME_POINT: at most 86400000 ms"),
-        ("time_point", "+1e400", "TIME_POINT: expected +N or N (milliseconds, >= 0), got '+1e400'"),
-        ("time_point", "++5", "TIME_POINT: expected +N or N"),
+        ("time_point", "+1e400", "TIME_POINT: expected +N, N or SPEECH_ID:MARK±N (milliseconds, >= 0), got '+1e400'"),
+        ("time_point", "++5", "TIME_POINT: expected +N, N or SPEECH_ID:MARK±N"),
         ("hold", "1e15", "HOLD: at most 86400000 ms (24 h: MAX_TIME_MS), got '1e15'"),
         ("hold", "nan", "HOLD: expected a number, got 'nan'"),
         ("start", "1000000000000", "START: at most 86400000 ms"),
-        ("start", "+inf", "START: expected asap, +N or N (milliseconds, >= 0), got '+inf'"),
+        ("start", "+inf", "START: expected asap, +N, N or SPEECH_ID:MARK±N (milliseconds, >= 0), got '+inf'"),
         ("fade_in", "1e308", "FADE_IN: at most 86400000 ms"),
         ("fade_out", "-5", "FADE_OUT must be >= 0, got -5"),
         ("warp", "EXP;1e-9", "TIME_WARP: expected EXP;σ or TAN;σ with σ from 0.001 to 1000, got 'EXP;1e-9'"),
@@ -227,7 +227,7 @@ def test_100000_begins_on_one_line_are_a_clear_error():
     shown = [str(x).split("\n")[0] for x in diagnostics]
     assert shown[:2] == [
         "s.embr:1:1: error: BEGIN X is never closed (expected END)",
-        "s.embr:1:7: error: unknown element 'X' (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS)",
+        "s.embr:1:7: error: unknown element 'X' (expected BEGIN K_POSE_SEQUENCE, BEGIN NUCLEUS, BEGIN SPEECH)",
     ]
     assert any("BEGIN X nests deeper than 16 levels (MAX_DEPTH" in x.message for x in diagnostics)
 

@@ -91,6 +91,9 @@ def summarise(script: d.Script, counts: collections.Counter[str], by_type: colle
             counts["key poses" if isinstance(element, d.KeyPose) else "animations"] += 1
     for _, _, constraint in script.constraints():
         counts[type(constraint).__name__] += 1
+    speeches = sum(isinstance(i, d.Speech) for i in script.items)
+    if speeches:
+        by_type["SPEECH"] += speeches
 
 
 @click.command("check")

@@ -114,18 +114,22 @@ def omitted(count: int, limit: int, location: Location, severity: str) -> Diagno
 
 @attrs.frozen
 class Start:
-    """When a sequence starts: ``asap`` (now), ``+N`` ms from now, or ``N`` ms after the last TIME_RESET."""
+    """When a sequence starts: ``asap`` (now), ``+N`` ms from now, ``N`` ms after the last
+    TIME_RESET, or ``N`` ms (±) from a speech's mark (``mark``: speech id, mark name)."""
 
-    kind: str  # "asap", "relative", "absolute"
+    kind: str  # "asap", "relative", "absolute", "mark"
     value: float = 0.0
+    mark: tuple[str, str] | None = None
 
 
 @attrs.frozen
 class TimePoint:
-    """When a key pose is reached: ``+N`` ms after its sequence's START, or ``N`` ms after TIME_RESET."""
+    """When a key pose is reached: ``+N`` ms after its sequence's START, ``N`` ms after TIME_RESET,
+    or ``N`` ms (±) from a speech's mark (``mark``: speech id, mark name)."""
 
     value: float
     relative: bool = False
+    mark: tuple[str, str] | None = None
 
 
 @attrs.frozen
@@ -312,7 +316,30 @@ class FeedbackMessage:
     location: Location | None = _located()
 
 
-Item = TimeReset | Nucleus | Sequence | FeedbackMessage
+@attrs.frozen
+class Speech:
+    """A ``SPEECH``: text a character says, planned (its voice, its mouth) when it is scheduled.
+    ``text`` is plain; ``marks`` are (name, character offset), ``breaks`` (offset, seconds)."""
+
+    id: str
+    character: str
+    text: str
+    start: Start = Start("asap")
+    marks: tuple[tuple[str, int], ...] = ()
+    breaks: tuple[tuple[int, float], ...] = ()
+    voice: str | None = None
+    language: str | None = None
+    rate: float | None = None  # words a minute; None: the voice's
+    pitch: float = 1.0
+    volume: float = 1.0
+    lipsync: str = "visemes"  # or "off"
+    articulation: float = 1.0
+    interrupt: bool = False  # may cut an earlier speech of its character short
+    feedback_id: str | None = None
+    location: Location | None = _located()
+
+
+Item = TimeReset | Nucleus | Sequence | FeedbackMessage | Speech
 
 
 @attrs.frozen

@@ -31,6 +31,7 @@ from embr_kernel.core.character import Character
 from embr_kernel.core.errors import ScriptError, UnknownNameError, UsageError, shown
 from embr_kernel.core.pose import Pose
 from embr_kernel.engine import arguments as check
+from embr_kernel.engine import speaking
 from embr_kernel.engine.autonomy import disabled_behaviours, enable_behaviour, set_parameter, start_behaviours
 from embr_kernel.engine.baking import MAX_BAKE_KEY, bake, check_bake
 from embr_kernel.engine.factory import plan, prepared
@@ -61,10 +62,9 @@ class Engine:
     call the engine, but must not wait on another thread that does. A subscriber that raises is
     reported (a Python warning) and the rest goes on, so a submit is applied whole or not at all.
 
-    Every public method checks its arguments first and raises :class:`~embr_kernel.core.errors.UsageError`
-    (a wrong type or range), :class:`~embr_kernel.core.errors.UnknownNameError` (an instance, behaviour
-    or parameter the scene lacks) or :class:`~embr_kernel.core.errors.ScriptError` (a script's located
-    errors), having changed nothing.
+    Every public method checks its arguments first and raises ``UsageError`` (a wrong type or
+    range), ``UnknownNameError`` (a name the scene lacks) or ``ScriptError`` (a script's located
+    errors), having changed nothing (:mod:`embr_kernel.core.errors`).
     """
 
     def __init__(
@@ -92,6 +92,7 @@ class Engine:
         self._sequences = 0
         self._marks = 0
         self._playing = Playing()
+        self._speeches: dict[str, speaking.Spoken] = {}  # by id: what marks name
         self._lock = threading.RLock()
         self._listeners = list(self.kernel.feedback_listeners.implementations().items())
         self._planning: tuple[Mapping, tuple] | None = None  # the actuators and parameters plans use
@@ -136,10 +137,9 @@ class Engine:
         return self._sequences
 
     def stop(self, sequences: Iterable[int], fade: float = 0.3) -> list[int]:
-        """Interrupt the given sequences (numbers from :meth:`sequences`' count) now: what runs fades
-        out over ``fade`` seconds (≥ 0) back to what is underneath, what has not begun is dropped,
-        their key poses not yet reached report nothing, and each gets an ``interrupted`` event now.
-        Returns the ones that had not ended."""
+        """Interrupt these sequences (numbers from :meth:`sequences`' count) now: what runs fades out
+        over ``fade`` seconds (≥ 0) back to what is underneath, what has not begun is dropped, keys
+        not reached report nothing, each gets an ``interrupted`` event; returns those not ended."""
         fade = check.number(fade, "fade", 0.0)
         with self._lock:
             unknown = f"unknown sequence {{}}: the engine has scheduled {self._sequences} (numbered from 0)"
@@ -239,8 +239,10 @@ class Engine:
                 self._emit(
                     Event("warning", self.time, self.time, message=warning.message, location=str(warning.location))
                 )
+            first = self._sequences
             for operation in operations:
                 self._apply(operation)
+            speaking.begin_all(self, planned.speeches, operations, first)
             return script
 
     def plan(self, script: d.Script):
@@ -260,7 +262,8 @@ class Engine:
                     (IDLE_INTENSITY, *(p for b in behaviours for p in b.parameters)),
                 )
             actuators, parameters = self._planning
-            return plan(
+            script, speeches, problems = speaking.expand(self, script, character_for)
+            planned = plan(
                 script,
                 self.time,
                 self.offset,
@@ -271,6 +274,7 @@ class Engine:
                 lambda name: self.instances[name].scheduler.scripted,
                 lambda name: personality(self.kernel, self.instances[name].character, name),
             )
+            return attrs.evolve(planned, errors=(*problems, *planned.errors), speeches=tuple(speeches))
 
     def _frontend(self, text: str, source: str, name: str | None) -> Frontend:
         return choose_frontend(self.kernel.frontends, source, text, name, default="embrscript")
@@ -354,9 +358,8 @@ class Engine:
         return self._playing.at(self.time)
 
     def play(self, sound: Sound) -> Sound:
-        """Play ``sound`` (a speech's voice) from its start on its instance (default: the first):
-        subscribers get a ``sound`` event (bakes mix them into the tracks' audio); a sound of the
-        name of one still playing replaces it (with a ``cut``: stops it there)."""
+        """Play ``sound`` from its start on its instance (default: the first): a ``sound`` event (bakes
+        mix them into the tracks); one of the name of one playing replaces it (a ``cut`` stops it)."""
         with self._lock:
             sound = attrs.evolve(check.sound(sound), instance=self._instance_or_first(sound.instance or None).name)
             self._playing.add(sound, self.time)
@@ -364,17 +367,14 @@ class Engine:
         return sound
 
     def check_bake(self, duration: float | None = None, since: float | None = None) -> None:
-        """Refuse a bake from engine time ``since`` (default now) that could not end in bounded time
-        (:func:`.baking.check_bake`: a duration within range, or what is scheduled ending within
-        ``[engine] max_bake_seconds``, else a located :class:`ScriptError` suggesting a duration)."""
+        """Refuse a bake from ``since`` (default now) that could not end in time (:func:`.baking.check_bake`)."""
         check_bake(self, duration, since)
 
     def bake(
         self, duration: float | None = None, fps: float | None = None, log: EventLog | None = None
     ) -> dict[str, PoseTrack]:
-        """Frames at a fixed step from now for ``duration`` seconds (default: until every sequence has
-        ended, plus half a second, within ``[engine] max_bake_seconds``): one track per instance
-        (:func:`.baking.bake`). Deterministic for a given seed."""
+        """Frames from now for ``duration`` seconds (default: until all has ended): a track per
+        instance, with its sound (:func:`.baking.bake`). Deterministic for a given seed."""
         return bake(self, duration, fps, log)
 
     # -- feedback -------------------------------------------------------------------------------------

@@ -95,6 +95,7 @@ class Plan:
     warnings: tuple[d.Diagnostic, ...]
     #: What each nucleus did to its key poses (:class:`.expressivity.Change`), for ``embr expressivity``.
     expressivity: tuple = ()
+    speeches: tuple = ()  # (speaking.Spoken, its Sound or None): the script's SPEECHes
 
 
 def plan(

@@ -24,11 +24,48 @@ def vector(v) -> str:
 
 
 def _time(t: d.TimePoint) -> str:
-    return ("+" if t.relative else "") + number(t.value)
+    return _from_mark(t.mark, t.value) if t.mark else ("+" if t.relative else "") + number(t.value)
 
 
 def _start(s: d.Start) -> str:
+    if s.kind == "mark" and s.mark:
+        return _from_mark(s.mark, s.value)
     return {"asap": "asap", "relative": "+" + number(s.value), "absolute": number(s.value)}[s.kind]
+
+
+def _from_mark(mark: tuple[str, str], ms: float) -> str:
+    """``ID:MARK``, ``ID:MARK+N`` or ``ID:MARK-N``: a time from a speech's mark."""
+    return f"{mark[0]}:{mark[1]}" + ("" if not ms else ("+" if ms > 0 else "-") + number(abs(ms)))
+
+
+def _speech(s: d.Speech, lines) -> None:
+    lines += ["BEGIN SPEECH", f"  SPEECH_ID:{s.id}", f"  CHARACTER:{s.character}"]
+    if s.start != d.Start("asap"):
+        lines.append(f"  START:{_start(s.start)}")
+    for key, value, default in (
+        ("VOICE", s.voice, None),
+        ("LANGUAGE", s.language, None),
+        ("RATE", s.rate, None),
+        ("PITCH", s.pitch, 1.0),
+        ("VOLUME", s.volume, 1.0),
+        ("LIPSYNC", s.lipsync, "visemes"),
+        ("ARTICULATION", s.articulation, 1.0),
+        ("INTERRUPT", "true" if s.interrupt else None, None),
+        ("FEEDBACK_ID", s.feedback_id, None),
+    ):
+        if value != default:
+            lines.append(f"  {key}:{number(value) if isinstance(value, float) else value}")
+    inserts = sorted(
+        [(at, f'<mark name="{name}"/>') for name, at in s.marks]
+        + [(at, f'<break time="{number(round(seconds * 1000, 6))}ms"/>') for at, seconds in s.breaks],
+        key=lambda x: x[0],
+    )
+    text, last = [], 0
+    for at, tag in inserts:
+        text += [s.text[last:at], tag]
+        last = at
+    text.append(s.text[last:])
+    lines += [f"  TEXT:{''.join(text).replace('#', chr(92) + '#')}", "END"]
 
 
 def _feedback(c, lines, pad):
@@ -136,6 +173,8 @@ def format_script(script: d.Script) -> str:
                 if value:
                     lines.append(f"  {key}:{number(value)}")
             lines.append("END")
+        elif isinstance(item, d.Speech):
+            _speech(item, lines)
         else:
             _sequence(item, lines)
     return "\n".join(lines) + ("\n" if lines else "")

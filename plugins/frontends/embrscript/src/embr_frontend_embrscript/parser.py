@@ -26,6 +26,8 @@ from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError
 from embr_kernel.core.numbers import INTEGER, plain_number
 
+from . import speech
+
 #: The latest time a script may name, in ms (24 h): every TIME_POINT, HOLD, START (absolute or
 #: ``+`` relative), FADE_IN and FADE_OUT lies in 0 .. MAX_TIME_MS.
 MAX_TIME_MS = 86_400_000
@@ -71,10 +73,12 @@ KEYS = {
     "NUCLEUS": frozenset({"NUCLEUS_ID", "SPATIAL_EXT", "TEMPORAL_EXT", "POWER", "FLUIDITY", "FEEDBACK_MESSAGE"}),
     **{name: CONSTRAINT_KEYS for name in CONSTRAINTS},
 }
+KEYS = {"SPEECH": speech.KEYS | speech.NOT_YET.keys(), **KEYS}  # first: K_POSE_SEQUENCE's CHARACTER stays its home
 #: Where each element may stand.
 PARENTS = {
     "K_POSE_SEQUENCE": None,
     "NUCLEUS": None,
+    "SPEECH": None,
     "K_POSE": "K_POSE_SEQUENCE",
     "ANIMATION": "K_POSE_SEQUENCE",
     **{name: "K_POSE" for name in CONSTRAINTS},
@@ -100,6 +104,7 @@ class _Open:
     children: list = attrs.Factory(list)
     failed: bool = False
     messages: list = attrs.Factory(list)  # FEEDBACK_MESSAGEs inside, emitted after the top-level element
+    texts: list = attrs.Factory(list)  # a SPEECH's TEXT lines: (value, location)
 
 
 @attrs.frozen
@@ -152,6 +157,7 @@ class IncrementalParser:
         self._omitted = 0  # diagnostics found in it but not kept
         self._kept = 0  # diagnostics kept towards max_errors
         self._nuclei: dict[int, d.Location] = {}  # NUCLEUS ids defined since the last TIME_RESET
+        self._speeches: dict[str, list[str]] = {}  # SPEECH ids read so far → the marks each has
         self._events: list = []
 
     # -- input ----------------------------------------------------------------------------------
@@ -255,6 +261,9 @@ class IncrementalParser:
                 self._end(self._at(column), raw)
             elif token == "TIME_RESET":
                 self._time_reset(self._at(column), raw)
+            elif token.startswith("TEXT:") and self._stack and self._stack[-1].name == "SPEECH":
+                self._stack[-1].texts.append((speech.text_line(raw[column - 1 :]), self._at(column + 5)))
+                return  # the rest of the line is its text
             else:
                 key, colon, value = token.partition(":")
                 if colon:
@@ -520,7 +529,14 @@ class IncrementalParser:
             if required:
                 self._warning(element.location, element.text, f"{element.name} without {key}: 0 assumed")
             return d.TimePoint(0.0, False)
-        relative, number = self.milliseconds(element, key, "+N or N")
+        found = speech.speech_time(self._value(element, key)[0], self._speeches)
+        if isinstance(found, str):
+            _, location, raw = self._value(element, key)
+            self._fail(element, location, raw, f"{key}: {found}")
+            return d.TimePoint(0.0, False)
+        if found is not None:
+            return d.TimePoint(found[2], False, (found[0], found[1]))
+        relative, number = self.milliseconds(element, key, "+N, N or SPEECH_ID:MARK±N")
         return d.TimePoint(0.0 if number is None else number, relative)
 
     def milliseconds(self, element: _Open, key: str, forms: str) -> tuple[bool, float | None]:
@@ -580,14 +596,7 @@ def _expected_children(parent: str | None) -> str:
 
 def _sequence(p: IncrementalParser, e: _Open):
     character = p.name(e, "CHARACTER")
-    start = d.Start("absolute", 0.0)
-    if "START" in e.params:
-        if p._value(e, "START")[0] == "asap":
-            start = d.Start("asap", 0.0)
-        else:
-            relative, value = p.milliseconds(e, "START", "asap, +N or N")
-            if value is not None:
-                start = d.Start("relative" if relative else "absolute", value)
+    start = speech.start_of(p, e, p._speeches, "asap, +N, N or SPEECH_ID:MARK±N")
     warp = _time_warp(p, e)
     interpolation = None
     if "INTERPOLATION" in e.params:
@@ -820,6 +829,7 @@ def _scalar(kind, key, value_key):
 
 
 _BUILDERS = {
+    "SPEECH": lambda p, e: speech.build(p, e, p._speeches),
     "K_POSE_SEQUENCE": _sequence,
     "K_POSE": _key_pose,
     "ANIMATION": _animation,

@@ -1,7 +1,8 @@
 """What speech costs: the voice process's start, planning per second of speech (espeak-ng's
-phonemes, marks and audio), the lip-sync curves per second of speech, and a BML speech from
-``submit`` to its first posed frame, an EMBRScript SPEECH's submit and the frames while it speaks. Targets (the speech issue): planning well under real time;
-the viseme path ≤ 20 µs per character-frame where an actuator samples the curves.
+phonemes, marks and audio), the lip-sync curves per second of speech, a BML speech from ``submit``
+to its first posed frame, an EMBRScript SPEECH's submit and the frames while it speaks. Targets
+(the speech issue): planning well under real time; the viseme path ≤ 20 µs per character-frame
+where an actuator samples the curves.
 
 Run: ``python benchmarks/speech.py``
 """

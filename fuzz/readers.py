@@ -69,6 +69,21 @@ BEGIN K_POSE_SEQUENCE
     END
   END
 END
+BEGIN SPEECH
+  SPEECH_ID:greet CHARACTER:Amber START:+200 VOICE:en-us RATE:180 FEEDBACK_ID:greet
+  TEXT:Hello, <mark name="wave"/>I am Amber, <break time="200ms"/>your guide. \\# one
+END
+BEGIN K_POSE_SEQUENCE
+  CHARACTER:Amber
+  START:greet:wave-100
+  BEGIN K_POSE
+    TIME_POINT:greet:end+50
+    BEGIN MORPH_TARGET
+      MORPH_KEY:ExpSmileOpen
+      MORPH_VALUE:1
+    END
+  END
+END
 """
 
 

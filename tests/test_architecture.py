@@ -75,12 +75,11 @@ def test_the_architecture_page_names_every_module_of_each_layer():
 
 
 def test_kernel_files_stay_small_and_the_core_a_newcomer_reads_first_stays_short():
-    """No kernel file over 400 lines; contracts + engine (what to read first) under 4,000 (3,500 before
-    speech joined the engine: its planning, mouth, marks and sounds, issue 20)."""
+    """No kernel file over 400 lines; contracts + engine (what to read first) under 3,500."""
     sizes = {p: len(p.read_text(encoding="utf-8").splitlines()) for p in KERNEL.rglob("*.py")}
     assert {str(p.relative_to(KERNEL)): n for p, n in sizes.items() if n > 400} == {}
     first = sum(n for p, n in sizes.items() if p.parent.name in ("contracts", "engine"))
-    assert first < 4000, f"contracts + engine: {first} lines"
+    assert first < 3500, f"contracts + engine: {first} lines"
 
 
 def test_the_kernels_layers_import_one_way():

@@ -6,6 +6,8 @@ behaviour's syncs in order and once, the exact lists of block starts and ends, a
 With a voice installed no scenario without a real problem gets any warning; without one, a
 scenario with speech gets exactly one ``SPEECH_ESTIMATED`` notice besides."""
 
+import importlib.util
+
 import pytest
 from lxml import etree
 
@@ -327,15 +329,21 @@ def test_a_parameter_change_from_another_block(h):
     h.assert_no_duplicates()
 
 
-def test_a_speech_volume_change_is_one_warning_naming_the_change(h):
-    h.perform(f'<bml id="bml1">{LONG_SPEECH}</bml>')
-    h.run(0.5)
-    h.perform(
-        '<bml id="bml2"><bmla:parametervaluechange id="pvc1" target="bml1:speech1" paramId="volume" '
+def test_a_speech_volume_change_is_realized_and_a_rate_change_is_one_warning(h):
+    change = (
+        '<bml id="{}"><bmla:parametervaluechange id="pvc1" target="bml1:speech1" paramId="{}" '
         'start="0" end="1"><bmla:trajectory type="linear" targetValue="50"/></bmla:parametervaluechange></bml>'
     )
+    h.perform(f'<bml id="bml1">{LONG_SPEECH}</bml>')
+    h.run(0.5)
+    h.perform(change.format("bml2", "volume"))
+    h.run(0.2)
+    h.perform(change.format("bml3", "rate"))
     h.run()
-    h.assert_warnings(("bml2:pvc1", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED"))
+    warned = [("bml3:pvc1", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED")]  # the voice plans a speech whole
+    if importlib.util.find_spec("embr_speech_espeak") is None:  # no voice: no sound to make quieter
+        warned.append(("bml2:pvc1", "CUSTOM_ATTRIBUTE_NOT_SUPPORTED"))
+    h.assert_warnings(*warned)
     assert h.block("bml1", "end")[1] == "DONE"
 
 

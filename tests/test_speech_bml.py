@@ -95,3 +95,41 @@ def test_a_realized_speech_moves_the_mouth_along_the_curves_and_keeps_the_voices
         assert np.abs(got[during] - expected[during, v]).max() <= 0.05, morph
     (said,) = realizer.audio
     assert said.audio == plan.wav() and abs(said.start - start) <= FRAME
+
+
+def test_a_running_speechs_volume_follows_a_parametervaluechange(voice):
+    from embr_kernel import Config, Kernel
+    from embr_kernel.engine import Engine
+
+    bmla = 'xmlns:bmla="http://www.asap-project.org/bmla"'
+    engine = Engine(Kernel(Config.load(use_working_directory=False, environ={})))
+    realizer = bml.BMLRealizer(engine)
+    text = "Hello, I am your virtual guide, and I will show you around today."
+    realizer.submit(f'<bml {NS} id="b1"><speech id="s1"><text>{text}</text></speech></bml>')
+    engine.bake(0.5, 60)
+    change = (
+        f'<bml {NS} {bmla} id="b2" composition="MERGE"><bmla:parametervaluechange id="v" target="b1:s1" '
+        'paramId="volume" start="0" end="0.5"><bmla:trajectory type="linear" targetValue="25"/>'
+        "</bmla:parametervaluechange></bml>"
+    )
+    warnings = realizer.submit(change)
+    engine.bake(0.1, 60)  # the change acts at its start
+    assert not warnings and not [m for m in realizer.sent if "warningFeedback" in m], realizer.sent
+    (sound,) = [s for s in engine.sounds() if s.name == "b1:s1"]
+    (said,) = realizer.audio
+    import io
+    import wave
+
+    with wave.open(io.BytesIO(said.audio)) as w:
+        original = np.frombuffer(w.readframes(w.getnframes()), np.int16)
+    rate = sound.rate
+    before = slice(0, int(0.49 * rate))  # heard before the change: as it was
+    after = slice(int(1.05 * rate), len(original))  # past the ramp: a quarter
+    assert np.array_equal(sound.samples[before], original[before])
+    loud = np.abs(original[after].astype(float)) > 2000
+    assert np.allclose(sound.samples[after][loud] / original[after][loud], 0.25, atol=0.01)
+    rate_change = change.replace('paramId="volume"', 'paramId="rate"').replace('id="b2"', 'id="b3"')
+    realizer.submit(rate_change)
+    engine.bake(0.1, 60)
+    (warned,) = [m for m in realizer.sent if "warningFeedback" in m]
+    assert 'paramId="rate"' in warned and "cannot re-plan" in warned

@@ -37,6 +37,7 @@ import time as clock
 from collections.abc import Callable
 
 import attrs
+import numpy as np
 from lxml import etree
 
 from embr_kernel.contracts.speech import estimate
@@ -98,6 +99,7 @@ class BlockState:
     tracks: dict = attrs.field(factory=dict)  # a dynamic gaze's step marker (or its relax) → (gaze, default)
     actions: dict = attrs.field(factory=dict)  # start feedback id → (act, behaviour): extensions acting then
     sounds: dict = attrs.field(factory=dict)  # speech id → its voice, playing (Engine.play)
+    volumes: dict = attrs.field(factory=dict)  # speech id → (its voice's samples, its volume envelope)
 
     @property
     def running(self) -> bool:
@@ -362,11 +364,18 @@ class BMLRealizer:
                     f"behaviour '{b.attributes.get('target')}'"
                 )
             name = b.attributes.get("paramId") or ""
+            if behaviour.kind == "speech" and name == "volume" and target in state.sounds:
+                self._change_volume(state, target, kind, value, b, block_id)
+                return
             if behaviour.kind == "speech" and name in ("volume", "rate", "pitch"):
                 raise LookupError(
                     f'[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] paramId="{name}" of the running speech '
-                    f"'{b.attributes.get('target')}' is not changed: its audio and timing were planned "
-                    "whole when it started"
+                    f"'{b.attributes.get('target')}' is not changed: "
+                    + (
+                        "its timing was planned whole when it started (the voice cannot re-plan the rest)"
+                        if name != "volume"
+                        else "it has no sound (no voice is installed)"
+                    )
                 )
             if name != "amount":
                 raise LookupError(
@@ -631,6 +640,29 @@ class BMLRealizer:
         for table in (state.tracks, state.actions):
             for fid in [f for f in table if state.behaviour_of(f) in behaviours]:
                 del table[fid]
+
+    def _change_volume(self, state: BlockState, target: str, kind: str, value: float, b, block_id: str) -> None:
+        """A running speech's volume along the trajectory from now (percent of its voice's own,
+        0 to 200): its sound from here on scaled, ramping (``linear``, over the change's own start
+        to end) or at once (``instant``); what was heard already stays."""
+        if not 0.0 <= value <= 200.0:
+            message = f"[CUSTOM_ATTRIBUTE_NOT_SUPPORTED] volume {value:g} of '{b.id}': 0 to 200 (percent) is expected"
+            self.warn(message, b.location, f"{block_id}:{b.id}")
+            return
+        value /= 100.0
+        sound, now = state.sounds[target], self.engine.time
+        own = self.blocks[block_id].syncs if block_id in self.blocks else {}
+        ramp = 0.0 if kind == "instant" else max(own.get(f"{block_id}:{b.id}:end", now) - now, 0.0)
+        original, ts, gs = state.volumes.get(target, (sound.samples, [now], [1.0]))
+        here = float(np.interp(now, ts, gs))  # the envelope so far, then from here to the new value
+        ts, gs = (
+            [t for t in ts if t < now] + [now, now + max(ramp, 1.0 / sound.rate)],
+            [g for t, g in zip(ts, gs, strict=True) if t < now] + [here, value],
+        )
+        gain = np.interp(sound.start + np.arange(len(original)) / sound.rate, ts, gs)
+        louder = np.clip(np.round(original * gain), -32768, 32767).astype(np.int16)
+        state.volumes[target] = (original, ts, gs)
+        state.sounds[target] = self.engine.play(attrs.evolve(sound, samples=louder))
 
     def _join(self, previous: BlockState | None, state: BlockState) -> None:
         """``bmla:chunkAfter``: where a subsiding behaviour of ``previous`` is on a channel this block

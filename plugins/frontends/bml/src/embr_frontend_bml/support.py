@@ -131,7 +131,7 @@ ROWS = (
         "yes",
         "declared (autonomous) parameters anywhere; `amount` of a "
         "running face behaviour or head movement (`BMLRealizer`); "
-        "no jump; a running speech's volume/rate/pitch: a warning",
+        "no jump; a running speech's volume (its sound from then on); its rate/pitch: a warning",
     ),
     (
         "`<bmlt:blinkemitter>`, `<bmlt:breathingemitter>`",

@@ -1,5 +1,7 @@
 """The default character: agent-space placement, names, poses, morphs, masks, joint frames."""
 
+import importlib.util
+
 import numpy as np
 import pytest
 
@@ -159,10 +161,12 @@ def test_embr_demos_work_is_a_plain_function(monkeypatch, tmp_path):
     performed = []
     monkeypatch.setattr(embr_kernel.cli, "perform_to_file", lambda *a, **k: performed.append(("file", a, k)))
     monkeypatch.setattr(embr_kernel.cli, "perform_live", lambda *a, **k: performed.append(("live", a, k)))
+    monkeypatch.setattr(embr_kernel.cli, "current_kernel", Kernel)  # (the running command's, as embr demo has)
     embr_character_default.demo(tmp_path / "demo.gif")
     embr_character_default.demo(live=True)
     demo = embr_character_default.DEMO
+    speaking = [embr_character_default.GREETING] if importlib.util.find_spec("embr_speech_espeak") else []
     assert performed == [
-        ("file", (demo, tmp_path / "demo.gif"), {"character": "default"}),
-        ("live", (demo,), {"character": "default"}),
+        ("file", (demo, tmp_path / "demo.gif"), {"character": "default", "also": speaking}),
+        ("live", (demo,), {"character": "default", "also": speaking}),
     ]

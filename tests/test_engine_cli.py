@@ -1,6 +1,7 @@
 """The main job from the command line: embr bake, embr run, embr demo; the corpus baked whole;
 the README's embedding example."""
 
+import importlib.util
 import re
 from pathlib import Path
 
@@ -79,6 +80,10 @@ def test_embr_demo_waves_points_nods_smiles_and_blushes(tmp_path):
     events = read_events(tmp_path / "demo.feedback.jsonl")
     keys = [e for e in events if e.kind == "key"]
     assert len(keys) >= 10 and all(0 <= e.actual - e.scheduled <= 1 / 30 + 1e-9 for e in keys)
+    if importlib.util.find_spec("embr_speech_espeak") is not None:  # she says her greeting as she waves
+        said = {f: e.scheduled for e in events if e.kind == "mark" for f in e.feedback_ids}
+        assert said["greeting:start"] == pytest.approx(0.5) and said["greeting:end"] < 4.0
+        assert "with sound" in result.stdout + result.stderr
     # the same performance, baked: the hand is above the shoulder while it waves
     from embr_character_default import DEMO
 

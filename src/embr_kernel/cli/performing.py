@@ -219,10 +219,11 @@ def perform_live(
     feedback: Callable[[str], None] | None = None,
     skeleton: str | None = None,
     poses: Iterable[str | Path] = (),
+    also: Iterable[Path] = (),
 ) -> None:
-    """Perform a script in a window, in real time, until it closes; ``feedback``: a writer that
-    gets each feedback message as it happens (the front-end's own, such as BML's XML, else the
-    engine's events as JSON lines)."""
+    """Perform a script (and the scripts ``also``, right after it) in a window, in real time, until
+    it closes; ``feedback``: a writer that gets each feedback message as it happens (the
+    front-end's own, such as BML's XML, else the engine's events as JSON lines)."""
     from embr_kernel.cli.render_commands import show_live
     from embr_kernel.cli.script_commands import read_text
     from embr_kernel.output.renderer import SceneCharacter
@@ -245,6 +246,8 @@ def perform_live(
         session.submit(text, str(path))
     else:
         engine.submit(text, str(path), language.name)
+    for more in also:
+        engine.submit(read_text(more)[0], str(more))
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
     show_live(
         characters,
@@ -271,15 +274,18 @@ def perform_to_file(
     feedback: Callable[[str], None] | None = None,
     skeleton: str | None = None,
     poses: Iterable[str | Path] = (),
+    also: Iterable[Path] = (),
 ) -> None:
-    """Bake a script and render it to ``output`` (with a progress bar), its feedback log beside it;
-    ``feedback``: a writer that also gets every feedback message (as :func:`perform_live`)."""
+    """Bake a script (and the scripts ``also``, right after it) and render it to ``output`` (with
+    a progress bar, and its sound), its feedback log beside it; ``feedback``: a writer that also
+    gets every feedback message (as :func:`perform_live`)."""
     from embr_kernel.cli.render_commands import render_scene
     from embr_kernel.output.renderer import SceneCharacter
     from embr_kernel.output.video import kind_of
 
     check_outputs(output, kind_of(output) == "frames")
-    engine, scene, log, extra = bake_file(path, fps, duration, character, seed, skeleton=skeleton, poses=poses)
+    later = [(more, 0.0) for more in also]
+    engine, scene, log, extra = bake_file(path, fps, duration, character, seed, later, skeleton, poses)
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
     render_scene(scene, output, None, renderer, size, camera, characters)
     if feedback is not None:

@@ -67,17 +67,20 @@ def register_characters(register):
 
 
 DEMO = Path(__file__).parent / "scripts" / "demo.embr"
+GREETING = Path(__file__).parent / "scripts" / "greeting.embr"  # said where a voice is installed
 
 
 def demo(output: Path = Path("demo.mp4"), live: bool = False) -> None:
     """The work of ``embr demo``: the demo script performed by the default character, rendered to
-    ``output`` (with its feedback log beside it) or shown live in a window."""
-    from embr_kernel.cli import perform_live, perform_to_file
+    ``output`` (with its feedback log beside it) or shown live in a window; where a voice is
+    installed, Amber says her greeting as she waves."""
+    from embr_kernel.cli import current_kernel, perform_live, perform_to_file
 
+    also = [GREETING] if current_kernel().speech_planners.names() else []
     if live:
-        perform_live(DEMO, character="default")
+        perform_live(DEMO, character="default", also=also)
     else:
-        perform_to_file(DEMO, output, character="default")
+        perform_to_file(DEMO, output, character="default", also=also)
 
 
 @click.command("demo")
@@ -92,8 +95,9 @@ def demo(output: Path = Path("demo.mp4"), live: bool = False) -> None:
 @click.option("--live", is_flag=True, help="Show it in a window instead.")
 @click.option("--script", is_flag=True, help="Print the demo script (EMBRScript) and stop.")
 def demo_command(output: Path, live: bool, script: bool) -> None:
-    """The default character waves, points and looks, nods, smiles and blushes (about 10 s),
-    rendered to demo.mp4 with its feedback log beside it."""
+    """The default character waves (saying hello, where a voice is installed), points and looks,
+    nods, smiles and blushes (about 10 s), rendered to demo.mp4 with its sound and its feedback log
+    beside it."""
     if script:
         click.echo(DEMO.read_text(), nl=False)
     else:

@@ -1,5 +1,7 @@
 """glTF 2.0 avatars: hierarchy, weights, morphs, materials; errors; bring your own avatar."""
 
+import warnings
+
 import numpy as np
 import pygltflib
 import pytest
@@ -53,6 +55,20 @@ def test_broken_files_give_clear_errors(tmp_path):
     gltf.save_binary(str(tmp_path / "broken.glb"))
     with pytest.raises(AssetError, match="broken.glb: accessor .* reads past the end of its buffer"):
         read_gltf(tmp_path / "broken.glb")
+
+
+def test_a_transform_out_of_range_is_a_clear_error(tmp_path):
+    # scales of 1e308 on a joint and its child overflow the world matrix: refused, no numpy warning
+    write_avatar(tmp_path / "tiny.glb", THREE)
+    gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))
+    joints = gltf.skins[0].joints
+    for node in joints[1:]:
+        gltf.nodes[node].scale = [1e308, 1e308, 1e308]
+    gltf.save_binary(str(tmp_path / "huge.glb"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(AssetError, match=r"huge.glb: node \d+'s transform .* is not finite: a value out of range"):
+            read_gltf(tmp_path / "huge.glb")
 
 
 def test_more_than_four_influences_keep_the_largest(tmp_path):

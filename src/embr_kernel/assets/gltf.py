@@ -107,7 +107,10 @@ class _GltfReader(GltfBuffers):
                 self.fail("the node hierarchy has a cycle")
             if i not in cache:
                 local = self.local_matrix(self.gltf.nodes[i])
-                cache[i] = world(parents[i], depth + 1) @ local if i in parents else local
+                with np.errstate(over="ignore", invalid="ignore"):  # checked just below, with the node named
+                    cache[i] = world(parents[i], depth + 1) @ local if i in parents else local
+                if not np.isfinite(cache[i]).all():
+                    self.fail(f"node {i}'s transform (with its parents') is not finite: a value out of range")
             return cache[i]
 
         return [world(i) for i in range(len(self.gltf.nodes))]

@@ -1,8 +1,8 @@
 """What speech costs: the voice process's start, planning per second of speech (espeak-ng's
 phonemes, marks and audio), the lip-sync curves per second of speech, a BML speech from ``submit``
 to its first posed frame, an EMBRScript SPEECH's submit and the frames while it speaks. Targets
-(the speech issue): planning well under real time; the viseme path ≤ 20 µs per character-frame
-where an actuator samples the curves.
+(the speech issue): planning well under real time; the lip-sync actuator (which samples the
+viseme curves every frame) ≤ 20 µs per character-frame.
 
 Run: ``python benchmarks/speech.py``
 """
@@ -12,8 +12,10 @@ from __future__ import annotations
 import statistics
 import time
 
-from embr_kernel import Kernel
+from embr_kernel import Kernel, Pose
+from embr_kernel.contracts.actuator import ActuatorRequest, KeyTarget
 from embr_kernel.contracts.speech import SpeechRequest
+from embr_kernel.core import description as d
 from embr_kernel.engine import Engine
 
 SENTENCES = [
@@ -30,6 +32,9 @@ def main() -> None:
     from embr_speech_espeak import EspeakPlanner
 
     planner = EspeakPlanner()
+    kernel = Kernel()
+    character, lipsync = kernel.character(), kernel.actuators.get("lipsync")
+    pose = Pose.rest(character.layout)
     start = time.perf_counter()
     planner.plan(SpeechRequest("Ready.", voice="en-us"))
     print(f"voice process start and first plan: {1000 * (time.perf_counter() - start):.0f} ms")
@@ -43,15 +48,17 @@ def main() -> None:
             t = time.perf_counter()
             curves = embr_lipsync.dominance(plan, "en-us")
             curve_per_second.append((time.perf_counter() - t) / plan.duration)
+            (sampler,) = lipsync.create(ActuatorRequest(character, (KeyTarget(1.0, (d.Lipsync(curves),)),)))
+            sampler.begin(pose)
             t = time.perf_counter()
             for k in range(600):
-                curves.at(k / 60 % curves.times[-1])
+                sampler.sample(k / 600, pose)
             frame_sample.append((time.perf_counter() - t) / 600)
     plan_ms, curve_ms = 1000 * statistics.median(per_second), 1000 * statistics.median(curve_per_second)
     print(f"espeak-ng plan: {plan_ms:.1f} ms per second of speech (real-time factor {plan_ms / 1000:.3f})")
     print(f"dominance curves: {curve_ms:.2f} ms per second of speech")
-    print(f"curves sampled per frame: {1e6 * statistics.median(frame_sample):.1f} µs (target ≤ 20 µs)")
-    engine = Engine(Kernel())
+    print(f"lip-sync actuator: {1e6 * statistics.median(frame_sample):.1f} µs per character-frame (target ≤ 20 µs)")
+    engine = Engine(kernel)
     from embr_frontend_bml import BMLRealizer
 
     realizer = BMLRealizer(engine)

@@ -102,7 +102,7 @@ def test_articulation_scales_and_the_ramps_model_is_a_reference():
     assert 0.0 <= ramps.weights.min() and ramps.weights.max() <= 1.0 and not ramps.weights[-1].any()
     a = ramps.morphs.index("Phonaah")
     assert ramps.at(0.19)[a] == pytest.approx(0.9) and ramps.at(0.55)[a] == 0.0
-    assert {m.name for m in lipsync.MODELS} == {"dominance", "ramps"}
+    assert {m.name for m in lipsync.MODELS} == {"dominance", "ramps", "amplitude"}
 
 
 def test_a_table_naming_no_viseme_is_refused(tmp_path):
@@ -112,5 +112,6 @@ def test_a_table_naming_no_viseme_is_refused(tmp_path):
     )
     with pytest.raises(ValueError, match="bad.toml: phone 'a': 'Mouth' is not an EMBR viseme"):
         lipsync.tables.read_table(bad)
-    with pytest.raises(LookupError, match="no lip-sync table for phone set 'klingon' \\(known: ipa\\)"):
+    known = "arpabet, ipa, x-sampa"
+    with pytest.raises(LookupError, match=f"no lip-sync table for phone set 'klingon' \\(known: {known}\\)"):
         lipsync.phone_set("klingon")

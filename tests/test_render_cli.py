@@ -121,8 +121,11 @@ def test_view_without_a_display_says_so(moods, embr):
     assert result.returncode == 1 and "no display" in result.stderr and "Traceback" not in result.stderr
 
 
-@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb is not installed (apt-get install xvfb)")
-def test_view_opens_a_window_under_xvfb(moods):
+@pytest.fixture
+def display():
+    """A virtual display (Xvfb) for the test, as ``:N``."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (apt-get install xvfb)")
     number = 100 + os.getpid() % 800  # per process: two suites at once must not share one
     server = subprocess.Popen(
         ["Xvfb", f":{number}", "-screen", "0", "800x600x24", "-nolisten", "tcp"],
@@ -133,11 +136,27 @@ def test_view_opens_a_window_under_xvfb(moods):
         ready = time.monotonic() + 10
         while not Path(f"/tmp/.X11-unix/X{number}").exists() and time.monotonic() < ready:
             time.sleep(0.05)  # the server listens once its socket is there
-        result = run_embr(
-            "view", str(moods), "--seconds", "1.5", "--size", "320x240", env=embr_env(DISPLAY=f":{number}")
-        )
-        assert result.returncode == 0, result.stderr
-        assert result.stdout.startswith("shown ") and int(result.stdout.split()[1]) >= 3
+        yield f":{number}"
     finally:
         server.terminate()
         server.wait(timeout=10)
+
+
+def test_view_opens_a_window_under_xvfb(moods, display):
+    result = run_embr("view", str(moods), "--seconds", "1.5", "--size", "320x240", env=embr_env(DISPLAY=display))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("shown ") and int(result.stdout.split()[1]) >= 3
+
+
+def test_a_live_run_without_an_audio_device_says_so_in_one_line_and_plays(display, tmp_path):
+    # CI has no PortAudio (or no sounddevice): the run goes on silent, the reason told once
+    (tmp_path / "s.embr").write_text(
+        "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  BEGIN K_POSE\n    TIME_POINT:+500\n"
+        "    BEGIN MORPH_TARGET\n      MORPH_KEY:ExpSmileOpen\n      MORPH_VALUE:1\n    END\n  END\nEND\n"
+    )
+    result = run_embr(
+        "run", str(tmp_path / "s.embr"), "--seconds", "1", "--size", "160x120", env=embr_env(DISPLAY=display)
+    )
+    assert result.returncode == 0, result.stderr
+    assert [line for line in result.stderr.splitlines() if line.startswith("audio playback off: ")]
+    assert result.stdout.startswith("shown ") and "Traceback" not in result.stderr

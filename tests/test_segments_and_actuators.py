@@ -1,11 +1,15 @@
 """Segments' timing and fades, and the scalar actuator plugins driving a pose."""
 
 import math
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from embr_kernel import Channel, Kernel, Parameter, Pose, PoseLayout, Segment, UnknownNameError, blend_pose
+from embr_kernel.contracts.actuator import ActuatorRequest, KeyTarget
+from embr_kernel.core import description as d
+from embr_kernel.core.speech import VisemeCurves
 
 morph_plugin = pytest.importorskip("embr_actuator_morph", reason="embr-actuator-morph is not installed")
 
@@ -44,6 +48,22 @@ def test_morph_segment_ramps_from_the_current_pose_and_holds():
     assert np.allclose(weights, [0.2, 0.5, 0.8, 0.8])
 
 
+def test_lipsync_samples_its_curves_on_the_morphs_the_character_has():
+    layout = PoseLayout(["root"], morph_names=["ExpSmileOpen", "Phonaah", "PhonB,M,P"])
+    times = np.array([0.0, 0.1, 0.2, 0.3])
+    curves = VisemeCurves(
+        times, ("PhonB,M,P", "Phonoh", "Phonaah"), np.array([[0, 0, 0], [1, 0.5, 0], [0, 0, 0.8], [0, 0, 0.0]])
+    )
+    request = ActuatorRequest(SimpleNamespace(layout=layout), (KeyTarget(1.0, (d.Lipsync(curves),)),))
+    (sampler,) = Kernel().actuators.get("lipsync").create(request)
+    assert sampler.channel is Channel.MORPH and list(sampler.indices) == [2, 1]  # no Phonoh on this face
+    pose = Pose.rest(layout)
+    pose.morph[2] = 0.4  # lips already closing when the mouth begins: it opens from there
+    sampler.begin(pose)
+    at = [sampler.sample(t / 0.3, pose) for t in (0.0, 0.05, 0.1, 0.15, 0.3)]
+    assert np.allclose(at, [[0.4, 0], [0.7, 0], [1, 0], [0.5, 0.4], [0, 0]])
+
+
 def test_morph_weights_are_clamped_to_ranges():
     actuator = morph_plugin.ramp(LAYOUT, {"ExpSmileOpen": 3.0, "ModBlinkLeft": -1.0})
     assert np.allclose(actuator.targets, [1.51, 0.0])  # the original's default range
@@ -80,6 +100,7 @@ def test_autonomous_parameter_actuator_clamps_to_the_declared_range():
     "name, module, kinds",
     [
         ("morph", "embr_actuator_morph", ("MORPH_TARGET",)),
+        ("lipsync", "embr_actuator_morph", ("LIPSYNC",)),
         ("shader", "embr_actuator_shader", ("SHADER",)),
         ("autonomous-parameter", "embr_actuator_autonomous_parameter", ("AUTONOMOUS_BEHAVIOR",)),
     ],

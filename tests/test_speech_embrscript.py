@@ -12,6 +12,7 @@ from embr_kernel import Config, Kernel
 from embr_kernel.contracts.speech import SpeechRequest
 from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError
+from embr_kernel.core.mouth import mouth_sequence
 from embr_kernel.engine import Engine, EventLog
 
 from .conftest import embr_env, run_embr
@@ -58,12 +59,27 @@ def test_speech_is_read_with_its_markup_and_written_back_canonically():
     assert es.parse(text) == script
 
 
+def test_the_mouth_as_keys_stays_within_0_05_of_the_sampled_curves(voice):
+    # route 6b (what embr speech writes: MORPH_TARGET keys where the curves bend) against 6a
+    sampled = _engine()
+    sampled.submit(GREET, "s.embr")
+    a = sampled.bake(None, 60)["Amber"]
+    plan = _plan(voice, es.parse(GREET).items[0])
+    keyed = _engine()
+    keyed.submit_description(d.Script((mouth_sequence(plan, "Amber", d.Start("absolute", 1000.0)),)))
+    b = keyed.bake(a.time[-1], 60)["Amber"]
+    assert len(a.time) == len(b.time) and plan.curves.morphs
+    columns = [a.morph_names.index(m) for m in plan.curves.morphs]
+    assert np.abs(a.morph_weights[:, columns] - b.morph_weights[:, columns]).max() <= 0.05
+
+
 @pytest.mark.parametrize(
     "change, message",
     [
         (("  TEXT:", "  XTEXT:"), "s.embr:3:3: error: unknown keyword 'XTEXT' in SPEECH"),
         (("VOICE:en-us", "VOICE:en-us RATE:5"), "RATE: expected 80 to 450 (words a minute), got 5"),
-        (("VOICE:en-us", "VOICE:en-us AUDIO:a.wav"), "AUDIO (pre-recorded audio) is not supported yet in SPEECH"),
+        (("VOICE:en-us", "VOICE:en-us PLANNER:mary"), "PLANNER (choosing a planner) is not supported yet in SPEECH"),
+        (("VOICE:en-us", "VOICE:en-us AUDIO:a.wav"), "AUDIO: a.wav: cannot read: No such file or directory"),
         (("VOICE:en-us", "VOICE:en-us LIPSYNC:jaw"), "LIPSYNC: expected visemes or off, got 'jaw'"),
         (('<mark name="wave"/>', '<mark name="end"/>'), 'TEXT: <mark name="end"/>: a mark is a name'),
         (('<mark name="wave"/>', "<b>"), "TEXT: '<b>': the only markup is"),
@@ -120,10 +136,10 @@ def test_a_speech_sounds_moves_the_mouth_and_marks_its_times(voice):
     assert track.audio_rate == plan.sample_rate and not track.audio[:first].any()
     assert np.array_equal(track.audio[first : first + len(plan.audio)], plan.audio)
     expected = plan.curves.at(track.time - start)
-    during = (track.time > start) & (track.time <= start + plan.curves.times[-1])  # (it opens from rest)
-    for v, morph in enumerate(plan.curves.morphs):
+    during = (track.time > start) & (track.time <= start + plan.curves.times[-1])
+    for v, morph in enumerate(plan.curves.morphs):  # the curves sampled every frame (LIPSYNC)
         got = track.morph_weights[:, track.morph_names.index(morph)]
-        assert np.abs(got[during] - expected[during, v]).max() <= 0.05, morph
+        assert np.abs(got[during] - expected[during, v]).max() <= 1e-6, morph
     for p in plan.phonemes:  # each phoneme's viseme leads at its centre (long, not weak ones)
         if p.end - p.start >= 0.06 and p.symbol in ("m", "b", "p", "f", "v"):
             frame = track.frame_at(start + (p.start + p.end) / 2)

@@ -221,12 +221,14 @@ def perform_live(
     poses: Iterable[str | Path] = (),
     also: Iterable[Path] = (),
 ) -> None:
-    """Perform a script (and the scripts ``also``, right after it) in a window, in real time, until
-    it closes; ``feedback``: a writer that gets each feedback message as it happens (the
-    front-end's own, such as BML's XML, else the engine's events as JSON lines)."""
+    """Perform a script (and the scripts ``also``, right after it) in a window, in real time, with
+    its sound where an output device is (else one line says why not), until it closes;
+    ``feedback``: a writer that gets each feedback message as it happens (the front-end's own,
+    such as BML's XML, else the engine's events as JSON lines)."""
     from embr_kernel.cli.render_commands import show_live
     from embr_kernel.cli.script_commands import read_text
     from embr_kernel.output.renderer import SceneCharacter
+    from embr_kernel.output.speaker import open_speaker
 
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
         raise ConfigError(
@@ -249,16 +251,22 @@ def perform_live(
     for more in also:
         engine.submit(read_text(more)[0], str(more))
     characters = [SceneCharacter(n, i.character, i.spec.placement) for n, i in engine.instances.items()]
-    show_live(
-        characters,
-        lambda t: list(engine.advance(max(t, engine.time)).values()),
-        engine.busy_until() + 0.5,
-        loop=False,
-        seconds=seconds,
-        renderer=renderer,
-        size=size,
-        camera=camera,
-    )
+    speaker = open_speaker(engine, notice=lambda line: click.echo(line, err=True))
+    try:
+        show_live(
+            characters,
+            lambda t: list(engine.advance(max(t, engine.time)).values()),
+            engine.busy_until() + 0.5,
+            loop=False,
+            seconds=seconds,
+            renderer=renderer,
+            size=size,
+            camera=camera,
+            clock=speaker.clock if speaker is not None else None,  # frames keep to what is heard
+        )
+    finally:
+        if speaker is not None:
+            speaker.close()
 
 
 def perform_to_file(

@@ -3,6 +3,7 @@ with the configured renderer."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -218,8 +219,10 @@ def show_live(
     renderer: str | None = None,
     size: str | None = None,
     camera: str | None = None,
+    clock=None,
 ) -> None:
-    """Play ``source`` (t → poses of ``characters``) in a window until it closes (or ``seconds``)."""
+    """Play ``source`` (t → poses of ``characters``) in a window until it closes (or ``seconds``),
+    timed by ``clock`` (seconds; default: the wall clock)."""
     from embr_kernel.output.player import play_live
 
     session = open_session(renderer, characters, frame_size(size or current_kernel().config["size"]), window=True)
@@ -232,6 +235,7 @@ def show_live(
             duration,
             lambda p: Camera.preset(p, placed),
             loop=loop,
+            clock=clock or time.perf_counter,
             max_seconds=seconds,
         )
     finally:

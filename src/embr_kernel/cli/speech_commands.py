@@ -1,6 +1,6 @@
 """Speech from the command line: ``embr voices`` (the installed planners' voices, by language),
-``embr say`` (text said by the character into a video, or a WAV) and ``embr speech`` (a speech's
-sound, phonemes and mouth as files)."""
+``embr say`` (text said by the character into a video, or a WAV), ``embr speech`` (a speech's
+sound, phonemes and mouth as files) and ``embr lipsync`` (a recording said by the character)."""
 
 from __future__ import annotations
 
@@ -106,7 +106,9 @@ def plan_json(plan: SpeechPlan, text: str) -> str:
     return json.dumps(data, indent=1, ensure_ascii=False) + "\n"
 
 
-def mouth_script(kernel: Kernel, plan: SpeechPlan, text: str, character: str, audio: str | None) -> str:
+def mouth_script(
+    kernel: Kernel, plan: SpeechPlan, text: str, character: str, audio: str | None, made_by: str = "embr speech"
+) -> str:
     """The plan's mouth as original-dialect EMBRScript (a K_POSE_SEQUENCE of MORPH_TARGET keys on
     the Phon* visemes where the curves bend), its header saying what it says and with what sound."""
     from embr_kernel.core import description as d
@@ -120,7 +122,7 @@ def mouth_script(kernel: Kernel, plan: SpeechPlan, text: str, character: str, au
     header = [
         f"# says: {said[:200]}{' …' if len(said) > 200 else ''}",
         f"# voice: {plan.planner}, {plan.duration:.3f} s" + (f"; its sound: {audio}, from START" if audio else ""),
-        f"# made by embr speech: MORPH_TARGET keys where the lip-sync curves bend (ramps within {TOLERANCE})",
+        f"# made by {made_by}: MORPH_TARGET keys where the lip-sync curves bend (ramps within {TOLERANCE})",
     ]
     return "\n".join(header) + "\n" + body
 
@@ -154,9 +156,6 @@ def say_to_file(
 ) -> None:
     """``text`` said by the voice into ``output``: a WAV (the voice alone), or a video, GIF or
     PNGs of the character saying it (a video with the sound); says what it wrote."""
-    from embr_kernel.core import description as d
-    from embr_kernel.core.audio import Sound
-    from embr_kernel.core.mouth import mouth_sequence
     from embr_kernel.output.video import kind_of
 
     kernel = current_kernel()
@@ -173,12 +172,63 @@ def say_to_file(
     plan = plan_text(kernel, text, character=instance, **voice)
     if plan.audio is None:
         click.echo(f"embr: warning: {NO_VOICE}", err=True)
-    else:
+    perform_plan(engine, instance, plan, output, renderer, size, camera)
+
+
+def perform_plan(engine, instance: str, plan: SpeechPlan, output: Path, renderer=None, size=None, camera=None) -> None:
+    """``instance`` of ``engine`` saying ``plan`` (its sound, its mouth: the viseme curves sampled
+    every frame) after :data:`LEAD_IN`, rendered into ``output``."""
+    from embr_kernel.core import description as d
+    from embr_kernel.core.audio import Sound
+    from embr_kernel.core.mouth import lipsync_sequence, mouth_sequence
+
+    if plan.audio is not None:
         engine.play(Sound(plan.audio, plan.sample_rate, LEAD_IN, instance, "say"))
-    engine.submit_description(d.Script((mouth_sequence(plan, instance, d.Start("absolute", LEAD_IN * 1000)),)))
+    at = d.Start("absolute", LEAD_IN * 1000)
+    curves = plan.curves
+    mouth = lipsync_sequence(curves, instance, at) if curves and len(curves.times) > 1 else None
+    engine.submit_description(d.Script((mouth or mouth_sequence(plan, instance, at),)))
     tracks = engine.bake()
     scene = Scene(tuple(tracks.values()), {n: i.spec.placement for n, i in engine.instances.items()})
     render_scene(scene, output, None, renderer, size, camera)
+
+
+def lipsync_to_file(
+    audio: Path,
+    output: Path,
+    phonemes: Path | None = None,
+    phone_set: str | None = None,
+    character: str | None = None,
+    renderer: str | None = None,
+    size: str | None = None,
+    camera: str | None = None,
+) -> None:
+    """A recording (a WAV, its phoneme timings where given) lip-synced: the character saying it
+    into a video with its sound, or its mouth as original-dialect EMBRScript (``.embr``)."""
+    from embr_kernel.assets.recorded_speech import read_timings, recorded_plan
+
+    def read_words(path: Path) -> list[str]:
+        return [w for w, _, _ in read_timings(path, phone_set).words]
+
+    from embr_kernel.core.speech import Recording
+    from embr_kernel.output.video import kind_of
+
+    kernel = current_kernel()
+    as_script = output.suffix.lower() == ".embr"
+    files.check_output(output, folder=not as_script and kind_of(output) == "frames")
+    read = recorded_plan(audio, phonemes, phone_set)
+    named = str(phonemes) if phonemes is not None else None
+    plan, warnings = kernel.recorded(Recording(str(audio), named, phone_set, read))
+    for warning in warnings:
+        click.echo(f"embr: warning: {warning}", err=True)
+    if as_script:
+        said = " ".join(read_words(phonemes)) if phonemes is not None else ""
+        text = said or f"(the recording {audio.name})"
+        files.write_text(output, mouth_script(kernel, plan, text, "Amber", audio.name, "embr lipsync"))
+        click.echo(f"wrote {output}: the mouth of {plan.duration:.2f} s of {audio.name}")
+        return
+    engine = start_engine(character)
+    perform_plan(engine, next(iter(engine.instances)), plan, output, renderer, size, camera)
 
 
 @click.command("voices")
@@ -242,7 +292,25 @@ def speech(text, stem, character, voice, language, rate):
     click.echo("wrote " + ", ".join(str(p) for p in written))
 
 
+@click.command("lipsync")
+@click.argument("audio", type=click.Path(path_type=Path))
+@click.option(
+    "-o", "--output", type=OutputPath(), required=True, help="out.mp4 (with sound), .gif, .png, a folder/ or out.embr."
+)
+@click.option(
+    "--phonemes", type=click.Path(path_type=Path), help="Its phoneme timings: phoneme JSON, MARY labels or a TextGrid."
+)
+@click.option("--phone-set", metavar="SET", help="The timings' phone set (ipa, x-sampa, arpabet; default: the file's).")
+@click.option("--character", metavar="NAME|FILE.xml", help="Who says it (default: the configured scene's).")
+@render_options
+def lipsync(audio, output, phonemes, phone_set, character, renderer, size, camera):
+    """Lip-sync a recording (AUDIO, a PCM WAV): the character saying it into a video with its sound,
+    or its mouth as original-dialect EMBRScript (out.embr). With --phonemes (from another TTS or an
+    aligner) the mouth takes each phoneme's shape; without, the jaw follows the loudness."""
+    lipsync_to_file(audio, output, phonemes, phone_set, character, renderer, size, camera)
+
+
 @hookimpl
 def register_commands(cli: click.Group) -> None:
-    for command in (voices, say, speech):
+    for command in (voices, say, speech, lipsync):
         cli.add_command(command)

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import attrs
 
+from embr_kernel.core.speech import Recording, VisemeCurves
+
 Vector = tuple[float, float, float]
 
 #: The default local axis of an orientation constraint (the original's −Z).
@@ -38,8 +40,7 @@ def _warp():
     return attrs.field(default=None, kw_only=True)
 
 
-#: The most diagnostics a front-end reports for one file (``embr check --max-errors``); one more
-#: line then says how many were left out, so a file full of errors costs memory for this many.
+#: The most diagnostics a front-end reports per file (``embr check --max-errors``; one line counts the rest).
 MAX_ERRORS = 100
 #: The most characters of its source line a diagnostic shows, around its column (a 1 MB line
 #: with thousands of errors must not print the line once per error).
@@ -245,6 +246,18 @@ class RootConstraint:
 
 GAITS = ("WALK", "RUN")
 
+
+@attrs.frozen
+class Lipsync:
+    """A speech's mouth (``SPEECH`` plans it; no keyword): viseme curves sampled every frame over
+    the key pose's span, on those of their morphs the character has."""
+
+    curves: VisemeCurves = attrs.field(eq=False)
+    feedback_id: str | None = None
+    time_warp: TimeWarp | None = None
+    location: Location | None = _located()
+
+
 Constraint = (
     PositionConstraint
     | OrientationConstraint
@@ -255,6 +268,7 @@ Constraint = (
     | ShaderTarget
     | AutonomousTarget
     | RootConstraint
+    | Lipsync
 )
 
 
@@ -318,8 +332,7 @@ class FeedbackMessage:
 
 @attrs.frozen
 class Speech:
-    """A ``SPEECH``: text a character says, planned (its voice, its mouth) when it is scheduled.
-    ``text`` is plain; ``marks`` are (name, character offset), ``breaks`` (offset, seconds)."""
+    """A ``SPEECH``, planned when scheduled; plain ``text``, ``marks`` (name, offset), ``breaks`` (offset, s)."""
 
     id: str
     character: str
@@ -336,6 +349,7 @@ class Speech:
     articulation: float = 1.0
     interrupt: bool = False  # may cut an earlier speech of its character short
     feedback_id: str | None = None
+    recording: Recording | None = None  # AUDIO, PHONEMES: said by files, not a voice
     location: Location | None = _located()
 
 
@@ -376,6 +390,7 @@ KINDS: dict[type, str] = {
     ShaderTarget: "SHADER",
     AutonomousTarget: "AUTONOMOUS_BEHAVIOR",
     RootConstraint: "ROOT_CONSTRAINT",
+    Lipsync: "LIPSYNC",
     Animation: "ANIMATION",
 }
 

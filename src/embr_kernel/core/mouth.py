@@ -1,4 +1,5 @@
-"""A speech's mouth as key poses: viseme morph keys where the lip-sync curves bend.
+"""A speech's mouth: its viseme curves sampled every frame (:func:`speech_mouth`), or as key poses,
+viseme morph keys where the curves bend (:func:`mouth_sequence`).
 
 A key pose's morphs ramp linearly from the key pose before it, whichever morphs that one held, so
 each morph still on its way between two of its own bends is keyed, at its own ramp's value, at
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+import attrs
 import numpy as np
 
 from embr_kernel.core import description as d
@@ -58,3 +60,29 @@ def mouth_sequence(
             )
             last = at
     return d.Sequence(character, start, tuple(poses))
+
+
+def speech_mouth(speech: d.Speech, plan: SpeechPlan, at: d.Start, visemes: frozenset[str]) -> d.Sequence:
+    """A ``SPEECH``'s mouth from ``at`` (its start) on a character with morphs ``visemes``: its plan's
+    viseme curves sampled every frame (one ``LIPSYNC`` key pose over their length), else its viseme
+    peaks as keys; its ``LIPSYNC:off`` and ``ARTICULATION`` applied."""
+    curves = None if speech.lipsync == "off" else plan.curves
+    if curves is not None and len(curves.times) > 1 and visemes.intersection(curves.morphs):
+        if speech.articulation != 1.0:
+            curves = attrs.evolve(curves, weights=(curves.weights * speech.articulation).clip(0.0, 1.0))
+        return lipsync_sequence(curves, speech.character, at, speech.location)
+    if speech.lipsync == "off" or curves is not None:
+        plan = attrs.evolve(plan, curves=None, visemes=())
+    sequence = mouth_sequence(plan, speech.character, at)
+    poses = [
+        attrs.evolve(k, constraints=tuple(c for c in k.constraints if getattr(c, "morph", None) in visemes))
+        for k in sequence.elements
+        if isinstance(k, d.KeyPose)
+    ]
+    return attrs.evolve(sequence, elements=tuple(k for k in poses if k.constraints), location=speech.location)
+
+
+def lipsync_sequence(curves: VisemeCurves, character: str, at: d.Start, location: d.Location | None = None):
+    """A sequence from ``at`` whose one key pose samples ``curves`` every frame, over their length."""
+    key = d.KeyPose(d.TimePoint(round(float(curves.times[-1]) * 1000.0, 3), relative=True), (d.Lipsync(curves),))
+    return d.Sequence(character, at, (key,), location=location)

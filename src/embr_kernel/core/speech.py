@@ -143,3 +143,14 @@ class SpeechPlan:
     def wav(self) -> bytes:
         """The audio as a 16-bit mono PCM WAV file (empty without audio)."""
         return b"" if self.audio is None else wav_bytes(self.audio, self.sample_rate)
+
+
+@attrs.frozen
+class Recording:
+    """A speech said by files instead of a voice (``AUDIO``, ``PHONEMES``): the paths as the
+    script gives them, the phone set asked for, and the plan read from them."""
+
+    audio: str | None
+    phonemes: str | None
+    phone_set: str | None
+    plan: SpeechPlan = attrs.field(eq=False, repr=False)

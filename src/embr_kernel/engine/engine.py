@@ -274,7 +274,7 @@ class Engine:
                 lambda name: self.instances[name].scheduler.scripted,
                 lambda name: personality(self.kernel, self.instances[name].character, name),
             )
-            return attrs.evolve(planned, errors=(*problems, *planned.errors), speeches=tuple(speeches))
+            return speaking.joined(planned, problems, speeches)
 
     def _frontend(self, text: str, source: str, name: str | None) -> Frontend:
         return choose_frontend(self.kernel.frontends, source, text, name, default="embrscript")

@@ -1,7 +1,8 @@
-"""SPEECH items, planned when their script is: each becomes its mouth — a ``K_POSE_SEQUENCE`` of
-viseme keys (:mod:`embr_kernel.core.mouth`) whose start, marks and end carry its feedback ids —
-and its sound; a time given as a speech's mark (``START:greet:wave-300``) becomes the time that
-mark has. Two speeches of one instance may not overlap unless the later interrupts."""
+"""SPEECH items, planned when their script is: each becomes its mouth — a sequence whose one key
+pose samples the viseme curves every frame (``LIPSYNC``; a plan with viseme peaks only: keys,
+:mod:`embr_kernel.core.mouth`) — its feedback marks (start, marks, end) and its sound; a time
+given as a speech's mark (``START:greet:wave-300``) becomes the time that mark has. Two speeches
+of one instance may not overlap unless the later interrupts."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from embr_kernel.core import description as d
 from embr_kernel.core.audio import Sound
 from embr_kernel.core.character import Character
 from embr_kernel.core.errors import EmbrError
-from embr_kernel.core.mouth import mouth_sequence
+from embr_kernel.core.mouth import speech_mouth
 from embr_kernel.core.speech import SpeechPlan, SpeechRequest
 from embr_kernel.core.speech_estimate import estimate
 
@@ -50,7 +51,7 @@ def expand(
     engine, script: d.Script, character_for: Callable[[str], tuple[str, Character]]
 ) -> tuple[d.Script, list[tuple[Spoken, Sound | None]], list[d.Diagnostic]]:
     """``script`` arriving on ``engine`` now, with each SPEECH replaced by its mouth and each
-    speech-relative time resolved; the speeches (with their sounds) in order; the errors.
+    speech-relative time resolved; the speeches (with their sounds) in order; the errors and warnings.
     ``character_for(name)``: the instance a CHARACTER names and its character."""
     now, offset = engine.time, engine.offset
     if not any(isinstance(i, d.Speech) for i in script.items) and not _refers(script):
@@ -71,13 +72,18 @@ def expand(
             elif isinstance(item, d.Speech):
                 start = _when(item.start, known, now, offset, failed)
                 instance, character = character_for(item.character)
-                if getattr(planner, "planner", planner) is estimate:
+                if item.recording is not None:
+                    plan, warned = engine.kernel.recorded(item.recording, item.language)
+                    errors += [d.Diagnostic("warning", where, w) for w in warned]
+                elif getattr(planner, "planner", planner) is estimate:
                     raise EmbrError(f"SPEECH '{item.id}' needs a voice and none is installed: {NO_VOICE}")
-                plan = planner(_request(item))
+                else:
+                    plan = planner(_request(item))
                 said = _spoken(item, plan, instance, start, where)
                 _check_overlap(said, known.values(), where)
                 known[item.id] = said
-                mouth = _mouth(item, plan, start, offset, frozenset(character.layout.morph_names))
+                at = d.Start("absolute", round((start - offset) * 1000.0, 3))
+                mouth = speech_mouth(item, plan, at, frozenset(character.layout.morph_names))
                 sound = None if plan.audio is None else Sound(plan.audio, plan.sample_rate, start, instance, item.id)
                 spoken.append((said, sound))
                 item = mouth
@@ -90,6 +96,14 @@ def expand(
             continue
         items.append(item)
     return attrs.evolve(script, items=tuple(items)), spoken, errors
+
+
+def joined(planned, problems: list[d.Diagnostic], speeches):
+    """The engine's plan (``engine.factory.Plan``) with :func:`expand`'s ``problems`` (errors and
+    warnings, found before it) and its ``speeches``."""
+    errors = tuple(p for p in problems if p.severity == "error") + planned.errors
+    warned = tuple(p for p in problems if p.severity != "error") + planned.warnings
+    return attrs.evolve(planned, errors=errors, warnings=warned, speeches=tuple(speeches))
 
 
 def _refers(script: d.Script) -> bool:
@@ -138,22 +152,6 @@ def _check_overlap(said: Spoken, others, where: d.Location) -> None:
                 f"{said.instance} ({other.start:.3f}–{other.end:.3f} s, {other.location}): start it after "
                 f"{other.id}:end, or give it INTERRUPT:true"
             )
-
-
-def _mouth(speech: d.Speech, plan: SpeechPlan, start: float, offset: float, visemes: frozenset[str]) -> d.Sequence:
-    """The speech's mouth from its start: its plan's viseme keys on the morphs the character has."""
-    if speech.lipsync == "off":
-        plan = attrs.evolve(plan, curves=None, visemes=())
-    elif plan.curves is not None and speech.articulation != 1.0:
-        weights = (plan.curves.weights * speech.articulation).clip(0.0, 1.0)
-        plan = attrs.evolve(plan, curves=attrs.evolve(plan.curves, weights=weights))
-    sequence = mouth_sequence(plan, speech.character, d.Start("absolute", round((start - offset) * 1000.0, 3)))
-    poses = [
-        attrs.evolve(k, constraints=tuple(c for c in k.constraints if getattr(c, "morph", None) in visemes))
-        for k in sequence.elements
-        if isinstance(k, d.KeyPose)
-    ]
-    return attrs.evolve(sequence, elements=tuple(k for k in poses if k.constraints), location=speech.location)
 
 
 class _Failed(Exception):

@@ -33,7 +33,7 @@ def mix(sounds: Iterable[Sound], start: float, end: float, rate: int | None = No
     length = max(0, int(round((end - start) * rate)))
     total = np.zeros(length, dtype=np.float64)
     for sound in sounds:
-        samples = _at_rate(sound, rate)
+        samples = at_rate(sound, rate)
         first = int(round((sound.start - start) * rate))
         lo, hi = max(first, 0), min(first + len(samples), length)
         if hi > lo:
@@ -43,7 +43,7 @@ def mix(sounds: Iterable[Sound], start: float, end: float, rate: int | None = No
     return out
 
 
-def _at_rate(sound: Sound, rate: int) -> np.ndarray:
+def at_rate(sound: Sound, rate: int) -> np.ndarray:
     """The sound's samples as floats at ``rate`` Hz, faded out from its cut (if any)."""
     samples = sound.samples.astype(np.float64)
     if sound.rate != rate:

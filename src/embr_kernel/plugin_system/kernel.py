@@ -11,16 +11,18 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from typing import Any
 
+import attrs
 import click
 
 from embr_kernel.contracts.actuator import ActuatorType
 from embr_kernel.contracts.behaviour import BehaviourType
 from embr_kernel.contracts.blending import BlendPolicy
 from embr_kernel.contracts.frontend import Frontend
-from embr_kernel.contracts.speech import Voiced, estimate
+from embr_kernel.contracts.speech import PAUSE, SpeechPlan, Voiced, estimate
 from embr_kernel.core.character import CharacterPackage
 from embr_kernel.core.errors import ConfigError, EmbrError, did_you_mean
 from embr_kernel.core.pose import Channel
+from embr_kernel.core.speech import Recording
 from embr_kernel.output.renderer import RendererType
 from embr_kernel.plugin_system.config import Config, Setting
 from embr_kernel.plugin_system.kinds import BY_KEY, BY_TABLE, KINDS, KNOWN_DISTRIBUTIONS
@@ -98,6 +100,29 @@ class Kernel:
         models = self.lipsync_models.implementations()
         model = models.get("dominance") or next(iter(models.values()), None)
         return Voiced(planners[0].plan if planners else estimate, model)
+
+    def recorded(self, recording: Recording, language: str | None = None) -> tuple[SpeechPlan, list[str]]:
+        """A recording's plan with viseme curves — from its phonemes by the lip-sync model (an
+        error where more than 5 % of them have no viseme), else from its loudness (amplitude) —
+        and the warnings to give."""
+        plan, models = recording.plan, self.lipsync_models.implementations()
+        source = recording.phonemes or recording.audio
+        model = models.get("dominance") or next((m for n, m in models.items() if n != "amplitude"), None)
+        if plan.phonemes and model is not None:
+            unknown: tuple[int, ...] = model.unknown(plan, language) if hasattr(model, "unknown") else ()
+            spoken = sum(p.symbol != PAUSE for p in plan.phonemes)
+            if len(unknown) > 0.05 * spoken:
+                first = plan.phonemes[unknown[0]]
+                raise EmbrError(
+                    f"{source}: {len(unknown)} of its {spoken} phonemes have no viseme in phone set "
+                    f"'{plan.phone_set}' (the first: '{first.symbol}' at {first.start:.3f} s), more than 5 %: "
+                    "PHONE_SET names the file's own (ipa, x-sampa, arpabet)"
+                )
+            return attrs.evolve(plan, curves=model.curves(plan, language)), []
+        if plan.audio is not None and "amplitude" in models:
+            warning = f"{source} has no phoneme timings: the jaw follows its loudness (PHONEMES gives it its shapes)"
+            return attrs.evolve(plan, curves=models["amplitude"].curves(plan, language)), [warning]
+        return plan, [f"no lip-sync model is installed: {source} moves no mouth (pip install embr-lipsync)"]
 
     @property
     def frontend_extensions(self) -> Registry:

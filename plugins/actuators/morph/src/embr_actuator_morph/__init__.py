@@ -1,4 +1,5 @@
-"""Morph-target actuator: ramps logical morph weights (EMBRScript ``MORPH_TARGET``).
+"""Morph-target actuators: ramps of logical morph weights (EMBRScript ``MORPH_TARGET``), and a
+speech's viseme curves sampled every frame (``LIPSYNC``, :mod:`.lipsync`).
 
 Weights are clamped to each morph's range from the character, else to the
 original engine's [0, 1.51] (``embr_kernel.core.character.DEFAULT_MORPH_RANGE``).
@@ -12,6 +13,8 @@ from embr_kernel import Channel, PoseLayout, ScalarRamp
 from embr_kernel.contracts.actuator import ActuatorRequest
 from embr_kernel.core.character import DEFAULT_MORPH_RANGE
 from embr_kernel.core.description import MorphTarget
+
+from . import lipsync
 
 
 def ramp(
@@ -44,7 +47,16 @@ MORPH = embr.ActuatorType(
     description="linear ramp of morph-target weights, clamped to each morph's range",
 )
 
+LIPSYNC = embr.ActuatorType(
+    name="lipsync",
+    channel=Channel.MORPH,
+    constraint_kinds=("LIPSYNC",),
+    create=lipsync.create,
+    description="a speech's viseme curves, sampled every frame on the character's viseme morphs",
+)
+
 
 @embr.hookimpl
 def register_actuators(register):
     register(MORPH)
+    register(LIPSYNC)

@@ -52,6 +52,9 @@ def _speech(s: d.Speech, lines) -> None:
         ("ARTICULATION", s.articulation, 1.0),
         ("INTERRUPT", "true" if s.interrupt else None, None),
         ("FEEDBACK_ID", s.feedback_id, None),
+        ("AUDIO", s.recording and s.recording.audio, None),
+        ("PHONEMES", s.recording and s.recording.phonemes, None),
+        ("PHONE_SET", s.recording and s.recording.phone_set, None),
     ):
         if value != default:
             lines.append(f"  {key}:{number(value) if isinstance(value, float) else value}")
@@ -65,7 +68,8 @@ def _speech(s: d.Speech, lines) -> None:
         text += [s.text[last:at], tag]
         last = at
     text.append(s.text[last:])
-    lines += [f"  TEXT:{''.join(text).replace('#', chr(92) + '#')}", "END"]
+    said = "".join(text).replace("#", chr(92) + "#")
+    lines += [f"  TEXT:{said}", "END"] if said else ["END"]
 
 
 def _feedback(c, lines, pad):

@@ -9,7 +9,9 @@
     END
 
 ``TEXT:`` takes the rest of its line verbatim (``\\#`` for a literal ``#``); lines join with a
-space; ``<mark name="…"/>`` and ``<break time="…ms|s"/>`` are its only markup. A time elsewhere may
+space; ``<mark name="…"/>`` and ``<break time="…ms|s"/>`` are its only markup. A recording says
+it instead of a voice: ``AUDIO:`` a WAV, ``PHONEMES:`` its timings (``PHONE_SET:`` theirs), files
+beside the script or below it, read here (:mod:`embr_kernel.assets.recorded_speech`). A time elsewhere may
 be a speech's mark: ``START:greet:wave-300``, ``TIME_POINT:greet:end+200`` (``start``, ``end``, a
 mark's name, ``wordN``), checked here against the text of a SPEECH read before it.
 """
@@ -18,9 +20,13 @@ from __future__ import annotations
 
 import difflib
 import re
+from pathlib import Path
 
+from embr_kernel.assets.recorded_speech import recorded_plan
 from embr_kernel.core import description as d
+from embr_kernel.core.errors import AssetError, FileError
 from embr_kernel.core.numbers import plain_number
+from embr_kernel.core.speech import Recording
 
 KEYS = frozenset(
     {
@@ -38,11 +44,13 @@ KEYS = frozenset(
         "INTERRUPT",
         "FEEDBACK_ID",
         "FEEDBACK_MESSAGE",
+        "AUDIO",
+        "PHONEMES",
+        "PHONE_SET",
     }
 )
 #: Keys the issue's SPEECH names that this version does not read yet: an error, never ignored.
-NOT_YET = {"AUDIO": "pre-recorded audio", "PHONEMES": "phoneme files", "PHONE_SET": "phoneme files"}
-NOT_YET |= {"PLANNER": "choosing a planner"}
+NOT_YET = {"PLANNER": "choosing a planner"}
 LIPSYNC = ("visemes", "off")
 RATE, FACTOR, ARTICULATION = (80.0, 450.0), (0.0, 2.0), (0.0, 2.0)
 MAX_TEXT_CHARS = 100_000
@@ -143,16 +151,19 @@ def build(p, e, speeches: dict[str, list[str]]):
     speech_id = p.name(e, "SPEECH_ID")
     character = p.name(e, "CHARACTER")
     lines = [value for value, _ in e.texts]
-    if not lines:
-        p._fail(e, e.location, e.text, "SPEECH needs TEXT (TEXT:words to say, one or more lines)")
+    recording = _recording(p, e)
+    if not lines and recording is None and not e.failed:
+        p._fail(e, e.location, e.text, "SPEECH needs TEXT (TEXT:words to say, one or more lines), or AUDIO")
     text = " ".join(lines)
     plain, marks, breaks, problems = markup(text)
     where = e.texts[0][1] if e.texts else e.location
+    if recording is not None and (marks or breaks):
+        problems.append("a recording's times are its own: no <mark> or <break> (name its words: ID:wordN)")
     for problem in problems:
         p._fail(e, where, e.text, f"TEXT: {problem}")
     if len(plain) > MAX_TEXT_CHARS:
         p._fail(e, where, e.text, f"TEXT: {len(plain):,} characters, more than the {MAX_TEXT_CHARS:,} one SPEECH says")
-    if lines and not plain.strip():
+    if lines and not plain.strip() and recording is None:
         p._fail(e, where, e.text, "TEXT: nothing to say")
     if speech_id is not None and speech_id in speeches:
         _, location, raw = p._value(e, "SPEECH_ID")
@@ -167,7 +178,10 @@ def build(p, e, speeches: dict[str, list[str]]):
     p.ignore(e, KEYS | NOT_YET.keys())
     if e.failed or speech_id is None or character is None:
         return None
-    speeches[speech_id] = mark_names(plain, marks)
+    if recording is None:
+        speeches[speech_id] = mark_names(plain, marks)
+    else:
+        speeches[speech_id] = ["start", "end", *(f"word{n}" for n in range(1, len(recording.plan.words) + 1))]
     return d.Speech(
         speech_id,
         character,
@@ -184,8 +198,57 @@ def build(p, e, speeches: dict[str, list[str]]):
         articulation=1.0 if articulation is None else articulation,
         interrupt=interrupt,
         feedback_id=_text(p, e, "FEEDBACK_ID"),
+        recording=recording,
         location=e.location,
     )
+
+
+def _recording(p, e) -> Recording | None:
+    """The files saying the speech (``AUDIO``, ``PHONEMES``, ``PHONE_SET``), read; None without them."""
+    given = {key: p._value(e, key) for key in ("AUDIO", "PHONEMES", "PHONE_SET") if key in e.params}
+    if "AUDIO" not in given and "PHONEMES" not in given:
+        if "PHONE_SET" in given:
+            _, location, raw = given["PHONE_SET"]
+            p._fail(e, location, raw, "PHONE_SET is the phone set of PHONEMES: give those")
+        return None
+    paths = {}
+    for key in ("AUDIO", "PHONEMES"):
+        if key in given:
+            found = _beside(p.source, given[key][0])
+            if isinstance(found, str):
+                p._fail(e, given[key][1], given[key][2], f"{key}: {found}")
+                return None
+            paths[key] = found
+    phone_set = given["PHONE_SET"][0] if "PHONE_SET" in given else None
+    try:
+        plan = recorded_plan(paths.get("AUDIO"), paths.get("PHONEMES"), phone_set)
+    except (AssetError, FileError) as error:
+        key = "PHONEMES" if "PHONEMES" in paths and str(paths["PHONEMES"]) in str(error) else "AUDIO"
+        key = key if key in given else next(iter(paths))
+        p._fail(e, given[key][1], given[key][2], f"{key}: {error}")
+        return None
+    return Recording(
+        given["AUDIO"][0] if "AUDIO" in given else None,
+        given["PHONEMES"][0] if "PHONEMES" in given else None,
+        phone_set,
+        plan,
+    )
+
+
+def _beside(source: str, name: str) -> Path | str:
+    """The file ``name`` relative to the script ``source``'s folder, or why it may not be read:
+    a script names only files beside it or below it (a path from a client stays in its folder)."""
+    folder = Path(source).parent if source and not source.startswith("<") else Path.cwd()
+    if not name:
+        return "a file name is expected"
+    path = folder / name
+    try:
+        inside = Path(name).is_absolute() is False and path.resolve().is_relative_to(folder.resolve())
+    except (OSError, ValueError):
+        inside = False
+    if not inside:
+        return f"'{name[:80]}' is not beside the script or below it (a script names only its own folder's files)"
+    return path
 
 
 def start_of(p, e, speeches: dict[str, list[str]], forms: str) -> d.Start:

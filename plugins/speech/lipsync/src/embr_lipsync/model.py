@@ -16,6 +16,7 @@ import numpy as np
 
 from embr_kernel.contracts.speech import PAUSE, SpeechPlan, VisemeCurves
 
+from .amplitude import amplitude
 from .tables import VISEMES, PhoneSet, Target, phone_set
 
 RATE = 100.0  # curve samples a second
@@ -110,5 +111,12 @@ class Model:
     def curves(self, plan: SpeechPlan, language: str | None = None, articulation: float = 1.0) -> VisemeCurves:
         return self.function(plan, language, articulation)  # type: ignore[operator]
 
+    def unknown(self, plan: SpeechPlan, language: str | None = None) -> tuple[int, ...]:
+        """The indices of ``plan``'s phonemes (pauses aside) its phone set has no viseme for."""
+        table = phone_set(plan.phone_set)
+        return tuple(
+            i for i, p in enumerate(plan.phonemes) if p.symbol != PAUSE and table.lookup(p.symbol, language) is None
+        )
 
-MODELS = (Model("dominance", dominance), Model("ramps", ramps))
+
+MODELS = (Model("dominance", dominance), Model("ramps", ramps), Model("amplitude", amplitude))

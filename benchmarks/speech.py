@@ -54,6 +54,16 @@ def main() -> None:
             for k in range(600):
                 sampler.sample(k / 600, pose)
             frame_sample.append((time.perf_counter() - t) / 600)
+    long = (" ".join(SENTENCES) * 30)[:10_000]  # the most one SPEECH says
+    t = time.perf_counter()
+    plan = planner.plan(SpeechRequest(long, voice="en-us"))
+    planned = time.perf_counter() - t
+    t = time.perf_counter()
+    embr_lipsync.dominance(plan, "en-us")
+    print(
+        f"10,000 characters ({plan.duration:.0f} s of speech): planned in {planned:.2f} s, "
+        f"curves in {time.perf_counter() - t:.2f} s (linear: targets reach 3 s)"
+    )
     plan_ms, curve_ms = 1000 * statistics.median(per_second), 1000 * statistics.median(curve_per_second)
     print(f"espeak-ng plan: {plan_ms:.1f} ms per second of speech (real-time factor {plan_ms / 1000:.3f})")
     print(f"dominance curves: {curve_ms:.2f} ms per second of speech")

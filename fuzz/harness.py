@@ -57,7 +57,9 @@ class Report:
     slowest: float = 0.0
     slowest_case: int = -1
     peak_bytes: int = 0  # the most a traced case allocated at its peak
-    peak_resident: int = 0  # how far the process's peak resident size rose during the run
+    #: The most the process's peak resident size rose during one read (not while a case is made:
+    #: the mutator's own copies are its business, and ru_maxrss only ever rises).
+    peak_resident: int = 0
     seconds: float = 0.0
     findings: list[Finding] = attrs.field(factory=list)
 
@@ -65,7 +67,7 @@ class Report:
         head = (
             f"{self.reader}: {self.cases} cases ({self.accepted} read, {self.refused} refused) in "
             f"{self.seconds:.1f} s; slowest {self.slowest * 1000:.0f} ms (case {self.slowest_case}); peak "
-            f"{self.peak_bytes / 2**20:.1f} MB traced, resident +{self.peak_resident / 2**20:.0f} MB; "
+            f"{self.peak_bytes / 2**20:.1f} MB traced, resident +{self.peak_resident / 2**20:.0f} MB in a read; "
             f"{self.engine_checks} engine checks; "
             f"{len(self.findings)} findings"
         )
@@ -104,7 +106,6 @@ def run(
     chosen, report = READERS[reader], Report(reader)
     engines = _Engines() if chosen.script and engine_checks else None
     _warm_up(chosen, _seeds(reader))
-    resident = _resident()
     began = time.perf_counter()
     for case in range(first, first + cases):
         data = case_input(reader, seed, case)
@@ -144,7 +145,7 @@ def run(
                     data,
                 )
             )
-        report.peak_resident = max(report.peak_resident, after - resident)
+        report.peak_resident = max(report.peak_resident, after - before)
         if elapsed > report.slowest:
             report.slowest, report.slowest_case = elapsed, case
         report.cases += 1

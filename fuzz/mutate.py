@@ -122,8 +122,8 @@ def text(source: str, rng: random.Random) -> str:
         elif kind == "truncate":
             joined = "\n".join(lines)
             return joined[: rng.randrange(len(joined) + 1)]
-        elif kind == "repeat" and i < len(lines):
-            lines[i : i + 1] = [lines[i]] * rng.choice((10, 1000))
+        elif kind == "repeat" and i < len(lines):  # within MAX_REPEAT_CHARS (a 2 MB line repeated: 119 MB)
+            lines[i : i + 1] = [lines[i]] * max(1, min(rng.choice((10, 1000)), MAX_REPEAT_CHARS // (len(lines[i]) + 1)))
     return "\n".join(lines)
 
 
@@ -161,8 +161,9 @@ def xml(source: str, rng: random.Random) -> str:
             element.getparent().remove(element)
             elements = _elements(root)
         elif kind == "duplicate" and element is not root and element.getparent() is not None:
-            element.addnext(_copy(element))
-            elements = _elements(root)
+            if len(etree.tostring(element, encoding="unicode")) <= MAX_REPEAT_CHARS:
+                element.addnext(_copy(element))
+                elements = _elements(root)
         elif kind == "nest":
             inner = element
             for _ in range(rng.choice((5, 300, 3000))):
@@ -176,7 +177,9 @@ def xml(source: str, rng: random.Random) -> str:
                 else rng.choice(("gesture", "speech", "x"))
             )
         elif kind == "many" and element is not root and element.getparent() is not None:
-            for _ in range(rng.choice((100, 3000))):
+            # copies within MAX_REPEAT_CHARS: 3000 copies of a 400 KB text made one case 1.2 GB
+            size = len(etree.tostring(element, encoding="unicode"))
+            for _ in range(max(1, min(rng.choice((100, 3000)), MAX_REPEAT_CHARS // (size + 1)))):
                 element.addnext(_copy(element))
             elements = _elements(root)
     written = etree.tostring(root, encoding="unicode")
@@ -215,7 +218,7 @@ def json_values(source: str, rng: random.Random) -> str:
     return json.dumps(data)
 
 
-MAX_REPEAT_CHARS = 2_000_000  # the most a repeated JSON value grows to (as text)
+MAX_REPEAT_CHARS = 2_000_000  # the most a repeated JSON value, XML element or line grows to (as text)
 _REPEAT = object()  # the change that repeats a value
 
 

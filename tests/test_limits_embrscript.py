@@ -284,6 +284,26 @@ def test_an_incremental_element_larger_than_the_limit_is_rejected_and_skipped(mo
 # -- ids ------------------------------------------------------------------------------------------
 
 
+def test_speech_text_is_bounded_per_speech_and_per_script():
+    # planning costs about 0.1 ms a character: 100,000 took 10 s and more
+    speech = embrscript.speech
+
+    def said(n: int, text: str) -> str:
+        return f"BEGIN SPEECH\n  SPEECH_ID:s{n} CHARACTER:Amber VOICE:en-us\n  TEXT:{text}\nEND\n"
+
+    error = only_error(said(0, "a" * (speech.MAX_TEXT_CHARS + 1)))
+    assert (str(error.location), error.message) == (
+        "s.embr:3:8",  # the text after TEXT:
+        f"TEXT: {speech.MAX_TEXT_CHARS + 1:,} characters, more than the {speech.MAX_TEXT_CHARS:,} one SPEECH says",
+    )
+    words = "w " * (speech.MAX_TEXT_CHARS // 2 - 10)
+    error = only_error("".join(said(n, words) for n in range(3)))
+    assert str(error.location) == "s.embr:11:8" and error.message == (
+        f"TEXT: the script's SPEECHes say more than the {speech.MAX_SCRIPT_CHARS:,} characters of one script"
+    )
+    assert len(parse("".join(said(n, words) for n in range(2)), "s.embr").items) == 2
+
+
 def test_a_redefined_nucleus_is_a_located_warning_and_replaces_it_for_what_follows():
     text = (
         "BEGIN NUCLEUS\n  NUCLEUS_ID:3\n  POWER:1\nEND\nBEGIN NUCLEUS\n  NUCLEUS_ID:3\n  POWER:-1\nEND\n"

@@ -215,6 +215,21 @@ def test_a_speech_of_50000_syncs_is_refused():
     )
 
 
+def test_a_speech_that_says_too_much_is_refused_before_it_is_planned():
+    # found by the fuzz harness: 300,000 characters of text planned into 600,000 key poses (10 s)
+    long = HEAD + f'\n<speech id="sp"><text>{"a" * (parser.MAX_SPEECH_CHARS + 1)}</text></speech></bml>'
+    assert refused(long) == (
+        f"x.bml:2:1: [PARSING_FAILURE] this speech says {parser.MAX_SPEECH_CHARS + 1:,} characters: more than "
+        f"the {parser.MAX_SPEECH_CHARS:,} of one speech"
+    )
+    words = "w " * (parser.MAX_SPEECH_CHARS // 2 - 10)
+    many = HEAD + "".join(f'\n<speech id="s{i}"><text>{words}</text></speech>' for i in range(3)) + "</bml>"
+    assert refused(many) == (
+        f"x.bml:4:1: [PARSING_FAILURE] the document's speeches say more than the "
+        f"{parser.MAX_DOCUMENT_SPEECH_CHARS:,} characters read"
+    )
+
+
 def test_too_many_attributes_and_too_long_ones_are_refused():
     many = HEAD + '<head id="h" lexeme="NOD" ' + " ".join(f'x:a{i}="1"' for i in range(100)) + "/></bml>"
     assert (

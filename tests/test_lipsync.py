@@ -82,6 +82,17 @@ def test_bilabials_close_even_when_short_and_rounding_anticipates():
     assert at_h.max() == at_h[lipsync.dominance(weak).morphs.index("Phonaah")]  # /h/ keeps the vowel's shape
 
 
+def test_a_target_reaches_only_its_neighbourhood_so_long_speeches_cost_linear_time():
+    alone = [("a", 0.0, 0.2), ("b", 0.2, 0.3), ("a", 0.3, 0.5)]
+    later = [(PAUSE, 0.5, 8.0), ("o", 8.0, 8.2), ("m", 8.2, 8.3)]
+    first, both = lipsync.dominance(plan_of(alone)), lipsync.dominance(plan_of(alone + later))
+    frames = np.arange(0.0, 0.6, FRAME)
+    columns = [both.morphs.index(m) for m in first.morphs]
+    assert np.abs(both.at(frames)[:, columns] - first.at(frames)).max() <= 1e-6  # what says o-m 7.5 s later
+    slowest = min(min(t.dominance.before, t.dominance.after) for t in lipsync.phone_set("ipa").phones.values())
+    assert lipsync.model.REACH * slowest >= 18  # beyond REACH a dominance is below e^-18 of its strength
+
+
 def test_diphthongs_are_two_targets_and_unknown_symbols_warn_once():
     table = lipsync.phone_set("ipa")
     assert [t.viseme for t in table.targets("aɪ")] == ["Phonaah", "Phoni"]

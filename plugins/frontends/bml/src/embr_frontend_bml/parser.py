@@ -48,6 +48,10 @@ from .model import (
 MAX_BEHAVIOURS = 1_000
 #: Most ``<sync>`` marks in one speech (the same reason: ``benchmarks/bml.py``).
 MAX_SPEECH_SYNCS = 1_000
+#: Most characters one ``<speech>`` says, and all of a document's together (planning costs about
+#: 0.1 ms a character on a voice, 25 µs on the text estimate).
+MAX_SPEECH_CHARS = 10_000
+MAX_DOCUMENT_SPEECH_CHARS = 20_000
 #: Most sync references in one document's ``<constraint>`` elements.
 MAX_CONSTRAINT_SYNCS = 10_000
 #: Longest attribute value, in characters.
@@ -264,7 +268,7 @@ def _undeclared(message: str) -> str:
 
 def _check_sizes(root, reader: Reader) -> None:
     """Refuse a document beyond the limits on attributes, behaviours, speech syncs and constraints."""
-    behaviours = constraint_syncs = 0
+    behaviours = constraint_syncs = spoken = 0
     for element in root.iter(etree.Element):
         if len(element.attrib) > MAX_ATTRIBUTES:
             line, column = (reader.locator.tag(element) if reader.locator else None) or (reader.line_of(element), 1)
@@ -291,13 +295,21 @@ def _check_sizes(root, reader: Reader) -> None:
                 raise reader.refuse(f"more than {MAX_BEHAVIOURS:,} behaviours in one document", line, column)
         elif tag == "text" and parent is not None and _local(parent.tag) == "speech":
             marks = sum(1 for c in element if isinstance(c.tag, str) and _local(c.tag) == "sync")
+            said = sum(len(t) for t in element.itertext())
+            spoken += said
+            location = reader.at(parent)
             if marks > MAX_SPEECH_SYNCS:
-                location = reader.at(parent)
                 raise reader.refuse(
                     f"this speech has {marks:,} <sync> marks: more than the {MAX_SPEECH_SYNCS:,} of one speech",
                     location.line,
                     location.column,
                 )
+            if said > MAX_SPEECH_CHARS:
+                message = f"this speech says {said:,} characters: more than the {MAX_SPEECH_CHARS:,} of one speech"
+                raise reader.refuse(message, location.line, location.column)
+            if spoken > MAX_DOCUMENT_SPEECH_CHARS:
+                message = f"the document's speeches say more than the {MAX_DOCUMENT_SPEECH_CHARS:,} characters read"
+                raise reader.refuse(message, location.line, location.column)
         elif tag == "sync" and parent is not None and _local(parent.tag) in ("synchronize", "before", "after"):
             constraint_syncs += 1
             if constraint_syncs > MAX_CONSTRAINT_SYNCS:

@@ -158,6 +158,7 @@ class IncrementalParser:
         self._kept = 0  # diagnostics kept towards max_errors
         self._nuclei: dict[int, d.Location] = {}  # NUCLEUS ids defined since the last TIME_RESET
         self._speeches: dict[str, list[str]] = {}  # SPEECH ids read so far → the marks each has
+        self.speech_chars = 0  # the characters they say, all together (speech.MAX_SCRIPT_CHARS)
         self._events: list = []
 
     # -- input ----------------------------------------------------------------------------------

@@ -53,7 +53,10 @@ KEYS = frozenset(
 NOT_YET = {"PLANNER": "choosing a planner"}
 LIPSYNC = ("visemes", "off")
 RATE, FACTOR, ARTICULATION = (80.0, 450.0), (0.0, 2.0), (0.0, 2.0)
-MAX_TEXT_CHARS = 100_000
+#: The most characters one SPEECH says (about 10 minutes), and all of a script's together: planning
+#: costs about 0.1 ms a character (espeak-ng and lip-sync), so a script's speech plans within seconds.
+MAX_TEXT_CHARS = 10_000
+MAX_SCRIPT_CHARS = 20_000
 MAX_BREAK = 10.0  # seconds one <break> may last
 _TAG = re.compile(r"<(mark|break)\s+(name|time)\s*=\s*\"([^\"<>]*)\"\s*/>")
 _TIME = re.compile(r"(?P<speech>[A-Za-z_][\w.-]*):(?P<mark>[A-Za-z_]\w*)(?P<offset>[+-][^+-]+)?")
@@ -163,6 +166,10 @@ def build(p, e, speeches: dict[str, list[str]]):
         p._fail(e, where, e.text, f"TEXT: {problem}")
     if len(plain) > MAX_TEXT_CHARS:
         p._fail(e, where, e.text, f"TEXT: {len(plain):,} characters, more than the {MAX_TEXT_CHARS:,} one SPEECH says")
+    elif p.speech_chars + len(plain) > MAX_SCRIPT_CHARS:
+        message = f"TEXT: the script's SPEECHes say more than the {MAX_SCRIPT_CHARS:,} characters of one script"
+        p._fail(e, where, e.text, message)
+    p.speech_chars += len(plain)
     if lines and not plain.strip() and recording is None:
         p._fail(e, where, e.text, "TEXT: nothing to say")
     if speech_id is not None and speech_id in speeches:

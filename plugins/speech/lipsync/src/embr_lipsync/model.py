@@ -3,10 +3,10 @@
 ``dominance`` (the default) is Cohen & Massaro's (1993) model: each target i has a weight Tᵢ and a
 dominance Dᵢ(t) = αᵢ·exp(−θᵢ·|t − cᵢ|), with its own θ before and after the centre cᵢ (a pause
 dominates its whole interval, and the mouth rests before and after the speech); viseme v weighs
-Σ_{vᵢ=v} Tᵢ·Dᵢ(t) / Σⱼ Dⱼ(t). Strong, narrow targets (bilabials, labiodentals) win even when
-short; weak ones (/h/, schwa) take their neighbours' shape; rounding with a slow θ before
-anticipates. ``ramps`` (overlapping trapezoids, the strongest wins) is the simple reference.
-Curves are sampled at 100 Hz, in [0, 1], scaled by ``articulation``.
+Σ_{vᵢ=v} Tᵢ·Dᵢ(t) / Σⱼ Dⱼ(t), the sums over the targets within :data:`REACH` of t. Strong,
+narrow targets (bilabials, labiodentals) win even when short; weak ones (/h/, schwa) take their
+neighbours' shape; rounding with a slow θ before anticipates. ``ramps`` (overlapping trapezoids,
+the strongest wins) is the simple reference. Curves are sampled at 100 Hz, in [0, 1], scaled by ``articulation``.
 """
 
 from __future__ import annotations
@@ -22,6 +22,10 @@ from .tables import VISEMES, PhoneSet, Target, phone_set
 RATE = 100.0  # curve samples a second
 TAIL = 0.3  # seconds after the last phoneme the curves run on (to the neutral mouth)
 REST = 2.0  # dominance of the resting mouth before and after the speech
+#: Seconds beyond which a target is left out of the blend: its dominance has fallen below e⁻¹⁸ of
+#: its strength there (θ ≥ 6/s), so the model costs linear time in the speech's length.
+REACH = 3.0
+BLOCK = 2.0  # seconds of curve computed at a time
 
 
 @attrs.frozen
@@ -68,21 +72,26 @@ def dominance(plan: SpeechPlan, language: str | None = None, articulation: float
         rest = table.targets(PAUSE)[0]
         first, last = found[0].start, found[-1].end
         found += [Span(rest, -1e9, first, -1e9, first), Span(rest, last, 1e9, last, 1e9)]
-    low = np.array([s.low for s in found])[:, None]
-    high = np.array([s.high for s in found])[:, None]
-    alpha = np.array([REST if s.low < -1e8 or s.high > 1e8 else s.target.dominance.alpha for s in found])[:, None]
-    before = np.array([s.target.dominance.before for s in found])[:, None]
-    after = np.array([s.target.dominance.after for s in found])[:, None]
-    t = times[None, :]
-    distance = np.where(t < low, low - t, np.where(t > high, t - high, 0.0))
-    strength = alpha * np.exp(-np.where(t < low, before, after) * distance)  # (spans, times)
-    total = strength.sum(axis=0) + 1e-12
-    weights: dict[str, np.ndarray] = {}
+    low, high = np.array([s.low for s in found]), np.array([s.high for s in found])
+    alpha = np.array([REST if s.low < -1e8 or s.high > 1e8 else s.target.dominance.alpha for s in found])
+    before = np.array([s.target.dominance.before for s in found])
+    after = np.array([s.target.dominance.after for s in found])
+    visemes = [v for v in VISEMES if any(s.target.viseme == v and s.target.weight > 0 for s in found)]
+    targets = np.zeros((len(found), len(visemes)))  # span × viseme: its target weight
     for k, s in enumerate(found):
-        if s.target.viseme and s.target.weight > 0:
-            share = s.target.weight * strength[k] / total
-            weights[s.target.viseme] = weights.get(s.target.viseme, 0.0) + share
-    return _curves(times, weights, articulation)
+        if s.target.viseme in visemes and s.target.weight > 0:
+            targets[k, visemes.index(s.target.viseme)] = s.target.weight
+    out = np.zeros((len(times), len(visemes)))
+    step = int(BLOCK * RATE)
+    for a in range(0, len(times), step):  # a block of times against the targets that reach it
+        t = times[a : a + step][None, :]
+        near = np.flatnonzero((high >= t[0, 0] - REACH) & (low <= t[0, -1] + REACH))
+        lo, hi = low[near, None], high[near, None]
+        distance = np.where(t < lo, lo - t, np.where(t > hi, t - hi, 0.0))
+        theta = np.where(t < lo, before[near, None], after[near, None])
+        strength = alpha[near, None] * np.exp(-theta * distance)  # (spans, times)
+        out[a : a + step] = (strength / (strength.sum(axis=0) + 1e-12)).T @ targets[near]
+    return _curves(times, {v: out[:, i] for i, v in enumerate(visemes)}, articulation)
 
 
 def ramps(plan: SpeechPlan, language: str | None = None, articulation: float = 1.0) -> VisemeCurves:

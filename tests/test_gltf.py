@@ -8,6 +8,7 @@ import pytest
 
 from embr_kernel.assets.gltf import read_gltf
 from embr_kernel.core.errors import AssetError
+from embr_kernel.output.track import PoseTrack
 
 from .avatars import MIXAMO, chain_skeleton, mixamo_configuration, write_avatar
 from .conftest import run_embr
@@ -93,9 +94,9 @@ def test_more_than_four_influences_keep_the_largest(tmp_path):
     assert np.allclose(mesh.weights.sum(1), 1) and np.allclose(mesh.weights[0], np.array([1, 0.3, 0.2, 0.1]) / 1.6)
 
 
-def mixamo_avatar(tmp_path, skip=None):
+def mixamo_avatar(tmp_path, skip=None, morphs=None):
     names, parents, offsets = zip(*MIXAMO, strict=True)
-    write_avatar(tmp_path / "mixy.glb", chain_skeleton(list(names), list(parents), list(offsets)))
+    write_avatar(tmp_path / "mixy.glb", chain_skeleton(list(names), list(parents), list(offsets)), morphs)
     (tmp_path / "mixy.xml").write_text(mixamo_configuration("mixy.glb", skip))
     return tmp_path / "mixy.xml"
 
@@ -121,3 +122,19 @@ def test_text_gltf_with_an_external_buffer(tmp_path):
     assert (tmp_path / "tiny.gltf").read_text().lstrip().startswith("{")
     skeleton, mesh, _ = read_gltf(tmp_path / "tiny.gltf")
     assert skeleton.joint_names == ("root", "spine", "head") and mesh.morph_names == ("smile",)
+
+
+def test_an_avatar_with_arkit_shapes_lip_syncs_with_them(tmp_path):
+    pytest.importorskip("embr_speech_espeak", reason="embr-speech-espeak is not installed")
+    head = [name for name, *_ in MIXAMO].index("mixamorig:Head")
+    shapes = {name: (head, (0.0, 0.0, -0.01)) for name in ("jawOpen", "mouthClose", "mouthFunnel", "mouthPucker")}
+    config = mixamo_avatar(tmp_path, morphs=shapes)
+    (tmp_path / "s.embr").write_text(
+        "BEGIN SPEECH\n  SPEECH_ID:s CHARACTER:Mixy START:+200 VOICE:en-us\n  TEXT:Hello, I am Bob.\nEND\n"
+    )
+    result = run_embr("bake", str(tmp_path / "s.embr"), "-o", str(tmp_path / "t.npz"), "--character", str(config))
+    assert result.returncode == 0, result.stderr
+    track = PoseTrack.load(tmp_path / "t.npz")
+    weights = {m: track.morph_weights[:, track.morph_names.index(m)] for m in shapes}
+    assert weights["jawOpen"].max() >= 0.3 and weights["mouthClose"].max() >= 0.3  # "Hello", the /b/ of "Bob"
+    assert weights["jawOpen"][0] == 0 and weights["jawOpen"][-1] <= 0.05  # from rest, back to rest

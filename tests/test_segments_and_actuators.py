@@ -48,20 +48,44 @@ def test_morph_segment_ramps_from_the_current_pose_and_holds():
     assert np.allclose(weights, [0.2, 0.5, 0.8, 0.8])
 
 
-def test_lipsync_samples_its_curves_on_the_morphs_the_character_has():
-    layout = PoseLayout(["root"], morph_names=["ExpSmileOpen", "Phonaah", "PhonB,M,P"])
-    times = np.array([0.0, 0.1, 0.2, 0.3])
-    curves = VisemeCurves(
-        times, ("PhonB,M,P", "Phonoh", "Phonaah"), np.array([[0, 0, 0], [1, 0.5, 0], [0, 0, 0.8], [0, 0, 0.0]])
-    )
+def _sampler(morph_names, curves):
+    layout = PoseLayout(["root"], morph_names=morph_names)
     request = ActuatorRequest(SimpleNamespace(layout=layout), (KeyTarget(1.0, (d.Lipsync(curves),)),))
-    (sampler,) = Kernel().actuators.get("lipsync").create(request)
-    assert sampler.channel is Channel.MORPH and list(sampler.indices) == [2, 1]  # no Phonoh on this face
+    made = Kernel().actuators.get("lipsync").create(request)
+    return layout, made
+
+
+CURVES = VisemeCurves(
+    np.array([0.0, 0.1, 0.2, 0.3]),
+    ("PhonB,M,P", "Phonoh", "Phonaah"),
+    np.array([[0, 0, 0], [1, 0.5, 0], [0, 0, 0.8], [0, 0, 0.0]]),
+)
+
+
+def test_lipsync_samples_its_curves_on_the_morphs_the_character_has():
+    layout, (sampler,) = _sampler(["ExpSmileOpen", "Phonaah", "PhonB,M,P"], CURVES)
+    assert sampler.channel is Channel.MORPH and list(sampler.indices) == [1, 2]  # no Phonoh on this face
     pose = Pose.rest(layout)
     pose.morph[2] = 0.4  # lips already closing when the mouth begins: it opens from there
     sampler.begin(pose)
     at = [sampler.sample(t / 0.3, pose) for t in (0.0, 0.05, 0.1, 0.15, 0.3)]
-    assert np.allclose(at, [[0.4, 0], [0.7, 0], [1, 0], [0.5, 0.4], [0, 0]])
+    assert np.allclose(at, [[0, 0.4], [0, 0.7], [0, 1], [0.4, 0.5], [0, 0]])
+
+
+def test_lipsync_says_visemes_with_arkit_and_vrm_shapes_or_the_jaw_alone():
+    arkit = ["jawOpen", "mouthClose", "mouthFunnel", "mouthPressLeft", "mouthPressRight", "mouthSmileLeft"]
+    layout, (sampler,) = _sampler(arkit, CURVES)
+    assert [layout.morph_names[i] for i in sampler.indices] == arkit[:5]  # the smile is not a viseme's
+    sampler.begin(Pose.rest(layout))
+    at_b, at_ah = sampler.sample(0.1 / 0.3, None), sampler.sample(0.2 / 0.3, None)
+    assert np.allclose(at_b, [0.4 * 0.5, 0.7, 0.6 * 0.5, 0.4, 0.4])  # PhonB,M,P 1 and Phonoh 0.5
+    assert np.allclose(at_ah, [0.8 * 0.6, 0, 0, 0, 0])  # Phonaah 0.8: the jaw
+    layout, (sampler,) = _sampler(["aa", "ih", "ou", "ee", "oh"], CURVES)  # VRM's presets
+    sampler.begin(Pose.rest(layout))
+    assert np.allclose(sampler.sample(0.2 / 0.3, None), [0.8 * 0.8, 0.0]) and list(sampler.indices) == [0, 4]
+    layout, (sampler,) = _sampler(["jawOpen"], CURVES)
+    assert list(sampler.indices) == [0]
+    assert _sampler(["ExpSmileOpen"], CURVES)[1] == []  # nothing to say it with
 
 
 def test_morph_weights_are_clamped_to_ranges():

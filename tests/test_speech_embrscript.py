@@ -4,6 +4,7 @@ feedback marks at the voice's times, times from its marks, overlaps refused unle
 and refused whole, changing nothing, where it cannot be said."""
 
 import subprocess
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -12,7 +13,9 @@ from embr_kernel import Config, Kernel
 from embr_kernel.contracts.speech import SpeechRequest
 from embr_kernel.core import description as d
 from embr_kernel.core.errors import ScriptError
-from embr_kernel.core.mouth import mouth_sequence
+from embr_kernel.core.mouth import mouth_sequence, speech_mouth
+from embr_kernel.core.pose import PoseLayout
+from embr_kernel.core.speech import SpeechPlan, VisemeCurves
 from embr_kernel.engine import Engine, EventLog
 
 from .conftest import embr_env, run_embr
@@ -225,3 +228,38 @@ def test_without_a_voice_a_speech_is_refused_naming_the_plugin(tmp_path):
     assert result.returncode == 1 and "pip install embr-speech-espeak" in result.stderr
     assert len(result.stderr.splitlines()) == 1  # the speech's error, not the smile's that waits on it
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.embr"]  # nothing is written
+
+
+def test_a_script_s_own_key_on_a_viseme_overrides_lip_sync_while_it_runs(voice):
+    closed = (
+        "BEGIN K_POSE_SEQUENCE\n  CHARACTER:Amber\n  START:+0\n  BEGIN K_POSE\n    TIME_POINT:+200\n    HOLD:4000\n"
+        "    BEGIN MORPH_TARGET\n      MORPH_KEY:Phonaah\n      MORPH_VALUE:0.1\n    END\n  END\nEND\n"
+    )
+    engine = _engine()
+    engine.submit(closed + GREET, "s.embr")  # the key before the speech: still it wins on its morph
+    track = engine.bake(None, 60)["Amber"]
+    plan = _plan(voice, es.parse(GREET).items[0])
+    during = (track.time > 1.0) & (track.time < 1.0 + plan.duration)
+    aah = track.morph_weights[during, track.morph_names.index("Phonaah")]
+    assert np.allclose(aah, 0.1)  # held by the script's key
+    other = track.morph_weights[during, track.morph_names.index("PhonB,M,P")]
+    assert other.max() >= 0.5  # the rest of the mouth still speaks
+
+
+def test_a_face_without_visemes_speaks_without_lip_sync_and_says_so():
+    curves = VisemeCurves(np.array([0.0, 0.1, 0.2]), ("Phonaah",), np.array([[0.0], [0.8], [0.0]]))
+    plan = SpeechPlan(0.2, (), curves=curves)
+    speech = d.Speech("s", "Bo", "Ah.")
+
+    def face(*morphs):
+        return SimpleNamespace(layout=PoseLayout(["root"], morph_names=list(morphs)), visemes={})
+
+    mouth, warned = speech_mouth(speech, plan, d.Start("absolute", 0.0), face("ExpSmileOpen"))
+    assert mouth is None and warned == [
+        "Bo's face has no morphs to say visemes with (Phon*, ARKit or VRM names): SPEECH 's' is said without lip-sync"
+    ]
+    mouth, warned = speech_mouth(speech, plan, d.Start("absolute", 0.0), face("jawOpen", "eyeBlinkLeft"))
+    assert isinstance(mouth.elements[0].constraints[0], d.Lipsync)
+    assert warned == ["Bo's face has only jawOpen of a mouth: SPEECH 's' moves its jaw"]
+    mouth, warned = speech_mouth(speech, plan, d.Start("absolute", 0.0), face("Phonaah"))
+    assert mouth is not None and warned == []

@@ -123,6 +123,7 @@ class ActuatorType:
     create: Callable[[ActuatorRequest], Sequence[Actuator]]
     description: str = ""
     options: Mapping[str, Any] = attrs.field(factory=dict)
+    priority: int = 0  # added to its segments' (lip-sync's −1: a script's own keys on a viseme win)
 
 
 @attrs.define

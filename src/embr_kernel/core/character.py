@@ -206,6 +206,9 @@ class Character:
     source: str = ""
     #: What loading adapted or could not find (located), for ``embr character check``.
     warnings: tuple[str, ...] = ()
+    #: EMBR's visemes on this face: viseme → {morph: weight} (empty: found from the morph names,
+    #: :func:`embr_kernel.core.visemes.viseme_map`).
+    visemes: Mapping[str, Mapping[str, float]] = attrs.field(factory=dict)
     layout: PoseLayout = attrs.field(init=False)
 
     def __attrs_post_init__(self) -> None:

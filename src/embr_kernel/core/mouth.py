@@ -16,7 +16,9 @@ import attrs
 import numpy as np
 
 from embr_kernel.core import description as d
+from embr_kernel.core.character import Character
 from embr_kernel.core.speech import SpeechPlan, VisemeCurves
+from embr_kernel.core.visemes import viseme_map
 
 TOLERANCE = 0.03  # the most a ramp between two keys departs from the curves
 AT_ZERO = d.Start("absolute", 0.0)  # a speech at the script's time 0
@@ -62,24 +64,38 @@ def mouth_sequence(
     return d.Sequence(character, start, tuple(poses))
 
 
-def speech_mouth(speech: d.Speech, plan: SpeechPlan, at: d.Start, visemes: frozenset[str]) -> d.Sequence:
-    """A ``SPEECH``'s mouth from ``at`` (its start) on a character with morphs ``visemes``: its plan's
-    viseme curves sampled every frame (one ``LIPSYNC`` key pose over their length), else its viseme
-    peaks as keys; its ``LIPSYNC:off`` and ``ARTICULATION`` applied."""
-    curves = None if speech.lipsync == "off" else plan.curves
-    if curves is not None and len(curves.times) > 1 and visemes.intersection(curves.morphs):
+def speech_mouth(
+    speech: d.Speech, plan: SpeechPlan, at: d.Start, character: Character
+) -> tuple[d.Sequence | None, list[str]]:
+    """A ``SPEECH``'s mouth from ``at`` (its start) on ``character``'s face, and the warnings to give:
+    its plan's viseme curves sampled every frame (one ``LIPSYNC`` key pose over their length),
+    else its viseme peaks as keys; its ``LIPSYNC:off`` and ``ARTICULATION`` applied; None where
+    the face has nothing to say visemes with."""
+    kind, face = viseme_map(character.layout.morph_names, character.visemes)
+    if speech.lipsync == "off":
+        return None, []
+    if kind == "none":
+        return None, [
+            f"{speech.character}'s face has no morphs to say visemes with (Phon*, ARKit or VRM names): "
+            f"SPEECH '{speech.id}' is said without lip-sync"
+        ]
+    jaw = {m for moves in face.values() for m in moves} == {"jawOpen"}
+    jaw_only = f"{speech.character}'s face has only jawOpen of a mouth: SPEECH '{speech.id}' moves its jaw"
+    warned = [jaw_only] if jaw else []
+    curves = plan.curves
+    if curves is not None and len(curves.times) > 1 and face.keys() & set(curves.morphs):
         if speech.articulation != 1.0:
             curves = attrs.evolve(curves, weights=(curves.weights * speech.articulation).clip(0.0, 1.0))
-        return lipsync_sequence(curves, speech.character, at, speech.location)
-    if speech.lipsync == "off" or curves is not None:
-        plan = attrs.evolve(plan, curves=None, visemes=())
-    sequence = mouth_sequence(plan, speech.character, at)
+        return lipsync_sequence(curves, speech.character, at, speech.location), warned
+    keyed = {v for v, moves in face.items() if v in moves}  # keys name the face's own Phon* only
+    sequence = mouth_sequence(attrs.evolve(plan, curves=None), speech.character, at)
     poses = [
-        attrs.evolve(k, constraints=tuple(c for c in k.constraints if getattr(c, "morph", None) in visemes))
+        attrs.evolve(k, constraints=tuple(c for c in k.constraints if getattr(c, "morph", None) in keyed))
         for k in sequence.elements
         if isinstance(k, d.KeyPose)
     ]
-    return attrs.evolve(sequence, elements=tuple(k for k in poses if k.constraints), location=speech.location)
+    elements = tuple(k for k in poses if k.constraints)
+    return (attrs.evolve(sequence, elements=elements, location=speech.location) if elements else None), warned
 
 
 def lipsync_sequence(curves: VisemeCurves, character: str, at: d.Start, location: d.Location | None = None):

@@ -301,7 +301,7 @@ def _sequence(
                     )
                 )
                 return
-        priority = (ASAP_PRIORITY if asap else 0) + (KINEMATIC_PRIORITY if kinematic else 0)
+        priority = (ASAP_PRIORITY if asap else 0) + (KINEMATIC_PRIORITY if kinematic else 0) + actuator.priority
         segments.append(
             PlannedSegment(
                 instance,

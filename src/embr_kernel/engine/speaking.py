@@ -72,9 +72,9 @@ def expand(
             elif isinstance(item, d.Speech):
                 start = _when(item.start, known, now, offset, failed)
                 instance, character = character_for(item.character)
+                warned: list[str] = []
                 if item.recording is not None:
                     plan, warned = engine.kernel.recorded(item.recording, item.language)
-                    errors += [d.Diagnostic("warning", where, w) for w in warned]
                 elif getattr(planner, "planner", planner) is estimate:
                     raise EmbrError(f"SPEECH '{item.id}' needs a voice and none is installed: {NO_VOICE}")
                 else:
@@ -83,9 +83,12 @@ def expand(
                 _check_overlap(said, known.values(), where)
                 known[item.id] = said
                 at = d.Start("absolute", round((start - offset) * 1000.0, 3))
-                mouth = speech_mouth(item, plan, at, frozenset(character.layout.morph_names))
+                mouth, more = speech_mouth(item, plan, at, character)
+                errors += [d.Diagnostic("warning", where, w) for w in [*warned, *more]]
                 sound = None if plan.audio is None else Sound(plan.audio, plan.sample_rate, start, instance, item.id)
                 spoken.append((said, sound))
+                if mouth is None:
+                    continue  # said without lip-sync
                 item = mouth
         except _Failed:
             continue  # it waits on a speech with an error of its own

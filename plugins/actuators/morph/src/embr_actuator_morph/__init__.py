@@ -52,7 +52,8 @@ LIPSYNC = embr.ActuatorType(
     channel=Channel.MORPH,
     constraint_kinds=("LIPSYNC",),
     create=lipsync.create,
-    description="a speech's viseme curves, sampled every frame on the character's viseme morphs",
+    description="a speech's viseme curves, sampled every frame on the face's viseme morphs (Phon*, ARKit, VRM)",
+    priority=-1,  # a script's own MORPH_TARGET on a viseme overrides lip-sync while it runs
 )
 
 

@@ -19,7 +19,7 @@ from embr_kernel.cli.main import current_kernel
 from embr_kernel.contracts.frontend import Frontend, choose_frontend
 from embr_kernel.contracts.resolve import check_names, check_nuclei
 from embr_kernel.core import description as d
-from embr_kernel.core.errors import ScriptError
+from embr_kernel.core.errors import ScriptError, UsageError
 from embr_kernel.plugin_system.hookspecs import hookimpl
 
 if TYPE_CHECKING:
@@ -108,14 +108,30 @@ def summarise(script: d.Script, counts: collections.Counter[str], by_type: colle
     show_default=True,
     help="Report at most this many errors and warnings per file, then how many more.",
 )
+@click.option(
+    "--dialect",
+    metavar="NAME",
+    help="Also flag what this dialect lacks (original: the C++ EMBR's EMBRScript), as warnings.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 def check(
-    paths: tuple[Path, ...], character: str | None, frontend: str | None, strict: bool, max_errors: int, as_json: bool
+    paths: tuple[Path, ...],
+    character: str | None,
+    frontend: str | None,
+    strict: bool,
+    max_errors: int,
+    dialect: str | None,
+    as_json: bool,
 ) -> None:
     """Read scripts (FILE or DIR: every file below it in an installed front-end's format) and
     report errors and warnings;
     exit 0 when there are none (no warnings either with --strict), 1 otherwise."""
-    report = check_scripts(current_kernel(), paths, character, frontend, max_errors)
+    kernel = current_kernel()
+    if dialect is not None:
+        known = sorted({n for f in kernel.frontends.implementations().values() for n in getattr(f, "dialects", ())})
+        if dialect not in known:
+            raise UsageError(f"no installed front-end knows dialect '{dialect}' (known: {', '.join(known) or 'none'})")
+    report = check_scripts(kernel, paths, character, frontend, max_errors, dialect)
     failed = report.errors > 0 or (strict and report.warnings > 0)
     if as_json:
         click.echo(json.dumps(report.as_json(ok=not failed), indent=2))
@@ -201,9 +217,11 @@ def check_scripts(
     character: str | None = None,
     frontend: str | None = None,
     max_errors: int = d.MAX_ERRORS,
+    dialect: str | None = None,
 ) -> CheckReport:
     """Read every script of ``paths`` (files, or directories searched for the installed front-ends'
-    extensions) with the front-end that claims it, each name checked against ``character`` if given."""
+    extensions) with the front-end that claims it, each name checked against ``character`` if given,
+    and what ``dialect`` lacks flagged where its front-end knows that dialect."""
     loaded = kernel.character(character) if character else None
     report = CheckReport()
     suffixes = {e for f in kernel.frontends.implementations().values() for e in f.extensions} or {".embr"}
@@ -217,6 +235,9 @@ def check_scripts(
             summarise(script, report.counts, report.by_type)
             if loaded is not None:
                 diagnostics += check_names(script, functools.partial(_the, loaded), parameters)
+            flag = getattr(language, "dialect", None)  # a front-end's optional dialect(script, name)
+            if flag is not None and dialect in getattr(language, "dialects", ()):
+                diagnostics += flag(script, dialect)
         except ScriptError as error:
             diagnostics += error.diagnostics
         report.counts["files"] += 1

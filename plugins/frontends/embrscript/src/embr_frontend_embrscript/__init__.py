@@ -3,7 +3,7 @@
 ``parse(text, source)`` reads a whole script (every error collected, located; nothing returned
 if any), :class:`IncrementalParser` reads one arriving in chunks, ``format_script`` writes the
 canonical form (``parse(format_script(d)) == d``). Commands: ``embr fmt FILE`` (and ``embr check``,
-from the kernel, reads scripts through this front-end).
+from the kernel, reads scripts through this front-end; ``--dialect original`` flags its extensions).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import click
 import embr_kernel as embr
 from embr_kernel.core.description import MAX_ERRORS
 
+from . import dialect
 from .formatter import format_script
 from .parser import Accepted, IncrementalParser, Rejected, parse
 
@@ -28,6 +29,7 @@ _CLAIM = re.compile(r"(?:^|\r)[ \t]*(BEGIN\s+(K_POSE_SEQUENCE|NUCLEUS)\b|TIME_RE
 class EmbrScript:
     name = "embrscript"
     extensions = (".embr",)
+    dialects = dialect.DIALECTS  # embr check --dialect original
 
     def claims(self, text: str) -> bool:
         """EMBRScript's top-level elements at a line's start — in a file that is not XML (BML may
@@ -41,6 +43,10 @@ class EmbrScript:
 
     def format(self, script) -> str:
         return format_script(script)
+
+    def dialect(self, script, name: str) -> list:
+        """Warnings for what of ``script`` the dialect ``name`` lacks (:mod:`.dialect`)."""
+        return dialect.original(script)
 
 
 @embr.hookimpl

@@ -72,6 +72,22 @@ def test_a_transform_out_of_range_is_a_clear_error(tmp_path):
             read_gltf(tmp_path / "huge.glb")
 
 
+def test_a_rotation_that_is_no_unit_quaternion_is_a_clear_error(tmp_path):
+    # found by the glTF fuzz long run: 1e200 components overflowed in the matrix (a numpy warning)
+    write_avatar(tmp_path / "tiny.glb", THREE)
+    for rotation in ([1e200, 1e200, 1e200, 1e200], [0.0, 0.0, 0.0, 0.0]):
+        gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))
+        gltf.nodes[gltf.skins[0].joints[1]].rotation = rotation
+        gltf.save_binary(str(tmp_path / "turned.glb"))
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            with pytest.raises(AssetError, match=r"turned.glb: node \d+'s rotation .* is not a unit quaternion"):
+                read_gltf(tmp_path / "turned.glb")
+    gltf.nodes[gltf.skins[0].joints[1]].rotation = [0.0, 0.0, 0.0, 1.0001]  # as exporters round: read
+    gltf.save_binary(str(tmp_path / "turned.glb"))
+    assert read_gltf(tmp_path / "turned.glb")[0].joint_names == ("root", "spine", "head")
+
+
 def test_more_than_four_influences_keep_the_largest(tmp_path):
     write_avatar(tmp_path / "tiny.glb", THREE)
     gltf = pygltflib.GLTF2().load(str(tmp_path / "tiny.glb"))

@@ -19,7 +19,7 @@ import pygltflib
 from embr_kernel.assets.gltf_buffers import GltfBuffers
 from embr_kernel.core import quaternion
 from embr_kernel.core.character import Material, Mesh, Submesh
-from embr_kernel.core.errors import AssetError
+from embr_kernel.core.errors import AssetError, shown
 from embr_kernel.core.skeleton import Skeleton
 
 GLTF_TO_AGENT = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
@@ -79,12 +79,17 @@ def _check_document(path: Path, source: str) -> None:
 class _GltfReader(GltfBuffers):
     """The skin, hierarchy and meshes of a glTF, in agent space."""
 
-    def local_matrix(self, node: pygltflib.Node) -> np.ndarray:
+    def local_matrix(self, node: pygltflib.Node, index: int = 0) -> np.ndarray:
         if node.matrix is not None and len(node.matrix) == 16:
             return np.array(node.matrix, dtype=float).reshape(4, 4).T  # glTF is column-major
         m = np.eye(4)
         if node.rotation is not None:
-            m[:3, :3] = quaternion.to_matrix(np.array(node.rotation, dtype=float))
+            q = np.array(node.rotation, dtype=float)
+            with np.errstate(over="ignore", invalid="ignore"):
+                length = float(np.linalg.norm(q)) if q.shape == (4,) else 0.0
+            if not 0.5 < length < 2.0:  # glTF's are unit quaternions (normalised here: exporters round)
+                self.fail(f"node {index}'s rotation {shown(node.rotation)} is not a unit quaternion")
+            m[:3, :3] = quaternion.to_matrix(q / length)
         if node.scale is not None:
             m[:3, :3] = m[:3, :3] * np.array(node.scale, dtype=float)
         if node.translation is not None:
@@ -106,7 +111,7 @@ class _GltfReader(GltfBuffers):
             if depth > len(self.gltf.nodes):
                 self.fail("the node hierarchy has a cycle")
             if i not in cache:
-                local = self.local_matrix(self.gltf.nodes[i])
+                local = self.local_matrix(self.gltf.nodes[i], i)
                 with np.errstate(over="ignore", invalid="ignore"):  # checked just below, with the node named
                     cache[i] = world(parents[i], depth + 1) @ local if i in parents else local
                 if not np.isfinite(cache[i]).all():

@@ -2,7 +2,8 @@
 phonemes, marks and audio), the lip-sync curves per second of speech, a BML speech from ``submit``
 to its first posed frame, an EMBRScript SPEECH's submit and the frames while it speaks. Targets
 (the speech issue): planning well under real time; the lip-sync actuator (which samples the
-viseme curves every frame) ≤ 20 µs per character-frame.
+viseme curves every frame) ≤ 20 µs per character-frame; a live SPEECH's first audible sample
+within one frame of its END (a stream pulling blocks in real time stands in for the device).
 
 Run: ``python benchmarks/speech.py``
 """
@@ -95,6 +96,52 @@ def main() -> None:
         frames.append((time.perf_counter() - t) / 60)
     print(f"EMBRScript SPEECH, submit (plan, mouth, sound): {1000 * statistics.median(times):.0f} ms (median of 5)")
     print(f"a frame while speaking: {1000 * statistics.median(frames):.2f} ms")
+    latency = first_sound_latency()
+    print(f"live SPEECH, END → first audible sample: {1000 * latency:.0f} ms (target ≤ one frame)")
+
+
+def first_sound_latency() -> float:
+    """Seconds from a live SPEECH's submit (its END read) until the stream first carries its voice:
+    a stream pulling 512-frame blocks in real time on its own thread, as a device would."""
+    import threading
+
+    import numpy as np
+
+    from embr_kernel.output.speaker import open_speaker
+
+    heard: list[float] = []
+
+    class RealTimeStream:
+        latency = 0.0
+
+        def __init__(self, rate, block, callback):
+            self.running = True
+
+            def pull():
+                out = np.zeros((block, 1), np.int16)
+                while self.running:
+                    callback(out, block, None, None)
+                    if out.any() and not heard:
+                        heard.append(time.perf_counter())
+                    time.sleep(block / rate)
+
+            threading.Thread(target=pull, daemon=True).start()
+
+        def close(self):
+            self.running = False
+
+    engine = Engine(Kernel())
+    engine.kernel.speech_planner()(SpeechRequest("Warm up.", voice="en-us"))  # the voice process started
+    speaker = open_speaker(engine, RealTimeStream)
+    time.sleep(0.5)
+    engine.advance(speaker.clock())  # a live run's frame, at the stream's clock
+    start = time.perf_counter()
+    engine.submit("BEGIN SPEECH\n  SPEECH_ID:s CHARACTER:Amber VOICE:en-us START:asap\n  TEXT:Ah, there.\nEND\n")
+    print(f"  (of which the submit, planning the voice: {1000 * (time.perf_counter() - start):.0f} ms)")
+    while not heard and time.perf_counter() - start < 5:
+        time.sleep(0.001)
+    speaker.close()
+    return heard[0] - start if heard else float("nan")
 
 
 if __name__ == "__main__":

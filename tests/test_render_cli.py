@@ -35,6 +35,20 @@ def test_snapshot_writes_a_picture(tmp_path):
     assert image.shape == (120, 160, 3) and image.std() > 10
 
 
+def test_an_open_vowel_and_a_bilabial_differ_in_the_mouth_and_only_there(tmp_path):
+    faces = {}
+    for viseme in ("Phonaah", "PhonB,M,P"):
+        out = tmp_path / f"{viseme[:5]}.png"
+        result = run_embr("snapshot", "--morph", f"{viseme}=1", "--camera", "face", "--size", "256x256", "-o", str(out))
+        assert result.returncode == 0, result.stderr
+        faces[viseme] = np.asarray(Image.open(out).convert("RGB")).astype(float)
+    changed = np.abs(faces["Phonaah"] - faces["PhonB,M,P"]).sum(axis=-1) > 30
+    rows, columns = np.nonzero(changed)
+    assert changed[150:215, 90:170].sum() >= 500  # the mouth, open against closed
+    assert changed[:100].sum() == 0  # eyes, brows and hair stay as they are
+    assert 150 <= rows.mean() <= 200 and 100 <= columns.mean() <= 150
+
+
 @pytest.mark.parametrize(
     "args, message",
     [

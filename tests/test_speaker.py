@@ -7,8 +7,12 @@ import pytest
 
 from embr_kernel import Config, Kernel
 from embr_kernel.core.audio import Sound
+from embr_kernel.core.character import Character
 from embr_kernel.engine import Engine
+from embr_kernel.engine.scene import InstanceSpec
 from embr_kernel.output.speaker import BLOCK, RATE, open_speaker
+
+from .avatars import chain_skeleton
 
 FRAME = 1 / 60
 QUIET = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
@@ -35,7 +39,12 @@ class FakeStream:
 
 
 def _engine() -> Engine:
-    return Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=QUIET)))
+    """An engine with the default character where it is installed, else a one-joint one (the kernel alone)."""
+    kernel = Kernel(Config.load(use_working_directory=False, environ={}, overrides=QUIET))
+    if "default" in kernel.characters.names():
+        return Engine(kernel)
+    tiny = Character("tiny", chain_skeleton(["root"], [-1], [[0.0, 0.0, 0.0]]))
+    return Engine(kernel, scene=[InstanceSpec("Amber", "tiny")], characters={"tiny": tiny})
 
 
 def _live(engine, speaker, seconds: float) -> None:

@@ -16,6 +16,7 @@ from embr_kernel.core.errors import ScriptError
 from embr_kernel.core.mouth import mouth_sequence, speech_mouth
 from embr_kernel.core.pose import PoseLayout
 from embr_kernel.core.speech import SpeechPlan, VisemeCurves
+from embr_kernel.core.visemes import OPENING
 from embr_kernel.engine import Engine, EventLog
 
 from .conftest import embr_env, run_embr
@@ -81,9 +82,8 @@ def test_the_mouth_as_keys_stays_within_0_05_of_the_sampled_curves(voice):
     [
         (("  TEXT:", "  XTEXT:"), "s.embr:3:3: error: unknown keyword 'XTEXT' in SPEECH"),
         (("VOICE:en-us", "VOICE:en-us RATE:5"), "RATE: expected 80 to 450 (words a minute), got 5"),
-        (("VOICE:en-us", "VOICE:en-us PLANNER:mary"), "PLANNER (choosing a planner) is not supported yet in SPEECH"),
         (("VOICE:en-us", "VOICE:en-us AUDIO:a.wav"), "AUDIO: a.wav: cannot read: No such file or directory"),
-        (("VOICE:en-us", "VOICE:en-us LIPSYNC:jaw"), "LIPSYNC: expected visemes or off, got 'jaw'"),
+        (("VOICE:en-us", "VOICE:en-us LIPSYNC:lips"), "LIPSYNC: expected visemes or jaw or off, got 'lips'"),
         (('<mark name="wave"/>', '<mark name="end"/>'), 'TEXT: <mark name="end"/>: a mark is a name'),
         (('<mark name="wave"/>', "<b>"), "TEXT: '<b>': the only markup is"),
         (('<break time="250ms"/>', '<break time="a lot"/>'), 'TEXT: <break time="a lot"/>: expected milliseconds'),
@@ -157,6 +157,10 @@ def test_a_speech_sounds_moves_the_mouth_and_marks_its_times(voice):
         (("VOICE:en-us", "VOICE:en-us+nope"), "espeak-ng has no voice variant 'nope'"),
         (("VOICE:en-us", "LANGUAGE:tlh"), "espeak-ng has no language 'tlh'"),
         (("CHARACTER:Amber", "CHARACTER:Nobody"), "Nobody"),
+        (
+            ("VOICE:en-us", "VOICE:en-us PLANNER:mary"),
+            "s.embr:1:1: error: unknown speech planner 'mary'; available: espeak",
+        ),
     ],
 )
 def test_a_speech_that_cannot_be_said_changes_nothing(voice, change, message):
@@ -263,3 +267,30 @@ def test_a_face_without_visemes_speaks_without_lip_sync_and_says_so():
     assert warned == ["Bo's face has only jawOpen of a mouth: SPEECH 's' moves its jaw"]
     mouth, warned = speech_mouth(speech, plan, d.Start("absolute", 0.0), face("Phonaah"))
     assert mouth is not None and warned == []
+
+
+def test_lipsync_jaw_opens_one_shape_as_far_as_the_visemes_would_and_planner_names_the_voice(voice):
+    text = GREET.replace("VOICE:en-us", "VOICE:en-us LIPSYNC:jaw PLANNER:espeak")
+    script = es.parse(text, "s.embr")
+    assert script.items[0].lipsync == "jaw" and script.items[0].planner == "espeak"
+    assert es.parse(es.format_script(script), "s.embr") == script
+    engine = _engine()
+    engine.submit(text, "s.embr")
+    track = engine.bake(None, 60)["Amber"]
+    plan = _plan(voice, script.items[0])
+    moved = [m for m in plan.curves.morphs if track.morph_weights[:, track.morph_names.index(m)].max() > 0]
+    assert moved == ["Phonaah"]
+    opening = plan.curves.at(track.time - 1.0) @ np.array([OPENING[m] for m in plan.curves.morphs])
+    during = (track.time > 1.0) & (track.time <= 1.0 + plan.curves.times[-1])
+    got = track.morph_weights[during, track.morph_names.index("Phonaah")]
+    assert np.abs(got - np.clip(opening[during], 0, 1)).max() <= 1e-6
+
+
+def test_two_bakes_of_a_speech_give_identical_arrays_and_wav_bytes(voice, tmp_path):
+    (tmp_path / "s.embr").write_text(GREET + SMILE)
+    for name in ("a", "b"):
+        result = run_embr("bake", str(tmp_path / "s.embr"), "-o", str(tmp_path / f"{name}.npz"))
+        assert result.returncode == 0, result.stderr
+    a, b = np.load(tmp_path / "a.npz"), np.load(tmp_path / "b.npz")
+    assert sorted(a.files) == sorted(b.files) and all(np.array_equal(a[k], b[k]) for k in a.files)
+    assert (tmp_path / "a.wav").read_bytes() == (tmp_path / "b.wav").read_bytes() and len(a["audio"])

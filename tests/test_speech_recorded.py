@@ -14,6 +14,7 @@ from embr_kernel.contracts.speech import PAUSE, SpeechRequest
 from embr_kernel.core.audio import wav_bytes
 from embr_kernel.core.errors import AssetError, FileError, ScriptError
 from embr_kernel.core.speech import Recording
+from embr_kernel.core.visemes import OPENING  # the phoneme-driven jaw the amplitude one is compared with
 from embr_kernel.engine import Engine
 from embr_kernel.output.track import PoseTrack
 
@@ -24,10 +25,6 @@ es = pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrs
 FRAME = 1 / 60
 GUIDE = "Hello, I am your virtual guide."
 QUIET = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
-#: How far each viseme opens the jaw: the phoneme-driven jaw the amplitude one is compared with.
-OPENING = {"Phonaah": 1, "Phonbigaah": 1, "Phoneh": 0.7, "Phonoh": 0.7, "Phoni": 0.45, "Phonee": 0.45}
-OPENING |= {"Phonooh,Q": 0.4, "PhonW": 0.3, "PhonB,M,P": 0, "PhonF,V": 0.15, "Phonth": 0.35, "PhonD,S,T": 0.3}
-OPENING |= {"Phonch,J,sh": 0.3, "PhonK": 0.4, "PhonN": 0.3, "PhonR": 0.4}
 
 
 @pytest.fixture(scope="module")

@@ -342,10 +342,11 @@ class Speech:
     breaks: tuple[tuple[int, float], ...] = ()
     voice: str | None = None
     language: str | None = None
+    planner: str | None = None  # a speech planner's name (None: the first installed)
     rate: float | None = None  # words a minute; None: the voice's
     pitch: float = 1.0
     volume: float = 1.0
-    lipsync: str = "visemes"  # or "off"
+    lipsync: str = "visemes"  # "jaw": how far the visemes open it only; "off"
     articulation: float = 1.0
     interrupt: bool = False  # may cut an earlier speech of its character short
     feedback_id: str | None = None
@@ -362,8 +363,7 @@ class Script:
     source: str = attrs.field(default="<script>", eq=False)
     #: Warnings found while reading it (a script with errors yields no Script at all).
     warnings: tuple[Diagnostic, ...] = attrs.field(default=(), eq=False, repr=False)
-    #: What the source held, counted by the front-end's own types (BML: blocks and behaviours by
-    #: element), for ``embr check``'s summary; empty where the description says it all.
+    #: What the source held by the front-end's own types (BML: blocks, behaviours), for ``embr check``.
     counts: tuple[tuple[str, int], ...] = attrs.field(default=(), eq=False, repr=False)
 
     @property

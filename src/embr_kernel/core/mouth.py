@@ -18,7 +18,7 @@ import numpy as np
 from embr_kernel.core import description as d
 from embr_kernel.core.character import Character
 from embr_kernel.core.speech import SpeechPlan, VisemeCurves
-from embr_kernel.core.visemes import viseme_map
+from embr_kernel.core.visemes import OPENING, viseme_map
 
 TOLERANCE = 0.03  # the most a ramp between two keys departs from the curves
 AT_ZERO = d.Start("absolute", 0.0)  # a speech at the script's time 0
@@ -69,8 +69,8 @@ def speech_mouth(
 ) -> tuple[d.Sequence | None, list[str]]:
     """A ``SPEECH``'s mouth from ``at`` (its start) on ``character``'s face, and the warnings to give:
     its plan's viseme curves sampled every frame (one ``LIPSYNC`` key pose over their length),
-    else its viseme peaks as keys; its ``LIPSYNC:off`` and ``ARTICULATION`` applied; None where
-    the face has nothing to say visemes with."""
+    else its viseme peaks as keys; its ``LIPSYNC`` (``jaw``: their opening alone) and
+    ``ARTICULATION`` applied; None where the face has nothing to say visemes with."""
     kind, face = viseme_map(character.layout.morph_names, character.visemes)
     if speech.lipsync == "off":
         return None, []
@@ -83,6 +83,10 @@ def speech_mouth(
     jaw_only = f"{speech.character}'s face has only jawOpen of a mouth: SPEECH '{speech.id}' moves its jaw"
     warned = [jaw_only] if jaw else []
     curves = plan.curves
+    if curves is not None and speech.lipsync == "jaw":  # one shape, opening as far as the visemes would
+        opening = np.array([OPENING.get(m, 0.0) for m in curves.morphs])
+        opened = np.clip(curves.weights @ opening, 0.0, 1.0)[:, None] if len(opening) else curves.weights[:, :0]
+        curves = VisemeCurves(curves.times, ("Phonaah",) if len(opening) else (), opened)
     if curves is not None and len(curves.times) > 1 and face.keys() & set(curves.morphs):
         if speech.articulation != 1.0:
             curves = attrs.evolve(curves, weights=(curves.weights * speech.articulation).clip(0.0, 1.0))

@@ -93,3 +93,10 @@ def viseme_map(
         if found:
             return kind, found
     return "none", {}
+
+
+#: How far each viseme opens the jaw (0: closed lips … 1: wide open): ``LIPSYNC:jaw`` says a speech
+#: with this alone, on ``Phonaah``.
+OPENING = {"Phonaah": 1.0, "Phonbigaah": 1.0, "Phoneh": 0.7, "Phonoh": 0.7, "Phoni": 0.45, "Phonee": 0.45}
+OPENING |= {"Phonooh,Q": 0.4, "PhonW": 0.3, "PhonB,M,P": 0.0, "PhonF,V": 0.15, "Phonth": 0.35, "PhonD,S,T": 0.3}
+OPENING |= {"Phonch,J,sh": 0.3, "PhonK": 0.4, "PhonN": 0.3, "PhonR": 0.4}

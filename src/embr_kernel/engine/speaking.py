@@ -78,7 +78,7 @@ def expand(
                 elif getattr(planner, "planner", planner) is estimate:
                     raise EmbrError(f"SPEECH '{item.id}' needs a voice and none is installed: {NO_VOICE}")
                 else:
-                    plan = planner(_request(item))
+                    plan = (engine.kernel.speech_planner(item.planner) if item.planner else planner)(_request(item))
                 said = _spoken(item, plan, instance, start, where)
                 _check_overlap(said, known.values(), where)
                 known[item.id] = said

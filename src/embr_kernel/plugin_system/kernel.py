@@ -93,10 +93,13 @@ class Kernel:
     def lipsync_models(self) -> Registry:
         return self.registries["lipsync_model"]
 
-    def speech_planner(self):
-        """What front-ends plan speech with: the first installed planner (else the text estimate),
-        its plans given viseme curves by the lip-sync model (``dominance`` where installed)."""
+    def speech_planner(self, name: str | None = None):
+        """What front-ends plan speech with: the planner ``name`` (an error naming the installed
+        ones), by default the first installed (else the text estimate), its plans given viseme
+        curves by the lip-sync model (``dominance`` where installed)."""
         planners = list(self.speech_planners.implementations().values())
+        if name is not None:
+            planners = [self.speech_planners.get(name)]
         models = self.lipsync_models.implementations()
         model = models.get("dominance") or next(iter(models.values()), None)
         return Voiced(planners[0].plan if planners else estimate, model)

@@ -45,6 +45,7 @@ def _speech(s: d.Speech, lines) -> None:
     for key, value, default in (
         ("VOICE", s.voice, None),
         ("LANGUAGE", s.language, None),
+        ("PLANNER", s.planner, None),
         ("RATE", s.rate, None),
         ("PITCH", s.pitch, 1.0),
         ("VOLUME", s.volume, 1.0),

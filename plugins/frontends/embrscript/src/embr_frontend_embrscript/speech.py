@@ -47,11 +47,12 @@ KEYS = frozenset(
         "AUDIO",
         "PHONEMES",
         "PHONE_SET",
+        "PLANNER",
     }
 )
-#: Keys the issue's SPEECH names that this version does not read yet: an error, never ignored.
-NOT_YET = {"PLANNER": "choosing a planner"}
-LIPSYNC = ("visemes", "off")
+#: Keys SPEECH names that this version does not read yet: an error, never ignored.
+NOT_YET: dict[str, str] = {}
+LIPSYNC = ("visemes", "jaw", "off")
 RATE, FACTOR, ARTICULATION = (80.0, 450.0), (0.0, 2.0), (0.0, 2.0)
 #: The most characters one SPEECH says (about 10 minutes), and all of a script's together: planning
 #: costs about 0.1 ms a character (espeak-ng and lip-sync), so a script's speech plans within seconds.
@@ -198,6 +199,7 @@ def build(p, e, speeches: dict[str, list[str]]):
         breaks,
         voice=_text(p, e, "VOICE"),
         language=_text(p, e, "LANGUAGE"),
+        planner=_text(p, e, "PLANNER"),
         rate=rate,
         pitch=pitch,
         volume=1.0 if volume is None else volume,

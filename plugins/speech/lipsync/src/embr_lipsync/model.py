@@ -103,10 +103,12 @@ def ramps(plan: SpeechPlan, language: str | None = None, articulation: float = 1
         if not s.target.viseme or s.target.pause:
             continue
         ramp = max((s.end - s.start) / 3.0, 0.04)
-        rise = np.clip((times - (s.start - ramp)) / (2 * ramp), 0.0, 1.0)
-        fall = np.clip(((s.end + ramp) - times) / (2 * ramp), 0.0, 1.0)
-        shape = s.target.weight * np.minimum(rise, fall)
-        weights[s.target.viseme] = np.maximum(weights.get(s.target.viseme, 0.0), shape)
+        lo, hi = np.searchsorted(times, [s.start - ramp, s.end + ramp])  # where it is above 0: linear time
+        t = times[lo:hi]
+        rise = np.clip((t - (s.start - ramp)) / (2 * ramp), 0.0, 1.0)
+        fall = np.clip(((s.end + ramp) - t) / (2 * ramp), 0.0, 1.0)
+        curve = weights.setdefault(s.target.viseme, np.zeros(len(times)))
+        curve[lo:hi] = np.maximum(curve[lo:hi], s.target.weight * np.minimum(rise, fall))
     return _curves(times, weights, articulation)
 
 

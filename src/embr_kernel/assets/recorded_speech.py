@@ -44,6 +44,11 @@ class Timings:
     phone_set: str = "ipa"
     source: str = ""
 
+    @property
+    def text(self) -> str:
+        """The words, a space between two: what the plan's word spans point into."""
+        return " ".join(w for w, _, _ in self.words)
+
 
 def read_wav(path: str | Path) -> tuple[np.ndarray, int]:
     """(int16 mono samples, rate) of a PCM WAV file; an AssetError naming what it is instead."""
@@ -91,11 +96,14 @@ def read_timings(path: str | Path, phone_set: str | None = None) -> Timings:
     return found
 
 
-def recorded_plan(audio: str | Path | None, timings: str | Path | None, phone_set: str | None = None) -> SpeechPlan:
-    """The plan of a recording (``audio``, a WAV) and/or its timings: its duration the audio's
-    (else the last phoneme's end); gaps between phonemes are pauses, pauses before the first left out."""
+def recorded_plan(
+    audio: str | Path | None, timings: str | Path | Timings | None, phone_set: str | None = None
+) -> SpeechPlan:
+    """The plan of a recording (``audio``, a WAV) and/or its timings (a file, or read already): its
+    duration the audio's (else the last phoneme's end); gaps between phonemes are pauses, pauses
+    before the first left out."""
     samples, rate = read_wav(audio) if audio is not None else (None, 0)
-    read = read_timings(timings, phone_set) if timings is not None else None
+    read = timings if isinstance(timings, Timings) or timings is None else read_timings(timings, phone_set)
     length = len(samples) / rate if samples is not None else None
     phonemes: list[Phoneme] = []
     words: list[Word] = []
@@ -216,10 +224,7 @@ def _mary(text: str, source: str) -> Timings:
 
 
 def _textgrid(text: str, source: str) -> Timings:
-    try:
-        values = _praat_values(text)
-    except AssetError as error:
-        raise AssetError(source, error.problems[0][1], error.line) from None
+    values = _praat_values(text, source)
     position = [0]
 
     def take(what: str) -> tuple[str, int]:
@@ -270,7 +275,7 @@ def _textgrid(text: str, source: str) -> Timings:
     return Timings(phonemes, tuple(line for *_, line in phones), words, phone_set, source)
 
 
-def _praat_values(text: str) -> list[tuple[str, int]]:
+def _praat_values(text: str, source: str) -> list[tuple[str, int]]:
     """The values of a Praat text file in order, with their lines: ``name = value`` gives its value,
     a bare line (the short format) itself; ``item [1]:``-style headings are skipped."""
     found: list[tuple[str, int]] = []
@@ -285,7 +290,7 @@ def _praat_values(text: str) -> list[tuple[str, int]]:
             continue
         if value.startswith('"'):
             if len(value) < 2 or not value.endswith('"'):
-                raise AssetError("", "a text value that does not end on its line is not read", n)
+                raise AssetError(source, "a text value that does not end on its line is not read", n)
             found.append((value[1:-1].replace('""', '"'), n))
         elif value:
             found.append((value.split()[0], n))

@@ -206,23 +206,20 @@ def lipsync_to_file(
     """A recording (a WAV, its phoneme timings where given) lip-synced: the character saying it
     into a video with its sound, or its mouth as original-dialect EMBRScript (``.embr``)."""
     from embr_kernel.assets.recorded_speech import read_timings, recorded_plan
-
-    def read_words(path: Path) -> list[str]:
-        return [w for w, _, _ in read_timings(path, phone_set).words]
-
     from embr_kernel.core.speech import Recording
     from embr_kernel.output.video import kind_of
 
     kernel = current_kernel()
     as_script = output.suffix.lower() == ".embr"
     files.check_output(output, folder=not as_script and kind_of(output) == "frames")
-    read = recorded_plan(audio, phonemes, phone_set)
+    timings = read_timings(phonemes, phone_set) if phonemes is not None else None
+    read = recorded_plan(audio, timings, phone_set)
     named = str(phonemes) if phonemes is not None else None
     plan, warnings = kernel.recorded(Recording(str(audio), named, phone_set, read))
     for warning in warnings:
         click.echo(f"embr: warning: {warning}", err=True)
     if as_script:
-        said = " ".join(read_words(phonemes)) if phonemes is not None else ""
+        said = timings.text if timings is not None else ""
         text = said or f"(the recording {audio.name})"
         files.write_text(output, mouth_script(kernel, plan, text, "Amber", audio.name, "embr lipsync"))
         click.echo(f"wrote {output}: the mouth of {plan.duration:.2f} s of {audio.name}")

@@ -59,14 +59,16 @@ class Speaker:
     def fill(self, out: np.ndarray, frames: int, _time=None, _status=None) -> None:
         """The stream's next ``frames``: every sound's samples over them, summed, clipped at full scale."""
         with self._lock:
-            first, total = self._frames, np.zeros(frames)
-            for sound, samples in list(self._sounds.values()):
+            first, total, heard = self._frames, np.zeros(frames), []
+            for name, (sound, samples) in self._sounds.items():
                 begin = int(round((sound.start - self.origin) * self.rate))
                 lo, hi = max(first, begin), min(first + frames, begin + len(samples))
                 if hi > lo:
                     total[lo - first : hi - first] += samples[lo - begin : hi - begin]
                 elif begin + len(samples) <= first:
-                    self._sounds = {n: s for n, s in self._sounds.items() if s[0] is not sound}
+                    heard.append(name)  # over: forgotten
+            for name in heard:
+                del self._sounds[name]
             self._frames += frames
             self._filled_at = time.perf_counter()
         out[:, 0] = np.clip(np.round(total), -FULL_SCALE - 1, FULL_SCALE).astype(np.int16)

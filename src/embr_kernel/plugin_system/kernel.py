@@ -100,17 +100,20 @@ class Kernel:
         planners = list(self.speech_planners.implementations().values())
         if name is not None:
             planners = [self.speech_planners.get(name)]
+        return Voiced(planners[0].plan if planners else estimate, self._phoneme_model())
+
+    def _phoneme_model(self):
+        """The lip-sync model that turns phonemes into visemes: ``dominance``, else another
+        installed one (not ``amplitude``, which hears the sound only), else None."""
         models = self.lipsync_models.implementations()
-        model = models.get("dominance") or next(iter(models.values()), None)
-        return Voiced(planners[0].plan if planners else estimate, model)
+        return models.get("dominance") or next((m for n, m in models.items() if n != "amplitude"), None)
 
     def recorded(self, recording: Recording, language: str | None = None) -> tuple[SpeechPlan, list[str]]:
         """A recording's plan with viseme curves — from its phonemes by the lip-sync model (an
         error where more than 5 % of them have no viseme), else from its loudness (amplitude) —
         and the warnings to give."""
         plan, models = recording.plan, self.lipsync_models.implementations()
-        source = recording.phonemes or recording.audio
-        model = models.get("dominance") or next((m for n, m in models.items() if n != "amplitude"), None)
+        source, model = recording.phonemes or recording.audio, self._phoneme_model()
         if plan.phonemes and model is not None:
             unknown: tuple[int, ...] = model.unknown(plan, language) if hasattr(model, "unknown") else ()
             spoken = sum(p.symbol != PAUSE for p in plan.phonemes)

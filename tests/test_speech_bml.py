@@ -91,10 +91,34 @@ def test_a_realized_speech_moves_the_mouth_along_the_curves_and_keeps_the_voices
     expected = plan.curves.at(track.time - start)
     for v, morph in enumerate(plan.curves.morphs):
         got = track.morph_weights[:, track.morph_names.index(morph)]
-        during = (track.time >= start) & (track.time <= start + plan.curves.times[-1])
-        assert np.abs(got[during] - expected[during, v]).max() <= 0.05, morph
+        during = (track.time > start) & (track.time <= start + plan.curves.times[-1])  # from its pose at start
+        assert np.abs(got[during] - expected[during, v]).max() <= 1e-6, morph  # sampled every frame
     (said,) = realizer.audio
     assert said.audio == plan.wav() and abs(said.start - start) <= FRAME
+
+
+def test_embr_bml_compile_keys_the_voiced_mouth_within_0_05_of_the_sampled_one(voice):
+    # route 6b (EMBRScript text: MORPH_TARGET keys where the curves bend) against 6a (LIPSYNC)
+    from embr_frontend_bml.commands import compile_text
+
+    from embr_kernel import Config, Kernel
+    from embr_kernel.engine import Engine
+
+    pytest.importorskip("embr_frontend_embrscript", reason="embr-frontend-embrscript is not installed")
+    off = [(f"behaviours.{n}.enabled", False, "test") for n in ("breathing", "idle", "saccades", "gaze", "blinking")]
+    said = 'Hello, <sync id="w"/>I am your guide.'
+    text = f'<bml {NS} id="b1"><speech id="s1" start="0.5"><text>{said}</text></speech></bml>'
+    sampled = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
+    bml.BMLRealizer(sampled).submit(text)
+    a = sampled.bake(None, 60)["Amber"]
+    compiled, _ = compile_text(text, "s.xml", voice)
+    assert "LIPSYNC" not in compiled and "FEEDBACK_ID:b1:s1:w" in compiled
+    keyed = Engine(Kernel(Config.load(use_working_directory=False, environ={}, overrides=off)))
+    keyed.submit(compiled, "s.embr")
+    b = keyed.bake(a.time[-1], 60)["Amber"]
+    columns = [a.morph_names.index(m) for m in a.morph_names if m.startswith("Phon")]
+    assert len(a.time) == len(b.time) and a.morph_weights[:, columns].max() > 0.3
+    assert np.abs(a.morph_weights[:, columns] - b.morph_weights[:, columns]).max() <= 0.05
 
 
 def test_a_running_speechs_volume_follows_a_parametervaluechange(voice):

@@ -100,6 +100,13 @@ class VisemeCurves:
             found = self.weights[i] + (self.weights[i + 1] - self.weights[i]) * f
         return found[0] if np.ndim(t) == 0 else found
 
+    def between(self, start: float, stop: float) -> VisemeCurves:
+        """The curves from ``start`` to ``stop`` (seconds), times from ``start`` on: the samples in
+        between, and the weights at both ends."""
+        inside = (self.times > start) & (self.times < stop)
+        times = np.concatenate([[start], self.times[inside], [stop]])
+        return VisemeCurves(times - start, self.morphs, self.at(times).reshape(len(times), len(self.morphs)))
+
     def bends(self, tolerance: float = 0.03) -> dict[str, tuple[tuple[float, float], ...]]:
         """Per morph, the (time, weight) points where its curve bends: a linear ramp through them
         stays within ``tolerance`` of the curve's samples (Ramer–Douglas–Peucker, vertical error);

@@ -51,14 +51,18 @@ class CurveSampler:
 
 
 def create(request: ActuatorRequest) -> list[CurveSampler]:
-    """One sampler per LIPSYNC of the key, on the morphs of the face its visemes move (none: none)."""
+    """One sampler per LIPSYNC of the key, on the morphs of the face its visemes move (none: none);
+    LIPSYNCs on the same curves (one per feedback id the key carries) make one."""
     character = request.character
     names = list(character.layout.morph_names)
     _, moves = viseme_map(names, getattr(character, "visemes", None))
-    made = []
+    made, seen = [], set()
     for key in request.keys:
         for lipsync in key.constraints:
             curves = lipsync.curves
+            if id(curves) in seen:
+                continue
+            seen.add(id(curves))
             driven = sorted({m for v in curves.morphs for m in moves.get(v, {})}, key=names.index)
             if not driven or not len(curves.times):
                 continue

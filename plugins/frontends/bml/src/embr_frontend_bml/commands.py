@@ -72,11 +72,13 @@ def solve_lines(report: Iterable[SolvedBlock]) -> list[str]:
     return lines
 
 
-def compile_text(text: str, source: str) -> tuple[str, tuple[d.Diagnostic, ...]]:
-    """The canonical EMBRScript ``text`` compiles to, and the warnings reading it gave."""
+def compile_text(text: str, source: str, planner=None) -> tuple[str, tuple[d.Diagnostic, ...]]:
+    """The canonical EMBRScript ``text`` compiles to, and the warnings reading it gave; its speech
+    timed by ``planner`` (default: the text estimate), the mouth as morph keys where the voice's
+    viseme curves bend."""
     from embr_frontend_embrscript import format_script
 
-    script = parse(text, source)
+    script = parse(text, source, planner=planner, mouth="keys")
     return format_script(script), script.warnings
 
 
@@ -215,8 +217,10 @@ def solve(path: Path, as_json: bool) -> None:
 @bml.command("compile")
 @click.argument("path", type=FILE)
 def compile_(path: Path) -> None:
-    """Print the canonical EMBRScript a BML file compiles to."""
-    script, warnings = compile_text(_read(path), str(path))
+    """Print the canonical EMBRScript a BML file compiles to (speech timed by the installed voice)."""
+    from embr_kernel.cli import current_kernel
+
+    script, warnings = compile_text(_read(path), str(path), current_kernel().speech_planner())
     for x in warnings:
         click.echo(str(x), err=True)
     click.echo(script, nl=False)

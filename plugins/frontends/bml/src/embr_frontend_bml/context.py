@@ -37,7 +37,9 @@ class CompileContext:
     sequence's CHARACTER); ``body``: its body (:mod:`.body`); ``targets``: gaze and pointing targets
     by name (:mod:`.targets`); ``elements``: the extension handlers (:mod:`.extensions`); ``tracking``:
     a BMLRealizer follows dynamic gazes' targets (else they look where the target is now);
-    ``looking``: the gaze and head defaults the block starts with (earlier blocks' shifts). A
+    ``looking``: the gaze and head defaults the block starts with (earlier blocks' shifts);
+    ``mouth``: how a voiced speech moves the mouth — ``"lipsync"``, its viseme curves sampled
+    every frame, or ``"keys"``, morph key poses where they bend (what EMBRScript text can hold). A
     behaviour's compiler gets it with ``body`` and ``looking`` as they are when that behaviour starts."""
 
     schedule: Schedule
@@ -48,6 +50,7 @@ class CompileContext:
     elements: Mapping[str, object] = attrs.field(factory=handlers)
     tracking: bool = False
     looking: Attention = AHEAD
+    mouth: str = attrs.field(default="lipsync", validator=attrs.validators.in_(("lipsync", "keys")))
 
 
 @attrs.frozen

@@ -53,13 +53,19 @@ def solve_text(
 
 
 def parse(
-    text: str, source: str = "<bml>", lexicon: Lexicon | None = None, planner=None, max_errors: int = d.MAX_ERRORS
+    text: str,
+    source: str = "<bml>",
+    lexicon: Lexicon | None = None,
+    planner=None,
+    max_errors: int = d.MAX_ERRORS,
+    mouth: str = "lipsync",
 ) -> d.Script:
     """The motion description of every block in ``text``; its diagnostics are the script's warnings
     (a behaviour that breaks the standard is reported as an error and left out; the rest runs).
     At most ``max_errors`` diagnostics are kept, then one says how many more there were. Without a
     scene, each block is for its ``characterId`` (else :data:`DEFAULT_INSTANCE`) with the reference
-    body (:data:`.body.REFERENCE`: the lexicon's targets as written)."""
+    body (:data:`.body.REFERENCE`: the lexicon's targets as written). ``mouth``: how a voiced
+    speech moves the mouth (:class:`.context.CompileContext`)."""
     lexicon = lexicon or default_lexicon()
     try:
         schedules, diagnostics = solve_text(text, source, lexicon, planner)
@@ -69,7 +75,9 @@ def parse(
     elements = handlers()
     for solved in schedules:
         script, problems = compile_block(
-            CompileContext(solved, lexicon, solved.block.character or DEFAULT_INSTANCE, REFERENCE, elements=elements)
+            CompileContext(
+                solved, lexicon, solved.block.character or DEFAULT_INSTANCE, REFERENCE, elements=elements, mouth=mouth
+            )
         )
         items += script.items
         diagnostics += problems

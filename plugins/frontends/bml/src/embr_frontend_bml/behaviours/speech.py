@@ -1,9 +1,12 @@
-"""``<speech>``: viseme morph keys from the speech plan, and a channel-holding key at each sync mark
-(the viseme curve's own value there; the body's resting viseme where the plan has none).
+"""``<speech>``: the speech plan's mouth, with a key pose at each sync mark to carry its feedback.
 
-A plan with viseme curves (a voice's phonemes through a lip-sync model) gives keys where the
-curves bend, so the morphs' linear ramps stay within :data:`TOLERANCE` of them; a plan with viseme
-peaks only (the text estimate) opens on each peak and nearly closes between two."""
+A plan with viseme curves (a voice's phonemes through a lip-sync model) is sampled every frame by
+the lip-sync actuator (``LIPSYNC``, as EMBRScript's ``SPEECH`` is), cut into one span per sync —
+or, compiled for EMBRScript text (``CompileContext.mouth``), keyed where the curves bend so that
+the morphs' linear ramps stay within :data:`TOLERANCE` of them; a
+plan with viseme peaks only (the text estimate) gives viseme morph keys that open on each peak and
+nearly close between two, and a channel-holding key at each sync (the viseme curve's own value
+there; the body's resting viseme where the plan has none)."""
 
 from __future__ import annotations
 
@@ -11,16 +14,21 @@ from collections.abc import Mapping
 
 from embr_kernel.core import description as d
 from embr_kernel.core.mouth import TOLERANCE, mouth_keys
+from embr_kernel.core.speech import VisemeCurves
 
 from ..context import CompileContext, Compiler, Keys
 from ..model import Behaviour
+
+FIRST = 0.001  # seconds: a block's key poses start 1 ms after their behaviour (the start sync's)
 
 
 def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) -> Keys:
     plan, resting = context.schedule.speech[b.id], context.body.viseme
     start = times["start"]
+    if plan.curves is not None and context.mouth == "lipsync":
+        return _sampled(b, plan.curves, times)
     if plan.curves is not None:
-        return _from_curves(b, plan.curves, times, resting)
+        return _keyed(b, plan.curves, times, resting)
     keys: Keys = []
     previous: str | None = None  # the morph of the viseme before
     visemes = list(plan.visemes)
@@ -47,7 +55,23 @@ def speech(b: Behaviour, times: Mapping[str, float], context: CompileContext) ->
     return keys
 
 
-def _from_curves(b: Behaviour, curves, times: Mapping[str, float], resting: str | None) -> Keys:
+def _sampled(b: Behaviour, curves: VisemeCurves, times: Mapping[str, float]) -> Keys:
+    """The curves sampled every frame (``LIPSYNC``), cut at each sync so that the key pose ending
+    there carries the sync's feedback: one key per sync time, and one where the curves end."""
+    start = times["start"]
+    syncs: dict[float, list[str]] = {}
+    for s in dict.fromkeys((*b.syncs, "end")):
+        if s in times:
+            syncs.setdefault(max(round(times[s] - start, 3), FIRST), []).append(s)
+    cuts = sorted({*syncs, round(float(curves.times[-1]), 3)})
+    keys: Keys = []
+    for before, t in zip([0.0, *cuts], cuts, strict=False):
+        mouth = (d.Lipsync(curves.between(before, t)),)
+        keys += [(start + t, sync, mouth) for sync in syncs.get(t, [None])]
+    return keys
+
+
+def _keyed(b: Behaviour, curves: VisemeCurves, times: Mapping[str, float], resting: str | None) -> Keys:
     """Keys where the curves bend and at each sync (:func:`embr_kernel.core.mouth.mouth_keys`);
     the heaviest viseme at a sync comes first (it carries the sync's feedback)."""
     start = times["start"]

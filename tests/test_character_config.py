@@ -7,8 +7,11 @@ from embr_kernel.assets.bvh import read_bvh
 from embr_kernel.assets.embr_config import parse_config, read_config
 from embr_kernel.assets.loader import build_character, load_character
 from embr_kernel.core.errors import AssetError
+from embr_kernel.core.face import FaceUnits
 from embr_kernel.core.skeleton import Skeleton
+from embr_kernel.output.skinning import MeshWeights, landmarks
 
+from .avatars import box_mesh
 from .conftest import run_embr
 
 CORPUS = [
@@ -200,3 +203,66 @@ def test_check_runs_on_a_configuration_file(shared, tmp_path):
         str(shared / "corpus/embr/config/BenSignLanguage-characterConfiguration-CorrelationMap.xml"),
     )
     assert bad.returncode == 2 and ":322:22: not well-formed XML" in bad.stderr and "Traceback" not in bad.stderr
+
+
+FACE = SMALL.replace(
+    '<embr:alias name="rhand" joint="hand_r"/>',
+    '<embr:alias name="rhand" joint="hand_r"/>\n'
+    '    <embr:landmark name="chin" vertex="5"/>\n'
+    '    <embr:morph name="Phonaah"><embr:mix morph="jawOpen" weight="0.6"/></embr:morph>\n'
+    '    <embr:morph name="PhonB,M,P"><embr:mix morph="mouthClose" weight="0.7"/></embr:morph>\n'
+    '    <embr:morph name="ExpSmileOpen" max="1.51"><embr:mix morph="mouthSmileLeft" weight="0.8"/>'
+    '<embr:mix morph="jawOpen" weight="0.5"/></embr:morph>',
+)
+
+
+def _face():
+    skeleton = tiny_skeleton()
+    morphs = {"jawOpen": (1, (0, 0, -0.01)), "mouthClose": (1, (0, 0, 0.01)), "mouthSmileLeft": (1, (0.01, 0, 0))}
+    (spec,) = parse_config(FACE.encode(), "tiny.xml")
+    return spec, skeleton, box_mesh(skeleton, morphs)
+
+
+def test_landmarks_name_mesh_vertices_and_are_skinned_at_any_pose():
+    spec, skeleton, mesh = _face()
+    character = build_character(spec, skeleton, mesh)
+    assert character.landmarks == {"chin": 5} and character.describe()["mesh"]["landmarks"] == {"chin": 5}
+    rest = character.rest_pose()
+    turned = character.rest_pose()
+    turned.rotation[0] = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]  # the root a quarter turn about Z
+    (at_rest, moved), *_ = landmarks(character, [rest, turned], ["chin"]).transpose(1, 0, 2)
+    assert np.allclose(at_rest, mesh.positions[5]) and np.allclose(moved[:2], [-at_rest[1], at_rest[0]])
+    with pytest.raises(ValueError, match="names no landmark nose"):
+        landmarks(character, [rest], ["nose"])
+
+
+@pytest.mark.parametrize(
+    "vertex, message",
+    [("99", "tiny.xml:5: landmark 'chin': vertex 99 is not in the mesh (16 vertices)"), ("1.5", "must be a vertex")],
+)
+def test_a_landmark_off_the_mesh_is_a_located_error(vertex, message):
+    skeleton = tiny_skeleton()
+    with pytest.raises(AssetError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        (spec,) = parse_config(FACE.replace('vertex="5"', f'vertex="{vertex}"').encode(), "tiny.xml")
+        build_character(spec, skeleton, box_mesh(skeleton, {"jawOpen": (1, (0, 0, -0.01))}))
+
+
+def test_visemes_and_expressions_add_per_face_unit_clamped():
+    spec, skeleton, mesh = _face()
+    character = build_character(spec, skeleton, mesh)
+    weights = MeshWeights(character)
+    names, units = character.layout.morph_names, list(mesh.morph_names)
+    pose = np.zeros(len(names))
+    pose[names.index("ExpSmileOpen")] = 1.0
+    smile = weights(pose)
+    pose[names.index("Phonaah")] = 1.0  # speaking while smiling: the jaw adds, the smile stays
+    both = weights(pose)
+    assert both[units.index("mouthSmileLeft")] == pytest.approx(smile[units.index("mouthSmileLeft")]) == 0.8
+    assert both[units.index("jawOpen")] == pytest.approx(1.0)  # 0.5 + 0.6, clamped to ARKit's range
+    pose[:] = 0.0
+    pose[names.index("PhonB,M,P")] = 1.0  # a bilabial alone: mouthClose has no jaw to close
+    assert weights(pose)[units.index("mouthClose")] == 0.0
+    pose[names.index("Phonaah")] = 0.5
+    assert weights(pose)[units.index("mouthClose")] == pytest.approx(0.3)  # closes what the jaw opened
+    plain = FaceUnits(["mouth-open", "custom"])  # no ARKit units: mixed weights as they are
+    assert np.array_equal(plain(np.array([[1.7, -0.2]])), [[1.7, -0.2]])

@@ -78,7 +78,7 @@ def test_lipsync_says_visemes_with_arkit_and_vrm_shapes_or_the_jaw_alone():
     assert [layout.morph_names[i] for i in sampler.indices] == arkit[:5]  # the smile is not a viseme's
     sampler.begin(Pose.rest(layout))
     at_b, at_ah = sampler.sample(0.1 / 0.3, None), sampler.sample(0.2 / 0.3, None)
-    assert np.allclose(at_b, [0.4 * 0.5, 0.7, 0.6 * 0.5, 0.4, 0.4])  # PhonB,M,P 1 and Phonoh 0.5
+    assert np.allclose(at_b, [0.4 * 0.5, 0.4, 0.6 * 0.5, 0.4, 0.4])  # PhonB,M,P 1 and Phonoh 0.5
     assert np.allclose(at_ah, [0.8 * 0.6, 0, 0, 0, 0])  # Phonaah 0.8: the jaw
     layout, (sampler,) = _sampler(["aa", "ih", "ou", "ee", "oh"], CURVES)  # VRM's presets
     sampler.begin(Pose.rest(layout))

@@ -379,7 +379,7 @@ MORPHS = {
         "mouthLowerDownLeft": 0.3,
         "mouthLowerDownRight": 0.3,
     },
-    "PhonB,M,P": {"mouthClose": 0.7, "mouthPressLeft": 0.4, "mouthPressRight": 0.4},
+    "PhonB,M,P": {"mouthClose": 0.4, "mouthPressLeft": 0.4, "mouthPressRight": 0.4},
     "Phonch,J,sh": {"mouthFunnel": 0.5, "jawOpen": 0.2, "mouthUpperUpLeft": 0.1, "mouthUpperUpRight": 0.1},
     "PhonD,S,T": {"jawOpen": 0.15, "mouthStretchLeft": 0.25, "mouthStretchRight": 0.25},
     "Phonee": {
@@ -479,6 +479,12 @@ def _mirrored(limits: dict, side: str) -> dict:
     return {a: (-hi, -lo, g) if a in "YZ" else (lo, hi, g) for a, (lo, hi, g) in limits.items()}
 
 
+#: The lips' centres where they meet (the midline vertices of the upper lip's lower edge and of
+#: the lower lip's upper edge on the built mesh: 1.5 mm apart at rest, 34.5 mm per unit of
+#: jawOpen), for tools and for the tests that measure the mouth's opening.
+LANDMARKS = {"upperLip": 521, "lowerLip": 701}
+
+
 def configuration(frames: dict[str, np.ndarray], mesh_morphs: set[str]) -> str:
     """The default character's configuration file."""
     lines = [
@@ -490,6 +496,7 @@ def configuration(frames: dict[str, np.ndarray], mesh_morphs: set[str]) -> str:
         "    <upVector>Z</upVector>",
         '    <embr:avatar file="default.glb"/>',
         '    <embr:rest pose="neutral"/>',
+        *(f'    <embr:landmark name="{name}" vertex="{vertex}"/>' for name, vertex in LANDMARKS.items()),
     ]
     for embr, ours in ALIASES.items():
         q = frames[embr]

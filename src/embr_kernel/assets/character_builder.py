@@ -116,6 +116,10 @@ class CharacterBuilder:
             if rest not in poses:
                 self.problem(line, f"rest pose '{rest}' is not a stored pose{did_you_mean(rest, poses)}")
         settings = {name: value for name, value, _ in spec.settings}
+        vertices = mesh.vertex_count if mesh is not None else 0
+        for name, vertex, line in spec.landmarks:
+            if vertex >= vertices:
+                self.problem(line, f"landmark '{name}': vertex {vertex} is not in the mesh ({vertices} vertices)")
         if self.problems:
             (line, message), *more = sorted(self.problems)
             raise AssetError(spec.source, message, line, more)
@@ -138,6 +142,7 @@ class CharacterBuilder:
             settings,
             spec.source,
             tuple(self.warnings),
+            landmarks={name: vertex for name, vertex, _ in spec.landmarks},
         )
         character_box.append(character)
         return character

@@ -145,4 +145,5 @@ class CharacterSpec:
     compounds: tuple[CompoundSpec, ...] = ()
     rest_pose: tuple[str, int] | None = None
     settings: tuple[tuple[str, float, int], ...] = ()
+    landmarks: tuple[tuple[str, int, int], ...] = ()  # (name, mesh vertex, line)
     warnings: tuple[str, ...] = ()

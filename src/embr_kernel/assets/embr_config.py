@@ -29,6 +29,7 @@ children of ``<character>``::
     </embr:compound>
     <embr:rest pose="neutral"/>                        the stored pose the engine returns to
     <embr:setting name="spatial_scale" value="0.8"/>
+    <embr:landmark name="upperLip" vertex="521"/>        a named vertex of the avatar's mesh (tools, tests)
 
 and, on the original elements: ``<jointGroup embr:solver="look-at">`` and
 ``<shaderParameter embr:min="0" embr:max="1" embr:region="cheeks" embr:glsl="effect.glsl">``.
@@ -172,6 +173,7 @@ class _Reader(ExtensionElements):
             "libraries": [],
             "compounds": [],
             "settings": [],
+            "landmarks": [],
         }
         up = "Z"
         avatar = rest = skeleton = None
@@ -218,6 +220,13 @@ class _Reader(ExtensionElements):
                     fields["compounds"].append(CompoundSpec(name_, self.compound(parts[0]), child.sourceline))
             elif tag == _E + "rest":
                 rest = (self.attr(child, "pose") or "", child.sourceline)
+            elif tag == _E + "landmark":
+                vertex = self.number(child, "vertex")
+                if vertex != int(vertex) or vertex < 0:
+                    self.error(
+                        child, f"attribute vertex of <embr:landmark> must be a vertex index (0, 1, …), got {vertex:g}"
+                    )
+                fields["landmarks"].append((self.attr(child, "name") or "?", int(vertex), child.sourceline))
             elif tag == _E + "setting":
                 fields["settings"].append(
                     (self.attr(child, "name") or "?", self.number(child, "value"), child.sourceline)

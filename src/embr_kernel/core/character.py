@@ -209,6 +209,9 @@ class Character:
     #: EMBR's visemes on this face: viseme → {morph: weight} (empty: found from the morph names,
     #: :func:`embr_kernel.core.visemes.viseme_map`).
     visemes: Mapping[str, Mapping[str, float]] = attrs.field(factory=dict)
+    #: Named vertices of its mesh (``<embr:landmark>``), e.g. ``upperLip``/``lowerLip``, the
+    #: centres of the lips where they meet, by which tools and tests measure the face.
+    landmarks: Mapping[str, int] = attrs.field(factory=dict)
     layout: PoseLayout = attrs.field(init=False)
 
     def __attrs_post_init__(self) -> None:
@@ -349,5 +352,6 @@ class Character:
                 "triangles": len(self.mesh.indices),
                 "materials": [m.name for m in self.mesh.materials],
                 "masks": sorted(self.mesh.masks),
+                "landmarks": dict(self.landmarks),
             },
         }

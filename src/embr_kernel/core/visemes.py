@@ -39,7 +39,7 @@ ARKIT: dict[str, dict[str, float]] = {
     "Phonoh": _arkit(0.4, mouthFunnel=0.6),
     "Phonooh,Q": _arkit(0.15, mouthPucker=0.8),
     "PhonW": _arkit(0.15, mouthPucker=0.8),
-    "PhonB,M,P": _arkit(0.0, mouthClose=0.7, press=0.4),
+    "PhonB,M,P": _arkit(0.0, mouthClose=0.4, press=0.4),  # mouthClose closes what jawOpen opened
     "PhonF,V": _arkit(0.1, mouthRollLower=0.6, upper=0.2),
     "Phonth": _arkit(0.15, tongueOut=0.3),
     "PhonD,S,T": _arkit(0.1, stretch=0.4),

@@ -6,6 +6,8 @@
     <upVector>Z</upVector>
     <embr:avatar file="default.glb"/>
     <embr:rest pose="neutral"/>
+    <embr:landmark name="upperLip" vertex="521"/>
+    <embr:landmark name="lowerLip" vertex="701"/>
     <embr:alias name="root" joint="root" frame="-0.453561 -0.542478 0.453561 0.542478"/>
     <embr:alias name="spine1" joint="spine05" frame="0.000000 0.000000 0.000000 1.000000"/>
     <embr:alias name="spine2" joint="spine04" frame="-0.000000 0.000000 0.000000 1.000000"/>
@@ -554,7 +556,7 @@
       <embr:mix morph="mouthLowerDownRight" weight="0.3"/>
     </embr:morph>
     <embr:morph name="PhonB,M,P" min="0" max="1.51">
-      <embr:mix morph="mouthClose" weight="0.7"/>
+      <embr:mix morph="mouthClose" weight="0.4"/>
       <embr:mix morph="mouthPressLeft" weight="0.4"/>
       <embr:mix morph="mouthPressRight" weight="0.4"/>
     </embr:morph>

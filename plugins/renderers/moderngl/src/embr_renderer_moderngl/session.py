@@ -13,6 +13,7 @@ from embr_kernel.core.pose import Pose
 from embr_kernel.output.camera import Camera
 from embr_kernel.output.figure import figure_mesh
 from embr_kernel.output.renderer import BACKGROUND, Event, SceneCharacter
+from embr_kernel.output.skinning import MeshWeights
 
 from . import shaders
 from .overlay import text_image
@@ -79,7 +80,7 @@ class _GpuCharacter:
         self.morph_texture = ctx.texture((shaders.MORPH_TEXTURE_WIDTH, count * rows), 4, deltas.tobytes(), dtype="f4")
         self.morph_texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.morph_rows = rows
-        self.morph_matrix = character.morph_matrix()
+        self.mesh_weights = MeshWeights(character)  # logical morphs → the mesh's, the face's units in range
         self.parts = []
         for sub in mesh.submeshes:
             material = mesh.materials[sub.material] if mesh.materials else None
@@ -108,7 +109,7 @@ class _GpuCharacter:
 
         character = self.scene.character
         matrices = joint_matrices(character, pose, self.scene.placement.matrix(), self.mesh)
-        weights = pose.morph @ self.morph_matrix if len(pose.morph) else np.zeros(0)
+        weights = self.mesh_weights(pose.morph)
         active = np.flatnonzero(np.abs(weights) > 1e-5)[: shaders.MAX_MORPHS]
         program = self.program
         set_uniform(program, "view_projection", view_projection.T.astype("f4").tobytes())

@@ -14,7 +14,7 @@ from embr_kernel.output import shading
 from embr_kernel.output.camera import Camera
 from embr_kernel.output.figure import figure_mesh
 from embr_kernel.output.renderer import BACKGROUND, Event, SceneCharacter
-from embr_kernel.output.skinning import joint_matrices, skin
+from embr_kernel.output.skinning import MeshWeights, joint_matrices, skin
 
 # The moderngl renderer's rig, as VTK lights: (direction toward the light, colour, intensity).
 _LIGHTS = (
@@ -59,7 +59,7 @@ class _VtkCharacter:
             for i, p in enumerate(character.shaders)
             if p.name in shading.GLSL
         ]
-        self.morph_matrix = character.morph_matrix()
+        self.mesh_weights = MeshWeights(character)  # logical morphs → the mesh's, the face's units in range
         self.poly.point_data["rgb"] = (self.base * 255).astype(np.uint8)
         self.actor = plotter.add_mesh(
             self.poly,
@@ -79,7 +79,7 @@ class _VtkCharacter:
     def update(self, pose: Pose) -> None:
         character = self.scene.character
         matrices = joint_matrices(character, pose, self.scene.placement.matrix(), self.mesh)
-        weights = pose.morph @ self.morph_matrix if len(pose.morph) else np.zeros(0)
+        weights = self.mesh_weights(pose.morph)
         positions, normals = skin(self.mesh, matrices, weights)
         self.poly.points = positions
         if self.smooth:

@@ -96,11 +96,14 @@ def main() -> None:
         frames.append((time.perf_counter() - t) / 60)
     print(f"EMBRScript SPEECH, submit (plan, mouth, sound): {1000 * statistics.median(times):.0f} ms (median of 5)")
     print(f"a frame while speaking: {1000 * statistics.median(frames):.2f} ms")
-    latency = first_sound_latency()
-    print(f"live SPEECH, END → first audible sample: {1000 * latency:.0f} ms (target ≤ one frame)")
+    latencies = [first_sound_latency(f"Ah, there {n}.") for n in range(9)]
+    print(
+        f"live SPEECH, END → first audible sample: {1000 * statistics.median(latencies):.0f} ms median, "
+        f"{1000 * max(latencies):.0f} ms the most of 9 (target ≤ one frame, 17 ms)"
+    )
 
 
-def first_sound_latency() -> float:
+def first_sound_latency(text: str = "Ah, there.") -> float:
     """Seconds from a live SPEECH's submit (its END read) until the stream first carries its voice:
     a stream pulling 512-frame blocks in real time on its own thread, as a device would."""
     import threading
@@ -136,8 +139,7 @@ def first_sound_latency() -> float:
     time.sleep(0.5)
     engine.advance(speaker.clock())  # a live run's frame, at the stream's clock
     start = time.perf_counter()
-    engine.submit("BEGIN SPEECH\n  SPEECH_ID:s CHARACTER:Amber VOICE:en-us START:asap\n  TEXT:Ah, there.\nEND\n")
-    print(f"  (of which the submit, planning the voice: {1000 * (time.perf_counter() - start):.0f} ms)")
+    engine.submit(f"BEGIN SPEECH\n  SPEECH_ID:s CHARACTER:Amber VOICE:en-us START:asap\n  TEXT:{text}\nEND\n")
     while not heard and time.perf_counter() - start < 5:
         time.sleep(0.001)
     speaker.close()

@@ -21,7 +21,7 @@ from embr_kernel.core.audio import Sound
 from embr_kernel.output.soundtrack import FULL_SCALE, at_rate
 
 RATE = 44_100  # the stream's samples a second
-BLOCK = 512  # frames a callback fills (about 12 ms)
+BLOCK = 256  # frames a callback fills (about 6 ms: a live speech waits at most that for its stream)
 
 #: ``backend(rate, block, callback) -> stream``: a started stream calling ``callback(out, frames,
 #: time, status)`` with ``out`` an int16 array of shape (frames, 1) to fill; ``stream.latency`` (s)
@@ -33,6 +33,8 @@ class Speaker:
     """Plays ``engine``'s sounds from now on through a stream of ``backend``."""
 
     def __init__(self, engine, backend: Backend, rate: int = RATE, block: int = BLOCK):
+        from scipy.signal import resample_poly  # noqa: F401 - now (0.5-0.8 s), not at the first sound
+
         self.rate, self.origin = rate, engine.time
         self._lock = threading.Lock()
         self._sounds: dict[str, tuple[Sound, np.ndarray]] = {}  # by name: the sound, at the stream's rate

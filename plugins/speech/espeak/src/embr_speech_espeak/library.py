@@ -164,6 +164,11 @@ class Espeak:
         ``identifier`` or ``identifier+variant``); raises LookupError if espeak does not find it."""
         return self._call(self._synthesize, ssml, voice, rate, pitch, volume)
 
+    def preload(self, voice: str) -> None:
+        """Load ``voice`` (its data read, its pages touched) without speaking: a synthesis after it
+        gives the same samples as without it."""
+        self._call(lambda: self._lib.espeak_SetVoiceByName(voice.encode()) if self._lib else None)
+
     def _synthesize(self, ssml: str, voice: str, rate: int, pitch: int, volume: int):
         lib = self._lib
         assert lib is not None
@@ -324,7 +329,11 @@ class VoiceProcess:
 
 
 def send(stream, message) -> None:
-    data = pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL)
+    send_pickled(stream, pickle.dumps(message, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def send_pickled(stream, data: bytes) -> None:
+    """A message already pickled (the voice process passes its children's answers on as they are)."""
     stream.write(struct.pack("<Q", len(data)) + data)
     stream.flush()
 

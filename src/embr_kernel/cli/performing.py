@@ -103,8 +103,8 @@ def bake_file(
             if not queue and duration is None:  # the last script is in: run until it is done
                 engine.check_bake(since=0.0)  # ... if that is within [engine] max_bake_seconds
                 end = engine.busy_until() + SETTLE
-        if end is not None and t > end + 1e-9 and not queue:
-            break
+        if end is not None and t >= end + 0.5 / rate - 1e-9 and not queue:
+            break  # the last frame is the one nearest the end, as Engine.bake's
         for name, pose in engine.advance(t).items():
             frames[name].append(pose)
         times.append(t)

@@ -133,11 +133,21 @@ class IncrementalParser:
     At most ``max_errors`` diagnostics are kept for each top-level element (or, with
     ``per_element=False``, over the whole input, as :func:`parse` reads a file); the rest are
     counted: in their event's ``omitted``, in ``omitted`` over the whole input, and
-    ``first_omitted`` is where the first one left out lies."""
+    ``first_omitted`` is where the first one left out lies. ``max_line_chars``: the longest line
+    read (a longer one is reported, rejecting the element it is in, and skipped to its end)."""
 
-    def __init__(self, source: str = "<script>", max_errors: int = d.MAX_ERRORS, per_element: bool = True):
+    def __init__(
+        self,
+        source: str = "<script>",
+        max_errors: int = d.MAX_ERRORS,
+        per_element: bool = True,
+        max_line_chars: int = MAX_LINE_CHARS,
+    ):
         if max_errors < 1:
             raise ValueError(f"max_errors must be at least 1, got {max_errors}")
+        if not 1 <= max_line_chars <= MAX_LINE_CHARS:
+            raise ValueError(f"max_line_chars must be 1 … {MAX_LINE_CHARS:,}, got {max_line_chars}")
+        self.max_line_chars = max_line_chars
         self.source = source
         self.max_errors = max_errors
         self.per_element = per_element
@@ -160,6 +170,16 @@ class IncrementalParser:
         self._speeches: dict[str, list[str]] = {}  # SPEECH ids read so far → the marks each has
         self.speech_chars = 0  # the characters they say, all together (speech.MAX_SCRIPT_CHARS)
         self._events: list = []
+
+    @property
+    def open(self) -> bool:
+        """Whether a top-level element is being read (begun, not ended)."""
+        return bool(self._stack)
+
+    @property
+    def partial(self) -> bool:
+        """Whether the input so far ends inside a line (no line end yet)."""
+        return bool(self._partial_chars)
 
     # -- input ----------------------------------------------------------------------------------
     def feed(self, text: str) -> list:
@@ -184,7 +204,7 @@ class IncrementalParser:
         if not self._overlong:  # pieces of a line are joined once, at its end: linear in any chunking
             self._partial.append(tail)
             self._partial_chars += len(tail)
-            if self._partial_chars > MAX_LINE_CHARS:
+            if self._partial_chars > self.max_line_chars:
                 self._too_long(self.line + 1)
                 self._overlong, self._partial, self._partial_chars = True, [], 0
         events, self._events = self._events, []
@@ -219,7 +239,7 @@ class IncrementalParser:
 
     def _read(self, raw: str) -> None:
         self.line += 1
-        if len(raw) > MAX_LINE_CHARS:
+        if len(raw) > self.max_line_chars:
             self._too_long(self.line)
             return
         if self._stack:
@@ -282,11 +302,13 @@ class IncrementalParser:
         return d.Location(self.source, self.line, column)
 
     def _too_long(self, line: int) -> None:
-        """Line ``line`` is longer than MAX_LINE_CHARS: reported, not read."""
+        """Line ``line`` is longer than ``max_line_chars``: reported, not read."""
+        limit = self.max_line_chars
+        named = " (MAX_LINE_CHARS)" if limit == MAX_LINE_CHARS else ""
         self._error(
-            d.Location(self.source, line, MAX_LINE_CHARS + 1),
+            d.Location(self.source, line, limit + 1),
             "",
-            f"line longer than {MAX_LINE_CHARS:,} characters (MAX_LINE_CHARS); it is not read",
+            f"line longer than {limit:,} characters{named}; it is not read",
         )
         self._fail_top()
         self._flush_strays()

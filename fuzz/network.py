@@ -102,8 +102,11 @@ def run(messages: int, seed: int, scripts: list[str]) -> list[str]:
         url = f"ws://127.0.0.1:{server.addresses['ws'][1]}/v1"
         control.submit(SCRIPT.replace("fz", "control"))
         before = _resident()
-        sent, slowest = 0, 0.0
+        sent, slowest, mark = 0, 0.0, 0
         while sent < messages:
+            if sent >= mark:
+                print(f"  {sent} messages: resident +{(_resident() - before) / 2**20:.1f} MiB", flush=True)
+                mark += max(messages // 10, 1000)
             try:
                 with connect(url, max_size=None, max_queue=None, open_timeout=10) as noisy:
                     for _ in range(200):
@@ -133,6 +136,16 @@ def run(messages: int, seed: int, scripts: list[str]) -> list[str]:
 
 
 def _resident() -> int:
+    """Resident bytes now, after a collection and glibc's trim (freed arenas given back: what stays
+    is held, not fragmentation)."""
+    import ctypes
+    import gc
+
+    gc.collect()
+    try:
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
     try:
         with open("/proc/self/statm") as statm:
             return int(statm.read().split()[1]) * resource.getpagesize()

@@ -399,3 +399,44 @@ def test_cancel_on_disconnect_stops_what_a_client_left_behind():
         pending = {p["ref"] for p in watcher.state()["characters"]["Amber"]["pending"]}
         assert pending == {1}  # the leaver's sequence (0) is gone, the other's plays on
         staying.close()
+
+
+def test_network_scripts_name_files_only_inside_the_media_folder(tmp_path):
+    speech = "BEGIN SPEECH\n  SPEECH_ID:s CHARACTER:Amber AUDIO:{}\nEND\n"
+    with _serve() as server, _client(server) as client:
+        (error,) = client.submit(speech.format("x.wav"))["errors"]
+        assert "may name no files" in error["message"] and "--media-dir" in error["message"]
+    (tmp_path / "media").mkdir()
+    with _serve(media_dir=str(tmp_path / "media")) as server, _client(server) as client:
+        (error,) = client.submit(speech.format("../../etc/passwd"))["errors"]
+        assert "is not beside the script or below it" in error["message"]
+        (error,) = client.submit(speech.format("/etc/passwd"))["errors"]
+        assert "is not beside the script or below it" in error["message"]
+        (error,) = client.submit(speech.format("none.wav"))["errors"]  # inside: looked for, not there
+        assert "none.wav" in error["message"] and "not beside" not in error["message"]
+
+
+def test_the_pose_header_names_the_avatar_which_the_server_serves():
+    import urllib.request
+
+    with _serve() as server, _client(server) as client:
+        made = client.subscribe_poses("Amber")
+        assert made["avatar"] == "/v1/avatar/Amber.glb"
+        port = server.addresses["ws"][1]
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}{made['avatar']}", timeout=10) as answer:
+            body = answer.read()
+        assert body[:4] == b"glTF" and answer.headers["Content-Type"] == "model/gltf-binary"
+        with pytest.raises(urllib.error.HTTPError, match="404"):
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/v1/avatar/Nobody.glb", timeout=10)
+    with _serve(token="t0k") as server:
+        with pytest.raises(urllib.error.HTTPError, match="401"):
+            urllib.request.urlopen(f"http://127.0.0.1:{server.addresses['ws'][1]}/v1/avatar/Amber.glb", timeout=10)
+
+
+def test_the_offline_clock_adds_up_advances_shorter_than_a_frame():
+    with _serve() as server, _client(server) as client:
+        client.submit(_key(0, 100))
+        times = [client.advance(5)["time_ms"] for _ in range(40)]  # 5 ms at a time, 60 fps
+        assert times[-1] == pytest.approx(200.0)
+        assert server.engine.time == pytest.approx(12 / 60)  # the frames it passed: 0, 1/60 … 12/60
+        assert [e["feedback_id"] for e in client.events(0.3) if e["type"] == "keypose_reached"] == ["k0"]

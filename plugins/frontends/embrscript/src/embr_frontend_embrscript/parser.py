@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import re
 from collections.abc import Iterable
+from pathlib import Path
 
 import attrs
 
@@ -134,7 +135,10 @@ class IncrementalParser:
     ``per_element=False``, over the whole input, as :func:`parse` reads a file); the rest are
     counted: in their event's ``omitted``, in ``omitted`` over the whole input, and
     ``first_omitted`` is where the first one left out lies. ``max_line_chars``: the longest line
-    read (a longer one is reported, rejecting the element it is in, and skipped to its end)."""
+    read (a longer one is reported, rejecting the element it is in, and skipped to its end).
+    ``files``: where a script's ``AUDIO:``/``PHONEMES:`` may come from — True: beside the script
+    (``source``'s folder) or below it; a folder: that folder or below (a network client's scripts);
+    False: nowhere."""
 
     def __init__(
         self,
@@ -142,12 +146,14 @@ class IncrementalParser:
         max_errors: int = d.MAX_ERRORS,
         per_element: bool = True,
         max_line_chars: int = MAX_LINE_CHARS,
+        files: Path | bool = True,
     ):
         if max_errors < 1:
             raise ValueError(f"max_errors must be at least 1, got {max_errors}")
         if not 1 <= max_line_chars <= MAX_LINE_CHARS:
             raise ValueError(f"max_line_chars must be 1 … {MAX_LINE_CHARS:,}, got {max_line_chars}")
         self.max_line_chars = max_line_chars
+        self.files = files
         self.source = source
         self.max_errors = max_errors
         self.per_element = per_element

@@ -223,7 +223,7 @@ def _recording(p, e) -> Recording | None:
     paths = {}
     for key in ("AUDIO", "PHONEMES"):
         if key in given:
-            found = _beside(p.source, given[key][0])
+            found = _beside(p.source, given[key][0], getattr(p, "files", True))
             if isinstance(found, str):
                 p._fail(e, given[key][1], given[key][2], f"{key}: {found}")
                 return None
@@ -244,10 +244,16 @@ def _recording(p, e) -> Recording | None:
     )
 
 
-def _beside(source: str, name: str) -> Path | str:
-    """The file ``name`` relative to the script ``source``'s folder, or why it may not be read:
-    a script names only files beside it or below it (a path from a client stays in its folder)."""
-    folder = Path(source).parent if source and not source.startswith("<") else Path.cwd()
+def _beside(source: str, name: str, files: Path | bool = True) -> Path | str:
+    """The file ``name`` relative to the script ``source``'s folder (or the folder ``files``), or
+    why it may not be read: a script names only files beside it or below it (a path from a client
+    stays in its folder); with ``files`` False, none."""
+    if files is False:
+        return "this script may name no files (a network client's: the server names a --media-dir for them)"
+    if isinstance(files, Path):
+        folder = files
+    else:
+        folder = Path(source).parent if source and not source.startswith("<") else Path.cwd()
     if not name:
         return "a file name is expected"
     path = folder / name

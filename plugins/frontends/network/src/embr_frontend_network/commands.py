@@ -170,7 +170,9 @@ def send(files, url, tcp, lang, chunk_lines, wait, timeout) -> None:
     token = os.environ.get("EMBR_SERVE_TOKEN") or None
     rejected = False
     for path in files:
-        text = sys.stdin.read() if str(path) == "-" else _read(path)
+        stdin = str(path) == "-"
+        text = sys.stdin.read() if stdin else _read(path)
+        shown = "<stdin>" if stdin else str(path)
         kind = lang if lang != "auto" else ("bml" if path.suffix in (".bml", ".xml") else "embrscript")
         try:
             if tcp:
@@ -184,10 +186,10 @@ def send(files, url, tcp, lang, chunk_lines, wait, timeout) -> None:
                 for start in range(0, max(len(lines), 1), size):
                     ack = client.submit("".join(lines[start : start + size]) if lines else text, kind)
                     for x in ack["errors"]:
-                        click.echo(f"{path}:{x['line']}:{x['col']}: error: {x['message']}", err=True)
+                        click.echo(f"{shown}:{x['line']}:{x['col']}: error: {x['message']}", err=True)
                         rejected = True
                     for x in ack["warnings"]:
-                        click.echo(f"{path}:{x['line']}:{x['col']}: warning: {x['message']}", err=True)
+                        click.echo(f"{shown}:{x['line']}:{x['col']}: warning: {x['message']}", err=True)
                     refs |= {a["ref"] for a in ack["accepted"] if a.get("ref") is not None}
                 if wait:
                     _wait(client, refs, timeout)

@@ -56,9 +56,8 @@ class Client:
     def __init__(self, server: Hub, number: int, proto: str, peer: str, session: Session | None = None):
         self.server, self.number, self.proto, self.peer = server, number, proto, peer
         self.name = f"{proto}-{number}"
-        self.session = session or Session(
-            server.engine, self.name, server.settings.limits.line_chars, server.settings.deny_time_reset
-        )
+        s = server.settings
+        self.session = session or Session(server.engine, self.name, s.limits.line_chars, s.deny_time_reset, s.media_dir)
         self.kinds: set[str] | None = None  # None: every kind
         self.scope = "own"
         self.characters: set[str] | None = None

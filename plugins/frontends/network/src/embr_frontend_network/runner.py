@@ -35,6 +35,8 @@ class Runner:
         self.engine, self.fps, self.clock, self.on_frame = engine, float(fps), clock, on_frame
         self.frames = 0  # made on the real-time clock
         self.made: float | None = None  # the offline clock's last frame
+        self.offline = 0.0  # the offline clock's time (a frame is made at each step it passes)
+        self._origin, self._steps = 0.0, 0  # its frames: origin + steps × 1/fps
         self._reading = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="embr-read")
         self._jobs = concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="embr-jobs")  # offline
         self._waiting: queue.SimpleQueue = queue.SimpleQueue()  # real time: (job, future) for the next frame
@@ -64,20 +66,26 @@ class Runner:
         return future
 
     def advance(self, seconds: float) -> float:
-        """The offline clock moved on by ``seconds``, a frame at a time from the current time's own
-        (as a bake makes them, so a script streamed and then advanced plays as ``embr bake`` of
-        it); on the job thread."""
+        """The offline clock moved on by ``seconds``: a frame at each step it passes, counted from
+        the current time's own frame (as a bake makes them, so a script streamed and then advanced
+        plays as ``embr bake`` of it; advances shorter than a frame add up); on the job thread.
+        Returns the clock's time."""
         engine, step = self.engine, 1.0 / self.fps
-        start, end = engine.time, engine.time + seconds
-        frames = [start] if self.made is None or self.made < start else []
-        n = 1
-        while start + n * step <= end + 1e-9:
-            frames.append(start + n * step)
-            n += 1
-        for t in frames:
-            self._frame(t)
-        self.made = engine.time
-        return engine.time
+        if self.made is None or self.made < engine.time - 1e-12:  # a start or a bake: from its own frame
+            self._frame(engine.time)
+            self.made = self.offline = self._origin = engine.time
+            self._steps = 0
+        self.offline = max(self.offline, engine.time) + seconds
+        while self._origin + (self._steps + 1) * step <= self.offline + 1e-9:
+            self._steps += 1
+            self.made = self._origin + self._steps * step
+            self._frame(self.made)
+        return self.offline
+
+    def baked(self) -> None:
+        """The offline clock after a bake (whose last frame was the engine's time): counted from there."""
+        self.made = self.offline = self._origin = self.engine.time
+        self._steps = 0
 
     def _run(self) -> None:
         origin, step = time.perf_counter() - self.engine.time, 1.0 / self.fps

@@ -121,7 +121,8 @@ class Server:
         self._numbers += 1
         shared = proto == "tcp" and self.settings.tcp_shared_state
         if shared and self._shared is None:
-            self._shared = Session(self.engine, "tcp", self.settings.limits.line_chars, self.settings.deny_time_reset)
+            s = self.settings
+            self._shared = Session(self.engine, "tcp", s.limits.line_chars, s.deny_time_reset, s.media_dir)
         client = Client(self, self._numbers, proto, peer, self._shared if shared else None)
         self.clients[client.number] = client
         log.info(json.dumps({"event": "connect", "client": client.name, "proto": proto, "peer": peer}))

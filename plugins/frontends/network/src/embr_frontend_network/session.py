@@ -10,6 +10,7 @@ speech without a voice) changes nothing and the next one goes on.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from pathlib import Path
 from typing import Any
 
 from embr_kernel.core import description as d
@@ -43,11 +44,21 @@ def diagnostic(x: d.Diagnostic) -> dict[str, Any]:
 class Session:
     """What one connection has submitted: its reader's state and the sequences it owns."""
 
-    def __init__(self, engine: Engine, name: str, max_line_chars: int = 65_536, deny_time_reset: bool = False):
+    def __init__(
+        self,
+        engine: Engine,
+        name: str,
+        max_line_chars: int = 65_536,
+        deny_time_reset: bool = False,
+        media_dir: str | None = None,
+    ):
+        """``media_dir``: the only folder its scripts' files (``AUDIO:``, ``PHONEMES:``) may come
+        from, or below it (None: no files)."""
         from embr_frontend_embrscript import IncrementalParser
 
         self.engine, self.name, self.deny_time_reset = engine, name, deny_time_reset
-        self.parser = IncrementalParser(name, max_line_chars=max_line_chars)
+        files: Path | bool = Path(media_dir) if media_dir else False
+        self.parser = IncrementalParser(name, max_line_chars=max_line_chars, files=files)
         self.owned: set[int] = set()  # the engine's numbers of the sequences it submitted
         self.active: set[int] = set()  # … of those not ended yet (the server drops them as they end)
         self._bml: Any = None  # its BMLRealizer, once it sends BML

@@ -18,8 +18,11 @@ from http import HTTPStatus
 from typing import Any
 
 from websockets.asyncio.server import ServerConnection, serve
+from websockets.datastructures import Headers
 from websockets.exceptions import ConnectionClosed
+from websockets.http11 import Response
 
+from . import media
 from .connection import PROTOCOL, Client, Hub, PoseStream
 from .session import LANGUAGES, bml_installed
 
@@ -30,8 +33,10 @@ OPS = ("hello", "submit", "cancel", "time_reset", "state", "subscribe", "unsubsc
 
 async def listen(server: Hub, host: str, port: int):
     def check(connection: ServerConnection, request):
-        """Refuse before the handshake: another path, a foreign Host or Origin, a bad bearer token."""
-        if request.path.split("?")[0] != "/v1":
+        """Refuse before the handshake: another path, a foreign Host or Origin, a bad bearer token;
+        or answer a plain GET of an avatar (:mod:`.media`)."""
+        path = request.path.split("?")[0]
+        if path != "/v1" and not path.startswith(media.PREFIX):
             return connection.respond(HTTPStatus.NOT_FOUND, "not found: the API is at /v1\n")
         given = request.headers.get("Host", "")
         name = given.rsplit(":", 1)[0].strip("[]") if given else ""
@@ -47,6 +52,8 @@ async def listen(server: Hub, host: str, port: int):
             )
             if not good:
                 return connection.respond(HTTPStatus.UNAUTHORIZED, "unauthorized\n")
+        if path.startswith(media.PREFIX):
+            return _avatar(server, connection, path[len(media.PREFIX) :], bool(bearer))
         return None
 
     return await serve(
@@ -60,6 +67,19 @@ async def listen(server: Hub, host: str, port: int):
         open_timeout=10,
         server_header=None,
     )
+
+
+def _avatar(server: Hub, connection: ServerConnection, name: str, authorised: bool):
+    """``GET /v1/avatar/INSTANCE.glb``: the instance's glTF (with a token set: the bearer's only)."""
+    if server.settings.token is not None and not authorised:
+        return connection.respond(HTTPStatus.UNAUTHORIZED, "unauthorized: Authorization: Bearer <token>\n")
+    instance = server.engine.instances.get(name.removesuffix(".glb"))
+    found = media.avatar_path(instance.character) if instance is not None and name.endswith(".glb") else None
+    if found is None:
+        return connection.respond(HTTPStatus.NOT_FOUND, "no such avatar\n")
+    body = media.avatar_bytes(found)
+    headers = Headers({"Content-Type": "model/gltf-binary", "Content-Length": str(len(body))})
+    return Response(200, "OK", headers, body)
 
 
 def _own_origins(server: Hub, port: int) -> set[str]:
@@ -304,7 +324,8 @@ async def _subscribe_poses(server: Hub, client: Client, request: dict) -> dict[s
     except UnknownNameError as error:
         raise _Refused("bad_request", str(error)) from None
     index = client.poses[instance.name].index if instance.name in client.poses else len(client.poses)
-    made = header(instance.name, index, instance.character, fps)
+    made: dict[str, Any] = header(instance.name, index, instance.character, fps)
+    made["avatar"] = media.url(instance.name, instance.character)  # GET it from this port
     client.poses = {**client.poses, instance.name: PoseStream(instance.name, index, fps, made["root"])}
     return made
 
@@ -348,7 +369,7 @@ async def _bake(server: Hub, client: Client, request: dict) -> dict[str, Any]:
         engine = server.engine
         duration = None if until is None else max(0.0, _number(request, "until_ms", 0.0, 1e9) / 1000.0 - engine.time)
         tracks = engine.bake(duration, fps)
-        server.runner.made = engine.time
+        server.runner.baked()
         out = Path(media) / name
         out.mkdir(parents=True, exist_ok=True)
         paths = {}

@@ -46,14 +46,15 @@ def _serve(**settings):
     return Background(_engine(), Settings(ws_port=0, tcp_port=0, clock="offline", **settings))
 
 
-def _tcp(server, pieces, pause: float = 0.0) -> None:
-    """Send, then wait until the server has read it all and closed (or closed on us: refused)."""
+def _tcp(server, pieces, rng: random.Random | None = None, most: float = 0.0) -> None:
+    """Send (with random pauses of up to ``most`` s between pieces), then wait until the server has
+    read it all and closed (or closed on us: refused)."""
     with socket.create_connection(server.addresses["tcp"], timeout=10) as connection:
         try:
             for piece in pieces:
                 connection.sendall(piece.encode() if isinstance(piece, str) else piece)
-                if pause:
-                    time.sleep(pause)
+                if rng is not None:
+                    time.sleep(rng.uniform(0, most))
             connection.shutdown(socket.SHUT_WR)
             while connection.recv(65536):
                 pass
@@ -355,22 +356,12 @@ def test_a_corpus_script_streamed_line_by_line_bakes_as_embr_bake_does(shared, t
     with Background(engine, settings) as server:
         rng = random.Random(7)
         lines = path.read_text(errors="replace").splitlines(keepends=True)
-        _tcp_paused(server, lines, rng, 0.005 if len(lines) <= 300 else 0.0005)  # random pauses between lines
+        _tcp(server, lines, rng, 0.005 if len(lines) <= 300 else 0.0005)  # random pauses between lines
         with _client(server) as client:
             baked = client.bake(fps=60, name="take")
     reference, served = PoseTrack.load(tmp_path / "ref.npz"), PoseTrack.load(baked["tracks"]["Amber"])
     for field in ("time", "local_rotation", "local_translation", "morph_weights", "shader_values", "audio"):
         assert np.array_equal(getattr(reference, field), getattr(served, field)), field
-
-
-def _tcp_paused(server, lines, rng, most: float) -> None:
-    with socket.create_connection(server.addresses["tcp"], timeout=10) as connection:
-        for line in lines:
-            connection.sendall(line.encode())
-            time.sleep(rng.uniform(0, most))
-        connection.shutdown(socket.SHUT_WR)
-        while connection.recv(65536):
-            pass
 
 
 def test_under_load_no_event_is_lost():

@@ -223,7 +223,7 @@ def _recording(p, e) -> Recording | None:
     paths = {}
     for key in ("AUDIO", "PHONEMES"):
         if key in given:
-            found = _beside(p.source, given[key][0], getattr(p, "files", True))
+            found = _beside(p.source, given[key][0], p.files)
             if isinstance(found, str):
                 p._fail(e, given[key][1], given[key][2], f"{key}: {found}")
                 return None

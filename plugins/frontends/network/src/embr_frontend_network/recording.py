@@ -57,7 +57,7 @@ class Recorder:
         ]
         scene = Scene(tuple(tracks), {n: i.spec.placement for n, i in self.engine.instances.items()})
         video = self.output.suffix.lower() in (".mp4", ".gif")
-        stem = self.output.with_suffix("") if video or self.output.suffix == ".npz" else self.output
+        stem = self.output.with_suffix("")  # OUT is .npz, .mp4 or .gif (embr serve checks)
         if len(tracks) == 1:
             track_path = stem.with_suffix(".npz")
             tracks[0].save(track_path)

@@ -82,10 +82,6 @@ class Session:
             ack["warnings"].append({"severity": "warning", **where, "message": "the last line had no newline"})
         return ack
 
-    def feed(self, text: str | None) -> dict[str, Any]:
-        """:meth:`read` then :meth:`take`, on one thread."""
-        return self.take(self.read(text))
-
     def submit_bml(self, text: str) -> dict[str, Any]:
         """A BML document (whole): through the BML realizer (composition among this client's blocks)."""
         from embr_frontend_bml import BMLRealizer

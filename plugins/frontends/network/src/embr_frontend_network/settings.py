@@ -4,7 +4,6 @@ loopback unless told otherwise, and never beyond it without a token."""
 from __future__ import annotations
 
 import ipaddress
-import socket
 
 import attrs
 
@@ -91,13 +90,4 @@ class Settings:
     @property
     def tcp_host(self) -> str:
         """TCP (no Origin, no handshake) stays on loopback unless ``tcp_remote``."""
-        return self.host if self.tcp_remote else ("127.0.0.1" if not is_loopback(self.host) else self.host)
-
-
-def port_free(host: str, port: int) -> bool:
-    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET) as probe:
-        try:
-            probe.bind((host, port))
-        except OSError:
-            return False
-    return True
+        return self.host if self.tcp_remote or is_loopback(self.host) else "127.0.0.1"

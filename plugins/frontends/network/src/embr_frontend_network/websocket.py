@@ -282,9 +282,9 @@ async def _time_reset(server: Hub, client: Client, request: dict) -> dict[str, A
 
 
 def _reset(server: Hub) -> dict[str, Any]:
-    from embr_frontend_embrscript import parse
+    from embr_kernel.core import description as d
 
-    server.engine.submit_description(parse("TIME_RESET\n", "time_reset"))
+    server.engine.submit_description(d.Script((d.TimeReset(),), source="time_reset"))
     return {"accepted": [{"ref": None, "kind": "TimeReset"}], "errors": [], "warnings": [], "open": False}
 
 
